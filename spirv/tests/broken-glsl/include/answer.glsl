@@ -1,0 +1,1 @@
+const float ANSWER = 42.0;
