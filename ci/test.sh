@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The whole test suite: setup (apt packages, shaderc), then unit tests, GPU tests on lavapipe
+# under validation, CLI tests, frame captures against ci/golden, and the window under Xvfb —
+# all as `cargo test`.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash ci/setup.sh
+. ci/env.sh
+cargo build --workspace --all-targets --release 2>&1 | tail -n 3
+cargo test --workspace --release --no-fail-fast
