@@ -1,0 +1,203 @@
+//! The safe recording API that pass closures see. Every handle it hands to Vulkan comes from the
+//! executor's own tables, so technique modules never call `unsafe` Vulkan functions themselves.
+use super::resources::Physical;
+use crate::{ImageDesc, ResourceId};
+use ash::vk;
+use std::any::Any;
+
+/// A pipeline and its layout, created by the engine (plain handles).
+#[derive(Clone, Copy, Debug)]
+pub struct Pipeline {
+    pub pipeline: vk::Pipeline,
+    pub layout: vk::PipelineLayout,
+    pub bind_point: vk::PipelineBindPoint,
+}
+
+/// One push-descriptor binding. Graph resources are named by id; the layout follows the access
+/// the pass declared (sampled: `SHADER_READ_ONLY_OPTIMAL`, storage: `GENERAL`).
+#[derive(Clone, Copy, Debug)]
+pub enum Binding {
+    Sampled { binding: u32, image: ResourceId, sampler: vk::Sampler },
+    StorageImage { binding: u32, image: ResourceId },
+    StorageBuffer { binding: u32, buffer: ResourceId },
+    UniformBuffer { binding: u32, buffer: ResourceId },
+    /// A buffer owned outside the graph (static meshes, per-frame uniforms).
+    ExternalUniform { binding: u32, buffer: vk::Buffer },
+    ExternalStorage { binding: u32, buffer: vk::Buffer },
+}
+
+/// The most bindings one push may carry.
+pub const MAX_BINDINGS: usize = 16;
+
+pub struct PassContext<'a> {
+    pub(crate) device: &'a ash::Device,
+    pub(crate) push: &'a ash::khr::push_descriptor::Device,
+    pub(crate) cmd: vk::CommandBuffer,
+    pub(crate) phys: &'a Physical,
+    pub(crate) descs: &'a [Option<ImageDesc>],
+    pub(crate) buffer_sizes: &'a [u64],
+    pub(crate) frame: &'a dyn Any,
+    pub(crate) extent: Option<vk::Extent2D>,
+}
+
+impl<'a> PassContext<'a> {
+    /// Per-frame data handed to `Executor::record` (time, camera, exposure parameters ...).
+    pub fn frame<T: 'static>(&self) -> Option<&T> {
+        self.frame.downcast_ref::<T>()
+    }
+
+    /// The render area of a raster pass.
+    pub fn extent(&self) -> Option<vk::Extent2D> {
+        self.extent
+    }
+
+    pub fn image_desc(&self, id: ResourceId) -> Option<&ImageDesc> {
+        self.descs.get(id.0 as usize).and_then(|d| d.as_ref())
+    }
+
+    /// The raw command buffer, for recording that the safe API does not cover yet.
+    pub fn command_buffer(&self) -> vk::CommandBuffer {
+        self.cmd
+    }
+
+    pub fn bind_pipeline(&mut self, p: &Pipeline) {
+        // SAFETY: the engine created `p` on this device; `cmd` is recording.
+        unsafe { self.device.cmd_bind_pipeline(self.cmd, p.bind_point, p.pipeline) };
+    }
+
+    pub fn push_constants<T: Copy>(&mut self, p: &Pipeline, stages: vk::ShaderStageFlags, data: &T) {
+        // SAFETY: `T` is plain Copy data; the layout declares a push range covering it.
+        let bytes = unsafe { std::slice::from_raw_parts(data as *const T as *const u8, std::mem::size_of::<T>()) };
+        unsafe { self.device.cmd_push_constants(self.cmd, p.layout, stages, 0, bytes) };
+    }
+
+    /// Pushes descriptors for set 0 of `p`'s layout (created with the push-descriptor flag).
+    pub fn push_bindings(&mut self, p: &Pipeline, bindings: &[Binding]) {
+        let n = bindings.len().min(MAX_BINDINGS);
+        let mut images = [vk::DescriptorImageInfo::default(); MAX_BINDINGS];
+        let mut buffers = [vk::DescriptorBufferInfo::default(); MAX_BINDINGS];
+        for (i, b) in bindings[..n].iter().enumerate() {
+            match *b {
+                Binding::Sampled { image, sampler, .. } => {
+                    images[i] = vk::DescriptorImageInfo { sampler, image_view: self.phys.views[image.0 as usize], image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL }
+                }
+                Binding::StorageImage { image, .. } => {
+                    images[i] = vk::DescriptorImageInfo { sampler: vk::Sampler::null(), image_view: self.phys.views[image.0 as usize], image_layout: vk::ImageLayout::GENERAL }
+                }
+                Binding::StorageBuffer { buffer, .. } | Binding::UniformBuffer { buffer, .. } => {
+                    buffers[i] = vk::DescriptorBufferInfo { buffer: self.phys.buffers[buffer.0 as usize], offset: 0, range: vk::WHOLE_SIZE }
+                }
+                Binding::ExternalUniform { buffer, .. } | Binding::ExternalStorage { buffer, .. } => {
+                    buffers[i] = vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }
+                }
+            }
+        }
+        let mut writes = [vk::WriteDescriptorSet::default(); MAX_BINDINGS];
+        for (i, b) in bindings[..n].iter().enumerate() {
+            let (binding, ty) = match *b {
+                Binding::Sampled { binding, .. } => (binding, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+                Binding::StorageImage { binding, .. } => (binding, vk::DescriptorType::STORAGE_IMAGE),
+                Binding::StorageBuffer { binding, .. } | Binding::ExternalStorage { binding, .. } => (binding, vk::DescriptorType::STORAGE_BUFFER),
+                Binding::UniformBuffer { binding, .. } | Binding::ExternalUniform { binding, .. } => (binding, vk::DescriptorType::UNIFORM_BUFFER),
+            };
+            let w = vk::WriteDescriptorSet::default().dst_binding(binding).descriptor_type(ty);
+            writes[i] = match ty {
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER | vk::DescriptorType::STORAGE_IMAGE => w.image_info(std::slice::from_ref(&images[i])),
+                _ => w.buffer_info(std::slice::from_ref(&buffers[i])),
+            };
+        }
+        // SAFETY: the descriptor infos live on this stack frame for the duration of the call.
+        unsafe { self.push.cmd_push_descriptor_set(self.cmd, p.bind_point, p.layout, 0, &writes[..n]) };
+    }
+
+    pub fn bind_vertex_buffer(&mut self, buffer: vk::Buffer) {
+        // SAFETY: a live buffer with vertex usage, owned by the engine.
+        unsafe { self.device.cmd_bind_vertex_buffers(self.cmd, 0, &[buffer], &[0]) };
+    }
+
+    pub fn bind_index_buffer(&mut self, buffer: vk::Buffer, index_type: vk::IndexType) {
+        // SAFETY: a live buffer with index usage, owned by the engine.
+        unsafe { self.device.cmd_bind_index_buffer(self.cmd, buffer, 0, index_type) };
+    }
+
+    pub fn draw(&mut self, vertices: u32, instances: u32) {
+        // SAFETY: inside the dynamic-rendering scope the executor opened.
+        unsafe { self.device.cmd_draw(self.cmd, vertices, instances, 0, 0) };
+    }
+
+    pub fn draw_indexed(&mut self, indices: u32, instances: u32) {
+        // SAFETY: as for `draw`.
+        unsafe { self.device.cmd_draw_indexed(self.cmd, indices, instances, 0, 0, 0) };
+    }
+
+    pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
+        // SAFETY: a compute pipeline was bound by the caller.
+        unsafe { self.device.cmd_dispatch(self.cmd, x, y, z) };
+    }
+
+    fn image_extent(&self, id: ResourceId) -> vk::Extent3D {
+        self.image_desc(id).map(|d| d.extent).unwrap_or_default()
+    }
+
+    fn color_layers(&self, id: ResourceId) -> vk::ImageSubresourceLayers {
+        let d = self.image_desc(id);
+        vk::ImageSubresourceLayers::default()
+            .aspect_mask(d.map(|d| d.aspect()).unwrap_or(vk::ImageAspectFlags::COLOR))
+            .mip_level(0)
+            .base_array_layer(0)
+            .layer_count(d.map(|d| d.array_layers).unwrap_or(1))
+    }
+
+    /// Copies mip 0 of an image (declared `TransferSrc`) into a buffer (declared `TransferDst`),
+    /// tightly packed.
+    pub fn copy_image_to_buffer(&mut self, image: ResourceId, buffer: ResourceId) {
+        let region = vk::BufferImageCopy::default().image_subresource(self.color_layers(image)).image_extent(self.image_extent(image));
+        // SAFETY: both resources are bound and in the layouts the planner transitioned to.
+        unsafe {
+            self.device.cmd_copy_image_to_buffer(
+                self.cmd,
+                self.phys.images[image.0 as usize],
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.phys.buffers[buffer.0 as usize],
+                &[region],
+            )
+        };
+    }
+
+    /// Copies a whole buffer (declared `TransferSrc`) into another (declared `TransferDst`).
+    pub fn copy_buffer(&mut self, src: ResourceId, dst: ResourceId) {
+        let size = self.buffer_sizes[src.0 as usize].min(self.buffer_sizes[dst.0 as usize]);
+        let region = vk::BufferCopy::default().size(size);
+        // SAFETY: both buffers are bound for this frame.
+        unsafe { self.device.cmd_copy_buffer(self.cmd, self.phys.buffers[src.0 as usize], self.phys.buffers[dst.0 as usize], &[region]) };
+    }
+
+    /// Fills a buffer (declared `TransferDst`) with a repeated 32-bit word.
+    pub fn fill_buffer(&mut self, buffer: ResourceId, word: u32) {
+        // SAFETY: the buffer is bound for this frame.
+        unsafe { self.device.cmd_fill_buffer(self.cmd, self.phys.buffers[buffer.0 as usize], 0, vk::WHOLE_SIZE, word) };
+    }
+
+    /// Blits mip 0 of `src` (declared `TransferSrc`) onto `dst` (declared `TransferDst`), scaling
+    /// and converting formats (for example RGBA8 onto a BGRA8 swapchain image).
+    pub fn blit(&mut self, src: ResourceId, dst: ResourceId) {
+        let corner = |e: vk::Extent3D| vk::Offset3D { x: e.width as i32, y: e.height as i32, z: 1 };
+        let region = vk::ImageBlit::default()
+            .src_subresource(self.color_layers(src))
+            .src_offsets([vk::Offset3D::default(), corner(self.image_extent(src))])
+            .dst_subresource(self.color_layers(dst))
+            .dst_offsets([vk::Offset3D::default(), corner(self.image_extent(dst))]);
+        // SAFETY: both images are bound and in transfer layouts as planned.
+        unsafe {
+            self.device.cmd_blit_image(
+                self.cmd,
+                self.phys.images[src.0 as usize],
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.phys.images[dst.0 as usize],
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+                vk::Filter::LINEAR,
+            )
+        };
+    }
+}

@@ -1,0 +1,131 @@
+//! Creates the graph's transient images and buffers and binds them at their alias offsets.
+use super::requirements::{buffer_info, image_info};
+use super::ExecError;
+use crate::{Graph, HeapKind, ImageDesc, Plan, ResourceId};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme, Allocator};
+use gpu_allocator::MemoryLocation;
+
+/// The Vulkan objects behind every resource id. Imported entries are bound per frame.
+#[derive(Default)]
+pub(crate) struct Physical {
+    pub images: Vec<vk::Image>,
+    pub views: Vec<vk::ImageView>,
+    pub buffers: Vec<vk::Buffer>,
+    owned: Vec<bool>,
+    heaps: Vec<Allocation>,
+}
+
+pub(crate) fn view_type(desc: &ImageDesc) -> vk::ImageViewType {
+    let cube = desc.flags.contains(vk::ImageCreateFlags::CUBE_COMPATIBLE) && desc.array_layers % 6 == 0;
+    match (desc.extent.depth > 1, cube, desc.array_layers) {
+        (true, _, _) => vk::ImageViewType::TYPE_3D,
+        (false, true, 6) => vk::ImageViewType::CUBE,
+        (false, true, _) => vk::ImageViewType::CUBE_ARRAY,
+        (false, false, 1) => vk::ImageViewType::TYPE_2D,
+        _ => vk::ImageViewType::TYPE_2D_ARRAY,
+    }
+}
+
+/// A view over every mip and layer of `image`.
+pub(crate) fn create_view(device: &ash::Device, image: vk::Image, desc: &ImageDesc) -> Result<vk::ImageView, ExecError> {
+    let info = vk::ImageViewCreateInfo::default()
+        .image(image)
+        .view_type(view_type(desc))
+        .format(desc.format)
+        .subresource_range(full_range(desc.aspect()));
+    // SAFETY: `image` is a live image of `device` created from `desc`.
+    unsafe { device.create_image_view(&info, None) }.map_err(ExecError::vk("vkCreateImageView"))
+}
+
+pub(crate) fn full_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange::default()
+        .aspect_mask(aspect)
+        .base_mip_level(0)
+        .level_count(vk::REMAINING_MIP_LEVELS)
+        .base_array_layer(0)
+        .layer_count(vk::REMAINING_ARRAY_LAYERS)
+}
+
+impl Physical {
+    pub fn new(device: &ash::Device, allocator: &mut Allocator, graph: &Graph, plan: &Plan, names: &dyn Fn(u64, vk::ObjectType, &str)) -> Result<Self, ExecError> {
+        let n = plan.resources.len();
+        let mut p = Physical {
+            images: vec![vk::Image::null(); n],
+            views: vec![vk::ImageView::null(); n],
+            buffers: vec![vk::Buffer::null(); n],
+            owned: vec![false; n],
+            heaps: Vec::new(),
+        };
+        for (i, heap) in plan.memory.heaps.iter().enumerate() {
+            let requirements = vk::MemoryRequirements { size: heap.size.max(1), alignment: heap.alignment.max(1), memory_type_bits: heap.memory_type_bits };
+            let desc = AllocationCreateDesc {
+                name: &format!("rendergraph heap {i}"),
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: heap.kind == HeapKind::Buffers,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            };
+            let a = allocator.allocate(&desc).map_err(|e| ExecError::Memory(format!("heap {i} ({} bytes): {e}", heap.size)))?;
+            p.heaps.push(a);
+        }
+        for (i, placement) in plan.memory.placements.iter().enumerate() {
+            let Some(placement) = placement else { continue };
+            let id = ResourceId(i as u32);
+            let heap = &p.heaps[placement.heap];
+            // SAFETY: the heap allocation is live and the planner placed the resource inside it at
+            // an offset aligned to the resource's own requirements.
+            let (memory, offset) = unsafe { (heap.memory(), heap.offset() + placement.offset) };
+            p.owned[i] = true;
+            if let Some(desc) = graph.image_desc(id) {
+                let info = image_info(desc, plan.resources[i].image_usage);
+                // SAFETY: valid create info; bound once, destroyed in `destroy`.
+                let image = unsafe { device.create_image(&info, None) }.map_err(ExecError::vk("vkCreateImage"))?;
+                p.images[i] = image;
+                // SAFETY: memory and offset come from the plan as described above.
+                unsafe { device.bind_image_memory(image, memory, offset) }.map_err(ExecError::vk("vkBindImageMemory"))?;
+                p.views[i] = create_view(device, image, desc)?;
+                names(vk::Handle::as_raw(image), vk::ObjectType::IMAGE, graph.resource_name(id));
+                names(vk::Handle::as_raw(p.views[i]), vk::ObjectType::IMAGE_VIEW, graph.resource_name(id));
+            } else if let Some(desc) = graph.buffer_desc(id) {
+                let info = buffer_info(desc, plan.resources[i].buffer_usage);
+                // SAFETY: valid create info; bound once, destroyed in `destroy`.
+                let buffer = unsafe { device.create_buffer(&info, None) }.map_err(ExecError::vk("vkCreateBuffer"))?;
+                p.buffers[i] = buffer;
+                // SAFETY: as for images.
+                unsafe { device.bind_buffer_memory(buffer, memory, offset) }.map_err(ExecError::vk("vkBindBufferMemory"))?;
+                names(vk::Handle::as_raw(buffer), vk::ObjectType::BUFFER, graph.resource_name(id));
+            }
+        }
+        Ok(p)
+    }
+
+    /// Every transient image and its byte range in one heap: for tests that poke aliased memory.
+    pub fn heap(&self, index: usize) -> Option<&Allocation> {
+        self.heaps.get(index)
+    }
+
+    pub fn destroy(&mut self, device: &ash::Device, allocator: &mut Allocator) {
+        for i in 0..self.owned.len() {
+            if !self.owned[i] {
+                continue;
+            }
+            // SAFETY: the executor's owner waited for the GPU; these objects are ours.
+            unsafe {
+                if self.views[i] != vk::ImageView::null() {
+                    device.destroy_image_view(self.views[i], None);
+                }
+                if self.images[i] != vk::Image::null() {
+                    device.destroy_image(self.images[i], None);
+                }
+                if self.buffers[i] != vk::Buffer::null() {
+                    device.destroy_buffer(self.buffers[i], None);
+                }
+            }
+        }
+        self.owned.iter_mut().for_each(|o| *o = false);
+        for a in self.heaps.drain(..) {
+            let _ = allocator.free(a);
+        }
+    }
+}

@@ -1,0 +1,45 @@
+//! Whiteout's render graph compiler: declare → validate → cull → order → lifetimes → alias →
+//! barriers, plus DOT and a JSON summary.
+//!
+//! Everything up to and including barriers is pure Rust over `ash::vk` plain data: no device
+//! is needed (use [`NullDevice`] for memory requirements). The Vulkan executor lives in
+//! `executor`.
+
+pub use ash::vk;
+
+pub mod access;
+pub mod cache;
+pub mod dot;
+pub mod error;
+pub mod graph;
+mod hash;
+mod phases;
+pub mod plan;
+pub mod requirements;
+pub mod resource;
+pub mod summary;
+pub mod synthetic;
+
+#[cfg(not(has_executor))]
+pub mod executor {
+    /// Placeholder until the Vulkan executor lands.
+    pub struct PassContext<'a> {
+        _p: core::marker::PhantomData<&'a mut ()>,
+    }
+}
+
+pub use access::{Access, AccessInfo, Stage};
+pub use cache::PlanCache;
+pub use error::GraphError;
+pub use graph::{Graph, LoadOp, PassBuilder, PassKind, RecordFn};
+pub use plan::{
+    BarrierBatch, BufferBarrier, ColorAttachment, DepthAttachment, HeapKind, HeapPlan, ImageBarrier,
+    MemoryBarrier, MemoryPlan, Placement, Plan, PlannedPass, PlannedResource, RenderingInfo,
+    ResourceUse, TransientBytes,
+};
+pub use requirements::{MemoryRequirements, NullDevice};
+pub use resource::{
+    BufferDesc, BufferHandle, BufferImport, ImageDesc, ImageHandle, ImageImport, ImportedState, PassId,
+    ResourceId,
+};
+pub use summary::PlanSummary;
