@@ -1,0 +1,105 @@
+//! Command-line surface (clap). See shared/design.md for the full list of commands.
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(name = "whiteout", version, about = "Whiteout: the techniques of AMD's \"Ruby: Whiteout\" on Vulkan, around an explicit render graph")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Open a window and render a scene (Esc or close quits).
+    Run(RunArgs),
+    /// Render headless and write DIR/<scene>.png, DIR/<scene>.exr and DIR/stats.json.
+    Capture(CaptureArgs),
+    /// Print the compiled render graph as DOT, or its JSON summary with --json.
+    Graph(GraphArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct Common {
+    /// A built-in scene name (see `whiteout capture --help`).
+    #[arg(long, default_value = "smoke")]
+    pub scene: String,
+    /// A Vulkan device: a substring of its name, or its index. Default: a discrete GPU if
+    /// there is one, else lavapipe.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Simulated frames per second (time is frame / fps, never the clock).
+    #[arg(long, default_value_t = 30.0, value_parser = positive_f64)]
+    pub fps: f64,
+}
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// Quit after N presented frames.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub frames: Option<u32>,
+    /// With --frames: write the last frame to this PNG.
+    #[arg(long, requires = "frames")]
+    pub screenshot: Option<PathBuf>,
+    /// Stress test: resize the window every N frames (exercises swapchain re-creation).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub resize_every: Option<u32>,
+    /// Write a JSON report (frames, validation counts, device) here on exit.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: u32,
+    #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: u32,
+}
+
+#[derive(Args, Debug)]
+pub struct CaptureArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// Output directory (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Frames to render; the last one is captured.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100000))]
+    pub frames: u32,
+    #[arg(long, default_value_t = 640, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: u32,
+    #[arg(long, default_value_t = 360, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: u32,
+    /// Simulated time of the captured frame, in seconds.
+    #[arg(long, value_parser = non_negative_f64)]
+    pub time: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+pub struct GraphArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// Print the JSON summary of the compiled plan instead of DOT.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the DOT here instead of stdout.
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+    #[arg(long, default_value_t = 640, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: u32,
+    #[arg(long, default_value_t = 360, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: u32,
+}
+
+fn positive_f64(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a positive number, got {s:?}")),
+    }
+}
+
+fn non_negative_f64(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a non-negative number of seconds, got {s:?}")),
+    }
+}

@@ -1,0 +1,167 @@
+//! The `whiteout` binary as a user runs it: help, errors, captures against golden frames, and
+//! the window under Xvfb. GPU runs set WHITEOUT_VALIDATION=1 and fail on any message.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn whiteout() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_whiteout"));
+    c.env("WHITEOUT_VALIDATION", "1");
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    whiteout().args(args).output().expect("spawn whiteout")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("whiteout-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn repo() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+fn assert_clean_failure(o: &Output, needle: &str) {
+    let err = stderr(o);
+    assert!(!o.status.success(), "expected failure, got success; stderr: {err}");
+    assert!(err.contains(needle), "stderr lacks {needle:?}: {err}");
+    assert!(!err.contains("panicked"), "panicked: {err}");
+}
+
+#[test]
+fn help_and_version() {
+    let o = run(&["--help"]);
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    for cmd in ["run", "capture", "graph"] {
+        assert!(out.contains(cmd), "--help lacks {cmd}: {out}");
+    }
+    let v = run(&["--version"]);
+    assert!(String::from_utf8_lossy(&v.stdout).starts_with(&format!("whiteout {}", env!("CARGO_PKG_VERSION"))));
+}
+
+#[test]
+fn unknown_scene_is_a_clear_error() {
+    let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: smoke");
+}
+
+#[test]
+fn missing_scene_file_is_a_clear_error() {
+    let o = run(&["capture", "--scene", "/no/such/scene.toml", "--out", "/tmp/x"]);
+    assert_clean_failure(&o, "/no/such/scene.toml: no such scene file");
+}
+
+#[test]
+fn unknown_flag_is_a_clear_error() {
+    let o = run(&["capture", "--scene", "smoke", "--out", "/tmp/x", "--bogus"]);
+    assert_clean_failure(&o, "unexpected argument '--bogus'");
+}
+
+#[test]
+fn zero_width_is_rejected() {
+    let o = run(&["capture", "--out", "/tmp/x", "--width", "0"]);
+    assert_clean_failure(&o, "--width");
+}
+
+#[test]
+fn out_path_that_is_a_file_is_rejected_and_nothing_is_written() {
+    let dir = scratch("outfile");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("not-a-dir");
+    std::fs::write(&file, b"x").unwrap();
+    let o = run(&["capture", "--out", file.to_str().unwrap()]);
+    assert_clean_failure(&o, "--out must be a directory");
+    assert_eq!(std::fs::read(&file).unwrap(), b"x");
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Captures a built-in scene as CI does and checks it against ci/golden with FLIP.
+fn capture_matches_golden(scene: &str) {
+    let dir = scratch(scene);
+    let o = run(&["capture", "--scene", scene, "--out", dir.to_str().unwrap(), "--frames", "8"]);
+    assert!(o.status.success(), "capture failed: {}", stderr(&o));
+    for f in [format!("{scene}.png"), format!("{scene}.exr"), "stats.json".into()] {
+        assert!(dir.join(&f).is_file(), "{f} missing");
+    }
+    let stats = read_json(&dir.join("stats.json"));
+    assert_eq!(stats["validation_errors"], 0, "{stats}");
+    assert_eq!(stats["validation_warnings"], 0, "{stats}");
+    assert_eq!(stats["nonfinite_pixels"], 0, "{stats}");
+    assert_eq!(stats["frames"], 8);
+    assert_eq!((stats["width"].as_u64(), stats["height"].as_u64()), (Some(640), Some(360)));
+    assert!(stats["device"].as_str().is_some_and(|d| !d.is_empty()));
+    let passes = stats["passes"].as_array().unwrap();
+    assert!(!passes.is_empty());
+    for p in passes {
+        assert!(stats["pass_gpu_ms"][p.as_str().unwrap()].is_number(), "no GPU time for {p}");
+    }
+    let report = repo().join("target/flip-report");
+    let outcome = whiteout_ci::check(scene, &dir.join(format!("{scene}.png")), &repo().join("ci/golden"), &report).unwrap();
+    match outcome {
+        whiteout_ci::Outcome::Pass(_) => {}
+        other => panic!("{scene} does not match its golden: {other:?}"),
+    }
+}
+
+#[test]
+fn smoke_capture_matches_golden() {
+    capture_matches_golden("smoke");
+}
+
+#[test]
+fn graph_json_lists_live_passes_and_transient_bytes() {
+    let o = run(&["graph", "--scene", "smoke", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["scene"], "smoke");
+    assert_eq!(v["passes"][0], "forward");
+    let tb = &v["transient_bytes"];
+    assert!(tb["aliased"].as_u64().unwrap() <= tb["unaliased"].as_u64().unwrap());
+    assert!(tb["peak_live"].as_u64().unwrap() <= tb["aliased"].as_u64().unwrap());
+}
+
+fn have(tool: &str) -> bool {
+    Command::new("sh").args(["-c", &format!("command -v {tool}")]).output().is_ok_and(|o| o.status.success())
+}
+
+/// The window path under Xvfb: hundreds of presented frames, forced resizes (swapchain
+/// re-creation), a screenshot, and zero validation messages.
+#[test]
+fn window_runs_under_xvfb_with_zero_validation_messages() {
+    if !have("xvfb-run") {
+        assert!(std::env::var_os("CI").is_none(), "xvfb-run is missing in CI");
+        eprintln!("skipping: xvfb-run not installed");
+        return;
+    }
+    let dir = scratch("window");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (shot, stats) = (dir.join("live.png"), dir.join("run.json"));
+    let o = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1024x768x24", env!("CARGO_BIN_EXE_whiteout"), "run", "--scene", "smoke"])
+        .args(["--frames", "300", "--resize-every", "100", "--width", "320", "--height", "200"])
+        .arg("--screenshot")
+        .arg(&shot)
+        .arg("--stats")
+        .arg(&stats)
+        .env("WHITEOUT_VALIDATION", "1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "run failed: {}", stderr(&o));
+    let s = read_json(&stats);
+    assert_eq!(s["frames"], 300, "{s}");
+    assert_eq!(s["validation_errors"], 0, "{s}");
+    assert_eq!(s["validation_warnings"], 0, "{s}");
+    assert!(s["swapchain_recreations"].as_u64().unwrap() >= 3, "resizes did not re-create the swapchain: {s}");
+    let img = whiteout_ci::load_png(&shot).unwrap();
+    assert!(img.width > 0 && img.data.iter().any(|&b| b > 150), "screenshot is blank");
+}

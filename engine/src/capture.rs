@@ -1,0 +1,182 @@
+//! Headless capture: render N frames of a scene, read the last one back, and write
+//! `<scene>.png` (sRGB 8-bit), `<scene>.exr` (linear half) and `stats.json`.
+//!
+//! Files are written under temporary names and renamed at the end, so a failed capture leaves
+//! no partly written output behind.
+use crate::context::Context;
+use crate::error::{EngineError, Result};
+use crate::frame::{FrameParams, Outputs, Target, HDR_BYTES, LDR_BYTES};
+use crate::memory::Buffer;
+use crate::renderer::{Renderer, SceneObjects};
+use crate::stats::{median, Stats, TransientBytesJson};
+use gpu_allocator::MemoryLocation;
+use half::f16;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug)]
+pub struct CaptureRequest {
+    pub scene: String,
+    pub out_dir: PathBuf,
+    pub frames: u32,
+    pub width: u32,
+    pub height: u32,
+    pub fps: f64,
+    /// Overrides the time of the last frame (seconds); otherwise (frames - 1) / fps.
+    pub time: Option<f64>,
+}
+
+/// The pixels of a captured frame.
+pub struct CapturedFrame {
+    pub width: u32,
+    pub height: u32,
+    /// RGBA8, sRGB-encoded.
+    pub ldr: Vec<u8>,
+    /// RGBA half floats, linear.
+    pub hdr: Vec<f16>,
+}
+
+impl CapturedFrame {
+    pub fn nonfinite_pixels(&self) -> u64 {
+        self.hdr.chunks_exact(4).filter(|p| p.iter().any(|c| !c.is_finite())).count() as u64
+    }
+}
+
+fn io_err(path: &Path) -> impl Fn(String) -> EngineError + '_ {
+    move |reason| EngineError::Io { path: path.display().to_string(), reason }
+}
+
+/// Renders and reads back; writes nothing to disk.
+pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFrame, Stats)> {
+    let objects = SceneObjects::new(ctx, &req.scene)?;
+    let mut r = Renderer::new(ctx, &objects, Target::Capture, req.width, req.height)?;
+    let pixels = req.width as u64 * req.height as u64;
+    let ldr_buf = Buffer::new(ctx, "ldr_readback", pixels * LDR_BYTES, ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+    let hdr_buf = Buffer::new(ctx, "hdr_readback", pixels * HDR_BYTES, ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+    let result = run_frames(ctx, req, &mut r, &ldr_buf, &hdr_buf);
+    let frame = result.and_then(|times| {
+        let ldr = ldr_buf.read_bytes()?;
+        let hdr_bytes = hdr_buf.read_bytes()?;
+        let hdr = hdr_bytes.chunks_exact(2).map(|b| f16::from_le_bytes([b[0], b[1]])).collect();
+        Ok((CapturedFrame { width: req.width, height: req.height, ldr, hdr }, times))
+    });
+    let summary = r.summary.clone();
+    let names = r.executor.pass_names().to_vec();
+    ldr_buf.destroy(ctx);
+    hdr_buf.destroy(ctx);
+    r.destroy(ctx);
+    objects.destroy(ctx);
+    let (frame, times) = frame?;
+    let counts = ctx.validation_counts();
+    let stats = Stats {
+        scene: req.scene.clone(),
+        validation_errors: counts.errors,
+        validation_warnings: counts.warnings,
+        nonfinite_pixels: frame.nonfinite_pixels(),
+        passes: summary.passes.clone(),
+        culled_passes: summary.culled_passes.clone(),
+        pass_gpu_ms: names.iter().cloned().zip(times.iter().map(|t| median(t))).collect(),
+        transient_bytes: TransientBytesJson {
+            unaliased: summary.transient_bytes.unaliased,
+            aliased: summary.transient_bytes.aliased,
+            peak_live: summary.transient_bytes.peak_live,
+        },
+        frames: req.frames,
+        width: req.width,
+        height: req.height,
+        device: ctx.device_name.clone(),
+        validation: ctx.validation,
+    };
+    Ok((frame, stats))
+}
+
+/// Runs every frame; returns the per-pass GPU times (ms), one vector per live pass.
+fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, ldr: &Buffer, hdr: &Buffer) -> Result<Vec<Vec<f64>>> {
+    bind_readbacks(r, &r.outputs.clone(), ldr, hdr);
+    let mut times = vec![Vec::with_capacity(req.frames as usize); r.executor.pass_names().len()];
+    for k in 0..req.frames {
+        let last = k + 1 == req.frames;
+        let time = match (last, req.time) {
+            (true, Some(t)) => t,
+            _ => k as f64 / req.fps,
+        };
+        let params = FrameParams { time, width: req.width, height: req.height };
+        ctx.begin_frame(&r.slot)?;
+        r.record(ctx, &params)?;
+        ctx.submit_frame(&r.slot, None, None)?;
+        ctx.wait_frame(&r.slot)?;
+        let ms = r.executor.read_pass_ms(&ctx.gpu()).map_err(crate::renderer::exec_err)?;
+        for (t, m) in times.iter_mut().zip(ms) {
+            t.push(*m);
+        }
+    }
+    Ok(times)
+}
+
+fn bind_readbacks(r: &mut Renderer, out: &Outputs, ldr: &Buffer, hdr: &Buffer) {
+    if let Some(id) = out.ldr_readback {
+        r.executor.bind_buffer(id, ldr.buffer);
+    }
+    if let Some(id) = out.hdr_readback {
+        r.executor.bind_buffer(id, hdr.buffer);
+    }
+}
+
+/// The paths a capture writes.
+pub struct CapturePaths {
+    pub png: PathBuf,
+    pub exr: PathBuf,
+    pub stats: PathBuf,
+}
+
+impl CapturePaths {
+    pub fn new(dir: &Path, scene: &str) -> Self {
+        CapturePaths { png: dir.join(format!("{scene}.png")), exr: dir.join(format!("{scene}.exr")), stats: dir.join("stats.json") }
+    }
+}
+
+fn tmp(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
+/// Writes the PNG: the encode pass already produced sRGB values.
+pub fn write_png(path: &Path, frame: &CapturedFrame) -> Result<()> {
+    image::save_buffer(path, &frame.ldr, frame.width, frame.height, image::ExtendedColorType::Rgba8)
+        .map_err(|e| io_err(path)(e.to_string()))
+}
+
+/// Writes the EXR (linear half). Non-finite values, which stats.json counts, are written as 0
+/// (NaN) or ±65504 (±Inf) so that no NaN or Inf ever reaches a capture.
+pub fn write_exr(path: &Path, frame: &CapturedFrame) -> Result<()> {
+    let clean = |v: f16| if v.is_nan() { f16::ZERO } else if v.is_infinite() { if v > f16::ZERO { f16::MAX } else { f16::MIN } } else { v };
+    let w = frame.width as usize;
+    exr::prelude::write_rgba_file(path, w, frame.height as usize, |x, y| {
+        let p = &frame.hdr[(y * w + x) * 4..][..4];
+        (clean(p[0]), clean(p[1]), clean(p[2]), clean(p[3]))
+    })
+    .map_err(|e| io_err(path)(e.to_string()))
+}
+
+/// The whole capture: render, then write the three files atomically.
+pub fn capture(ctx: &Context, req: &CaptureRequest) -> Result<Stats> {
+    let (frame, stats) = render_frames(ctx, req)?;
+    std::fs::create_dir_all(&req.out_dir).map_err(|e| io_err(&req.out_dir)(e.to_string()))?;
+    let paths = CapturePaths::new(&req.out_dir, &req.scene);
+    let json = serde_json::to_string_pretty(&stats).map_err(|e| io_err(&paths.stats)(e.to_string()))?;
+    let written = (|| {
+        write_png(&tmp(&paths.png), &frame)?;
+        write_exr(&tmp(&paths.exr), &frame)?;
+        std::fs::write(tmp(&paths.stats), json + "\n").map_err(|e| io_err(&paths.stats)(e.to_string()))?;
+        for p in [&paths.png, &paths.exr, &paths.stats] {
+            std::fs::rename(tmp(p), p).map_err(|e| io_err(p)(e.to_string()))?;
+        }
+        Ok(())
+    })();
+    if written.is_err() {
+        for p in [&paths.png, &paths.exr, &paths.stats] {
+            let _ = std::fs::remove_file(tmp(p));
+        }
+    }
+    written.map(|_| stats)
+}

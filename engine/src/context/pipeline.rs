@@ -1,0 +1,192 @@
+//! Pipeline creation. Every pipeline uses push descriptors (set 0) and push constants, and
+//! dynamic viewport/scissor, so passes need no descriptor pools. The context owns what it
+//! creates and destroys it when it is dropped.
+use super::Context;
+use crate::error::{vk_err, Result};
+use ash::vk;
+pub use rendergraph::executor::Pipeline;
+
+/// One descriptor of set 0.
+#[derive(Clone, Copy, Debug)]
+pub struct SlotDesc {
+    pub binding: u32,
+    pub ty: vk::DescriptorType,
+    pub stages: vk::ShaderStageFlags,
+}
+
+/// A vertex attribute: location, format, byte offset (one interleaved buffer, binding 0).
+pub type Attribute = (u32, vk::Format, u32);
+
+#[derive(Clone, Debug)]
+pub struct GraphicsDesc<'a> {
+    pub vert: &'a [u32],
+    pub frag: &'a [u32],
+    pub color_formats: &'a [vk::Format],
+    pub depth_format: Option<vk::Format>,
+    pub samples: vk::SampleCountFlags,
+    pub vertex_stride: u32,
+    pub attributes: &'a [Attribute],
+    pub slots: &'a [SlotDesc],
+    pub push_constant_bytes: u32,
+    pub depth_test: bool,
+    pub depth_write: bool,
+    pub cull: vk::CullModeFlags,
+    pub blend: Option<vk::PipelineColorBlendAttachmentState>,
+}
+
+#[derive(Default)]
+pub(crate) struct Owned {
+    pub pipelines: Vec<vk::Pipeline>,
+    pub layouts: Vec<vk::PipelineLayout>,
+    pub set_layouts: Vec<vk::DescriptorSetLayout>,
+    pub samplers: Vec<vk::Sampler>,
+}
+
+impl Owned {
+    pub(crate) unsafe fn destroy(&mut self, device: &ash::Device) {
+        for p in self.pipelines.drain(..) {
+            device.destroy_pipeline(p, None);
+        }
+        for l in self.layouts.drain(..) {
+            device.destroy_pipeline_layout(l, None);
+        }
+        for l in self.set_layouts.drain(..) {
+            device.destroy_descriptor_set_layout(l, None);
+        }
+        for s in self.samplers.drain(..) {
+            device.destroy_sampler(s, None);
+        }
+    }
+}
+
+impl Context {
+    fn owned(&self) -> std::sync::MutexGuard<'_, Owned> {
+        self.owned.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn layout(&self, name: &str, slots: &[SlotDesc], push_bytes: u32, stages: vk::ShaderStageFlags) -> Result<vk::PipelineLayout> {
+        let bindings: Vec<_> = slots
+            .iter()
+            .map(|s| vk::DescriptorSetLayoutBinding::default().binding(s.binding).descriptor_type(s.ty).descriptor_count(1).stage_flags(s.stages))
+            .collect();
+        let set_info = vk::DescriptorSetLayoutCreateInfo::default()
+            .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
+            .bindings(&bindings);
+        // SAFETY: valid create infos; the objects are recorded in `owned` and destroyed on drop.
+        unsafe {
+            let set = self.device.create_descriptor_set_layout(&set_info, None).map_err(vk_err("vkCreateDescriptorSetLayout"))?;
+            self.owned().set_layouts.push(set);
+            let ranges = [vk::PushConstantRange { stage_flags: stages, offset: 0, size: push_bytes }];
+            let sets = [set];
+            let mut info = vk::PipelineLayoutCreateInfo::default().set_layouts(&sets);
+            if push_bytes > 0 {
+                info = info.push_constant_ranges(&ranges);
+            }
+            let layout = self.device.create_pipeline_layout(&info, None).map_err(vk_err("vkCreatePipelineLayout"))?;
+            self.owned().layouts.push(layout);
+            self.set_name(layout, name);
+            Ok(layout)
+        }
+    }
+
+    fn module(&self, words: &[u32]) -> Result<vk::ShaderModule> {
+        let info = vk::ShaderModuleCreateInfo::default().code(words);
+        // SAFETY: `words` is SPIR-V from shaderc; the module is destroyed right after pipeline creation.
+        unsafe { self.device.create_shader_module(&info, None) }.map_err(vk_err("vkCreateShaderModule"))
+    }
+
+    /// A compute pipeline from SPIR-V, with push descriptors `slots` and `push_bytes` of constants.
+    pub fn compute_pipeline(&self, name: &str, words: &[u32], slots: &[SlotDesc], push_bytes: u32) -> Result<Pipeline> {
+        let layout = self.layout(name, slots, push_bytes, vk::ShaderStageFlags::COMPUTE)?;
+        let module = self.module(words)?;
+        let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(module).name(c"main");
+        let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
+        // SAFETY: valid create info; the module is no longer needed once the pipeline exists.
+        let result = unsafe { self.device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
+        unsafe { self.device.destroy_shader_module(module, None) };
+        let pipeline = result.map_err(|(_, e)| vk_err("vkCreateComputePipelines")(e))?[0];
+        self.owned().pipelines.push(pipeline);
+        self.set_name(pipeline, name);
+        Ok(Pipeline { pipeline, layout, bind_point: vk::PipelineBindPoint::COMPUTE })
+    }
+
+    /// A graphics pipeline for dynamic rendering.
+    pub fn graphics_pipeline(&self, name: &str, d: &GraphicsDesc) -> Result<Pipeline> {
+        let stages_all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let layout = self.layout(name, d.slots, d.push_constant_bytes, stages_all)?;
+        let vert = self.module(d.vert)?;
+        let frag = self.module(d.frag)?;
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vert).name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(frag).name(c"main"),
+        ];
+        let vb = [vk::VertexInputBindingDescription { binding: 0, stride: d.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }];
+        let attrs: Vec<_> = d
+            .attributes
+            .iter()
+            .map(|&(location, format, offset)| vk::VertexInputAttributeDescription { location, binding: 0, format, offset })
+            .collect();
+        let mut vertex = vk::PipelineVertexInputStateCreateInfo::default();
+        if d.vertex_stride > 0 {
+            vertex = vertex.vertex_binding_descriptions(&vb).vertex_attribute_descriptions(&attrs);
+        }
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(d.cull)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(d.samples);
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(d.depth_test)
+            .depth_write_enable(d.depth_write)
+            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        let opaque = vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
+        let blends: Vec<_> = d.color_formats.iter().map(|_| d.blend.unwrap_or(opaque)).collect();
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(d.color_formats)
+            .depth_attachment_format(d.depth_format.unwrap_or(vk::Format::UNDEFINED));
+        let info = [vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(layout)
+            .push_next(&mut rendering)];
+        // SAFETY: every pointer in `info` outlives the call; modules are destroyed afterwards.
+        let result = unsafe { self.device.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
+        unsafe {
+            self.device.destroy_shader_module(vert, None);
+            self.device.destroy_shader_module(frag, None);
+        }
+        let pipeline = result.map_err(|(_, e)| vk_err("vkCreateGraphicsPipelines")(e))?[0];
+        self.owned().pipelines.push(pipeline);
+        self.set_name(pipeline, name);
+        Ok(Pipeline { pipeline, layout, bind_point: vk::PipelineBindPoint::GRAPHICS })
+    }
+
+    /// A clamp-to-edge sampler (`linear` filtering or nearest).
+    pub fn sampler(&self, linear: bool) -> Result<vk::Sampler> {
+        let filter = if linear { vk::Filter::LINEAR } else { vk::Filter::NEAREST };
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(filter)
+            .min_filter(filter)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(vk::LOD_CLAMP_NONE);
+        // SAFETY: valid create info; destroyed on drop.
+        let s = unsafe { self.device.create_sampler(&info, None) }.map_err(vk_err("vkCreateSampler"))?;
+        self.owned().samplers.push(s);
+        Ok(s)
+    }
+}

@@ -1,0 +1,58 @@
+//! Physical device and queue family selection.
+use crate::error::{vk_err, EngineError, Result};
+use ash::vk;
+
+pub(crate) struct Selected {
+    pub physical: vk::PhysicalDevice,
+    pub queue_family: u32,
+    pub name: String,
+    pub properties: vk::PhysicalDeviceProperties,
+}
+
+/// Discrete GPUs first, then integrated, virtual, and finally CPU devices (lavapipe).
+fn type_rank(t: vk::PhysicalDeviceType) -> u32 {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 3,
+        _ => 4,
+    }
+}
+
+fn graphics_compute_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<u32> {
+    // SAFETY: `pd` came from this instance.
+    let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+    let want = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;
+    families.iter().position(|f| f.queue_flags.contains(want) && f.timestamp_valid_bits > 0).map(|i| i as u32)
+}
+
+/// Picks a Vulkan 1.3 device. `wanted` (from `--device NAME`) matches a case-insensitive
+/// substring of the device name, or its index in enumeration order.
+pub(crate) fn pick(instance: &ash::Instance, wanted: Option<&str>) -> Result<Selected> {
+    // SAFETY: plain enumeration on a live instance.
+    let devices = unsafe { instance.enumerate_physical_devices() }.map_err(vk_err("vkEnumeratePhysicalDevices"))?;
+    let mut candidates = Vec::new();
+    for (index, pd) in devices.iter().copied().enumerate() {
+        // SAFETY: `pd` came from this instance.
+        let props = unsafe { instance.get_physical_device_properties(pd) };
+        let name = props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
+        let usable = props.api_version >= vk::API_VERSION_1_3;
+        if let (true, Some(family)) = (usable, graphics_compute_family(instance, pd)) {
+            candidates.push((index, Selected { physical: pd, queue_family: family, name, properties: props }));
+        }
+    }
+    let available = candidates.iter().map(|(i, s)| format!("[{i}] {}", s.name)).collect::<Vec<_>>().join(", ");
+    if let Some(w) = wanted {
+        let lw = w.to_lowercase();
+        let pos = candidates.iter().position(|(i, s)| s.name.to_lowercase().contains(&lw) || i.to_string() == w);
+        return match pos {
+            Some(p) => Ok(candidates.swap_remove(p).1),
+            None => Err(EngineError::DeviceNotFound { wanted: w.to_string(), available: if available.is_empty() { "none".into() } else { available } }),
+        };
+    }
+    candidates.sort_by_key(|(i, s)| (type_rank(s.properties.device_type), *i));
+    candidates.into_iter().next().map(|(_, s)| s).ok_or_else(|| {
+        EngineError::NoDevice(if devices.is_empty() { String::new() } else { format!(" ({} devices lack Vulkan 1.3 or a graphics+compute queue)", devices.len()) })
+    })
+}

@@ -1,0 +1,38 @@
+//! One error type for the engine. Every variant's `Display` is a single line a user can act on.
+use ash::vk;
+
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    #[error("cannot load the Vulkan loader (libvulkan.so.1): {0}. Install it: apt-get install libvulkan1 mesa-vulkan-drivers")]
+    NoLoader(String),
+    #[error("no Vulkan 1.3 device with graphics+compute found{0}. For a CPU device install lavapipe: apt-get install mesa-vulkan-drivers")]
+    NoDevice(String),
+    #[error("no Vulkan device matches --device {wanted:?}; available: {available}")]
+    DeviceNotFound { wanted: String, available: String },
+    #[error("validation was requested but VK_LAYER_KHRONOS_validation is not installed. Install it: apt-get install vulkan-validationlayers")]
+    NoValidationLayer,
+    #[error("the Vulkan device was lost during {0} (a driver crash or a GPU hang); no output was written")]
+    DeviceLost(String),
+    #[error("Vulkan call {call} failed: {result:?}")]
+    Vk { call: &'static str, result: vk::Result },
+    #[error("GPU memory: {0}")]
+    Memory(String),
+    #[error("{0}")]
+    Shader(#[from] whiteout_spirv::ShaderError),
+    #[error("render graph: {0}")]
+    Graph(#[from] rendergraph::GraphError),
+    #[error("{path}: {reason}")]
+    Io { path: String, reason: String },
+    #[error("{0}")]
+    Window(String),
+}
+
+pub type Result<T, E = EngineError> = std::result::Result<T, E>;
+
+/// Maps a `vk::Result` into an [`EngineError`], turning `ERROR_DEVICE_LOST` into the clear variant.
+pub(crate) fn vk_err(call: &'static str) -> impl Fn(vk::Result) -> EngineError {
+    move |result| match result {
+        vk::Result::ERROR_DEVICE_LOST => EngineError::DeviceLost(call.to_string()),
+        result => EngineError::Vk { call, result },
+    }
+}

@@ -1,0 +1,82 @@
+//! Builds one frame's render graph for a scene and a target, and what the passes read per frame.
+use crate::display::{add_present_blit, add_readback, Display};
+use crate::scenes::smoke::Smoke;
+use ash::vk;
+use rendergraph::{Access, BufferDesc, BufferImport, Graph, ImageDesc, ImageImport, ResourceId};
+
+/// Per-frame values every pass closure can read through `PassContext::frame`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameParams {
+    /// Simulated seconds since the shot started (frame / fps).
+    pub time: f64,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Where a frame goes.
+#[derive(Clone, Copy, Debug)]
+pub enum Target {
+    /// Read the encoded and the linear HDR image back to the host.
+    Capture,
+    /// Blit onto a swapchain image of this format; with `screenshot`, also read the encoded
+    /// frame back (for `run --screenshot`).
+    Window { format: vk::Format, screenshot: bool },
+}
+
+/// The imported resources the caller binds every frame.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Outputs {
+    pub ldr_readback: Option<ResourceId>,
+    pub hdr_readback: Option<ResourceId>,
+    pub swapchain: Option<ResourceId>,
+}
+
+/// Bytes per pixel of the two readbacks.
+pub const LDR_BYTES: u64 = 4;
+pub const HDR_BYTES: u64 = 8;
+
+fn readback_import() -> BufferImport {
+    BufferImport { initial: None, final_access: Access::HostRead, read_only: false }
+}
+
+/// The smoke scene's frame graph.
+pub fn build_smoke(smoke: &Smoke, display: &Display, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
+    let mut g = Graph::new();
+    let hdr = smoke.add_passes(&mut g, width, height);
+    let ldr = display.add_encode(&mut g, &hdr, width, height);
+    let mut out = Outputs::default();
+    let pixels = width as u64 * height as u64;
+    match target {
+        Target::Capture => {
+            out.ldr_readback = Some(add_ldr_readback(&mut g, &ldr, pixels));
+            let mut hdr_buf = g.import_buffer(
+                "hdr_readback",
+                BufferDesc { size: pixels * HDR_BYTES, usage: vk::BufferUsageFlags::TRANSFER_DST },
+                readback_import(),
+            );
+            add_readback(&mut g, "readback_hdr", &hdr, &mut hdr_buf);
+            g.export_buffer(&hdr_buf);
+            out.hdr_readback = Some(hdr_buf.id());
+        }
+        Target::Window { format, screenshot } => {
+            if screenshot {
+                out.ldr_readback = Some(add_ldr_readback(&mut g, &ldr, pixels));
+            }
+            let desc = ImageDesc::new_2d(format, width, height);
+            let import = ImageImport { initial: None, final_access: Access::Present, read_only: false };
+            let mut swap = g.import_image("swapchain", desc, import);
+            add_present_blit(&mut g, &ldr, &mut swap);
+            g.export_image(&swap);
+            out.swapchain = Some(swap.id());
+        }
+    }
+    (g, out)
+}
+
+fn add_ldr_readback(g: &mut Graph, ldr: &rendergraph::ImageHandle, pixels: u64) -> ResourceId {
+    let desc = BufferDesc { size: pixels * LDR_BYTES, usage: vk::BufferUsageFlags::TRANSFER_DST };
+    let mut buf = g.import_buffer("ldr_readback", desc, readback_import());
+    add_readback(g, "readback_ldr", ldr, &mut buf);
+    g.export_buffer(&buf);
+    buf.id()
+}

@@ -1,0 +1,16 @@
+//! Whiteout's engine: the Vulkan context, memory, scenes and the techniques, each recorded as
+//! passes of a render graph (`rendergraph`).
+pub mod capture;
+pub mod context;
+pub mod display;
+pub mod error;
+pub mod frame;
+pub mod memory;
+pub mod mesh;
+pub mod renderer;
+pub mod scenes;
+pub mod stats;
+pub mod window;
+
+pub use error::{EngineError, Result};
+pub use rendergraph;

@@ -1,0 +1,77 @@
+//! Buffers and images in gpu-allocator memory, with upload and readback helpers.
+//!
+//! Objects are freed explicitly with `destroy(ctx)`: they do not hold the context, so tests and
+//! the demo can keep them in plain structs.
+use crate::context::Context;
+use crate::error::{vk_err, EngineError, Result};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+/// A buffer and its memory.
+pub struct Buffer {
+    pub buffer: vk::Buffer,
+    pub size: u64,
+    allocation: Option<Allocation>,
+}
+
+impl Buffer {
+    /// Creates a named buffer in `location` (GpuOnly, CpuToGpu for uploads, GpuToCpu for readback).
+    pub fn new(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags, location: MemoryLocation) -> Result<Self> {
+        let info = vk::BufferCreateInfo::default().size(size.max(4)).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info; the buffer is bound before use and destroyed in `destroy`.
+        unsafe {
+            let buffer = ctx.device.create_buffer(&info, None).map_err(vk_err("vkCreateBuffer"))?;
+            let requirements = ctx.device.get_buffer_memory_requirements(buffer);
+            let allocation = ctx
+                .allocator()
+                .allocate(&AllocationCreateDesc { name, requirements, location, linear: true, allocation_scheme: AllocationScheme::GpuAllocatorManaged })
+                .map_err(|e| EngineError::Memory(format!("{name}: {e}")))?;
+            ctx.device
+                .bind_buffer_memory(buffer, allocation.memory(), allocation.offset())
+                .map_err(vk_err("vkBindBufferMemory"))?;
+            ctx.set_name(buffer, name);
+            Ok(Buffer { buffer, size, allocation: Some(allocation) })
+        }
+    }
+
+    /// A host-visible buffer filled with `data` (vertex data, uniforms).
+    pub fn with_data<T: Copy>(ctx: &Context, name: &str, usage: vk::BufferUsageFlags, data: &[T]) -> Result<Self> {
+        let bytes = std::mem::size_of_val(data) as u64;
+        let mut b = Buffer::new(ctx, name, bytes, usage, MemoryLocation::CpuToGpu)?;
+        b.write(data)?;
+        Ok(b)
+    }
+
+    fn mapped(&self) -> Result<&[u8]> {
+        let a = self.allocation.as_ref().ok_or_else(|| EngineError::Memory("buffer was destroyed".into()))?;
+        a.mapped_slice().ok_or_else(|| EngineError::Memory(format!("{:?} is not host visible", self.buffer)))
+    }
+
+    /// Copies `data` into a host-visible buffer.
+    pub fn write<T: Copy>(&mut self, data: &[T]) -> Result<()> {
+        let bytes = std::mem::size_of_val(data);
+        let a = self.allocation.as_mut().ok_or_else(|| EngineError::Memory("buffer was destroyed".into()))?;
+        let dst = a.mapped_slice_mut().ok_or_else(|| EngineError::Memory("buffer is not host visible".into()))?;
+        if bytes > dst.len() {
+            return Err(EngineError::Memory(format!("write of {bytes} bytes into a {}-byte buffer", dst.len())));
+        }
+        // SAFETY: `data` is plain `Copy` data of exactly `bytes` bytes; `dst` holds at least that.
+        let src = unsafe { std::slice::from_raw_parts(data.as_ptr() as *const u8, bytes) };
+        dst[..bytes].copy_from_slice(src);
+        Ok(())
+    }
+
+    /// The first `size` bytes of a host-visible (readback) buffer, after the GPU finished.
+    pub fn read_bytes(&self) -> Result<Vec<u8>> {
+        Ok(self.mapped()?[..self.size as usize].to_vec())
+    }
+
+    pub fn destroy(mut self, ctx: &Context) {
+        if let Some(a) = self.allocation.take() {
+            let _ = ctx.allocator().free(a);
+        }
+        // SAFETY: the caller guarantees the GPU no longer uses the buffer.
+        unsafe { ctx.device.destroy_buffer(self.buffer, None) };
+    }
+}

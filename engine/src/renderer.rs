@@ -1,0 +1,78 @@
+//! Owns a compiled frame graph and its executor, and runs frames through it.
+use crate::context::{Context, FrameSlot};
+use crate::display::Display;
+use crate::error::{EngineError, Result};
+use crate::frame::{build_smoke, FrameParams, Outputs, Target};
+use crate::scenes::smoke::Smoke;
+use rendergraph::executor::{DeviceRequirements, Executor};
+use rendergraph::{Graph, Plan, PlanSummary};
+
+/// The built-in scene's GPU objects.
+pub struct SceneObjects {
+    pub smoke: Smoke,
+    pub display: Display,
+}
+
+impl SceneObjects {
+    pub fn new(ctx: &Context, scene: &str) -> Result<Self> {
+        match scene {
+            "smoke" => Ok(SceneObjects { smoke: Smoke::new(ctx)?, display: Display::new(ctx)? }),
+            other => Err(EngineError::Io {
+                path: other.to_string(),
+                reason: format!("unknown scene (built-in scenes: {})", crate::scenes::BUILT_IN.join(", ")),
+            }),
+        }
+    }
+
+    pub fn build(&self, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
+        build_smoke(&self.smoke, &self.display, target, width, height)
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        self.smoke.destroy(ctx);
+    }
+}
+
+/// A frame graph made ready to execute.
+pub struct Renderer {
+    pub executor: Executor,
+    pub outputs: Outputs,
+    pub summary: PlanSummary,
+    pub dot: String,
+    pub slot: FrameSlot,
+}
+
+/// Compiles a graph against the real device's memory requirements.
+pub fn compile(ctx: &Context, graph: &Graph) -> Result<Plan> {
+    Ok(graph.compile(&DeviceRequirements(&ctx.device))?)
+}
+
+impl Renderer {
+    pub fn new(ctx: &Context, objects: &SceneObjects, target: Target, width: u32, height: u32) -> Result<Self> {
+        let (mut graph, outputs) = objects.build(target, width, height);
+        let plan = compile(ctx, &graph)?;
+        let summary = plan.summary();
+        let dot = graph.to_dot(&plan);
+        let executor = Executor::new(&ctx.gpu(), &mut ctx.allocator(), &mut graph, plan).map_err(exec_err)?;
+        let slot = ctx.frame_slot("frame")?;
+        Ok(Renderer { executor, outputs, summary, dot, slot })
+    }
+
+    /// Records the frame into the slot's command buffer (already begun).
+    pub fn record(&mut self, ctx: &Context, params: &FrameParams) -> Result<()> {
+        self.executor.record(&ctx.gpu(), self.slot.cmd, params).map_err(exec_err)
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.destroy_frame_slot(self.slot);
+        let _ = ctx.wait_idle();
+        self.executor.destroy(&ctx.gpu(), &mut ctx.allocator());
+    }
+}
+
+pub(crate) fn exec_err(e: rendergraph::executor::ExecError) -> EngineError {
+    match e {
+        rendergraph::executor::ExecError::Vk { call, result } => crate::error::vk_err(call)(result),
+        other => EngineError::Memory(other.to_string()),
+    }
+}

@@ -1,0 +1,50 @@
+//! `stats.json`: what a capture measured. Keys follow conventions.md.
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct TransientBytesJson {
+    pub unaliased: u64,
+    pub aliased: u64,
+    pub peak_live: u64,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Stats {
+    pub scene: String,
+    pub validation_errors: u32,
+    pub validation_warnings: u32,
+    pub nonfinite_pixels: u64,
+    pub passes: Vec<String>,
+    pub culled_passes: Vec<String>,
+    /// Median GPU time per live pass over the captured frames, from timestamp queries.
+    pub pass_gpu_ms: BTreeMap<String, f64>,
+    pub transient_bytes: TransientBytesJson,
+    pub frames: u32,
+    pub width: u32,
+    pub height: u32,
+    pub device: String,
+    /// Whether the Khronos validation layers (with synchronization validation) were on.
+    pub validation: bool,
+}
+
+/// The median of a non-empty sample (the mean of the two middle values for even counts).
+pub fn median(samples: &[f64]) -> f64 {
+    let mut s: Vec<f64> = samples.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return 0.0;
+    }
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn median_of_odd_and_even_samples() {
+        assert_eq!(super::median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(super::median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert_eq!(super::median(&[]), 0.0);
+    }
+}

@@ -1,0 +1,244 @@
+//! `whiteout run`: a winit window with a FIFO swapchain. Survives resize, minimize and
+//! out-of-date/suboptimal swapchains; quits on Esc or close. `--frames N --screenshot FILE`
+//! makes it unattended.
+use crate::capture::{write_png, CapturedFrame};
+use crate::context::{Acquired, Context, ContextDesc, Surface, Swapchain};
+use crate::error::{EngineError, Result};
+use crate::frame::{FrameParams, Target, LDR_BYTES};
+use crate::memory::Buffer;
+use crate::renderer::{Renderer, SceneObjects};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use std::path::PathBuf;
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, KeyEvent, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub scene: String,
+    pub context: ContextDesc,
+    pub width: u32,
+    pub height: u32,
+    pub fps: f64,
+    /// Quit after this many presented frames.
+    pub frames: Option<u32>,
+    /// Write the last frame here (PNG) before quitting.
+    pub screenshot: Option<PathBuf>,
+    /// Resize the window every N frames, alternating between two sizes (a stress test).
+    pub resize_every: Option<u32>,
+}
+
+/// What a run did.
+#[derive(Clone, Debug, Default)]
+pub struct RunReport {
+    pub frames: u32,
+    pub swapchain_recreations: u32,
+    pub validation_errors: u32,
+    pub validation_warnings: u32,
+    pub device: String,
+}
+
+struct Live {
+    ctx: Context,
+    surface: Option<Surface>,
+    swapchain: Option<Swapchain>,
+    objects: Option<SceneObjects>,
+    renderer: Option<Renderer>,
+    acquire: vk::Semaphore,
+    readback: Option<Buffer>,
+    stale: bool,
+    // Declared last: dropped after every Vulkan object that presents to it.
+    window: Window,
+}
+
+struct App {
+    opts: RunOptions,
+    live: Option<Live>,
+    error: Option<EngineError>,
+    report: RunReport,
+}
+
+/// Opens the window and runs until Esc, close, or `--frames`.
+pub fn run(opts: RunOptions) -> Result<RunReport> {
+    let event_loop = EventLoop::new().map_err(|e| EngineError::Window(format!("cannot open a window ({e}); is DISPLAY set? Use `whiteout capture` when headless")))?;
+    let mut app = App { opts, live: None, error: None, report: RunReport::default() };
+    event_loop.run_app(&mut app).map_err(|e| EngineError::Window(e.to_string()))?;
+    if let Some(live) = app.live.take() {
+        app.report.validation_errors = live.ctx.validation_counts().errors;
+        app.report.validation_warnings = live.ctx.validation_counts().warnings;
+        app.report.device = live.ctx.device_name.clone();
+        shutdown(live);
+    }
+    match app.error {
+        Some(e) => Err(e),
+        None => Ok(app.report),
+    }
+}
+
+fn shutdown(mut live: Live) {
+    let ctx = &live.ctx;
+    let _ = ctx.wait_idle();
+    if let Some(r) = live.renderer.take() {
+        r.destroy(ctx);
+    }
+    if let Some(b) = live.readback.take() {
+        b.destroy(ctx);
+    }
+    if let Some(o) = live.objects.take() {
+        o.destroy(ctx);
+    }
+    if let Some(sc) = live.swapchain.take() {
+        ctx.destroy_swapchain(sc);
+    }
+    if let Some(s) = live.surface.take() {
+        ctx.destroy_surface(s);
+    }
+    ctx.destroy_semaphore(live.acquire);
+}
+
+impl App {
+    fn open(&mut self, el: &ActiveEventLoop) -> Result<()> {
+        let attrs = Window::default_attributes()
+            .with_title(format!("Whiteout — {}", self.opts.scene))
+            .with_inner_size(winit::dpi::PhysicalSize::new(self.opts.width, self.opts.height));
+        let window = el.create_window(attrs).map_err(|e| EngineError::Window(e.to_string()))?;
+        let (ctx, surface) = Context::with_window(&self.opts.context, &window)?;
+        let objects = SceneObjects::new(&ctx, &self.opts.scene)?;
+        let acquire = ctx.semaphore()?;
+        self.report.device = ctx.device_name.clone();
+        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderer: None, acquire, readback: None, stale: true, window });
+        Ok(())
+    }
+
+    /// Re-creates the swapchain and the frame graph for the window's current size.
+    fn recreate(live: &mut Live, opts: &RunOptions, report: &mut RunReport) -> Result<()> {
+        let size = live.window.inner_size();
+        let ctx = &live.ctx;
+        ctx.wait_idle()?;
+        if let Some(r) = live.renderer.take() {
+            r.destroy(ctx);
+        }
+        if let Some(b) = live.readback.take() {
+            b.destroy(ctx);
+        }
+        let surface = live.surface.as_ref().ok_or_else(|| EngineError::Window("surface lost".into()))?;
+        let sc = ctx.swapchain(surface, size.width, size.height, live.swapchain.take())?;
+        let (w, h) = (sc.extent.width, sc.extent.height);
+        let objects = live.objects.as_ref().ok_or_else(|| EngineError::Window("scene lost".into()))?;
+        let target = Target::Window { format: sc.format, screenshot: opts.screenshot.is_some() };
+        let renderer = Renderer::new(ctx, objects, target, w, h)?;
+        if opts.screenshot.is_some() {
+            let bytes = w as u64 * h as u64 * LDR_BYTES;
+            live.readback = Some(Buffer::new(ctx, "ldr_readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?);
+        }
+        live.swapchain = Some(sc);
+        live.renderer = Some(renderer);
+        live.stale = false;
+        report.swapchain_recreations += 1;
+        Ok(())
+    }
+
+    /// Draws one frame; returns whether one was presented.
+    fn draw(&mut self) -> Result<bool> {
+        let Some(live) = self.live.as_mut() else { return Ok(false) };
+        let size = live.window.inner_size();
+        if size.width == 0 || size.height == 0 {
+            return Ok(false); // minimized
+        }
+        if live.stale || live.swapchain.as_ref().is_some_and(|s| s.extent.width != size.width || s.extent.height != size.height) {
+            Self::recreate(live, &self.opts, &mut self.report)?;
+        }
+        let (Some(sc), Some(r)) = (live.swapchain.as_ref(), live.renderer.as_mut()) else { return Ok(false) };
+        let ctx = &live.ctx;
+        ctx.wait_frame(&r.slot)?;
+        let index = match ctx.acquire(sc, live.acquire)? {
+            Acquired::OutOfDate => {
+                live.stale = true;
+                return Ok(false);
+            }
+            Acquired::Image { index, suboptimal } => {
+                live.stale |= suboptimal;
+                index
+            }
+        };
+        if let Some(id) = r.outputs.swapchain {
+            r.executor.bind_image(id, sc.images[index as usize], vk::ImageView::null());
+        }
+        if let (Some(id), Some(b)) = (r.outputs.ldr_readback, live.readback.as_ref()) {
+            r.executor.bind_buffer(id, b.buffer);
+        }
+        ctx.begin_frame(&r.slot)?;
+        let params = FrameParams { time: self.report.frames as f64 / self.opts.fps, width: sc.extent.width, height: sc.extent.height };
+        r.record(ctx, &params)?;
+        ctx.submit_frame(&r.slot, Some((live.acquire, vk::PipelineStageFlags2::ALL_COMMANDS)), Some(sc.render_done[index as usize]))?;
+        live.stale |= ctx.present(sc, index)?;
+        self.report.frames += 1;
+        if let Some(n) = self.opts.resize_every {
+            if self.report.frames % n == 0 {
+                let grow = (self.report.frames / n) % 2 == 1;
+                let (w, h) = if grow { (self.opts.width + 64, self.opts.height + 48) } else { (self.opts.width, self.opts.height) };
+                let _ = live.window.request_inner_size(winit::dpi::PhysicalSize::new(w, h));
+            }
+        }
+        Ok(true)
+    }
+
+    fn finish_if_done(&mut self, el: &ActiveEventLoop) -> Result<()> {
+        let Some(n) = self.opts.frames else { return Ok(()) };
+        if self.report.frames < n {
+            return Ok(());
+        }
+        if let (Some(path), Some(live)) = (self.opts.screenshot.clone(), self.live.as_ref()) {
+            if let (Some(r), Some(b), Some(sc)) = (live.renderer.as_ref(), live.readback.as_ref(), live.swapchain.as_ref()) {
+                live.ctx.wait_frame(&r.slot)?;
+                let frame = CapturedFrame { width: sc.extent.width, height: sc.extent.height, ldr: b.read_bytes()?, hdr: Vec::new() };
+                write_png(&path, &frame)?;
+            }
+        }
+        el.exit();
+        Ok(())
+    }
+
+    fn fail(&mut self, el: &ActiveEventLoop, e: EngineError) {
+        self.error = Some(e);
+        el.exit();
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, el: &ActiveEventLoop) {
+        if self.live.is_none() {
+            if let Err(e) = self.open(el) {
+                self.fail(el, e);
+            }
+        }
+    }
+
+    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        match event {
+            WindowEvent::CloseRequested => el.exit(),
+            WindowEvent::KeyboardInput { event: KeyEvent { logical_key: Key::Named(NamedKey::Escape), state: ElementState::Pressed, .. }, .. } => el.exit(),
+            WindowEvent::Resized(_) => {
+                if let Some(l) = self.live.as_mut() {
+                    l.stale = true;
+                }
+            }
+            WindowEvent::RedrawRequested => {
+                let step = self.draw().and_then(|_| self.finish_if_done(el));
+                if let Err(e) = step {
+                    self.fail(el, e);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _el: &ActiveEventLoop) {
+        if let Some(l) = self.live.as_ref() {
+            l.window.request_redraw();
+        }
+    }
+}

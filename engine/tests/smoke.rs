@@ -1,0 +1,51 @@
+//! The smoke scene through the render graph, on the GPU, under validation with
+//! synchronization validation: zero messages, no non-finite pixels, and the display encode
+//! matching its f64 CPU twin.
+use whiteout_engine::capture::{render_frames, CaptureRequest};
+use whiteout_engine::context::{Context, ContextDesc};
+use whiteout_engine::display::encode_pixel_f64;
+
+fn request(frames: u32) -> CaptureRequest {
+    CaptureRequest { scene: "smoke".into(), out_dir: std::env::temp_dir(), frames, width: 160, height: 90, fps: 30.0, time: None }
+}
+
+#[test]
+fn smoke_frames_run_with_zero_validation_messages() {
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let (frame, stats) = render_frames(&ctx, &request(3)).unwrap();
+    assert_eq!((stats.validation_errors, stats.validation_warnings), (0, 0), "{:#?}", ctx.validation_messages());
+    assert_eq!(frame.nonfinite_pixels(), 0);
+    assert_eq!(stats.passes, ["forward", "encode_srgb", "readback_ldr", "readback_hdr"]);
+    assert!(stats.pass_gpu_ms.values().all(|ms| ms.is_finite() && *ms >= 0.0));
+    // The torus is lit: some pixels are far brighter than the background clear colour.
+    let bright = frame.ldr.chunks_exact(4).filter(|p| p[0] > 150).count();
+    assert!(bright > 100, "only {bright} bright pixels: the mesh did not draw");
+}
+
+/// The GPU computes in f32 and converts to UNORM8 with round-to-nearest (Vulkan allows the
+/// conversion 0.6 ULP of slack). A value within f32 error of a rounding midpoint can thus land
+/// on either neighbour: the bound is 1 code value, and anything more is a real difference.
+#[test]
+fn encode_srgb_matches_f64_twin_within_one_code_value() {
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let (frame, _) = render_frames(&ctx, &request(1)).unwrap();
+    let mut worst = 0i32;
+    for (hdr, ldr) in frame.hdr.chunks_exact(4).zip(frame.ldr.chunks_exact(4)) {
+        let want = encode_pixel_f64([hdr[0].to_f64(), hdr[1].to_f64(), hdr[2].to_f64()]);
+        for c in 0..4 {
+            worst = worst.max((want[c] as i32 - ldr[c] as i32).abs());
+        }
+    }
+    assert!(worst <= 1, "encode_srgb differs from its f64 twin by {worst} code values");
+    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+}
+
+#[test]
+fn simulated_time_makes_frames_deterministic() {
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let a = render_frames(&ctx, &CaptureRequest { time: Some(1.25), ..request(1) }).unwrap().0;
+    let b = render_frames(&ctx, &CaptureRequest { time: Some(1.25), ..request(2) }).unwrap().0;
+    let c = render_frames(&ctx, &CaptureRequest { time: Some(0.0), ..request(1) }).unwrap().0;
+    assert_eq!(a.ldr, b.ldr, "the same simulated time must give the same frame");
+    assert_ne!(a.ldr, c.ldr, "the torus rotates with time");
+}
