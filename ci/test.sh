@@ -6,5 +6,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash ci/setup.sh
 . ci/env.sh
-cargo build --workspace --all-targets --release 2>&1 | tail -n 3
-cargo test --workspace --release --no-fail-fast
+cargo test --workspace --no-fail-fast
