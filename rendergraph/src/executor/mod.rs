@@ -12,7 +12,7 @@ mod resources;
 pub use context::{Binding, PassContext, Pipeline, MAX_BINDINGS};
 pub use requirements::DeviceRequirements;
 
-use crate::{Graph, ImageDesc, LoadOp, Plan, RecordFn, ResourceId};
+use crate::{Access, Graph, ImageDesc, LoadOp, Plan, RecordFn, ResourceId};
 use ash::vk;
 use barriers::BarrierScratch;
 use gpu_allocator::vulkan::Allocator;
@@ -161,7 +161,7 @@ impl Executor {
         unsafe { device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, self.query_pool, 2 * i as u32) };
         let extent = pass.rendering.as_ref().map(|r| r.extent);
         if let Some(r) = &pass.rendering {
-            begin_rendering(device, cmd, r, &self.phys);
+            begin_rendering(device, cmd, r, &self.phys, &self.descs);
         }
         if let Some(f) = self.records[i].as_mut() {
             let mut ctx = PassContext {
@@ -236,7 +236,7 @@ fn load_op(load: &LoadOp) -> (vk::AttachmentLoadOp, vk::ClearValue) {
     }
 }
 
-fn begin_rendering(device: &ash::Device, cmd: vk::CommandBuffer, r: &crate::RenderingInfo, phys: &Physical) {
+fn begin_rendering(device: &ash::Device, cmd: vk::CommandBuffer, r: &crate::RenderingInfo, phys: &Physical, descs: &[Option<ImageDesc>]) {
     let mut colors = [vk::RenderingAttachmentInfo::default(); MAX_COLOR];
     let n = r.color.len().min(MAX_COLOR);
     for (slot, a) in colors.iter_mut().zip(&r.color) {
@@ -256,7 +256,9 @@ fn begin_rendering(device: &ash::Device, cmd: vk::CommandBuffer, r: &crate::Rend
     }
     let depth = r.depth.as_ref().map(|d| {
         let (load, clear) = load_op(&d.load);
-        let layout = if d.read_only { vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL } else { vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL };
+        let access = if d.read_only { Access::DepthAttachmentRead } else { Access::DepthAttachmentWrite };
+        let aspect = descs[d.image.0 as usize].as_ref().map_or(vk::ImageAspectFlags::DEPTH, |x| x.aspect());
+        let layout = access.image_layout(aspect);
         vk::RenderingAttachmentInfo::default()
             .image_view(phys.views[d.image.0 as usize])
             .image_layout(layout)
