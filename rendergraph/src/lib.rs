@@ -20,13 +20,7 @@ pub mod resource;
 pub mod summary;
 pub mod synthetic;
 
-#[cfg(not(has_executor))]
-pub mod executor {
-    /// Placeholder until the Vulkan executor lands.
-    pub struct PassContext<'a> {
-        _p: core::marker::PhantomData<&'a mut ()>,
-    }
-}
+pub mod executor;
 
 pub use access::{Access, AccessInfo, Stage};
 pub use cache::PlanCache;
