@@ -150,24 +150,25 @@ pub fn chain(passes: usize) -> Graph {
         let mut b = g.create_buffer(&format!("buf{i}"), BufferDesc::new(64 * 1024));
         let dead = i % 10 == 9;
         let name = if dead { format!("dead{i}") } else { format!("pass{i}") };
-        let mut p = g.add_pass(&name, PassKind::Compute);
-        if !dead {
-            if let Some(prev) = images.last() {
-                p.read_image(prev, Access::SampledRead(Stage::Compute));
-            }
-            if let Some(prev) = buffers.last() {
-                p.read_buffer(prev, Access::StorageRead(Stage::Compute));
-            }
-            if i >= 4 {
-                if let Some(old) = aux.get(aux.len().saturating_sub(4)) {
-                    p.read_image(old, Access::SampledRead(Stage::Compute));
+        {
+            let mut p = g.add_pass(&name, PassKind::Compute);
+            if !dead {
+                if let Some(prev) = images.last() {
+                    p.read_image(prev, Access::SampledRead(Stage::Compute));
+                }
+                if let Some(prev) = buffers.last() {
+                    p.read_buffer(prev, Access::StorageRead(Stage::Compute));
+                }
+                if i >= 4 {
+                    if let Some(old) = aux.get(aux.len().saturating_sub(4)) {
+                        p.read_image(old, Access::SampledRead(Stage::Compute));
+                    }
                 }
             }
+            p.write_image(&mut img, Access::StorageWrite(Stage::Compute));
+            p.write_image(&mut a, Access::StorageWrite(Stage::Compute));
+            p.write_buffer(&mut b, Access::StorageWrite(Stage::Compute));
         }
-        p.write_image(&mut img, Access::StorageWrite(Stage::Compute));
-        p.write_image(&mut a, Access::StorageWrite(Stage::Compute));
-        p.write_buffer(&mut b, Access::StorageWrite(Stage::Compute));
-        drop(p);
         if !dead {
             images.push(img);
             aux.push(a);
@@ -179,7 +180,6 @@ pub fn chain(passes: usize) -> Graph {
         p.read_image(last, Access::SampledRead(Stage::Fragment));
     }
     p.color_attachment(&mut out, LoadOp::DontCare);
-    drop(p);
     g
 }
 

@@ -157,10 +157,11 @@ fn unsupported_access_vertex_buffer_on_an_image() {
     let mut out = swapchain(&mut g);
     let mut img = g.create_image("img", hdr(64, 64));
     g.add_pass("fill", PassKind::Compute).write_image(&mut img, Access::StorageWrite(Stage::Compute));
-    let mut p = g.add_pass("draw", PassKind::Raster);
-    p.read_image(&img, Access::VertexBuffer);
-    p.color_attachment(&mut out, LoadOp::DontCare);
-    drop(p);
+    {
+        let mut p = g.add_pass("draw", PassKind::Raster);
+        p.read_image(&img, Access::VertexBuffer);
+        p.color_attachment(&mut out, LoadOp::DontCare);
+    }
     let (pass, _, access, reason) = unsupported_reason(&g);
     assert_eq!((pass.as_str(), access), ("draw", Access::VertexBuffer));
     assert!(reason.contains("buffer-only"), "{reason}");

@@ -158,13 +158,11 @@ fn build(resources: &[Res], passes: &[PassSpec]) -> Built {
         }
     }
     // The swapchain must be written last so it is an output with a producer.
-    let mut p = g.add_pass("present", PassKind::Raster);
     if let Handle::Image(h) = &mut handles[0] {
         let base = h.version;
-        p.color_attachment(h, LoadOp::DontCare);
+        g.add_pass("present", PassKind::Raster).color_attachment(h, LoadOp::DontCare);
         decls.push(Decl { pass: passes.len(), resource: 0, read: None, write: Some(base + 1) });
     }
-    drop(p);
     Built { graph: g, decls, imported, exported, passes: passes.len() + 1 }
 }
 
@@ -295,10 +293,10 @@ proptest! {
             prop_assert_eq!(ib.old_layout, layout[ib.image.0 as usize]);
             layout[ib.image.0 as usize] = ib.new_layout;
         }
-        for r in 0..plan.resources.len() {
+        for (r, &l) in layout.iter().enumerate() {
             let id = ResourceId(r as u32);
             if let (Some((_, fin, _)), Some(_)) = (b.graph.import_state(id), b.graph.image_desc(id)) {
-                prop_assert_eq!(layout[r], fin.info().layout);
+                prop_assert_eq!(l, fin.info().layout);
             }
         }
 

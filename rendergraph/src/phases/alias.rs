@@ -101,8 +101,9 @@ fn best_fit(taken: &[(u64, u64)], size: u64, alignment: u64) -> u64 {
         let offset = align_up(cursor, alignment);
         if start >= offset + size {
             let gap = start - cursor;
-            if best.map_or(true, |(g, _)| gap < g) {
-                best = Some((gap, offset));
+            match best {
+                Some((g, _)) if g <= gap => {}
+                _ => best = Some((gap, offset)),
             }
         }
         cursor = cursor.max(end);
@@ -150,7 +151,7 @@ mod tests {
     #[test]
     fn best_fit_respects_alignment_inside_a_gap() {
         let taken = [(0, 10), (300, 400)];
-        assert_eq!(best_fit(&taken, 100, 256), 400 / 256 * 256 + 256);
+        assert_eq!(best_fit(&taken, 100, 256), 512);
         assert_eq!(best_fit(&taken, 40, 256), 256);
     }
 }

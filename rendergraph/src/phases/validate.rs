@@ -310,7 +310,7 @@ fn merge(
     Ok(())
 }
 
-fn image_of<'g>(graph: &'g Graph, r: ResourceId) -> Option<(&'g str, &'g ImageDesc)> {
+fn image_of(graph: &Graph, r: ResourceId) -> Option<(&str, &ImageDesc)> {
     let decl = graph.resources.get(r.0 as usize)?;
     Some((decl.name.as_str(), decl.image()?))
 }
