@@ -142,7 +142,7 @@ fn tmp(path: &Path) -> PathBuf {
 
 /// Writes the PNG: the encode pass already produced sRGB values.
 pub fn write_png(path: &Path, frame: &CapturedFrame) -> Result<()> {
-    image::save_buffer(path, &frame.ldr, frame.width, frame.height, image::ExtendedColorType::Rgba8)
+    image::save_buffer_with_format(path, &frame.ldr, frame.width, frame.height, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
         .map_err(|e| io_err(path)(e.to_string()))
 }
 

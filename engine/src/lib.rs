@@ -1,5 +1,6 @@
 //! Whiteout's engine: the Vulkan context, memory, scenes and the techniques, each recorded as
 //! passes of a render graph (`rendergraph`).
+pub mod camera;
 pub mod capture;
 pub mod context;
 pub mod display;

@@ -75,3 +75,58 @@ impl Buffer {
         unsafe { ctx.device.destroy_buffer(self.buffer, None) };
     }
 }
+
+/// An image outside the render graph (imported history, test targets), with a full view.
+pub struct Image {
+    pub image: vk::Image,
+    pub view: vk::ImageView,
+    pub desc: rendergraph::ImageDesc,
+    allocation: Option<Allocation>,
+}
+
+impl Image {
+    /// Creates a device-local image for `desc` with `usage` (the graph's imports declare the rest).
+    pub fn new(ctx: &Context, name: &str, desc: &rendergraph::ImageDesc, usage: vk::ImageUsageFlags) -> Result<Self> {
+        let info = vk::ImageCreateInfo::default()
+            .flags(desc.flags)
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(desc.extent)
+            .mip_levels(desc.mip_levels)
+            .array_layers(desc.array_layers)
+            .samples(desc.samples)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage | desc.usage)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info; bound once and destroyed in `destroy`.
+        unsafe {
+            let image = ctx.device.create_image(&info, None).map_err(vk_err("vkCreateImage"))?;
+            let requirements = ctx.device.get_image_memory_requirements(image);
+            let allocation = ctx
+                .allocator()
+                .allocate(&AllocationCreateDesc { name, requirements, location: MemoryLocation::GpuOnly, linear: false, allocation_scheme: AllocationScheme::GpuAllocatorManaged })
+                .map_err(|e| EngineError::Memory(format!("{name}: {e}")))?;
+            ctx.device.bind_image_memory(image, allocation.memory(), allocation.offset()).map_err(vk_err("vkBindImageMemory"))?;
+            let range = vk::ImageSubresourceRange::default()
+                .aspect_mask(desc.aspect())
+                .level_count(vk::REMAINING_MIP_LEVELS)
+                .layer_count(vk::REMAINING_ARRAY_LAYERS);
+            let view_info = vk::ImageViewCreateInfo::default().image(image).view_type(vk::ImageViewType::TYPE_2D).format(desc.format).subresource_range(range);
+            let view = ctx.device.create_image_view(&view_info, None).map_err(vk_err("vkCreateImageView"))?;
+            ctx.set_name(image, name);
+            ctx.set_name(view, name);
+            Ok(Image { image, view, desc: desc.clone(), allocation: Some(allocation) })
+        }
+    }
+
+    pub fn destroy(mut self, ctx: &Context) {
+        // SAFETY: the caller guarantees the GPU no longer uses the image.
+        unsafe {
+            ctx.device.destroy_image_view(self.view, None);
+            ctx.device.destroy_image(self.image, None);
+        }
+        if let Some(a) = self.allocation.take() {
+            let _ = ctx.allocator().free(a);
+        }
+    }
+}

@@ -5,7 +5,7 @@ layout(location = 1) in vec3 world_normal;
 layout(location = 0) out vec4 out_color;
 
 const vec3 LIGHT_DIR = normalize(vec3(0.4, 0.8, 0.45));
-const vec3 LIGHT_COLOR = vec3(3.0, 2.8, 2.5);
+const vec3 LIGHT_COLOR = vec3(1.3, 1.25, 1.15);
 const vec3 SKY = vec3(0.10, 0.12, 0.16);
 const vec3 ALBEDO = vec3(0.72, 0.18, 0.16);
 const vec3 EYE = vec3(0.0, 0.8, 3.2);
@@ -17,6 +17,6 @@ void main() {
     float ndl = max(dot(n, LIGHT_DIR), 0.0);
     float spec = pow(max(dot(n, h), 0.0), 64.0) * ndl;
     float hemi = 0.5 + 0.5 * n.y;
-    vec3 radiance = ALBEDO * (LIGHT_COLOR * ndl + SKY * hemi) + LIGHT_COLOR * 0.35 * spec;
+    vec3 radiance = ALBEDO * (LIGHT_COLOR * ndl + SKY * hemi) + LIGHT_COLOR * 0.8 * spec;
     out_color = vec4(radiance, 1.0);
 }

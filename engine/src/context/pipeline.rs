@@ -135,7 +135,9 @@ impl Context {
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(d.cull)
-            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            // Meshes wind counter-clockwise seen from outside (glTF). The projection flips y
+            // (camera::perspective_vk), which mirrors the winding in framebuffer coordinates.
+            .front_face(vk::FrontFace::CLOCKWISE)
             .line_width(1.0);
         let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(d.samples);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()

@@ -1,5 +1,6 @@
 //! The `smoke` scene: a lit, rotating, depth-tested torus drawn into a float16 4× MSAA target
 //! with a D32 depth buffer, resolved through a dynamic-rendering resolve attachment.
+use crate::camera::{look_at_rh, perspective_vk};
 use crate::context::{Context, GraphicsDesc, Pipeline};
 use crate::error::Result;
 use crate::frame::FrameParams;
@@ -26,9 +27,8 @@ pub struct SmokePush {
 pub fn push_at(t: f64, width: u32, height: u32) -> SmokePush {
     let t = t as f32;
     let aspect = width as f32 / height.max(1) as f32;
-    let mut proj = Mat4::perspective_rh(45f32.to_radians(), aspect, 0.1, 50.0);
-    proj.y_axis.y = -proj.y_axis.y; // Vulkan clip space has +y down.
-    let view = Mat4::look_at_rh(Vec3::new(0.0, 0.8, 3.2), Vec3::ZERO, Vec3::Y);
+    let proj = perspective_vk(45f32.to_radians(), aspect, 0.1, 50.0);
+    let view = look_at_rh(Vec3::new(0.0, 0.8, 3.2), Vec3::ZERO, Vec3::Y);
     let model = Mat4::from_rotation_y(0.7 * t) * Mat4::from_rotation_x(0.9 + 0.3 * t);
     SmokePush { view_proj: proj * view, model }
 }
@@ -57,7 +57,7 @@ impl Smoke {
             blend: None,
         };
         let pipeline = ctx.graphics_pipeline("smoke.mesh", &desc)?;
-        let mesh = GpuMesh::upload(ctx, "smoke.torus", &torus(1.0, 0.4, 96, 48))?;
+        let mesh = GpuMesh::upload(ctx, "smoke.torus", &torus(0.85, 0.32, 96, 48))?;
         Ok(Smoke { pipeline, mesh })
     }
 
