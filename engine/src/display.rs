@@ -76,8 +76,8 @@ pub fn add_readback(g: &mut Graph, name: &str, image: &ImageHandle, buffer: &mut
 pub fn add_present_blit(g: &mut Graph, ldr: &ImageHandle, swapchain: &mut ImageHandle) {
     let (src, dst) = (ldr.id(), swapchain.id());
     let mut pass = g.add_pass("present_blit", PassKind::Transfer);
-    pass.read_image(ldr, Access::TransferSrc);
-    pass.write_image(swapchain, Access::TransferDst);
+    pass.read_image(ldr, Access::BlitSrc);
+    pass.write_image(swapchain, Access::BlitDst);
     pass.record(move |ctx| ctx.blit(src, dst));
 }
 

@@ -173,7 +173,10 @@ impl App {
         ctx.begin_frame(&r.slot)?;
         let params = FrameParams { time: self.report.frames as f64 / self.opts.fps, width: sc.extent.width, height: sc.extent.height };
         r.record(ctx, &params)?;
-        ctx.submit_frame(&r.slot, Some((live.acquire, vk::PipelineStageFlags2::ALL_COMMANDS)), Some(sc.render_done[index as usize]))?;
+        // Wait on the acquire at the stage of the swapchain image's first use, which is also the
+        // source stage of its UNDEFINED transition, so the two chain.
+        let wait_stage = r.outputs.swapchain.map_or(vk::PipelineStageFlags2::ALL_COMMANDS, |id| r.executor.plan().wait_stage(id));
+        ctx.submit_frame(&r.slot, Some((live.acquire, wait_stage)), Some(sc.render_done[index as usize]))?;
         live.stale |= ctx.present(sc, index)?;
         self.report.frames += 1;
         if let Some(n) = self.opts.resize_every {

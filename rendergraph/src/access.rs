@@ -58,6 +58,12 @@ pub enum Access {
     TransferSrc,
     /// Destination of a `vkCmdCopy*` command.
     TransferDst,
+    /// Source of `vkCmdBlitImage` (BLIT stage: the COPY stage does not cover blits).
+    BlitSrc,
+    /// Destination of `vkCmdBlitImage`.
+    BlitDst,
+    /// Destination of `vkCmdFillBuffer` / `vkCmdClearColorImage` (CLEAR stage).
+    ClearDst,
     /// Vertex buffer bound with `vkCmdBindVertexBuffers`. Buffers only.
     VertexBuffer,
     /// Index buffer. Buffers only.
@@ -261,6 +267,36 @@ impl Access {
                 BU::TRANSFER_DST,
                 Both,
             ),
+            Access::BlitSrc => row(
+                S::BLIT,
+                A::TRANSFER_READ,
+                L::TRANSFER_SRC_OPTIMAL,
+                false,
+                false,
+                IU::TRANSFER_SRC,
+                BU::empty(),
+                Images,
+            ),
+            Access::BlitDst => row(
+                S::BLIT,
+                A::TRANSFER_WRITE,
+                L::TRANSFER_DST_OPTIMAL,
+                true,
+                false,
+                IU::TRANSFER_DST,
+                BU::empty(),
+                Images,
+            ),
+            Access::ClearDst => row(
+                S::CLEAR,
+                A::TRANSFER_WRITE,
+                L::TRANSFER_DST_OPTIMAL,
+                true,
+                false,
+                IU::TRANSFER_DST,
+                BU::TRANSFER_DST,
+                Both,
+            ),
             Access::VertexBuffer => row(
                 S::VERTEX_ATTRIBUTE_INPUT,
                 A::VERTEX_ATTRIBUTE_READ,
@@ -388,7 +424,7 @@ pub fn read_part(a: vk::AccessFlags2) -> vk::AccessFlags2 {
 mod tests {
     use super::*;
 
-    const ALL: [Access; 19] = [
+    const ALL: [Access; 22] = [
         Access::ColorAttachmentWrite,
         Access::ColorAttachmentReadWrite,
         Access::ResolveWrite,
@@ -401,6 +437,9 @@ mod tests {
         Access::UniformRead(Stage::Vertex),
         Access::TransferSrc,
         Access::TransferDst,
+        Access::BlitSrc,
+        Access::BlitDst,
+        Access::ClearDst,
         Access::VertexBuffer,
         Access::IndexBuffer,
         Access::IndirectBuffer,

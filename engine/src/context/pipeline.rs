@@ -135,9 +135,10 @@ impl Context {
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(d.cull)
-            // Meshes wind counter-clockwise seen from outside (glTF). The projection flips y
-            // (camera::perspective_vk), which mirrors the winding in framebuffer coordinates.
-            .front_face(vk::FrontFace::CLOCKWISE)
+            // Meshes wind counter-clockwise seen from outside (glTF). camera::perspective_vk
+            // flips y into Vulkan's y-down clip space, and Vulkan's facing test is written for
+            // y-down framebuffer coordinates, so the glTF winding stays counter-clockwise.
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
         let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(d.samples);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()

@@ -29,7 +29,7 @@ pub fn push_at(t: f64, width: u32, height: u32) -> SmokePush {
     let aspect = width as f32 / height.max(1) as f32;
     let proj = perspective_vk(45f32.to_radians(), aspect, 0.1, 50.0);
     let view = look_at_rh(Vec3::new(0.0, 0.8, 3.2), Vec3::ZERO, Vec3::Y);
-    let model = Mat4::from_rotation_y(0.7 * t) * Mat4::from_rotation_x(0.9 + 0.3 * t);
+    let model = Mat4::from_rotation_y(0.7 * t) * Mat4::from_rotation_x(0.35 + 0.3 * t);
     SmokePush { view_proj: proj * view, model }
 }
 

@@ -172,13 +172,13 @@ impl<'a> PassContext<'a> {
         unsafe { self.device.cmd_copy_buffer(self.cmd, self.phys.buffers[src.0 as usize], self.phys.buffers[dst.0 as usize], &[region]) };
     }
 
-    /// Fills a buffer (declared `TransferDst`) with a repeated 32-bit word.
+    /// Fills a buffer (declared `ClearDst`) with a repeated 32-bit word.
     pub fn fill_buffer(&mut self, buffer: ResourceId, word: u32) {
         // SAFETY: the buffer is bound for this frame.
         unsafe { self.device.cmd_fill_buffer(self.cmd, self.phys.buffers[buffer.0 as usize], 0, vk::WHOLE_SIZE, word) };
     }
 
-    /// Blits mip 0 of `src` (declared `TransferSrc`) onto `dst` (declared `TransferDst`), scaling
+    /// Blits mip 0 of `src` (declared `BlitSrc`) onto `dst` (declared `BlitDst`), scaling
     /// and converting formats (for example RGBA8 onto a BGRA8 swapchain image).
     pub fn blit(&mut self, src: ResourceId, dst: ResourceId) {
         let corner = |e: vk::Extent3D| vk::Offset3D { x: e.width as i32, y: e.height as i32, z: 1 };

@@ -90,7 +90,9 @@ fn pass_kind_rule(kind: PassKind, access: Access) -> Option<&'static str> {
         Access::IndirectBuffer if kind == PassKind::Transfer => {
             Some("indirect arguments need a Raster or Compute pass")
         }
-        Access::TransferSrc | Access::TransferDst if kind == PassKind::Raster => {
+        Access::TransferSrc | Access::TransferDst | Access::BlitSrc | Access::BlitDst | Access::ClearDst
+            if kind == PassKind::Raster =>
+        {
             Some("copies cannot run inside a Raster pass's rendering; use a Transfer or Compute pass")
         }
         _ => match access.shader_stage() {
