@@ -49,13 +49,14 @@ impl Context {
 
     /// Ends recording and submits. `wait` is a semaphore with the stages that wait on it.
     pub fn submit_frame(&self, slot: &FrameSlot, wait: Option<(vk::Semaphore, vk::PipelineStageFlags2)>, signal: Option<vk::Semaphore>) -> Result<()> {
-        let waits: Vec<_> = wait.iter().map(|&(s, stage)| vk::SemaphoreSubmitInfo::default().semaphore(s).stage_mask(stage)).collect();
-        let signals: Vec<_> = signal
-            .iter()
-            .map(|&s| vk::SemaphoreSubmitInfo::default().semaphore(s).stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS))
-            .collect();
+        // Options as slices rather than Vecs: submitting a frame must not allocate.
+        let waits = wait.map(|(s, stage)| vk::SemaphoreSubmitInfo::default().semaphore(s).stage_mask(stage));
+        let signals = signal.map(|s| vk::SemaphoreSubmitInfo::default().semaphore(s).stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS));
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(slot.cmd)];
-        let submit = [vk::SubmitInfo2::default().wait_semaphore_infos(&waits).command_buffer_infos(&cmds).signal_semaphore_infos(&signals)];
+        let submit = [vk::SubmitInfo2::default()
+            .wait_semaphore_infos(waits.as_slice())
+            .command_buffer_infos(&cmds)
+            .signal_semaphore_infos(signals.as_slice())];
         // SAFETY: the command buffer was recorded by `begin_frame` + the executor.
         unsafe {
             self.device.end_command_buffer(slot.cmd).map_err(vk_err("vkEndCommandBuffer"))?;

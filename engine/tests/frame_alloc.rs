@@ -1,0 +1,68 @@
+//! After warm-up, running a frame through the render graph allocates nothing on the heap:
+//! begin, record (barriers, rendering, every pass closure), submit, wait, read timestamps.
+//! Measured with a counting global allocator, under validation.
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use whiteout_engine::context::{Context, ContextDesc};
+use whiteout_engine::frame::{FrameParams, Target, HDR_BYTES, LDR_BYTES};
+use whiteout_engine::memory::Buffer;
+use whiteout_engine::renderer::{Renderer, SceneObjects};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator, only counting calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn frames_after_warm_up_allocate_nothing() {
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let objects = SceneObjects::new(&ctx, "smoke").unwrap();
+    let (w, h) = (160u32, 90u32);
+    let mut r = Renderer::new(&ctx, &objects, Target::Capture, w, h).unwrap();
+    let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
+    let loc = gpu_allocator::MemoryLocation::GpuToCpu;
+    let ldr = Buffer::new(&ctx, "ldr", (w * h) as u64 * LDR_BYTES, usage, loc).unwrap();
+    let hdr = Buffer::new(&ctx, "hdr", (w * h) as u64 * HDR_BYTES, usage, loc).unwrap();
+    r.executor.bind_buffer(r.outputs.ldr_readback.unwrap(), ldr.buffer);
+    r.executor.bind_buffer(r.outputs.hdr_readback.unwrap(), hdr.buffer);
+    let mut frame = |k: u32| {
+        let params = FrameParams { time: k as f64 / 30.0, width: w, height: h };
+        ctx.begin_frame(&r.slot).unwrap();
+        r.record(&ctx, &params).unwrap();
+        ctx.submit_frame(&r.slot, None, None).unwrap();
+        ctx.wait_frame(&r.slot).unwrap();
+        r.executor.read_pass_ms(&ctx.gpu()).unwrap().len()
+    };
+    for k in 0..3 {
+        frame(k);
+    }
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let mut passes = 0;
+    for k in 3..23 {
+        passes += frame(k);
+    }
+    let allocs = ALLOCS.load(Ordering::SeqCst) - before;
+    assert_eq!(passes, 20 * 4, "every frame ran the four live passes");
+    assert_eq!(allocs, 0, "20 frames allocated {allocs} times");
+    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+    ldr.destroy(&ctx);
+    hdr.destroy(&ctx);
+    r.destroy(&ctx);
+    objects.destroy(&ctx);
+}
