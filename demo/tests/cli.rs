@@ -165,3 +165,41 @@ fn window_runs_under_xvfb_with_zero_validation_messages() {
     let img = whiteout_ci::load_png(&shot).unwrap();
     assert!(img.width > 0 && img.data.iter().any(|&b| b > 150), "screenshot is blank");
 }
+
+#[test]
+fn missing_vulkan_driver_says_what_to_install() {
+    let o = whiteout().args(["capture", "--out", "/tmp/whiteout-no-driver"]).env("VK_ICD_FILENAMES", "/nonexistent/icd.json").env("VK_DRIVER_FILES", "/nonexistent/icd.json").output().unwrap();
+    assert_clean_failure(&o, "apt-get install mesa-vulkan-drivers");
+    assert!(!Path::new("/tmp/whiteout-no-driver/stats.json").exists(), "nothing may be written");
+}
+
+/// `whiteout graph` DOT: byte-identical across processes (each has its own HashMap seeds),
+/// equal to the golden, and accepted by graphviz. The alias clusters depend on the device's
+/// memory requirements; the golden is lavapipe's.
+#[test]
+fn graph_dot_is_deterministic_matches_golden_and_renders() {
+    let dir = scratch("dot");
+    std::fs::create_dir_all(&dir).unwrap();
+    let dot = |name: &str| {
+        let path = dir.join(name);
+        let o = run(&["graph", "--scene", "smoke", "-o", path.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read_to_string(path).unwrap()
+    };
+    let (a, b) = (dot("a.dot"), dot("b.dot"));
+    assert_eq!(a, b, "DOT differs between runs");
+    assert!(a.contains("UNDEFINED->COLOR_ATTACHMENT_OPTIMAL") && a.contains("cluster_heap0"), "{a}");
+    let golden = repo().join("demo/tests/golden/smoke.dot");
+    if !golden.exists() {
+        std::fs::create_dir_all(golden.parent().unwrap()).unwrap();
+        std::fs::write(&golden, &a).unwrap();
+        panic!("wrote missing golden {}; review and commit it", golden.display());
+    }
+    assert_eq!(a, std::fs::read_to_string(&golden).unwrap(), "DOT differs from {}", golden.display());
+    if have("dot") {
+        let svg = Command::new("dot").arg("-Tsvg").arg(dir.join("a.dot")).output().unwrap();
+        assert!(svg.status.success() && svg.stderr.is_empty(), "dot rejected it: {}", String::from_utf8_lossy(&svg.stderr));
+    } else {
+        assert!(std::env::var_os("CI").is_none(), "graphviz is missing in CI");
+    }
+}
