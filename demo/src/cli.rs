@@ -72,6 +72,10 @@ pub struct CaptureArgs {
     /// Simulated time of the captured frame, in seconds.
     #[arg(long, value_parser = non_negative_f64)]
     pub time: Option<f64>,
+    /// Capture the measured (last) frame through RenderDoc's in-app API; run under
+    /// `renderdoccmd capture -c PREFIX`.
+    #[arg(long)]
+    pub renderdoc: bool,
 }
 
 #[derive(Args, Debug)]

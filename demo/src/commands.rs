@@ -43,7 +43,7 @@ fn capture_cmd(a: CaptureArgs) -> Result<()> {
         bail!("{}: --out must be a directory", a.out.display());
     }
     let ctx = context(&a.common)?;
-    let req = CaptureRequest { scene: scene.clone(), out_dir: a.out.clone(), frames: a.frames, width: a.width, height: a.height, fps: a.common.fps, time: a.time };
+    let req = CaptureRequest { scene: scene.clone(), out_dir: a.out.clone(), frames: a.frames, width: a.width, height: a.height, fps: a.common.fps, time: a.time, renderdoc: a.renderdoc };
     let stats = capture(&ctx, &req)?;
     eprintln!(
         "captured {scene} ({}x{}, {} frames) on {} into {}: {} validation errors, {} warnings, {} non-finite pixels",

@@ -203,3 +203,53 @@ fn graph_dot_is_deterministic_matches_golden_and_renders() {
         assert!(std::env::var_os("CI").is_none(), "graphviz is missing in CI");
     }
 }
+
+/// GFXReconstruct (Debian 0.9.18) delimits frames by vkQueuePresentKHR, so it records the
+/// window path: record frame N of `run` under Xvfb, replay it with a screenshot, and compare
+/// the replayed frame with the screenshot `run` took of the same frame, with FLIP.
+#[test]
+fn gfxreconstruct_capture_replays_to_the_same_frame() {
+    if !have("gfxrecon-replay") || !have("xvfb-run") {
+        assert!(std::env::var_os("CI").is_none(), "gfxreconstruct or xvfb-run is missing in CI");
+        eprintln!("skipping: gfxreconstruct not installed");
+        return;
+    }
+    let dir = scratch("gfxr");
+    std::fs::create_dir_all(dir.join("replay")).unwrap();
+    let live = dir.join("live.png");
+    let xvfb = ["-a", "-s", "-screen 0 800x600x24"];
+    let o = Command::new("xvfb-run")
+        .args(xvfb)
+        .arg(env!("CARGO_BIN_EXE_whiteout"))
+        .args(["run", "--scene", "smoke", "--frames", "5", "--width", "320", "--height", "200", "--screenshot"])
+        .arg(&live)
+        .arg("--stats")
+        .arg(dir.join("run.json"))
+        .env("WHITEOUT_VALIDATION", "1")
+        .env("VK_INSTANCE_LAYERS", "VK_LAYER_LUNARG_gfxreconstruct")
+        .env("GFXRECON_CAPTURE_FILE", dir.join("smoke.gfxr"))
+        .env("GFXRECON_CAPTURE_FRAMES", "5")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "recording failed: {}", stderr(&o));
+    let s = read_json(&dir.join("run.json"));
+    assert_eq!((s["validation_errors"].as_u64(), s["validation_warnings"].as_u64()), (Some(0), Some(0)), "{s}");
+    let capture = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|e| e == "gfxr"))
+        .expect("no .gfxr file was written");
+    let r = Command::new("xvfb-run")
+        .args(xvfb)
+        .args(["gfxrecon-replay", "--screenshot-all", "--screenshot-dir"])
+        .arg(dir.join("replay"))
+        .arg(&capture)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "replay failed: {}", String::from_utf8_lossy(&r.stdout));
+    let shot = std::fs::read_dir(dir.join("replay")).unwrap().filter_map(|e| e.ok().map(|e| e.path())).next().expect("replay wrote no screenshot");
+    let replayed = image::open(&shot).unwrap().to_rgb8();
+    let replayed = whiteout_ci::Rgb { width: replayed.width(), height: replayed.height(), data: replayed.into_raw() };
+    let (report, _) = whiteout_ci::flip(&whiteout_ci::load_png(&live).unwrap(), &replayed).unwrap();
+    assert!(report.passes(), "the replayed frame differs from the live one: {report:?}");
+}

@@ -23,6 +23,8 @@ pub struct CaptureRequest {
     pub fps: f64,
     /// Overrides the time of the last frame (seconds); otherwise (frames - 1) / fps.
     pub time: Option<f64>,
+    /// Capture the last frame with RenderDoc's in-app API (RenderDoc must be injected).
+    pub renderdoc: bool,
 }
 
 /// The pixels of a captured frame.
@@ -92,6 +94,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
 /// Runs every frame; returns the per-pass GPU times (ms), one vector per live pass.
 fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, ldr: &Buffer, hdr: &Buffer) -> Result<Vec<Vec<f64>>> {
     bind_readbacks(r, &r.outputs.clone(), ldr, hdr);
+    let mut rdoc = if req.renderdoc { Some(crate::renderdoc::FrameCapture::connect()?) } else { None };
     let mut times = vec![Vec::with_capacity(req.frames as usize); r.executor.pass_names().len()];
     for k in 0..req.frames {
         let last = k + 1 == req.frames;
@@ -100,10 +103,18 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, ldr: &Buffe
             _ => k as f64 / req.fps,
         };
         let params = FrameParams { time, width: req.width, height: req.height };
+        let mut rdoc = rdoc.as_mut().filter(|_| last);
+        if let Some(rd) = rdoc.as_deref_mut() {
+            rd.start();
+        }
         ctx.begin_frame(&r.slot)?;
         r.record(ctx, &params)?;
         ctx.submit_frame(&r.slot, None, None)?;
         ctx.wait_frame(&r.slot)?;
+        if let Some(rd) = rdoc {
+            rd.end();
+            log::info!("RenderDoc captures: {:?}", rd.captures());
+        }
         let ms = r.executor.read_pass_ms(&ctx.gpu()).map_err(crate::renderer::exec_err)?;
         for (t, m) in times.iter_mut().zip(ms) {
             t.push(*m);

@@ -8,6 +8,7 @@ pub mod error;
 pub mod frame;
 pub mod memory;
 pub mod mesh;
+pub mod renderdoc;
 pub mod renderer;
 pub mod scenes;
 pub mod stats;

@@ -146,8 +146,9 @@ pub struct PlannedResource {
     pub first_use: Option<usize>,
     /// Index into `Plan::passes` of the last live use.
     pub last_use: Option<usize>,
-    /// desc.usage ∪ the usage of every live access (plus TRANSIENT_ATTACHMENT for an
-    /// attachment that lives and dies inside one pass). Empty for buffers.
+    /// desc.usage ∪ the usage of every live access. Never TRANSIENT_ATTACHMENT: alias heaps
+    /// are not lazily allocated, and capture tools add TRANSFER_SRC, which it forbids.
+    /// Empty for buffers.
     pub image_usage: vk::ImageUsageFlags,
     /// desc.usage ∪ the usage of every live access. Empty for images.
     pub buffer_usage: vk::BufferUsageFlags,

@@ -640,11 +640,11 @@ fn msaa_resolve_stores_dont_care_and_resolves_in_color_attachment_output() {
     assert!(!rb.dst_stage.contains(vk::PipelineStageFlags2::RESOLVE));
     assert_eq!(rb.dst_access, vk::AccessFlags2::COLOR_ATTACHMENT_WRITE);
     assert_eq!(rb.new_layout, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+    // No TRANSIENT_ATTACHMENT: the heaps are not lazily allocated, so it would buy nothing,
+    // and capture tools (GFXReconstruct) add TRANSFER_SRC to every image, which the spec
+    // forbids together with TRANSIENT_ATTACHMENT.
     let usage = plan.resources[msaa.id().0 as usize].image_usage;
-    assert!(usage.contains(vk::ImageUsageFlags::TRANSIENT_ATTACHMENT), "{usage:?}");
-    // The resolved image is read later, so it is stored and is not a transient attachment.
-    let ru = plan.resources[resolved.id().0 as usize].image_usage;
-    assert!(!ru.contains(vk::ImageUsageFlags::TRANSIENT_ATTACHMENT));
+    assert_eq!(usage, vk::ImageUsageFlags::COLOR_ATTACHMENT, "{usage:?}");
 }
 
 #[test]

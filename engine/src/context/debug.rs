@@ -61,7 +61,7 @@ pub(crate) fn messenger_info(counters: &ValidationCounters) -> vk::DebugUtilsMes
 
 unsafe extern "system" fn callback(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
-    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    types: vk::DebugUtilsMessageTypeFlagsEXT,
     data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
     user: *mut c_void,
 ) -> vk::Bool32 {
@@ -75,6 +75,12 @@ unsafe extern "system" fn callback(
     let text = |p: *const std::ffi::c_char| if p.is_null() { String::new() } else { CStr::from_ptr(p).to_string_lossy().into_owned() };
     let id = text(data.p_message_id_name);
     let message = text(data.p_message);
+    // The loader's own notes (for example that VK_INSTANCE_LAYERS added a capture layer) are
+    // not validation messages: log them, but do not count them.
+    if types == vk::DebugUtilsMessageTypeFlagsEXT::GENERAL && id == "Loader Message" && !severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
+        log::info!("{id}: {message}");
+        return vk::FALSE;
+    }
     counters.record(severity, format!("{id}: {message}"));
     vk::FALSE
 }

@@ -51,9 +51,8 @@ pub(crate) fn compile(graph: &Graph, reqs: &dyn MemoryRequirements) -> Result<Pl
     let validated = validate::validate(graph)?;
     let live = cull::cull(graph, &validated);
     let order = order::order(graph, &validated, &live)?;
-    let mut resources = lifetimes::lifetimes(graph, &validated, &order);
+    let resources = lifetimes::lifetimes(graph, &validated, &order);
     let rendering = rendering::rendering(graph, &validated, &order, &live);
-    rendering::mark_transient_attachments(graph, &rendering, &mut resources);
     let memory = alias::alias(graph, &resources, reqs);
     let barriers = barriers::barriers(graph, &validated, &order, &memory);
 

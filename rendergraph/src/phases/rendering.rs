@@ -6,7 +6,7 @@
 
 use super::Validated;
 use crate::graph::{Graph, LoadOp, PassKind};
-use crate::plan::{ColorAttachment, DepthAttachment, PlannedResource, RenderingInfo};
+use crate::plan::{ColorAttachment, DepthAttachment, RenderingInfo};
 use crate::resource::{PassId, ResourceId};
 use ash::vk;
 
@@ -56,34 +56,5 @@ fn store_op(graph: &Graph, v: &Validated, p: PassId, r: ResourceId, live: &[bool
         vk::AttachmentStoreOp::STORE
     } else {
         vk::AttachmentStoreOp::DONT_CARE
-    }
-}
-
-/// Adds TRANSIENT_ATTACHMENT to transient attachments that live and die inside one pass
-/// (not loaded, not stored): their memory may then be lazily allocated.
-pub(crate) fn mark_transient_attachments(
-    graph: &Graph,
-    rendering: &[Option<RenderingInfo>],
-    resources: &mut [PlannedResource],
-) {
-    let attachment_only = vk::ImageUsageFlags::COLOR_ATTACHMENT
-        | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-        | vk::ImageUsageFlags::INPUT_ATTACHMENT;
-    for (index, info) in rendering.iter().enumerate() {
-        let Some(info) = info else { continue };
-        let colors = info.color.iter().map(|c| (c.image, c.load, c.store));
-        let depth = info.depth.iter().filter(|d| !d.read_only).map(|d| (d.image, d.load, d.store));
-        for (image, load, store) in colors.chain(depth) {
-            let r = &mut resources[image.0 as usize];
-            let one_pass = r.first_use == Some(index) && r.last_use == Some(index);
-            if !graph.is_imported(image)
-                && one_pass
-                && load != LoadOp::Load
-                && store == vk::AttachmentStoreOp::DONT_CARE
-                && attachment_only.contains(r.image_usage)
-            {
-                r.image_usage |= vk::ImageUsageFlags::TRANSIENT_ATTACHMENT;
-            }
-        }
     }
 }
