@@ -253,3 +253,53 @@ fn gfxreconstruct_capture_replays_to_the_same_frame() {
     let (report, _) = whiteout_ci::flip(&whiteout_ci::load_png(&live).unwrap(), &replayed).unwrap();
     assert!(report.passes(), "the replayed frame differs from the live one: {report:?}");
 }
+
+/// The strings of `<string name="FIELD" ...>VALUE</string>` elements in RenderDoc's XML.
+fn xml_strings(xml: &str, field: &str) -> Vec<String> {
+    let open = format!("<string name=\"{field}\"");
+    xml.lines()
+        .filter_map(|l| l.trim().strip_prefix(open.as_str()))
+        .filter_map(|rest| rest.split_once('>').and_then(|(_, v)| v.strip_suffix("</string>")).map(str::to_string))
+        .collect()
+}
+
+/// `whiteout capture --renderdoc` under `renderdoccmd capture`: the .rdc, converted to XML,
+/// holds every live pass's label and the debug name of every graph resource.
+#[test]
+fn renderdoc_capture_names_every_pass_and_graph_resource() {
+    if !have("renderdoccmd") {
+        assert!(std::env::var_os("CI").is_none(), "renderdoc is missing in CI");
+        eprintln!("skipping: renderdoc not installed");
+        return;
+    }
+    let dir = scratch("renderdoc");
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = Command::new("renderdoccmd")
+        .args(["capture", "-c"])
+        .arg(dir.join("smoke"))
+        .args(["-w", env!("CARGO_BIN_EXE_whiteout"), "capture", "--scene", "smoke", "--frames", "3", "--renderdoc", "--out"])
+        .arg(dir.join("out"))
+        .env("WHITEOUT_VALIDATION", "1")
+        .output()
+        .unwrap();
+    let stats = read_json(&dir.join("out/stats.json"));
+    assert_eq!((stats["validation_errors"].as_u64(), stats["validation_warnings"].as_u64()), (Some(0), Some(0)), "{stats} {}", stderr(&o));
+    let rdc = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok().map(|e| e.path())).find(|p| p.extension().is_some_and(|e| e == "rdc"));
+    let rdc = rdc.unwrap_or_else(|| panic!("no .rdc written: {}", stderr(&o)));
+    let xml_path = dir.join("smoke.xml");
+    let c = Command::new("renderdoccmd").args(["convert", "-f"]).arg(&rdc).arg("-o").arg(&xml_path).args(["-c", "xml"]).output().unwrap();
+    assert!(c.status.success(), "convert failed: {}", String::from_utf8_lossy(&c.stdout));
+    let xml = std::fs::read_to_string(&xml_path).unwrap();
+    let labels = xml_strings(&xml, "pLabelName");
+    let names = xml_strings(&xml, "ObjectName");
+    for pass in stats["passes"].as_array().unwrap() {
+        assert!(labels.iter().any(|l| l == pass.as_str().unwrap()), "no label for pass {pass}: {labels:?}");
+    }
+    let dot = run(&["graph", "--scene", "smoke"]);
+    let dot = String::from_utf8_lossy(&dot.stdout);
+    let resources: Vec<&str> = dot.lines().filter(|l| l.contains("shape=ellipse")).filter_map(|l| l.split("label=\"").nth(1)?.split('@').next()).collect();
+    assert!(resources.len() >= 6, "{resources:?}");
+    for r in resources {
+        assert!(names.iter().any(|n| n == r), "graph resource {r} has no debug name in the capture");
+    }
+}

@@ -108,7 +108,8 @@ impl SourceTree {
         let text = self.files.get(name).ok_or_else(|| ShaderError::Unknown { name: self.display(name) })?;
         let compiler = shaderc::Compiler::new().map_err(|e| ShaderError::Compiler(e.to_string()))?;
         let mut options = shaderc::CompileOptions::new().map_err(|e| ShaderError::Compiler(e.to_string()))?;
-        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+        // Vulkan 1.2 (SPIR-V 1.5): runs on 1.3 devices and on the 1.2 that RenderDoc 1.24 reports.
+        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         options.set_generate_debug_info();
         for (k, v) in defines {

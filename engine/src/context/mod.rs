@@ -202,12 +202,16 @@ fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: boo
     let features = optional_features(&have);
     let mut f11 = vk::PhysicalDeviceVulkan11Features::default();
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true).timeline_semaphore(true);
-    // maintenance4: Debian's glslang emits LocalSizeId for Vulkan 1.3 targets (toolchain notes).
-    let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
-        .dynamic_rendering(true)
-        .synchronization2(true)
-        .maintenance4(true);
+    // The 1.3 features by their extension structs, which are valid on 1.3 (as aliases) and on
+    // 1.2 with the extensions. maintenance4: glslang may emit LocalSizeId (toolchain notes).
+    let mut dynamic_rendering = vk::PhysicalDeviceDynamicRenderingFeatures::default().dynamic_rendering(true);
+    let mut sync2 = vk::PhysicalDeviceSynchronization2Features::default().synchronization2(true);
+    let mut maintenance4 = vk::PhysicalDeviceMaintenance4Features::default().maintenance4(true);
     let mut extensions = vec![ash::khr::push_descriptor::NAME.as_ptr()];
+    let core13 = sel.api >= vk::API_VERSION_1_3;
+    if !core13 {
+        extensions.extend(select::VK12_EXTENSIONS.iter().map(|e| e.as_ptr()));
+    }
     if windowed {
         extensions.push(ash::khr::swapchain::NAME.as_ptr());
     }
@@ -219,13 +223,35 @@ fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: boo
         .enabled_features(&features)
         .push_next(&mut f11)
         .push_next(&mut f12)
-        .push_next(&mut f13);
+        .push_next(&mut dynamic_rendering)
+        .push_next(&mut sync2)
+        .push_next(&mut maintenance4);
     // SAFETY: every pointer in `info` outlives this call.
-    unsafe { instance.create_device(sel.physical, &info, None) }.map_err(|e| match e {
+    let device = unsafe { instance.create_device(sel.physical, &info, None) }.map_err(|e| match e {
         vk::Result::ERROR_EXTENSION_NOT_PRESENT | vk::Result::ERROR_FEATURE_NOT_PRESENT => {
             EngineError::NoDevice(format!(" ({} lacks push descriptors, dynamic rendering or synchronization2)", sel.name))
         }
         e => vk_err("vkCreateDevice")(e),
+    })?;
+    if core13 {
+        return Ok(device);
+    }
+    // On a 1.2 device the 1.3 entry points exist only under their KHR names; load those into
+    // the 1.3 slots so the rest of the engine calls one API.
+    let raw = device.handle();
+    // SAFETY: the names are valid C strings; each KHR function has the core signature.
+    Ok(unsafe {
+        ash::Device::load_with(
+            |name| {
+                let f = instance.get_device_proc_addr(raw, name.as_ptr());
+                let f = f.or_else(|| {
+                    let khr = CString::new([name.to_bytes(), b"KHR"].concat()).ok()?;
+                    instance.get_device_proc_addr(raw, khr.as_ptr())
+                });
+                f.map_or(std::ptr::null(), |f| f as *const std::ffi::c_void)
+            },
+            raw,
+        )
     })
 }
 

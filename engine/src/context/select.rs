@@ -4,6 +4,8 @@ use ash::vk;
 
 pub(crate) struct Selected {
     pub physical: vk::PhysicalDevice,
+    /// The device's Vulkan version; below 1.3 the 1.3 features come from extensions.
+    pub api: u32,
     pub queue_family: u32,
     pub name: String,
     pub properties: vk::PhysicalDeviceProperties,
@@ -27,7 +29,18 @@ fn graphics_compute_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> 
     families.iter().position(|f| f.queue_flags.contains(want) && f.timestamp_valid_bits > 0).map(|i| i as u32)
 }
 
-/// Picks a Vulkan 1.3 device. `wanted` (from `--device NAME`) matches a case-insensitive
+/// Extensions that provide what the engine takes from Vulkan 1.3 on a 1.2 device (RenderDoc
+/// 1.24, for one, reports lavapipe as 1.2).
+pub(crate) const VK12_EXTENSIONS: [&std::ffi::CStr; 3] =
+    [ash::khr::dynamic_rendering::NAME, ash::khr::synchronization2::NAME, ash::khr::maintenance4::NAME];
+
+fn has_extensions(instance: &ash::Instance, pd: vk::PhysicalDevice, names: &[&std::ffi::CStr]) -> bool {
+    // SAFETY: `pd` came from this instance.
+    let Ok(exts) = (unsafe { instance.enumerate_device_extension_properties(pd) }) else { return false };
+    names.iter().all(|n| exts.iter().any(|e| e.extension_name_as_c_str().is_ok_and(|x| x == *n)))
+}
+
+/// Picks a Vulkan 1.3 device (or 1.2 with the extensions that make up for it). `wanted` (from `--device NAME`) matches a case-insensitive
 /// substring of the device name, or its index in enumeration order.
 pub(crate) fn pick(instance: &ash::Instance, wanted: Option<&str>) -> Result<Selected> {
     // SAFETY: plain enumeration on a live instance.
@@ -37,9 +50,11 @@ pub(crate) fn pick(instance: &ash::Instance, wanted: Option<&str>) -> Result<Sel
         // SAFETY: `pd` came from this instance.
         let props = unsafe { instance.get_physical_device_properties(pd) };
         let name = props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
-        let usable = props.api_version >= vk::API_VERSION_1_3;
+        let api = vk::api_version_major(props.api_version) << 22 | vk::api_version_minor(props.api_version) << 12;
+        let usable = has_extensions(instance, pd, &[ash::khr::push_descriptor::NAME])
+            && (api >= vk::API_VERSION_1_3 || (api >= vk::API_VERSION_1_2 && has_extensions(instance, pd, &VK12_EXTENSIONS)));
         if let (true, Some(family)) = (usable, graphics_compute_family(instance, pd)) {
-            candidates.push((index, Selected { physical: pd, queue_family: family, name, properties: props }));
+            candidates.push((index, Selected { physical: pd, api, queue_family: family, name, properties: props }));
         }
     }
     let available = candidates.iter().map(|(i, s)| format!("[{i}] {}", s.name)).collect::<Vec<_>>().join(", ");
@@ -53,6 +68,6 @@ pub(crate) fn pick(instance: &ash::Instance, wanted: Option<&str>) -> Result<Sel
     }
     candidates.sort_by_key(|(i, s)| (type_rank(s.properties.device_type), *i));
     candidates.into_iter().next().map(|(_, s)| s).ok_or_else(|| {
-        EngineError::NoDevice(if devices.is_empty() { String::new() } else { format!(" ({} devices lack Vulkan 1.3 or a graphics+compute queue)", devices.len()) })
+        EngineError::NoDevice(if devices.is_empty() { String::new() } else { format!(" ({} devices lack Vulkan 1.3, push descriptors or a graphics+compute queue with timestamps)", devices.len()) })
     })
 }
