@@ -80,6 +80,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         let json = serde_json::json!({
             "frames": report.frames,
             "swapchain_recreations": report.swapchain_recreations,
+            "graph_compiles": report.graph_compiles,
             "validation_errors": report.validation_errors,
             "validation_warnings": report.validation_warnings,
             "device": report.device,

@@ -162,6 +162,8 @@ fn window_runs_under_xvfb_with_zero_validation_messages() {
     assert_eq!(s["validation_errors"], 0, "{s}");
     assert_eq!(s["validation_warnings"], 0, "{s}");
     assert!(s["swapchain_recreations"].as_u64().unwrap() >= 3, "resizes did not re-create the swapchain: {s}");
+    // Two window sizes alternate, so the plan cache compiles exactly two graph shapes.
+    assert_eq!(s["graph_compiles"], 2, "the plan cache did not serve repeated sizes: {s}");
     let img = whiteout_ci::load_png(&shot).unwrap();
     assert!(img.width > 0 && img.data.iter().any(|&b| b > 150), "screenshot is blank");
 }

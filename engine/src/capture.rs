@@ -50,7 +50,7 @@ fn io_err(path: &Path) -> impl Fn(String) -> EngineError + '_ {
 /// Renders and reads back; writes nothing to disk.
 pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFrame, Stats)> {
     let objects = SceneObjects::new(ctx, &req.scene)?;
-    let mut r = Renderer::new(ctx, &objects, Target::Capture, req.width, req.height)?;
+    let mut r = Renderer::new(ctx, &objects, Target::Capture, req.width, req.height, &mut rendergraph::PlanCache::new())?;
     let pixels = req.width as u64 * req.height as u64;
     let ldr_buf = Buffer::new(ctx, "ldr_readback", pixels * LDR_BYTES, ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
     let hdr_buf = Buffer::new(ctx, "hdr_readback", pixels * HDR_BYTES, ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;

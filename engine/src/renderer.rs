@@ -5,7 +5,7 @@ use crate::error::{EngineError, Result};
 use crate::frame::{build_smoke, FrameParams, Outputs, Target};
 use crate::scenes::smoke::Smoke;
 use rendergraph::executor::{DeviceRequirements, Executor};
-use rendergraph::{Graph, Plan, PlanSummary};
+use rendergraph::{Graph, Plan, PlanCache, PlanSummary};
 
 /// The built-in scene's GPU objects.
 pub struct SceneObjects {
@@ -48,9 +48,11 @@ pub fn compile(ctx: &Context, graph: &Graph) -> Result<Plan> {
 }
 
 impl Renderer {
-    pub fn new(ctx: &Context, objects: &SceneObjects, target: Target, width: u32, height: u32) -> Result<Self> {
+    /// Builds the scene's graph for `target` and makes it executable. `cache` skips compiling
+    /// when a graph of the same shape was compiled before (a window resized back, say).
+    pub fn new(ctx: &Context, objects: &SceneObjects, target: Target, width: u32, height: u32, cache: &mut PlanCache) -> Result<Self> {
         let (mut graph, outputs) = objects.build(target, width, height);
-        let plan = compile(ctx, &graph)?;
+        let plan = cache.get_or_compile(&graph, &DeviceRequirements(&ctx.device))?.clone();
         let summary = plan.summary();
         let dot = graph.to_dot(&plan);
         let executor = Executor::new(&ctx.gpu(), &mut ctx.allocator(), &mut graph, plan).map_err(exec_err)?;

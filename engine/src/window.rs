@@ -9,6 +9,7 @@ use crate::memory::Buffer;
 use crate::renderer::{Renderer, SceneObjects};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
+use rendergraph::PlanCache;
 use std::path::PathBuf;
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, KeyEvent, WindowEvent};
@@ -36,6 +37,8 @@ pub struct RunOptions {
 pub struct RunReport {
     pub frames: u32,
     pub swapchain_recreations: u32,
+    /// How many frame graphs were compiled (the rest came from the plan cache).
+    pub graph_compiles: u32,
     pub validation_errors: u32,
     pub validation_warnings: u32,
     pub device: String,
@@ -49,6 +52,7 @@ struct Live {
     renderer: Option<Renderer>,
     acquire: vk::Semaphore,
     readback: Option<Buffer>,
+    plans: PlanCache,
     stale: bool,
     // Declared last: dropped after every Vulkan object that presents to it.
     window: Window,
@@ -70,6 +74,7 @@ pub fn run(opts: RunOptions) -> Result<RunReport> {
         app.report.validation_errors = live.ctx.validation_counts().errors;
         app.report.validation_warnings = live.ctx.validation_counts().warnings;
         app.report.device = live.ctx.device_name.clone();
+        app.report.graph_compiles = live.plans.compiles() as u32;
         shutdown(live);
     }
     match app.error {
@@ -109,7 +114,7 @@ impl App {
         let objects = SceneObjects::new(&ctx, &self.opts.scene)?;
         let acquire = ctx.semaphore()?;
         self.report.device = ctx.device_name.clone();
-        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderer: None, acquire, readback: None, stale: true, window });
+        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderer: None, acquire, readback: None, plans: PlanCache::new(), stale: true, window });
         Ok(())
     }
 
@@ -129,7 +134,7 @@ impl App {
         let (w, h) = (sc.extent.width, sc.extent.height);
         let objects = live.objects.as_ref().ok_or_else(|| EngineError::Window("scene lost".into()))?;
         let target = Target::Window { format: sc.format, screenshot: opts.screenshot.is_some() };
-        let renderer = Renderer::new(ctx, objects, target, w, h)?;
+        let renderer = Renderer::new(ctx, objects, target, w, h, &mut live.plans)?;
         if opts.screenshot.is_some() {
             let bytes = w as u64 * h as u64 * LDR_BYTES;
             live.readback = Some(Buffer::new(ctx, "ldr_readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?);
