@@ -1,11 +1,13 @@
 //! Whiteout's engine: the Vulkan context, memory, scenes and the techniques, each recorded as
 //! passes of a render graph (`rendergraph`).
+pub mod assets;
 pub mod camera;
 pub mod capture;
 pub mod context;
 pub mod display;
 pub mod error;
 pub mod frame;
+pub mod lighting;
 pub mod memory;
 pub mod mesh;
 pub mod renderdoc;

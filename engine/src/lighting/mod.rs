@@ -1,0 +1,1 @@
+//! Scene lighting derived from assets: sun extraction from HDR skies. (In progress.)
