@@ -13,8 +13,16 @@ use whiteout_engine::lighting::equirect::{
 use whiteout_engine::lighting::{extract_sun, sky_energy, EquirectImage, SunSettings};
 
 const WORLDS: &str = "/usr/share/blender/datafiles/studiolights/world";
-const SKIES: [&str; 8] =
-    ["city", "courtyard", "forest", "interior", "night", "studio", "sunrise", "sunset"];
+const SKIES: [&str; 8] = [
+    "city",
+    "courtyard",
+    "forest",
+    "interior",
+    "night",
+    "studio",
+    "sunrise",
+    "sunset",
+];
 
 fn load_sky(name: &str) -> EquirectImage {
     let path = Path::new(WORLDS).join(format!("{name}.exr"));
@@ -24,13 +32,19 @@ fn load_sky(name: &str) -> EquirectImage {
             let (w, h) = (res.width(), res.height());
             (w, h, vec![[0.0f32; 3]; w * h])
         },
-        |(w, _, data): &mut (usize, usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+        |(w, _, data): &mut (usize, usize, Vec<[f32; 3]>),
+         pos,
+         (r, g, b, _a): (f32, f32, f32, f32)| {
             data[pos.y() * *w + pos.x()] = [r, g, b];
         },
     )
     .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
     let (width, height, data) = image.layer_data.channel_data.pixels;
-    EquirectImage { width, height, data }
+    EquirectImage {
+        width,
+        height,
+        data,
+    }
 }
 
 fn deg(rad: f64) -> f64 {
@@ -58,13 +72,13 @@ fn sky_with_disc(
     let mut img = EquirectImage::filled(w, h, sky);
     let omegas = row_solid_angles(w, h);
     let mut added = [0.0f64; 3];
-    for j in 0..h {
+    for (j, &omega) in omegas.iter().enumerate() {
         for i in 0..w {
             if deg(angle_between(img.texel_direction(i, j), sun)) <= radius_deg {
                 let px = &mut img.data[j * w + i];
                 for c in 0..3 {
                     px[c] += sun_radiance[c];
-                    added[c] += sun_radiance[c] as f64 * omegas[j];
+                    added[c] += sun_radiance[c] as f64 * omega;
                 }
             }
         }
@@ -89,19 +103,21 @@ fn max_luminance(img: &EquirectImage) -> f32 {
 fn energy_error(original: &EquirectImage, painted: &EquirectImage, e_sun: [f64; 3]) -> f64 {
     let before = sky_energy(original);
     let after = sky_energy(painted);
-    (0..3).map(|c| rel(after[c] + e_sun[c], before[c])).fold(0.0, f64::max)
+    (0..3)
+        .map(|c| rel(after[c] + e_sun[c], before[c]))
+        .fold(0.0, f64::max)
 }
 
 /// Mean luminance of the texels between `inner` and `outer` degrees from `d`.
 fn annulus_mean_luminance(img: &EquirectImage, d: [f64; 3], inner: f64, outer: f64) -> f64 {
     let omegas = row_solid_angles(img.width, img.height);
     let (mut sum, mut area) = (0.0, 0.0);
-    for j in 0..img.height {
+    for (j, &omega) in omegas.iter().enumerate() {
         for i in 0..img.width {
             let a = deg(angle_between(img.texel_direction(i, j), d));
             if a >= inner && a < outer {
-                sum += luminance(img.texel(i, j)) as f64 * omegas[j];
-                area += omegas[j];
+                sum += luminance(img.texel(i, j)) as f64 * omega;
+                area += omega;
             }
         }
     }
@@ -147,14 +163,23 @@ fn sunrise_sun_is_painted_down_and_energy_is_conserved() {
         sun.threshold,
         sun.texels
     );
-    assert!(peak_before > 10_000.0, "the test sky changed: peak {peak_before}");
+    assert!(
+        peak_before > 10_000.0,
+        "the test sky changed: peak {peak_before}"
+    );
     // Anywhere in the sky, nothing is left above 4× the ring the sun was
     // painted down to (measured 3.1×: a 3-texel glint on the ground 11.8°
     // away, not connected to the sun; before painting it was 5,700×).
-    assert!(peak_after <= 4.0 * ring, "hot spot left: {peak_after} vs ring {ring}");
+    assert!(
+        peak_after <= 4.0 * ring,
+        "hot spot left: {peak_after} vs ring {ring}"
+    );
     // Around the former sun, the painted patch sits within 4× of the sky
     // just outside it (an independent annulus, not the extraction's ring).
-    assert!(peak_near <= 4.0 * surroundings, "{peak_near} vs annulus {surroundings}");
+    assert!(
+        peak_near <= 4.0 * surroundings,
+        "{peak_near} vs annulus {surroundings}"
+    );
     assert!(err < 0.01, "energy not conserved: {err:e}");
 }
 
@@ -182,7 +207,11 @@ fn sun_direction_is_within_half_a_degree_of_the_brightest_cluster_centroid() {
     }
     let err = deg(angle_between(sun.direction, acc));
     println!("sunrise: {n} texels ≥ 50 % of peak; extracted vs centroid: {err:.4}°");
-    assert!(err < 0.5, "sun direction {:?} is {err}° from the cluster", sun.direction);
+    assert!(
+        err < 0.5,
+        "sun direction {:?} is {err}° from the cluster",
+        sun.direction
+    );
 }
 
 #[test]
@@ -212,8 +241,16 @@ fn synthetic_disc_sun_is_recovered() {
     assert!(omega_err < 0.03);
     assert!(e_err < 0.01);
     for c in 0..3 {
-        assert!(rel(sun.background[c], bg[c] as f64) < 1e-6, "background {:?}", sun.background);
-        assert!(rel(sun.radiance[c], l_sun[c] as f64) < 1e-3, "radiance {:?}", sun.radiance);
+        assert!(
+            rel(sun.background[c], bg[c] as f64) < 1e-6,
+            "background {:?}",
+            sun.background
+        );
+        assert!(
+            rel(sun.radiance[c], l_sun[c] as f64) < 1e-3,
+            "radiance {:?}",
+            sun.radiance
+        );
         // The region is exactly the disc, so E is exactly what was added.
         assert!(rel(sun.irradiance[c], added[c]) < 1e-6);
     }
@@ -229,8 +266,14 @@ fn sun_straddling_the_seam_is_one_region() {
     let (painted, sun) = extract_sun(&img, &SunSettings::default()).unwrap();
     let dir_err = deg(angle_between(sun.direction, truth));
     let omega_err = rel(sun.solid_angle, disc_solid_angle(r));
-    println!("seam: dir err {dir_err:.4}°, Ω rel err {omega_err:.2e}, {} texels", sun.texels);
-    assert!(dir_err < 0.1, "averaging u across the seam would put it at u = 0.5");
+    println!(
+        "seam: dir err {dir_err:.4}°, Ω rel err {omega_err:.2e}, {} texels",
+        sun.texels
+    );
+    assert!(
+        dir_err < 0.1,
+        "averaging u across the seam would put it at u = 0.5"
+    );
     assert!(omega_err < 0.05);
     // Both halves were painted: no texel on either edge column stays hot.
     for j in 0..h {
@@ -254,8 +297,39 @@ fn sun_near_the_zenith_is_one_region_across_the_pole() {
         );
         assert!(dir_err < 0.1);
         assert!(omega_err < 0.05);
-        assert!(max_luminance(&painted) <= 1.0 + 1e-6, "part of the polar disc was left");
+        assert!(
+            max_luminance(&painted) <= 1.0 + 1e-6,
+            "part of the polar disc was left"
+        );
     }
+}
+
+#[test]
+fn streak_through_the_zenith_is_joined_across_the_pole() {
+    // A thin bright streak along the meridian plane x = 0, within 3° of the
+    // zenith: in every row its two halves (towards −Z and towards +Z) are
+    // separate arcs, joined only across the pole. Half a streak would put the
+    // light ~1.5° off the zenith.
+    let (w, h) = (1024, 512);
+    let mut img = EquirectImage::filled(w, h, [1.0; 3]);
+    let mut lit = 0;
+    for j in 0..h {
+        for i in 0..w {
+            let d = img.texel_direction(i, j);
+            if d[0].abs() < 0.1f64.to_radians().sin() && d[1] > 3.0f64.to_radians().cos() {
+                img.data[j * w + i] = [1_000.0; 3];
+                lit += 1;
+            }
+        }
+    }
+    let (_, sun) = extract_sun(&img, &SunSettings::default()).unwrap();
+    let dir_err = deg(angle_between(sun.direction, [0.0, 1.0, 0.0]));
+    println!(
+        "zenith streak: {lit} lit texels, {} in the region, dir err {dir_err:.4}°",
+        sun.texels
+    );
+    assert_eq!(sun.texels, lit, "the streak was split at the pole");
+    assert!(dir_err < 0.1);
 }
 
 #[test]
@@ -284,7 +358,11 @@ fn overcast_sky_has_no_sun() {
     let mut img = EquirectImage::filled(w, h, [0.0; 3]);
     for j in 0..h {
         let y = uv_to_direction(0.5, (j as f64 + 0.5) / h as f64)[1];
-        let l = if y > 0.0 { (1.0 + 2.0 * y) / 3.0 * 8.0 } else { 0.8 } as f32;
+        let l = if y > 0.0 {
+            (1.0 + 2.0 * y) / 3.0 * 8.0
+        } else {
+            0.8
+        } as f32;
         for i in 0..w {
             img.data[j * w + i] = [l; 3];
         }
@@ -310,7 +388,11 @@ fn nonfinite_texels_are_never_the_sun_and_never_reach_the_outputs() {
     for k in (0..w * h).step_by(997) {
         img.data[k] = [f32::NAN; 3];
     }
-    let nonfinite = img.data.iter().filter(|p| p.iter().any(|c| !c.is_finite())).count();
+    let nonfinite = img
+        .data
+        .iter()
+        .filter(|p| p.iter().any(|c| !c.is_finite()))
+        .count();
 
     let (painted, sun) = extract_sun(&img, &SunSettings::default()).unwrap();
     let dir_err = deg(angle_between(sun.direction, truth));
@@ -335,7 +417,10 @@ fn sunrise_direction_is_stable_across_threshold_k() {
     let sky = load_sky("sunrise");
     let base = extract_sun(&sky, &SunSettings::default()).unwrap().1;
     for k in [10.0, 20.0, 100.0, 200.0, 1000.0] {
-        let s = SunSettings { threshold_k: k, ..SunSettings::default() };
+        let s = SunSettings {
+            threshold_k: k,
+            ..SunSettings::default()
+        };
         let (painted, sun) = extract_sun(&sky, &s).unwrap();
         let d = deg(angle_between(sun.direction, base.direction));
         println!(
@@ -355,8 +440,17 @@ fn sunrise_direction_is_stable_across_threshold_k() {
 fn all_blender_skies_extract_with_finite_outputs_and_conserved_energy() {
     println!(
         "{:<10} {:>9} {:>9} {:>7} {:>6} {:>7} {:>10} {:>10} {:>26} {:>29} {:>9}",
-        "sky", "peak", "thresh", "texels", "elev°", "azim°", "Ω sr", "ang.rad°", "direction",
-        "irradiance E (rgb)", "energy err"
+        "sky",
+        "peak",
+        "thresh",
+        "texels",
+        "elev°",
+        "azim°",
+        "Ω sr",
+        "ang.rad°",
+        "direction",
+        "irradiance E (rgb)",
+        "energy err"
     );
     for name in SKIES {
         let sky = load_sky(name);

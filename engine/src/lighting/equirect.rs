@@ -22,7 +22,11 @@ pub struct EquirectImage {
 impl EquirectImage {
     /// A `width × height` image filled with one radiance.
     pub fn filled(width: usize, height: usize, rgb: [f32; 3]) -> Self {
-        Self { width, height, data: vec![rgb; width * height] }
+        Self {
+            width,
+            height,
+            data: vec![rgb; width * height],
+        }
     }
 
     pub fn texel(&self, i: usize, j: usize) -> [f32; 3] {
@@ -83,7 +87,9 @@ pub fn texel_solid_angle(j: usize, width: usize, height: usize) -> f64 {
 
 /// [`texel_solid_angle`] for every row; every texel of a row has the same one.
 pub fn row_solid_angles(width: usize, height: usize) -> Vec<f64> {
-    (0..height).map(|j| texel_solid_angle(j, width, height)).collect()
+    (0..height)
+        .map(|j| texel_solid_angle(j, width, height))
+        .collect()
 }
 
 /// Luminance of linear Rec.709 RGB, computed in f32 as conventions.md says.

@@ -44,7 +44,11 @@ pub struct SunSettings {
 
 impl Default for SunSettings {
     fn default() -> Self {
-        Self { threshold_k: 50.0, min_luminance: 0.0, ring_width: 2 }
+        Self {
+            threshold_k: 50.0,
+            min_luminance: 0.0,
+            ring_width: 2,
+        }
     }
 }
 
@@ -101,15 +105,18 @@ pub fn extract_sun(
     let background = ring_median(img, &ring);
 
     let mut painted = sanitized_image(img);
-    let sun = paint_down(&mut painted, &region, background, &omegas);
+    let light = paint_down(&mut painted, &region, background, &omegas);
     Some((
         painted,
         SunExtraction {
+            direction: light.direction,
+            solid_angle: light.solid_angle,
+            radiance: light.radiance,
+            irradiance: light.irradiance,
             texels: region.len(),
             threshold,
             background,
             nonfinite_texels,
-            ..sun
         },
     ))
 }
@@ -139,7 +146,11 @@ fn sanitized_image(img: &EquirectImage) -> EquirectImage {
         .iter()
         .map(|&px| if is_finite_texel(px) { px } else { [0.0; 3] })
         .collect();
-    EquirectImage { width: img.width, height: img.height, data }
+    EquirectImage {
+        width: img.width,
+        height: img.height,
+        data,
+    }
 }
 
 /// Median luminance weighted by solid angle, over finite texels only.
@@ -176,7 +187,7 @@ fn weighted_median_luminance(img: &EquirectImage, omegas: &[f64]) -> Option<f64>
 fn brightest_texel(lum: &[f32]) -> Option<usize> {
     let mut best: Option<usize> = None;
     for (k, &l) in lum.iter().enumerate() {
-        if best.map_or(true, |b| l > lum[b]) {
+        if best.is_none_or(|b| l > lum[b]) {
             best = Some(k);
         }
     }
@@ -272,8 +283,15 @@ fn ring_median(img: &EquirectImage, ring: &[usize]) -> [f64; 3] {
     out
 }
 
-/// Paints the region down to `background` and returns the sun light it
-/// removed (direction, solid angle, radiance, irradiance).
+/// What painting a region down took out of the sky.
+struct RemovedLight {
+    direction: [f64; 3],
+    solid_angle: f64,
+    radiance: [f64; 3],
+    irradiance: [f64; 3],
+}
+
+/// Paints the region down to `background` and returns the light it removed.
 ///
 /// Each channel goes to min(L, background), never up, so the light keeps
 /// non-negative radiance and no texel is brightened. ΔL is measured against
@@ -284,7 +302,7 @@ fn paint_down(
     region: &[usize],
     background: [f64; 3],
     omegas: &[f64],
-) -> SunExtraction {
+) -> RemovedLight {
     let w = painted.width;
     let mut irradiance = [0.0f64; 3];
     let mut solid_angle = 0.0f64;
@@ -314,19 +332,29 @@ fn paint_down(
     // Weighting by removed luminance puts the light on the disc's centre of
     // energy, not on the halo's; fall back to the area centroid if nothing
     // was removed (a region no brighter than its ring).
-    let dir = if norm(weighted_dir) > 0.0 { weighted_dir } else { area_dir };
+    let dir = if norm(weighted_dir) > 0.0 {
+        weighted_dir
+    } else {
+        area_dir
+    };
     let n = norm(dir);
-    let direction = if n > 0.0 { dir.map(|x| x / n) } else { [0.0, 1.0, 0.0] };
-    let radiance = irradiance.map(|e| if solid_angle > 0.0 { e / solid_angle } else { 0.0 });
-    SunExtraction {
+    let direction = if n > 0.0 {
+        dir.map(|x| x / n)
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let radiance = irradiance.map(|e| {
+        if solid_angle > 0.0 {
+            e / solid_angle
+        } else {
+            0.0
+        }
+    });
+    RemovedLight {
         direction,
         solid_angle,
         radiance,
         irradiance,
-        texels: region.len(),
-        threshold: 0.0,
-        background,
-        nonfinite_texels: 0,
     }
 }
 
@@ -352,9 +380,19 @@ mod tests {
         // the median would be a tie; weighted it must be the dim rows.
         let (w, h) = (8, 4);
         let data = (0..w * h)
-            .map(|k| if k / w == 0 || k / w == 3 { [100.0; 3] } else { [1.0; 3] })
+            .map(|k| {
+                if k / w == 0 || k / w == 3 {
+                    [100.0; 3]
+                } else {
+                    [1.0; 3]
+                }
+            })
             .collect();
-        let img = EquirectImage { width: w, height: h, data };
+        let img = EquirectImage {
+            width: w,
+            height: h,
+            data,
+        };
         let m = weighted_median_luminance(&img, &row_solid_angles(w, h)).unwrap();
         assert_eq!(m, 1.0);
     }
