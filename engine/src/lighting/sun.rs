@@ -23,12 +23,15 @@ use super::equirect::{
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SunSettings {
     /// The sun is the texels brighter than `threshold_k × median sky
-    /// luminance` (median weighted by solid angle). Default 50: a clear sky's
-    /// disc is 10³–10⁵× its median (sunrise.exr: peak 32,744 against a median
-    /// near 1), while clouds, haze and the ground around it stay within ~10–20×
-    /// the median; 50 sits between, so the sun's halo is taken with it but
-    /// bright clouds are not. A uniform or overcast sky (peak/median < 50)
-    /// then has no sun, and its light stays in the SH sky.
+    /// luminance` (median weighted by solid angle). Default 50, measured on
+    /// sunrise.exr (median 0.128, peak 32,744; see the
+    /// `sunrise_direction_is_stable_across_threshold_k` test): k = 20…100 all
+    /// give the same painted-sky peak (17.9, a ground glint 11.8° away that is
+    /// not part of the sun) and directions within 0.1°; k = 10 swallows
+    /// 0.45 sr of sky, k ≥ 200 leaves aureole up to 25–59 behind. 50 sits in
+    /// the middle of that plateau. The aureole it takes along is ~2 % of the
+    /// sun's energy. A sky whose peak is under 50× its median (uniform,
+    /// overcast) has no sun, and all its light stays in the SH sky.
     pub threshold_k: f64,
     /// Absolute floor on the threshold, in the image's radiance units.
     /// Default 0: the relative threshold alone decides. Raise it for a sky
@@ -36,9 +39,9 @@ pub struct SunSettings {
     /// every lit texel "sun".
     pub min_luminance: f64,
     /// Width in texels of the ring of sky just outside the sun whose
-    /// per-channel median becomes the painted-down level. Default 2: one
-    /// texel alone is still in the sun's anti-aliased edge; a median over two
-    /// rings ignores those few bright texels.
+    /// per-channel median becomes the painted-down level. Default 2: the
+    /// texels right at the edge sit just under the threshold; a median over
+    /// two rings leans on the sky a little further out.
     pub ring_width: usize,
 }
 
@@ -101,7 +104,7 @@ pub fn extract_sun(
         return None;
     }
     let region = grow_region(&lum, seed, threshold, w, h);
-    let ring = ring_around(&region, &lum, settings.ring_width, w, h);
+    let ring = ring_around(&region, settings.ring_width, w, h);
     let background = ring_median(img, &ring);
 
     let mut painted = sanitized_image(img);
@@ -237,10 +240,10 @@ fn grow_region(lum: &[f32], seed: usize, threshold: f64, w: usize, h: usize) -> 
     region
 }
 
-/// Texels within `width` steps of `region` but outside it, skipping
-/// non-finite ones (their sanitized luminance is 0 and they carry no sky).
-fn ring_around(region: &[usize], lum: &[f32], width: usize, w: usize, h: usize) -> Vec<usize> {
-    let mut seen = vec![false; lum.len()];
+/// Texels within `width` steps of `region` but outside it (non-finite ones
+/// included; [`ring_median`] skips them).
+fn ring_around(region: &[usize], width: usize, w: usize, h: usize) -> Vec<usize> {
+    let mut seen = vec![false; w * h];
     for &k in region {
         seen[k] = true;
     }
