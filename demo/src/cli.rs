@@ -21,9 +21,12 @@ pub enum Command {
 
 #[derive(Args, Debug, Clone)]
 pub struct Common {
-    /// A built-in scene name (see `whiteout capture --help`).
+    /// A built-in scene (`demo/scenes/<name>.toml`) or a path to a scene file.
     #[arg(long, default_value = "smoke")]
     pub scene: String,
+    /// Start at shot N (0-based); shots then play in order and loop.
+    #[arg(long, default_value_t = 0)]
+    pub shot: usize,
     /// A Vulkan device: a substring of its name, or its index. Default: a discrete GPU if
     /// there is one, else lavapipe.
     #[arg(long)]
@@ -69,7 +72,7 @@ pub struct CaptureArgs {
     pub width: u32,
     #[arg(long, default_value_t = 360, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub height: u32,
-    /// Simulated time of the captured frame, in seconds.
+    /// Simulated time of the captured frame, in seconds from the start of --shot.
     #[arg(long, value_parser = non_negative_f64)]
     pub time: Option<f64>,
     /// Capture the measured (last) frame through RenderDoc's in-app API; run under

@@ -6,7 +6,7 @@ use whiteout_engine::capture::{capture, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::Target;
 use whiteout_engine::renderer::{compile, SceneObjects};
-use whiteout_engine::scenes::BUILT_IN;
+use whiteout_engine::scene::Scene;
 use whiteout_engine::window::{run, RunOptions};
 
 pub fn dispatch(cli: Cli) -> Result<()> {
@@ -17,20 +17,36 @@ pub fn dispatch(cli: Cli) -> Result<()> {
     }
 }
 
-/// Resolves `--scene`: a built-in name. Scene files (`demo/scenes/<name>.toml`, or a path) come
-/// with the scene-file work; until then a path is rejected with a clear message.
-fn scene_name(common: &Common) -> Result<String> {
+/// Where the built-in scene files live.
+const SCENE_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+
+/// The names of the built-in scenes (`demo/scenes/*.toml`), sorted.
+fn built_in() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(SCENE_DIR)
+        .map(|d| d.filter_map(|e| e.ok()?.path().file_stem()?.to_str().map(str::to_string)).collect())
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// Resolves `--scene`: a built-in name (`demo/scenes/<name>.toml`) or a path to a `.toml`
+/// file. Returns the output stem and the validated scene.
+fn load_scene(common: &Common) -> Result<(String, Scene)> {
     let s = common.scene.as_str();
-    if BUILT_IN.contains(&s) {
-        return Ok(s.to_string());
-    }
-    if s.ends_with(".toml") || s.contains('/') {
-        if !Path::new(s).exists() {
+    let looks_like_path = s.ends_with(".toml") || s.contains('/');
+    let path = if looks_like_path { Path::new(s).to_path_buf() } else { Path::new(SCENE_DIR).join(format!("{s}.toml")) };
+    if !path.is_file() {
+        if looks_like_path {
             bail!("{s}: no such scene file");
         }
-        bail!("{s}: scene files are not supported yet; built-in scenes: {}", BUILT_IN.join(", "));
+        bail!("unknown scene {s:?}; built-in scenes: {}", built_in().join(", "));
     }
-    bail!("unknown scene {s:?}; built-in scenes: {}", BUILT_IN.join(", "))
+    let stem = path.file_stem().and_then(|x| x.to_str()).unwrap_or("scene").to_string();
+    let scene = Scene::load(&path)?;
+    if common.shot >= scene.shots.len() {
+        bail!("--shot {}: {} has {} shot(s), numbered from 0", common.shot, path.display(), scene.shots.len());
+    }
+    Ok((stem, scene))
 }
 
 fn context(common: &Common) -> Result<Context> {
@@ -38,15 +54,15 @@ fn context(common: &Common) -> Result<Context> {
 }
 
 fn capture_cmd(a: CaptureArgs) -> Result<()> {
-    let scene = scene_name(&a.common)?;
+    let (name, scene) = load_scene(&a.common)?;
     if a.out.exists() && !a.out.is_dir() {
         bail!("{}: --out must be a directory", a.out.display());
     }
     let ctx = context(&a.common)?;
-    let req = CaptureRequest { scene: scene.clone(), out_dir: a.out.clone(), frames: a.frames, width: a.width, height: a.height, fps: a.common.fps, time: a.time, renderdoc: a.renderdoc };
+    let req = CaptureRequest { name: name.clone(), scene, out_dir: a.out.clone(), frames: a.frames, width: a.width, height: a.height, fps: a.common.fps, time: a.time, shot: a.common.shot, renderdoc: a.renderdoc };
     let stats = capture(&ctx, &req)?;
     eprintln!(
-        "captured {scene} ({}x{}, {} frames) on {} into {}: {} validation errors, {} warnings, {} non-finite pixels",
+        "captured {name} ({}x{}, {} frames) on {} into {}: {} validation errors, {} warnings, {} non-finite pixels",
         stats.width,
         stats.height,
         stats.frames,
@@ -60,9 +76,10 @@ fn capture_cmd(a: CaptureArgs) -> Result<()> {
 }
 
 fn run_cmd(a: RunArgs) -> Result<()> {
-    let scene = scene_name(&a.common)?;
+    let (_, scene) = load_scene(&a.common)?;
     let opts = RunOptions {
         scene,
+        shot: a.common.shot,
         context: ContextDesc::from_env(a.common.device.clone()),
         width: a.width,
         height: a.height,
@@ -91,7 +108,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
 }
 
 fn graph_cmd(a: GraphArgs) -> Result<()> {
-    let scene = scene_name(&a.common)?;
+    let (name, scene) = load_scene(&a.common)?;
     let ctx = context(&a.common)?;
     let objects = SceneObjects::new(&ctx, &scene)?;
     let (graph, _) = objects.build(Target::Capture, a.width, a.height);
@@ -99,7 +116,7 @@ fn graph_cmd(a: GraphArgs) -> Result<()> {
     objects.destroy(&ctx);
     let plan = plan?;
     if a.json {
-        println!("{}", plan.summary().to_json(&scene));
+        println!("{}", plan.summary().to_json(&name));
         return Ok(());
     }
     let dot = graph.to_dot(&plan);

@@ -53,6 +53,34 @@ fn unknown_scene_is_a_clear_error() {
 }
 
 #[test]
+fn bad_scene_file_gives_path_line_col_and_writes_nothing() {
+    let dir = scratch("badscene");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(repo().join("demo/scenes/smoke.toml")).unwrap().replace("fov_deg = 45.0", "fov_deg = 45.0\nfov = 50.0");
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, &text).unwrap();
+    let line = text.lines().position(|l| l.starts_with("fov = ")).unwrap() + 1;
+    let out = dir.join("out");
+    let o = run(&["capture", "--scene", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_clean_failure(&o, &format!("{}:{line}:1: unknown field `fov`", path.display()));
+    assert!(!out.exists(), "a failed capture wrote {}", out.display());
+}
+
+#[test]
+fn scene_given_as_a_path_captures() {
+    let dir = scratch("scenepath");
+    let o = run(&["capture", "--scene", repo().join("demo/scenes/smoke.toml").to_str().unwrap(), "--out", dir.to_str().unwrap(), "--width", "64", "--height", "36"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("smoke.png").is_file());
+}
+
+#[test]
+fn shot_out_of_range_is_rejected() {
+    let o = run(&["capture", "--scene", "smoke", "--shot", "7", "--out", "/tmp/x"]);
+    assert_clean_failure(&o, "--shot 7:");
+}
+
+#[test]
 fn missing_scene_file_is_a_clear_error() {
     let o = run(&["capture", "--scene", "/no/such/scene.toml", "--out", "/tmp/x"]);
     assert_clean_failure(&o, "/no/such/scene.toml: no such scene file");

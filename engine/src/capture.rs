@@ -15,14 +15,18 @@ use std::path::{Path, PathBuf};
 
 #[derive(Clone, Debug)]
 pub struct CaptureRequest {
-    pub scene: String,
+    /// The output file stem (`<scene>.png`), normally the scene's name.
+    pub name: String,
+    pub scene: crate::scene::Scene,
     pub out_dir: PathBuf,
     pub frames: u32,
     pub width: u32,
     pub height: u32,
     pub fps: f64,
-    /// Overrides the time of the last frame (seconds); otherwise (frames - 1) / fps.
+    /// Overrides the time of the last frame (seconds into `shot`); otherwise (frames - 1) / fps.
     pub time: Option<f64>,
+    /// The shot the frames start in (0-based).
+    pub shot: usize,
     /// Capture the last frame with RenderDoc's in-app API (RenderDoc must be injected).
     pub renderdoc: bool,
 }
@@ -70,7 +74,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
     let (frame, times) = frame?;
     let counts = ctx.validation_counts();
     let stats = Stats {
-        scene: req.scene.clone(),
+        scene: req.name.clone(),
         validation_errors: counts.errors,
         validation_warnings: counts.warnings,
         nonfinite_pixels: frame.nonfinite_pixels(),
@@ -98,10 +102,11 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, ldr: &Buffe
     let mut times = vec![Vec::with_capacity(req.frames as usize); r.executor.pass_names().len()];
     for k in 0..req.frames {
         let last = k + 1 == req.frames;
-        let time = match (last, req.time) {
+        let local = match (last, req.time) {
             (true, Some(t)) => t,
             _ => k as f64 / req.fps,
         };
+        let time = req.scene.shot_start(req.shot) + local;
         let params = FrameParams { time, width: req.width, height: req.height };
         let mut rdoc = rdoc.as_mut().filter(|_| last);
         if let Some(rd) = rdoc.as_deref_mut() {
@@ -173,7 +178,7 @@ pub fn write_exr(path: &Path, frame: &CapturedFrame) -> Result<()> {
 pub fn capture(ctx: &Context, req: &CaptureRequest) -> Result<Stats> {
     let (frame, stats) = render_frames(ctx, req)?;
     std::fs::create_dir_all(&req.out_dir).map_err(|e| io_err(&req.out_dir)(e.to_string()))?;
-    let paths = CapturePaths::new(&req.out_dir, &req.scene);
+    let paths = CapturePaths::new(&req.out_dir, &req.name);
     let json = serde_json::to_string_pretty(&stats).map_err(|e| io_err(&paths.stats)(e.to_string()))?;
     let written = (|| {
         write_png(&tmp(&paths.png), &frame)?;

@@ -25,6 +25,8 @@ pub enum EngineError {
     Io { path: String, reason: String },
     #[error("{0}")]
     Window(String),
+    #[error("{0}")]
+    Scene(#[from] crate::scene::SceneError),
 }
 
 pub type Result<T, E = EngineError> = std::result::Result<T, E>;

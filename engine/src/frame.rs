@@ -1,6 +1,6 @@
 //! Builds one frame's render graph for a scene and a target, and what the passes read per frame.
 use crate::display::{add_present_blit, add_readback, Display};
-use crate::scenes::smoke::Smoke;
+use crate::scenes::forward::Forward;
 use ash::vk;
 use rendergraph::{Access, BufferDesc, BufferImport, Graph, ImageDesc, ImageImport, ResourceId};
 
@@ -39,10 +39,10 @@ fn readback_import() -> BufferImport {
     BufferImport { initial: None, final_access: Access::HostRead, read_only: false }
 }
 
-/// The smoke scene's frame graph.
-pub fn build_smoke(smoke: &Smoke, display: &Display, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
+/// A scene's frame graph: its passes, the display encode, and the target's output passes.
+pub fn build(forward: &Forward, display: &Display, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
     let mut g = Graph::new();
-    let hdr = smoke.add_passes(&mut g, width, height);
+    let hdr = forward.add_passes(&mut g, width, height);
     let ldr = display.add_encode(&mut g, &hdr, width, height);
     let mut out = Outputs::default();
     let pixels = width as u64 * height as u64;

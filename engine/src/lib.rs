@@ -11,6 +11,7 @@ pub mod lighting;
 pub mod memory;
 pub mod mesh;
 pub mod renderdoc;
+pub mod scene;
 pub mod renderer;
 pub mod scenes;
 pub mod stats;

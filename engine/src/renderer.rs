@@ -2,34 +2,29 @@
 use crate::context::{Context, FrameSlot};
 use crate::display::Display;
 use crate::error::{EngineError, Result};
-use crate::frame::{build_smoke, FrameParams, Outputs, Target};
-use crate::scenes::smoke::Smoke;
+use crate::frame::{build, FrameParams, Outputs, Target};
+use crate::scene::Scene;
+use crate::scenes::forward::Forward;
 use rendergraph::executor::{DeviceRequirements, Executor};
 use rendergraph::{Graph, Plan, PlanCache, PlanSummary};
 
-/// The built-in scene's GPU objects.
+/// A scene's GPU objects: meshes, pipelines and static uniforms.
 pub struct SceneObjects {
-    pub smoke: Smoke,
+    pub forward: Forward,
     pub display: Display,
 }
 
 impl SceneObjects {
-    pub fn new(ctx: &Context, scene: &str) -> Result<Self> {
-        match scene {
-            "smoke" => Ok(SceneObjects { smoke: Smoke::new(ctx)?, display: Display::new(ctx)? }),
-            other => Err(EngineError::Io {
-                path: other.to_string(),
-                reason: format!("unknown scene (built-in scenes: {})", crate::scenes::BUILT_IN.join(", ")),
-            }),
-        }
+    pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
+        Ok(SceneObjects { forward: Forward::new(ctx, scene)?, display: Display::new(ctx)? })
     }
 
     pub fn build(&self, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
-        build_smoke(&self.smoke, &self.display, target, width, height)
+        build(&self.forward, &self.display, target, width, height)
     }
 
     pub fn destroy(self, ctx: &Context) {
-        self.smoke.destroy(ctx);
+        self.forward.destroy(ctx);
     }
 }
 

@@ -19,7 +19,9 @@ use winit::window::{Window, WindowId};
 
 #[derive(Clone, Debug)]
 pub struct RunOptions {
-    pub scene: String,
+    pub scene: crate::scene::Scene,
+    /// The shot to start at.
+    pub shot: usize,
     pub context: ContextDesc,
     pub width: u32,
     pub height: u32,
@@ -107,7 +109,7 @@ fn shutdown(mut live: Live) {
 impl App {
     fn open(&mut self, el: &ActiveEventLoop) -> Result<()> {
         let attrs = Window::default_attributes()
-            .with_title(format!("Whiteout — {}", self.opts.scene))
+            .with_title(format!("Whiteout — {}", self.opts.scene.name))
             .with_inner_size(winit::dpi::PhysicalSize::new(self.opts.width, self.opts.height));
         let window = el.create_window(attrs).map_err(|e| EngineError::Window(e.to_string()))?;
         let (ctx, surface) = Context::with_window(&self.opts.context, &window)?;
@@ -176,7 +178,7 @@ impl App {
             r.executor.bind_buffer(id, b.buffer);
         }
         ctx.begin_frame(&r.slot)?;
-        let params = FrameParams { time: self.report.frames as f64 / self.opts.fps, width: sc.extent.width, height: sc.extent.height };
+        let params = FrameParams { time: self.opts.scene.shot_start(self.opts.shot) + self.report.frames as f64 / self.opts.fps, width: sc.extent.width, height: sc.extent.height };
         r.record(ctx, &params)?;
         // Wait on the acquire at the stage of the swapchain image's first use, which is also the
         // source stage of its UNDEFINED transition, so the two chain.

@@ -93,7 +93,7 @@ fn discarded_clear(plan: &Plan, at: Where, image: rendergraph::ResourceId) -> bo
 /// Runs two frames with `mutate` applied to the compiled plan; returns the validation messages.
 fn run(mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
-    let objects = SceneObjects::new(&ctx, "smoke").unwrap();
+    let objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
     let (mut graph, outputs) = objects.build(Target::Capture, W, H);
     let mut plan = compile(&ctx, &graph).unwrap();
     let original = plan.clone();
@@ -156,4 +156,9 @@ fn every_planned_barrier_is_needed_and_caught_when_deleted() {
     let _ = std::fs::create_dir_all(out.parent().unwrap());
     let _ = std::fs::write(&out, &report);
     assert!(uncaught.is_empty(), "barriers nobody catches (redundant, or a missing reason): {uncaught:#?}\n{report}");
+}
+
+fn smoke_scene() -> whiteout_engine::scene::Scene {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes/smoke.toml");
+    whiteout_engine::scene::Scene::load(&p).unwrap()
 }

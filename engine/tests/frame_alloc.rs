@@ -32,7 +32,7 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn frames_after_warm_up_allocate_nothing() {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
-    let objects = SceneObjects::new(&ctx, "smoke").unwrap();
+    let objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
     let (w, h) = (160u32, 90u32);
     let mut r = Renderer::new(&ctx, &objects, Target::Capture, w, h, &mut rendergraph::PlanCache::new()).unwrap();
     let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
@@ -65,4 +65,9 @@ fn frames_after_warm_up_allocate_nothing() {
     hdr.destroy(&ctx);
     r.destroy(&ctx);
     objects.destroy(&ctx);
+}
+
+fn smoke_scene() -> whiteout_engine::scene::Scene {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes/smoke.toml");
+    whiteout_engine::scene::Scene::load(&p).unwrap()
 }

@@ -6,7 +6,7 @@ use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::display::encode_pixel_f64;
 
 fn request(frames: u32) -> CaptureRequest {
-    CaptureRequest { scene: "smoke".into(), out_dir: std::env::temp_dir(), frames, width: 160, height: 90, fps: 30.0, time: None, renderdoc: false }
+    CaptureRequest { name: "smoke".into(), scene: smoke_scene(), out_dir: std::env::temp_dir(), frames, width: 160, height: 90, fps: 30.0, time: None, shot: 0, renderdoc: false }
 }
 
 #[test]
@@ -48,4 +48,9 @@ fn simulated_time_makes_frames_deterministic() {
     let c = render_frames(&ctx, &CaptureRequest { time: Some(0.0), ..request(1) }).unwrap().0;
     assert_eq!(a.ldr, b.ldr, "the same simulated time must give the same frame");
     assert_ne!(a.ldr, c.ldr, "the torus rotates with time");
+}
+
+fn smoke_scene() -> whiteout_engine::scene::Scene {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes/smoke.toml");
+    whiteout_engine::scene::Scene::load(&p).unwrap()
 }

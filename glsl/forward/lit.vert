@@ -1,20 +1,18 @@
 #version 450
-// The smoke scene's mesh: object → world → clip, with the normal in world space.
+#extension GL_GOOGLE_include_directive : require
+// Object → world → clip, with the normal in world space.
+#include "forward.glsl"
+
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
-
-layout(push_constant) uniform Push {
-    mat4 view_proj;
-    mat4 model;
-} pc;
-
 layout(location = 0) out vec3 world_pos;
 layout(location = 1) out vec3 world_normal;
 
 void main() {
-    vec4 wp = pc.model * vec4(in_position, 1.0);
-    world_pos = wp.xyz;
-    // The model matrix is a pure rotation, so it transforms normals as well.
-    world_normal = mat3(pc.model) * in_normal;
-    gl_Position = pc.view_proj * wp;
+    vec4 p = vec4(in_position, 1.0);
+    world_pos = vec3(dot(pc.model_row[0], p), dot(pc.model_row[1], p), dot(pc.model_row[2], p));
+    // Rotation and uniform scale: the linear part transforms normals up to length.
+    mat3 linear = transpose(mat3(pc.model_row[0].xyz, pc.model_row[1].xyz, pc.model_row[2].xyz));
+    world_normal = linear * in_normal;
+    gl_Position = pc.view_proj * vec4(world_pos, 1.0);
 }

@@ -1,64 +1,114 @@
-//! The `smoke` scene: a lit, rotating, depth-tested torus drawn into a float16 4× MSAA target
-//! with a D32 depth buffer, resolved through a dynamic-rendering resolve attachment.
+//! The `forward` pass: every instance of a scene, lit by its directional lights, drawn into a
+//! float16 4× MSAA target with a D32 depth buffer and resolved through a dynamic-rendering
+//! resolve attachment.
 use crate::camera::{look_at_rh, perspective_vk};
-use crate::context::{Context, GraphicsDesc, Pipeline};
-use crate::error::Result;
+use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
+use crate::error::{EngineError, Result};
 use crate::frame::FrameParams;
+use crate::memory::Buffer;
 use crate::mesh::{torus, GpuMesh, VERTEX_STRIDE};
+use crate::scene::{Camera, LightKind, MeshSource, Scene};
 use ash::vk;
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
+use rendergraph::executor::Binding;
 use rendergraph::{Graph, ImageDesc, ImageHandle, LoadOp, PassKind};
 
 pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 pub const SAMPLES: vk::SampleCountFlags = vk::SampleCountFlags::TYPE_4;
-/// The clear colour: a dim blue-grey background radiance.
-pub const BACKGROUND: [f32; 4] = [0.02, 0.025, 0.035, 1.0];
+/// Lights the forward shader takes (`glsl/include/forward.glsl`).
+pub const MAX_LIGHTS: usize = 4;
 
-/// Push constants of `smoke/mesh.vert`.
+/// Push constants of `forward/lit.*` (128 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
-pub struct SmokePush {
+pub struct ForwardPush {
     pub view_proj: Mat4,
-    pub model: Mat4,
+    pub model_rows: [Vec4; 3],
+    pub eye: Vec4,
 }
 
-/// The camera and the torus's rotation at time `t` seconds (simulated time, never the clock).
-pub fn push_at(t: f64, width: u32, height: u32) -> SmokePush {
-    let t = t as f32;
-    let aspect = width as f32 / height.max(1) as f32;
-    let proj = perspective_vk(45f32.to_radians(), aspect, 0.1, 50.0);
-    let view = look_at_rh(Vec3::new(0.0, 0.8, 3.2), Vec3::ZERO, Vec3::Y);
-    let model = Mat4::from_rotation_y(0.7 * t) * Mat4::from_rotation_x(0.35 + 0.3 * t);
-    SmokePush { view_proj: proj * view, model }
+/// The `SceneLights` uniform block.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+struct SceneLights {
+    lights: [[Vec4; 2]; MAX_LIGHTS],
+    ambient: Vec4,
 }
 
-pub struct Smoke {
+/// World → clip for `camera` at `aspect`.
+pub fn view_proj(camera: &Camera, aspect: f32) -> Mat4 {
+    let proj = perspective_vk(camera.fov_deg.to_radians(), aspect, camera.near, camera.far);
+    proj * look_at_rh(Vec3::from(camera.position), Vec3::from(camera.target), Vec3::Y)
+}
+
+/// The push constants for drawing instance `i` of `scene` at time `t`.
+pub fn push_for(scene: &Scene, instance: usize, t: f64, width: u32, height: u32) -> ForwardPush {
+    let (shot, _) = scene.shot_at(t);
+    let camera = &scene.cameras[scene.shots[shot].camera];
+    let m = scene.instances[instance].model(t).transpose();
+    ForwardPush {
+        view_proj: view_proj(camera, width as f32 / height.max(1) as f32),
+        model_rows: [m.x_axis, m.y_axis, m.z_axis],
+        eye: Vec3::from(camera.position).extend(1.0),
+    }
+}
+
+fn lights_block(scene: &Scene) -> Result<SceneLights> {
+    let directional: Vec<_> = scene.lights.iter().filter(|l| l.kind == LightKind::Directional).collect();
+    if directional.len() > MAX_LIGHTS || directional.len() < scene.lights.len() {
+        return Err(EngineError::Io {
+            path: scene.path.clone(),
+            reason: format!("the forward pass draws up to {MAX_LIGHTS} directional lights; point and spot lights are not drawn yet"),
+        });
+    }
+    let mut block = SceneLights { ambient: Vec3::from(scene.ambient).extend(directional.len() as f32), ..Default::default() };
+    for (slot, l) in block.lights.iter_mut().zip(directional) {
+        let d = l.direction.unwrap_or([0.0, 1.0, 0.0]);
+        *slot = [Vec3::from(d).extend(0.0), (Vec3::from(l.color) * l.intensity).extend(0.0)];
+    }
+    Ok(block)
+}
+
+pub struct Forward {
     pipeline: Pipeline,
-    mesh: GpuMesh,
+    meshes: Vec<GpuMesh>,
+    lights: Buffer,
+    scene: Scene,
 }
 
-impl Smoke {
-    pub fn new(ctx: &Context) -> Result<Self> {
+impl Forward {
+    pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
         let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12)];
+        let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::FRAGMENT }];
         let desc = GraphicsDesc {
-            vert: whiteout_spirv::get("smoke/mesh.vert")?,
-            frag: whiteout_spirv::get("smoke/mesh.frag")?,
+            vert: whiteout_spirv::get("forward/lit.vert")?,
+            frag: whiteout_spirv::get("forward/lit.frag")?,
             color_formats: &[HDR_FORMAT],
             depth_format: Some(DEPTH_FORMAT),
             samples: SAMPLES,
             vertex_stride: VERTEX_STRIDE,
             attributes: &attributes,
-            slots: &[],
-            push_constant_bytes: std::mem::size_of::<SmokePush>() as u32,
+            slots: &slots,
+            push_constant_bytes: std::mem::size_of::<ForwardPush>() as u32,
             depth_test: true,
             depth_write: true,
             cull: vk::CullModeFlags::BACK,
             blend: None,
         };
-        let pipeline = ctx.graphics_pipeline("smoke.mesh", &desc)?;
-        let mesh = GpuMesh::upload(ctx, "smoke.torus", &torus(0.85, 0.32, 96, 48))?;
-        Ok(Smoke { pipeline, mesh })
+        let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;
+        let mut meshes = Vec::new();
+        for m in &scene.meshes {
+            let data = match &m.source {
+                MeshSource::Torus(t) => torus(t.major, t.minor, t.rings, t.sides),
+                MeshSource::Gltf(p) => {
+                    return Err(EngineError::Io { path: p.display().to_string(), reason: "glTF meshes are not drawn yet".into() })
+                }
+            };
+            meshes.push(GpuMesh::upload(ctx, &format!("{}.{}", scene.name, m.name), &data)?);
+        }
+        let lights = Buffer::with_data(ctx, "forward.lights", vk::BufferUsageFlags::UNIFORM_BUFFER, &[lights_block(scene)?])?;
+        Ok(Forward { pipeline, meshes, lights, scene: scene.clone() })
     }
 
     /// Adds the `forward` pass; returns the resolved single-sample HDR image.
@@ -66,24 +116,35 @@ impl Smoke {
         let mut msaa = g.create_image("hdr_msaa", ImageDesc::new_2d(HDR_FORMAT, width, height).samples(SAMPLES));
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(HDR_FORMAT, width, height));
-        let (pipeline, vb, ib, count) = (self.pipeline, self.mesh.vertices.buffer, self.mesh.indices.buffer, self.mesh.index_count);
+        let pipeline = self.pipeline;
+        let lights = self.lights.buffer;
+        let draws: Vec<(vk::Buffer, vk::Buffer, u32)> =
+            self.scene.instances.iter().map(|i| &self.meshes[i.mesh]).map(|m| (m.vertices.buffer, m.indices.buffer, m.index_count)).collect();
+        let scene = self.scene.clone();
+        let [r, gr, b] = scene.background;
         let mut pass = g.add_pass("forward", PassKind::Raster);
-        pass.color_attachment(&mut msaa, LoadOp::Clear(BACKGROUND));
+        pass.color_attachment(&mut msaa, LoadOp::Clear([r, gr, b, 1.0]));
         pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
         pass.resolve_into(&msaa, &mut hdr);
         pass.record(move |ctx| {
-            let Some(f) = ctx.frame::<FrameParams>() else { return };
-            let push = push_at(f.time, f.width, f.height);
+            let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
             ctx.bind_pipeline(&pipeline);
-            ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
-            ctx.bind_vertex_buffer(vb);
-            ctx.bind_index_buffer(ib, vk::IndexType::UINT32);
-            ctx.draw_indexed(count, 1);
+            ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: lights }]);
+            for (i, &(vb, ib, count)) in draws.iter().enumerate() {
+                let push = push_for(&scene, i, f.time, f.width, f.height);
+                ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
+                ctx.bind_vertex_buffer(vb);
+                ctx.bind_index_buffer(ib, vk::IndexType::UINT32);
+                ctx.draw_indexed(count, 1);
+            }
         });
         hdr
     }
 
     pub fn destroy(self, ctx: &Context) {
-        self.mesh.destroy(ctx);
+        for m in self.meshes {
+            m.destroy(ctx);
+        }
+        self.lights.destroy(ctx);
     }
 }

@@ -1,5 +1,3 @@
-//! Built-in scenes.
-pub mod smoke;
-
-/// The scenes built into the binary, by name.
-pub const BUILT_IN: &[&str] = &["smoke"];
+//! What scenes draw with. Scene *content* comes from scene files (`crate::scene`); this module
+//! holds the passes that draw it.
+pub mod forward;

@@ -1,0 +1,176 @@
+//! The scene file's schema (TOML, serde). Every table denies unknown keys, so a misspelt key is
+//! an error with its position rather than a silently ignored setting. Names that other entries
+//! refer to are `Spanned`, so a dangling reference is reported where it was written.
+use serde::Deserialize;
+use toml::Spanned;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub scene: Header,
+    #[serde(default)]
+    pub mesh: Vec<MeshDef>,
+    #[serde(default)]
+    pub instance: Vec<InstanceDef>,
+    #[serde(default)]
+    pub camera: Vec<CameraDef>,
+    #[serde(default)]
+    pub light: Vec<Spanned<LightDef>>,
+    #[serde(default)]
+    pub shot: Vec<ShotDef>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Linear radiance the frame is cleared to where nothing is drawn.
+    #[serde(default = "default_background")]
+    pub background: [f32; 3],
+    /// Sky radiance for the hemisphere ambient term, until skies light the scene.
+    #[serde(default = "default_ambient")]
+    pub ambient: [f32; 3],
+}
+
+fn default_ambient() -> [f32; 3] {
+    [0.10, 0.12, 0.16]
+}
+
+fn default_background() -> [f32; 3] {
+    [0.02, 0.025, 0.035]
+}
+
+/// Where a mesh comes from: exactly one of the sources.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshDef {
+    pub name: Spanned<String>,
+    /// A glTF 2.0 file (path relative to the scene file, or absolute).
+    pub gltf: Option<Spanned<String>>,
+    /// A procedural torus around z: ring radius and tube radius.
+    pub torus: Option<Spanned<Torus>>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Torus {
+    pub major: f32,
+    pub minor: f32,
+    #[serde(default = "default_rings")]
+    pub rings: u32,
+    #[serde(default = "default_sides")]
+    pub sides: u32,
+}
+
+fn default_rings() -> u32 {
+    96
+}
+fn default_sides() -> u32 {
+    48
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InstanceDef {
+    pub mesh: Spanned<String>,
+    #[serde(default)]
+    pub translation: [f32; 3],
+    /// Euler angles in degrees, applied X, then Y, then Z.
+    #[serde(default)]
+    pub rotation_deg: [f32; 3],
+    #[serde(default = "one")]
+    pub scale: f32,
+    /// Rotation over simulated time: radians per second about X and Y, added to rotation_deg.
+    #[serde(default)]
+    pub spin: Option<Spin>,
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Spin {
+    #[serde(default)]
+    pub x: f32,
+    #[serde(default)]
+    pub y: f32,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDef {
+    pub name: Spanned<String>,
+    pub position: [f32; 3],
+    pub target: [f32; 3],
+    #[serde(default = "default_fov")]
+    pub fov_deg: Spanned<f32>,
+    #[serde(default = "default_near")]
+    pub near: f32,
+    #[serde(default = "default_far")]
+    pub far: f32,
+}
+
+fn default_fov() -> Spanned<f32> {
+    Spanned::new(0..0, 45.0)
+}
+fn default_near() -> f32 {
+    0.1
+}
+fn default_far() -> f32 {
+    50.0
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum LightKind {
+    Directional,
+    Point,
+    Spot,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightDef {
+    pub kind: LightKind,
+    /// Linear radiance (directional: irradiance at normal incidence) per channel.
+    pub color: [f32; 3],
+    #[serde(default = "one")]
+    pub intensity: f32,
+    /// Directional and spot: the direction the light travels *from* (towards the light).
+    pub direction: Option<[f32; 3]>,
+    /// Point and spot.
+    pub position: Option<[f32; 3]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShotDef {
+    pub name: String,
+    pub camera: Spanned<String>,
+    pub duration: Spanned<f32>,
+    /// Exposure bias in stops.
+    #[serde(default)]
+    pub exposure: f32,
+    /// cd/m² per unit of scene radiance (conventions.md); 100 by default.
+    #[serde(default = "default_luminance_scale")]
+    pub luminance_scale: Spanned<f32>,
+    #[serde(default)]
+    pub fog: Option<Fog>,
+}
+
+fn default_luminance_scale() -> Spanned<f32> {
+    Spanned::new(0..0, 100.0)
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Fog {
+    pub color: [f32; 3],
+    pub density: f32,
+    #[serde(default)]
+    pub start: f32,
+}

@@ -1,0 +1,132 @@
+//! Scenes from files: `demo/scenes/<name>.toml` (or any path). [`Scene::load`] parses with
+//! serde, rejects unknown keys, checks every cross-reference and value range, and reports each
+//! mistake as one `PATH:LINE:COL: message` line.
+mod error;
+mod file;
+mod validate;
+
+pub use error::{line_col, SceneError};
+pub use file::{Fog, LightKind, Spin, Torus};
+
+use glam::{Mat4, Vec3};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeshSource {
+    Torus(Torus),
+    Gltf(PathBuf),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    pub name: String,
+    pub source: MeshSource,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Instance {
+    /// Index into `Scene::meshes`.
+    pub mesh: usize,
+    pub translation: [f32; 3],
+    pub rotation_deg: [f32; 3],
+    pub scale: f32,
+    pub spin: Spin,
+}
+
+impl Instance {
+    /// Object → world at simulated time `t`: T · Rz · Ry · Rx · S, with spin added to X and Y.
+    pub fn model(&self, t: f64) -> Mat4 {
+        let t = t as f32;
+        let [rx, ry, rz] = self.rotation_deg.map(f32::to_radians);
+        Mat4::from_translation(Vec3::from(self.translation))
+            * Mat4::from_rotation_z(rz)
+            * Mat4::from_rotation_y(ry + self.spin.y * t)
+            * Mat4::from_rotation_x(rx + self.spin.x * t)
+            * Mat4::from_scale(Vec3::splat(self.scale))
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    pub name: String,
+    pub position: [f32; 3],
+    pub target: [f32; 3],
+    pub fov_deg: f32,
+    pub near: f32,
+    pub far: f32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    pub kind: LightKind,
+    pub color: [f32; 3],
+    pub intensity: f32,
+    /// Unit vector towards the light (directional, spot).
+    pub direction: Option<[f32; 3]>,
+    pub position: Option<[f32; 3]>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shot {
+    pub name: String,
+    /// Index into `Scene::cameras`.
+    pub camera: usize,
+    pub duration: f32,
+    pub exposure: f32,
+    pub luminance_scale: f32,
+    pub fog: Option<Fog>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The file it came from, as given (for messages).
+    pub path: String,
+    pub name: String,
+    pub description: String,
+    pub background: [f32; 3],
+    pub ambient: [f32; 3],
+    pub meshes: Vec<Mesh>,
+    pub instances: Vec<Instance>,
+    pub cameras: Vec<Camera>,
+    pub lights: Vec<Light>,
+    pub shots: Vec<Shot>,
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::file(&shown, format!("cannot read scene file: {e}")))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Scene::parse(&shown, &text, dir)
+    }
+
+    /// Parses scene text; `dir` resolves relative asset paths.
+    pub fn parse(path: &str, text: &str, dir: &Path) -> Result<Scene, SceneError> {
+        let file: file::SceneFile = toml::from_str(text).map_err(|e| {
+            // toml's messages may span lines ("invalid string\nexpected ..."); keep one line.
+            let message = e.message().lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
+            SceneError::at(path, text, e.span(), message)
+        })?;
+        validate::resolve(file, path, text, dir)
+    }
+
+    /// The shot playing at simulated time `t` (shots play in order and loop) and the time
+    /// into it.
+    pub fn shot_at(&self, t: f64) -> (usize, f64) {
+        let total: f64 = self.shots.iter().map(|s| s.duration as f64).sum();
+        let mut local = if total > 0.0 { t.rem_euclid(total) } else { 0.0 };
+        for (i, s) in self.shots.iter().enumerate() {
+            if local < s.duration as f64 {
+                return (i, local);
+            }
+            local -= s.duration as f64;
+        }
+        (self.shots.len().saturating_sub(1), local)
+    }
+
+    /// When shot `n` starts, in simulated seconds.
+    pub fn shot_start(&self, n: usize) -> f64 {
+        self.shots.iter().take(n).map(|s| s.duration as f64).sum()
+    }
+}

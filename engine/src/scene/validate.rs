@@ -1,0 +1,142 @@
+//! From the parsed file to a [`Scene`]: references resolved to indices, ranges checked, each
+//! error placed at the value that caused it.
+use super::file::{LightDef, LightKind, MeshDef, SceneFile};
+use super::{Camera, Instance, Light, Mesh, MeshSource, Scene, SceneError, Shot};
+use std::path::Path;
+use toml::Spanned;
+
+struct Ctx<'a> {
+    path: &'a str,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err<T>(&self, span: std::ops::Range<usize>, message: impl Into<String>) -> Result<T, SceneError> {
+        Err(SceneError::at(self.path, self.text, Some(span), message))
+    }
+
+    /// The index of `name` in `names`, or an error at the reference listing what exists.
+    fn lookup(&self, what: &str, r: &Spanned<String>, names: &[String]) -> Result<usize, SceneError> {
+        names.iter().position(|n| n == r.get_ref()).map_or_else(
+            || self.err(r.span(), format!("unknown {what} {:?}; expected one of: {}", r.get_ref(), names.join(", "))),
+            Ok,
+        )
+    }
+
+    fn unique(&self, what: &str, names: &[&Spanned<String>]) -> Result<(), SceneError> {
+        for (i, n) in names.iter().enumerate() {
+            if names[..i].iter().any(|m| m.get_ref() == n.get_ref()) {
+                return self.err(n.span(), format!("duplicate {what} name {:?}; names must be unique", n.get_ref()));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
+    let source = match (&m.gltf, &m.torus) {
+        (Some(g), None) => {
+            let p = dir.join(g.get_ref());
+            if !p.is_file() {
+                return c.err(g.span(), format!("glTF file {} not found (expected a path relative to the scene file, or absolute)", p.display()));
+            }
+            MeshSource::Gltf(p)
+        }
+        (None, Some(t)) => {
+            let v = *t.get_ref();
+            if !(v.minor > 0.0 && v.major > v.minor && v.rings >= 3 && v.sides >= 3) {
+                return c.err(t.span(), "torus needs major > minor > 0 and at least 3 rings and sides");
+            }
+            MeshSource::Torus(v)
+        }
+        _ => return c.err(m.name.span(), format!("mesh {:?} needs exactly one source: `gltf = \"file.glb\"` or `torus = {{ major, minor }}`", m.name.get_ref())),
+    };
+    Ok(Mesh { name: m.name.get_ref().clone(), source })
+}
+
+fn unit(v: [f32; 3]) -> Option<[f32; 3]> {
+    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    (len.is_finite() && len > 1e-6).then(|| v.map(|x| x / len))
+}
+
+fn light(c: &Ctx, l: &Spanned<LightDef>) -> Result<Light, SceneError> {
+    let d = l.get_ref();
+    let needs_dir = matches!(d.kind, LightKind::Directional | LightKind::Spot);
+    let needs_pos = matches!(d.kind, LightKind::Point | LightKind::Spot);
+    let direction = match (needs_dir, d.direction) {
+        (true, None) => return c.err(l.span(), format!("a {:?} light needs `direction = [x, y, z]`", d.kind).to_lowercase()),
+        (true, Some(v)) => Some(unit(v).map_or_else(|| c.err(l.span(), "light direction must be a non-zero vector"), Ok)?),
+        (false, _) => None,
+    };
+    if needs_pos && d.position.is_none() {
+        return c.err(l.span(), format!("a {:?} light needs `position = [x, y, z]`", d.kind).to_lowercase());
+    }
+    if d.color.iter().chain([&d.intensity]).any(|x| !x.is_finite() || *x < 0.0) {
+        return c.err(l.span(), "light color and intensity must be finite and non-negative");
+    }
+    Ok(Light { kind: d.kind, color: d.color, intensity: d.intensity, direction, position: d.position })
+}
+
+pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Result<Scene, SceneError> {
+    let c = Ctx { path, text };
+    c.unique("mesh", &f.mesh.iter().map(|m| &m.name).collect::<Vec<_>>())?;
+    c.unique("camera", &f.camera.iter().map(|m| &m.name).collect::<Vec<_>>())?;
+    let meshes = f.mesh.iter().map(|m| mesh(&c, m, dir)).collect::<Result<Vec<_>, _>>()?;
+    let mesh_names: Vec<String> = meshes.iter().map(|m| m.name.clone()).collect();
+    let mut instances = Vec::new();
+    for i in &f.instance {
+        let mesh = c.lookup("mesh", &i.mesh, &mesh_names)?;
+        if !(i.scale.is_finite() && i.scale > 0.0) {
+            return c.err(i.mesh.span(), "instance scale must be positive");
+        }
+        instances.push(Instance { mesh, translation: i.translation, rotation_deg: i.rotation_deg, scale: i.scale, spin: i.spin.unwrap_or_default() });
+    }
+    let mut cameras = Vec::new();
+    for cam in &f.camera {
+        let fov = *cam.fov_deg.get_ref();
+        if !(fov > 0.0 && fov < 180.0) {
+            return c.err(cam.fov_deg.span(), format!("fov_deg must be in (0, 180), got {fov}"));
+        }
+        if !(cam.near > 0.0 && cam.far > cam.near) {
+            return c.err(cam.name.span(), "camera needs 0 < near < far");
+        }
+        if cam.position == cam.target {
+            return c.err(cam.name.span(), "camera position and target must differ");
+        }
+        cameras.push(Camera { name: cam.name.get_ref().clone(), position: cam.position, target: cam.target, fov_deg: fov, near: cam.near, far: cam.far });
+    }
+    if cameras.is_empty() {
+        return Err(SceneError::at(path, text, Some(0..0), "the scene needs at least one [[camera]]"));
+    }
+    let camera_names: Vec<String> = cameras.iter().map(|c| c.name.clone()).collect();
+    let mut shots = Vec::new();
+    for s in &f.shot {
+        let camera = c.lookup("camera", &s.camera, &camera_names)?;
+        let duration = *s.duration.get_ref();
+        if !(duration.is_finite() && duration > 0.0) {
+            return c.err(s.duration.span(), format!("shot duration must be positive seconds, got {duration}"));
+        }
+        let luminance_scale = *s.luminance_scale.get_ref();
+        if !(luminance_scale.is_finite() && luminance_scale > 0.0) {
+            return c.err(s.luminance_scale.span(), "luminance_scale must be positive (cd/m² per unit radiance)");
+        }
+        shots.push(Shot { name: s.name.clone(), camera, duration, exposure: s.exposure, luminance_scale, fog: s.fog });
+    }
+    if shots.is_empty() {
+        // A scene without shots plays its first camera forever.
+        shots.push(Shot { name: "default".into(), camera: 0, duration: f32::INFINITY, exposure: 0.0, luminance_scale: 100.0, fog: None });
+    }
+    let lights = f.light.iter().map(|l| light(&c, l)).collect::<Result<Vec<_>, _>>()?;
+    Ok(Scene {
+        path: path.to_string(),
+        name: f.scene.name,
+        description: f.scene.description,
+        background: f.scene.background,
+        ambient: f.scene.ambient,
+        meshes,
+        instances,
+        cameras,
+        lights,
+        shots,
+    })
+}

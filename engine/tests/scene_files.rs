@@ -1,0 +1,157 @@
+//! Scene files: the built-in ones parse, and each kind of mistake gives one
+//! `PATH:LINE:COL: message` error at the right place.
+use std::path::Path;
+use whiteout_engine::scene::{MeshSource, Scene};
+
+const GOOD: &str = r#"
+[scene]
+name = "t"
+
+[[mesh]]
+name = "torus"
+torus = { major = 1.0, minor = 0.25 }
+
+[[instance]]
+mesh = "torus"
+
+[[camera]]
+name = "main"
+position = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+
+[[light]]
+kind = "directional"
+direction = [0.0, 1.0, 0.0]
+color = [1.0, 1.0, 1.0]
+
+[[shot]]
+name = "a"
+camera = "main"
+duration = 2.0
+"#;
+
+fn parse(text: &str) -> Result<Scene, String> {
+    Scene::parse("test.toml", text, Path::new(".")).map_err(|e| e.to_string())
+}
+
+/// GOOD with `from` replaced by `to` (which must occur exactly once).
+fn broken(from: &str, to: &str) -> String {
+    assert_eq!(GOOD.matches(from).count(), 1, "{from:?}");
+    GOOD.replace(from, to)
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+fn assert_error(text: &str, needle_line: &str, message_part: &str) {
+    let e = parse(text).expect_err("must fail");
+    let line = line_of(text, needle_line);
+    assert!(e.starts_with(&format!("test.toml:{line}:")), "wrong position (want line {line}): {e}");
+    assert!(e.contains(message_part), "message lacks {message_part:?}: {e}");
+    assert_eq!(e.lines().count(), 1, "one line: {e}");
+}
+
+#[test]
+fn good_scene_parses() {
+    let s = parse(GOOD).unwrap();
+    assert_eq!(s.meshes[0].source, MeshSource::Torus(whiteout_engine::scene::Torus { major: 1.0, minor: 0.25, rings: 96, sides: 48 }));
+    assert_eq!((s.instances.len(), s.cameras.len(), s.lights.len(), s.shots.len()), (1, 1, 1, 1));
+    assert_eq!(s.shots[0].luminance_scale, 100.0);
+}
+
+#[test]
+fn every_built_in_scene_parses() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            Scene::load(&p).unwrap_or_else(|e| panic!("{e}"));
+            n += 1;
+        }
+    }
+    assert!(n >= 1);
+}
+
+#[test]
+fn syntax_error_is_placed() {
+    assert_error(&broken("duration = 2.0", "duration = = 2.0"), "duration = = 2.0", "invalid string; expected");
+}
+
+#[test]
+fn unknown_table_is_an_error() {
+    let text = GOOD.to_string() + "\n[[particles]]\ncount = 3\n";
+    let e = parse(&text).unwrap_err();
+    assert!(e.contains("unknown field `particles`"), "{e}");
+}
+
+#[test]
+fn misspelt_key_names_the_expected_ones() {
+    let text = broken("duration = 2.0", "duration = 2.0\ndurration = 3.0");
+    assert_error(&text, "durration", "unknown field `durration`");
+}
+
+#[test]
+fn wrong_type_says_what_was_expected() {
+    assert_error(&broken("duration = 2.0", "duration = \"long\""), "duration = \"long\"", "expected f32");
+}
+
+#[test]
+fn missing_required_field_is_named() {
+    let e = parse(&broken("position = [0.0, 0.0, 3.0]\n", "")).unwrap_err();
+    assert!(e.contains("missing field `position`"), "{e}");
+    assert!(e.starts_with("test.toml:"), "{e}");
+}
+
+#[test]
+fn unknown_camera_reference_lists_the_cameras() {
+    assert_error(&broken("camera = \"main\"", "camera = \"side\""), "camera = \"side\"", "unknown camera \"side\"; expected one of: main");
+}
+
+#[test]
+fn unknown_mesh_reference_is_placed() {
+    assert_error(&broken("mesh = \"torus\"", "mesh = \"cube\""), "mesh = \"cube\"", "unknown mesh \"cube\"");
+}
+
+#[test]
+fn out_of_range_values_are_rejected() {
+    assert_error(&broken("duration = 2.0", "duration = -1.0"), "duration = -1.0", "shot duration must be positive");
+    assert_error(&broken("target = [0.0, 0.0, 0.0]", "target = [0.0, 0.0, 0.0]\nfov_deg = 190.0"), "fov_deg = 190.0", "fov_deg must be in (0, 180)");
+    assert_error(&broken("torus = { major = 1.0, minor = 0.25 }", "torus = { major = 0.2, minor = 0.25 }"), "torus = { major = 0.2", "major > minor");
+}
+
+#[test]
+fn duplicate_names_are_rejected() {
+    let text = GOOD.replace("[[light]]", "[[camera]]\nname = \"main\"\nposition = [1.0, 0.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\n\n[[light]]");
+    let e = parse(&text).unwrap_err();
+    assert!(e.contains("duplicate camera name \"main\""), "{e}");
+}
+
+#[test]
+fn light_without_direction_is_rejected() {
+    // Reported at the light's table header.
+    assert_error(&broken("direction = [0.0, 1.0, 0.0]\n", ""), "[[light]]", "directional light needs `direction");
+}
+
+#[test]
+fn mesh_needs_exactly_one_source_and_gltf_must_exist() {
+    assert_error(&broken("torus = { major = 1.0, minor = 0.25 }", "gltf = \"nowhere.glb\""), "gltf = \"nowhere.glb\"", "nowhere.glb not found");
+    assert_error(&broken("torus = { major = 1.0, minor = 0.25 }", ""), "name = \"torus\"", "needs exactly one source");
+}
+
+#[test]
+fn missing_file_is_one_clear_error() {
+    let e = Scene::load(Path::new("/no/such/scene.toml")).unwrap_err().to_string();
+    assert!(e.starts_with("/no/such/scene.toml: cannot read scene file:"), "{e}");
+}
+
+#[test]
+fn shots_play_in_order_and_loop() {
+    let text = GOOD.to_string() + "\n[[shot]]\nname = \"b\"\ncamera = \"main\"\nduration = 3.0\n";
+    let s = parse(&text).unwrap();
+    assert_eq!(s.shot_at(0.5), (0, 0.5));
+    assert_eq!(s.shot_at(2.5), (1, 0.5));
+    assert_eq!(s.shot_at(5.5), (0, 0.5));
+    assert_eq!(s.shot_start(1), 2.0);
+}
