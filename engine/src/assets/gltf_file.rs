@@ -118,7 +118,7 @@ fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [
 }
 
 fn parse_json(path: &Path, json: &[u8], is_glb: bool) -> Result<gltf::Document, AssetError> {
-    let root: gltf::json::Root = gltf::json::deserialize::from_slice(json).map_err(|e| {
+    let mut root: gltf::json::Root = gltf::json::deserialize::from_slice(json).map_err(|e| {
         let what = if e.is_syntax() || e.is_eof() { "invalid JSON" } else { "invalid glTF" };
         // serde_json appends " at line L column C"; the position goes in front instead.
         let msg = e.to_string();
@@ -149,6 +149,7 @@ fn parse_json(path: &Path, json: &[u8], is_glb: bool) -> Result<gltf::Document, 
             ),
         ));
     }
+    precheck(path, &mut root)?;
     gltf::Document::from_json(root).map_err(|e| match e {
         gltf::Error::Validation(list) => {
             let shown: Vec<String> =
@@ -158,6 +159,73 @@ fn parse_json(path: &Path, json: &[u8], is_glb: bool) -> Result<gltf::Document, 
         }
         other => AssetError::new(path, ErrorKind::Json, format!("invalid glTF: {other}")),
     })
+}
+
+/// Checks that `gltf`'s own validation and accessors assume rather than check: its POSITION
+/// hook indexes `accessors` directly, animation channels' targets are not validated at all, and
+/// an image's `bufferView` without `mimeType` is unwrapped. Each would panic on a broken file.
+/// Also drops attributes with application-specific names (`_FOO`), which the spec allows but
+/// the crate (without its `extras` feature) reports as invalid.
+fn precheck(path: &Path, root: &mut gltf::json::Root) -> Result<(), AssetError> {
+    use gltf::json::validation::Checked;
+    let invalid = |m: String| AssetError::new(path, ErrorKind::Invalid, m);
+    let accessors = root.accessors.len();
+    let materials = root.materials.len();
+    let check = |what: String, i: usize, n: usize, kind: &str| -> Result<(), AssetError> {
+        if i >= n {
+            return Err(invalid(format!("{what} refers to {kind} {i}, but the file has {n} (index out of range)")));
+        }
+        Ok(())
+    };
+    for (m, mesh) in root.meshes.iter_mut().enumerate() {
+        for (p, prim) in mesh.primitives.iter_mut().enumerate() {
+            let at = format!("mesh {m} primitive {p}");
+            prim.attributes.remove(&Checked::Invalid);
+            if !prim.attributes.contains_key(&Checked::Valid(gltf::json::mesh::Semantic::Positions)) {
+                return Err(invalid(format!("{at}: POSITION attribute missing (every primitive needs one)")));
+            }
+            for (sem, acc) in &prim.attributes {
+                let name = match sem {
+                    Checked::Valid(s) => s.to_string(),
+                    Checked::Invalid => "?".into(),
+                };
+                check(format!("{at}: {name}"), acc.value(), accessors, "accessor")?;
+            }
+            if let Some(i) = &prim.indices {
+                check(format!("{at}: indices"), i.value(), accessors, "accessor")?;
+            }
+            if let Some(i) = &prim.material {
+                check(format!("{at}: material"), i.value(), materials, "material")?;
+            }
+            for (t, target) in prim.targets.iter().flatten().enumerate() {
+                for (name, acc) in [("POSITION", &target.positions), ("NORMAL", &target.normals), ("TANGENT", &target.tangents)] {
+                    if let Some(acc) = acc {
+                        check(format!("{at}: morph target {t} {name}"), acc.value(), accessors, "accessor")?;
+                    }
+                }
+            }
+        }
+    }
+    let nodes = root.nodes.len();
+    for (a, anim) in root.animations.iter().enumerate() {
+        for (c, ch) in anim.channels.iter().enumerate() {
+            let at = format!("animation {a} channel {c}");
+            check(format!("{at}: target"), ch.target.node.value(), nodes, "node")?;
+            check(format!("{at}: sampler"), ch.sampler.value(), anim.samplers.len(), "sampler")?;
+            if ch.target.path == Checked::Invalid {
+                return Err(invalid(format!("{at}: unknown target path (expected translation, rotation, scale or weights)")));
+            }
+        }
+    }
+    for (i, img) in root.images.iter().enumerate() {
+        match (&img.uri, &img.buffer_view, &img.mime_type) {
+            (Some(_), None, _) | (None, Some(_), Some(_)) => {}
+            (None, Some(_), None) => return Err(invalid(format!("image {i} has a bufferView but no mimeType (both are required)"))),
+            (Some(_), Some(_), _) => return Err(invalid(format!("image {i} has both uri and bufferView (expected one)"))),
+            (None, None, _) => return Err(invalid(format!("image {i} has neither uri nor bufferView (expected one)"))),
+        }
+    }
+    Ok(())
 }
 
 fn load_buffers(path: &Path, doc: &gltf::Document, bin: Option<&[u8]>) -> Result<Vec<Vec<u8>>, AssetError> {
