@@ -49,7 +49,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: smoke");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: lighting, smoke");
 }
 
 #[test]
@@ -147,6 +147,17 @@ fn smoke_capture_matches_golden() {
 }
 
 #[test]
+fn lighting_capture_matches_golden() {
+    capture_matches_golden("lighting");
+}
+
+#[test]
+fn every_built_in_scene_has_a_golden_capture_test() {
+    let tested = ["lighting", "smoke"];
+    assert_eq!(built_in_scenes(), tested, "add a *_capture_matches_golden test for each new scene");
+}
+
+#[test]
 fn graph_json_lists_live_passes_and_transient_bytes() {
     let o = run(&["graph", "--scene", "smoke", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -203,35 +214,49 @@ fn missing_vulkan_driver_says_what_to_install() {
     assert!(!Path::new("/tmp/whiteout-no-driver/stats.json").exists(), "nothing may be written");
 }
 
-/// `whiteout graph` DOT: byte-identical across processes (each has its own HashMap seeds),
-/// equal to the golden, and accepted by graphviz. The alias clusters depend on the device's
-/// memory requirements; the golden is lavapipe's.
+/// The built-in scenes (`demo/scenes/*.toml`), sorted.
+fn built_in_scenes() -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(repo().join("demo/scenes"))
+        .unwrap()
+        .filter_map(|e| e.ok()?.path().file_stem()?.to_str().map(str::to_string))
+        .collect();
+    v.sort();
+    v
+}
+
+/// `whiteout graph` DOT for every built-in scene: byte-identical across processes (each has its
+/// own HashMap seeds), equal to `ci/golden/<scene>.dot`, and accepted by graphviz. The alias
+/// clusters depend on the device's memory requirements; the goldens are lavapipe's.
 #[test]
 fn graph_dot_is_deterministic_matches_golden_and_renders() {
     let dir = scratch("dot");
     std::fs::create_dir_all(&dir).unwrap();
-    let dot = |name: &str| {
-        let path = dir.join(name);
-        let o = run(&["graph", "--scene", "smoke", "-o", path.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        std::fs::read_to_string(path).unwrap()
-    };
-    let (a, b) = (dot("a.dot"), dot("b.dot"));
-    assert_eq!(a, b, "DOT differs between runs");
-    assert!(a.contains("UNDEFINED->COLOR_ATTACHMENT_OPTIMAL") && a.contains("cluster_heap0"), "{a}");
-    let golden = repo().join("demo/tests/golden/smoke.dot");
-    if !golden.exists() {
-        std::fs::create_dir_all(golden.parent().unwrap()).unwrap();
-        std::fs::write(&golden, &a).unwrap();
-        panic!("wrote missing golden {}; review and commit it", golden.display());
+    let mut missing = Vec::new();
+    for scene in built_in_scenes() {
+        let dot = |name: &str| {
+            let path = dir.join(name);
+            let o = run(&["graph", "--scene", &scene, "-o", path.to_str().unwrap()]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            std::fs::read_to_string(path).unwrap()
+        };
+        let (a, b) = (dot(&format!("{scene}-a.dot")), dot(&format!("{scene}-b.dot")));
+        assert_eq!(a, b, "{scene}: DOT differs between runs");
+        assert!(a.contains("UNDEFINED->COLOR_ATTACHMENT_OPTIMAL") && a.contains("cluster_heap0"), "{a}");
+        let golden = repo().join(format!("ci/golden/{scene}.dot"));
+        if !golden.exists() {
+            std::fs::write(&golden, &a).unwrap();
+            missing.push(golden.display().to_string());
+            continue;
+        }
+        assert_eq!(a, std::fs::read_to_string(&golden).unwrap(), "DOT differs from {}", golden.display());
+        if have("dot") {
+            let svg = Command::new("dot").arg("-Tsvg").arg(dir.join(format!("{scene}-a.dot"))).output().unwrap();
+            assert!(svg.status.success() && svg.stderr.is_empty(), "dot rejected it: {}", String::from_utf8_lossy(&svg.stderr));
+        } else {
+            assert!(std::env::var_os("CI").is_none(), "graphviz is missing in CI");
+        }
     }
-    assert_eq!(a, std::fs::read_to_string(&golden).unwrap(), "DOT differs from {}", golden.display());
-    if have("dot") {
-        let svg = Command::new("dot").arg("-Tsvg").arg(dir.join("a.dot")).output().unwrap();
-        assert!(svg.status.success() && svg.stderr.is_empty(), "dot rejected it: {}", String::from_utf8_lossy(&svg.stderr));
-    } else {
-        assert!(std::env::var_os("CI").is_none(), "graphviz is missing in CI");
-    }
+    assert!(missing.is_empty(), "wrote missing goldens {missing:?}; review and commit them");
 }
 
 /// GFXReconstruct (Debian 0.9.18) delimits frames by vkQueuePresentKHR, so it records the

@@ -1,6 +1,8 @@
 //! Builds one frame's render graph for a scene and a target, and what the passes read per frame.
 use crate::display::{add_present_blit, add_readback, Display};
+use crate::scene::Scene;
 use crate::scenes::forward::Forward;
+use crate::scenes::sky::SkyPass;
 use ash::vk;
 use rendergraph::{Access, BufferDesc, BufferImport, Graph, ImageDesc, ImageImport, ResourceId};
 
@@ -29,6 +31,8 @@ pub struct Outputs {
     pub ldr_readback: Option<ResourceId>,
     pub hdr_readback: Option<ResourceId>,
     pub swapchain: Option<ResourceId>,
+    /// The imported sky texture, bound once.
+    pub sky_texture: Option<ResourceId>,
 }
 
 /// Bytes per pixel of the two readbacks.
@@ -40,11 +44,15 @@ fn readback_import() -> BufferImport {
 }
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
-pub fn build(forward: &Forward, display: &Display, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
+pub fn build(forward: &Forward, sky: Option<&SkyPass>, scene: &Scene, display: &Display, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
     let mut g = Graph::new();
-    let hdr = forward.add_passes(&mut g, width, height);
-    let ldr = display.add_encode(&mut g, &hdr, width, height);
     let mut out = Outputs::default();
+    let mut msaa = Forward::create_target(&mut g, width, height);
+    if let Some(sky) = sky {
+        out.sky_texture = Some(sky.add_pass(&mut g, &mut msaa, scene));
+    }
+    let hdr = forward.add_passes(&mut g, msaa, sky.is_some(), width, height);
+    let ldr = display.add_encode(&mut g, &hdr, width, height);
     let pixels = width as u64 * height as u64;
     match target {
         Target::Capture => {

@@ -130,3 +130,49 @@ impl Image {
         }
     }
 }
+
+impl Image {
+    /// A sampled 2D texture filled from `texels` (tightly packed, in `desc.format`), left in
+    /// SHADER_READ_ONLY_OPTIMAL. The upload waits for the GPU; it is for load time, not frames.
+    pub fn upload<T: Copy>(ctx: &Context, name: &str, desc: &rendergraph::ImageDesc, texels: &[T]) -> Result<Self> {
+        let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
+        let image = Image::new(ctx, name, desc, usage)?;
+        let staging = Buffer::with_data(ctx, &format!("{name}.staging"), vk::BufferUsageFlags::TRANSFER_SRC, texels)?;
+        let range = vk::ImageSubresourceRange::default().aspect_mask(desc.aspect()).level_count(1).layer_count(1);
+        let to_dst = vk::ImageMemoryBarrier2::default()
+            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
+            .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .old_layout(vk::ImageLayout::UNDEFINED)
+            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .image(image.image)
+            .subresource_range(range);
+        let to_read = vk::ImageMemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
+            .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+            .image(image.image)
+            .subresource_range(range);
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(desc.aspect()).layer_count(1))
+            .image_extent(desc.extent);
+        let result = ctx.submit_and_wait(name, |cmd| {
+            // SAFETY: `cmd` is recording; both objects live until the wait below completes.
+            unsafe {
+                ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&[to_dst]));
+                ctx.device.cmd_copy_buffer_to_image(cmd, staging.buffer, image.image, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &[region]);
+                ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&[to_read]));
+            }
+        });
+        staging.destroy(ctx);
+        match result {
+            Ok(()) => Ok(image),
+            Err(e) => {
+                image.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+}

@@ -5,26 +5,42 @@ use crate::error::{EngineError, Result};
 use crate::frame::{build, FrameParams, Outputs, Target};
 use crate::scene::Scene;
 use crate::scenes::forward::Forward;
+use crate::scenes::sky::SkyPass;
 use rendergraph::executor::{DeviceRequirements, Executor};
 use rendergraph::{Graph, Plan, PlanCache, PlanSummary};
 
 /// A scene's GPU objects: meshes, pipelines and static uniforms.
 pub struct SceneObjects {
+    pub scene: Scene,
+    pub sky: Option<SkyPass>,
     pub forward: Forward,
     pub display: Display,
 }
 
 impl SceneObjects {
     pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
-        Ok(SceneObjects { forward: Forward::new(ctx, scene)?, display: Display::new(ctx)? })
+        let sky = scene.sky.as_ref().map(|s| SkyPass::new(ctx, s, &scene.name)).transpose()?;
+        let sun: Vec<_> = sky.iter().filter_map(SkyPass::sun_light).collect();
+        let forward = Forward::new(ctx, scene, &sun)?;
+        Ok(SceneObjects { scene: scene.clone(), sky, forward, display: Display::new(ctx)? })
     }
 
     pub fn build(&self, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
-        build(&self.forward, &self.display, target, width, height)
+        build(&self.forward, self.sky.as_ref(), &self.scene, &self.display, target, width, height)
+    }
+
+    /// Binds the imported resources that do not change per frame (the sky texture).
+    pub fn bind_static(&self, executor: &mut Executor, outputs: &Outputs) {
+        if let (Some(id), Some(sky)) = (outputs.sky_texture, self.sky.as_ref()) {
+            executor.bind_image(id, sky.texture.image, sky.texture.view);
+        }
     }
 
     pub fn destroy(self, ctx: &Context) {
         self.forward.destroy(ctx);
+        if let Some(s) = self.sky {
+            s.destroy(ctx);
+        }
     }
 }
 
@@ -50,7 +66,8 @@ impl Renderer {
         let plan = cache.get_or_compile(&graph, &DeviceRequirements(&ctx.device))?.clone();
         let summary = plan.summary();
         let dot = graph.to_dot(&plan);
-        let executor = Executor::new(&ctx.gpu(), &mut ctx.allocator(), &mut graph, plan).map_err(exec_err)?;
+        let mut executor = Executor::new(&ctx.gpu(), &mut ctx.allocator(), &mut graph, plan).map_err(exec_err)?;
+        objects.bind_static(&mut executor, &outputs);
         let slot = ctx.frame_slot("frame")?;
         Ok(Renderer { executor, outputs, summary, dot, slot })
     }

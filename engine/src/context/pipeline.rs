@@ -179,11 +179,20 @@ impl Context {
 
     /// A clamp-to-edge sampler (`linear` filtering or nearest).
     pub fn sampler(&self, linear: bool) -> Result<vk::Sampler> {
+        self.sampler_with(linear, vk::SamplerAddressMode::CLAMP_TO_EDGE)
+    }
+
+    /// A linear sampler for equirectangular maps: u wraps around, v clamps at the poles.
+    pub fn equirect_sampler(&self) -> Result<vk::Sampler> {
+        self.sampler_with(true, vk::SamplerAddressMode::REPEAT)
+    }
+
+    fn sampler_with(&self, linear: bool, address_u: vk::SamplerAddressMode) -> Result<vk::Sampler> {
         let filter = if linear { vk::Filter::LINEAR } else { vk::Filter::NEAREST };
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(filter)
             .min_filter(filter)
-            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_u(address_u)
             .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .max_lod(vk::LOD_CLAMP_NONE);

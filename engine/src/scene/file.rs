@@ -18,6 +18,30 @@ pub struct SceneFile {
     pub light: Vec<Spanned<LightDef>>,
     #[serde(default)]
     pub shot: Vec<ShotDef>,
+    pub sky: Option<SkyDef>,
+}
+
+/// An HDR sky: an equirectangular EXR. Its sun is found, painted out of the texture and added
+/// back as a directional light (the seed's art pipeline).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SkyDef {
+    pub exr: Spanned<String>,
+    #[serde(default = "one")]
+    pub intensity: f32,
+    #[serde(default = "yes")]
+    pub extract_sun: bool,
+    /// The sun is the region brighter than this many times the sky's median luminance.
+    #[serde(default = "default_threshold_k")]
+    pub sun_threshold: Spanned<f64>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn default_threshold_k() -> Spanned<f64> {
+    Spanned::new(0..0, 50.0)
 }
 
 #[derive(Debug, Deserialize)]

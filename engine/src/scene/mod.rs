@@ -78,6 +78,14 @@ pub struct Shot {
 }
 
 #[derive(Clone, Debug, PartialEq)]
+pub struct Sky {
+    pub exr: PathBuf,
+    pub intensity: f32,
+    pub extract_sun: bool,
+    pub sun_threshold: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// The file it came from, as given (for messages).
     pub path: String,
@@ -90,6 +98,7 @@ pub struct Scene {
     pub cameras: Vec<Camera>,
     pub lights: Vec<Light>,
     pub shots: Vec<Shot>,
+    pub sky: Option<Sky>,
 }
 
 impl Scene {

@@ -1,7 +1,7 @@
 //! From the parsed file to a [`Scene`]: references resolved to indices, ranges checked, each
 //! error placed at the value that caused it.
-use super::file::{LightDef, LightKind, MeshDef, SceneFile};
-use super::{Camera, Instance, Light, Mesh, MeshSource, Scene, SceneError, Shot};
+use super::file::{LightDef, LightKind, MeshDef, SceneFile, SkyDef};
+use super::{Camera, Instance, Light, Mesh, MeshSource, Scene, SceneError, Shot, Sky};
 use std::path::Path;
 use toml::Spanned;
 
@@ -52,6 +52,21 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
         _ => return c.err(m.name.span(), format!("mesh {:?} needs exactly one source: `gltf = \"file.glb\"` or `torus = {{ major, minor }}`", m.name.get_ref())),
     };
     Ok(Mesh { name: m.name.get_ref().clone(), source })
+}
+
+fn sky(c: &Ctx, s: &SkyDef, dir: &Path) -> Result<Sky, SceneError> {
+    let exr = dir.join(s.exr.get_ref());
+    if !exr.is_file() {
+        return c.err(s.exr.span(), format!("sky EXR {} not found (expected a path relative to the scene file, or absolute)", exr.display()));
+    }
+    let k = *s.sun_threshold.get_ref();
+    if !(k.is_finite() && k > 1.0) {
+        return c.err(s.sun_threshold.span(), "sun_threshold must be a factor above 1 (times the sky's median luminance)");
+    }
+    if !(s.intensity.is_finite() && s.intensity >= 0.0) {
+        return c.err(s.exr.span(), "sky intensity must be finite and non-negative");
+    }
+    Ok(Sky { exr, intensity: s.intensity, extract_sun: s.extract_sun, sun_threshold: k })
 }
 
 fn unit(v: [f32; 3]) -> Option<[f32; 3]> {
@@ -127,6 +142,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         shots.push(Shot { name: "default".into(), camera: 0, duration: f32::INFINITY, exposure: 0.0, luminance_scale: 100.0, fog: None });
     }
     let lights = f.light.iter().map(|l| light(&c, l)).collect::<Result<Vec<_>, _>>()?;
+    let sky = f.sky.as_ref().map(|s| sky(&c, s, dir)).transpose()?;
     Ok(Scene {
         path: path.to_string(),
         name: f.scene.name,
@@ -138,5 +154,6 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         cameras,
         lights,
         shots,
+        sky,
     })
 }

@@ -7,7 +7,7 @@ use crate::error::{EngineError, Result};
 use crate::frame::FrameParams;
 use crate::memory::Buffer;
 use crate::mesh::{torus, GpuMesh, VERTEX_STRIDE};
-use crate::scene::{Camera, LightKind, MeshSource, Scene};
+use crate::scene::{Camera, Light, LightKind, MeshSource, Scene};
 use ash::vk;
 use glam::{Mat4, Vec3, Vec4};
 use rendergraph::executor::Binding;
@@ -54,9 +54,10 @@ pub fn push_for(scene: &Scene, instance: usize, t: f64, width: u32, height: u32)
     }
 }
 
-fn lights_block(scene: &Scene) -> Result<SceneLights> {
-    let directional: Vec<_> = scene.lights.iter().filter(|l| l.kind == LightKind::Directional).collect();
-    if directional.len() > MAX_LIGHTS || directional.len() < scene.lights.len() {
+fn lights_block(scene: &Scene, extra: &[Light]) -> Result<SceneLights> {
+    let all: Vec<&Light> = scene.lights.iter().chain(extra).collect();
+    let directional: Vec<_> = all.iter().copied().filter(|l| l.kind == LightKind::Directional).collect();
+    if directional.len() > MAX_LIGHTS || directional.len() < all.len() {
         return Err(EngineError::Io {
             path: scene.path.clone(),
             reason: format!("the forward pass draws up to {MAX_LIGHTS} directional lights; point and spot lights are not drawn yet"),
@@ -78,7 +79,8 @@ pub struct Forward {
 }
 
 impl Forward {
-    pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
+    /// `extra_lights`: lights the scene implies, such as the sun extracted from its sky.
+    pub fn new(ctx: &Context, scene: &Scene, extra_lights: &[Light]) -> Result<Self> {
         let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12)];
         let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::FRAGMENT }];
         let desc = GraphicsDesc {
@@ -107,13 +109,18 @@ impl Forward {
             };
             meshes.push(GpuMesh::upload(ctx, &format!("{}.{}", scene.name, m.name), &data)?);
         }
-        let lights = Buffer::with_data(ctx, "forward.lights", vk::BufferUsageFlags::UNIFORM_BUFFER, &[lights_block(scene)?])?;
+        let lights = Buffer::with_data(ctx, "forward.lights", vk::BufferUsageFlags::UNIFORM_BUFFER, &[lights_block(scene, extra_lights)?])?;
         Ok(Forward { pipeline, meshes, lights, scene: scene.clone() })
     }
 
-    /// Adds the `forward` pass; returns the resolved single-sample HDR image.
-    pub fn add_passes(&self, g: &mut Graph, width: u32, height: u32) -> ImageHandle {
-        let mut msaa = g.create_image("hdr_msaa", ImageDesc::new_2d(HDR_FORMAT, width, height).samples(SAMPLES));
+    /// Creates the float16 4× MSAA colour target the sky (if any) and `forward` draw into.
+    pub fn create_target(g: &mut Graph, width: u32, height: u32) -> ImageHandle {
+        g.create_image("hdr_msaa", ImageDesc::new_2d(HDR_FORMAT, width, height).samples(SAMPLES))
+    }
+
+    /// Adds the `forward` pass onto `msaa` (cleared to the background unless `load`, when a
+    /// sky was drawn first); returns the resolved single-sample HDR image.
+    pub fn add_passes(&self, g: &mut Graph, mut msaa: ImageHandle, load: bool, width: u32, height: u32) -> ImageHandle {
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(HDR_FORMAT, width, height));
         let pipeline = self.pipeline;
@@ -123,7 +130,7 @@ impl Forward {
         let scene = self.scene.clone();
         let [r, gr, b] = scene.background;
         let mut pass = g.add_pass("forward", PassKind::Raster);
-        pass.color_attachment(&mut msaa, LoadOp::Clear([r, gr, b, 1.0]));
+        pass.color_attachment(&mut msaa, if load { LoadOp::Load } else { LoadOp::Clear([r, gr, b, 1.0]) });
         pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
         pass.resolve_into(&msaa, &mut hdr);
         pass.record(move |ctx| {

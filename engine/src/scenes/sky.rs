@@ -1,0 +1,110 @@
+//! The `sky` pass: the scene's HDR sky behind everything, drawn into the MSAA colour target
+//! before `forward`. As in the seed, the sun is found in the sky, painted down to the
+//! surrounding level in the texture that is drawn, and added back as a directional light
+//! (`crate::lighting::extract_sun`). A scene without a sky has no sky pass.
+use crate::assets::load_exr_rgb;
+use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
+use crate::error::{EngineError, Result};
+use crate::frame::FrameParams;
+use crate::lighting::{extract_sun, EquirectImage, SunExtraction, SunSettings};
+use crate::memory::Image;
+use crate::scene::{Light, LightKind, Scene, Sky};
+use crate::scenes::forward::{view_proj, HDR_FORMAT, SAMPLES};
+use ash::vk;
+use glam::{Mat4, Vec4};
+use rendergraph::executor::Binding;
+use rendergraph::{Access, Graph, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, ResourceId, Stage};
+
+pub const SKY_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+struct SkyPush {
+    inv_view_proj: Mat4,
+    scale: Vec4,
+}
+
+pub struct SkyPass {
+    pipeline: Pipeline,
+    sampler: vk::Sampler,
+    pub texture: Image,
+    pub sun: Option<SunExtraction>,
+    intensity: f32,
+}
+
+impl SkyPass {
+    pub fn new(ctx: &Context, sky: &Sky, scene_name: &str) -> Result<Self> {
+        let rgb = load_exr_rgb(&sky.exr).map_err(|e| EngineError::Io { path: sky.exr.display().to_string(), reason: e.to_string() })?;
+        let mut img = EquirectImage { width: rgb.width, height: rgb.height, data: rgb.data };
+        let mut sun = None;
+        if sky.extract_sun {
+            let settings = SunSettings { threshold_k: sky.sun_threshold, ..SunSettings::default() };
+            if let Some((painted, s)) = extract_sun(&img, &settings) {
+                img = painted;
+                sun = Some(s);
+            }
+        }
+        // NaN never reaches the screen: the texture holds only finite values.
+        let clean = |x: f32| if x.is_finite() { x } else { 0.0 };
+        let texels: Vec<[f32; 4]> = img.data.iter().map(|p| [clean(p[0]), clean(p[1]), clean(p[2]), 1.0]).collect();
+        let desc = ImageDesc::new_2d(SKY_FORMAT, img.width as u32, img.height as u32);
+        let texture = Image::upload(ctx, &format!("{scene_name}.sky"), &desc, &texels)?;
+        let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT }];
+        let gd = GraphicsDesc {
+            vert: whiteout_spirv::get("sky/sky.vert")?,
+            frag: whiteout_spirv::get("sky/sky.frag")?,
+            color_formats: &[HDR_FORMAT],
+            depth_format: None,
+            samples: SAMPLES,
+            vertex_stride: 0,
+            attributes: &[],
+            slots: &slots,
+            push_constant_bytes: std::mem::size_of::<SkyPush>() as u32,
+            depth_test: false,
+            depth_write: false,
+            cull: vk::CullModeFlags::NONE,
+            blend: None,
+        };
+        let pipeline = ctx.graphics_pipeline("sky", &gd)?;
+        Ok(SkyPass { pipeline, sampler: ctx.equirect_sampler()?, texture, sun, intensity: sky.intensity })
+    }
+
+    /// The extracted sun as a directional light: its irradiance at normal incidence, towards
+    /// the sun, scaled like the sky.
+    pub fn sun_light(&self) -> Option<Light> {
+        self.sun.as_ref().map(|s| Light {
+            kind: LightKind::Directional,
+            color: s.irradiance.map(|e| e as f32 * self.intensity),
+            intensity: 1.0,
+            direction: Some(s.direction.map(|d| d as f32)),
+            position: None,
+        })
+    }
+
+    /// Adds the sky texture (imported, read-only) and the `sky` pass clearing and filling
+    /// `msaa`. Returns the texture's id, which the renderer binds once.
+    pub fn add_pass(&self, g: &mut Graph, msaa: &mut ImageHandle, scene: &Scene) -> ResourceId {
+        let import = ImageImport { initial: Some(Access::SampledRead(Stage::Fragment)), final_access: Access::SampledRead(Stage::Fragment), read_only: true };
+        let texture = g.import_image("sky_texture", self.texture.desc.clone(), import);
+        let (pipeline, sampler, tex, scale) = (self.pipeline, self.sampler, texture.id(), Vec4::splat(self.intensity));
+        let scene = scene.clone();
+        let mut pass = g.add_pass("sky", PassKind::Raster);
+        pass.read_image(&texture, Access::SampledRead(Stage::Fragment));
+        pass.color_attachment(msaa, LoadOp::Clear([0.0, 0.0, 0.0, 1.0]));
+        pass.record(move |ctx| {
+            let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
+            let (shot, _) = scene.shot_at(f.time);
+            let camera = &scene.cameras[scene.shots[shot].camera];
+            let push = SkyPush { inv_view_proj: view_proj(camera, f.width as f32 / f.height.max(1) as f32).inverse(), scale };
+            ctx.bind_pipeline(&pipeline);
+            ctx.push_bindings(&pipeline, &[Binding::Sampled { binding: 0, image: tex, sampler }]);
+            ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
+            ctx.draw(3, 1);
+        });
+        tex
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        self.texture.destroy(ctx);
+    }
+}
