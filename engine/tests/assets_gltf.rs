@@ -47,17 +47,29 @@ fn box_textured_has_24_vertices_12_triangles_unit_bounds_and_its_png() {
         }
         let uv = p.uv0.as_ref().expect("TEXCOORD_0");
         // The file's UVs span u 0..6 (the logo repeats across the faces) and v 0..1.
-        let (lo, hi) = uv.iter().fold(([f32::MAX; 2], [f32::MIN; 2]), |(lo, hi), t| {
-            ([lo[0].min(t[0]), lo[1].min(t[1])], [hi[0].max(t[0]), hi[1].max(t[1])])
-        });
+        let (lo, hi) = uv
+            .iter()
+            .fold(([f32::MAX; 2], [f32::MIN; 2]), |(lo, hi), t| {
+                (
+                    [lo[0].min(t[0]), lo[1].min(t[1])],
+                    [hi[0].max(t[0]), hi[1].max(t[1])],
+                )
+            });
         assert!(lo.iter().all(|&v| v.abs() < 1e-4), "{lo:?}");
-        assert!((hi[0] - 6.0).abs() < 1e-4 && (hi[1] - 1.0).abs() < 1e-4, "{hi:?}");
+        assert!(
+            (hi[0] - 6.0).abs() < 1e-4 && (hi[1] - 1.0).abs() < 1e-4,
+            "{hi:?}"
+        );
         assert!(p.uv1.is_none() && p.joints.is_none() && p.morph_targets.is_empty());
         let m = &s.materials[p.material.expect("material")];
         let tex = m.base_color_texture.expect("base colour texture");
         assert_eq!((tex.image, tex.uv_set), (0, 0));
         let img = &s.images[tex.image];
-        assert_eq!((img.width, img.height), (211, 211), "{rel}: CesiumLogoFlat.png");
+        assert_eq!(
+            (img.width, img.height),
+            (211, 211),
+            "{rel}: CesiumLogoFlat.png"
+        );
         assert_eq!(img.rgba8.len(), 211 * 211 * 4);
         // The logo is not one flat colour.
         assert!(img.rgba8.chunks(4).any(|px| px != &img.rgba8[..4]));
@@ -111,8 +123,18 @@ fn missing_normals_are_generated_flat_by_default_or_smooth_on_request() {
     assert_eq!(fp.normal_source, NormalSource::GeneratedFlat);
     // 8 triangles unwelded into 24 corners; the strip lies in z = 0, so normals are ±Z.
     assert_eq!((fp.vertex_count(), fp.triangle_count()), (24, 8));
-    assert!(fp.normals.iter().all(|n| n[0] == 0.0 && n[1] == 0.0 && n[2].abs() == 1.0));
-    let smooth = load_gltf_with(&p, &LoadOptions { missing_normals: MissingNormals::Smooth, ..Default::default() }).unwrap();
+    assert!(fp
+        .normals
+        .iter()
+        .all(|n| n[0] == 0.0 && n[1] == 0.0 && n[2].abs() == 1.0));
+    let smooth = load_gltf_with(
+        &p,
+        &LoadOptions {
+            missing_normals: MissingNormals::Smooth,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let sp = &smooth.meshes[0].primitives[0];
     assert_eq!(sp.normal_source, NormalSource::GeneratedSmooth);
     assert_eq!(sp.vertex_count(), 10);
@@ -135,7 +157,10 @@ fn simple_skin_has_two_joints_inverse_binds_and_an_animation() {
     assert_eq!(s.nodes[0].skin, Some(0));
     assert_eq!(s.animations.len(), 1);
     let ch = &s.animations[0].channels[0];
-    assert_eq!((ch.node, ch.property, ch.interpolation, ch.key_count()), (2, Property::Rotation, Interpolation::Linear, 12));
+    assert_eq!(
+        (ch.node, ch.property, ch.interpolation, ch.key_count()),
+        (2, Property::Rotation, Interpolation::Linear, 12)
+    );
     assert_eq!(s.animations[0].duration, 5.5);
     let p = &s.meshes[0].primitives[0];
     let w = p.weights.as_ref().unwrap();
@@ -153,10 +178,18 @@ fn simple_skin_bind_pose_reproduces_positions_and_animation_moves_them() {
     let s = load("simple_skin/simple_skin.gltf");
     let skin = &s.skins[0];
     let prim = &s.meshes[0].primitives[0];
-    let bind: Vec<[f64; 3]> = prim.positions.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
+    let bind: Vec<[f64; 3]> = prim
+        .positions
+        .iter()
+        .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+        .collect();
 
     // The bind pose by definition: joint world = inverse(inverse bind matrix).
-    let bind_worlds: Vec<DMat4> = skin.inverse_bind_matrices.iter().map(|m| m.as_dmat4().inverse()).collect();
+    let bind_worlds: Vec<DMat4> = skin
+        .inverse_bind_matrices
+        .iter()
+        .map(|m| m.as_dmat4().inverse())
+        .collect();
     let at_bind = skin_positions_f64(prim, skin, &bind_worlds);
     for (a, b) in at_bind.iter().zip(&bind) {
         assert!(rel_close(*a, *b, 1e-9), "{a:?} vs {b:?}");
@@ -173,7 +206,10 @@ fn simple_skin_bind_pose_reproduces_positions_and_animation_moves_them() {
     assert_eq!(jm[0], DMat4::from_translation(DVec3::new(-0.5, 0.0, 0.0)));
     let at_rest = skin_positions_f64(prim, skin, &worlds);
     for (a, b) in at_rest.iter().zip(&bind) {
-        assert!(rel_close(*a, [b[0] - 0.5, b[1], b[2]], 1e-9), "{a:?} vs {b:?}");
+        assert!(
+            rel_close(*a, [b[0] - 0.5, b[1], b[2]], 1e-9),
+            "{a:?} vs {b:?}"
+        );
     }
 
     // t = 1 s is key 2: node 2 turned 90° about z around (0, 1, 0) relative to its parent.
@@ -182,14 +218,22 @@ fn simple_skin_bind_pose_reproduces_positions_and_animation_moves_them() {
     let moved = skin_positions_f64(prim, skin, &worlds);
     let q = pose.trs[2].rotation;
     let q = DQuat::from_xyzw(q.x as f64, q.y as f64, q.z as f64, q.w as f64);
-    let j1 = DMat4::from_translation(DVec3::new(0.0, 1.0, 0.0)) * DMat4::from_quat(q) * skin.inverse_bind_matrices[1].as_dmat4();
+    let j1 = DMat4::from_translation(DVec3::new(0.0, 1.0, 0.0))
+        * DMat4::from_quat(q)
+        * skin.inverse_bind_matrices[1].as_dmat4();
     let j0 = DMat4::from_translation(DVec3::new(-0.5, 0.0, 0.0));
     let w = prim.weights.as_ref().unwrap();
     let mut max_move = 0.0f64;
     for (i, p) in bind.iter().enumerate() {
         let pv = DVec3::from_array(*p);
-        let want = (j0.transform_point3(pv) * w[i][0] as f64 + j1.transform_point3(pv) * w[i][1] as f64).to_array();
-        assert!(rel_close(moved[i], want, 1e-9), "vertex {i}: {:?} vs {want:?}", moved[i]);
+        let want = (j0.transform_point3(pv) * w[i][0] as f64
+            + j1.transform_point3(pv) * w[i][1] as f64)
+            .to_array();
+        assert!(
+            rel_close(moved[i], want, 1e-9),
+            "vertex {i}: {:?} vs {want:?}",
+            moved[i]
+        );
         let d = DVec3::from_array(moved[i]) - DVec3::from_array(at_rest[i]);
         max_move = max_move.max(d.length());
     }
@@ -197,11 +241,18 @@ fn simple_skin_bind_pose_reproduces_positions_and_animation_moves_them() {
     // up to the key's 3-decimal quaternion (0.707, not 1/√2).
     for (i, p) in bind.iter().enumerate() {
         if p[1] == 2.0 {
-            let want = if p[0] == 0.0 { [-1.0, 0.5, 0.0] } else { [-1.0, 1.5, 0.0] };
+            let want = if p[0] == 0.0 {
+                [-1.0, 0.5, 0.0]
+            } else {
+                [-1.0, 1.5, 0.0]
+            };
             assert!(rel_close(moved[i], want, 1e-3), "{:?}", moved[i]);
         }
     }
-    assert!(max_move > 1.0, "the animation barely moved the mesh ({max_move})");
+    assert!(
+        max_move > 1.0,
+        "the animation barely moved the mesh ({max_move})"
+    );
 }
 
 // ---------------------------------------------------------------- morph targets
@@ -215,17 +266,30 @@ fn animated_morph_cube_has_two_targets_with_nonzero_deltas() {
     assert_eq!(p.morph_targets.len(), 2);
     for (t, target) in p.morph_targets.iter().enumerate() {
         assert_eq!(target.positions.len(), p.vertex_count());
-        let max = target.positions.iter().flatten().fold(0.0f32, |a, v| a.max(v.abs()));
+        let max = target
+            .positions
+            .iter()
+            .flatten()
+            .fold(0.0f32, |a, v| a.max(v.abs()));
         assert!(max > 1e-3, "target {t}: position deltas are all ~0 ({max})");
-        assert!(target.normals.as_ref().is_some_and(|n| n.len() == p.vertex_count()));
+        assert!(target
+            .normals
+            .as_ref()
+            .is_some_and(|n| n.len() == p.vertex_count()));
     }
     assert_ne!(p.morph_targets[0].positions, p.morph_targets[1].positions);
     let ch = &s.animations[0].channels[0];
-    assert_eq!((ch.property, ch.width, ch.key_count()), (Property::Weights, 2, 127));
+    assert_eq!(
+        (ch.property, ch.width, ch.key_count()),
+        (Property::Weights, 2, 127)
+    );
     // The rest pose carries the mesh's default weights; sampled poses replace them.
     assert_eq!(s.rest_pose().weights[0], vec![0.0, 0.0]);
     let k = 40;
-    assert_eq!(s.sample_animation(0, ch.times[k]).weights[0], ch.key_value(k));
+    assert_eq!(
+        s.sample_animation(0, ch.times[k]).weights[0],
+        ch.key_value(k)
+    );
 }
 
 // ---------------------------------------------------------------- animation sampling
@@ -236,7 +300,9 @@ fn sampling_at_key_times_returns_the_keys_exactly() {
     let ch = &s.animations[0].channels[0];
     for k in 0..ch.key_count() {
         assert_eq!(ch.sample(ch.times[k]), ch.key_value(k), "key {k}");
-        let q = s.sample_animation(0, ch.times[k]).trs[2].rotation.to_array();
+        let q = s.sample_animation(0, ch.times[k]).trs[2]
+            .rotation
+            .to_array();
         assert_eq!(q.as_slice(), ch.key_value(k), "key {k} through the pose");
     }
     let m = load("glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf");
@@ -257,14 +323,21 @@ fn halfway_between_linear_keys_is_the_slerp_or_lerp() {
     // halfway is about a 22.5° turn, and exactly (a + b) · sin(θ/2) / sin θ with cos θ = a · b.
     let q = ch.sample(0.25);
     let half = (22.5f64.to_radians() / 2.0).sin_cos();
-    assert!((q[2] as f64 - half.0).abs() < 1e-3 && (q[3] as f64 - half.1).abs() < 1e-3, "{q:?}");
+    assert!(
+        (q[2] as f64 - half.0).abs() < 1e-3 && (q[3] as f64 - half.1).abs() < 1e-3,
+        "{q:?}"
+    );
     assert_eq!((q[0], q[1]), (0.0, 0.0));
     let (a, b) = (ch.key_value(0), ch.key_value(1));
     let cos = (0..4).map(|i| a[i] as f64 * b[i] as f64).sum::<f64>();
     let theta = cos.acos();
     for i in 0..4 {
         let want = (a[i] as f64 + b[i] as f64) * (theta / 2.0).sin() / theta.sin();
-        assert!((q[i] as f64 - want).abs() < 1e-6, "component {i}: {} vs {want}", q[i]);
+        assert!(
+            (q[i] as f64 - want).abs() < 1e-6,
+            "component {i}: {} vs {want}",
+            q[i]
+        );
     }
     // Every segment's midpoint agrees with an independent slerp (glam's, f32).
     for k in 0..ch.key_count() - 1 {
@@ -273,7 +346,10 @@ fn halfway_between_linear_keys_is_the_slerp_or_lerp() {
         let t = 0.5 * (ch.times[k] + ch.times[k + 1]);
         let got = glam::Quat::from_slice(&ch.sample(t));
         let want = a.slerp(b, 0.5);
-        assert!(got.abs_diff_eq(want, 1e-6) || got.abs_diff_eq(-want, 1e-6), "segment {k}: {got} vs {want}");
+        assert!(
+            got.abs_diff_eq(want, 1e-6) || got.abs_diff_eq(-want, 1e-6),
+            "segment {k}: {got} vs {want}"
+        );
     }
     let m = load("glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf");
     let ch = &m.animations[0].channels[0];
@@ -282,9 +358,9 @@ fn halfway_between_linear_keys_is_the_slerp_or_lerp() {
         let t = (0.5 * (t0 + t1)) as f32;
         let s = (t as f64 - t0) / (t1 - t0);
         let got = ch.sample(t);
-        for i in 0..2 {
+        for (i, g) in got.iter().enumerate() {
             let want = (1.0 - s) * ch.key_value(k)[i] as f64 + s * ch.key_value(k + 1)[i] as f64;
-            assert!((got[i] as f64 - want).abs() < 1e-6, "key {k} weight {i}: {} vs {want}", got[i]);
+            assert!((*g as f64 - want).abs() < 1e-6, "key {k} weight {i}: {g} vs {want}");
         }
     }
 }
@@ -294,9 +370,15 @@ fn spline_fixture(dir: &Path) -> (PathBuf, Vec<f32>, Vec<[f32; 3]>) {
     let times = vec![0.0f32, 1.0, 3.0];
     // Per key: in-tangent, value, out-tangent.
     let cubic: Vec<[f32; 3]> = vec![
-        [9.0, 9.0, 9.0], [0.0, 0.0, 0.0], [1.0, 0.0, -2.0],
-        [0.5, 0.5, 0.5], [2.0, 1.0, 0.0], [-1.0, 3.0, 0.25],
-        [0.0, -1.0, 2.0], [4.0, -2.0, 1.0], [7.0, 7.0, 7.0],
+        [9.0, 9.0, 9.0],
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, -2.0],
+        [0.5, 0.5, 0.5],
+        [2.0, 1.0, 0.0],
+        [-1.0, 3.0, 0.25],
+        [0.0, -1.0, 2.0],
+        [4.0, -2.0, 1.0],
+        [7.0, 7.0, 7.0],
     ];
     let step: Vec<f32> = vec![1.0, 1.0, 1.0, 2.0, 2.0, 2.0, 3.0, 3.0, 3.0];
     let mut bin = f32_bytes(&times);
@@ -331,7 +413,10 @@ fn cubic_spline_and_step_follow_the_gltf_formulas() {
     let s = load_gltf(&p).unwrap_or_else(|e| panic!("{e}"));
     let anim = &s.animations[0];
     let (tr, sc) = (&anim.channels[0], &anim.channels[1]);
-    assert_eq!((tr.interpolation, sc.interpolation), (Interpolation::CubicSpline, Interpolation::Step));
+    assert_eq!(
+        (tr.interpolation, sc.interpolation),
+        (Interpolation::CubicSpline, Interpolation::Step)
+    );
     // Keys are hit exactly (the value, not the tangents).
     for k in 0..3 {
         assert_eq!(tr.sample(times[k]), cubic[3 * k + 1].to_vec());
@@ -354,7 +439,10 @@ fn cubic_spline_and_step_follow_the_gltf_formulas() {
         let got = tr.sample(t);
         let want = hermite(k, t as f64);
         for i in 0..3 {
-            assert!((got[i] as f64 - want[i]).abs() < 1e-5, "t={t}: {got:?} vs {want:?}");
+            assert!(
+                (got[i] as f64 - want[i]).abs() < 1e-5,
+                "t={t}: {got:?} vs {want:?}"
+            );
         }
     }
     // STEP holds the previous key until the next key's time.
@@ -384,7 +472,10 @@ fn bcn_epileptic_converted_by_assimp_has_54_joints() {
     match ran {
         Ok(o) if o.status.success() && out.exists() => {}
         other => {
-            eprintln!("skipping: assimp export did not produce {} ({other:?})", out.display());
+            eprintln!(
+                "skipping: assimp export did not produce {} ({other:?})",
+                out.display()
+            );
             return;
         }
     }
@@ -392,20 +483,38 @@ fn bcn_epileptic_converted_by_assimp_has_54_joints() {
     assert_eq!(s.skins.len(), 1);
     let skin = &s.skins[0];
     assert_eq!(skin.joints.len(), 54);
-    let verts: usize = s.meshes.iter().flat_map(|m| &m.primitives).map(|p| p.vertex_count()).sum();
+    let verts: usize = s
+        .meshes
+        .iter()
+        .flat_map(|m| &m.primitives)
+        .map(|p| p.vertex_count())
+        .sum();
     assert_eq!(verts, 3014);
-    let bind_worlds: Vec<DMat4> = skin.inverse_bind_matrices.iter().map(|m| m.as_dmat4().inverse()).collect();
+    let bind_worlds: Vec<DMat4> = skin
+        .inverse_bind_matrices
+        .iter()
+        .map(|m| m.as_dmat4().inverse())
+        .collect();
     let pose = s.sample_animation(0, s.animations[0].duration * 0.5);
     let worlds = s.joint_world_matrices_f64(0, &pose);
     let mut moved = 0.0f64;
     for (i, n) in s.nodes.iter().enumerate() {
-        let (Some(m), Some(0)) = (n.mesh, n.skin) else { continue };
+        let (Some(m), Some(0)) = (n.mesh, n.skin) else {
+            continue;
+        };
         for prim in &s.meshes[m].primitives {
-            let bind: Vec<[f64; 3]> = prim.positions.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
+            let bind: Vec<[f64; 3]> = prim
+                .positions
+                .iter()
+                .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+                .collect();
             let w = prim.weights.as_ref().expect("skinned");
             let sums_to_one = w.iter().all(|w| (w.iter().sum::<f32>() - 1.0).abs() < 1e-3);
             if sums_to_one {
-                for (a, b) in skin_positions_f64(prim, skin, &bind_worlds).iter().zip(&bind) {
+                for (a, b) in skin_positions_f64(prim, skin, &bind_worlds)
+                    .iter()
+                    .zip(&bind)
+                {
                     assert!(rel_close(*a, *b, 1e-5), "node {i}: {a:?} vs {b:?}");
                 }
             }
@@ -423,19 +532,29 @@ fn bcn_epileptic_converted_by_assimp_has_54_joints() {
 fn missing_file_says_cannot_open() {
     let p = temp_dir("missing").join("nothing-here.gltf");
     let e = load_err(&p);
-    assert_eq!(e.to_string(), format!("{}: cannot open: No such file or directory", p.display()));
+    assert_eq!(
+        e.to_string(),
+        format!("{}: cannot open: No such file or directory", p.display())
+    );
     assert_eq!(e.kind, ErrorKind::Open);
 }
 
 #[test]
 fn glb_cut_in_half_is_truncated() {
     let dir = temp_dir("truncated-glb");
-    for rel in ["BoxTextured-glTF-Binary/BoxTextured.glb", "2CylinderEngine-glTF-Binary/2CylinderEngine.glb"] {
+    for rel in [
+        "BoxTextured-glTF-Binary/BoxTextured.glb",
+        "2CylinderEngine-glTF-Binary/2CylinderEngine.glb",
+    ] {
         let bytes = std::fs::read(model(rel)).unwrap();
         let p = dir.join(Path::new(rel).file_name().unwrap());
         std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
         let e = load_err(&p);
-        let want = format!("truncated: GLB header says {} bytes, file has {}", bytes.len(), bytes.len() / 2);
+        let want = format!(
+            "truncated: GLB header says {} bytes, file has {}",
+            bytes.len(),
+            bytes.len() / 2
+        );
         assert_error_line(&e, &p, &[&want]);
         assert_eq!(e.kind, ErrorKind::Truncated);
     }
@@ -456,7 +575,14 @@ fn glb_whose_bin_chunk_is_short_names_the_buffer() {
     let p = temp_dir("short-bin").join("short.glb");
     std::fs::write(&p, cut).unwrap();
     let e = load_err(&p);
-    assert_error_line(&e, &p, &["truncated: buffer 0 needs", &format!("the GLB BIN chunk has {keep}")]);
+    assert_error_line(
+        &e,
+        &p,
+        &[
+            "truncated: buffer 0 needs",
+            &format!("the GLB BIN chunk has {keep}"),
+        ],
+    );
 }
 
 #[test]
@@ -477,10 +603,18 @@ fn gltf_whose_buffer_uri_points_to_a_missing_bin() {
     let p = temp_dir("missing-bin").join("BoxTextured.gltf");
     std::fs::copy(model("BoxTextured-glTF/BoxTextured.gltf"), &p).unwrap();
     let e = load_err(&p);
-    assert_error_line(&e, &p, &["buffer 0: cannot open BoxTextured0.bin: No such file or directory"]);
+    assert_error_line(
+        &e,
+        &p,
+        &["buffer 0: cannot open BoxTextured0.bin: No such file or directory"],
+    );
     assert_eq!(e.kind, ErrorKind::Open);
     let e = load_err(&model("MissingBin/BoxTextured.gltf"));
-    assert_error_line(&e, &model("MissingBin/BoxTextured.gltf"), &["cannot open BoxTextured0.bin"]);
+    assert_error_line(
+        &e,
+        &model("MissingBin/BoxTextured.gltf"),
+        &["cannot open BoxTextured0.bin"],
+    );
 }
 
 #[test]
@@ -494,7 +628,11 @@ fn gltf_whose_bin_is_shorter_than_byte_length_is_truncated() {
     assert_error_line(
         &e,
         &p,
-        &[&format!("truncated: buffer 0 needs {} bytes, BoxTextured0.bin has {}", bin.len(), bin.len() / 2)],
+        &[&format!(
+            "truncated: buffer 0 needs {} bytes, BoxTextured0.bin has {}",
+            bin.len(),
+            bin.len() / 2
+        )],
     );
 }
 
@@ -502,9 +640,15 @@ fn gltf_whose_bin_is_shorter_than_byte_length_is_truncated() {
 fn gltf_with_an_out_of_range_accessor_index() {
     let dir = temp_dir("accessor-index");
     let text = std::fs::read_to_string(model("BoxTextured-glTF/BoxTextured.gltf")).unwrap();
-    std::fs::copy(model("BoxTextured-glTF/BoxTextured0.bin"), dir.join("BoxTextured0.bin")).unwrap();
+    std::fs::copy(
+        model("BoxTextured-glTF/BoxTextured0.bin"),
+        dir.join("BoxTextured0.bin"),
+    )
+    .unwrap();
     let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let pos = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"].as_u64().unwrap();
+    let pos = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .unwrap();
     let broken = text.replacen(&format!("\"POSITION\": {pos}"), "\"POSITION\": 99", 1);
     assert_ne!(broken, text, "fixture edit did not apply");
     let p = dir.join("BoxTextured.gltf");
@@ -526,37 +670,69 @@ fn gltf_with_an_out_of_range_node_or_sampler_index() {
     let p = dir.join("bad-target.gltf");
     std::fs::write(&p, serde_json::to_string(&doc).unwrap()).unwrap();
     let e = load_err(&p);
-    assert_error_line(&e, &p, &["animation 0 channel 0: target refers to node 7, but the file has 3"]);
+    assert_error_line(
+        &e,
+        &p,
+        &["animation 0 channel 0: target refers to node 7, but the file has 3"],
+    );
     // An out-of-range skin joint goes through gltf-json's validation, with its JSON path.
     let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
     doc["skins"][0]["joints"][1] = serde_json::json!(42);
     let p = dir.join("bad-joint.gltf");
     std::fs::write(&p, serde_json::to_string(&doc).unwrap()).unwrap();
     let e = load_err(&p);
-    assert_error_line(&e, &p, &["invalid glTF: skins[0].joints[1]: Index out of bounds"]);
+    assert_error_line(
+        &e,
+        &p,
+        &["invalid glTF: skins[0].joints[1]: Index out of bounds"],
+    );
 }
 
 #[test]
 fn gltf_whose_accessor_overruns_its_buffer_view() {
     let dir = temp_dir("accessor-overrun");
     let text = std::fs::read_to_string(model("BoxTextured-glTF/BoxTextured.gltf")).unwrap();
-    std::fs::copy(model("BoxTextured-glTF/BoxTextured0.bin"), dir.join("BoxTextured0.bin")).unwrap();
+    std::fs::copy(
+        model("BoxTextured-glTF/BoxTextured0.bin"),
+        dir.join("BoxTextured0.bin"),
+    )
+    .unwrap();
     let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let pos = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"].as_u64().unwrap() as usize;
+    let pos = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .unwrap() as usize;
     doc["accessors"][pos]["count"] = serde_json::json!(2400);
     let p = dir.join("BoxTextured.gltf");
     std::fs::write(&p, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
     let e = load_err(&p);
-    assert_error_line(&e, &p, &["mesh 0 primitive 0: POSITION: accessor", "2400 elements", "overrun buffer view"]);
+    assert_error_line(
+        &e,
+        &p,
+        &[
+            "mesh 0 primitive 0: POSITION: accessor",
+            "2400 elements",
+            "overrun buffer view",
+        ],
+    );
     assert_eq!(e.kind, ErrorKind::Invalid);
 }
 
 #[test]
 fn gltf_whose_vertex_indices_are_out_of_range() {
-    for rel in ["IndexOutOfRange/IndexOutOfRange.gltf", "IndexOutOfRange/AllIndicesOutOfRange.gltf"] {
+    for rel in [
+        "IndexOutOfRange/IndexOutOfRange.gltf",
+        "IndexOutOfRange/AllIndicesOutOfRange.gltf",
+    ] {
         let p = model(rel);
         let e = load_err(&p);
-        assert_error_line(&e, &p, &["mesh 0 primitive 0: index", "is out of range (the primitive has 24 vertices)"]);
+        assert_error_line(
+            &e,
+            &p,
+            &[
+                "mesh 0 primitive 0: index",
+                "is out of range (the primitive has 24 vertices)",
+            ],
+        );
     }
 }
 
@@ -564,9 +740,16 @@ fn gltf_whose_vertex_indices_are_out_of_range() {
 fn gltf_without_position_names_the_primitive() {
     let dir = temp_dir("no-position");
     let text = std::fs::read_to_string(model("BoxTextured-glTF/BoxTextured.gltf")).unwrap();
-    std::fs::copy(model("BoxTextured-glTF/BoxTextured0.bin"), dir.join("BoxTextured0.bin")).unwrap();
+    std::fs::copy(
+        model("BoxTextured-glTF/BoxTextured0.bin"),
+        dir.join("BoxTextured0.bin"),
+    )
+    .unwrap();
     let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
-    doc["meshes"][0]["primitives"][0]["attributes"].as_object_mut().unwrap().remove("POSITION");
+    doc["meshes"][0]["primitives"][0]["attributes"]
+        .as_object_mut()
+        .unwrap()
+        .remove("POSITION");
     let p = dir.join("BoxTextured.gltf");
     std::fs::write(&p, serde_json::to_string(&doc).unwrap()).unwrap();
     let e = load_err(&p);
@@ -605,7 +788,11 @@ fn random_bytes_are_not_a_gltf_file() {
         let p = dir.join(name);
         std::fs::write(&p, &bytes).unwrap();
         let e = load_err(&p);
-        assert_error_line(&e, &p, &["not a glTF 2.0 file: expected JSON or GLB header"]);
+        assert_error_line(
+            &e,
+            &p,
+            &["not a glTF 2.0 file: expected JSON or GLB header"],
+        );
         assert_eq!(e.kind, ErrorKind::NotFormat);
     }
     // Also every prefix of a real GLB and of a real .gltf: errors, never panics.
@@ -614,7 +801,9 @@ fn random_bytes_are_not_a_gltf_file() {
     for n in (0..glb.len()).step_by(97) {
         std::fs::write(&p, &glb[..n]).unwrap();
         let r = no_panic(&format!("prefix {n}"), || load_gltf(&p));
-        let e = r.err().unwrap_or_else(|| panic!("prefix of {n} bytes loaded"));
+        let e = r
+            .err()
+            .unwrap_or_else(|| panic!("prefix of {n} bytes loaded"));
         assert_error_line(&e, &p, &[]);
     }
 }

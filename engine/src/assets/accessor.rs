@@ -87,7 +87,10 @@ fn view_range<'f>(
     let invalid = |m: String| file.err(ErrorKind::Invalid, m);
     let b = view.buffer().index();
     let declared = view.buffer().length();
-    let data = file.buffers.get(b).ok_or_else(|| invalid(format!("{what}: buffer {b} does not exist")))?;
+    let data = file
+        .buffers
+        .get(b)
+        .ok_or_else(|| invalid(format!("{what}: buffer {b} does not exist")))?;
     let vstart = view.offset();
     let vend = vstart.checked_add(view.length()).filter(|&e| e <= declared && e <= data.len()).ok_or_else(|| {
         invalid(format!(
@@ -121,7 +124,14 @@ fn view_range<'f>(
     Ok((&data[vstart + offset..vstart + need], stride))
 }
 
-fn push_elems(out: &mut Vec<f64>, bytes: &[u8], count: usize, stride: usize, t: DataType, n: usize) {
+fn push_elems(
+    out: &mut Vec<f64>,
+    bytes: &[u8],
+    count: usize,
+    stride: usize,
+    t: DataType,
+    n: usize,
+) {
     let cs = comp_size(t);
     for e in 0..count {
         let base = e * stride;
@@ -138,10 +148,17 @@ pub(crate) fn read(file: &GltfFile, acc: &gltf::Accessor) -> Result<Data, AssetE
     let d = acc.dimensions();
     let n = ncomp(d);
     let cs = comp_size(t);
-    if matches!((d, cs), (Dimensions::Mat2, 1) | (Dimensions::Mat3, 1) | (Dimensions::Mat3, 2)) {
+    if matches!(
+        (d, cs),
+        (Dimensions::Mat2, 1) | (Dimensions::Mat3, 1) | (Dimensions::Mat3, 2)
+    ) {
         return Err(file.err(
             ErrorKind::Unsupported,
-            format!("{what}: {} of {} needs column padding, which is not supported", dims_name(d), type_name(t)),
+            format!(
+                "{what}: {} of {} needs column padding, which is not supported",
+                dims_name(d),
+                type_name(t)
+            ),
         ));
     }
     let count = acc.count();
@@ -149,7 +166,8 @@ pub(crate) fn read(file: &GltfFile, acc: &gltf::Accessor) -> Result<Data, AssetE
     let mut values = Vec::new();
     match acc.view() {
         Some(view) => {
-            let (bytes, stride) = view_range(file, &view, acc.offset(), count, elem, view.stride(), &what)?;
+            let (bytes, stride) =
+                view_range(file, &view, acc.offset(), count, elem, view.stride(), &what)?;
             values.reserve(count * n);
             push_elems(&mut values, bytes, count, stride, t, n);
         }
@@ -172,7 +190,15 @@ pub(crate) fn read(file: &GltfFile, acc: &gltf::Accessor) -> Result<Data, AssetE
             gltf::accessor::sparse::IndexType::U16 => DataType::U16,
             gltf::accessor::sparse::IndexType::U32 => DataType::U32,
         };
-        let (ib, _) = view_range(file, &idx.view(), idx.offset(), k, comp_size(it), None, &swhat)?;
+        let (ib, _) = view_range(
+            file,
+            &idx.view(),
+            idx.offset(),
+            k,
+            comp_size(it),
+            None,
+            &swhat,
+        )?;
         let mut indices = Vec::with_capacity(k);
         push_elems(&mut indices, ib, k, comp_size(it), it, 1);
         let vals = sparse.values();
@@ -190,7 +216,11 @@ pub(crate) fn read(file: &GltfFile, acc: &gltf::Accessor) -> Result<Data, AssetE
             values[i * n..(i + 1) * n].copy_from_slice(&sv[j * n..(j + 1) * n]);
         }
     }
-    Ok(Data { values, dtype: t, normalized: acc.normalized() })
+    Ok(Data {
+        values,
+        dtype: t,
+        normalized: acc.normalized(),
+    })
 }
 
 impl Data {
@@ -228,23 +258,37 @@ fn expect_dims(file: &GltfFile, acc: &gltf::Accessor, want: Dimensions) -> Resul
     Ok(())
 }
 
-fn expect_types(file: &GltfFile, acc: &gltf::Accessor, allowed: &[DataType], expected: &str) -> Result<(), AssetError> {
+fn expect_types(
+    file: &GltfFile,
+    acc: &gltf::Accessor,
+    allowed: &[DataType],
+    expected: &str,
+) -> Result<(), AssetError> {
     if !allowed.contains(&acc.data_type()) {
         return Err(file.err(
             ErrorKind::Invalid,
-            format!("accessor {} has componentType {} (expected {expected})", acc.index(), type_name(acc.data_type())),
+            format!(
+                "accessor {} has componentType {} (expected {expected})",
+                acc.index(),
+                type_name(acc.data_type())
+            ),
         ));
     }
     Ok(())
 }
 
 fn chunk<const N: usize>(v: Vec<f32>) -> Vec<[f32; N]> {
-    v.chunks_exact(N).map(|c| std::array::from_fn(|i| c[i])).collect()
+    v.chunks_exact(N)
+        .map(|c| std::array::from_fn(|i| c[i]))
+        .collect()
 }
 
 /// A float vector attribute (`N` = 2, 3 or 4); integer types are accepted and normalised when
 /// the accessor says so (KHR_mesh_quantization style data reads as its integer values).
-pub(crate) fn read_vec<const N: usize>(file: &GltfFile, acc: &gltf::Accessor) -> Result<Vec<[f32; N]>, AssetError> {
+pub(crate) fn read_vec<const N: usize>(
+    file: &GltfFile,
+    acc: &gltf::Accessor,
+) -> Result<Vec<[f32; N]>, AssetError> {
     let want = match N {
         1 => Dimensions::Scalar,
         2 => Dimensions::Vec2,
@@ -271,20 +315,47 @@ pub(crate) fn read_flat(file: &GltfFile, acc: &gltf::Accessor) -> Result<Vec<f32
 /// Vertex indices: SCALAR of UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT.
 pub(crate) fn read_indices(file: &GltfFile, acc: &gltf::Accessor) -> Result<Vec<u32>, AssetError> {
     expect_dims(file, acc, Dimensions::Scalar)?;
-    expect_types(file, acc, &[DataType::U8, DataType::U16, DataType::U32], "UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT")?;
-    Ok(read(file, acc)?.values.into_iter().map(|v| v as u32).collect())
+    expect_types(
+        file,
+        acc,
+        &[DataType::U8, DataType::U16, DataType::U32],
+        "UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT",
+    )?;
+    Ok(read(file, acc)?
+        .values
+        .into_iter()
+        .map(|v| v as u32)
+        .collect())
 }
 
 /// JOINTS_n: VEC4 of UNSIGNED_BYTE or UNSIGNED_SHORT.
-pub(crate) fn read_joints(file: &GltfFile, acc: &gltf::Accessor) -> Result<Vec<[u16; 4]>, AssetError> {
+pub(crate) fn read_joints(
+    file: &GltfFile,
+    acc: &gltf::Accessor,
+) -> Result<Vec<[u16; 4]>, AssetError> {
     expect_dims(file, acc, Dimensions::Vec4)?;
-    expect_types(file, acc, &[DataType::U8, DataType::U16], "UNSIGNED_BYTE or UNSIGNED_SHORT")?;
+    expect_types(
+        file,
+        acc,
+        &[DataType::U8, DataType::U16],
+        "UNSIGNED_BYTE or UNSIGNED_SHORT",
+    )?;
     let v = read(file, acc)?.values;
-    Ok(v.chunks_exact(4).map(|c| [c[0] as u16, c[1] as u16, c[2] as u16, c[3] as u16]).collect())
+    Ok(v.chunks_exact(4)
+        .map(|c| [c[0] as u16, c[1] as u16, c[2] as u16, c[3] as u16])
+        .collect())
 }
 
 /// WEIGHTS_n: VEC4 of FLOAT, or normalised UNSIGNED_BYTE / UNSIGNED_SHORT.
-pub(crate) fn read_weights(file: &GltfFile, acc: &gltf::Accessor) -> Result<Vec<[f32; 4]>, AssetError> {
-    expect_types(file, acc, &[DataType::F32, DataType::U8, DataType::U16], "FLOAT or normalised UNSIGNED_BYTE/UNSIGNED_SHORT")?;
+pub(crate) fn read_weights(
+    file: &GltfFile,
+    acc: &gltf::Accessor,
+) -> Result<Vec<[f32; 4]>, AssetError> {
+    expect_types(
+        file,
+        acc,
+        &[DataType::F32, DataType::U8, DataType::U16],
+        "FLOAT or normalised UNSIGNED_BYTE/UNSIGNED_SHORT",
+    )?;
     read_vec::<4>(file, acc)
 }

@@ -58,8 +58,18 @@ impl RgbImage {
 fn decode_error(path: &Path, e: exr::error::Error) -> AssetError {
     match e {
         exr::error::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-            AssetError::new(path, ErrorKind::Truncated, "truncated: the file ends inside the image data (cannot decode)")
+            AssetError::new(
+                path,
+                ErrorKind::Truncated,
+                "truncated: the file ends inside the image data (cannot decode)",
+            )
         }
+        // The chunk offset table points past the end of the file.
+        exr::error::Error::Invalid(m) if m.contains("missing bytes") => AssetError::new(
+            path,
+            ErrorKind::Truncated,
+            format!("truncated: the image data ends early (cannot decode: {m})"),
+        ),
         other => AssetError::new(path, ErrorKind::Decode, format!("cannot decode: {other}")),
     }
 }
@@ -74,7 +84,11 @@ pub fn load_exr_rgb(path: &Path) -> Result<RgbImage, AssetError> {
             ErrorKind::NotFormat,
             format!(
                 "not an OpenEXR file: expected magic 76 2f 31 01 (found {})",
-                if head.is_empty() { "an empty file".to_string() } else { head.join(" ") }
+                if head.is_empty() {
+                    "an empty file".to_string()
+                } else {
+                    head.join(" ")
+                }
             ),
         ));
     }
@@ -82,29 +96,47 @@ pub fn load_exr_rgb(path: &Path) -> Result<RgbImage, AssetError> {
 }
 
 fn decode(path: &Path, bytes: &[u8]) -> Result<RgbImage, AssetError> {
-    let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false).map_err(|e| decode_error(path, e))?;
+    let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false)
+        .map_err(|e| decode_error(path, e))?;
     let has = |h: &exr::meta::header::Header, n: &str| h.channels.list.iter().any(|c| c.name.eq(n));
-    if !meta.headers.iter().any(|h| !h.deep && has(h, "R") && has(h, "G") && has(h, "B")) {
+    if !meta
+        .headers
+        .iter()
+        .any(|h| !h.deep && has(h, "R") && has(h, "G") && has(h, "B"))
+    {
         let found: Vec<String> = meta
             .headers
             .iter()
             .enumerate()
             .map(|(i, h)| {
-                let names: Vec<String> = h.channels.list.iter().map(|c| c.name.to_string()).collect();
-                format!("layer {i}{}: {}", if h.deep { " (deep)" } else { "" }, names.join(", "))
+                let names: Vec<String> =
+                    h.channels.list.iter().map(|c| c.name.to_string()).collect();
+                format!(
+                    "layer {i}{}: {}",
+                    if h.deep { " (deep)" } else { "" },
+                    names.join(", ")
+                )
             })
             .collect();
         return Err(AssetError::new(
             path,
             ErrorKind::Unsupported,
-            format!("no RGB channels (expected a layer with R, G and B; found {})", found.join("; ")),
+            format!(
+                "no RGB channels (expected a layer with R, G and B; found {})",
+                found.join("; ")
+            ),
         ));
     }
     let image = exr::image::read::read()
         .no_deep_data()
         .largest_resolution_level()
         .rgba_channels(
-            |size, _| (size.width(), vec![[0.0f32; 3]; size.width() * size.height()]),
+            |size, _| {
+                (
+                    size.width(),
+                    vec![[0.0f32; 3]; size.width() * size.height()],
+                )
+            },
             |(w, px): &mut (usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
                 px[pos.y() * *w + pos.x()] = [r, g, b];
             },
@@ -115,6 +147,15 @@ fn decode(path: &Path, bytes: &[u8]) -> Result<RgbImage, AssetError> {
         .map_err(|e| decode_error(path, e))?;
     let size = image.layer_data.size;
     let (_, data) = image.layer_data.channel_data.pixels;
-    let nonfinite = data.iter().filter(|p| !p.iter().all(|v| v.is_finite())).count();
-    Ok(RgbImage { path: path.to_path_buf(), width: size.width(), height: size.height(), data, nonfinite })
+    let nonfinite = data
+        .iter()
+        .filter(|p| !p.iter().all(|v| v.is_finite()))
+        .count();
+    Ok(RgbImage {
+        path: path.to_path_buf(),
+        width: size.width(),
+        height: size.height(),
+        data,
+        nonfinite,
+    })
 }

@@ -84,7 +84,7 @@ impl Channel {
     pub fn sample(&self, t: f32) -> Vec<f32> {
         let n = self.times.len();
         let last = n - 1;
-        if n == 1 || !(t > self.times[0]) {
+        if n == 1 || t.is_nan() || t <= self.times[0] {
             return self.key_value(0).to_vec();
         }
         if t >= self.times[last] {
@@ -102,7 +102,11 @@ impl Channel {
         let b: Vec<f64> = self.key_value(k + 1).iter().map(|&v| v as f64).collect();
         let out: Vec<f64> = match self.interpolation {
             Interpolation::Linear if self.property == Property::Rotation => slerp(&a, &b, s),
-            Interpolation::Linear => a.iter().zip(&b).map(|(a, b)| (1.0 - s) * a + s * b).collect(),
+            Interpolation::Linear => a
+                .iter()
+                .zip(&b)
+                .map(|(a, b)| (1.0 - s) * a + s * b)
+                .collect(),
             Interpolation::CubicSpline => {
                 let (s2, s3) = (s * s, s * s * s);
                 let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
@@ -112,7 +116,9 @@ impl Channel {
                 let bk = self.out_tangent(k);
                 let ak1 = self.in_tangent(k + 1);
                 let mut v: Vec<f64> = (0..self.width)
-                    .map(|i| h00 * a[i] + h10 * td * bk[i] as f64 + h01 * b[i] + h11 * td * ak1[i] as f64)
+                    .map(|i| {
+                        h00 * a[i] + h10 * td * bk[i] as f64 + h01 * b[i] + h11 * td * ak1[i] as f64
+                    })
                     .collect();
                 if self.property == Property::Rotation {
                     normalize(&mut v);
@@ -143,12 +149,19 @@ pub(crate) fn slerp(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
     };
     if d > 0.9999 {
         // Nearly parallel: sin θ → 0; normalised lerp is accurate to well below f32 precision.
-        let mut v: Vec<f64> = a.iter().zip(b).map(|(x, y)| (1.0 - s) * x + s * sign * y).collect();
+        let mut v: Vec<f64> = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (1.0 - s) * x + s * sign * y)
+            .collect();
         normalize(&mut v);
         return v;
     }
     let theta = d.min(1.0).acos();
-    let (wa, wb) = (((1.0 - s) * theta).sin() / theta.sin(), (s * theta).sin() / theta.sin() * sign);
+    let (wa, wb) = (
+        ((1.0 - s) * theta).sin() / theta.sin(),
+        (s * theta).sin() / theta.sin() * sign,
+    );
     a.iter().zip(b).map(|(x, y)| wa * x + wb * y).collect()
 }
 
@@ -171,7 +184,10 @@ pub fn sample(anim: &Animation, rest: &Pose, t: f32) -> Pose {
 
 /// Loads and checks every animation. `morph_counts[node]` is the morph target count of the
 /// node's mesh (`None` without a mesh), which fixes the width of a weights channel.
-pub(crate) fn load_animations(file: &GltfFile, morph_counts: &[Option<usize>]) -> Result<Vec<Animation>, AssetError> {
+pub(crate) fn load_animations(
+    file: &GltfFile,
+    morph_counts: &[Option<usize>],
+) -> Result<Vec<Animation>, AssetError> {
     let mut out = Vec::new();
     for anim in file.doc.animations() {
         let mut channels = Vec::new();
@@ -180,13 +196,24 @@ pub(crate) fn load_animations(file: &GltfFile, morph_counts: &[Option<usize>]) -
             let c = load_channel(file, &ch, morph_counts).map_err(|e| e.within(&at))?;
             channels.push(c);
         }
-        let duration = channels.iter().filter_map(|c| c.times.last().copied()).fold(0.0f32, f32::max);
-        out.push(Animation { name: anim.name().map(str::to_string), channels, duration });
+        let duration = channels
+            .iter()
+            .filter_map(|c| c.times.last().copied())
+            .fold(0.0f32, f32::max);
+        out.push(Animation {
+            name: anim.name().map(str::to_string),
+            channels,
+            duration,
+        });
     }
     Ok(out)
 }
 
-fn load_channel(file: &GltfFile, ch: &gltf::animation::Channel, morph_counts: &[Option<usize>]) -> Result<Channel, AssetError> {
+fn load_channel(
+    file: &GltfFile,
+    ch: &gltf::animation::Channel,
+    morph_counts: &[Option<usize>],
+) -> Result<Channel, AssetError> {
     use gltf::animation::Property as P;
     let invalid = |m: String| file.err(ErrorKind::Invalid, m);
     let node = ch.target().node().index();
@@ -206,7 +233,9 @@ fn load_channel(file: &GltfFile, ch: &gltf::animation::Channel, morph_counts: &[
     if times.is_empty() {
         return Err(invalid("no keyframes (expected at least one)".into()));
     }
-    if let Some(k) = (0..times.len()).find(|&k| !times[k].is_finite() || (k > 0 && times[k] <= times[k - 1])) {
+    if let Some(k) =
+        (0..times.len()).find(|&k| !times[k].is_finite() || (k > 0 && times[k] <= times[k - 1]))
+    {
         return Err(invalid(format!(
             "key time {k} is {} after {} (expected finite, strictly increasing times)",
             times[k],
@@ -215,13 +244,21 @@ fn load_channel(file: &GltfFile, ch: &gltf::animation::Channel, morph_counts: &[
     }
     let out_acc = sampler.output();
     let values = accessor::read_flat(file, &out_acc).map_err(|e| e.within("output"))?;
-    let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+    let per_key = if interpolation == Interpolation::CubicSpline {
+        3
+    } else {
+        1
+    };
     let width = match property {
         Property::Translation | Property::Scale => 3,
         Property::Rotation => 4,
         Property::Weights => match morph_counts.get(node).copied().flatten() {
             Some(n) if n > 0 => n,
-            _ => return Err(invalid(format!("animates morph weights of node {node}, which has no morph targets"))),
+            _ => {
+                return Err(invalid(format!(
+                    "animates morph weights of node {node}, which has no morph targets"
+                )))
+            }
         },
     };
     let want_dims = match property {
@@ -245,25 +282,54 @@ fn load_channel(file: &GltfFile, ch: &gltf::animation::Channel, morph_counts: &[
             times.len()
         )));
     }
-    Ok(Channel { node, property, interpolation, times, values, width })
+    Ok(Channel {
+        node,
+        property,
+        interpolation,
+        times,
+        values,
+        width,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn ch(property: Property, interpolation: Interpolation, times: Vec<f32>, values: Vec<f32>, width: usize) -> Channel {
-        Channel { node: 0, property, interpolation, times, values, width }
+    fn ch(
+        property: Property,
+        interpolation: Interpolation,
+        times: Vec<f32>,
+        values: Vec<f32>,
+        width: usize,
+    ) -> Channel {
+        Channel {
+            node: 0,
+            property,
+            interpolation,
+            times,
+            values,
+            width,
+        }
     }
 
     #[test]
     fn linear_step_and_clamping() {
-        let c = ch(Property::Translation, Interpolation::Linear, vec![1.0, 3.0], vec![0.0, 0.0, 0.0, 2.0, 4.0, 6.0], 3);
+        let c = ch(
+            Property::Translation,
+            Interpolation::Linear,
+            vec![1.0, 3.0],
+            vec![0.0, 0.0, 0.0, 2.0, 4.0, 6.0],
+            3,
+        );
         assert_eq!(c.sample(0.0), vec![0.0, 0.0, 0.0]);
         assert_eq!(c.sample(2.0), vec![1.0, 2.0, 3.0]);
         assert_eq!(c.sample(3.0), vec![2.0, 4.0, 6.0]);
         assert_eq!(c.sample(9.0), vec![2.0, 4.0, 6.0]);
-        let s = Channel { interpolation: Interpolation::Step, ..c };
+        let s = Channel {
+            interpolation: Interpolation::Step,
+            ..c
+        };
         assert_eq!(s.sample(2.9), vec![0.0, 0.0, 0.0]);
         assert_eq!(s.sample(3.0), vec![2.0, 4.0, 6.0]);
     }
@@ -275,14 +341,26 @@ mod tests {
         let z = [0.0f32; 3];
         let one = [1.0f32; 3];
         let values: Vec<f32> = [z, z, z, z, one, z].concat();
-        let c = ch(Property::Scale, Interpolation::CubicSpline, vec![0.0, 2.0], values, 3);
+        let c = ch(
+            Property::Scale,
+            Interpolation::CubicSpline,
+            vec![0.0, 2.0],
+            values,
+            3,
+        );
         assert_eq!(c.sample(0.0), vec![0.0; 3]);
         assert_eq!(c.sample(2.0), vec![1.0; 3]);
         assert!((c.sample(1.0)[0] - 0.5).abs() < 1e-7);
         assert!((c.sample(0.5)[1] - 0.15625).abs() < 1e-7);
         // Slope at the start equals the out-tangent: with b0 = 1 per second, p(ε) ≈ ε.
         let values: Vec<f32> = [z, z, one, z, z, z].concat();
-        let c = ch(Property::Scale, Interpolation::CubicSpline, vec![0.0, 2.0], values, 3);
+        let c = ch(
+            Property::Scale,
+            Interpolation::CubicSpline,
+            vec![0.0, 2.0],
+            values,
+            3,
+        );
         let e = 1e-3;
         assert!((c.sample(e)[0] - e).abs() < 1e-5, "{}", c.sample(e)[0]);
     }
@@ -293,7 +371,15 @@ mod tests {
         let h = std::f64::consts::FRAC_1_SQRT_2;
         let b = [0.0, 0.0, -h, -h]; // same rotation as (0,0,h,h) with the sign flipped
         let m = slerp(&a, &b, 0.5);
-        let q = Quat::from_xyzw(0.0, 0.0, (std::f32::consts::PI / 8.0).sin(), (std::f32::consts::PI / 8.0).cos());
-        assert!((m[2] - q.z as f64).abs() < 1e-7 && (m[3] - q.w as f64).abs() < 1e-7, "{m:?}");
+        let q = Quat::from_xyzw(
+            0.0,
+            0.0,
+            (std::f32::consts::PI / 8.0).sin(),
+            (std::f32::consts::PI / 8.0).cos(),
+        );
+        assert!(
+            (m[2] - q.z as f64).abs() < 1e-7 && (m[3] - q.w as f64).abs() < 1e-7,
+            "{m:?}"
+        );
     }
 }

@@ -36,11 +36,18 @@ pub(crate) fn read(path: &Path) -> Result<GltfFile, AssetError> {
     let is_glb = bin.is_some() || bytes.starts_with(GLB_MAGIC);
     let doc = parse_json(path, json, is_glb)?;
     let buffers = load_buffers(path, &doc, bin)?;
-    Ok(GltfFile { path: path.to_path_buf(), doc, buffers })
+    Ok(GltfFile {
+        path: path.to_path_buf(),
+        doc,
+        buffers,
+    })
 }
 
 /// Returns the JSON text and, for GLB, the BIN chunk (if there is one).
-fn split_container<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [u8]>), AssetError> {
+fn split_container<'a>(
+    path: &Path,
+    bytes: &'a [u8],
+) -> Result<(&'a [u8], Option<&'a [u8]>), AssetError> {
     if bytes.starts_with(GLB_MAGIC) {
         return split_glb(path, bytes);
     }
@@ -67,13 +74,19 @@ fn split_container<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option
 }
 
 fn u32_at(bytes: &[u8], at: usize) -> Option<u32> {
-    bytes.get(at..at + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    bytes
+        .get(at..at + 4)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
 }
 
 fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [u8]>), AssetError> {
-    let trunc = |msg: String| AssetError::new(path, ErrorKind::Truncated, format!("truncated: {msg}"));
+    let trunc =
+        |msg: String| AssetError::new(path, ErrorKind::Truncated, format!("truncated: {msg}"));
     let (Some(version), Some(length)) = (u32_at(bytes, 4), u32_at(bytes, 8)) else {
-        return Err(trunc(format!("GLB header needs 12 bytes, file has {}", bytes.len())));
+        return Err(trunc(format!(
+            "GLB header needs 12 bytes, file has {}",
+            bytes.len()
+        )));
     };
     if version != 2 {
         return Err(AssetError::new(
@@ -84,7 +97,10 @@ fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [
     }
     let length = length as usize;
     if bytes.len() < length {
-        return Err(trunc(format!("GLB header says {length} bytes, file has {}", bytes.len())));
+        return Err(trunc(format!(
+            "GLB header says {length} bytes, file has {}",
+            bytes.len()
+        )));
     }
     let bytes = &bytes[..length];
     let mut at = 12;
@@ -93,15 +109,20 @@ fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [
     let mut chunk = 0;
     while at < bytes.len() {
         let (Some(len), Some(kind)) = (u32_at(bytes, at), u32_at(bytes, at + 4)) else {
-            return Err(trunc(format!("GLB chunk {chunk} header at byte {at} is cut off")));
+            return Err(trunc(format!(
+                "GLB chunk {chunk} header at byte {at} is cut off"
+            )));
         };
         let start = at + 8;
-        let end = start.checked_add(len as usize).filter(|&e| e <= bytes.len()).ok_or_else(|| {
-            trunc(format!(
-                "GLB chunk {chunk} needs {len} bytes from byte {start}, file has {}",
-                bytes.len()
-            ))
-        })?;
+        let end = start
+            .checked_add(len as usize)
+            .filter(|&e| e <= bytes.len())
+            .ok_or_else(|| {
+                trunc(format!(
+                    "GLB chunk {chunk} needs {len} bytes from byte {start}, file has {}",
+                    bytes.len()
+                ))
+            })?;
         match kind {
             CHUNK_JSON if chunk == 0 => json = Some(&bytes[start..end]),
             CHUNK_BIN if chunk == 1 => bin = Some(&bytes[start..end]),
@@ -111,7 +132,11 @@ fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [
         at = end;
     }
     let json = json.ok_or_else(|| {
-        AssetError::new(path, ErrorKind::Invalid, "GLB has no JSON chunk first (expected chunk 0 of type JSON)")
+        AssetError::new(
+            path,
+            ErrorKind::Invalid,
+            "GLB has no JSON chunk first (expected chunk 0 of type JSON)",
+        )
     })?;
     // `Some(&[])` marks "this is GLB" even without a BIN chunk; an empty BIN is as good as none.
     Ok((json, Some(bin.unwrap_or(&[]))))
@@ -119,10 +144,17 @@ fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [
 
 fn parse_json(path: &Path, json: &[u8], is_glb: bool) -> Result<gltf::Document, AssetError> {
     let mut root: gltf::json::Root = gltf::json::deserialize::from_slice(json).map_err(|e| {
-        let what = if e.is_syntax() || e.is_eof() { "invalid JSON" } else { "invalid glTF" };
+        let what = if e.is_syntax() || e.is_eof() {
+            "invalid JSON"
+        } else {
+            "invalid glTF"
+        };
         // serde_json appends " at line L column C"; the position goes in front instead.
         let msg = e.to_string();
-        let msg = msg.rfind(" at line ").map_or(msg.as_str(), |i| &msg[..i]).to_string();
+        let msg = msg
+            .rfind(" at line ")
+            .map_or(msg.as_str(), |i| &msg[..i])
+            .to_string();
         let err = AssetError::new(path, ErrorKind::Json, format!("{what}: {msg}"));
         if is_glb || e.line() == 0 {
             err.within(format!("JSON line {} column {}", e.line(), e.column()))
@@ -134,12 +166,19 @@ fn parse_json(path: &Path, json: &[u8], is_glb: bool) -> Result<gltf::Document, 
         return Err(AssetError::new(
             path,
             ErrorKind::NotFormat,
-            format!("not a glTF 2.0 file: asset.version is \"{}\" (expected 2.x)", root.asset.version),
+            format!(
+                "not a glTF 2.0 file: asset.version is \"{}\" (expected 2.x)",
+                root.asset.version
+            ),
         ));
     }
     // Before schema validation: a compressed file (Draco, meshopt) fails validation only because
     // its accessors have no buffer views, which would hide the real reason.
-    if let Some(ext) = root.extensions_required.iter().find(|e| !SUPPORTED_REQUIRED.contains(&e.as_str())) {
+    if let Some(ext) = root
+        .extensions_required
+        .iter()
+        .find(|e| !SUPPORTED_REQUIRED.contains(&e.as_str()))
+    {
         return Err(AssetError::new(
             path,
             ErrorKind::Unsupported,
@@ -152,10 +191,21 @@ fn parse_json(path: &Path, json: &[u8], is_glb: bool) -> Result<gltf::Document, 
     precheck(path, &mut root)?;
     gltf::Document::from_json(root).map_err(|e| match e {
         gltf::Error::Validation(list) => {
-            let shown: Vec<String> =
-                list.iter().take(4).map(|(p, e)| format!("{p}: {e}")).collect();
-            let more = if list.len() > 4 { format!("; and {} more", list.len() - 4) } else { String::new() };
-            AssetError::new(path, ErrorKind::Json, format!("invalid glTF: {}{more}", shown.join("; ")))
+            let shown: Vec<String> = list
+                .iter()
+                .take(4)
+                .map(|(p, e)| format!("{p}: {e}"))
+                .collect();
+            let more = if list.len() > 4 {
+                format!("; and {} more", list.len() - 4)
+            } else {
+                String::new()
+            };
+            AssetError::new(
+                path,
+                ErrorKind::Json,
+                format!("invalid glTF: {}{more}", shown.join("; ")),
+            )
         }
         other => AssetError::new(path, ErrorKind::Json, format!("invalid glTF: {other}")),
     })
@@ -173,7 +223,9 @@ fn precheck(path: &Path, root: &mut gltf::json::Root) -> Result<(), AssetError> 
     let materials = root.materials.len();
     let check = |what: String, i: usize, n: usize, kind: &str| -> Result<(), AssetError> {
         if i >= n {
-            return Err(invalid(format!("{what} refers to {kind} {i}, but the file has {n} (index out of range)")));
+            return Err(invalid(format!(
+                "{what} refers to {kind} {i}, but the file has {n} (index out of range)"
+            )));
         }
         Ok(())
     };
@@ -181,8 +233,13 @@ fn precheck(path: &Path, root: &mut gltf::json::Root) -> Result<(), AssetError> 
         for (p, prim) in mesh.primitives.iter_mut().enumerate() {
             let at = format!("mesh {m} primitive {p}");
             prim.attributes.remove(&Checked::Invalid);
-            if !prim.attributes.contains_key(&Checked::Valid(gltf::json::mesh::Semantic::Positions)) {
-                return Err(invalid(format!("{at}: POSITION attribute missing (every primitive needs one)")));
+            if !prim
+                .attributes
+                .contains_key(&Checked::Valid(gltf::json::mesh::Semantic::Positions))
+            {
+                return Err(invalid(format!(
+                    "{at}: POSITION attribute missing (every primitive needs one)"
+                )));
             }
             for (sem, acc) in &prim.attributes {
                 let name = match sem {
@@ -198,9 +255,18 @@ fn precheck(path: &Path, root: &mut gltf::json::Root) -> Result<(), AssetError> 
                 check(format!("{at}: material"), i.value(), materials, "material")?;
             }
             for (t, target) in prim.targets.iter().flatten().enumerate() {
-                for (name, acc) in [("POSITION", &target.positions), ("NORMAL", &target.normals), ("TANGENT", &target.tangents)] {
+                for (name, acc) in [
+                    ("POSITION", &target.positions),
+                    ("NORMAL", &target.normals),
+                    ("TANGENT", &target.tangents),
+                ] {
                     if let Some(acc) = acc {
-                        check(format!("{at}: morph target {t} {name}"), acc.value(), accessors, "accessor")?;
+                        check(
+                            format!("{at}: morph target {t} {name}"),
+                            acc.value(),
+                            accessors,
+                            "accessor",
+                        )?;
                     }
                 }
             }
@@ -210,25 +276,53 @@ fn precheck(path: &Path, root: &mut gltf::json::Root) -> Result<(), AssetError> 
     for (a, anim) in root.animations.iter().enumerate() {
         for (c, ch) in anim.channels.iter().enumerate() {
             let at = format!("animation {a} channel {c}");
-            check(format!("{at}: target"), ch.target.node.value(), nodes, "node")?;
-            check(format!("{at}: sampler"), ch.sampler.value(), anim.samplers.len(), "sampler")?;
+            check(
+                format!("{at}: target"),
+                ch.target.node.value(),
+                nodes,
+                "node",
+            )?;
+            check(
+                format!("{at}: sampler"),
+                ch.sampler.value(),
+                anim.samplers.len(),
+                "sampler",
+            )?;
             if ch.target.path == Checked::Invalid {
-                return Err(invalid(format!("{at}: unknown target path (expected translation, rotation, scale or weights)")));
+                return Err(invalid(format!(
+                    "{at}: unknown target path (expected translation, rotation, scale or weights)"
+                )));
             }
         }
     }
     for (i, img) in root.images.iter().enumerate() {
         match (&img.uri, &img.buffer_view, &img.mime_type) {
             (Some(_), None, _) | (None, Some(_), Some(_)) => {}
-            (None, Some(_), None) => return Err(invalid(format!("image {i} has a bufferView but no mimeType (both are required)"))),
-            (Some(_), Some(_), _) => return Err(invalid(format!("image {i} has both uri and bufferView (expected one)"))),
-            (None, None, _) => return Err(invalid(format!("image {i} has neither uri nor bufferView (expected one)"))),
+            (None, Some(_), None) => {
+                return Err(invalid(format!(
+                    "image {i} has a bufferView but no mimeType (both are required)"
+                )))
+            }
+            (Some(_), Some(_), _) => {
+                return Err(invalid(format!(
+                    "image {i} has both uri and bufferView (expected one)"
+                )))
+            }
+            (None, None, _) => {
+                return Err(invalid(format!(
+                    "image {i} has neither uri nor bufferView (expected one)"
+                )))
+            }
         }
     }
     Ok(())
 }
 
-fn load_buffers(path: &Path, doc: &gltf::Document, bin: Option<&[u8]>) -> Result<Vec<Vec<u8>>, AssetError> {
+fn load_buffers(
+    path: &Path,
+    doc: &gltf::Document,
+    bin: Option<&[u8]>,
+) -> Result<Vec<Vec<u8>>, AssetError> {
     let mut out = Vec::new();
     for buffer in doc.buffers() {
         let i = buffer.index();
@@ -253,7 +347,11 @@ fn load_buffers(path: &Path, doc: &gltf::Document, bin: Option<&[u8]>) -> Result
             return Err(AssetError::new(
                 path,
                 ErrorKind::Truncated,
-                format!("truncated: buffer {i} needs {} bytes, {from} has {}", buffer.length(), data.len()),
+                format!(
+                    "truncated: buffer {i} needs {} bytes, {from} has {}",
+                    buffer.length(),
+                    data.len()
+                ),
             ));
         }
         out.push(data);
@@ -265,11 +363,19 @@ fn load_buffers(path: &Path, doc: &gltf::Document, bin: Option<&[u8]>) -> Result
 pub(crate) fn resolve_uri(path: &Path, uri: &str) -> Result<Vec<u8>, AssetError> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let Some((header, payload)) = rest.split_once(',') else {
-            return Err(AssetError::new(path, ErrorKind::Invalid, "malformed data URI: no ',' (expected data:[type][;base64],DATA)"));
+            return Err(AssetError::new(
+                path,
+                ErrorKind::Invalid,
+                "malformed data URI: no ',' (expected data:[type][;base64],DATA)",
+            ));
         };
         return if header.ends_with(";base64") {
             base64_decode(payload).map_err(|at| {
-                AssetError::new(path, ErrorKind::Invalid, format!("malformed data URI: bad base64 at character {at}"))
+                AssetError::new(
+                    path,
+                    ErrorKind::Invalid,
+                    format!("malformed data URI: bad base64 at character {at}"),
+                )
             })
         } else {
             Ok(percent_decode(payload))
@@ -288,7 +394,11 @@ pub(crate) fn resolve_uri(path: &Path, uri: &str) -> Result<Vec<u8>, AssetError>
         AssetError::new(
             path,
             ErrorKind::Open,
-            format!("cannot open {rel}: {} (looked for {})", io_message(&e), file.display()),
+            format!(
+                "cannot open {rel}: {} (looked for {})",
+                io_message(&e),
+                file.display()
+            ),
         )
     })
 }
@@ -327,7 +437,9 @@ fn percent_decode(s: &str) -> Vec<u8> {
     let mut i = 0;
     while i < b.len() {
         if b[i] == b'%' && i + 2 < b.len() {
-            let hex = std::str::from_utf8(&b[i + 1..i + 3]).ok().and_then(|h| u8::from_str_radix(h, 16).ok());
+            let hex = std::str::from_utf8(&b[i + 1..i + 3])
+                .ok()
+                .and_then(|h| u8::from_str_radix(h, 16).ok());
             if let Some(v) = hex {
                 out.push(v);
                 i += 3;
@@ -376,13 +488,20 @@ mod tests {
         b.extend(1000u32.to_le_bytes());
         b.extend([0u8; 20]);
         let e = split_container(Path::new("t.glb"), &b).unwrap_err();
-        assert_eq!(e.to_string(), "t.glb: truncated: GLB header says 1000 bytes, file has 32");
+        assert_eq!(
+            e.to_string(),
+            "t.glb: truncated: GLB header says 1000 bytes, file has 32"
+        );
     }
 
     #[test]
     fn json_syntax_error_has_line_and_column() {
-        let e = parse_json(Path::new("s.gltf"), b"{\n  \"asset\": {\"version\": \"2.0\"},\n  oops\n}", false)
-            .unwrap_err();
+        let e = parse_json(
+            Path::new("s.gltf"),
+            b"{\n  \"asset\": {\"version\": \"2.0\"},\n  oops\n}",
+            false,
+        )
+        .unwrap_err();
         assert!(e.to_string().starts_with("s.gltf:3:"), "{e}");
         assert!(e.to_string().contains("invalid JSON"), "{e}");
     }

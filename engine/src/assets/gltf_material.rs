@@ -50,7 +50,11 @@ pub struct Image {
 
 fn tex(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
     let info = info?;
-    Some(TextureRef { image: info.texture().source().index(), uv_set: info.tex_coord(), scale: 1.0 })
+    Some(TextureRef {
+        image: info.texture().source().index(),
+        uv_set: info.tex_coord(),
+        scale: 1.0,
+    })
 }
 
 pub(crate) fn load_materials(doc: &gltf::Document) -> Vec<Material> {
@@ -88,13 +92,20 @@ pub(crate) fn load_materials(doc: &gltf::Document) -> Vec<Material> {
 }
 
 pub(crate) fn load_images(file: &GltfFile) -> Result<Vec<Image>, AssetError> {
-    file.doc.images().map(|img| load_image(file, &img).map_err(|e| e.within(format!("image {}", img.index())))).collect()
+    file.doc
+        .images()
+        .map(|img| load_image(file, &img).map_err(|e| e.within(format!("image {}", img.index()))))
+        .collect()
 }
 
 fn load_image(file: &GltfFile, img: &gltf::Image) -> Result<Image, AssetError> {
     let (bytes, source) = match img.source() {
         gltf::image::Source::Uri { uri, .. } => {
-            let src = if uri.starts_with("data:") { "data: URI".to_string() } else { uri.to_string() };
+            let src = if uri.starts_with("data:") {
+                "data: URI".to_string()
+            } else {
+                uri.to_string()
+            };
             (resolve_uri(&file.path, uri)?, src)
         }
         gltf::image::Source::View { view, .. } => {
@@ -104,7 +115,11 @@ fn load_image(file: &GltfFile, img: &gltf::Image) -> Result<Image, AssetError> {
             let bytes = data.get(range.clone()).ok_or_else(|| {
                 file.err(
                     ErrorKind::Invalid,
-                    format!("buffer view {} spans bytes {range:?} of buffer {b}, which has {}", view.index(), data.len()),
+                    format!(
+                        "buffer view {} spans bytes {range:?} of buffer {b}, which has {}",
+                        view.index(),
+                        data.len()
+                    ),
                 )
             })?;
             (bytes.to_vec(), format!("bufferView {}", view.index()))

@@ -78,7 +78,11 @@ pub struct Mesh {
     pub skipped: Vec<String>,
 }
 
-pub(crate) fn load_mesh(file: &GltfFile, mesh: &gltf::Mesh, normals: MissingNormals) -> Result<Mesh, AssetError> {
+pub(crate) fn load_mesh(
+    file: &GltfFile,
+    mesh: &gltf::Mesh,
+    normals: MissingNormals,
+) -> Result<Mesh, AssetError> {
     let mut primitives = Vec::new();
     let mut skipped = Vec::new();
     let mut targets = 0;
@@ -96,7 +100,12 @@ pub(crate) fn load_mesh(file: &GltfFile, mesh: &gltf::Mesh, normals: MissingNorm
         Some(w) => w.to_vec(),
         None => vec![0.0; targets],
     };
-    Ok(Mesh { name: mesh.name().map(str::to_string), primitives, weights, skipped })
+    Ok(Mesh {
+        name: mesh.name().map(str::to_string),
+        primitives,
+        weights,
+        skipped,
+    })
 }
 
 fn attribute<T>(
@@ -107,38 +116,94 @@ fn attribute<T>(
     count: usize,
     read: impl Fn(&GltfFile, &gltf::Accessor) -> Result<Vec<T>, AssetError>,
 ) -> Result<Option<Vec<T>>, AssetError> {
-    let Some(acc) = prim.get(&sem) else { return Ok(None) };
+    let Some(acc) = prim.get(&sem) else {
+        return Ok(None);
+    };
     let v = read(file, &acc).map_err(|e| e.within(name))?;
     if v.len() != count {
         return Err(file.err(
             ErrorKind::Invalid,
-            format!("{name} has {} elements (expected {count}, the POSITION count)", v.len()),
+            format!(
+                "{name} has {} elements (expected {count}, the POSITION count)",
+                v.len()
+            ),
         ));
     }
     Ok(Some(v))
 }
 
-fn load_primitive(file: &GltfFile, prim: &gltf::Primitive, missing: MissingNormals) -> Result<Option<Primitive>, AssetError> {
+fn load_primitive(
+    file: &GltfFile,
+    prim: &gltf::Primitive,
+    missing: MissingNormals,
+) -> Result<Option<Primitive>, AssetError> {
     let mode = prim.mode();
-    if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+    if !matches!(
+        mode,
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+    ) {
         return Ok(None);
     }
-    let pos_acc = prim
-        .get(&Semantic::Positions)
-        .ok_or_else(|| file.err(ErrorKind::Invalid, "POSITION attribute missing (every primitive needs one)"))?;
+    let pos_acc = prim.get(&Semantic::Positions).ok_or_else(|| {
+        file.err(
+            ErrorKind::Invalid,
+            "POSITION attribute missing (every primitive needs one)",
+        )
+    })?;
     let positions = accessor::read_vec::<3>(file, &pos_acc).map_err(|e| e.within("POSITION"))?;
     let n = positions.len();
-    let normals = attribute(file, prim, Semantic::Normals, "NORMAL", n, accessor::read_vec::<3>)?;
-    let uv0 = attribute(file, prim, Semantic::TexCoords(0), "TEXCOORD_0", n, accessor::read_vec::<2>)?;
-    let uv1 = attribute(file, prim, Semantic::TexCoords(1), "TEXCOORD_1", n, accessor::read_vec::<2>)?;
-    let joints = attribute(file, prim, Semantic::Joints(0), "JOINTS_0", n, accessor::read_joints)?;
-    let weights = attribute(file, prim, Semantic::Weights(0), "WEIGHTS_0", n, accessor::read_weights)?;
+    let normals = attribute(
+        file,
+        prim,
+        Semantic::Normals,
+        "NORMAL",
+        n,
+        accessor::read_vec::<3>,
+    )?;
+    let uv0 = attribute(
+        file,
+        prim,
+        Semantic::TexCoords(0),
+        "TEXCOORD_0",
+        n,
+        accessor::read_vec::<2>,
+    )?;
+    let uv1 = attribute(
+        file,
+        prim,
+        Semantic::TexCoords(1),
+        "TEXCOORD_1",
+        n,
+        accessor::read_vec::<2>,
+    )?;
+    let joints = attribute(
+        file,
+        prim,
+        Semantic::Joints(0),
+        "JOINTS_0",
+        n,
+        accessor::read_joints,
+    )?;
+    let weights = attribute(
+        file,
+        prim,
+        Semantic::Weights(0),
+        "WEIGHTS_0",
+        n,
+        accessor::read_weights,
+    )?;
     if joints.is_some() != weights.is_some() {
-        return Err(file.err(ErrorKind::Invalid, "JOINTS_0 and WEIGHTS_0 must come together (found only one)"));
+        return Err(file.err(
+            ErrorKind::Invalid,
+            "JOINTS_0 and WEIGHTS_0 must come together (found only one)",
+        ));
     }
 
     let (raw, indices_generated) = match prim.indices() {
-        Some(acc) => (accessor::read_indices(file, &acc).map_err(|e| e.within("indices"))?, false),
+        Some(acc) => (
+            accessor::read_indices(file, &acc).map_err(|e| e.within("indices"))?,
+            false,
+        ),
         None => ((0..n as u32).collect(), true),
     };
     if let Some((at, &i)) = raw.iter().enumerate().find(|(_, &i)| i as usize >= n) {
@@ -152,17 +217,22 @@ fn load_primitive(file: &GltfFile, prim: &gltf::Primitive, missing: MissingNorma
     let mut morph_targets = Vec::new();
     for (t, target) in prim.morph_targets().enumerate() {
         let name = |s: &str| format!("morph target {t} {s}");
-        let read3 = |acc: Option<gltf::Accessor>, s: &str| -> Result<Option<Vec<[f32; 3]>>, AssetError> {
-            let Some(acc) = acc else { return Ok(None) };
-            let v = accessor::read_vec::<3>(file, &acc).map_err(|e| e.within(name(s)))?;
-            if v.len() != n {
-                return Err(file.err(
-                    ErrorKind::Invalid,
-                    format!("{} has {} elements (expected {n}, the POSITION count)", name(s), v.len()),
-                ));
-            }
-            Ok(Some(v))
-        };
+        let read3 =
+            |acc: Option<gltf::Accessor>, s: &str| -> Result<Option<Vec<[f32; 3]>>, AssetError> {
+                let Some(acc) = acc else { return Ok(None) };
+                let v = accessor::read_vec::<3>(file, &acc).map_err(|e| e.within(name(s)))?;
+                if v.len() != n {
+                    return Err(file.err(
+                        ErrorKind::Invalid,
+                        format!(
+                            "{} has {} elements (expected {n}, the POSITION count)",
+                            name(s),
+                            v.len()
+                        ),
+                    ));
+                }
+                Ok(Some(v))
+            };
         let positions = read3(target.positions(), "POSITION")?.unwrap_or_else(|| vec![[0.0; 3]; n]);
         let normals = read3(target.normals(), "NORMAL")?;
         morph_targets.push(MorphTarget { positions, normals });
@@ -194,8 +264,11 @@ fn load_primitive(file: &GltfFile, prim: &gltf::Primitive, missing: MissingNorma
 fn triangle_list(idx: &[u32], mode: Mode) -> Result<Vec<u32>, String> {
     match mode {
         Mode::Triangles => {
-            if idx.len() % 3 != 0 {
-                return Err(format!("{} indices do not make whole triangles (expected a multiple of 3)", idx.len()));
+            if !idx.len().is_multiple_of(3) {
+                return Err(format!(
+                    "{} indices do not make whole triangles (expected a multiple of 3)",
+                    idx.len()
+                ));
             }
             Ok(idx.to_vec())
         }
@@ -205,9 +278,9 @@ fn triangle_list(idx: &[u32], mode: Mode) -> Result<Vec<u32>, String> {
                 [idx[i], idx[i + 1 + odd], idx[i + 2 - odd]]
             })
             .collect()),
-        Mode::TriangleFan => {
-            Ok((0..idx.len().saturating_sub(2)).flat_map(|i| [idx[i + 1], idx[i + 2], idx[0]]).collect())
-        }
+        Mode::TriangleFan => Ok((0..idx.len().saturating_sub(2))
+            .flat_map(|i| [idx[i + 1], idx[i + 2], idx[0]])
+            .collect()),
         _ => Err("not a triangle mode".to_string()),
     }
 }
@@ -228,9 +301,21 @@ pub(crate) fn bounds(p: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
 }
 
 fn face_normal(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> [f64; 3] {
-    let u = [b[0] as f64 - a[0] as f64, b[1] as f64 - a[1] as f64, b[2] as f64 - a[2] as f64];
-    let v = [c[0] as f64 - a[0] as f64, c[1] as f64 - a[1] as f64, c[2] as f64 - a[2] as f64];
-    [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+    let u = [
+        b[0] as f64 - a[0] as f64,
+        b[1] as f64 - a[1] as f64,
+        b[2] as f64 - a[2] as f64,
+    ];
+    let v = [
+        c[0] as f64 - a[0] as f64,
+        c[1] as f64 - a[1] as f64,
+        c[2] as f64 - a[2] as f64,
+    ];
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
 }
 
 /// Unit vector, or +Z for a degenerate (zero-area) case so shaders never normalise zero.
@@ -273,7 +358,11 @@ fn flat_normals(p: &mut Primitive) {
 fn smooth_normals(p: &mut Primitive) {
     let mut acc = vec![[0.0f64; 3]; p.positions.len()];
     for t in p.indices.chunks_exact(3) {
-        let n = face_normal(p.positions[t[0] as usize], p.positions[t[1] as usize], p.positions[t[2] as usize]);
+        let n = face_normal(
+            p.positions[t[0] as usize],
+            p.positions[t[1] as usize],
+            p.positions[t[2] as usize],
+        );
         for &i in t {
             for k in 0..3 {
                 acc[i as usize][k] += n[k];
@@ -290,14 +379,25 @@ mod tests {
 
     #[test]
     fn strip_and_fan_winding_follow_the_spec() {
-        assert_eq!(triangle_list(&[0, 1, 2, 3], Mode::TriangleStrip).unwrap(), vec![0, 1, 2, 1, 3, 2]);
-        assert_eq!(triangle_list(&[0, 1, 2, 3], Mode::TriangleFan).unwrap(), vec![1, 2, 0, 2, 3, 0]);
+        assert_eq!(
+            triangle_list(&[0, 1, 2, 3], Mode::TriangleStrip).unwrap(),
+            vec![0, 1, 2, 1, 3, 2]
+        );
+        assert_eq!(
+            triangle_list(&[0, 1, 2, 3], Mode::TriangleFan).unwrap(),
+            vec![1, 2, 0, 2, 3, 0]
+        );
         assert!(triangle_list(&[0, 1, 2, 3], Mode::Triangles).is_err());
     }
 
     fn quad() -> Primitive {
         Primitive {
-            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 1.0]],
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 1.0],
+            ],
             normals: vec![],
             normal_source: NormalSource::File,
             uv0: Some(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]),

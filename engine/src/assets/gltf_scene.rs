@@ -28,7 +28,11 @@ pub struct Trs {
 }
 
 impl Trs {
-    pub const IDENTITY: Trs = Trs { translation: Vec3::ZERO, rotation: Quat::IDENTITY, scale: Vec3::ONE };
+    pub const IDENTITY: Trs = Trs {
+        translation: Vec3::ZERO,
+        rotation: Quat::IDENTITY,
+        scale: Vec3::ONE,
+    };
 
     pub fn matrix(&self) -> Mat4 {
         Mat4::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
@@ -102,7 +106,11 @@ pub struct GltfScene {
 impl GltfScene {
     /// Triangles over all meshes, each counted once (not per instancing node).
     pub fn triangle_count(&self) -> usize {
-        self.meshes.iter().flat_map(|m| &m.primitives).map(|p| p.triangle_count()).sum()
+        self.meshes
+            .iter()
+            .flat_map(|m| &m.primitives)
+            .map(|p| p.triangle_count())
+            .sum()
     }
 
     /// The rest pose: each node's file transform and default morph weights.
@@ -170,20 +178,49 @@ fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene, AssetError> {
         .map(|m| gltf_mesh::load_mesh(&file, &m, opts.missing_normals))
         .collect::<Result<Vec<_>, _>>()?;
     let materials = gltf_material::load_materials(&file.doc);
-    let images = if opts.skip_images { Vec::new() } else { gltf_material::load_images(&file)? };
+    let images = if opts.skip_images {
+        Vec::new()
+    } else {
+        gltf_material::load_images(&file)?
+    };
     let (nodes, order) = load_nodes(&file)?;
     let skins = load_skins(&file)?;
     check_skinned_nodes(&file, &nodes, &meshes, &skins)?;
-    let roots = match file.doc.default_scene().or_else(|| file.doc.scenes().next()) {
+    let roots = match file
+        .doc
+        .default_scene()
+        .or_else(|| file.doc.scenes().next())
+    {
         Some(s) => s.nodes().map(|n| n.index()).collect(),
-        None => (0..nodes.len()).filter(|&i| nodes[i].parent.is_none()).collect(),
+        None => (0..nodes.len())
+            .filter(|&i| nodes[i].parent.is_none())
+            .collect(),
     };
     let morph_counts: Vec<Option<usize>> = nodes
         .iter()
-        .map(|n| n.mesh.map(|m| meshes[m].primitives.iter().map(|p| p.morph_targets.len()).max().unwrap_or(0)))
+        .map(|n| {
+            n.mesh.map(|m| {
+                meshes[m]
+                    .primitives
+                    .iter()
+                    .map(|p| p.morph_targets.len())
+                    .max()
+                    .unwrap_or(0)
+            })
+        })
         .collect();
     let animations = gltf_anim::load_animations(&file, &morph_counts)?;
-    Ok(GltfScene { path: path.to_path_buf(), meshes, materials, images, nodes, roots, order, skins, animations })
+    Ok(GltfScene {
+        path: path.to_path_buf(),
+        meshes,
+        materials,
+        images,
+        nodes,
+        roots,
+        order,
+        skins,
+        animations,
+    })
 }
 
 fn load_nodes(file: &GltfFile) -> Result<(Vec<Node>, Vec<usize>), AssetError> {
@@ -195,22 +232,43 @@ fn load_nodes(file: &GltfFile) -> Result<(Vec<Node>, Vec<usize>), AssetError> {
             gltf::scene::Transform::Matrix { matrix } => {
                 let m = Mat4::from_cols_array_2d(&matrix);
                 let (t, r, s) = n.transform().decomposed();
-                (Some(m), Trs { translation: Vec3::from(t), rotation: Quat::from_array(r), scale: Vec3::from(s) })
+                (
+                    Some(m),
+                    Trs {
+                        translation: Vec3::from(t),
+                        rotation: Quat::from_array(r),
+                        scale: Vec3::from(s),
+                    },
+                )
             }
-            gltf::scene::Transform::Decomposed { translation, rotation, scale } => (
+            gltf::scene::Transform::Decomposed {
+                translation,
+                rotation,
+                scale,
+            } => (
                 None,
-                Trs { translation: Vec3::from(translation), rotation: Quat::from_array(rotation), scale: Vec3::from(scale) },
+                Trs {
+                    translation: Vec3::from(translation),
+                    rotation: Quat::from_array(rotation),
+                    scale: Vec3::from(scale),
+                },
             ),
         };
         let children: Vec<usize> = n.children().map(|c| c.index()).collect();
         for &c in &children {
             if c == n.index() {
-                return Err(file.err(ErrorKind::Invalid, format!("node {c} lists itself as a child (expected a tree)")));
+                return Err(file.err(
+                    ErrorKind::Invalid,
+                    format!("node {c} lists itself as a child (expected a tree)"),
+                ));
             }
             if let Some(p) = parent[c] {
                 return Err(file.err(
                     ErrorKind::Invalid,
-                    format!("node {c} is a child of both node {p} and node {} (expected a tree)", n.index()),
+                    format!(
+                        "node {c} is a child of both node {p} and node {} (expected a tree)",
+                        n.index()
+                    ),
                 ));
             }
             parent[c] = Some(n.index());
@@ -281,15 +339,24 @@ fn load_skins(file: &GltfFile) -> Result<Vec<Skin>, AssetError> {
 }
 
 /// Every JOINTS_0 value of a skinned node's mesh must index its skin's joint list.
-fn check_skinned_nodes(file: &GltfFile, nodes: &[Node], meshes: &[Mesh], skins: &[Skin]) -> Result<(), AssetError> {
+fn check_skinned_nodes(
+    file: &GltfFile,
+    nodes: &[Node],
+    meshes: &[Mesh],
+    skins: &[Skin],
+) -> Result<(), AssetError> {
     for (i, n) in nodes.iter().enumerate() {
-        let (Some(m), Some(s)) = (n.mesh, n.skin) else { continue };
+        let (Some(m), Some(s)) = (n.mesh, n.skin) else {
+            continue;
+        };
         let nj = skins[s].joints.len();
         for (p, prim) in meshes[m].primitives.iter().enumerate() {
             let Some(joints) = &prim.joints else { continue };
-            if let Some((v, j)) = joints.iter().enumerate().find_map(|(v, j)| {
-                j.iter().find(|&&x| x as usize >= nj).map(|&x| (v, x))
-            }) {
+            if let Some((v, j)) = joints
+                .iter()
+                .enumerate()
+                .find_map(|(v, j)| j.iter().find(|&&x| x as usize >= nj).map(|&x| (v, x)))
+            {
                 return Err(file.err(
                     ErrorKind::Invalid,
                     format!("mesh {m} primitive {p}: JOINTS_0 of vertex {v} is {j}, but node {i}'s skin {s} has {nj} joints"),

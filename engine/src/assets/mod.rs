@@ -69,7 +69,12 @@ impl AssetError {
     /// Builds an error; newlines in `message` are folded so that `Display` stays one line.
     pub fn new(path: &Path, kind: ErrorKind, message: impl fmt::Display) -> Self {
         let message = one_line(&message.to_string());
-        AssetError { path: path.to_path_buf(), kind, position: String::new(), message }
+        AssetError {
+            path: path.to_path_buf(),
+            kind,
+            position: String::new(),
+            message,
+        }
     }
 
     /// Adds a 1-based line and column inside the file.
@@ -85,7 +90,11 @@ impl AssetError {
 
     /// The file could not be opened: `PATH: cannot open: No such file or directory`.
     pub(crate) fn open(path: &Path, err: &std::io::Error) -> Self {
-        AssetError::new(path, ErrorKind::Open, format!("cannot open: {}", io_message(err)))
+        AssetError::new(
+            path,
+            ErrorKind::Open,
+            format!("cannot open: {}", io_message(err)),
+        )
     }
 
     /// Prefixes the message with a location inside the file, such as `mesh 0 primitive 1`.
@@ -107,7 +116,12 @@ pub(crate) fn io_message(err: &std::io::Error) -> String {
 /// Folds any line breaks (decoders' messages sometimes have them) into "; ".
 fn one_line(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
-    for (i, line) in s.lines().map(str::trim).filter(|l| !l.is_empty()).enumerate() {
+    for (i, line) in s
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .enumerate()
+    {
         if i > 0 {
             out.push_str("; ");
         }
@@ -153,14 +167,24 @@ mod tests {
     fn open_error_drops_os_error_code() {
         let err = std::fs::File::open("/nonexistent/whiteout/x.glb").unwrap_err();
         let e = AssetError::open(Path::new("x.glb"), &err);
-        assert_eq!(e.to_string(), "x.glb: cannot open: No such file or directory");
+        assert_eq!(
+            e.to_string(),
+            "x.glb: cannot open: No such file or directory"
+        );
     }
 
     #[test]
     fn within_prefixes_location() {
-        let e = AssetError::new(Path::new("a.gltf"), ErrorKind::Invalid, "POSITION attribute missing")
-            .within("mesh 0 primitive 0");
-        assert_eq!(e.to_string(), "a.gltf: mesh 0 primitive 0: POSITION attribute missing");
+        let e = AssetError::new(
+            Path::new("a.gltf"),
+            ErrorKind::Invalid,
+            "POSITION attribute missing",
+        )
+        .within("mesh 0 primitive 0");
+        assert_eq!(
+            e.to_string(),
+            "a.gltf: mesh 0 primitive 0: POSITION attribute missing"
+        );
     }
 
     #[test]

@@ -32,9 +32,17 @@ pub fn joint_matrices_f64(skin: &Skin, joint_world_matrices: &[DMat4]) -> Vec<DM
 /// from [`super::GltfScene::joint_world_matrices_f64`]). A primitive without JOINTS_0/WEIGHTS_0
 /// is returned unskinned. Panics if a joint index is outside the skin (the loader rejects such
 /// files for the skin the node names, so this means the wrong skin was passed).
-pub fn skin_positions_f64(prim: &Primitive, skin: &Skin, joint_world_matrices: &[DMat4]) -> Vec<[f64; 3]> {
+pub fn skin_positions_f64(
+    prim: &Primitive,
+    skin: &Skin,
+    joint_world_matrices: &[DMat4],
+) -> Vec<[f64; 3]> {
     let (Some(joints), Some(weights)) = (&prim.joints, &prim.weights) else {
-        return prim.positions.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
+        return prim
+            .positions
+            .iter()
+            .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+            .collect();
     };
     let jm = joint_matrices_f64(skin, joint_world_matrices);
     prim.positions

@@ -33,7 +33,11 @@ pub fn no_panic<T>(what: &str, f: impl FnOnce() -> T) -> T {
 pub fn assert_error_line(err: &AssetError, path: &Path, needles: &[&str]) {
     let s = err.to_string();
     assert!(!s.contains('\n'), "error is not one line: {s:?}");
-    assert!(s.starts_with(&path.display().to_string()), "error does not start with the path {}: {s}", path.display());
+    assert!(
+        s.starts_with(&path.display().to_string()),
+        "error does not start with the path {}: {s}",
+        path.display()
+    );
     for n in needles {
         assert!(s.contains(n), "error {s:?} does not mention {n:?}");
     }
@@ -44,7 +48,9 @@ pub fn base64(bytes: &[u8]) -> String {
     const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut s = String::new();
     for c in bytes.chunks(3) {
-        let n = (u32::from(c[0]) << 16) | (u32::from(*c.get(1).unwrap_or(&0)) << 8) | u32::from(*c.get(2).unwrap_or(&0));
+        let n = (u32::from(c[0]) << 16)
+            | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
+            | u32::from(*c.get(2).unwrap_or(&0));
         for k in 0..4 {
             if k <= c.len() {
                 s.push(A[((n >> (18 - 6 * k)) & 63) as usize] as char);
