@@ -32,6 +32,12 @@ fn built_in() -> Vec<String> {
 /// Resolves `--scene`: a built-in name (`demo/scenes/<name>.toml`) or a path to a `.toml`
 /// file. Returns the output stem and the validated scene.
 fn load_scene(common: &Common) -> Result<(String, Scene)> {
+    let (stem, scene, _) = load_scene_path(common)?;
+    Ok((stem, scene))
+}
+
+/// As [`load_scene`], with the file's path (for hot reload).
+fn load_scene_path(common: &Common) -> Result<(String, Scene, std::path::PathBuf)> {
     let s = common.scene.as_str();
     let looks_like_path = s.ends_with(".toml") || s.contains('/');
     let path = if looks_like_path { Path::new(s).to_path_buf() } else { Path::new(SCENE_DIR).join(format!("{s}.toml")) };
@@ -46,7 +52,7 @@ fn load_scene(common: &Common) -> Result<(String, Scene)> {
     if common.shot >= scene.shots.len() {
         bail!("--shot {}: {} has {} shot(s), numbered from 0", common.shot, path.display(), scene.shots.len());
     }
-    Ok((stem, scene))
+    Ok((stem, scene, path))
 }
 
 fn context(common: &Common) -> Result<Context> {
@@ -76,7 +82,7 @@ fn capture_cmd(a: CaptureArgs) -> Result<()> {
 }
 
 fn run_cmd(a: RunArgs) -> Result<()> {
-    let (_, scene) = load_scene(&a.common)?;
+    let (_, scene, path) = load_scene_path(&a.common)?;
     let opts = RunOptions {
         scene,
         shot: a.common.shot,
@@ -87,6 +93,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         frames: a.frames,
         screenshot: a.screenshot.clone(),
         resize_every: a.resize_every,
+        scene_path: Some(path),
     };
     let report = run(opts)?;
     eprintln!(
@@ -98,6 +105,8 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             "frames": report.frames,
             "swapchain_recreations": report.swapchain_recreations,
             "graph_compiles": report.graph_compiles,
+            "scene_reloads": report.scene_reloads,
+            "scene_reload_errors": report.scene_reload_errors,
             "validation_errors": report.validation_errors,
             "validation_warnings": report.validation_warnings,
             "device": report.device,

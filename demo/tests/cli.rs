@@ -358,3 +358,50 @@ fn renderdoc_capture_names_every_pass_and_graph_resource() {
         assert!(names.iter().any(|n| n == r), "graph resource {r} has no debug name in the capture");
     }
 }
+
+fn touch_with_age(path: &Path, text: &str, age: u64) {
+    std::fs::write(path, text).unwrap();
+    let t = std::time::SystemTime::UNIX_EPOCH + std::time::Duration::from_secs(1_800_000_000 + age);
+    std::fs::File::options().write(true).open(path).unwrap().set_modified(t).unwrap();
+}
+
+/// Hot reload in the window: a bad edit is reported (PATH:LINE:COL) while the last good scene
+/// keeps running; a good edit is swapped in. Waits on the program's own report of the bad
+/// edit before making the good one, so it does not depend on timing.
+#[test]
+fn run_hot_reloads_the_scene_and_survives_a_bad_edit() {
+    use std::io::{BufRead, BufReader};
+    if !have("xvfb-run") {
+        assert!(std::env::var_os("CI").is_none(), "xvfb-run is missing in CI");
+        return;
+    }
+    let dir = scratch("reload");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("live.toml");
+    let good = std::fs::read_to_string(repo().join("demo/scenes/smoke.toml")).unwrap();
+    touch_with_age(&scene, &good, 0);
+    let stats = dir.join("run.json");
+    let mut child = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 800x600x24", env!("CARGO_BIN_EXE_whiteout"), "run", "--frames", "600", "--width", "160", "--height", "100"])
+        .arg("--scene")
+        .arg(&scene)
+        .arg("--stats")
+        .arg(&stats)
+        .env("WHITEOUT_VALIDATION", "1")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    touch_with_age(&scene, &good.replace("fov_deg = 45.0", "fov_deg = 45.0\nzoom = 2"), 1);
+    let reported = lines.by_ref().map_while(Result::ok).find(|l| l.contains("scene reload failed"));
+    let reported = reported.expect("the bad edit was not reported");
+    assert!(reported.contains("live.toml:") && reported.contains("unknown field `zoom`"), "{reported}");
+    touch_with_age(&scene, &good.replace("[0.02, 0.025, 0.035]", "[0.2, 0.1, 0.05]"), 2);
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    assert!(child.wait().unwrap().success(), "{rest:?}");
+    let s = read_json(&stats);
+    assert_eq!(s["scene_reload_errors"], 1, "{s}");
+    assert_eq!(s["scene_reloads"], 1, "the good edit was not swapped in before the run ended: {s}");
+    assert_eq!((s["validation_errors"].as_u64(), s["validation_warnings"].as_u64()), (Some(0), Some(0)), "{s}");
+}

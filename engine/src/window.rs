@@ -9,6 +9,7 @@ use crate::memory::Buffer;
 use crate::renderer::{Renderer, SceneObjects};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
+use crate::scene::{Reload, SceneWatcher};
 use rendergraph::PlanCache;
 use std::path::PathBuf;
 use winit::application::ApplicationHandler;
@@ -32,7 +33,12 @@ pub struct RunOptions {
     pub screenshot: Option<PathBuf>,
     /// Resize the window every N frames, alternating between two sizes (a stress test).
     pub resize_every: Option<u32>,
+    /// The scene file, watched for edits (hot reload); None for no watching.
+    pub scene_path: Option<PathBuf>,
 }
+
+/// Frames between two looks at the scene file (a stat call each).
+const RELOAD_POLL_FRAMES: u32 = 15;
 
 /// What a run did.
 #[derive(Clone, Debug, Default)]
@@ -41,6 +47,9 @@ pub struct RunReport {
     pub swapchain_recreations: u32,
     /// How many frame graphs were compiled (the rest came from the plan cache).
     pub graph_compiles: u32,
+    /// Scene-file edits swapped in, and edits rejected (the last good scene kept running).
+    pub scene_reloads: u32,
+    pub scene_reload_errors: u32,
     pub validation_errors: u32,
     pub validation_warnings: u32,
     pub device: String,
@@ -55,6 +64,7 @@ struct Live {
     acquire: vk::Semaphore,
     readback: Option<Buffer>,
     plans: PlanCache,
+    watcher: Option<SceneWatcher>,
     stale: bool,
     // Declared last: dropped after every Vulkan object that presents to it.
     window: Window,
@@ -116,7 +126,7 @@ impl App {
         let objects = SceneObjects::new(&ctx, &self.opts.scene)?;
         let acquire = ctx.semaphore()?;
         self.report.device = ctx.device_name.clone();
-        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderer: None, acquire, readback: None, plans: PlanCache::new(), stale: true, window });
+        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderer: None, acquire, readback: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), stale: true, window });
         Ok(())
     }
 
@@ -148,8 +158,44 @@ impl App {
         Ok(())
     }
 
+    /// Every few frames: swaps in a good edit of the scene file; reports a bad one and keeps
+    /// the last good scene.
+    fn hot_reload(&mut self) -> Result<()> {
+        let Some(live) = self.live.as_mut() else { return Ok(()) };
+        if self.report.frames % RELOAD_POLL_FRAMES != 0 {
+            return Ok(());
+        }
+        match live.watcher.as_mut().and_then(SceneWatcher::poll) {
+            None => {}
+            Some(Reload::Rejected(e)) => {
+                eprintln!("scene reload failed, keeping the last good scene: {e}");
+                self.report.scene_reload_errors += 1;
+            }
+            Some(Reload::Changed(scene)) => match SceneObjects::new(&live.ctx, &scene) {
+                Ok(objects) => {
+                    live.ctx.wait_idle()?;
+                    if let Some(r) = live.renderer.take() {
+                        r.destroy(&live.ctx);
+                    }
+                    if let Some(old) = live.objects.replace(objects) {
+                        old.destroy(&live.ctx);
+                    }
+                    self.opts.scene = *scene;
+                    live.stale = true;
+                    self.report.scene_reloads += 1;
+                }
+                Err(e) => {
+                    eprintln!("scene reload failed, keeping the last good scene: {e}");
+                    self.report.scene_reload_errors += 1;
+                }
+            },
+        }
+        Ok(())
+    }
+
     /// Draws one frame; returns whether one was presented.
     fn draw(&mut self) -> Result<bool> {
+        self.hot_reload()?;
         let Some(live) = self.live.as_mut() else { return Ok(false) };
         let size = live.window.inner_size();
         if size.width == 0 || size.height == 0 {

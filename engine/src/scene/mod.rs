@@ -4,9 +4,11 @@
 mod error;
 mod file;
 mod validate;
+mod watch;
 
 pub use error::{line_col, SceneError};
 pub use file::{Fog, LightKind, Spin, Torus};
+pub use watch::{Reload, SceneWatcher};
 
 use glam::{Mat4, Vec3};
 use std::path::{Path, PathBuf};
