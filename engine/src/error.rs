@@ -27,6 +27,8 @@ pub enum EngineError {
     Window(String),
     #[error("{0}")]
     Scene(#[from] crate::scene::SceneError),
+    #[error("{0}")]
+    Asset(#[from] crate::assets::AssetError),
 }
 
 pub type Result<T, E = EngineError> = std::result::Result<T, E>;

@@ -45,6 +45,26 @@ pub fn torus(major: f32, minor: f32, rings: u32, sides: u32) -> MeshData {
     m
 }
 
+/// Every primitive of a glTF scene in one static mesh, each vertex moved by its node's world
+/// transform (normals by the inverse transpose). Skinned meshes come out in their bind pose.
+pub fn from_gltf(scene: &crate::assets::GltfScene) -> MeshData {
+    let mut m = MeshData::default();
+    for node in scene.nodes.iter().filter(|n| n.mesh.is_some()) {
+        let Some(mesh) = node.mesh.and_then(|i| scene.meshes.get(i)) else { continue };
+        let normal_matrix = node.world.inverse().transpose();
+        for p in &mesh.primitives {
+            let base = m.vertices.len() as u32;
+            for (pos, n) in p.positions.iter().zip(&p.normals) {
+                let wp = node.world.transform_point3(glam::Vec3::from(*pos));
+                let wn = normal_matrix.transform_vector3(glam::Vec3::from(*n)).normalize_or_zero();
+                m.vertices.push(Vertex { position: wp.to_array(), normal: wn.to_array() });
+            }
+            m.indices.extend(p.indices.iter().map(|i| base + i));
+        }
+    }
+    m
+}
+
 /// A mesh uploaded into vertex and index buffers.
 pub struct GpuMesh {
     pub vertices: Buffer,

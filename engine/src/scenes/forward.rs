@@ -104,7 +104,8 @@ impl Forward {
             let data = match &m.source {
                 MeshSource::Torus(t) => torus(t.major, t.minor, t.rings, t.sides),
                 MeshSource::Gltf(p) => {
-                    return Err(EngineError::Io { path: p.display().to_string(), reason: "glTF meshes are not drawn yet".into() })
+                    let options = crate::assets::LoadOptions { skip_images: true, ..Default::default() };
+                    crate::mesh::from_gltf(&crate::assets::load_gltf_with(p, &options)?)
                 }
             };
             meshes.push(GpuMesh::upload(ctx, &format!("{}.{}", scene.name, m.name), &data)?);
