@@ -360,7 +360,10 @@ fn halfway_between_linear_keys_is_the_slerp_or_lerp() {
         let got = ch.sample(t);
         for (i, g) in got.iter().enumerate() {
             let want = (1.0 - s) * ch.key_value(k)[i] as f64 + s * ch.key_value(k + 1)[i] as f64;
-            assert!((*g as f64 - want).abs() < 1e-6, "key {k} weight {i}: {g} vs {want}");
+            assert!(
+                (*g as f64 - want).abs() < 1e-6,
+                "key {k} weight {i}: {g} vs {want}"
+            );
         }
     }
 }
@@ -510,6 +513,10 @@ fn bcn_epileptic_converted_by_assimp_has_54_joints() {
                 .collect();
             let w = prim.weights.as_ref().expect("skinned");
             let sums_to_one = w.iter().all(|w| (w.iter().sum::<f32>() - 1.0).abs() < 1e-3);
+            eprintln!(
+                "BCN node {i}: {} vertices, weights sum to 1: {sums_to_one}",
+                prim.vertex_count()
+            );
             if sums_to_one {
                 for (a, b) in skin_positions_f64(prim, skin, &bind_worlds)
                     .iter()
@@ -523,6 +530,7 @@ fn bcn_epileptic_converted_by_assimp_has_54_joints() {
             }
         }
     }
+    eprintln!("BCN: {} meshes, {} nodes, animation {} s with {} channels; max displacement at half time {moved}", s.meshes.len(), s.nodes.len(), s.animations[0].duration, s.animations[0].channels.len());
     assert!(moved > 0.0, "halfway through the animation nothing moved");
 }
 

@@ -192,6 +192,13 @@ fn load_primitive(
         n,
         accessor::read_weights,
     )?;
+    if prim.get(&Semantic::Joints(1)).is_some() || prim.get(&Semantic::Weights(1)).is_some() {
+        // Dropping the second set would silently skin wrongly, so refuse instead.
+        return Err(file.err(
+            ErrorKind::Unsupported,
+            "JOINTS_1/WEIGHTS_1 (more than 4 influences per vertex) are not supported (expected at most 4)",
+        ));
+    }
     if joints.is_some() != weights.is_some() {
         return Err(file.err(
             ErrorKind::Invalid,

@@ -129,7 +129,8 @@ impl GltfScene {
         }
     }
 
-    /// Animation `index` sampled at time `t` (seconds) over the rest pose.
+    /// Animation `index` sampled at time `t` (seconds) over the rest pose. Panics if there is
+    /// no animation `index`.
     pub fn sample_animation(&self, index: usize, t: f32) -> Pose {
         gltf_anim::sample(&self.animations[index], &self.rest_pose(), t)
     }

@@ -7,6 +7,12 @@
 //!   f64 linear-blend-skinning reference a GPU skinning pass is checked against.
 //! * [`load_exr_rgb`] reads the first RGB(A) layer of an EXR (skies, light maps, height maps).
 //!
+//! Not read (yet): TANGENT, COLOR_n, TEXCOORD_2 and up, texture samplers (wrap and filter
+//! modes), KHR_texture_transform, cameras and lights; points and lines primitives are skipped and
+//! listed in [`Mesh::skipped`]. Refused with an `Unsupported` error rather than loaded wrongly:
+//! required extensions other than KHR_mesh_quantization (Draco, meshopt …), more than four joint
+//! influences per vertex (JOINTS_1), and image formats other than PNG and JPEG.
+//!
 //! Nothing here touches a device. Every failure is an [`AssetError`] whose message is one line
 //! that starts with the file's path and says what is wrong; no input, however broken, panics
 //! (buffers, accessors and index values are bounds-checked here rather than trusted to a reader,
