@@ -9,8 +9,12 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../glsl");
-    println!("cargo:rerun-if-changed={}", root.display());
+    // Read the manifest dir at run time, and name the watched directory relative to it: the
+    // target directory is shared between clones (CI caches it), and an absolute path baked in
+    // by another clone would watch, and embed, that clone's shaders.
+    let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+    let root = Path::new(&manifest).join("../glsl");
+    println!("cargo:rerun-if-changed=../glsl");
     let tree = match compile::SourceTree::read_dir(&root, "glsl") {
         Ok(t) => t,
         Err(e) => fail(&[e]),

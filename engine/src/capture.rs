@@ -53,12 +53,12 @@ fn io_err(path: &Path) -> impl Fn(String) -> EngineError + '_ {
 
 /// Renders and reads back; writes nothing to disk.
 pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFrame, Stats)> {
-    let objects = SceneObjects::new(ctx, &req.scene)?;
+    let mut objects = SceneObjects::new(ctx, &req.scene)?;
     let mut r = Renderer::new(ctx, &objects, Target::Capture, req.width, req.height, &mut rendergraph::PlanCache::new())?;
     let pixels = req.width as u64 * req.height as u64;
     let ldr_buf = Buffer::new(ctx, "ldr_readback", pixels * LDR_BYTES, ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
     let hdr_buf = Buffer::new(ctx, "hdr_readback", pixels * HDR_BYTES, ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
-    let result = run_frames(ctx, req, &mut r, &ldr_buf, &hdr_buf);
+    let result = run_frames(ctx, req, &mut r, &mut objects, &ldr_buf, &hdr_buf);
     let frame = result.and_then(|times| {
         let ldr = ldr_buf.read_bytes()?;
         let hdr_bytes = hdr_buf.read_bytes()?;
@@ -96,7 +96,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
 }
 
 /// Runs every frame; returns the per-pass GPU times (ms), one vector per live pass.
-fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, ldr: &Buffer, hdr: &Buffer) -> Result<Vec<Vec<f64>>> {
+fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &mut SceneObjects, ldr: &Buffer, hdr: &Buffer) -> Result<Vec<Vec<f64>>> {
     bind_readbacks(r, &r.outputs.clone(), ldr, hdr);
     let mut rdoc = if req.renderdoc { Some(crate::renderdoc::FrameCapture::connect()?) } else { None };
     let mut times = vec![Vec::with_capacity(req.frames as usize); r.executor.pass_names().len()];
@@ -113,6 +113,7 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, ldr: &Buffe
             rd.start();
         }
         ctx.begin_frame(&r.slot)?;
+        objects.prepare_frame(&params)?;
         r.record(ctx, &params)?;
         ctx.submit_frame(&r.slot, None, None)?;
         ctx.wait_frame(&r.slot)?;

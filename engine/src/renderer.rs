@@ -29,6 +29,11 @@ impl SceneObjects {
         build(&self.forward, self.sky.as_ref(), &self.scene, &self.display, target, width, height)
     }
 
+    /// Writes the per-frame uniforms. Call after the previous frame's fence was waited on.
+    pub fn prepare_frame(&mut self, params: &FrameParams) -> Result<()> {
+        self.forward.prepare_frame(params)
+    }
+
     /// Binds the imported resources that do not change per frame (the sky texture).
     pub fn bind_static(&self, executor: &mut Executor, outputs: &Outputs) {
         if let (Some(id), Some(sky)) = (outputs.sky_texture, self.sky.as_ref()) {

@@ -225,6 +225,9 @@ impl App {
         }
         ctx.begin_frame(&r.slot)?;
         let params = FrameParams { time: self.opts.scene.shot_start(self.opts.shot) + self.report.frames as f64 / self.opts.fps, width: sc.extent.width, height: sc.extent.height };
+        if let Some(o) = live.objects.as_mut() {
+            o.prepare_frame(&params)?;
+        }
         r.record(ctx, &params)?;
         // Wait on the acquire at the stage of the swapchain image's first use, which is also the
         // source stage of its UNDEFINED transition, so the two chain.

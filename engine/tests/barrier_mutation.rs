@@ -93,7 +93,7 @@ fn discarded_clear(plan: &Plan, at: Where, image: rendergraph::ResourceId) -> bo
 /// Runs two frames with `mutate` applied to the compiled plan; returns the validation messages.
 fn run(mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
-    let objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
+    let mut objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
     let (mut graph, outputs) = objects.build(Target::Capture, W, H);
     let mut plan = compile(&ctx, &graph).unwrap();
     let original = plan.clone();
@@ -108,7 +108,9 @@ fn run(mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     let slot = ctx.frame_slot("mutation").unwrap();
     for k in 0..2 {
         ctx.begin_frame(&slot).unwrap();
-        exec.record(&gpu, slot.cmd, &FrameParams { time: k as f64 / 30.0, width: W, height: H }).unwrap();
+        let params = FrameParams { time: k as f64 / 30.0, width: W, height: H };
+        objects.prepare_frame(&params).unwrap();
+        exec.record(&gpu, slot.cmd, &params).unwrap();
         ctx.submit_frame(&slot, None, None).unwrap();
         ctx.wait_frame(&slot).unwrap();
     }

@@ -1,5 +1,6 @@
 //! After warm-up, running a frame through the render graph allocates nothing on the heap:
-//! begin, record (barriers, rendering, every pass closure), submit, wait, read timestamps.
+//! begin, write the frame uniforms, record (barriers, rendering, every pass closure), submit,
+//! wait, read timestamps.
 //! Measured with a counting global allocator, under validation.
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -32,7 +33,7 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn frames_after_warm_up_allocate_nothing() {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
-    let objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
+    let mut objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
     let (w, h) = (160u32, 90u32);
     let mut r = Renderer::new(&ctx, &objects, Target::Capture, w, h, &mut rendergraph::PlanCache::new()).unwrap();
     let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
@@ -44,6 +45,7 @@ fn frames_after_warm_up_allocate_nothing() {
     let mut frame = |k: u32| {
         let params = FrameParams { time: k as f64 / 30.0, width: w, height: h };
         ctx.begin_frame(&r.slot).unwrap();
+        objects.prepare_frame(&params).unwrap();
         r.record(&ctx, &params).unwrap();
         ctx.submit_frame(&r.slot, None, None).unwrap();
         ctx.wait_frame(&r.slot).unwrap();

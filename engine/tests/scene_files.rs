@@ -155,3 +155,11 @@ fn shots_play_in_order_and_loop() {
     assert_eq!(s.shot_at(5.5), (0, 0.5));
     assert_eq!(s.shot_start(1), 2.0);
 }
+
+#[test]
+fn spot_light_needs_position_and_an_ordered_cone() {
+    let spot = "kind = \"spot\"\ndirection = [0.0, 1.0, 0.0]\nposition = [0.0, 2.0, 0.0]\ninner_deg = 40.0\nouter_deg = 30.0\ncolor";
+    assert_error(&broken("kind = \"directional\"\ndirection = [0.0, 1.0, 0.0]\ncolor", spot), "[[light]]", "0 <= inner_deg < outer_deg < 90");
+    let no_pos = "kind = \"point\"\ncolor";
+    assert_error(&broken("kind = \"directional\"\ndirection = [0.0, 1.0, 0.0]\ncolor", no_pos), "[[light]]", "point light needs `position");
+}

@@ -54,3 +54,27 @@ fn smoke_scene() -> whiteout_engine::scene::Scene {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes/smoke.toml");
     whiteout_engine::scene::Scene::load(&p).unwrap()
 }
+
+/// Dense shot fog: every pixel the torus covers becomes the fog colour (the clear colour
+/// behind it is not fogged), so the encoded frame holds exactly two colours.
+#[test]
+fn dense_fog_turns_geometry_into_fog_colour() {
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let mut req = request(1);
+    req.scene.shots[0].fog = Some(whiteout_engine::scene::Fog { color: [0.5, 0.5, 0.5], density: 1e4, start: 0.0 });
+    let (frame, _) = render_frames(&ctx, &req).unwrap();
+    let fog = encode_pixel_f64([0.5; 3]);
+    let background = encode_pixel_f64(req.scene.background.map(f64::from));
+    let mut fogged = 0;
+    for p in frame.ldr.chunks_exact(4) {
+        let near = |want: [u8; 4]| (0..3).all(|c| (p[c] as i32 - want[c] as i32).abs() <= 1);
+        // MSAA edges blend the two colours; interior pixels are one or the other.
+        if near(fog) {
+            fogged += 1;
+        } else {
+            assert!((0..3).all(|c| p[c] <= fog[c].max(background[c]) + 1), "a pixel escaped the fog: {p:?}");
+        }
+    }
+    assert!(fogged > 1000, "only {fogged} fogged pixels");
+    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+}

@@ -1,6 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Directional lights, a sky hemisphere term and Blinn-Phong specular, in linear HDR radiance.
+// Directional, point and spot lights, a sky hemisphere term and Blinn-Phong specular, in
+// linear HDR radiance, with exponential distance fog beyond the shot's fog start.
 #include "forward.glsl"
 
 layout(location = 0) in vec3 world_pos;
@@ -9,17 +10,37 @@ layout(location = 0) out vec4 out_color;
 
 const vec3 ALBEDO = vec3(0.72, 0.18, 0.16);
 
+// Irradiance at normal incidence from light i, and the unit vector towards it.
+vec3 incoming(int i, out vec3 l) {
+    Light light = frame.lights[i];
+    if (light.position.w == LIGHT_DIRECTIONAL) {
+        l = light.position.xyz;
+        return light.radiance.rgb;
+    }
+    vec3 to_light = light.position.xyz - world_pos;
+    float d2 = max(dot(to_light, to_light), 1e-8);
+    l = to_light * inversesqrt(d2);
+    vec3 e = light.radiance.rgb / d2;  // inverse-square falloff
+    if (light.position.w == LIGHT_SPOT) {
+        e *= smoothstep(light.axis.w, light.cone.x, dot(-l, light.axis.xyz));
+    }
+    return e;
+}
+
 void main() {
     vec3 n = normalize(world_normal);
-    vec3 v = normalize(pc.eye.xyz - world_pos);
-    vec3 radiance = ALBEDO * scene.ambient.rgb * (0.5 + 0.5 * n.y);
-    int count = min(int(scene.ambient.w), MAX_LIGHTS);
+    vec3 v = normalize(frame.eye.xyz - world_pos);
+    vec3 radiance = ALBEDO * frame.ambient.rgb * (0.5 + 0.5 * n.y);
+    int count = min(int(frame.ambient.w), MAX_LIGHTS);
     for (int i = 0; i < count; ++i) {
-        vec3 l = scene.lights[i].direction.xyz;
+        vec3 l;
+        vec3 e = incoming(i, l);
         vec3 h = normalize(l + v);
         float ndl = max(dot(n, l), 0.0);
         float spec = pow(max(dot(n, h), 0.0), 64.0) * ndl;
-        radiance += scene.lights[i].radiance.rgb * (ALBEDO * ndl + 0.8 * spec);
+        radiance += e * (ALBEDO * ndl + 0.8 * spec);
     }
-    out_color = vec4(radiance, 1.0);
+    float dist = max(length(frame.eye.xyz - world_pos) - frame.fog.x, 0.0);
+    float transmittance = exp(-frame.fog_color.w * dist);
+    out_color = vec4(mix(frame.fog_color.rgb, radiance, transmittance), 1.0);
 }

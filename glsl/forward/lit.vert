@@ -14,5 +14,5 @@ void main() {
     // Rotation and uniform scale: the linear part transforms normals up to length.
     mat3 linear = transpose(mat3(pc.model_row[0].xyz, pc.model_row[1].xyz, pc.model_row[2].xyz));
     world_normal = linear * in_normal;
-    gl_Position = pc.view_proj * vec4(world_pos, 1.0);
+    gl_Position = frame.view_proj * vec4(world_pos, 1.0);
 }

@@ -168,6 +168,18 @@ pub struct LightDef {
     pub direction: Option<[f32; 3]>,
     /// Point and spot.
     pub position: Option<[f32; 3]>,
+    /// Spot: full intensity inside this half-angle, none outside `outer_deg`.
+    #[serde(default = "default_inner")]
+    pub inner_deg: f32,
+    #[serde(default = "default_outer")]
+    pub outer_deg: f32,
+}
+
+fn default_inner() -> f32 {
+    20.0
+}
+fn default_outer() -> f32 {
+    30.0
 }
 
 #[derive(Debug, Deserialize)]

@@ -63,9 +63,12 @@ pub struct Light {
     pub kind: LightKind,
     pub color: [f32; 3],
     pub intensity: f32,
-    /// Unit vector towards the light (directional, spot).
+    /// Unit vector towards the light (directional, spot: the cone points the other way).
     pub direction: Option<[f32; 3]>,
     pub position: Option<[f32; 3]>,
+    /// Spot cone half-angles: full intensity inside `inner`, none outside `outer`.
+    pub spot_inner_deg: f32,
+    pub spot_outer_deg: f32,
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -89,7 +89,10 @@ fn light(c: &Ctx, l: &Spanned<LightDef>) -> Result<Light, SceneError> {
     if d.color.iter().chain([&d.intensity]).any(|x| !x.is_finite() || *x < 0.0) {
         return c.err(l.span(), "light color and intensity must be finite and non-negative");
     }
-    Ok(Light { kind: d.kind, color: d.color, intensity: d.intensity, direction, position: d.position })
+    if d.kind == LightKind::Spot && !(0.0 <= d.inner_deg && d.inner_deg < d.outer_deg && d.outer_deg < 90.0) {
+        return c.err(l.span(), "a spot light needs 0 <= inner_deg < outer_deg < 90");
+    }
+    Ok(Light { kind: d.kind, color: d.color, intensity: d.intensity, direction, position: d.position, spot_inner_deg: d.inner_deg, spot_outer_deg: d.outer_deg })
 }
 
 pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Result<Scene, SceneError> {

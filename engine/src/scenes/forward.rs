@@ -17,23 +17,35 @@ pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 pub const SAMPLES: vk::SampleCountFlags = vk::SampleCountFlags::TYPE_4;
 /// Lights the forward shader takes (`glsl/include/forward.glsl`).
-pub const MAX_LIGHTS: usize = 4;
+pub const MAX_LIGHTS: usize = 8;
 
-/// Push constants of `forward/lit.*` (128 bytes).
+/// Push constants of `forward/lit.*`: the model matrix's three affine rows.
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct ForwardPush {
-    pub view_proj: Mat4,
     pub model_rows: [Vec4; 3],
-    pub eye: Vec4,
 }
 
-/// The `SceneLights` uniform block.
+/// One light in the `Frame` block (`glsl/include/forward.glsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
-struct SceneLights {
-    lights: [[Vec4; 2]; MAX_LIGHTS],
+struct GpuLight {
+    position: Vec4,
+    radiance: Vec4,
+    axis: Vec4,
+    cone: Vec4,
+}
+
+/// The `Frame` uniform block, written by the host before each frame.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameUniforms {
+    view_proj: Mat4,
+    eye: Vec4,
     ambient: Vec4,
+    fog_color: Vec4,
+    fog: Vec4,
+    lights: [GpuLight; MAX_LIGHTS],
 }
 
 /// World → clip for `camera` at `aspect`.
@@ -43,38 +55,55 @@ pub fn view_proj(camera: &Camera, aspect: f32) -> Mat4 {
 }
 
 /// The push constants for drawing instance `i` of `scene` at time `t`.
-pub fn push_for(scene: &Scene, instance: usize, t: f64, width: u32, height: u32) -> ForwardPush {
-    let (shot, _) = scene.shot_at(t);
-    let camera = &scene.cameras[scene.shots[shot].camera];
+pub fn push_for(scene: &Scene, instance: usize, t: f64) -> ForwardPush {
     let m = scene.instances[instance].model(t).transpose();
-    ForwardPush {
-        view_proj: view_proj(camera, width as f32 / height.max(1) as f32),
-        model_rows: [m.x_axis, m.y_axis, m.z_axis],
-        eye: Vec3::from(camera.position).extend(1.0),
+    ForwardPush { model_rows: [m.x_axis, m.y_axis, m.z_axis] }
+}
+
+fn gpu_light(l: &Light) -> GpuLight {
+    let kind = match l.kind {
+        LightKind::Directional => 0.0,
+        LightKind::Point => 1.0,
+        LightKind::Spot => 2.0,
+    };
+    let towards = Vec3::from(l.direction.unwrap_or([0.0, 1.0, 0.0]));
+    let position = if l.kind == LightKind::Directional { towards } else { Vec3::from(l.position.unwrap_or_default()) };
+    let (inner, outer) = (l.spot_inner_deg.to_radians().cos(), l.spot_outer_deg.to_radians().cos());
+    GpuLight {
+        position: position.extend(kind),
+        radiance: (Vec3::from(l.color) * l.intensity).extend(0.0),
+        axis: (-towards).extend(outer),
+        cone: Vec4::new(inner, 0.0, 0.0, 0.0),
     }
 }
 
-fn lights_block(scene: &Scene, extra: &[Light]) -> Result<SceneLights> {
-    let all: Vec<&Light> = scene.lights.iter().chain(extra).collect();
-    let directional: Vec<_> = all.iter().copied().filter(|l| l.kind == LightKind::Directional).collect();
-    if directional.len() > MAX_LIGHTS || directional.len() < all.len() {
-        return Err(EngineError::Io {
-            path: scene.path.clone(),
-            reason: format!("the forward pass draws up to {MAX_LIGHTS} directional lights; point and spot lights are not drawn yet"),
-        });
+/// The `Frame` block for simulated time `t`: the shot's camera and fog, and every light.
+pub fn frame_uniforms(scene: &Scene, lights: &[Light], t: f64, width: u32, height: u32) -> FrameUniforms {
+    let (shot, _) = scene.shot_at(t);
+    let shot = &scene.shots[shot];
+    let camera = &scene.cameras[shot.camera];
+    let mut u = FrameUniforms {
+        view_proj: view_proj(camera, width as f32 / height.max(1) as f32),
+        eye: Vec3::from(camera.position).extend(1.0),
+        ambient: Vec3::from(scene.ambient).extend(lights.len().min(MAX_LIGHTS) as f32),
+        ..Default::default()
+    };
+    if let Some(f) = shot.fog {
+        u.fog_color = Vec3::from(f.color).extend(f.density);
+        u.fog = Vec4::new(f.start, 0.0, 0.0, 0.0);
     }
-    let mut block = SceneLights { ambient: Vec3::from(scene.ambient).extend(directional.len() as f32), ..Default::default() };
-    for (slot, l) in block.lights.iter_mut().zip(directional) {
-        let d = l.direction.unwrap_or([0.0, 1.0, 0.0]);
-        *slot = [Vec3::from(d).extend(0.0), (Vec3::from(l.color) * l.intensity).extend(0.0)];
+    for (slot, l) in u.lights.iter_mut().zip(lights) {
+        *slot = gpu_light(l);
     }
-    Ok(block)
+    u
 }
 
 pub struct Forward {
     pipeline: Pipeline,
     meshes: Vec<GpuMesh>,
-    lights: Buffer,
+    /// The `Frame` block; one frame is in flight, so one buffer suffices.
+    frame: Buffer,
+    lights: Vec<Light>,
     scene: Scene,
 }
 
@@ -82,7 +111,7 @@ impl Forward {
     /// `extra_lights`: lights the scene implies, such as the sun extracted from its sky.
     pub fn new(ctx: &Context, scene: &Scene, extra_lights: &[Light]) -> Result<Self> {
         let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12)];
-        let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::FRAGMENT }];
+        let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT }];
         let desc = GraphicsDesc {
             vert: whiteout_spirv::get("forward/lit.vert")?,
             frag: whiteout_spirv::get("forward/lit.frag")?,
@@ -110,8 +139,18 @@ impl Forward {
             };
             meshes.push(GpuMesh::upload(ctx, &format!("{}.{}", scene.name, m.name), &data)?);
         }
-        let lights = Buffer::with_data(ctx, "forward.lights", vk::BufferUsageFlags::UNIFORM_BUFFER, &[lights_block(scene, extra_lights)?])?;
-        Ok(Forward { pipeline, meshes, lights, scene: scene.clone() })
+        let lights: Vec<Light> = scene.lights.iter().chain(extra_lights).copied().collect();
+        if lights.len() > MAX_LIGHTS {
+            return Err(EngineError::Io { path: scene.path.clone(), reason: format!("{} lights (with the sun); the forward pass takes {MAX_LIGHTS}", lights.len()) });
+        }
+        let frame = Buffer::with_data(ctx, "forward.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
+        Ok(Forward { pipeline, meshes, frame, lights, scene: scene.clone() })
+    }
+
+    /// Writes this frame's `Frame` block. Call after the previous frame's fence was waited on.
+    pub fn prepare_frame(&mut self, params: &FrameParams) -> Result<()> {
+        let u = frame_uniforms(&self.scene, &self.lights, params.time, params.width, params.height);
+        self.frame.write(&[u])
     }
 
     /// Creates the float16 4× MSAA colour target the sky (if any) and `forward` draw into.
@@ -125,7 +164,7 @@ impl Forward {
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(HDR_FORMAT, width, height));
         let pipeline = self.pipeline;
-        let lights = self.lights.buffer;
+        let frame = self.frame.buffer;
         let draws: Vec<(vk::Buffer, vk::Buffer, u32)> =
             self.scene.instances.iter().map(|i| &self.meshes[i.mesh]).map(|m| (m.vertices.buffer, m.indices.buffer, m.index_count)).collect();
         let scene = self.scene.clone();
@@ -137,9 +176,9 @@ impl Forward {
         pass.record(move |ctx| {
             let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
             ctx.bind_pipeline(&pipeline);
-            ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: lights }]);
+            ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }]);
             for (i, &(vb, ib, count)) in draws.iter().enumerate() {
-                let push = push_for(&scene, i, f.time, f.width, f.height);
+                let push = push_for(&scene, i, f.time);
                 ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
                 ctx.bind_vertex_buffer(vb);
                 ctx.bind_index_buffer(ib, vk::IndexType::UINT32);
@@ -153,6 +192,6 @@ impl Forward {
         for m in self.meshes {
             m.destroy(ctx);
         }
-        self.lights.destroy(ctx);
+        self.frame.destroy(ctx);
     }
 }

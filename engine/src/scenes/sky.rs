@@ -78,6 +78,8 @@ impl SkyPass {
             intensity: 1.0,
             direction: Some(s.direction.map(|d| d as f32)),
             position: None,
+            spot_inner_deg: 0.0,
+            spot_outer_deg: 0.0,
         })
     }
 
