@@ -15,6 +15,18 @@ pub fn perspective_vk(fovy: f32, aspect: f32, near: f32, far: f32) -> Mat4 {
     )
 }
 
+/// Orthographic projection for Vulkan: the box [-half_w, half_w] × [-half_h, half_h] ×
+/// [-near, -far] of view space to clip space, depth in [0, 1], y flipped like `perspective_vk`.
+pub fn orthographic_vk(half_w: f32, half_h: f32, near: f32, far: f32) -> Mat4 {
+    let r = 1.0 / (near - far);
+    Mat4::from_cols(
+        Vec4::new(1.0 / half_w, 0.0, 0.0, 0.0),
+        Vec4::new(0.0, -1.0 / half_h, 0.0, 0.0),
+        Vec4::new(0.0, 0.0, r, 0.0),
+        Vec4::new(0.0, 0.0, r * near, 1.0),
+    )
+}
+
 /// World → view for an eye at `eye` looking at `target`, with `up` roughly up.
 pub fn look_at_rh(eye: Vec3, target: Vec3, up: Vec3) -> Mat4 {
     let f = (target - eye).normalize();
@@ -44,6 +56,13 @@ mod tests {
         assert!((clip(p, Vec3::new(0.0, 0.0, -50.0)).z - 1.0).abs() < 1e-5);
         // +y in view space goes to −y in Vulkan clip space (the top of the screen).
         assert!(clip(p, Vec3::new(0.0, 1.0, -2.0)).y < 0.0);
+    }
+
+    #[test]
+    fn orthographic_maps_its_box_to_vulkan_clip_space() {
+        let p = orthographic_vk(2.0, 1.0, 0.5, 10.0);
+        assert!((clip(p, Vec3::new(2.0, 1.0, -0.5)) - Vec3::new(1.0, -1.0, 0.0)).length() < 1e-6);
+        assert!((clip(p, Vec3::new(-2.0, -1.0, -10.0)) - Vec3::new(-1.0, 1.0, 1.0)).length() < 1e-6);
     }
 
     #[test]

@@ -2,6 +2,7 @@
 use crate::display::{add_present_blit, add_readback, Display};
 use crate::scene::Scene;
 use crate::scenes::forward::Forward;
+use crate::scenes::shadow::ShadowPass;
 use crate::scenes::sky::SkyPass;
 use ash::vk;
 use rendergraph::{Access, BufferDesc, BufferImport, Graph, ImageDesc, ImageImport, ResourceId};
@@ -44,14 +45,15 @@ fn readback_import() -> BufferImport {
 }
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
-pub fn build(forward: &Forward, sky: Option<&SkyPass>, scene: &Scene, display: &Display, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
+pub fn build(forward: &Forward, sky: Option<&SkyPass>, shadow: Option<&ShadowPass>, scene: &Scene, display: &Display, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
     let mut g = Graph::new();
     let mut out = Outputs::default();
+    let shadow_map = shadow.map(|s| s.add_pass(&mut g, forward.frame_buffer(), forward.draws(), scene));
     let mut msaa = Forward::create_target(&mut g, width, height);
     if let Some(sky) = sky {
         out.sky_texture = Some(sky.add_pass(&mut g, &mut msaa, scene));
     }
-    let hdr = forward.add_passes(&mut g, msaa, sky.is_some(), width, height);
+    let hdr = forward.add_passes(&mut g, msaa, sky.is_some(), shadow_map.as_ref(), width, height);
     let ldr = display.add_encode(&mut g, &hdr, width, height);
     let pixels = width as u64 * height as u64;
     match target {

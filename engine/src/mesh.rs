@@ -65,6 +65,14 @@ pub fn from_gltf(scene: &crate::assets::GltfScene) -> MeshData {
     m
 }
 
+/// A square of side `size` in the y = 0 plane, facing +y (counter-clockwise seen from above).
+pub fn plane(size: f32) -> MeshData {
+    let h = 0.5 * size;
+    let n = [0.0, 1.0, 0.0];
+    let vertices = [[-h, 0.0, -h], [-h, 0.0, h], [h, 0.0, h], [h, 0.0, -h]].map(|position| Vertex { position, normal: n }).to_vec();
+    MeshData { vertices, indices: vec![0, 1, 2, 0, 2, 3] }
+}
+
 /// A mesh uploaded into vertex and index buffers.
 pub struct GpuMesh {
     pub vertices: Buffer,

@@ -5,6 +5,7 @@ use crate::error::{EngineError, Result};
 use crate::frame::{build, FrameParams, Outputs, Target};
 use crate::scene::Scene;
 use crate::scenes::forward::Forward;
+use crate::scenes::shadow::ShadowPass;
 use crate::scenes::sky::SkyPass;
 use rendergraph::executor::{DeviceRequirements, Executor};
 use rendergraph::{Graph, Plan, PlanCache, PlanSummary};
@@ -13,6 +14,7 @@ use rendergraph::{Graph, Plan, PlanCache, PlanSummary};
 pub struct SceneObjects {
     pub scene: Scene,
     pub sky: Option<SkyPass>,
+    pub shadow: Option<ShadowPass>,
     pub forward: Forward,
     pub display: Display,
 }
@@ -22,11 +24,12 @@ impl SceneObjects {
         let sky = scene.sky.as_ref().map(|s| SkyPass::new(ctx, s, &scene.name)).transpose()?;
         let sun: Vec<_> = sky.iter().filter_map(SkyPass::sun_light).collect();
         let forward = Forward::new(ctx, scene, &sun)?;
-        Ok(SceneObjects { scene: scene.clone(), sky, forward, display: Display::new(ctx)? })
+        let shadow = scene.shadow.as_ref().map(|s| ShadowPass::new(ctx, s)).transpose()?;
+        Ok(SceneObjects { scene: scene.clone(), sky, shadow, forward, display: Display::new(ctx)? })
     }
 
     pub fn build(&self, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
-        build(&self.forward, self.sky.as_ref(), &self.scene, &self.display, target, width, height)
+        build(&self.forward, self.sky.as_ref(), self.shadow.as_ref(), &self.scene, &self.display, target, width, height)
     }
 
     /// Writes the per-frame uniforms. Call after the previous frame's fence was waited on.

@@ -52,6 +52,7 @@ impl Gpu {
             depth_write: false,
             cull: vk::CullModeFlags::NONE,
             blend: None,
+            depth_bias: None,
         };
         self.ctx.graphics_pipeline(frag, &desc).unwrap()
     }

@@ -8,7 +8,7 @@ use whiteout_engine::scene::Scene;
 
 /// The live passes each built-in scene must have, in execution order (capture target).
 const EXPECTED: &[(&str, &[&str])] = &[
-    ("lighting", &["sky", "forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("lighting", &["shadow_map", "sky", "forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("smoke", &["forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
 ];
 
@@ -27,6 +27,7 @@ fn each_built_in_scene_has_exactly_its_passes() {
         let live: Vec<&str> = plan.passes.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(&live, passes, "{name}");
         assert_eq!(scene.sky.is_some(), live.contains(&"sky"), "{name}: a sky pass exactly when the scene has a sky");
+        assert_eq!(scene.shadow.is_some(), live.contains(&"shadow_map"), "{name}: a shadow pass exactly when the scene has a shadow light");
         objects.destroy(&ctx);
     }
     assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());

@@ -8,6 +8,27 @@ layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
 layout(location = 0) out vec4 out_color;
 
+#ifdef SHADOW
+layout(set = 0, binding = 1) uniform sampler2DShadow shadow_map;
+
+// Percentage-closer filtering over (2r+1)² taps of a linear comparison sampler: the fraction
+// of the neighbourhood the shadow light sees. Outside the map the light is unshadowed.
+float visibility(vec3 world) {
+    vec4 sc = shadow_coord(world);
+    if (sc.w == 0.0) {
+        return 1.0;
+    }
+    int r = int(frame.shadow.y);
+    float sum = 0.0;
+    for (int y = -r; y <= r; ++y) {
+        for (int x = -r; x <= r; ++x) {
+            sum += texture(shadow_map, vec3(sc.xy + vec2(x, y) * frame.shadow.x, sc.z));
+        }
+    }
+    return sum / float((2 * r + 1) * (2 * r + 1));
+}
+#endif
+
 const vec3 ALBEDO = vec3(0.72, 0.18, 0.16);
 
 // Irradiance at normal incidence from light i, and the unit vector towards it.
@@ -35,6 +56,11 @@ void main() {
     for (int i = 0; i < count; ++i) {
         vec3 l;
         vec3 e = incoming(i, l);
+#ifdef SHADOW
+        if (i == int(frame.shadow.z)) {
+            e *= visibility(world_pos);
+        }
+#endif
         vec3 h = normalize(l + v);
         float ndl = max(dot(n, l), 0.0);
         float spec = pow(max(dot(n, h), 0.0), 64.0) * ndl;

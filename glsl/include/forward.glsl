@@ -26,7 +26,17 @@ layout(set = 0, binding = 0) uniform Frame {
     vec4 ambient;    // rgb: sky radiance for the hemisphere term; w: light count
     vec4 fog_color;  // rgb: in-scattered radiance; w: density (per metre)
     vec4 fog;        // x: start distance
+    mat4 shadow_view_proj;  // world → the shadow light's depth-map clip space
+    vec4 shadow;     // x: 1 / map size; y: PCF radius in texels; z: index of the shadowed light, or -1
     Light lights[MAX_LIGHTS];
 } frame;
+
+// World position → shadow-map (u, v, depth); outside the map's frustum w is 0.
+vec4 shadow_coord(vec3 world) {
+    vec4 c = frame.shadow_view_proj * vec4(world, 1.0);
+    vec3 ndc = c.xyz / c.w;
+    bool inside = c.w > 0.0 && all(lessThanEqual(abs(ndc.xy), vec2(1.0))) && ndc.z >= 0.0 && ndc.z <= 1.0;
+    return vec4(ndc.xy * 0.5 + 0.5, ndc.z, inside ? 1.0 : 0.0);
+}
 
 #endif

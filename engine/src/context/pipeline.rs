@@ -20,6 +20,7 @@ pub type Attribute = (u32, vk::Format, u32);
 #[derive(Clone, Debug)]
 pub struct GraphicsDesc<'a> {
     pub vert: &'a [u32],
+    /// Empty for a depth-only pipeline (no fragment stage).
     pub frag: &'a [u32],
     pub color_formats: &'a [vk::Format],
     pub depth_format: Option<vk::Format>,
@@ -32,6 +33,8 @@ pub struct GraphicsDesc<'a> {
     pub depth_write: bool,
     pub cull: vk::CullModeFlags,
     pub blend: Option<vk::PipelineColorBlendAttachmentState>,
+    /// Depth bias: (constant factor, slope factor), for shadow maps.
+    pub depth_bias: Option<(f32, f32)>,
 }
 
 #[derive(Default)]
@@ -115,11 +118,12 @@ impl Context {
         let stages_all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let layout = self.layout(name, d.slots, d.push_constant_bytes, stages_all)?;
         let vert = self.module(d.vert)?;
-        let frag = self.module(d.frag)?;
-        let stages = [
+        let frag = if d.frag.is_empty() { vk::ShaderModule::null() } else { self.module(d.frag)? };
+        let all_stages = [
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vert).name(c"main"),
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(frag).name(c"main"),
         ];
+        let stages = &all_stages[..if d.frag.is_empty() { 1 } else { 2 }];
         let vb = [vk::VertexInputBindingDescription { binding: 0, stride: d.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }];
         let attrs: Vec<_> = d
             .attributes
@@ -132,7 +136,11 @@ impl Context {
         }
         let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
         let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let (bias_constant, bias_slope) = d.depth_bias.unwrap_or((0.0, 0.0));
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .depth_bias_enable(d.depth_bias.is_some())
+            .depth_bias_constant_factor(bias_constant)
+            .depth_bias_slope_factor(bias_slope)
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(d.cull)
             // Meshes wind counter-clockwise seen from outside (glTF). camera::perspective_vk
@@ -154,7 +162,7 @@ impl Context {
             .color_attachment_formats(d.color_formats)
             .depth_attachment_format(d.depth_format.unwrap_or(vk::Format::UNDEFINED));
         let info = [vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
+            .stages(stages)
             .vertex_input_state(&vertex)
             .input_assembly_state(&assembly)
             .viewport_state(&viewport)
@@ -169,7 +177,9 @@ impl Context {
         let result = unsafe { self.device.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
         unsafe {
             self.device.destroy_shader_module(vert, None);
-            self.device.destroy_shader_module(frag, None);
+            if frag != vk::ShaderModule::null() {
+                self.device.destroy_shader_module(frag, None);
+            }
         }
         let pipeline = result.map_err(|(_, e)| vk_err("vkCreateGraphicsPipelines")(e))?[0];
         self.owned().pipelines.push(pipeline);
@@ -180,6 +190,22 @@ impl Context {
     /// A clamp-to-edge sampler (`linear` filtering or nearest).
     pub fn sampler(&self, linear: bool) -> Result<vk::Sampler> {
         self.sampler_with(linear, vk::SamplerAddressMode::CLAMP_TO_EDGE)
+    }
+
+    /// A depth-comparison sampler for shadow maps (LESS_OR_EQUAL, linear: 2×2 PCF per tap).
+    pub fn shadow_sampler(&self) -> Result<vk::Sampler> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .compare_enable(true)
+            .compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        // SAFETY: valid create info; destroyed on drop.
+        let s = unsafe { self.device.create_sampler(&info, None) }.map_err(vk_err("vkCreateSampler"))?;
+        self.owned().samplers.push(s);
+        Ok(s)
     }
 
     /// A linear sampler for equirectangular maps: u wraps around, v clamps at the poles.

@@ -19,6 +19,81 @@ pub struct SceneFile {
     #[serde(default)]
     pub shot: Vec<ShotDef>,
     pub sky: Option<SkyDef>,
+    pub shadow: Option<Spanned<ShadowDef>>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ShadowKind {
+    /// A perspective depth map from a point (the seed's hand-placed shadow light).
+    Spot,
+    /// An orthographic depth map over a box the scene names (`extent`).
+    Directional,
+}
+
+/// The shadow light: a depth-mapped light placed (and animated) by hand for the best use of
+/// shadow-map resolution, as in the seed.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowDef {
+    pub kind: ShadowKind,
+    pub position: [f32; 3],
+    pub target: [f32; 3],
+    /// Its light: irradiance at normal incidence (directional) or intensity (spot).
+    pub color: [f32; 3],
+    #[serde(default = "one")]
+    pub intensity: f32,
+    /// Spot: the full cone angle of the depth map.
+    #[serde(default = "default_shadow_fov")]
+    pub fov_deg: f32,
+    /// Directional: half the width and height of the box the depth map covers.
+    #[serde(default = "default_extent")]
+    pub extent: f32,
+    #[serde(default = "default_shadow_near")]
+    pub near: f32,
+    #[serde(default = "default_shadow_far")]
+    pub far: f32,
+    /// Depth map resolution (square).
+    #[serde(default = "default_shadow_size")]
+    pub size: u32,
+    /// PCF kernel radius in texels: (2r+1)² comparison taps.
+    #[serde(default = "default_pcf")]
+    pub pcf: u32,
+    /// Depth bias: constant (in units of the depth format's resolution) and slope-scaled.
+    #[serde(default)]
+    pub bias: f32,
+    #[serde(default)]
+    pub slope_bias: f32,
+    /// Keyframes of the placement; between keys position and target move linearly.
+    #[serde(default)]
+    pub key: Vec<ShadowKey>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowKey {
+    pub time: f32,
+    pub position: [f32; 3],
+    pub target: [f32; 3],
+}
+
+fn default_shadow_fov() -> f32 {
+    50.0
+}
+fn default_extent() -> f32 {
+    2.0
+}
+fn default_shadow_near() -> f32 {
+    0.1
+}
+fn default_shadow_far() -> f32 {
+    20.0
+}
+fn default_shadow_size() -> u32 {
+    1024
+}
+fn default_pcf() -> u32 {
+    1
 }
 
 /// An HDR sky: an equirectangular EXR. Its sun is found, painted out of the texture and added
@@ -75,6 +150,14 @@ pub struct MeshDef {
     pub gltf: Option<Spanned<String>>,
     /// A procedural torus around z: ring radius and tube radius.
     pub torus: Option<Spanned<Torus>>,
+    /// A procedural ground quad in the y = 0 plane, facing +y, `size` on a side.
+    pub plane: Option<Spanned<Plane>>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Plane {
+    pub size: f32,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]

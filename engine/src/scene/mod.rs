@@ -7,7 +7,7 @@ mod validate;
 mod watch;
 
 pub use error::{line_col, SceneError};
-pub use file::{Fog, LightKind, Spin, Torus};
+pub use file::{Fog, LightKind, Plane, ShadowKey, ShadowKind, Spin, Torus};
 pub use watch::{Reload, SceneWatcher};
 
 use glam::{Mat4, Vec3};
@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 #[derive(Clone, Debug, PartialEq)]
 pub enum MeshSource {
     Torus(Torus),
+    Plane(Plane),
     Gltf(PathBuf),
 }
 
@@ -90,6 +91,60 @@ pub struct Sky {
     pub sun_threshold: f64,
 }
 
+/// The shadow light (see `file::ShadowDef` for the fields' meaning).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shadow {
+    pub kind: ShadowKind,
+    pub position: [f32; 3],
+    pub target: [f32; 3],
+    pub color: [f32; 3],
+    pub intensity: f32,
+    pub fov_deg: f32,
+    pub extent: f32,
+    pub near: f32,
+    pub far: f32,
+    pub size: u32,
+    pub pcf: u32,
+    pub bias: f32,
+    pub slope_bias: f32,
+    /// Sorted by time.
+    pub keys: Vec<ShadowKey>,
+}
+
+impl Shadow {
+    /// Position and target at simulated time `t`: linear between keys, held outside them.
+    pub fn placement(&self, t: f64) -> (Vec3, Vec3) {
+        let t = t as f32;
+        let (Some(first), Some(last)) = (self.keys.first(), self.keys.last()) else {
+            return (Vec3::from(self.position), Vec3::from(self.target));
+        };
+        if t <= first.time {
+            return (Vec3::from(first.position), Vec3::from(first.target));
+        }
+        for w in self.keys.windows(2) {
+            if t < w[1].time {
+                let a = (t - w[0].time) / (w[1].time - w[0].time);
+                let lerp = |p: [f32; 3], q: [f32; 3]| Vec3::from(p).lerp(Vec3::from(q), a);
+                return (lerp(w[0].position, w[1].position), lerp(w[0].target, w[1].target));
+            }
+        }
+        (Vec3::from(last.position), Vec3::from(last.target))
+    }
+
+    /// World → the depth map's clip space at time `t`.
+    pub fn view_proj(&self, t: f64) -> Mat4 {
+        let (eye, target) = self.placement(t);
+        let d = (target - eye).normalize();
+        let up = if d.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+        let view = crate::camera::look_at_rh(eye, target, up);
+        let proj = match self.kind {
+            ShadowKind::Spot => crate::camera::perspective_vk(self.fov_deg.to_radians(), 1.0, self.near, self.far),
+            ShadowKind::Directional => crate::camera::orthographic_vk(self.extent, self.extent, self.near, self.far),
+        };
+        proj * view
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// The file it came from, as given (for messages).
@@ -104,6 +159,7 @@ pub struct Scene {
     pub lights: Vec<Light>,
     pub shots: Vec<Shot>,
     pub sky: Option<Sky>,
+    pub shadow: Option<Shadow>,
 }
 
 impl Scene {

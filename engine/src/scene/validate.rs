@@ -1,7 +1,7 @@
 //! From the parsed file to a [`Scene`]: references resolved to indices, ranges checked, each
 //! error placed at the value that caused it.
-use super::file::{LightDef, LightKind, MeshDef, SceneFile, SkyDef};
-use super::{Camera, Instance, Light, Mesh, MeshSource, Scene, SceneError, Shot, Sky};
+use super::file::{LightDef, LightKind, MeshDef, SceneFile, ShadowDef, ShadowKind, SkyDef};
+use super::{Camera, Instance, Light, Mesh, MeshSource, Scene, SceneError, Shadow, Shot, Sky};
 use std::path::Path;
 use toml::Spanned;
 
@@ -34,22 +34,28 @@ impl Ctx<'_> {
 }
 
 fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
-    let source = match (&m.gltf, &m.torus) {
-        (Some(g), None) => {
+    let source = match (&m.gltf, &m.torus, &m.plane) {
+        (None, None, Some(p)) => {
+            if !(p.get_ref().size > 0.0) {
+                return c.err(p.span(), "plane size must be positive");
+            }
+            MeshSource::Plane(*p.get_ref())
+        }
+        (Some(g), None, None) => {
             let p = dir.join(g.get_ref());
             if !p.is_file() {
                 return c.err(g.span(), format!("glTF file {} not found (expected a path relative to the scene file, or absolute)", p.display()));
             }
             MeshSource::Gltf(p)
         }
-        (None, Some(t)) => {
+        (None, Some(t), None) => {
             let v = *t.get_ref();
             if !(v.minor > 0.0 && v.major > v.minor && v.rings >= 3 && v.sides >= 3) {
                 return c.err(t.span(), "torus needs major > minor > 0 and at least 3 rings and sides");
             }
             MeshSource::Torus(v)
         }
-        _ => return c.err(m.name.span(), format!("mesh {:?} needs exactly one source: `gltf = \"file.glb\"` or `torus = {{ major, minor }}`", m.name.get_ref())),
+        _ => return c.err(m.name.span(), format!("mesh {:?} needs exactly one source: `gltf = \"file.glb\"`, `torus = {{ major, minor }}` or `plane = {{ size }}`", m.name.get_ref())),
     };
     Ok(Mesh { name: m.name.get_ref().clone(), source })
 }
@@ -67,6 +73,48 @@ fn sky(c: &Ctx, s: &SkyDef, dir: &Path) -> Result<Sky, SceneError> {
         return c.err(s.exr.span(), "sky intensity must be finite and non-negative");
     }
     Ok(Sky { exr, intensity: s.intensity, extract_sun: s.extract_sun, sun_threshold: k })
+}
+
+fn shadow(c: &Ctx, s: &Spanned<ShadowDef>) -> Result<Shadow, SceneError> {
+    let d = s.get_ref();
+    let at = || s.span();
+    if d.position == d.target || d.key.iter().any(|k| k.position == k.target) {
+        return c.err(at(), "shadow light position and target must differ");
+    }
+    if !(d.near > 0.0 && d.far > d.near) {
+        return c.err(at(), "shadow light needs 0 < near < far");
+    }
+    if d.kind == ShadowKind::Spot && !(d.fov_deg > 0.0 && d.fov_deg < 170.0) {
+        return c.err(at(), "a spot shadow light needs 0 < fov_deg < 170");
+    }
+    if d.kind == ShadowKind::Directional && !(d.extent > 0.0) {
+        return c.err(at(), "a directional shadow light needs extent > 0");
+    }
+    if !(16..=8192).contains(&d.size) {
+        return c.err(at(), format!("shadow map size must be 16..=8192 texels, got {}", d.size));
+    }
+    if d.pcf > 4 {
+        return c.err(at(), "pcf is a kernel radius of at most 4 texels");
+    }
+    if d.key.windows(2).any(|w| !(w[1].time > w[0].time)) {
+        return c.err(at(), "shadow keys must have strictly increasing times");
+    }
+    Ok(Shadow {
+        kind: d.kind,
+        position: d.position,
+        target: d.target,
+        color: d.color,
+        intensity: d.intensity,
+        fov_deg: d.fov_deg,
+        extent: d.extent,
+        near: d.near,
+        far: d.far,
+        size: d.size,
+        pcf: d.pcf,
+        bias: d.bias,
+        slope_bias: d.slope_bias,
+        keys: d.key.clone(),
+    })
 }
 
 fn unit(v: [f32; 3]) -> Option<[f32; 3]> {
@@ -146,6 +194,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     }
     let lights = f.light.iter().map(|l| light(&c, l)).collect::<Result<Vec<_>, _>>()?;
     let sky = f.sky.as_ref().map(|s| sky(&c, s, dir)).transpose()?;
+    let shadow = f.shadow.as_ref().map(|s| shadow(&c, s)).transpose()?;
     Ok(Scene {
         path: path.to_string(),
         name: f.scene.name,
@@ -158,5 +207,6 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         lights,
         shots,
         sky,
+        shadow,
     })
 }

@@ -7,11 +7,11 @@ use crate::error::{EngineError, Result};
 use crate::frame::FrameParams;
 use crate::memory::Buffer;
 use crate::mesh::{torus, GpuMesh, VERTEX_STRIDE};
-use crate::scene::{Camera, Light, LightKind, MeshSource, Scene};
+use crate::scene::{Camera, Light, LightKind, MeshSource, Scene, Shadow, ShadowKind};
 use ash::vk;
 use glam::{Mat4, Vec3, Vec4};
 use rendergraph::executor::Binding;
-use rendergraph::{Graph, ImageDesc, ImageHandle, LoadOp, PassKind};
+use rendergraph::{Access, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, Stage};
 
 pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -45,7 +45,17 @@ pub struct FrameUniforms {
     ambient: Vec4,
     fog_color: Vec4,
     fog: Vec4,
+    shadow_view_proj: Mat4,
+    shadow: Vec4,
     lights: [GpuLight; MAX_LIGHTS],
+}
+
+/// One draw of the forward pass (an instance's mesh), shared with the shadow pass.
+#[derive(Clone, Copy, Debug)]
+pub struct Draw {
+    pub vertices: vk::Buffer,
+    pub indices: vk::Buffer,
+    pub count: u32,
 }
 
 /// World → clip for `camera` at `aspect`.
@@ -77,7 +87,20 @@ fn gpu_light(l: &Light) -> GpuLight {
     }
 }
 
-/// The `Frame` block for simulated time `t`: the shot's camera and fog, and every light.
+/// The shadow light at time `t` as a light of the `Frame` block.
+fn shadow_light(s: &Shadow, t: f64) -> Light {
+    let (eye, target) = s.placement(t);
+    let towards = (eye - target).normalize();
+    let (kind, position) = match s.kind {
+        ShadowKind::Spot => (LightKind::Spot, Some(eye.to_array())),
+        ShadowKind::Directional => (LightKind::Directional, None),
+    };
+    let half = 0.5 * s.fov_deg;
+    Light { kind, color: s.color, intensity: s.intensity, direction: Some(towards.to_array()), position, spot_inner_deg: 0.8 * half, spot_outer_deg: half }
+}
+
+/// The `Frame` block for simulated time `t`: the shot's camera and fog, every light, and the
+/// shadow light (last) with its depth-map transform.
 pub fn frame_uniforms(scene: &Scene, lights: &[Light], t: f64, width: u32, height: u32) -> FrameUniforms {
     let (shot, _) = scene.shot_at(t);
     let shot = &scene.shots[shot];
@@ -95,6 +118,14 @@ pub fn frame_uniforms(scene: &Scene, lights: &[Light], t: f64, width: u32, heigh
     for (slot, l) in u.lights.iter_mut().zip(lights) {
         *slot = gpu_light(l);
     }
+    u.shadow.z = -1.0;
+    if let (Some(s), true) = (&scene.shadow, lights.len() < MAX_LIGHTS) {
+        let n = lights.len();
+        u.lights[n] = gpu_light(&shadow_light(s, t));
+        u.ambient.w = (n + 1) as f32;
+        u.shadow_view_proj = s.view_proj(t);
+        u.shadow = Vec4::new(1.0 / s.size as f32, s.pcf as f32, n as f32, 0.0);
+    }
     u
 }
 
@@ -105,33 +136,42 @@ pub struct Forward {
     frame: Buffer,
     lights: Vec<Light>,
     scene: Scene,
+    shadow_sampler: vk::Sampler,
 }
 
 impl Forward {
     /// `extra_lights`: lights the scene implies, such as the sun extracted from its sky.
     pub fn new(ctx: &Context, scene: &Scene, extra_lights: &[Light]) -> Result<Self> {
         let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12)];
-        let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT }];
+        let shadowed = scene.shadow.is_some();
+        let slots = [
+            SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT },
+            SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
+        ];
+        // The shadowed permutation samples the shadow map; the other has no binding 1.
+        let frag = if shadowed { whiteout_spirv::compile("forward/lit.frag", &[("SHADOW", "1")])? } else { whiteout_spirv::get("forward/lit.frag")?.to_vec() };
         let desc = GraphicsDesc {
             vert: whiteout_spirv::get("forward/lit.vert")?,
-            frag: whiteout_spirv::get("forward/lit.frag")?,
+            frag: &frag,
             color_formats: &[HDR_FORMAT],
             depth_format: Some(DEPTH_FORMAT),
             samples: SAMPLES,
             vertex_stride: VERTEX_STRIDE,
             attributes: &attributes,
-            slots: &slots,
+            slots: &slots[..if shadowed { 2 } else { 1 }],
             push_constant_bytes: std::mem::size_of::<ForwardPush>() as u32,
             depth_test: true,
             depth_write: true,
             cull: vk::CullModeFlags::BACK,
             blend: None,
+            depth_bias: None,
         };
         let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;
         let mut meshes = Vec::new();
         for m in &scene.meshes {
             let data = match &m.source {
                 MeshSource::Torus(t) => torus(t.major, t.minor, t.rings, t.sides),
+                MeshSource::Plane(p) => crate::mesh::plane(p.size),
                 MeshSource::Gltf(p) => {
                     let options = crate::assets::LoadOptions { skip_images: true, ..Default::default() };
                     crate::mesh::from_gltf(&crate::assets::load_gltf_with(p, &options)?)
@@ -140,11 +180,12 @@ impl Forward {
             meshes.push(GpuMesh::upload(ctx, &format!("{}.{}", scene.name, m.name), &data)?);
         }
         let lights: Vec<Light> = scene.lights.iter().chain(extra_lights).copied().collect();
-        if lights.len() > MAX_LIGHTS {
+        if lights.len() + scene.shadow.is_some() as usize > MAX_LIGHTS {
             return Err(EngineError::Io { path: scene.path.clone(), reason: format!("{} lights (with the sun); the forward pass takes {MAX_LIGHTS}", lights.len()) });
         }
         let frame = Buffer::with_data(ctx, "forward.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
-        Ok(Forward { pipeline, meshes, frame, lights, scene: scene.clone() })
+        let shadow_sampler = ctx.shadow_sampler()?;
+        Ok(Forward { pipeline, meshes, frame, lights, scene: scene.clone(), shadow_sampler })
     }
 
     /// Writes this frame's `Frame` block. Call after the previous frame's fence was waited on.
@@ -158,31 +199,49 @@ impl Forward {
         g.create_image("hdr_msaa", ImageDesc::new_2d(HDR_FORMAT, width, height).samples(SAMPLES))
     }
 
+    /// What the pass draws: one entry per instance.
+    pub fn draws(&self) -> Vec<Draw> {
+        self.scene.instances.iter().map(|i| &self.meshes[i.mesh]).map(|m| Draw { vertices: m.vertices.buffer, indices: m.indices.buffer, count: m.index_count }).collect()
+    }
+
+    /// The `Frame` uniform buffer (the shadow pass reads it too).
+    pub fn frame_buffer(&self) -> vk::Buffer {
+        self.frame.buffer
+    }
+
     /// Adds the `forward` pass onto `msaa` (cleared to the background unless `load`, when a
-    /// sky was drawn first); returns the resolved single-sample HDR image.
-    pub fn add_passes(&self, g: &mut Graph, mut msaa: ImageHandle, load: bool, width: u32, height: u32) -> ImageHandle {
+    /// sky was drawn first), sampling `shadow` when the scene has a shadow light; returns the
+    /// resolved single-sample HDR image.
+    pub fn add_passes(&self, g: &mut Graph, mut msaa: ImageHandle, load: bool, shadow: Option<&ImageHandle>, width: u32, height: u32) -> ImageHandle {
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(HDR_FORMAT, width, height));
         let pipeline = self.pipeline;
         let frame = self.frame.buffer;
-        let draws: Vec<(vk::Buffer, vk::Buffer, u32)> =
-            self.scene.instances.iter().map(|i| &self.meshes[i.mesh]).map(|m| (m.vertices.buffer, m.indices.buffer, m.index_count)).collect();
+        let draws = self.draws();
+        let shadow_binding = shadow.map(|h| Binding::Sampled { binding: 1, image: h.id(), sampler: self.shadow_sampler });
         let scene = self.scene.clone();
         let [r, gr, b] = scene.background;
         let mut pass = g.add_pass("forward", PassKind::Raster);
         pass.color_attachment(&mut msaa, if load { LoadOp::Load } else { LoadOp::Clear([r, gr, b, 1.0]) });
         pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
         pass.resolve_into(&msaa, &mut hdr);
+        if let Some(h) = shadow {
+            pass.read_image(h, Access::SampledRead(Stage::Fragment));
+        }
         pass.record(move |ctx| {
             let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
             ctx.bind_pipeline(&pipeline);
-            ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }]);
-            for (i, &(vb, ib, count)) in draws.iter().enumerate() {
+            let uniforms = Binding::ExternalUniform { binding: 0, buffer: frame };
+            match shadow_binding {
+                Some(s) => ctx.push_bindings(&pipeline, &[uniforms, s]),
+                None => ctx.push_bindings(&pipeline, &[uniforms]),
+            }
+            for (i, d) in draws.iter().enumerate() {
                 let push = push_for(&scene, i, f.time);
                 ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
-                ctx.bind_vertex_buffer(vb);
-                ctx.bind_index_buffer(ib, vk::IndexType::UINT32);
-                ctx.draw_indexed(count, 1);
+                ctx.bind_vertex_buffer(d.vertices);
+                ctx.bind_index_buffer(d.indices, vk::IndexType::UINT32);
+                ctx.draw_indexed(d.count, 1);
             }
         });
         hdr

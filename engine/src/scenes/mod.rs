@@ -2,3 +2,4 @@
 //! holds the passes that draw it.
 pub mod forward;
 pub mod sky;
+pub mod shadow;

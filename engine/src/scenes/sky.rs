@@ -64,6 +64,7 @@ impl SkyPass {
             depth_write: false,
             cull: vk::CullModeFlags::NONE,
             blend: None,
+            depth_bias: None,
         };
         let pipeline = ctx.graphics_pipeline("sky", &gd)?;
         Ok(SkyPass { pipeline, sampler: ctx.equirect_sampler()?, texture, sun, intensity: sky.intensity })
