@@ -367,7 +367,8 @@ fn touch_with_age(path: &Path, text: &str, age: u64) {
 
 /// Hot reload in the window: a bad edit is reported (PATH:LINE:COL) while the last good scene
 /// keeps running; a good edit is swapped in. Waits on the program's own report of the bad
-/// edit before making the good one, so it does not depend on timing.
+/// edit before making the good one, and on its first presented frame before the bad one, so it
+/// does not depend on timing.
 #[test]
 fn run_hot_reloads_the_scene_and_survives_a_bad_edit() {
     use std::io::{BufRead, BufReader};
@@ -392,7 +393,9 @@ fn run_hot_reloads_the_scene_and_survives_a_bad_edit() {
         .spawn()
         .unwrap();
     let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    // Edit only once the window is presenting, so the edit cannot race the first load.
+    let started = lines.by_ref().map_while(Result::ok).find(|l| l.contains("Esc or closing the window quits"));
+    assert!(started.is_some(), "run never started presenting");
     touch_with_age(&scene, &good.replace("fov_deg = 45.0", "fov_deg = 45.0\nzoom = 2"), 1);
     let reported = lines.by_ref().map_while(Result::ok).find(|l| l.contains("scene reload failed"));
     let reported = reported.expect("the bad edit was not reported");

@@ -1,9 +1,7 @@
 //! Builds one frame's render graph for a scene and a target, and what the passes read per frame.
-use crate::display::{add_present_blit, add_readback, Display};
-use crate::scene::Scene;
+use crate::display::{add_present_blit, add_readback};
+use crate::renderer::SceneObjects;
 use crate::scenes::forward::Forward;
-use crate::scenes::shadow::ShadowPass;
-use crate::scenes::sky::SkyPass;
 use ash::vk;
 use rendergraph::{Access, BufferDesc, BufferImport, Graph, ImageDesc, ImageImport, ResourceId};
 
@@ -45,7 +43,9 @@ fn readback_import() -> BufferImport {
 }
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
-pub fn build(forward: &Forward, sky: Option<&SkyPass>, shadow: Option<&ShadowPass>, scene: &Scene, display: &Display, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
+pub fn build(objects: &SceneObjects, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
+    let SceneObjects { scene, sky, shadow, forward, display } = objects;
+    let (sky, shadow) = (sky.as_ref(), shadow.as_ref());
     let mut g = Graph::new();
     let mut out = Outputs::default();
     let shadow_map = shadow.map(|s| s.add_pass(&mut g, forward.frame_buffer(), forward.draws(), scene));

@@ -87,17 +87,7 @@ pub struct Image {
 impl Image {
     /// Creates a device-local image for `desc` with `usage` (the graph's imports declare the rest).
     pub fn new(ctx: &Context, name: &str, desc: &rendergraph::ImageDesc, usage: vk::ImageUsageFlags) -> Result<Self> {
-        let info = vk::ImageCreateInfo::default()
-            .flags(desc.flags)
-            .image_type(vk::ImageType::TYPE_2D)
-            .format(desc.format)
-            .extent(desc.extent)
-            .mip_levels(desc.mip_levels)
-            .array_layers(desc.array_layers)
-            .samples(desc.samples)
-            .tiling(vk::ImageTiling::OPTIMAL)
-            .usage(usage | desc.usage)
-            .initial_layout(vk::ImageLayout::UNDEFINED);
+        let info = rendergraph::executor::image_info(desc, usage | desc.usage);
         // SAFETY: valid create info; bound once and destroyed in `destroy`.
         unsafe {
             let image = ctx.device.create_image(&info, None).map_err(vk_err("vkCreateImage"))?;
@@ -107,12 +97,7 @@ impl Image {
                 .allocate(&AllocationCreateDesc { name, requirements, location: MemoryLocation::GpuOnly, linear: false, allocation_scheme: AllocationScheme::GpuAllocatorManaged })
                 .map_err(|e| EngineError::Memory(format!("{name}: {e}")))?;
             ctx.device.bind_image_memory(image, allocation.memory(), allocation.offset()).map_err(vk_err("vkBindImageMemory"))?;
-            let range = vk::ImageSubresourceRange::default()
-                .aspect_mask(desc.aspect())
-                .level_count(vk::REMAINING_MIP_LEVELS)
-                .layer_count(vk::REMAINING_ARRAY_LAYERS);
-            let view_info = vk::ImageViewCreateInfo::default().image(image).view_type(vk::ImageViewType::TYPE_2D).format(desc.format).subresource_range(range);
-            let view = ctx.device.create_image_view(&view_info, None).map_err(vk_err("vkCreateImageView"))?;
+            let view = rendergraph::executor::create_view(&ctx.device, image, desc).map_err(|e| EngineError::Memory(format!("{name}: {e}")))?;
             ctx.set_name(image, name);
             ctx.set_name(view, name);
             Ok(Image { image, view, desc: desc.clone(), allocation: Some(allocation) })

@@ -29,7 +29,7 @@ impl SceneObjects {
     }
 
     pub fn build(&self, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
-        build(&self.forward, self.sky.as_ref(), self.shadow.as_ref(), &self.scene, &self.display, target, width, height)
+        build(self, target, width, height)
     }
 
     /// Writes the per-frame uniforms. Call after the previous frame's fence was waited on.

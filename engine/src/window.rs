@@ -162,7 +162,7 @@ impl App {
     /// the last good scene.
     fn hot_reload(&mut self) -> Result<()> {
         let Some(live) = self.live.as_mut() else { return Ok(()) };
-        if self.report.frames % RELOAD_POLL_FRAMES != 0 {
+        if !self.report.frames.is_multiple_of(RELOAD_POLL_FRAMES) {
             return Ok(());
         }
         match live.watcher.as_mut().and_then(SceneWatcher::poll) {
@@ -235,8 +235,11 @@ impl App {
         ctx.submit_frame(&r.slot, Some((live.acquire, wait_stage)), Some(sc.render_done[index as usize]))?;
         live.stale |= ctx.present(sc, index)?;
         self.report.frames += 1;
+        if self.report.frames == 1 {
+            eprintln!("running {} on {} ({}x{}); Esc or closing the window quits", self.opts.scene.name, ctx.device_name, sc.extent.width, sc.extent.height);
+        }
         if let Some(n) = self.opts.resize_every {
-            if self.report.frames % n == 0 {
+            if self.report.frames.is_multiple_of(n) {
                 let grow = (self.report.frames / n) % 2 == 1;
                 let (w, h) = if grow { (self.opts.width + 64, self.opts.height + 48) } else { (self.opts.width, self.opts.height) };
                 let _ = live.window.request_inner_size(winit::dpi::PhysicalSize::new(w, h));

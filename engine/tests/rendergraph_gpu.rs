@@ -181,7 +181,7 @@ fn aliased_image_pair_with_nan_canary_shows_no_nan() {
         e.bind_buffer(rb_y_id, rb_y.buffer);
     });
     gpu.assert_clean();
-    let (px, py) = (plan.memory.placements[x.id().0 as usize].clone().unwrap(), plan.memory.placements[y.id().0 as usize].clone().unwrap());
+    let (px, py) = (plan.memory.placements[x.id().0 as usize].unwrap(), plan.memory.placements[y.id().0 as usize].unwrap());
     assert_eq!(px.heap, py.heap, "the pair must share a heap");
     assert!(px.offset < py.offset + py.size && py.offset < px.offset + px.size, "the pair must overlap in memory: {px:?} {py:?}");
     assert!(floats(&rb_x).iter().all(|v| v.is_nan()), "the canary must really be NaN");

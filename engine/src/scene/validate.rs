@@ -33,6 +33,7 @@ impl Ctx<'_> {
     }
 }
 
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 0)` rejects NaN too.
 fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
     let source = match (&m.gltf, &m.torus, &m.plane) {
         (None, None, Some(p)) => {
@@ -60,6 +61,7 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
     Ok(Mesh { name: m.name.get_ref().clone(), source })
 }
 
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 1)` rejects NaN too.
 fn sky(c: &Ctx, s: &SkyDef, dir: &Path) -> Result<Sky, SceneError> {
     let exr = dir.join(s.exr.get_ref());
     if !exr.is_file() {
@@ -75,6 +77,8 @@ fn sky(c: &Ctx, s: &SkyDef, dir: &Path) -> Result<Sky, SceneError> {
     Ok(Sky { exr, intensity: s.intensity, extract_sun: s.extract_sun, sun_threshold: k })
 }
 
+// Range checks are written `!(x > lo)` so that NaN fails them too.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn shadow(c: &Ctx, s: &Spanned<ShadowDef>) -> Result<Shadow, SceneError> {
     let d = s.get_ref();
     let at = || s.span();

@@ -10,7 +10,8 @@ mod requirements;
 mod resources;
 
 pub use context::{Binding, PassContext, Pipeline, MAX_BINDINGS};
-pub use requirements::DeviceRequirements;
+pub use requirements::{image_info, DeviceRequirements};
+pub use resources::create_view;
 
 use crate::{Access, Graph, ImageDesc, LoadOp, Plan, RecordFn, ResourceId};
 use ash::vk;

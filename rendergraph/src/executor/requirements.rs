@@ -5,7 +5,9 @@ use ash::vk;
 /// Asks the device (Vulkan 1.3 `vkGetDevice*MemoryRequirements`) without creating objects.
 pub struct DeviceRequirements<'a>(pub &'a ash::Device);
 
-pub(crate) fn image_info(desc: &ImageDesc, usage: vk::ImageUsageFlags) -> vk::ImageCreateInfo<'static> {
+/// The create info for `desc` with `usage` (optimal tiling, exclusive, UNDEFINED): the one place
+/// images are described, for the graph's transients and the engine's own images alike.
+pub fn image_info(desc: &ImageDesc, usage: vk::ImageUsageFlags) -> vk::ImageCreateInfo<'static> {
     vk::ImageCreateInfo::default()
         .flags(desc.flags)
         .image_type(if desc.extent.depth > 1 { vk::ImageType::TYPE_3D } else { vk::ImageType::TYPE_2D })

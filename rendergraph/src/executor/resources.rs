@@ -17,7 +17,7 @@ pub(crate) struct Physical {
 }
 
 pub(crate) fn view_type(desc: &ImageDesc) -> vk::ImageViewType {
-    let cube = desc.flags.contains(vk::ImageCreateFlags::CUBE_COMPATIBLE) && desc.array_layers % 6 == 0;
+    let cube = desc.flags.contains(vk::ImageCreateFlags::CUBE_COMPATIBLE) && desc.array_layers.is_multiple_of(6);
     match (desc.extent.depth > 1, cube, desc.array_layers) {
         (true, _, _) => vk::ImageViewType::TYPE_3D,
         (false, true, 6) => vk::ImageViewType::CUBE,
@@ -27,8 +27,8 @@ pub(crate) fn view_type(desc: &ImageDesc) -> vk::ImageViewType {
     }
 }
 
-/// A view over every mip and layer of `image`.
-pub(crate) fn create_view(device: &ash::Device, image: vk::Image, desc: &ImageDesc) -> Result<vk::ImageView, ExecError> {
+/// A view over every mip and layer of `image` (2D, array, cube or 3D, from `desc`).
+pub fn create_view(device: &ash::Device, image: vk::Image, desc: &ImageDesc) -> Result<vk::ImageView, ExecError> {
     let info = vk::ImageViewCreateInfo::default()
         .image(image)
         .view_type(view_type(desc))
