@@ -29,6 +29,8 @@ pub enum EngineError {
     Scene(#[from] crate::scene::SceneError),
     #[error("{0}")]
     Asset(#[from] crate::assets::AssetError),
+    #[error("{0}")]
+    Script(String),
 }
 
 pub type Result<T, E = EngineError> = std::result::Result<T, E>;

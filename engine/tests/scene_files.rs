@@ -163,3 +163,8 @@ fn spot_light_needs_position_and_an_ordered_cone() {
     let no_pos = "kind = \"point\"\ncolor";
     assert_error(&broken("kind = \"directional\"\ndirection = [0.0, 1.0, 0.0]\ncolor", no_pos), "[[light]]", "point light needs `position");
 }
+
+#[test]
+fn missing_shot_script_is_placed() {
+    assert_error(&broken("duration = 2.0", "duration = 2.0\nscript = \"nowhere.lua\""), "script = \"nowhere.lua\"", "shot script");
+}

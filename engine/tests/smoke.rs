@@ -78,3 +78,28 @@ fn dense_fog_turns_geometry_into_fog_colour() {
     assert!(fogged > 1000, "only {fogged} fogged pixels");
     assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
 }
+
+/// A shot script drives the frame: a script that turns every light off and moves the camera
+/// changes the capture, and one that fails keeps the last good values (here: none yet, so the
+/// scene file's), with the capture still clean.
+#[test]
+fn shot_script_sets_light_intensity_and_camera() {
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let dir = std::env::temp_dir().join(format!("whiteout-shot-script-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let dark = dir.join("dark.lua");
+    std::fs::write(&dark, "function update(t)\n  return { light_intensity = 0.0, camera_position = { 0.0, 0.8, 6.0 } }\nend\n").unwrap();
+    let broken = dir.join("broken.lua");
+    std::fs::write(&broken, "function update(t)\n  return os.time()\nend\n").unwrap();
+    let plain = render_frames(&ctx, &request(1)).unwrap().0;
+    let mut req = request(1);
+    req.scene.shots[0].script = Some(dark);
+    let scripted = render_frames(&ctx, &req).unwrap().0;
+    let bright = |f: &whiteout_engine::capture::CapturedFrame| f.ldr.chunks_exact(4).filter(|p| p[0] > 150).count();
+    assert!(bright(&plain) > 100);
+    assert_eq!(bright(&scripted), 0, "lights off: nothing is brightly lit");
+    req.scene.shots[0].script = Some(broken);
+    let kept = render_frames(&ctx, &req).unwrap().0;
+    assert_eq!(kept.ldr, plain.ldr, "a failing script leaves the scene file's values");
+    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+}

@@ -279,6 +279,8 @@ pub struct ShotDef {
     pub luminance_scale: Spanned<f32>,
     #[serde(default)]
     pub fog: Option<Fog>,
+    /// A Lua script whose `update(t)` sets shot parameters (`scene::script`).
+    pub script: Option<Spanned<String>>,
 }
 
 fn default_luminance_scale() -> Spanned<f32> {

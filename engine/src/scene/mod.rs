@@ -3,11 +3,13 @@
 //! mistake as one `PATH:LINE:COL: message` line.
 mod error;
 mod file;
+mod script;
 mod validate;
 mod watch;
 
 pub use error::{line_col, SceneError};
 pub use file::{Fog, LightKind, Plane, ShadowKey, ShadowKind, Spin, Torus};
+pub use script::{ShotOverrides, ShotScript};
 pub use watch::{Reload, SceneWatcher};
 
 use glam::{Mat4, Vec3};
@@ -81,6 +83,7 @@ pub struct Shot {
     pub exposure: f32,
     pub luminance_scale: f32,
     pub fog: Option<Fog>,
+    pub script: Option<PathBuf>,
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -190,11 +190,21 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         if !(luminance_scale.is_finite() && luminance_scale > 0.0) {
             return c.err(s.luminance_scale.span(), "luminance_scale must be positive (cd/m² per unit radiance)");
         }
-        shots.push(Shot { name: s.name.clone(), camera, duration, exposure: s.exposure, luminance_scale, fog: s.fog });
+        let script = match &s.script {
+            None => None,
+            Some(p) => {
+                let path = dir.join(p.get_ref());
+                if !path.is_file() {
+                    return c.err(p.span(), format!("shot script {} not found (expected a path relative to the scene file, or absolute)", path.display()));
+                }
+                Some(path)
+            }
+        };
+        shots.push(Shot { name: s.name.clone(), camera, duration, exposure: s.exposure, luminance_scale, fog: s.fog, script });
     }
     if shots.is_empty() {
         // A scene without shots plays its first camera forever.
-        shots.push(Shot { name: "default".into(), camera: 0, duration: f32::INFINITY, exposure: 0.0, luminance_scale: 100.0, fog: None });
+        shots.push(Shot { name: "default".into(), camera: 0, duration: f32::INFINITY, exposure: 0.0, luminance_scale: 100.0, fog: None, script: None });
     }
     let lights = f.light.iter().map(|l| light(&c, l)).collect::<Result<Vec<_>, _>>()?;
     let sky = f.sky.as_ref().map(|s| sky(&c, s, dir)).transpose()?;

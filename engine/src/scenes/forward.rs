@@ -7,7 +7,7 @@ use crate::error::{EngineError, Result};
 use crate::frame::FrameParams;
 use crate::memory::Buffer;
 use crate::mesh::{torus, GpuMesh, VERTEX_STRIDE};
-use crate::scene::{Camera, Light, LightKind, MeshSource, Scene, Shadow, ShadowKind};
+use crate::scene::{Camera, Light, LightKind, MeshSource, Scene, Shadow, ShadowKind, ShotOverrides, ShotScript};
 use ash::vk;
 use glam::{Mat4, Vec3, Vec4};
 use rendergraph::executor::Binding;
@@ -60,8 +60,13 @@ pub struct Draw {
 
 /// World → clip for `camera` at `aspect`.
 pub fn view_proj(camera: &Camera, aspect: f32) -> Mat4 {
+    view_proj_from(camera, camera.position, camera.target, aspect)
+}
+
+/// As [`view_proj`], with the camera moved (by a shot script) to `position`, looking at `target`.
+fn view_proj_from(camera: &Camera, position: [f32; 3], target: [f32; 3], aspect: f32) -> Mat4 {
     let proj = perspective_vk(camera.fov_deg.to_radians(), aspect, camera.near, camera.far);
-    proj * look_at_rh(Vec3::from(camera.position), Vec3::from(camera.target), Vec3::Y)
+    proj * look_at_rh(Vec3::from(position), Vec3::from(target), Vec3::Y)
 }
 
 /// The push constants for drawing instance `i` of `scene` at time `t`.
@@ -101,27 +106,31 @@ fn shadow_light(s: &Shadow, t: f64) -> Light {
 
 /// The `Frame` block for simulated time `t`: the shot's camera and fog, every light, and the
 /// shadow light (last) with its depth-map transform.
-pub fn frame_uniforms(scene: &Scene, lights: &[Light], t: f64, width: u32, height: u32) -> FrameUniforms {
+pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t: f64, width: u32, height: u32) -> FrameUniforms {
     let (shot, _) = scene.shot_at(t);
     let shot = &scene.shots[shot];
     let camera = &scene.cameras[shot.camera];
+    let position = script.camera_position.unwrap_or(camera.position);
+    let target = script.camera_target.unwrap_or(camera.target);
     let mut u = FrameUniforms {
-        view_proj: view_proj(camera, width as f32 / height.max(1) as f32),
-        eye: Vec3::from(camera.position).extend(1.0),
+        view_proj: view_proj_from(camera, position, target, width as f32 / height.max(1) as f32),
+        eye: Vec3::from(position).extend(1.0),
         ambient: Vec3::from(scene.ambient).extend(lights.len().min(MAX_LIGHTS) as f32),
         ..Default::default()
     };
     if let Some(f) = shot.fog {
-        u.fog_color = Vec3::from(f.color).extend(f.density);
+        u.fog_color = Vec3::from(f.color).extend(script.fog_density.unwrap_or(f.density));
         u.fog = Vec4::new(f.start, 0.0, 0.0, 0.0);
     }
+    let gain = script.light_intensity.unwrap_or(1.0);
     for (slot, l) in u.lights.iter_mut().zip(lights) {
-        *slot = gpu_light(l);
+        *slot = gpu_light(&Light { intensity: l.intensity * gain, ..*l });
     }
     u.shadow.z = -1.0;
     if let (Some(s), true) = (&scene.shadow, lights.len() < MAX_LIGHTS) {
         let n = lights.len();
-        u.lights[n] = gpu_light(&shadow_light(s, t));
+        let light = shadow_light(s, t);
+        u.lights[n] = gpu_light(&Light { intensity: light.intensity * gain, ..light });
         u.ambient.w = (n + 1) as f32;
         u.shadow_view_proj = s.view_proj(t);
         u.shadow = Vec4::new(1.0 / s.size as f32, s.pcf as f32, n as f32, 0.0);
@@ -137,6 +146,9 @@ pub struct Forward {
     lights: Vec<Light>,
     scene: Scene,
     shadow_sampler: vk::Sampler,
+    /// Per shot, its Lua script if it has one, and the last error reported from it.
+    scripts: Vec<Option<ShotScript>>,
+    last_script_error: Option<String>,
 }
 
 impl Forward {
@@ -185,12 +197,26 @@ impl Forward {
         }
         let frame = Buffer::with_data(ctx, "forward.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
         let shadow_sampler = ctx.shadow_sampler()?;
-        Ok(Forward { pipeline, meshes, frame, lights, scene: scene.clone(), shadow_sampler })
+        let scripts = scene.shots.iter().map(|s| s.script.as_deref().map(ShotScript::load).transpose()).collect::<std::result::Result<Vec<_>, _>>().map_err(EngineError::Script)?;
+        Ok(Forward { pipeline, meshes, frame, lights, scene: scene.clone(), shadow_sampler, scripts, last_script_error: None })
     }
 
     /// Writes this frame's `Frame` block. Call after the previous frame's fence was waited on.
+    /// Runs the shot's script, if any: an error is reported once and its last good values stay.
     pub fn prepare_frame(&mut self, params: &FrameParams) -> Result<()> {
-        let u = frame_uniforms(&self.scene, &self.lights, params.time, params.width, params.height);
+        let (shot, local) = self.scene.shot_at(params.time);
+        let overrides = match self.scripts.get_mut(shot).and_then(Option::as_mut) {
+            None => ShotOverrides::default(),
+            Some(script) => {
+                let (o, err) = script.update(local);
+                if err.is_some() && err != self.last_script_error {
+                    eprintln!("shot script error, keeping its last good values: {}", err.as_deref().unwrap_or_default());
+                }
+                self.last_script_error = err;
+                o
+            }
+        };
+        let u = frame_uniforms(&self.scene, &self.lights, &overrides, params.time, params.width, params.height);
         self.frame.write(&[u])
     }
 
