@@ -1,7 +1,7 @@
 //! Builds one frame's render graph for a scene and a target, and what the passes read per frame.
 use crate::display::{add_present_blit, add_readback};
 use crate::renderer::SceneObjects;
-use crate::scenes::forward::Forward;
+use crate::scenes::forward::{Forward, ForwardInputs};
 use ash::vk;
 use rendergraph::{Access, BufferDesc, BufferImport, Graph, ImageDesc, ImageImport, ResourceId};
 
@@ -44,16 +44,18 @@ fn readback_import() -> BufferImport {
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
 pub fn build(objects: &SceneObjects, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
-    let SceneObjects { scene, sky, shadow, forward, display } = objects;
+    let SceneObjects { scene, sky, shadow, skinning, forward, display } = objects;
     let (sky, shadow) = (sky.as_ref(), shadow.as_ref());
     let mut g = Graph::new();
     let mut out = Outputs::default();
-    let shadow_map = shadow.map(|s| s.add_pass(&mut g, forward.frame_buffer(), forward.draws(), scene));
+    let skinned = skinning.as_ref().map(|s| s.add_pass(&mut g, &forward.skinned)).unwrap_or_default();
+    let shadow_map = shadow.map(|s| s.add_pass(&mut g, forward.frame_buffer(), forward.draws(), &skinned, scene));
     let mut msaa = Forward::create_target(&mut g, width, height);
     if let Some(sky) = sky {
         out.sky_texture = Some(sky.add_pass(&mut g, &mut msaa, scene));
     }
-    let hdr = forward.add_passes(&mut g, msaa, sky.is_some(), shadow_map.as_ref(), width, height);
+    let inputs = ForwardInputs { msaa, load: sky.is_some(), shadow: shadow_map.as_ref(), skinned: &skinned, width, height };
+    let hdr = forward.add_passes(&mut g, inputs);
     let ldr = display.add_encode(&mut g, &hdr, width, height);
     let pixels = width as u64 * height as u64;
     match target {

@@ -46,10 +46,11 @@ pub fn torus(major: f32, minor: f32, rings: u32, sides: u32) -> MeshData {
 }
 
 /// Every primitive of a glTF scene in one static mesh, each vertex moved by its node's world
-/// transform (normals by the inverse transpose). Skinned meshes come out in their bind pose.
+/// transform (normals by the inverse transpose). Skinned nodes are skipped: the skinning pass draws them.
 pub fn from_gltf(scene: &crate::assets::GltfScene) -> MeshData {
     let mut m = MeshData::default();
-    for node in scene.nodes.iter().filter(|n| n.mesh.is_some()) {
+    // Skinned nodes are left to the skinning pass.
+    for node in scene.nodes.iter().filter(|n| n.mesh.is_some() && n.skin.is_none()) {
         let Some(mesh) = node.mesh.and_then(|i| scene.meshes.get(i)) else { continue };
         let normal_matrix = node.world.inverse().transpose();
         for p in &mesh.primitives {

@@ -6,6 +6,7 @@ use crate::frame::{build, FrameParams, Outputs, Target};
 use crate::scene::Scene;
 use crate::scenes::forward::Forward;
 use crate::scenes::shadow::ShadowPass;
+use crate::scenes::skinning::Skinning;
 use crate::scenes::sky::SkyPass;
 use rendergraph::executor::{DeviceRequirements, Executor};
 use rendergraph::{Graph, Plan, PlanCache, PlanSummary};
@@ -15,6 +16,7 @@ pub struct SceneObjects {
     pub scene: Scene,
     pub sky: Option<SkyPass>,
     pub shadow: Option<ShadowPass>,
+    pub skinning: Option<Skinning>,
     pub forward: Forward,
     pub display: Display,
 }
@@ -25,7 +27,8 @@ impl SceneObjects {
         let sun: Vec<_> = sky.iter().filter_map(SkyPass::sun_light).collect();
         let forward = Forward::new(ctx, scene, &sun)?;
         let shadow = scene.shadow.as_ref().map(|s| ShadowPass::new(ctx, s)).transpose()?;
-        Ok(SceneObjects { scene: scene.clone(), sky, shadow, forward, display: Display::new(ctx)? })
+        let skinning = if forward.skinned.is_empty() { None } else { Some(Skinning::new(ctx)?) };
+        Ok(SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)? })
     }
 
     pub fn build(&self, target: Target, width: u32, height: u32) -> (Graph, Outputs) {

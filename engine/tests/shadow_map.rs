@@ -101,7 +101,7 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
     let mut g = Graph::new();
     let shadow = objects.shadow.as_ref().unwrap();
-    let map = shadow.add_pass(&mut g, objects.forward.frame_buffer(), objects.forward.draws(), &scene);
+    let map = shadow.add_pass(&mut g, objects.forward.frame_buffer(), objects.forward.draws(), &[], &scene);
     let bytes = (SIZE * SIZE * 4) as u64;
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
     let mut out = g.import_buffer("depth_out", BufferDesc { size: bytes, usage: vk::BufferUsageFlags::empty() }, import);

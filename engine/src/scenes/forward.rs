@@ -11,7 +11,9 @@ use crate::scene::{Camera, Light, LightKind, MeshSource, Scene, Shadow, ShadowKi
 use ash::vk;
 use glam::{Mat4, Vec3, Vec4};
 use rendergraph::executor::Binding;
-use rendergraph::{Access, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, Stage};
+use crate::assets::GltfScene;
+use crate::scenes::skinning::{joint_matrices, skinned_meshes, SkinnedMesh};
+use rendergraph::{Access, BufferHandle, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId, Stage};
 
 pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -50,12 +52,55 @@ pub struct FrameUniforms {
     lights: [GpuLight; MAX_LIGHTS],
 }
 
-/// One draw of the forward pass (an instance's mesh), shared with the shadow pass.
+/// What the `forward` pass draws on and reads.
+pub struct ForwardInputs<'a> {
+    /// The MSAA colour target, cleared to the background unless `load` (a sky was drawn first).
+    pub msaa: ImageHandle,
+    pub load: bool,
+    /// The shadow light's depth map, when the scene has one.
+    pub shadow: Option<&'a ImageHandle>,
+    /// The skinning pass's vertex buffers.
+    pub skinned: &'a [BufferHandle],
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Where a draw's vertices come from.
+#[derive(Clone, Copy, Debug)]
+pub enum VertexSource {
+    /// A static vertex buffer.
+    Buffer(vk::Buffer),
+    /// Output `k` of the `skinning` pass (a graph buffer).
+    Skinned(usize),
+}
+
+/// One draw of the forward pass (part of an instance's mesh), shared with the shadow pass.
 #[derive(Clone, Copy, Debug)]
 pub struct Draw {
-    pub vertices: vk::Buffer,
+    pub vertices: VertexSource,
     pub indices: vk::Buffer,
     pub count: u32,
+    /// The scene instance whose model matrix it uses.
+    pub instance: usize,
+}
+
+impl Draw {
+    /// Binds the draw's buffers (`skinned`: the skinning pass's outputs) and draws it.
+    pub fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_>, skinned: &[rendergraph::ResourceId]) {
+        match self.vertices {
+            VertexSource::Buffer(b) => ctx.bind_vertex_buffer(b),
+            VertexSource::Skinned(k) => ctx.bind_graph_vertex_buffer(skinned[k]),
+        }
+        ctx.bind_index_buffer(self.indices, vk::IndexType::UINT32);
+        ctx.draw_indexed(self.count, 1);
+    }
+}
+
+/// A scene mesh on the GPU: its static part and the skinned meshes it holds.
+struct MeshParts {
+    static_mesh: Option<GpuMesh>,
+    /// Indices into `Forward::skinned`.
+    skinned: Vec<usize>,
 }
 
 /// World → clip for `camera` at `aspect`.
@@ -140,7 +185,11 @@ pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t
 
 pub struct Forward {
     pipeline: Pipeline,
-    meshes: Vec<GpuMesh>,
+    meshes: Vec<MeshParts>,
+    /// Skinned meshes and the glTF scene (index into `gltf`) whose animation moves each.
+    pub skinned: Vec<SkinnedMesh>,
+    skinned_scene: Vec<usize>,
+    gltf: Vec<GltfScene>,
     /// The `Frame` block; one frame is in flight, so one buffer suffices.
     frame: Buffer,
     lights: Vec<Light>,
@@ -179,17 +228,30 @@ impl Forward {
             depth_bias: None,
         };
         let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;
-        let mut meshes = Vec::new();
+        let (mut meshes, mut skinned, mut skinned_scene, mut gltf) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for m in &scene.meshes {
+            let mut parts = MeshParts { static_mesh: None, skinned: Vec::new() };
             let data = match &m.source {
                 MeshSource::Torus(t) => torus(t.major, t.minor, t.rings, t.sides),
                 MeshSource::Plane(p) => crate::mesh::plane(p.size),
                 MeshSource::Gltf(p) => {
                     let options = crate::assets::LoadOptions { skip_images: true, ..Default::default() };
-                    crate::mesh::from_gltf(&crate::assets::load_gltf_with(p, &options)?)
+                    let g = crate::assets::load_gltf_with(p, &options)?;
+                    for mut sk in skinned_meshes(&g) {
+                        sk.upload(ctx, g.skins[sk.skin].joints.len())?;
+                        parts.skinned.push(skinned.len());
+                        skinned.push(sk);
+                        skinned_scene.push(gltf.len());
+                    }
+                    let data = crate::mesh::from_gltf(&g);
+                    gltf.push(g);
+                    data
                 }
             };
-            meshes.push(GpuMesh::upload(ctx, &format!("{}.{}", scene.name, m.name), &data)?);
+            if !data.indices.is_empty() {
+                parts.static_mesh = Some(GpuMesh::upload(ctx, &format!("{}.{}", scene.name, m.name), &data)?);
+            }
+            meshes.push(parts);
         }
         let lights: Vec<Light> = scene.lights.iter().chain(extra_lights).copied().collect();
         if lights.len() + scene.shadow.is_some() as usize > MAX_LIGHTS {
@@ -198,7 +260,7 @@ impl Forward {
         let frame = Buffer::with_data(ctx, "forward.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
         let shadow_sampler = ctx.shadow_sampler()?;
         let scripts = scene.shots.iter().map(|s| s.script.as_deref().map(ShotScript::load).transpose()).collect::<std::result::Result<Vec<_>, _>>().map_err(EngineError::Script)?;
-        Ok(Forward { pipeline, meshes, frame, lights, scene: scene.clone(), shadow_sampler, scripts, last_script_error: None })
+        Ok(Forward { pipeline, meshes, skinned, skinned_scene, gltf, frame, lights, scene: scene.clone(), shadow_sampler, scripts, last_script_error: None })
     }
 
     /// Writes this frame's `Frame` block. Call after the previous frame's fence was waited on.
@@ -217,6 +279,9 @@ impl Forward {
             }
         };
         let u = frame_uniforms(&self.scene, &self.lights, &overrides, params.time, params.width, params.height);
+        for (m, &g) in self.skinned.iter_mut().zip(&self.skinned_scene) {
+            m.write_joints(&joint_matrices(&self.gltf[g], m.skin, params.time))?;
+        }
         self.frame.write(&[u])
     }
 
@@ -225,9 +290,20 @@ impl Forward {
         g.create_image("hdr_msaa", ImageDesc::new_2d(HDR_FORMAT, width, height).samples(SAMPLES))
     }
 
-    /// What the pass draws: one entry per instance.
+    /// What the pass draws: each instance's static part and skinned meshes.
     pub fn draws(&self) -> Vec<Draw> {
-        self.scene.instances.iter().map(|i| &self.meshes[i.mesh]).map(|m| Draw { vertices: m.vertices.buffer, indices: m.indices.buffer, count: m.index_count }).collect()
+        let mut out = Vec::new();
+        for (instance, i) in self.scene.instances.iter().enumerate() {
+            let parts = &self.meshes[i.mesh];
+            if let Some(m) = &parts.static_mesh {
+                out.push(Draw { vertices: VertexSource::Buffer(m.vertices.buffer), indices: m.indices.buffer, count: m.index_count, instance });
+            }
+            for &k in &parts.skinned {
+                let s = &self.skinned[k];
+                out.push(Draw { vertices: VertexSource::Skinned(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance });
+            }
+        }
+        out
     }
 
     /// The `Frame` uniform buffer (the shadow pass reads it too).
@@ -235,10 +311,10 @@ impl Forward {
         self.frame.buffer
     }
 
-    /// Adds the `forward` pass onto `msaa` (cleared to the background unless `load`, when a
-    /// sky was drawn first), sampling `shadow` when the scene has a shadow light; returns the
-    /// resolved single-sample HDR image.
-    pub fn add_passes(&self, g: &mut Graph, mut msaa: ImageHandle, load: bool, shadow: Option<&ImageHandle>, width: u32, height: u32) -> ImageHandle {
+    /// Adds the `forward` pass (see [`ForwardInputs`]); returns the resolved single-sample HDR
+    /// image.
+    pub fn add_passes(&self, g: &mut Graph, inputs: ForwardInputs<'_>) -> ImageHandle {
+        let ForwardInputs { mut msaa, load, shadow, skinned, width, height } = inputs;
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(HDR_FORMAT, width, height));
         let pipeline = self.pipeline;
@@ -254,6 +330,10 @@ impl Forward {
         if let Some(h) = shadow {
             pass.read_image(h, Access::SampledRead(Stage::Fragment));
         }
+        for b in skinned {
+            pass.read_buffer(b, Access::VertexBuffer);
+        }
+        let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
         pass.record(move |ctx| {
             let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
             ctx.bind_pipeline(&pipeline);
@@ -262,12 +342,10 @@ impl Forward {
                 Some(s) => ctx.push_bindings(&pipeline, &[uniforms, s]),
                 None => ctx.push_bindings(&pipeline, &[uniforms]),
             }
-            for (i, d) in draws.iter().enumerate() {
-                let push = push_for(&scene, i, f.time);
+            for d in &draws {
+                let push = push_for(&scene, d.instance, f.time);
                 ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
-                ctx.bind_vertex_buffer(d.vertices);
-                ctx.bind_index_buffer(d.indices, vk::IndexType::UINT32);
-                ctx.draw_indexed(d.count, 1);
+                d.record(ctx, &skinned);
             }
         });
         hdr
@@ -275,7 +353,12 @@ impl Forward {
 
     pub fn destroy(self, ctx: &Context) {
         for m in self.meshes {
-            m.destroy(ctx);
+            if let Some(s) = m.static_mesh {
+                s.destroy(ctx);
+            }
+        }
+        for mut s in self.skinned {
+            s.destroy(ctx);
         }
         self.frame.destroy(ctx);
     }

@@ -3,3 +3,4 @@
 pub mod forward;
 pub mod sky;
 pub mod shadow;
+pub mod skinning;

@@ -9,7 +9,7 @@ use crate::scene::{Scene, Shadow};
 use crate::scenes::forward::{push_for, Draw};
 use ash::vk;
 use rendergraph::executor::Binding;
-use rendergraph::{Graph, ImageDesc, ImageHandle, LoadOp, PassKind};
+use rendergraph::{Access, BufferHandle, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId};
 
 pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
@@ -43,20 +43,22 @@ impl ShadowPass {
     }
 
     /// Adds `shadow_map`; returns the depth map, for `forward` to sample.
-    pub fn add_pass(&self, g: &mut Graph, frame: vk::Buffer, draws: Vec<Draw>, scene: &Scene) -> ImageHandle {
+    pub fn add_pass(&self, g: &mut Graph, frame: vk::Buffer, draws: Vec<Draw>, skinned: &[BufferHandle], scene: &Scene) -> ImageHandle {
         let mut map = g.create_image("shadow_depth", ImageDesc::new_2d(SHADOW_FORMAT, self.size, self.size));
         let (pipeline, scene) = (self.pipeline, scene.clone());
         let mut pass = g.add_pass("shadow_map", PassKind::Raster);
         pass.depth_attachment(&mut map, LoadOp::ClearDepth(1.0));
+        for b in skinned {
+            pass.read_buffer(b, Access::VertexBuffer);
+        }
+        let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
         pass.record(move |ctx| {
             let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
             ctx.bind_pipeline(&pipeline);
             ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }]);
-            for (i, d) in draws.iter().enumerate() {
-                ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push_for(&scene, i, f.time));
-                ctx.bind_vertex_buffer(d.vertices);
-                ctx.bind_index_buffer(d.indices, vk::IndexType::UINT32);
-                ctx.draw_indexed(d.count, 1);
+            for d in &draws {
+                ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push_for(&scene, d.instance, f.time));
+                d.record(ctx, &skinned);
             }
         });
         map

@@ -115,6 +115,11 @@ impl<'a> PassContext<'a> {
         unsafe { self.device.cmd_bind_vertex_buffers(self.cmd, 0, &[buffer], &[0]) };
     }
 
+    /// Binds a graph buffer (declared `VertexBuffer` by this pass) as vertex buffer 0.
+    pub fn bind_graph_vertex_buffer(&mut self, buffer: ResourceId) {
+        self.bind_vertex_buffer(self.phys.buffers[buffer.0 as usize]);
+    }
+
     pub fn bind_index_buffer(&mut self, buffer: vk::Buffer, index_type: vk::IndexType) {
         // SAFETY: a live buffer with index usage, owned by the engine.
         unsafe { self.device.cmd_bind_index_buffer(self.cmd, buffer, 0, index_type) };

@@ -1,0 +1,141 @@
+//! `skinning`: glTF skinned meshes moved by their animation in a compute pass whose output
+//! buffer the raster passes read as vertices (the graph plans the storage-write →
+//! vertex-input barrier). The joint matrices are sampled on the host each frame.
+use crate::assets::{joint_matrices_f64, GltfScene};
+use crate::context::{Context, Pipeline, SlotDesc};
+use crate::error::{EngineError, Result};
+use crate::memory::Buffer;
+use ash::vk;
+use glam::Mat4;
+use rendergraph::executor::Binding;
+use rendergraph::{Access, BufferDesc, BufferHandle, Graph, PassKind, Stage};
+
+/// One vertex of the skinning source (std430 `SkinVertex`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SkinVertex {
+    pub position: [f32; 4],
+    pub normal: [f32; 4],
+    pub joints: [u32; 4],
+    pub weights: [f32; 4],
+}
+
+/// The vertices of every primitive of one skinned node, with their skin.
+pub struct SkinnedMesh {
+    pub name: String,
+    pub vertices: Vec<SkinVertex>,
+    pub indices: Vec<u32>,
+    pub skin: usize,
+    source: Option<Buffer>,
+    joints: Option<Buffer>,
+    index_buffer: Option<Buffer>,
+}
+
+/// The skinned nodes of a glTF scene (a node with both a mesh and a skin).
+pub fn skinned_meshes(scene: &GltfScene) -> Vec<SkinnedMesh> {
+    let mut out = Vec::new();
+    for (n, node) in scene.nodes.iter().enumerate() {
+        let (Some(mesh), Some(skin)) = (node.mesh, node.skin) else { continue };
+        let mut m = SkinnedMesh { name: node.name.clone().unwrap_or(format!("node{n}")), vertices: Vec::new(), indices: Vec::new(), skin, source: None, joints: None, index_buffer: None };
+        for p in &scene.meshes[mesh].primitives {
+            let (Some(j), Some(w)) = (&p.joints, &p.weights) else { continue };
+            let base = m.vertices.len() as u32;
+            for k in 0..p.positions.len() {
+                let [x, y, z] = p.positions[k];
+                let [nx, ny, nz] = p.normals[k];
+                m.vertices.push(SkinVertex { position: [x, y, z, 1.0], normal: [nx, ny, nz, 0.0], joints: j[k].map(u32::from), weights: w[k] });
+            }
+            m.indices.extend(p.indices.iter().map(|i| base + i));
+        }
+        if !m.vertices.is_empty() {
+            out.push(m);
+        }
+    }
+    out
+}
+
+/// The joint matrices of `skin` at time `t` of animation 0 (looped), in f32 for the GPU; the
+/// rest pose when the file has no animation.
+pub fn joint_matrices(scene: &GltfScene, skin: usize, t: f64) -> Vec<Mat4> {
+    let pose = match scene.animations.first() {
+        Some(a) if a.duration > 0.0 => scene.sample_animation(0, (t.rem_euclid(a.duration as f64)) as f32),
+        _ => scene.rest_pose(),
+    };
+    let worlds = scene.joint_world_matrices_f64(skin, &pose);
+    joint_matrices_f64(&scene.skins[skin], &worlds).iter().map(|m| m.as_mat4()).collect()
+}
+
+impl SkinnedMesh {
+    /// Uploads the source vertices and indices, and makes the per-frame joint buffer.
+    pub fn upload(&mut self, ctx: &Context, joints: usize) -> Result<()> {
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        self.source = Some(Buffer::with_data(ctx, &format!("{}.skin_source", self.name), storage, &self.vertices)?);
+        self.joints = Some(Buffer::with_data(ctx, &format!("{}.joints", self.name), storage, &vec![Mat4::IDENTITY; joints.max(1)])?);
+        self.index_buffer = Some(Buffer::with_data(ctx, &format!("{}.indices", self.name), vk::BufferUsageFlags::INDEX_BUFFER, &self.indices)?);
+        Ok(())
+    }
+
+    /// Writes this frame's joint matrices. Call after the previous frame's fence was waited on.
+    pub fn write_joints(&mut self, matrices: &[Mat4]) -> Result<()> {
+        self.joints.as_mut().ok_or_else(|| EngineError::Memory("skinned mesh not uploaded".into()))?.write(matrices)
+    }
+
+    pub fn index_buffer(&self) -> vk::Buffer {
+        self.index_buffer.as_ref().map_or(vk::Buffer::null(), |b| b.buffer)
+    }
+
+    pub fn destroy(&mut self, ctx: &Context) {
+        for b in [self.source.take(), self.joints.take(), self.index_buffer.take()].into_iter().flatten() {
+            b.destroy(ctx);
+        }
+    }
+}
+
+/// Bytes of one skinned output vertex: the forward pass's position + normal.
+pub const SKINNED_STRIDE: u64 = 24;
+
+pub struct Skinning {
+    pipeline: Pipeline,
+}
+
+impl Skinning {
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let slot = |binding| SlotDesc { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::COMPUTE };
+        let pipeline = ctx.compute_pipeline("skinning", whiteout_spirv::get("skinning/skin.comp")?, &[slot(0), slot(1), slot(2)], 4)?;
+        Ok(Skinning { pipeline })
+    }
+
+    /// Adds the `skinning` pass; returns one vertex buffer per mesh, in order.
+    pub fn add_pass(&self, g: &mut Graph, meshes: &[SkinnedMesh]) -> Vec<BufferHandle> {
+        let mut outputs: Vec<BufferHandle> = meshes
+            .iter()
+            .map(|m| g.create_buffer(&format!("skinned_{}", m.name), BufferDesc { size: m.vertices.len() as u64 * SKINNED_STRIDE, usage: vk::BufferUsageFlags::empty() }))
+            .collect();
+        let jobs: Vec<(vk::Buffer, vk::Buffer, rendergraph::ResourceId, u32)> = meshes
+            .iter()
+            .zip(&outputs)
+            .map(|(m, o)| (m.source.as_ref().map_or(vk::Buffer::null(), |b| b.buffer), m.joints.as_ref().map_or(vk::Buffer::null(), |b| b.buffer), o.id(), m.vertices.len() as u32))
+            .collect();
+        let pipeline = self.pipeline;
+        let mut pass = g.add_pass("skinning", PassKind::Compute);
+        for o in &mut outputs {
+            pass.write_buffer(o, Access::StorageWrite(Stage::Compute));
+        }
+        pass.record(move |ctx| {
+            ctx.bind_pipeline(&pipeline);
+            for &(source, joints, out, count) in &jobs {
+                ctx.push_bindings(
+                    &pipeline,
+                    &[
+                        Binding::ExternalStorage { binding: 0, buffer: source },
+                        Binding::ExternalStorage { binding: 1, buffer: joints },
+                        Binding::StorageBuffer { binding: 2, buffer: out },
+                    ],
+                );
+                ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &count);
+                ctx.dispatch(count.div_ceil(64), 1, 1);
+            }
+        });
+        outputs
+    }
+}

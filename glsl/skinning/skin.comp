@@ -1,0 +1,35 @@
+#version 450
+// Linear-blend skinning (glTF 2.0 §3.7.3): each vertex moved by the weighted sum of its four
+// joint matrices (joint world × inverse bind). Writes the forward pass's vertex layout
+// (position, normal: 6 floats). CPU twin: engine::assets::skin_positions_f64.
+layout(local_size_x = 64) in;
+
+struct SkinVertex {
+    vec4 position;
+    vec4 normal;
+    uvec4 joints;
+    vec4 weights;
+};
+
+layout(std430, set = 0, binding = 0) readonly buffer Source { SkinVertex v[]; } src;
+layout(std430, set = 0, binding = 1) readonly buffer Joints { mat4 m[]; } joints;
+layout(std430, set = 0, binding = 2) writeonly buffer Skinned { float f[]; } dst;
+layout(push_constant) uniform Push { uint count; } pc;
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= pc.count) {
+        return;
+    }
+    SkinVertex s = src.v[i];
+    mat4 m = s.weights.x * joints.m[s.joints.x] + s.weights.y * joints.m[s.joints.y]
+           + s.weights.z * joints.m[s.joints.z] + s.weights.w * joints.m[s.joints.w];
+    vec3 p = (m * vec4(s.position.xyz, 1.0)).xyz;
+    // The inverse transpose of the blended matrix; a degenerate blend keeps the rest normal.
+    mat3 l = mat3(m);
+    vec3 n = abs(determinant(l)) > 1e-12 ? transpose(inverse(l)) * s.normal.xyz : s.normal.xyz;
+    n = dot(n, n) > 0.0 ? normalize(n) : vec3(0.0, 1.0, 0.0);
+    uint o = 6u * i;
+    dst.f[o] = p.x; dst.f[o + 1u] = p.y; dst.f[o + 2u] = p.z;
+    dst.f[o + 3u] = n.x; dst.f[o + 4u] = n.y; dst.f[o + 5u] = n.z;
+}
