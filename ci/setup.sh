@@ -76,5 +76,17 @@ build_shaderc() {
   log "shaderc: built $SHADERC_LIB"
 }
 
+# The lighting scene's skinned character: Debian's assimp-testmodels ships it as a DirectX .X
+# file, which assimp-utils converts to glTF (toolchain notes).
+make_assets() {
+  local out="$CACHE/assets/epileptic.glb"
+  [ -f "$out" ] && return
+  mkdir -p "$(dirname "$out")"
+  assimp export /usr/share/assimp/models/X/BCN_Epileptic.X "$out.tmp.glb" -fglb2 >&2
+  mv "$out.tmp.glb" "$out"
+  log "assets: made $out"
+}
+
 install_packages
 build_shaderc
+make_assets

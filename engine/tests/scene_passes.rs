@@ -8,7 +8,7 @@ use whiteout_engine::scene::Scene;
 
 /// The live passes each built-in scene must have, in execution order (capture target).
 const EXPECTED: &[(&str, &[&str])] = &[
-    ("lighting", &["shadow_map", "sky", "forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("lighting", &["skinning", "shadow_map", "sky", "forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("smoke", &["forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
 ];
 
