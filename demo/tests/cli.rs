@@ -169,6 +169,13 @@ fn graph_json_lists_live_passes_and_transient_bytes() {
     assert!(tb["peak_live"].as_u64().unwrap() <= tb["aliased"].as_u64().unwrap());
 }
 
+/// Tests that start Xvfb take turns: `xvfb-run -a` started by several tests at once can race
+/// for the same display number.
+fn xvfb_turn() -> std::sync::MutexGuard<'static, ()> {
+    static XVFB: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    XVFB.lock().unwrap_or_else(|p| p.into_inner())
+}
+
 fn have(tool: &str) -> bool {
     Command::new("sh").args(["-c", &format!("command -v {tool}")]).output().is_ok_and(|o| o.status.success())
 }
@@ -182,6 +189,7 @@ fn window_runs_under_xvfb_with_zero_validation_messages() {
         eprintln!("skipping: xvfb-run not installed");
         return;
     }
+    let _turn = xvfb_turn();
     let dir = scratch("window");
     std::fs::create_dir_all(&dir).unwrap();
     let (shot, stats) = (dir.join("live.png"), dir.join("run.json"));
@@ -269,6 +277,7 @@ fn gfxreconstruct_capture_replays_to_the_same_frame() {
         eprintln!("skipping: gfxreconstruct not installed");
         return;
     }
+    let _turn = xvfb_turn();
     let dir = scratch("gfxr");
     std::fs::create_dir_all(dir.join("replay")).unwrap();
     let live = dir.join("live.png");
@@ -376,6 +385,7 @@ fn run_hot_reloads_the_scene_and_survives_a_bad_edit() {
         assert!(std::env::var_os("CI").is_none(), "xvfb-run is missing in CI");
         return;
     }
+    let _turn = xvfb_turn();
     let dir = scratch("reload");
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("live.toml");
