@@ -75,6 +75,9 @@ pub struct CaptureArgs {
     /// Simulated time of the captured frame, in seconds from the start of --shot.
     #[arg(long, value_parser = non_negative_f64)]
     pub time: Option<f64>,
+    /// A debug view to draw into the capture: shadow_frustum (the shadow light's frustum).
+    #[arg(long = "view")]
+    pub views: Vec<String>,
     /// Capture the measured (last) frame through RenderDoc's in-app API; run under
     /// `renderdoccmd capture -c PREFIX`.
     #[arg(long)]
@@ -88,6 +91,9 @@ pub struct GraphArgs {
     /// Print the JSON summary of the compiled plan instead of DOT.
     #[arg(long)]
     pub json: bool,
+    /// A debug view to include: shadow_frustum.
+    #[arg(long = "view")]
+    pub views: Vec<String>,
     /// Write the DOT here instead of stdout.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,

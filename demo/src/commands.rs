@@ -4,7 +4,7 @@ use anyhow::{bail, Context as _, Result};
 use std::path::Path;
 use whiteout_engine::capture::{capture, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
-use whiteout_engine::frame::Target;
+use whiteout_engine::frame::{Target, Views};
 use whiteout_engine::renderer::{compile, SceneObjects};
 use whiteout_engine::scene::Scene;
 use whiteout_engine::window::{run, RunOptions};
@@ -61,11 +61,12 @@ fn context(common: &Common) -> Result<Context> {
 
 fn capture_cmd(a: CaptureArgs) -> Result<()> {
     let (name, scene) = load_scene(&a.common)?;
+    let views = Views::parse(&a.views).map_err(anyhow::Error::msg)?;
     if a.out.exists() && !a.out.is_dir() {
         bail!("{}: --out must be a directory", a.out.display());
     }
     let ctx = context(&a.common)?;
-    let req = CaptureRequest { name: name.clone(), scene, out_dir: a.out.clone(), frames: a.frames, width: a.width, height: a.height, fps: a.common.fps, time: a.time, shot: a.common.shot, renderdoc: a.renderdoc };
+    let req = CaptureRequest { name: name.clone(), scene, out_dir: a.out.clone(), frames: a.frames, width: a.width, height: a.height, fps: a.common.fps, time: a.time, shot: a.common.shot, renderdoc: a.renderdoc, views };
     let stats = capture(&ctx, &req)?;
     eprintln!(
         "captured {name} ({}x{}, {} frames) on {} into {}: {} validation errors, {} warnings, {} non-finite pixels",
@@ -94,6 +95,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         screenshot: a.screenshot.clone(),
         resize_every: a.resize_every,
         scene_path: Some(path),
+        views: Default::default(),
     };
     let report = run(opts)?;
     eprintln!(
@@ -118,9 +120,10 @@ fn run_cmd(a: RunArgs) -> Result<()> {
 
 fn graph_cmd(a: GraphArgs) -> Result<()> {
     let (name, scene) = load_scene(&a.common)?;
+    let views = Views::parse(&a.views).map_err(anyhow::Error::msg)?;
     let ctx = context(&a.common)?;
     let objects = SceneObjects::new(&ctx, &scene)?;
-    let (graph, _) = objects.build(Target::Capture, a.width, a.height);
+    let (graph, _) = objects.build(Target::Capture, views, a.width, a.height);
     let plan = compile(&ctx, &graph);
     objects.destroy(&ctx);
     let plan = plan?;

@@ -418,3 +418,24 @@ fn run_hot_reloads_the_scene_and_survives_a_bad_edit() {
     assert_eq!(s["scene_reloads"], 1, "the good edit was not swapped in before the run ended: {s}");
     assert_eq!((s["validation_errors"].as_u64(), s["validation_warnings"].as_u64()), (Some(0), Some(0)), "{s}");
 }
+
+/// `--view shadow_frustum` adds its pass to the graph and draws the frustum into the capture;
+/// without a shadow light, or with an unknown view, it is a clear error.
+#[test]
+fn shadow_frustum_view_is_a_pass_that_draws_lines() {
+    let dir = scratch("frustum");
+    let (plain, viewed) = (dir.join("plain"), dir.join("viewed"));
+    let o = run(&["capture", "--scene", "lighting", "--out", plain.to_str().unwrap(), "--width", "320", "--height", "180"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["capture", "--scene", "lighting", "--view", "shadow_frustum", "--out", viewed.to_str().unwrap(), "--width", "320", "--height", "180"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stats = read_json(&viewed.join("stats.json"));
+    assert!(stats["passes"].as_array().unwrap().iter().any(|p| p == "shadow_frustum"), "{stats}");
+    assert!(!read_json(&plain.join("stats.json"))["passes"].as_array().unwrap().iter().any(|p| p == "shadow_frustum"));
+    assert_eq!(stats["validation_errors"], 0, "{stats}");
+    let (a, b) = (whiteout_ci::load_png(&plain.join("lighting.png")).unwrap(), whiteout_ci::load_png(&viewed.join("lighting.png")).unwrap());
+    let changed = a.data.chunks_exact(3).zip(b.data.chunks_exact(3)).filter(|(x, y)| x != y).count();
+    assert!(changed > 50, "the frustum lines changed only {changed} pixels");
+    assert_clean_failure(&run(&["capture", "--scene", "smoke", "--view", "shadow_frustum", "--out", dir.join("x").to_str().unwrap()]), "needs a scene with a [shadow] light");
+    assert_clean_failure(&run(&["capture", "--view", "bogus", "--out", dir.join("y").to_str().unwrap()]), "unknown view \"bogus\"");
+}

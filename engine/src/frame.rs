@@ -24,6 +24,27 @@ pub enum Target {
     Window { format: vk::Format, screenshot: bool },
 }
 
+/// Debug views an artist can turn on; each is a pass that exists only while it is on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Views {
+    /// The shadow light's frustum as lines (key F in `run`, `--view shadow_frustum`).
+    pub shadow_frustum: bool,
+}
+
+impl Views {
+    /// Parses `--view NAME`.
+    pub fn parse(names: &[String]) -> Result<Views, String> {
+        let mut v = Views::default();
+        for n in names {
+            match n.as_str() {
+                "shadow_frustum" => v.shadow_frustum = true,
+                other => return Err(format!("unknown view {other:?}; expected one of: shadow_frustum")),
+            }
+        }
+        Ok(v)
+    }
+}
+
 /// The imported resources the caller binds every frame.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Outputs {
@@ -43,8 +64,8 @@ fn readback_import() -> BufferImport {
 }
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
-pub fn build(objects: &SceneObjects, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
-    let SceneObjects { scene, sky, shadow, skinning, forward, display } = objects;
+pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, height: u32) -> (Graph, Outputs) {
+    let SceneObjects { scene, sky, shadow, skinning, forward, display, frustum_view } = objects;
     let (sky, shadow) = (sky.as_ref(), shadow.as_ref());
     let mut g = Graph::new();
     let mut out = Outputs::default();
@@ -55,7 +76,10 @@ pub fn build(objects: &SceneObjects, target: Target, width: u32, height: u32) ->
         out.sky_texture = Some(sky.add_pass(&mut g, &mut msaa, scene));
     }
     let inputs = ForwardInputs { msaa, load: sky.is_some(), shadow: shadow_map.as_ref(), skinned: &skinned, width, height };
-    let hdr = forward.add_passes(&mut g, inputs);
+    let mut hdr = forward.add_passes(&mut g, inputs);
+    if let (true, Some(view)) = (views.shadow_frustum, frustum_view) {
+        view.add_pass(&mut g, &mut hdr, forward.frame_buffer());
+    }
     let ldr = display.add_encode(&mut g, &hdr, width, height);
     let pixels = width as u64 * height as u64;
     match target {

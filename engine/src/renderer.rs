@@ -2,9 +2,10 @@
 use crate::context::{Context, FrameSlot};
 use crate::display::Display;
 use crate::error::{EngineError, Result};
-use crate::frame::{build, FrameParams, Outputs, Target};
+use crate::frame::{build, FrameParams, Outputs, Target, Views};
 use crate::scene::Scene;
 use crate::scenes::forward::Forward;
+use crate::scenes::frustum_view::FrustumView;
 use crate::scenes::shadow::ShadowPass;
 use crate::scenes::skinning::Skinning;
 use crate::scenes::sky::SkyPass;
@@ -19,6 +20,8 @@ pub struct SceneObjects {
     pub skinning: Option<Skinning>,
     pub forward: Forward,
     pub display: Display,
+    /// The shadow-frustum debug view's pipeline, when the scene has a shadow light.
+    pub frustum_view: Option<FrustumView>,
 }
 
 impl SceneObjects {
@@ -28,11 +31,12 @@ impl SceneObjects {
         let forward = Forward::new(ctx, scene, &sun)?;
         let shadow = scene.shadow.as_ref().map(|s| ShadowPass::new(ctx, s)).transpose()?;
         let skinning = if forward.skinned.is_empty() { None } else { Some(Skinning::new(ctx)?) };
-        Ok(SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)? })
+        let frustum_view = scene.shadow.as_ref().map(|_| FrustumView::new(ctx)).transpose()?;
+        Ok(SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)?, frustum_view })
     }
 
-    pub fn build(&self, target: Target, width: u32, height: u32) -> (Graph, Outputs) {
-        build(self, target, width, height)
+    pub fn build(&self, target: Target, views: Views, width: u32, height: u32) -> (Graph, Outputs) {
+        build(self, target, views, width, height)
     }
 
     /// Writes the per-frame uniforms. Call after the previous frame's fence was waited on.
@@ -72,8 +76,8 @@ pub fn compile(ctx: &Context, graph: &Graph) -> Result<Plan> {
 impl Renderer {
     /// Builds the scene's graph for `target` and makes it executable. `cache` skips compiling
     /// when a graph of the same shape was compiled before (a window resized back, say).
-    pub fn new(ctx: &Context, objects: &SceneObjects, target: Target, width: u32, height: u32, cache: &mut PlanCache) -> Result<Self> {
-        let (mut graph, outputs) = objects.build(target, width, height);
+    pub fn new(ctx: &Context, objects: &SceneObjects, target: Target, views: Views, size: (u32, u32), cache: &mut PlanCache) -> Result<Self> {
+        let (mut graph, outputs) = objects.build(target, views, size.0, size.1);
         let plan = cache.get_or_compile(&graph, &DeviceRequirements(&ctx.device))?.clone();
         let summary = plan.summary();
         let dot = graph.to_dot(&plan);

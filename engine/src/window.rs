@@ -35,6 +35,8 @@ pub struct RunOptions {
     pub resize_every: Option<u32>,
     /// The scene file, watched for edits (hot reload); None for no watching.
     pub scene_path: Option<PathBuf>,
+    /// Debug views; F toggles the shadow frustum.
+    pub views: crate::frame::Views,
 }
 
 /// Frames between two looks at the scene file (a stat call each).
@@ -146,7 +148,7 @@ impl App {
         let (w, h) = (sc.extent.width, sc.extent.height);
         let objects = live.objects.as_ref().ok_or_else(|| EngineError::Window("scene lost".into()))?;
         let target = Target::Window { format: sc.format, screenshot: opts.screenshot.is_some() };
-        let renderer = Renderer::new(ctx, objects, target, w, h, &mut live.plans)?;
+        let renderer = Renderer::new(ctx, objects, target, opts.views, (w, h), &mut live.plans)?;
         if opts.screenshot.is_some() {
             let bytes = w as u64 * h as u64 * LDR_BYTES;
             live.readback = Some(Buffer::new(ctx, "ldr_readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?);
@@ -283,6 +285,15 @@ impl ApplicationHandler for App {
         match event {
             WindowEvent::CloseRequested => el.exit(),
             WindowEvent::KeyboardInput { event: KeyEvent { logical_key: Key::Named(NamedKey::Escape), state: ElementState::Pressed, .. }, .. } => el.exit(),
+            WindowEvent::KeyboardInput { event: KeyEvent { logical_key: Key::Character(c), state: ElementState::Pressed, repeat: false, .. }, .. }
+                if c.eq_ignore_ascii_case("f") =>
+            {
+                // The view is a pass of its own: rebuild the graph with or without it.
+                if let Some(l) = self.live.as_mut().filter(|_| self.opts.scene.shadow.is_some()) {
+                    self.opts.views.shadow_frustum = !self.opts.views.shadow_frustum;
+                    l.stale = true;
+                }
+            }
             WindowEvent::Resized(_) => {
                 if let Some(l) = self.live.as_mut() {
                     l.stale = true;

@@ -94,7 +94,7 @@ fn discarded_clear(plan: &Plan, at: Where, image: rendergraph::ResourceId) -> bo
 fn run(mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let mut objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
-    let (mut graph, outputs) = objects.build(Target::Capture, W, H);
+    let (mut graph, outputs) = objects.build(Target::Capture, Default::default(), W, H);
     let mut plan = compile(&ctx, &graph).unwrap();
     let original = plan.clone();
     mutate(&mut plan);

@@ -35,7 +35,7 @@ fn frames_after_warm_up_allocate_nothing() {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let mut objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
     let (w, h) = (160u32, 90u32);
-    let mut r = Renderer::new(&ctx, &objects, Target::Capture, w, h, &mut rendergraph::PlanCache::new()).unwrap();
+    let mut r = Renderer::new(&ctx, &objects, Target::Capture, Default::default(), (w, h), &mut rendergraph::PlanCache::new()).unwrap();
     let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
     let loc = gpu_allocator::MemoryLocation::GpuToCpu;
     let ldr = Buffer::new(&ctx, "ldr", (w * h) as u64 * LDR_BYTES, usage, loc).unwrap();

@@ -53,6 +53,7 @@ impl Gpu {
             cull: vk::CullModeFlags::NONE,
             blend: None,
             depth_bias: None,
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
         };
         self.ctx.graphics_pipeline(frag, &desc).unwrap()
     }

@@ -22,7 +22,7 @@ fn each_built_in_scene_has_exactly_its_passes() {
     for (name, passes) in EXPECTED {
         let scene = Scene::load(&dir.join(format!("{name}.toml"))).unwrap();
         let objects = SceneObjects::new(&ctx, &scene).unwrap();
-        let (graph, _) = objects.build(Target::Capture, 64, 36);
+        let (graph, _) = objects.build(Target::Capture, Default::default(), 64, 36);
         let plan = compile(&ctx, &graph).unwrap();
         let live: Vec<&str> = plan.passes.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(&live, passes, "{name}");

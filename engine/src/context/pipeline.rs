@@ -35,6 +35,7 @@ pub struct GraphicsDesc<'a> {
     pub blend: Option<vk::PipelineColorBlendAttachmentState>,
     /// Depth bias: (constant factor, slope factor), for shadow maps.
     pub depth_bias: Option<(f32, f32)>,
+    pub topology: vk::PrimitiveTopology,
 }
 
 #[derive(Default)]
@@ -134,7 +135,7 @@ impl Context {
         if d.vertex_stride > 0 {
             vertex = vertex.vertex_binding_descriptions(&vb).vertex_attribute_descriptions(&attrs);
         }
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(d.topology);
         let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
         let (bias_constant, bias_slope) = d.depth_bias.unwrap_or((0.0, 0.0));
         let raster = vk::PipelineRasterizationStateCreateInfo::default()

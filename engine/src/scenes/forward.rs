@@ -226,6 +226,7 @@ impl Forward {
             cull: vk::CullModeFlags::BACK,
             blend: None,
             depth_bias: None,
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
         };
         let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;
         let (mut meshes, mut skinned, mut skinned_scene, mut gltf) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());

@@ -4,3 +4,4 @@ pub mod forward;
 pub mod sky;
 pub mod shadow;
 pub mod skinning;
+pub mod frustum_view;

@@ -38,6 +38,7 @@ impl ShadowPass {
             cull: vk::CullModeFlags::NONE,
             blend: None,
             depth_bias: (shadow.bias != 0.0 || shadow.slope_bias != 0.0).then_some((shadow.bias, shadow.slope_bias)),
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
         };
         Ok(ShadowPass { pipeline: ctx.graphics_pipeline("shadow_map", &desc)?, size: shadow.size })
     }

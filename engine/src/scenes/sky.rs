@@ -65,6 +65,7 @@ impl SkyPass {
             cull: vk::CullModeFlags::NONE,
             blend: None,
             depth_bias: None,
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
         };
         let pipeline = ctx.graphics_pipeline("sky", &gd)?;
         Ok(SkyPass { pipeline, sampler: ctx.equirect_sampler()?, texture, sun, intensity: sky.intensity })

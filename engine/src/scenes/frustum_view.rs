@@ -1,0 +1,49 @@
+//! The `shadow_frustum` debug view: the shadow light's frustum drawn as lines over the resolved
+//! HDR image, so an artist placing the shadow light sees what its depth map covers. It is in the
+//! graph only while it is on (key F in `run`, `--view shadow_frustum` in `capture`).
+use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
+use crate::error::Result;
+use crate::scenes::forward::HDR_FORMAT;
+use ash::vk;
+use rendergraph::executor::Binding;
+use rendergraph::{Graph, ImageHandle, LoadOp, PassKind};
+
+pub struct FrustumView {
+    pipeline: Pipeline,
+}
+
+impl FrustumView {
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX }];
+        let desc = GraphicsDesc {
+            vert: whiteout_spirv::get("debug/frustum.vert")?,
+            frag: whiteout_spirv::get("debug/frustum.frag")?,
+            color_formats: &[HDR_FORMAT],
+            depth_format: None,
+            samples: vk::SampleCountFlags::TYPE_1,
+            vertex_stride: 0,
+            attributes: &[],
+            slots: &slots,
+            push_constant_bytes: std::mem::size_of::<crate::scenes::forward::ForwardPush>() as u32,
+            depth_test: false,
+            depth_write: false,
+            cull: vk::CullModeFlags::NONE,
+            blend: None,
+            depth_bias: None,
+            topology: vk::PrimitiveTopology::LINE_LIST,
+        };
+        Ok(FrustumView { pipeline: ctx.graphics_pipeline("shadow_frustum", &desc)? })
+    }
+
+    /// Adds `shadow_frustum`, drawing onto `hdr` (loaded, so the frame stays underneath).
+    pub fn add_pass(&self, g: &mut Graph, hdr: &mut ImageHandle, frame: vk::Buffer) {
+        let pipeline = self.pipeline;
+        let mut pass = g.add_pass("shadow_frustum", PassKind::Raster);
+        pass.color_attachment(hdr, LoadOp::Load);
+        pass.record(move |ctx| {
+            ctx.bind_pipeline(&pipeline);
+            ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }]);
+            ctx.draw(24, 1);
+        });
+    }
+}
