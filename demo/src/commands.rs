@@ -23,7 +23,12 @@ const SCENE_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
 /// The names of the built-in scenes (`demo/scenes/*.toml`), sorted.
 fn built_in() -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(SCENE_DIR)
-        .map(|d| d.filter_map(|e| e.ok()?.path().file_stem()?.to_str().map(str::to_string)).collect())
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                .filter_map(|p| p.file_stem()?.to_str().map(str::to_string))
+                .collect()
+        })
         .unwrap_or_default();
     names.sort();
     names

@@ -49,7 +49,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: lighting, smoke");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: lighting, smoke, whiteout");
 }
 
 #[test]
@@ -152,8 +152,13 @@ fn lighting_capture_matches_golden() {
 }
 
 #[test]
+fn whiteout_capture_matches_golden() {
+    capture_matches_golden("whiteout");
+}
+
+#[test]
 fn every_built_in_scene_has_a_golden_capture_test() {
-    let tested = ["lighting", "smoke"];
+    let tested = ["lighting", "smoke", "whiteout"];
     assert_eq!(built_in_scenes(), tested, "add a *_capture_matches_golden test for each new scene");
 }
 
@@ -226,7 +231,9 @@ fn missing_vulkan_driver_says_what_to_install() {
 fn built_in_scenes() -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(repo().join("demo/scenes"))
         .unwrap()
-        .filter_map(|e| e.ok()?.path().file_stem()?.to_str().map(str::to_string))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .filter_map(|p| p.file_stem()?.to_str().map(str::to_string))
         .collect();
     v.sort();
     v

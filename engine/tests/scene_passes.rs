@@ -10,12 +10,18 @@ use whiteout_engine::scene::Scene;
 const EXPECTED: &[(&str, &[&str])] = &[
     ("lighting", &["skinning", "shadow_map", "sky", "forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("smoke", &["forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("whiteout", &["skinning", "shadow_map", "sky", "forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
 ];
 
 #[test]
 fn each_built_in_scene_has_exactly_its_passes() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes");
-    let mut scenes: Vec<String> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()?.path().file_stem()?.to_str().map(str::to_string)).collect();
+    let mut scenes: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .filter_map(|p| p.file_stem()?.to_str().map(str::to_string))
+        .collect();
     scenes.sort();
     assert_eq!(scenes, EXPECTED.iter().map(|(n, _)| n.to_string()).collect::<Vec<_>>(), "every built-in scene needs a row here");
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
