@@ -4,11 +4,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash ci/setup.sh
 . ci/env.sh
-cargo build --release -p whiteout 2>&1 | tail -n 3
+cargo build --release --quiet -p whiteout
 bin="$CARGO_TARGET_DIR/release/whiteout"
 if [ -n "${DISPLAY:-}" ]; then
   exec "$bin" run --scene "${SCENE:-smoke}" "$@"
 else
   echo "no DISPLAY: capturing headless into ./out" >&2
-  exec "$bin" capture --scene "${SCENE:-smoke}" --out out --frames 30 "$@"
+  [ "$#" -gt 0 ] || set -- --frames 30
+  exec "$bin" capture --scene "${SCENE:-smoke}" --out out "$@"
 fi

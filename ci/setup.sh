@@ -39,9 +39,10 @@ write_src_list() {
   for f in /etc/apt/sources.list.d/*.sources; do
     [ -e "$f" ] && sed -e 's/^Types: *deb$/Types: deb-src/' "$f" > "$dir/sources.list.d/$(basename "$f")"
   done
-  if [ -f /etc/apt/sources.list ]; then
-    sed -n -e 's/^deb /deb-src /p' /etc/apt/sources.list > "$dir/sources.list"
-  fi
+  for f in /etc/apt/sources.list /etc/apt/sources.list.d/*.list; do
+    [ -f "$f" ] && sed -n -e 's/^deb /deb-src /p' "$f" >> "$dir/sources.list"
+  done
+  return 0
 }
 
 build_shaderc() {

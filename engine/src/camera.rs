@@ -27,10 +27,13 @@ pub fn orthographic_vk(half_w: f32, half_h: f32, near: f32, far: f32) -> Mat4 {
     )
 }
 
-/// World → view for an eye at `eye` looking at `target`, with `up` roughly up.
+/// World → view for an eye at `eye` looking at `target`, with `up` roughly up. Looking along
+/// `up` itself (straight up or down) uses another up vector rather than producing NaN.
 pub fn look_at_rh(eye: Vec3, target: Vec3, up: Vec3) -> Mat4 {
     let f = (target - eye).normalize();
-    let s = f.cross(up).normalize();
+    let side = f.cross(up);
+    let side = if side.length_squared() > 1e-10 { side } else { f.cross(up.any_orthonormal_vector()) };
+    let s = side.normalize();
     let u = s.cross(f);
     Mat4::from_cols(
         Vec4::new(s.x, u.x, -f.x, 0.0),
@@ -63,6 +66,14 @@ mod tests {
         let p = orthographic_vk(2.0, 1.0, 0.5, 10.0);
         assert!((clip(p, Vec3::new(2.0, 1.0, -0.5)) - Vec3::new(1.0, -1.0, 0.0)).length() < 1e-6);
         assert!((clip(p, Vec3::new(-2.0, -1.0, -10.0)) - Vec3::new(-1.0, 1.0, 1.0)).length() < 1e-6);
+    }
+
+    #[test]
+    fn looking_straight_down_is_finite() {
+        let v = look_at_rh(Vec3::new(0.0, 5.0, 0.0), Vec3::ZERO, Vec3::Y);
+        assert!(v.is_finite(), "{v:?}");
+        let t = v * glam::Vec4::new(0.0, 0.0, 0.0, 1.0);
+        assert!((t.z + 5.0).abs() < 1e-5, "{t:?}");
     }
 
     #[test]

@@ -55,10 +55,10 @@ fn io_err(path: &Path) -> impl Fn(String) -> EngineError + '_ {
 
 /// Renders and reads back; writes nothing to disk.
 pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFrame, Stats)> {
-    let mut objects = SceneObjects::new(ctx, &req.scene)?;
     if req.views.shadow_frustum && req.scene.shadow.is_none() {
         return Err(EngineError::Io { path: req.scene.path.clone(), reason: "--view shadow_frustum needs a scene with a [shadow] light".into() });
     }
+    let mut objects = SceneObjects::new(ctx, &req.scene)?;
     let mut r = Renderer::new(ctx, &objects, Target::Capture, req.views, (req.width, req.height), &mut rendergraph::PlanCache::new())?;
     let pixels = req.width as u64 * req.height as u64;
     let ldr_buf = Buffer::new(ctx, "ldr_readback", pixels * LDR_BYTES, ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;

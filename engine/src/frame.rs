@@ -73,7 +73,7 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
     let shadow_map = shadow.map(|s| s.add_pass(&mut g, forward.frame_buffer(), forward.draws(), &skinned, scene));
     let mut msaa = Forward::create_target(&mut g, width, height);
     if let Some(sky) = sky {
-        out.sky_texture = Some(sky.add_pass(&mut g, &mut msaa, scene));
+        out.sky_texture = Some(sky.add_pass(&mut g, &mut msaa, forward.frame_buffer()));
     }
     let inputs = ForwardInputs { msaa, load: sky.is_some(), shadow: shadow_map.as_ref(), skinned: &skinned, width, height };
     let mut hdr = forward.add_passes(&mut g, inputs);

@@ -168,3 +168,12 @@ fn spot_light_needs_position_and_an_ordered_cone() {
 fn missing_shot_script_is_placed() {
     assert_error(&broken("duration = 2.0", "duration = 2.0\nscript = \"nowhere.lua\""), "script = \"nowhere.lua\"", "shot script");
 }
+
+#[test]
+fn nan_and_inf_values_are_rejected() {
+    assert_error(&broken("position = [0.0, 0.0, 3.0]", "position = [0.0, nan, 3.0]"), "name = \"main\"", "finite position");
+    assert_error(&broken("[[instance]]\nmesh = \"torus\"", "[[instance]]\nmesh = \"torus\"\ntranslation = [inf, 0.0, 0.0]"), "mesh = \"torus\"", "must be finite");
+    let fog = broken("duration = 2.0", "duration = 2.0\nfog = { color = [0.5, 0.5, 0.5], density = -1.0 }");
+    assert_error(&fog, "duration = 2.0", "density >= 0");
+    assert_error(&broken("torus = { major = 1.0, minor = 0.25 }", "torus = { major = 1.0, minor = 0.25, sides = 100000 }"), "torus = {", "3 to 4096");
+}

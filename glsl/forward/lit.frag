@@ -61,7 +61,9 @@ void main() {
             e *= visibility(world_pos);
         }
 #endif
-        vec3 h = normalize(l + v);
+        // l = -v (light straight behind the surface, seen from the front) has no half vector.
+        vec3 lv = l + v;
+        vec3 h = dot(lv, lv) > 1e-12 ? normalize(lv) : n;
         float ndl = max(dot(n, l), 0.0);
         float spec = pow(max(dot(n, h), 0.0), 64.0) * ndl;
         radiance += e * (ALBEDO * ndl + 0.8 * spec);

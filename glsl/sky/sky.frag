@@ -4,20 +4,17 @@
 // Direction → (u, v) follows conventions.md.
 #include "color.glsl"
 
-layout(location = 0) in vec2 ndc;
+layout(location = 0) in vec3 ray;
 layout(location = 0) out vec4 out_color;
-layout(set = 0, binding = 0) uniform sampler2D sky;
-layout(push_constant) uniform Push {
-    mat4 inv_view_proj;
+layout(set = 0, binding = 1) uniform sampler2D sky;
+layout(push_constant) uniform SkyPush {
     vec4 scale;  // rgb: intensity
-} pc;
+} sp;
 
 const float PI = 3.14159265358979;
 
 void main() {
-    vec4 near = pc.inv_view_proj * vec4(ndc, 0.0, 1.0);
-    vec4 far = pc.inv_view_proj * vec4(ndc, 1.0, 1.0);
-    vec3 d = normalize(far.xyz / far.w - near.xyz / near.w);
+    vec3 d = normalize(ray);
     vec2 uv = vec2(0.5 + atan(d.x, -d.z) / (2.0 * PI), acos(clamp(d.y, -1.0, 1.0)) / PI);
-    out_color = vec4(sanitize(texture(sky, uv).rgb) * pc.scale.rgb, 1.0);
+    out_color = vec4(sanitize(texture(sky, uv).rgb) * sp.scale.rgb, 1.0);
 }

@@ -35,12 +35,13 @@ impl Context {
         }
     }
 
-    /// Waits for the slot's last submission, then begins recording into it.
+    /// Waits for the slot's last submission, then begins recording into it. The fence stays
+    /// signalled until `submit_frame`, so a frame abandoned on an error never leaves a wait
+    /// that cannot end.
     pub fn begin_frame(&self, slot: &FrameSlot) -> Result<()> {
         self.wait_frame(slot)?;
         // SAFETY: the fence wait above guarantees the command buffer is no longer in use.
         unsafe {
-            self.device.reset_fences(&[slot.fence]).map_err(vk_err("vkResetFences"))?;
             self.device.reset_command_buffer(slot.cmd, vk::CommandBufferResetFlags::empty()).map_err(vk_err("vkResetCommandBuffer"))?;
             let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
             self.device.begin_command_buffer(slot.cmd, &begin).map_err(vk_err("vkBeginCommandBuffer"))
@@ -60,6 +61,7 @@ impl Context {
         // SAFETY: the command buffer was recorded by `begin_frame` + the executor.
         unsafe {
             self.device.end_command_buffer(slot.cmd).map_err(vk_err("vkEndCommandBuffer"))?;
+            self.device.reset_fences(&[slot.fence]).map_err(vk_err("vkResetFences"))?;
             self.device.queue_submit2(self.queue, &submit, slot.fence).map_err(vk_err("vkQueueSubmit2"))
         }
     }

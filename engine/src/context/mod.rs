@@ -201,7 +201,6 @@ fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: boo
     let have = unsafe { instance.get_physical_device_features(sel.physical) };
     let features = optional_features(&have);
     let mut f11 = vk::PhysicalDeviceVulkan11Features::default();
-    let mut f12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true).timeline_semaphore(true);
     // The 1.3 features by their extension structs, which are valid on 1.3 (as aliases) and on
     // 1.2 with the extensions. maintenance4: glslang may emit LocalSizeId (toolchain notes).
     let mut dynamic_rendering = vk::PhysicalDeviceDynamicRenderingFeatures::default().dynamic_rendering(true);
@@ -222,7 +221,6 @@ fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: boo
         .enabled_extension_names(&extensions)
         .enabled_features(&features)
         .push_next(&mut f11)
-        .push_next(&mut f12)
         .push_next(&mut dynamic_rendering)
         .push_next(&mut sync2)
         .push_next(&mut maintenance4);

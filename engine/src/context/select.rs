@@ -59,8 +59,12 @@ pub(crate) fn pick(instance: &ash::Instance, wanted: Option<&str>) -> Result<Sel
     }
     let available = candidates.iter().map(|(i, s)| format!("[{i}] {}", s.name)).collect::<Vec<_>>().join(", ");
     if let Some(w) = wanted {
+        // A number is an index; anything else a substring of the name (names hold digits too).
         let lw = w.to_lowercase();
-        let pos = candidates.iter().position(|(i, s)| s.name.to_lowercase().contains(&lw) || i.to_string() == w);
+        let pos = match w.parse::<usize>() {
+            Ok(n) => candidates.iter().position(|(i, _)| *i == n),
+            Err(_) => candidates.iter().position(|(_, s)| s.name.to_lowercase().contains(&lw)),
+        };
         return match pos {
             Some(p) => Ok(candidates.swap_remove(p).1),
             None => Err(EngineError::DeviceNotFound { wanted: w.to_string(), available: if available.is_empty() { "none".into() } else { available } }),

@@ -137,9 +137,7 @@ impl Shadow {
     /// World → the depth map's clip space at time `t`.
     pub fn view_proj(&self, t: f64) -> Mat4 {
         let (eye, target) = self.placement(t);
-        let d = (target - eye).normalize();
-        let up = if d.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
-        let view = crate::camera::look_at_rh(eye, target, up);
+        let view = crate::camera::look_at_rh(eye, target, Vec3::Y);
         let proj = match self.kind {
             ShadowKind::Spot => crate::camera::perspective_vk(self.fov_deg.to_radians(), 1.0, self.near, self.far),
             ShadowKind::Directional => crate::camera::orthographic_vk(self.extent, self.extent, self.near, self.far),

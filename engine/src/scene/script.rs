@@ -11,8 +11,15 @@
 //! The script runs in a sandbox: only the base (minus `dofile`, `loadfile`, `load`,
 //! `collectgarbage`), `table`, `string`, `math` and `utf8` libraries; no `io`, `os`, `package`
 //! or `debug`. An error is reported as `PATH:LINE: message` and the last good values stay.
-use mlua::{Lua, LuaOptions, StdLib, Table, Value};
+use mlua::{HookTriggers, Lua, LuaOptions, StdLib, Table, Value, VmState};
 use std::path::Path;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::Arc;
+
+/// A script gets this many thousand VM instructions per call (load or `update`) and this
+/// much memory: a runaway loop becomes an error instead of freezing the frame.
+const INSTRUCTION_BUDGET_K: u32 = 10_000;
+const MEMORY_LIMIT: usize = 64 << 20;
 
 /// What a script may set; `None` leaves the scene file's value.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -31,14 +38,23 @@ pub struct ShotScript {
     lua: Lua,
     path: String,
     last: ShotOverrides,
+    /// Thousands of instructions used by the current call.
+    spent: Arc<AtomicU32>,
 }
 
-fn sandbox() -> mlua::Result<Lua> {
+fn sandbox(spent: Arc<AtomicU32>) -> mlua::Result<Lua> {
     let lua = Lua::new_with(StdLib::TABLE | StdLib::STRING | StdLib::MATH | StdLib::UTF8, LuaOptions::default())?;
     let g = lua.globals();
     for name in ["dofile", "loadfile", "load", "collectgarbage"] {
         g.set(name, Value::Nil)?;
     }
+    lua.set_memory_limit(MEMORY_LIMIT)?;
+    lua.set_hook(HookTriggers::new().every_nth_instruction(1000), move |_, _| {
+        if spent.fetch_add(1, Ordering::Relaxed) >= INSTRUCTION_BUDGET_K {
+            return Err(mlua::Error::RuntimeError(format!("the script ran past its budget of {INSTRUCTION_BUDGET_K}k instructions")));
+        }
+        Ok(VmState::Continue)
+    })?;
     Ok(lua)
 }
 
@@ -64,10 +80,11 @@ impl ShotScript {
     pub fn load(path: &Path) -> Result<Self, String> {
         let shown = path.display().to_string();
         let source = std::fs::read_to_string(path).map_err(|e| format!("{shown}: cannot read shot script: {e}"))?;
-        let lua = sandbox().map_err(|e| format!("{shown}: {}", message(&e)))?;
+        let spent = Arc::new(AtomicU32::new(0));
+        let lua = sandbox(spent.clone()).map_err(|e| format!("{shown}: {}", message(&e)))?;
         lua.load(&source).set_name(format!("@{shown}")).exec().map_err(|e| message(&e))?;
         match lua.globals().get::<Value>("update") {
-            Ok(Value::Function(_)) => Ok(ShotScript { lua, path: shown, last: ShotOverrides::default() }),
+            Ok(Value::Function(_)) => Ok(ShotScript { lua, path: shown, last: ShotOverrides::default(), spent }),
             _ => Err(format!("{shown}: the script must define `function update(t)`")),
         }
     }
@@ -84,6 +101,7 @@ impl ShotScript {
     }
 
     fn call(&self, t: f64) -> Result<ShotOverrides, String> {
+        self.spent.store(0, Ordering::Relaxed);
         let update: mlua::Function = self.lua.globals().get("update").map_err(|e| message(&e))?;
         let table: Table = update.call(t).map_err(|e| message(&e))?;
         let read = || -> mlua::Result<ShotOverrides> {
@@ -139,6 +157,15 @@ mod tests {
         assert_eq!(o.exposure, Some(0.5), "last good values stay");
         let e = e.unwrap();
         assert!(e.contains("flaky.lua:2: boom"), "{e}");
+    }
+
+    #[test]
+    fn runaway_loop_is_stopped_and_the_script_keeps_working() {
+        let mut s = script("loop.lua", "function update(t)\n  if t > 1 then while true do end end\n  return { exposure = t }\nend\n").unwrap();
+        let (o, e) = s.update(2.0);
+        assert_eq!(o.exposure, None);
+        assert!(e.unwrap().contains("budget"), "the loop must be stopped");
+        assert_eq!(s.update(0.5).0.exposure, Some(0.5), "the budget resets for the next call");
     }
 
     #[test]

@@ -51,8 +51,8 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
         }
         (None, Some(t), None) => {
             let v = *t.get_ref();
-            if !(v.minor > 0.0 && v.major > v.minor && v.rings >= 3 && v.sides >= 3) {
-                return c.err(t.span(), "torus needs major > minor > 0 and at least 3 rings and sides");
+            if !(v.minor > 0.0 && v.major > v.minor && v.major.is_finite() && (3..=4096).contains(&v.rings) && (3..=4096).contains(&v.sides)) {
+                return c.err(t.span(), "torus needs finite major > minor > 0 and 3 to 4096 rings and sides");
             }
             MeshSource::Torus(v)
         }
@@ -85,8 +85,13 @@ fn shadow(c: &Ctx, s: &Spanned<ShadowDef>) -> Result<Shadow, SceneError> {
     if d.position == d.target || d.key.iter().any(|k| k.position == k.target) {
         return c.err(at(), "shadow light position and target must differ");
     }
-    if !(d.near > 0.0 && d.far > d.near) {
-        return c.err(at(), "shadow light needs 0 < near < far");
+    if !(d.near > 0.0 && d.far > d.near && d.far.is_finite()) {
+        return c.err(at(), "shadow light needs 0 < near < far < inf");
+    }
+    let keys: Vec<&[f32; 3]> = d.key.iter().flat_map(|k| [&k.position, &k.target]).collect();
+    let scalars_finite = [d.intensity, d.bias, d.slope_bias, d.extent, d.fov_deg].iter().all(|x| x.is_finite());
+    if !finite(&[&d.position, &d.target, &d.color]) || !finite(&keys) || !scalars_finite || d.intensity < 0.0 {
+        return c.err(at(), "shadow light values must be finite (and intensity >= 0)");
     }
     if d.kind == ShadowKind::Spot && !(d.fov_deg > 0.0 && d.fov_deg < 170.0) {
         return c.err(at(), "a spot shadow light needs 0 < fov_deg < 170");
@@ -121,6 +126,11 @@ fn shadow(c: &Ctx, s: &Spanned<ShadowDef>) -> Result<Shadow, SceneError> {
     })
 }
 
+/// Whether every component is finite (TOML accepts `nan` and `inf`).
+fn finite(vs: &[&[f32; 3]]) -> bool {
+    vs.iter().all(|v| v.iter().all(|x| x.is_finite()))
+}
+
 fn unit(v: [f32; 3]) -> Option<[f32; 3]> {
     let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     (len.is_finite() && len > 1e-6).then(|| v.map(|x| x / len))
@@ -138,6 +148,9 @@ fn light(c: &Ctx, l: &Spanned<LightDef>) -> Result<Light, SceneError> {
     if needs_pos && d.position.is_none() {
         return c.err(l.span(), format!("a {:?} light needs `position = [x, y, z]`", d.kind).to_lowercase());
     }
+    if d.position.is_some_and(|p| !finite(&[&p])) {
+        return c.err(l.span(), "light position must be finite");
+    }
     if d.color.iter().chain([&d.intensity]).any(|x| !x.is_finite() || *x < 0.0) {
         return c.err(l.span(), "light color and intensity must be finite and non-negative");
     }
@@ -147,17 +160,26 @@ fn light(c: &Ctx, l: &Spanned<LightDef>) -> Result<Light, SceneError> {
     Ok(Light { kind: d.kind, color: d.color, intensity: d.intensity, direction, position: d.position, spot_inner_deg: d.inner_deg, spot_outer_deg: d.outer_deg })
 }
 
+// Range checks are written `!(x > lo)` so that NaN fails them too.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Result<Scene, SceneError> {
     let c = Ctx { path, text };
     c.unique("mesh", &f.mesh.iter().map(|m| &m.name).collect::<Vec<_>>())?;
     c.unique("camera", &f.camera.iter().map(|m| &m.name).collect::<Vec<_>>())?;
     let meshes = f.mesh.iter().map(|m| mesh(&c, m, dir)).collect::<Result<Vec<_>, _>>()?;
     let mesh_names: Vec<String> = meshes.iter().map(|m| m.name.clone()).collect();
+    if !finite(&[&f.scene.background, &f.scene.ambient]) {
+        return Err(SceneError::at(path, text, Some(0..0), "[scene] background and ambient must be finite"));
+    }
     let mut instances = Vec::new();
     for i in &f.instance {
         let mesh = c.lookup("mesh", &i.mesh, &mesh_names)?;
         if !(i.scale.is_finite() && i.scale > 0.0) {
             return c.err(i.mesh.span(), "instance scale must be positive");
+        }
+        let spin = i.spin.map_or([0.0; 3], |s| [s.x, s.y, 0.0]);
+        if !finite(&[&i.translation, &i.rotation_deg, &spin]) {
+            return c.err(i.mesh.span(), "instance translation, rotation_deg and spin must be finite");
         }
         instances.push(Instance { mesh, translation: i.translation, rotation_deg: i.rotation_deg, scale: i.scale, spin: i.spin.unwrap_or_default() });
     }
@@ -167,8 +189,8 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         if !(fov > 0.0 && fov < 180.0) {
             return c.err(cam.fov_deg.span(), format!("fov_deg must be in (0, 180), got {fov}"));
         }
-        if !(cam.near > 0.0 && cam.far > cam.near) {
-            return c.err(cam.name.span(), "camera needs 0 < near < far");
+        if !(cam.near > 0.0 && cam.far > cam.near && cam.far.is_finite()) || !finite(&[&cam.position, &cam.target]) {
+            return c.err(cam.name.span(), "camera needs finite position and target and 0 < near < far < inf");
         }
         if cam.position == cam.target {
             return c.err(cam.name.span(), "camera position and target must differ");
@@ -185,6 +207,11 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         let duration = *s.duration.get_ref();
         if !(duration.is_finite() && duration > 0.0) {
             return c.err(s.duration.span(), format!("shot duration must be positive seconds, got {duration}"));
+        }
+        if let Some(fog) = &s.fog {
+            if !(fog.density >= 0.0 && fog.density.is_finite() && fog.start.is_finite()) || !finite(&[&fog.color]) {
+                return c.err(s.duration.span(), format!("shot {:?}: fog needs finite colour and start and a density >= 0", s.name));
+            }
         }
         let luminance_scale = *s.luminance_scale.get_ref();
         if !(luminance_scale.is_finite() && luminance_scale > 0.0) {

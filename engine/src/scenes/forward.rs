@@ -155,8 +155,14 @@ pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t
     let (shot, _) = scene.shot_at(t);
     let shot = &scene.shots[shot];
     let camera = &scene.cameras[shot.camera];
-    let position = script.camera_position.unwrap_or(camera.position);
-    let target = script.camera_target.unwrap_or(camera.target);
+    // A script's values are used only when they are usable: finite, and a camera that looks
+    // somewhere; otherwise the scene file's stand.
+    let finite = |p: &[f32; 3]| p.iter().all(|x| x.is_finite());
+    let mut position = script.camera_position.filter(finite).unwrap_or(camera.position);
+    let mut target = script.camera_target.filter(finite).unwrap_or(camera.target);
+    if position == target {
+        (position, target) = (camera.position, camera.target);
+    }
     let mut u = FrameUniforms {
         view_proj: view_proj_from(camera, position, target, width as f32 / height.max(1) as f32),
         eye: Vec3::from(position).extend(1.0),
@@ -164,10 +170,11 @@ pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t
         ..Default::default()
     };
     if let Some(f) = shot.fog {
-        u.fog_color = Vec3::from(f.color).extend(script.fog_density.unwrap_or(f.density));
+        let density = script.fog_density.filter(|d| d.is_finite() && *d >= 0.0).unwrap_or(f.density);
+        u.fog_color = Vec3::from(f.color).extend(density);
         u.fog = Vec4::new(f.start, 0.0, 0.0, 0.0);
     }
-    let gain = script.light_intensity.unwrap_or(1.0);
+    let gain = script.light_intensity.filter(|g| g.is_finite() && *g >= 0.0).unwrap_or(1.0);
     for (slot, l) in u.lights.iter_mut().zip(lights) {
         *slot = gpu_light(&Light { intensity: l.intensity * gain, ..*l });
     }
@@ -228,6 +235,16 @@ impl Forward {
             depth_bias: None,
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
         };
+        let lights: Vec<Light> = scene.lights.iter().chain(extra_lights).copied().collect();
+        let shadow_slots = scene.shadow.is_some() as usize;
+        if lights.len() + shadow_slots > MAX_LIGHTS {
+            return Err(EngineError::Io {
+                path: scene.path.clone(),
+                reason: format!("{} lights (counting the sky's sun and the shadow light); the forward pass takes {MAX_LIGHTS}", lights.len() + shadow_slots),
+            });
+        }
+        // Scripts load before anything is uploaded, so a bad one leaks nothing.
+        let scripts = scene.shots.iter().map(|s| s.script.as_deref().map(ShotScript::load).transpose()).collect::<std::result::Result<Vec<_>, _>>().map_err(EngineError::Script)?;
         let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;
         let (mut meshes, mut skinned, mut skinned_scene, mut gltf) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for m in &scene.meshes {
@@ -254,13 +271,8 @@ impl Forward {
             }
             meshes.push(parts);
         }
-        let lights: Vec<Light> = scene.lights.iter().chain(extra_lights).copied().collect();
-        if lights.len() + scene.shadow.is_some() as usize > MAX_LIGHTS {
-            return Err(EngineError::Io { path: scene.path.clone(), reason: format!("{} lights (with the sun); the forward pass takes {MAX_LIGHTS}", lights.len()) });
-        }
         let frame = Buffer::with_data(ctx, "forward.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
         let shadow_sampler = ctx.shadow_sampler()?;
-        let scripts = scene.shots.iter().map(|s| s.script.as_deref().map(ShotScript::load).transpose()).collect::<std::result::Result<Vec<_>, _>>().map_err(EngineError::Script)?;
         Ok(Forward { pipeline, meshes, skinned, skinned_scene, gltf, frame, lights, scene: scene.clone(), shadow_sampler, scripts, last_script_error: None })
     }
 

@@ -5,22 +5,23 @@
 use crate::assets::load_exr_rgb;
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
-use crate::frame::FrameParams;
 use crate::lighting::{extract_sun, EquirectImage, SunExtraction, SunSettings};
 use crate::memory::Image;
-use crate::scene::{Light, LightKind, Scene, Sky};
-use crate::scenes::forward::{view_proj, HDR_FORMAT, SAMPLES};
+use crate::scene::{Light, LightKind, Sky};
+use crate::scenes::forward::{HDR_FORMAT, SAMPLES};
 use ash::vk;
-use glam::{Mat4, Vec4};
+use glam::Vec4;
 use rendergraph::executor::Binding;
 use rendergraph::{Access, Graph, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, ResourceId, Stage};
 
-pub const SKY_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// Float16: linear filtering of it is required of every device (R32G32B32A32 filtering is
+/// optional), and the sky fits once its sun is painted out; larger values are clamped.
+pub const SKY_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 
+/// Push constants of `sky/sky.frag` (the camera comes from the Frame block).
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 struct SkyPush {
-    inv_view_proj: Mat4,
     scale: Vec4,
 }
 
@@ -44,12 +45,15 @@ impl SkyPass {
                 sun = Some(s);
             }
         }
-        // NaN never reaches the screen: the texture holds only finite values.
-        let clean = |x: f32| if x.is_finite() { x } else { 0.0 };
-        let texels: Vec<[f32; 4]> = img.data.iter().map(|p| [clean(p[0]), clean(p[1]), clean(p[2]), 1.0]).collect();
+        // NaN never reaches the screen: the texture holds only finite float16 values.
+        let clean = |x: f32| half::f16::from_f32(if x.is_finite() { x.clamp(0.0, 65504.0) } else { 0.0 });
+        let texels: Vec<[half::f16; 4]> = img.data.iter().map(|p| [clean(p[0]), clean(p[1]), clean(p[2]), half::f16::ONE]).collect();
         let desc = ImageDesc::new_2d(SKY_FORMAT, img.width as u32, img.height as u32);
         let texture = Image::upload(ctx, &format!("{scene_name}.sky"), &desc, &texels)?;
-        let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT }];
+        let slots = [
+            SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX },
+            SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
+        ];
         let gd = GraphicsDesc {
             vert: whiteout_spirv::get("sky/sky.vert")?,
             frag: whiteout_spirv::get("sky/sky.frag")?,
@@ -87,21 +91,17 @@ impl SkyPass {
 
     /// Adds the sky texture (imported, read-only) and the `sky` pass clearing and filling
     /// `msaa`. Returns the texture's id, which the renderer binds once.
-    pub fn add_pass(&self, g: &mut Graph, msaa: &mut ImageHandle, scene: &Scene) -> ResourceId {
+    pub fn add_pass(&self, g: &mut Graph, msaa: &mut ImageHandle, frame: vk::Buffer) -> ResourceId {
         let import = ImageImport { initial: Some(Access::SampledRead(Stage::Fragment)), final_access: Access::SampledRead(Stage::Fragment), read_only: true };
         let texture = g.import_image("sky_texture", self.texture.desc.clone(), import);
         let (pipeline, sampler, tex, scale) = (self.pipeline, self.sampler, texture.id(), Vec4::splat(self.intensity));
-        let scene = scene.clone();
         let mut pass = g.add_pass("sky", PassKind::Raster);
         pass.read_image(&texture, Access::SampledRead(Stage::Fragment));
         pass.color_attachment(msaa, LoadOp::Clear([0.0, 0.0, 0.0, 1.0]));
         pass.record(move |ctx| {
-            let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
-            let (shot, _) = scene.shot_at(f.time);
-            let camera = &scene.cameras[scene.shots[shot].camera];
-            let push = SkyPush { inv_view_proj: view_proj(camera, f.width as f32 / f.height.max(1) as f32).inverse(), scale };
+            let push = SkyPush { scale };
             ctx.bind_pipeline(&pipeline);
-            ctx.push_bindings(&pipeline, &[Binding::Sampled { binding: 0, image: tex, sampler }]);
+            ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }, Binding::Sampled { binding: 1, image: tex, sampler }]);
             ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
             ctx.draw(3, 1);
         });
