@@ -189,7 +189,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         if !(fov > 0.0 && fov < 180.0) {
             return c.err(cam.fov_deg.span(), format!("fov_deg must be in (0, 180), got {fov}"));
         }
-        if !(cam.near > 0.0 && cam.far > cam.near && cam.far.is_finite()) || !finite(&[&cam.position, &cam.target]) {
+        if !(cam.near > 0.0 && cam.far > cam.near && cam.far.is_finite() && finite(&[&cam.position, &cam.target])) {
             return c.err(cam.name.span(), "camera needs finite position and target and 0 < near < far < inf");
         }
         if cam.position == cam.target {
@@ -209,7 +209,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
             return c.err(s.duration.span(), format!("shot duration must be positive seconds, got {duration}"));
         }
         if let Some(fog) = &s.fog {
-            if !(fog.density >= 0.0 && fog.density.is_finite() && fog.start.is_finite()) || !finite(&[&fog.color]) {
+            if !(fog.density >= 0.0 && fog.density.is_finite() && fog.start.is_finite() && finite(&[&fog.color])) {
                 return c.err(s.duration.span(), format!("shot {:?}: fog needs finite colour and start and a density >= 0", s.name));
             }
         }
