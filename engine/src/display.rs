@@ -35,6 +35,11 @@ pub struct Display {
 }
 
 impl Display {
+    pub fn destroy(self, ctx: &Context) {
+        ctx.release_pipeline(&self.encode);
+        ctx.release_sampler(self.sampler);
+    }
+
     pub fn new(ctx: &Context) -> Result<Self> {
         let slots = [
             SlotDesc { binding: 0, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::COMPUTE },

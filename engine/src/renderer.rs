@@ -28,7 +28,16 @@ impl SceneObjects {
     pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
         let sky = scene.sky.as_ref().map(|s| SkyPass::new(ctx, s, &scene.name)).transpose()?;
         let sun: Vec<_> = sky.iter().filter_map(SkyPass::sun_light).collect();
-        let forward = Forward::new(ctx, scene, &sun)?;
+        let forward = match Forward::new(ctx, scene, &sun) {
+            Ok(f) => f,
+            Err(e) => {
+                // A bad asset is the common failure here: free the sky already made.
+                if let Some(s) = sky {
+                    s.destroy(ctx);
+                }
+                return Err(e);
+            }
+        };
         let shadow = scene.shadow.as_ref().map(|s| ShadowPass::new(ctx, s)).transpose()?;
         let skinning = if forward.skinned.is_empty() { None } else { Some(Skinning::new(ctx)?) };
         let frustum_view = scene.shadow.as_ref().map(|_| FrustumView::new(ctx)).transpose()?;
@@ -51,10 +60,22 @@ impl SceneObjects {
         }
     }
 
+    /// Frees everything, pipelines and samplers included, so that swapping scenes (hot reload)
+    /// does not accumulate objects in the context. The GPU must be done with them.
     pub fn destroy(self, ctx: &Context) {
         self.forward.destroy(ctx);
+        self.display.destroy(ctx);
         if let Some(s) = self.sky {
             s.destroy(ctx);
+        }
+        if let Some(s) = self.shadow {
+            s.destroy(ctx);
+        }
+        if let Some(s) = self.skinning {
+            s.destroy(ctx);
+        }
+        if let Some(v) = self.frustum_view {
+            v.destroy(ctx);
         }
     }
 }

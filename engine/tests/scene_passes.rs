@@ -38,3 +38,49 @@ fn each_built_in_scene_has_exactly_its_passes() {
     }
     assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
 }
+
+/// Swapping scenes (what hot reload does) frees every pipeline, layout and sampler a scene made.
+#[test]
+fn scene_objects_release_everything_they_made() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes");
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let before = ctx.owned_objects();
+    for _ in 0..3 {
+        let objects = SceneObjects::new(&ctx, &Scene::load(&dir.join("whiteout.toml")).unwrap()).unwrap();
+        assert!(ctx.owned_objects() > before);
+        objects.destroy(&ctx);
+        assert_eq!(ctx.owned_objects(), before, "a scene left objects behind");
+    }
+    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+}
+
+/// A scene whose glTF is corrupt fails with the asset's error and leaves nothing behind (the
+/// sky made before it is freed too).
+#[test]
+fn failed_scene_build_leaves_nothing_behind() {
+    let dir = std::env::temp_dir().join(format!("whiteout-badasset-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("bad.glb"), b"glTF\x02\x00\x00\x00garbage").unwrap();
+    let text = r#"
+[scene]
+name = "bad"
+[sky]
+exr = "/usr/share/blender/datafiles/studiolights/world/courtyard.exr"
+[[mesh]]
+name = "m"
+gltf = "bad.glb"
+[[instance]]
+mesh = "m"
+[[camera]]
+name = "c"
+position = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+"#;
+    let scene = Scene::parse("bad.toml", text, &dir).unwrap();
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let before = ctx.owned_objects();
+    let err = SceneObjects::new(&ctx, &scene).err().expect("a corrupt glTF must fail").to_string();
+    assert!(err.contains("bad.glb"), "{err}");
+    assert_eq!(ctx.owned_objects(), before, "objects leaked: {err}");
+    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+}

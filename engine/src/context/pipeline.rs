@@ -38,11 +38,13 @@ pub struct GraphicsDesc<'a> {
     pub topology: vk::PrimitiveTopology,
 }
 
+/// What the context created for techniques: destroyed with the context, or earlier through
+/// `release_pipeline` / `release_sampler` (a scene swapped out by hot reload).
 #[derive(Default)]
 pub(crate) struct Owned {
     pub pipelines: Vec<vk::Pipeline>,
-    pub layouts: Vec<vk::PipelineLayout>,
-    pub set_layouts: Vec<vk::DescriptorSetLayout>,
+    /// Each pipeline layout with the push-descriptor set layout made for it.
+    pub layouts: Vec<(vk::PipelineLayout, vk::DescriptorSetLayout)>,
     pub samplers: Vec<vk::Sampler>,
 }
 
@@ -51,15 +53,18 @@ impl Owned {
         for p in self.pipelines.drain(..) {
             device.destroy_pipeline(p, None);
         }
-        for l in self.layouts.drain(..) {
+        for (l, set) in self.layouts.drain(..) {
             device.destroy_pipeline_layout(l, None);
-        }
-        for l in self.set_layouts.drain(..) {
-            device.destroy_descriptor_set_layout(l, None);
+            device.destroy_descriptor_set_layout(set, None);
         }
         for s in self.samplers.drain(..) {
             device.destroy_sampler(s, None);
         }
+    }
+
+    /// How many objects are held (for tests that check nothing accumulates).
+    pub(crate) fn len(&self) -> usize {
+        self.pipelines.len() + self.layouts.len() + self.samplers.len()
     }
 }
 
@@ -79,15 +84,20 @@ impl Context {
         // SAFETY: valid create infos; the objects are recorded in `owned` and destroyed on drop.
         unsafe {
             let set = self.device.create_descriptor_set_layout(&set_info, None).map_err(vk_err("vkCreateDescriptorSetLayout"))?;
-            self.owned().set_layouts.push(set);
             let ranges = [vk::PushConstantRange { stage_flags: stages, offset: 0, size: push_bytes }];
             let sets = [set];
             let mut info = vk::PipelineLayoutCreateInfo::default().set_layouts(&sets);
             if push_bytes > 0 {
                 info = info.push_constant_ranges(&ranges);
             }
-            let layout = self.device.create_pipeline_layout(&info, None).map_err(vk_err("vkCreatePipelineLayout"))?;
-            self.owned().layouts.push(layout);
+            let layout = match self.device.create_pipeline_layout(&info, None) {
+                Ok(l) => l,
+                Err(e) => {
+                    self.device.destroy_descriptor_set_layout(set, None);
+                    return Err(vk_err("vkCreatePipelineLayout")(e));
+                }
+            };
+            self.owned().layouts.push((layout, set));
             self.set_name(layout, name);
             Ok(layout)
         }
@@ -97,6 +107,39 @@ impl Context {
         let info = vk::ShaderModuleCreateInfo::default().code(words);
         // SAFETY: `words` is SPIR-V from shaderc; the module is destroyed right after pipeline creation.
         unsafe { self.device.create_shader_module(&info, None) }.map_err(vk_err("vkCreateShaderModule"))
+    }
+
+    /// Destroys a pipeline made by this context, with its layouts. The GPU must be done with it.
+    pub fn release_pipeline(&self, p: &Pipeline) {
+        let mut owned = self.owned();
+        if let Some(i) = owned.pipelines.iter().position(|x| *x == p.pipeline) {
+            owned.pipelines.swap_remove(i);
+            // SAFETY: the caller guarantees the GPU no longer uses it; it is forgotten here.
+            unsafe { self.device.destroy_pipeline(p.pipeline, None) };
+        }
+        if let Some(i) = owned.layouts.iter().position(|(l, _)| *l == p.layout) {
+            let (l, set) = owned.layouts.swap_remove(i);
+            // SAFETY: as above; no other pipeline uses this layout (one layout per pipeline).
+            unsafe {
+                self.device.destroy_pipeline_layout(l, None);
+                self.device.destroy_descriptor_set_layout(set, None);
+            }
+        }
+    }
+
+    /// Destroys a sampler made by this context. The GPU must be done with it.
+    pub fn release_sampler(&self, s: vk::Sampler) {
+        let mut owned = self.owned();
+        if let Some(i) = owned.samplers.iter().position(|x| *x == s) {
+            owned.samplers.swap_remove(i);
+            // SAFETY: the caller guarantees the GPU no longer uses it.
+            unsafe { self.device.destroy_sampler(s, None) };
+        }
+    }
+
+    /// Pipelines, layouts and samplers currently held by the context.
+    pub fn owned_objects(&self) -> usize {
+        self.owned().len()
     }
 
     /// A compute pipeline from SPIR-V, with push descriptors `slots` and `push_bytes` of constants.

@@ -245,35 +245,55 @@ impl Forward {
         }
         // Scripts load before anything is uploaded, so a bad one leaks nothing.
         let scripts = scene.shots.iter().map(|s| s.script.as_deref().map(ShotScript::load).transpose()).collect::<std::result::Result<Vec<_>, _>>().map_err(EngineError::Script)?;
-        let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;
-        let (mut meshes, mut skinned, mut skinned_scene, mut gltf) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        // Every file is read before anything is uploaded, so a bad asset leaks nothing.
+        let mut gltf = Vec::new();
+        let mut cpu = Vec::new();
         for m in &scene.meshes {
-            let mut parts = MeshParts { static_mesh: None, skinned: Vec::new() };
-            let data = match &m.source {
-                MeshSource::Torus(t) => torus(t.major, t.minor, t.rings, t.sides),
-                MeshSource::Plane(p) => crate::mesh::plane(p.size),
+            cpu.push(match &m.source {
+                MeshSource::Torus(t) => (torus(t.major, t.minor, t.rings, t.sides), None),
+                MeshSource::Plane(p) => (crate::mesh::plane(p.size), None),
                 MeshSource::Gltf(p) => {
                     let options = crate::assets::LoadOptions { skip_images: true, ..Default::default() };
                     let g = crate::assets::load_gltf_with(p, &options)?;
-                    for mut sk in skinned_meshes(&g) {
-                        sk.upload(ctx, g.skins[sk.skin].joints.len())?;
-                        parts.skinned.push(skinned.len());
-                        skinned.push(sk);
-                        skinned_scene.push(gltf.len());
-                    }
                     let data = crate::mesh::from_gltf(&g);
                     gltf.push(g);
-                    data
+                    (data, Some(gltf.len() - 1))
                 }
-            };
-            if !data.indices.is_empty() {
-                parts.static_mesh = Some(GpuMesh::upload(ctx, &format!("{}.{}", scene.name, m.name), &data)?);
-            }
-            meshes.push(parts);
+            });
         }
+        let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;
         let frame = Buffer::with_data(ctx, "forward.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
         let shadow_sampler = ctx.shadow_sampler()?;
-        Ok(Forward { pipeline, meshes, skinned, skinned_scene, gltf, frame, lights, scene: scene.clone(), shadow_sampler, scripts, last_script_error: None })
+        let mut f = Forward { pipeline, meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), gltf, frame, lights, scene: scene.clone(), shadow_sampler, scripts, last_script_error: None };
+        // On an upload error, free what was made so far.
+        match f.upload(ctx, cpu) {
+            Ok(()) => Ok(f),
+            Err(e) => {
+                f.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn upload(&mut self, ctx: &Context, cpu: Vec<(crate::mesh::MeshData, Option<usize>)>) -> Result<()> {
+        for ((data, g), m) in cpu.into_iter().zip(&self.scene.meshes) {
+            let mut parts = MeshParts { static_mesh: None, skinned: Vec::new() };
+            if let Some(g) = g {
+                for mut sk in skinned_meshes(&self.gltf[g]) {
+                    let joints = self.gltf[g].skins[sk.skin].joints.len();
+                    let uploaded = sk.upload(ctx, joints);
+                    parts.skinned.push(self.skinned.len());
+                    self.skinned.push(sk);
+                    self.skinned_scene.push(g);
+                    uploaded?;
+                }
+            }
+            if !data.indices.is_empty() {
+                parts.static_mesh = Some(GpuMesh::upload(ctx, &format!("{}.{}", self.scene.name, m.name), &data)?);
+            }
+            self.meshes.push(parts);
+        }
+        Ok(())
     }
 
     /// Writes this frame's `Frame` block. Call after the previous frame's fence was waited on.
@@ -374,5 +394,7 @@ impl Forward {
             s.destroy(ctx);
         }
         self.frame.destroy(ctx);
+        ctx.release_pipeline(&self.pipeline);
+        ctx.release_sampler(self.shadow_sampler);
     }
 }

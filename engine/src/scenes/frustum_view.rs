@@ -13,6 +13,10 @@ pub struct FrustumView {
 }
 
 impl FrustumView {
+    pub fn destroy(self, ctx: &Context) {
+        ctx.release_pipeline(&self.pipeline);
+    }
+
     pub fn new(ctx: &Context) -> Result<Self> {
         let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX }];
         let desc = GraphicsDesc {

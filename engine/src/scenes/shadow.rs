@@ -19,6 +19,10 @@ pub struct ShadowPass {
 }
 
 impl ShadowPass {
+    pub fn destroy(self, ctx: &Context) {
+        ctx.release_pipeline(&self.pipeline);
+    }
+
     pub fn new(ctx: &Context, shadow: &Shadow) -> Result<Self> {
         let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX }];
         let desc = GraphicsDesc {

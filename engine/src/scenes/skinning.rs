@@ -99,6 +99,10 @@ pub struct Skinning {
 }
 
 impl Skinning {
+    pub fn destroy(self, ctx: &Context) {
+        ctx.release_pipeline(&self.pipeline);
+    }
+
     pub fn new(ctx: &Context) -> Result<Self> {
         let slot = |binding| SlotDesc { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::COMPUTE };
         let pipeline = ctx.compute_pipeline("skinning", whiteout_spirv::get("skinning/skin.comp")?, &[slot(0), slot(1), slot(2)], 4)?;

@@ -110,5 +110,7 @@ impl SkyPass {
 
     pub fn destroy(self, ctx: &Context) {
         self.texture.destroy(ctx);
+        ctx.release_pipeline(&self.pipeline);
+        ctx.release_sampler(self.sampler);
     }
 }
