@@ -1,7 +1,7 @@
-//! The shadow light's depth map on the GPU against an f64 CPU ray cast through each sampled
-//! texel's centre, for a torus over a ground plane, under validation.
+//! The shadow light's depth map on the GPU against its f64 CPU twin (`scenes::shadow::depth_f64`,
+//! a ray cast through each sampled texel's centre), for a torus over a ground plane, under validation.
 use ash::vk;
-use glam::{DMat4, DVec3, DVec4};
+use glam::DVec3;
 use gpu_allocator::MemoryLocation;
 use rendergraph::executor::Executor;
 use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind};
@@ -12,6 +12,7 @@ use whiteout_engine::memory::Buffer;
 use whiteout_engine::mesh::{plane, torus, MeshData};
 use whiteout_engine::renderer::{compile, SceneObjects};
 use whiteout_engine::scene::Scene;
+use whiteout_engine::scenes::shadow::depth_f64;
 
 const SIZE: u32 = 128;
 
@@ -59,41 +60,6 @@ fn triangles(scene: &Scene) -> Vec<[DVec3; 3]> {
     out
 }
 
-/// Möller–Trumbore: the ray parameter of the hit, if any (both faces; the pass culls none).
-fn hit(o: DVec3, d: DVec3, t: &[DVec3; 3]) -> Option<f64> {
-    let (e1, e2) = (t[1] - t[0], t[2] - t[0]);
-    let p = d.cross(e2);
-    let det = e1.dot(p);
-    if det.abs() < 1e-14 {
-        return None;
-    }
-    let s = o - t[0];
-    let u = s.dot(p) / det;
-    let q = s.cross(e1);
-    let v = d.dot(q) / det;
-    let tt = e2.dot(q) / det;
-    (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && tt > 0.0).then_some(tt)
-}
-
-/// The CPU twin: the depth the map should hold at texel (i, j), 1.0 where nothing is hit.
-fn cpu_depth(vp: DMat4, tris: &[[DVec3; 3]], i: u32, j: u32) -> f64 {
-    let inv = vp.inverse();
-    let ndc = |z: f64| {
-        let x = (i as f64 + 0.5) / SIZE as f64 * 2.0 - 1.0;
-        let y = (j as f64 + 0.5) / SIZE as f64 * 2.0 - 1.0;
-        let p = inv * DVec4::new(x, y, z, 1.0);
-        p.truncate() / p.w
-    };
-    let (near, far) = (ndc(0.0), ndc(1.0));
-    let d = far - near;
-    let t = tris.iter().filter_map(|t| hit(near, d, t)).fold(f64::INFINITY, f64::min);
-    if !t.is_finite() || t > 1.0 {
-        return 1.0;
-    }
-    let c = vp * (near + d * t).extend(1.0);
-    c.z / c.w
-}
-
 #[test]
 fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let scene = Scene::parse("shadow-test.toml", SCENE, Path::new(".")).unwrap();
@@ -132,8 +98,8 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let (mut compared, mut edges, mut covered) = (0, 0, 0);
     for j in (2..SIZE - 2).step_by(3) {
         for i in (2..SIZE - 2).step_by(3) {
-            let want = cpu_depth(vp, &tris, i, j);
-            let around = [(1, 0), (-1, 0), (0, 1), (0, -1)].map(|(di, dj): (i32, i32)| cpu_depth(vp, &tris, (i as i32 + di) as u32, (j as i32 + dj) as u32));
+            let want = depth_f64(vp, &tris, SIZE, i, j);
+            let around = [(1, 0), (-1, 0), (0, 1), (0, -1)].map(|(di, dj): (i32, i32)| depth_f64(vp, &tris, SIZE, (i as i32 + di) as u32, (j as i32 + dj) as u32));
             let slope = around.iter().map(|d| (d - want).abs()).fold(0.0, f64::max);
             let gpu_d = got[(j * SIZE + i) as usize] as f64;
             // Vertices snap to the rasterizer's sub-pixel grid (at least 1/256 texel) and are

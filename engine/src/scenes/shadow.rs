@@ -8,10 +8,49 @@ use crate::mesh::VERTEX_STRIDE;
 use crate::scene::{Scene, Shadow};
 use crate::scenes::forward::{push_for, Draw};
 use ash::vk;
+use glam::{DMat4, DVec3, DVec4};
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferHandle, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId};
 
 pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// Möller–Trumbore ray/triangle intersection in f64: the ray parameter of the hit, both faces
+/// (the pass culls none).
+fn hit_f64(o: DVec3, d: DVec3, t: &[DVec3; 3]) -> Option<f64> {
+    let (e1, e2) = (t[1] - t[0], t[2] - t[0]);
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-14 {
+        return None;
+    }
+    let s = o - t[0];
+    let u = s.dot(p) / det;
+    let q = s.cross(e1);
+    let v = d.dot(q) / det;
+    let tt = e2.dot(q) / det;
+    (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && tt > 0.0).then_some(tt)
+}
+
+/// The f64 CPU twin of `shadow_map`: the depth texel (i, j) of a `size`² map with world →
+/// clip transform `view_proj` should hold for these world-space triangles, by a ray cast
+/// through the texel's centre; 1.0 (the clear value) where nothing is hit.
+pub fn depth_f64(view_proj: DMat4, triangles: &[[DVec3; 3]], size: u32, i: u32, j: u32) -> f64 {
+    let inv = view_proj.inverse();
+    let at_depth = |z: f64| {
+        let x = (i as f64 + 0.5) / size as f64 * 2.0 - 1.0;
+        let y = (j as f64 + 0.5) / size as f64 * 2.0 - 1.0;
+        let p = inv * DVec4::new(x, y, z, 1.0);
+        p.truncate() / p.w
+    };
+    let (near, far) = (at_depth(0.0), at_depth(1.0));
+    let d = far - near;
+    let t = triangles.iter().filter_map(|t| hit_f64(near, d, t)).fold(f64::INFINITY, f64::min);
+    if !t.is_finite() || t > 1.0 {
+        return 1.0;
+    }
+    let c = view_proj * (near + d * t).extend(1.0);
+    c.z / c.w
+}
 
 pub struct ShadowPass {
     pipeline: Pipeline,

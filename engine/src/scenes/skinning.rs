@@ -10,6 +10,10 @@ use glam::Mat4;
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferDesc, BufferHandle, Graph, PassKind, Stage};
 
+/// The f64 CPU twin of this pass (linear-blend skinning of one primitive), which the tests
+/// compare it with. It lives with the glTF loader, which also uses it.
+pub use crate::assets::skin_positions_f64;
+
 /// One vertex of the skinning source (std430 `SkinVertex`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
