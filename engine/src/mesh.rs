@@ -4,12 +4,13 @@ use crate::error::Result;
 use crate::memory::Buffer;
 use ash::vk;
 
-/// Interleaved position + normal, 24 bytes.
+/// Interleaved position, normal and the light-map UV set (glTF TEXCOORD_1), 32 bytes.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Vertex {
     pub position: [f32; 3],
     pub normal: [f32; 3],
+    pub uv1: [f32; 2],
 }
 
 pub const VERTEX_STRIDE: u32 = std::mem::size_of::<Vertex>() as u32;
@@ -31,7 +32,7 @@ pub fn torus(major: f32, minor: f32, rings: u32, sides: u32) -> MeshData {
             let n = [u.cos() * v.cos(), u.sin() * v.cos(), v.sin()];
             let c = [u.cos() * major, u.sin() * major, 0.0];
             let position = [c[0] + minor * n[0], c[1] + minor * n[1], c[2] + minor * n[2]];
-            m.vertices.push(Vertex { position, normal: n });
+            m.vertices.push(Vertex { position, normal: n, uv1: [0.0; 2] });
         }
     }
     let row = sides + 1;
@@ -55,10 +56,11 @@ pub fn from_gltf(scene: &crate::assets::GltfScene) -> MeshData {
         let normal_matrix = node.world.inverse().transpose();
         for p in &mesh.primitives {
             let base = m.vertices.len() as u32;
-            for (pos, n) in p.positions.iter().zip(&p.normals) {
+            for (k, (pos, n)) in p.positions.iter().zip(&p.normals).enumerate() {
                 let wp = node.world.transform_point3(glam::Vec3::from(*pos));
                 let wn = normal_matrix.transform_vector3(glam::Vec3::from(*n)).normalize_or_zero();
-                m.vertices.push(Vertex { position: wp.to_array(), normal: wn.to_array() });
+                let uv1 = p.uv1.as_ref().and_then(|u| u.get(k)).copied().unwrap_or_default();
+                m.vertices.push(Vertex { position: wp.to_array(), normal: wn.to_array(), uv1 });
             }
             m.indices.extend(p.indices.iter().map(|i| base + i));
         }
@@ -70,7 +72,7 @@ pub fn from_gltf(scene: &crate::assets::GltfScene) -> MeshData {
 pub fn plane(size: f32) -> MeshData {
     let h = 0.5 * size;
     let n = [0.0, 1.0, 0.0];
-    let vertices = [[-h, 0.0, -h], [-h, 0.0, h], [h, 0.0, h], [h, 0.0, -h]].map(|position| Vertex { position, normal: n }).to_vec();
+    let vertices = [[-h, 0.0, -h], [-h, 0.0, h], [h, 0.0, h], [h, 0.0, -h]].map(|position| Vertex { position, normal: n, uv1: [0.0; 2] }).to_vec();
     MeshData { vertices, indices: vec![0, 1, 2, 0, 2, 3] }
 }
 

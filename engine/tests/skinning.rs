@@ -54,7 +54,7 @@ fn gpu_positions(ctx: &Context, t: f64) -> Vec<[f32; 3]> {
     exec.destroy(&gpu, &mut ctx.allocator());
     readback.destroy(ctx);
     objects.destroy(ctx);
-    f.chunks_exact(6).map(|v| [v[0], v[1], v[2]]).collect()
+    f.chunks_exact(8).map(|v| [v[0], v[1], v[2]]).collect()
 }
 
 #[test]

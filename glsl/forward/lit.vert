@@ -5,8 +5,10 @@
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv1;
 layout(location = 0) out vec3 world_pos;
 layout(location = 1) out vec3 world_normal;
+layout(location = 2) out vec2 uv1;
 
 void main() {
     vec4 p = vec4(in_position, 1.0);
@@ -14,5 +16,6 @@ void main() {
     // Rotation and uniform scale: the linear part transforms normals up to length.
     mat3 linear = transpose(mat3(pc.model_row[0].xyz, pc.model_row[1].xyz, pc.model_row[2].xyz));
     world_normal = linear * in_normal;
+    uv1 = in_uv1;
     gl_Position = frame.view_proj * vec4(world_pos, 1.0);
 }

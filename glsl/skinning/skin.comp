@@ -1,7 +1,8 @@
 #version 450
 // Linear-blend skinning (glTF 2.0 §3.7.3): each vertex moved by the weighted sum of its four
 // joint matrices (joint world × inverse bind). Writes the forward pass's vertex layout
-// (position, normal: 6 floats). CPU twin: engine::assets::skin_positions_f64.
+// (position, normal, light-map uv: 8 floats; skinned meshes have no light map).
+// CPU twin: engine::assets::skin_positions_f64.
 layout(local_size_x = 64) in;
 
 struct SkinVertex {
@@ -29,7 +30,8 @@ void main() {
     mat3 l = mat3(m);
     vec3 n = abs(determinant(l)) > 1e-12 ? transpose(inverse(l)) * s.normal.xyz : s.normal.xyz;
     n = dot(n, n) > 0.0 ? normalize(n) : vec3(0.0, 1.0, 0.0);
-    uint o = 6u * i;
+    uint o = 8u * i;
     dst.f[o] = p.x; dst.f[o + 1u] = p.y; dst.f[o + 2u] = p.z;
     dst.f[o + 3u] = n.x; dst.f[o + 4u] = n.y; dst.f[o + 5u] = n.z;
+    dst.f[o + 6u] = 0.0; dst.f[o + 7u] = 0.0;
 }

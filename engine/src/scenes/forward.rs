@@ -210,7 +210,7 @@ pub struct Forward {
 impl Forward {
     /// `extra_lights`: lights the scene implies, such as the sun extracted from its sky.
     pub fn new(ctx: &Context, scene: &Scene, extra_lights: &[Light]) -> Result<Self> {
-        let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12)];
+        let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12), (2, vk::Format::R32G32_SFLOAT, 24)];
         let shadowed = scene.shadow.is_some();
         let slots = [
             SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT },

@@ -95,8 +95,8 @@ impl SkinnedMesh {
     }
 }
 
-/// Bytes of one skinned output vertex: the forward pass's position + normal.
-pub const SKINNED_STRIDE: u64 = 24;
+/// Bytes of one skinned output vertex: the forward pass's `Vertex` (light-map UVs zero).
+pub const SKINNED_STRIDE: u64 = crate::mesh::VERTEX_STRIDE as u64;
 
 pub struct Skinning {
     pipeline: Pipeline,
