@@ -46,13 +46,15 @@ impl Views {
 }
 
 /// The imported resources the caller binds every frame.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Outputs {
     pub ldr_readback: Option<ResourceId>,
     pub hdr_readback: Option<ResourceId>,
     pub swapchain: Option<ResourceId>,
     /// The imported sky texture, bound once.
     pub sky_texture: Option<ResourceId>,
+    /// The imported light maps (index as in `Forward::lightmaps`), bound once.
+    pub lightmaps: Vec<ResourceId>,
 }
 
 /// Bytes per pixel of the two readbacks.
@@ -76,7 +78,8 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
         out.sky_texture = Some(sky.add_pass(&mut g, &mut msaa, forward.frame_buffer()));
     }
     let inputs = ForwardInputs { msaa, load: sky.is_some(), shadow: shadow_map.as_ref(), skinned: &skinned, width, height };
-    let mut hdr = forward.add_passes(&mut g, inputs);
+    let (mut hdr, lightmaps) = forward.add_passes(&mut g, inputs);
+    out.lightmaps = lightmaps;
     if let (true, Some(view)) = (views.shadow_frustum, frustum_view) {
         view.add_pass(&mut g, &mut hdr, forward.frame_buffer());
     }

@@ -26,7 +26,7 @@ pub struct SceneObjects {
 
 impl SceneObjects {
     pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
-        let sky = scene.sky.as_ref().map(|s| SkyPass::new(ctx, s, &scene.name)).transpose()?;
+        let sky = scene.sky.as_ref().map(|s| SkyPass::new(ctx, s)).transpose()?;
         let sun: Vec<_> = sky.iter().filter_map(SkyPass::sun_light).collect();
         let forward = match Forward::new(ctx, scene, &sun) {
             Ok(f) => f,
@@ -57,6 +57,9 @@ impl SceneObjects {
     pub fn bind_static(&self, executor: &mut Executor, outputs: &Outputs) {
         if let (Some(id), Some(sky)) = (outputs.sky_texture, self.sky.as_ref()) {
             executor.bind_image(id, sky.texture.image, sky.texture.view);
+        }
+        for (&id, img) in outputs.lightmaps.iter().zip(self.forward.lightmaps()) {
+            executor.bind_image(id, img.image, img.view);
         }
     }
 

@@ -103,6 +103,7 @@ fn run(mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     let (usage, loc) = (ash::vk::BufferUsageFlags::TRANSFER_DST, gpu_allocator::MemoryLocation::GpuToCpu);
     let ldr = Buffer::new(&ctx, "ldr_readback", (W * H) as u64 * LDR_BYTES, usage, loc).unwrap();
     let hdr = Buffer::new(&ctx, "hdr_readback", (W * H) as u64 * HDR_BYTES, usage, loc).unwrap();
+    objects.bind_static(&mut exec, &outputs);
     exec.bind_buffer(outputs.ldr_readback.unwrap(), ldr.buffer);
     exec.bind_buffer(outputs.hdr_readback.unwrap(), hdr.buffer);
     let slot = ctx.frame_slot("mutation").unwrap();

@@ -6,7 +6,11 @@
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
+layout(location = 2) in vec2 uv1;
 layout(location = 0) out vec4 out_color;
+
+// The mesh's baked irradiance on its second UV set (a black texel when it has none).
+layout(set = 0, binding = 2) uniform sampler2D lightmap;
 
 #ifdef SHADOW
 layout(set = 0, binding = 1) uniform sampler2DShadow shadow_map;
@@ -52,6 +56,9 @@ void main() {
     vec3 n = normalize(world_normal);
     vec3 v = normalize(frame.eye.xyz - world_pos);
     vec3 radiance = ALBEDO * frame.ambient.rgb * (0.5 + 0.5 * n.y);
+    if (pc.lightmap.x > 0.5) {
+        radiance += ALBEDO * texture(lightmap, uv1).rgb;
+    }
     int count = min(int(frame.ambient.w), MAX_LIGHTS);
     for (int i = 0; i < count; ++i) {
         vec3 l;

@@ -3,9 +3,10 @@
 #ifndef WHITEOUT_FORWARD_GLSL
 #define WHITEOUT_FORWARD_GLSL
 
-// Per draw: the model matrix as its three affine rows.
+// Per draw: the model matrix as its three affine rows, and whether it has a light map (x).
 layout(push_constant) uniform Push {
     vec4 model_row[3];
+    vec4 lightmap;
 } pc;
 
 const int MAX_LIGHTS = 8;

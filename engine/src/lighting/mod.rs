@@ -8,3 +8,4 @@ pub mod sun;
 
 pub use equirect::{sky_energy, EquirectImage};
 pub use sun::{extract_sun, SunExtraction, SunSettings};
+pub mod lightmap;

@@ -152,6 +152,11 @@ pub struct MeshDef {
     pub torus: Option<Spanned<Torus>>,
     /// A procedural ground quad in the y = 0 plane, facing +y, `size` on a side.
     pub plane: Option<Spanned<Plane>>,
+    /// The procedural light-map test room: a box open towards +z, `size` on a side, with a
+    /// light-map UV set (`lighting::lightmap`).
+    pub room: Option<Spanned<Plane>>,
+    /// An EXR light map (irradiance) sampled with the mesh's second UV set.
+    pub lightmap: Option<Spanned<String>>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]

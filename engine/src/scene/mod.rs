@@ -19,6 +19,8 @@ use std::path::{Path, PathBuf};
 pub enum MeshSource {
     Torus(Torus),
     Plane(Plane),
+    /// The light-map test room (`size` on a side).
+    Room(Plane),
     Gltf(PathBuf),
 }
 
@@ -26,6 +28,8 @@ pub enum MeshSource {
 pub struct Mesh {
     pub name: String,
     pub source: MeshSource,
+    /// An EXR light map for the mesh's second UV set.
+    pub lightmap: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

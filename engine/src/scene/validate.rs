@@ -35,30 +35,46 @@ impl Ctx<'_> {
 
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 0)` rejects NaN too.
 fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
-    let source = match (&m.gltf, &m.torus, &m.plane) {
-        (None, None, Some(p)) => {
+    let source = match (&m.gltf, &m.torus, &m.plane, &m.room) {
+        (None, None, None, Some(r)) => {
+            if !(r.get_ref().size > 0.0 && r.get_ref().size.is_finite()) {
+                return c.err(r.span(), "room size must be positive");
+            }
+            MeshSource::Room(*r.get_ref())
+        }
+        (None, None, Some(p), None) => {
             if !(p.get_ref().size > 0.0) {
                 return c.err(p.span(), "plane size must be positive");
             }
             MeshSource::Plane(*p.get_ref())
         }
-        (Some(g), None, None) => {
+        (Some(g), None, None, None) => {
             let p = dir.join(g.get_ref());
             if !p.is_file() {
                 return c.err(g.span(), format!("glTF file {} not found (expected a path relative to the scene file, or absolute)", p.display()));
             }
             MeshSource::Gltf(p)
         }
-        (None, Some(t), None) => {
+        (None, Some(t), None, None) => {
             let v = *t.get_ref();
             if !(v.minor > 0.0 && v.major > v.minor && v.major.is_finite() && (3..=4096).contains(&v.rings) && (3..=4096).contains(&v.sides)) {
                 return c.err(t.span(), "torus needs finite major > minor > 0 and 3 to 4096 rings and sides");
             }
             MeshSource::Torus(v)
         }
-        _ => return c.err(m.name.span(), format!("mesh {:?} needs exactly one source: `gltf = \"file.glb\"`, `torus = {{ major, minor }}` or `plane = {{ size }}`", m.name.get_ref())),
+        _ => return c.err(m.name.span(), format!("mesh {:?} needs exactly one source: `gltf = \"file.glb\"`, `torus = {{ major, minor }}` or `plane = {{ size }}` or `room = {{ size }}`", m.name.get_ref())),
     };
-    Ok(Mesh { name: m.name.get_ref().clone(), source })
+    let lightmap = match &m.lightmap {
+        None => None,
+        Some(l) => {
+            let p = dir.join(l.get_ref());
+            if !p.is_file() {
+                return c.err(l.span(), format!("light map {} not found (expected an EXR path relative to the scene file, or absolute)", p.display()));
+            }
+            Some(p)
+        }
+    };
+    Ok(Mesh { name: m.name.get_ref().clone(), source, lightmap })
 }
 
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 1)` rejects NaN too.

@@ -13,11 +13,16 @@ use glam::{Mat4, Vec3, Vec4};
 use rendergraph::executor::Binding;
 use crate::assets::GltfScene;
 use crate::scenes::skinning::{joint_matrices, skinned_meshes, SkinnedMesh};
-use rendergraph::{Access, BufferHandle, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId, Stage};
+use crate::assets::load_exr_rgb;
+use crate::memory::Image;
+use rendergraph::{Access, BufferHandle, Graph, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, ResourceId, Stage};
 
 pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 pub const SAMPLES: vk::SampleCountFlags = vk::SampleCountFlags::TYPE_4;
+/// Light maps are float16 (filterable on every device); the room's procedural map is this size.
+pub const LIGHTMAP_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+pub const LIGHTMAP_SIZE: (usize, usize) = (192, 128);
 /// Lights the forward shader takes (`glsl/include/forward.glsl`).
 pub const MAX_LIGHTS: usize = 8;
 
@@ -26,6 +31,8 @@ pub const MAX_LIGHTS: usize = 8;
 #[derive(Clone, Copy, Debug)]
 pub struct ForwardPush {
     pub model_rows: [Vec4; 3],
+    /// x: 1 when the draw samples its light map (binding 2).
+    pub lightmap: Vec4,
 }
 
 /// One light in the `Frame` block (`glsl/include/forward.glsl`).
@@ -82,6 +89,8 @@ pub struct Draw {
     pub count: u32,
     /// The scene instance whose model matrix it uses.
     pub instance: usize,
+    /// Index into the forward pass's light maps (0: none; a black texture is bound).
+    pub lightmap: usize,
 }
 
 impl Draw {
@@ -99,6 +108,8 @@ impl Draw {
 /// A scene mesh on the GPU: its static part and the skinned meshes it holds.
 struct MeshParts {
     static_mesh: Option<GpuMesh>,
+    /// Index into `Forward::lightmaps` (0: none).
+    lightmap: usize,
     /// Indices into `Forward::skinned`.
     skinned: Vec<usize>,
 }
@@ -117,7 +128,7 @@ fn view_proj_from(camera: &Camera, position: [f32; 3], target: [f32; 3], aspect:
 /// The push constants for drawing instance `i` of `scene` at time `t`.
 pub fn push_for(scene: &Scene, instance: usize, t: f64) -> ForwardPush {
     let m = scene.instances[instance].model(t).transpose();
-    ForwardPush { model_rows: [m.x_axis, m.y_axis, m.z_axis] }
+    ForwardPush { model_rows: [m.x_axis, m.y_axis, m.z_axis], lightmap: Vec4::ZERO }
 }
 
 fn gpu_light(l: &Light) -> GpuLight {
@@ -202,6 +213,9 @@ pub struct Forward {
     lights: Vec<Light>,
     scene: Scene,
     shadow_sampler: vk::Sampler,
+    lightmap_sampler: vk::Sampler,
+    /// Index 0: a black texture for draws without a light map; then the scene's, in mesh order.
+    lightmaps: Vec<Image>,
     /// Per shot, its Lua script if it has one, and the last error reported from it.
     scripts: Vec<Option<ShotScript>>,
     last_script_error: Option<String>,
@@ -214,6 +228,7 @@ impl Forward {
         let shadowed = scene.shadow.is_some();
         let slots = [
             SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT },
+            SlotDesc { binding: 2, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
             SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
         ];
         // The shadowed permutation samples the shadow map; the other has no binding 1.
@@ -226,7 +241,7 @@ impl Forward {
             samples: SAMPLES,
             vertex_stride: VERTEX_STRIDE,
             attributes: &attributes,
-            slots: &slots[..if shadowed { 2 } else { 1 }],
+            slots: &slots[..if shadowed { 3 } else { 2 }],
             push_constant_bytes: std::mem::size_of::<ForwardPush>() as u32,
             depth_test: true,
             depth_write: true,
@@ -246,12 +261,14 @@ impl Forward {
         // Scripts load before anything is uploaded, so a bad one leaks nothing.
         let scripts = scene.shots.iter().map(|s| s.script.as_deref().map(ShotScript::load).transpose()).collect::<std::result::Result<Vec<_>, _>>().map_err(EngineError::Script)?;
         // Every file is read before anything is uploaded, so a bad asset leaks nothing.
+        let lightmap_data = scene.meshes.iter().filter_map(|m| m.lightmap.as_ref()).map(|p| load_exr_rgb(p)).collect::<std::result::Result<Vec<_>, _>>()?;
         let mut gltf = Vec::new();
         let mut cpu = Vec::new();
         for m in &scene.meshes {
             cpu.push(match &m.source {
                 MeshSource::Torus(t) => (torus(t.major, t.minor, t.rings, t.sides), None),
                 MeshSource::Plane(p) => (crate::mesh::plane(p.size), None),
+                MeshSource::Room(r) => (crate::lighting::lightmap::room(r.size, LIGHTMAP_SIZE.0, LIGHTMAP_SIZE.1), None),
                 MeshSource::Gltf(p) => {
                     let options = crate::assets::LoadOptions { skip_images: true, ..Default::default() };
                     let g = crate::assets::load_gltf_with(p, &options)?;
@@ -264,9 +281,24 @@ impl Forward {
         let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;
         let frame = Buffer::with_data(ctx, "forward.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
         let shadow_sampler = ctx.shadow_sampler()?;
-        let mut f = Forward { pipeline, meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), gltf, frame, lights, scene: scene.clone(), shadow_sampler, scripts, last_script_error: None };
+        let lightmap_sampler = ctx.sampler(true)?;
+        let mut f = Forward {
+            pipeline,
+            meshes: Vec::new(),
+            skinned: Vec::new(),
+            skinned_scene: Vec::new(),
+            gltf,
+            frame,
+            lights,
+            scene: scene.clone(),
+            shadow_sampler,
+            lightmap_sampler,
+            lightmaps: Vec::new(),
+            scripts,
+            last_script_error: None,
+        };
         // On an upload error, free what was made so far.
-        match f.upload(ctx, cpu) {
+        match f.upload_lightmaps(ctx, lightmap_data).and_then(|_| f.upload(ctx, cpu)) {
             Ok(()) => Ok(f),
             Err(e) => {
                 f.destroy(ctx);
@@ -275,9 +307,32 @@ impl Forward {
         }
     }
 
+    /// Uploads a black 1×1 texture (index 0, bound for draws without a light map) and the
+    /// scene's light maps, in mesh order.
+    fn upload_lightmaps(&mut self, ctx: &Context, maps: Vec<crate::assets::RgbImage>) -> Result<()> {
+        let texel = |p: [f32; 3]| p.map(|c| half::f16::from_f32(if c.is_finite() { c.clamp(0.0, 65504.0) } else { 0.0 }));
+        let black = ImageDesc::new_2d(LIGHTMAP_FORMAT, 1, 1);
+        // Named as the graph imports them (`lightmap_<index>`), so captures show one name.
+        self.lightmaps.push(Image::upload(ctx, "lightmap_0", &black, &[[half::f16::ZERO; 4]])?);
+        for map in &maps {
+            let texels: Vec<[half::f16; 4]> = map.data.iter().map(|p| { let [r, g, b] = texel(*p); [r, g, b, half::f16::ONE] }).collect();
+            let desc = ImageDesc::new_2d(LIGHTMAP_FORMAT, map.width as u32, map.height as u32);
+            let name = format!("lightmap_{}", self.lightmaps.len());
+            self.lightmaps.push(Image::upload(ctx, &name, &desc, &texels)?);
+        }
+        Ok(())
+    }
+
+    /// The light maps, for binding as imported images (index 0 is the black one).
+    pub fn lightmaps(&self) -> &[Image] {
+        &self.lightmaps
+    }
+
     fn upload(&mut self, ctx: &Context, cpu: Vec<(crate::mesh::MeshData, Option<usize>)>) -> Result<()> {
+        let mut next_lightmap = 1;
         for ((data, g), m) in cpu.into_iter().zip(&self.scene.meshes) {
-            let mut parts = MeshParts { static_mesh: None, skinned: Vec::new() };
+            let lightmap = if m.lightmap.is_some() { next_lightmap += 1; next_lightmap - 1 } else { 0 };
+            let mut parts = MeshParts { static_mesh: None, lightmap, skinned: Vec::new() };
             if let Some(g) = g {
                 for mut sk in skinned_meshes(&self.gltf[g]) {
                     let joints = self.gltf[g].skins[sk.skin].joints.len();
@@ -329,11 +384,11 @@ impl Forward {
         for (instance, i) in self.scene.instances.iter().enumerate() {
             let parts = &self.meshes[i.mesh];
             if let Some(m) = &parts.static_mesh {
-                out.push(Draw { vertices: VertexSource::Buffer(m.vertices.buffer), indices: m.indices.buffer, count: m.index_count, instance });
+                out.push(Draw { vertices: VertexSource::Buffer(m.vertices.buffer), indices: m.indices.buffer, count: m.index_count, instance, lightmap: parts.lightmap });
             }
             for &k in &parts.skinned {
                 let s = &self.skinned[k];
-                out.push(Draw { vertices: VertexSource::Skinned(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance });
+                out.push(Draw { vertices: VertexSource::Skinned(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0 });
             }
         }
         out
@@ -345,8 +400,8 @@ impl Forward {
     }
 
     /// Adds the `forward` pass (see [`ForwardInputs`]); returns the resolved single-sample HDR
-    /// image.
-    pub fn add_passes(&self, g: &mut Graph, inputs: ForwardInputs<'_>) -> ImageHandle {
+    /// image and the imported light maps (to bind once, in `lightmaps()` order).
+    pub fn add_passes(&self, g: &mut Graph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>) {
         let ForwardInputs { mut msaa, load, shadow, skinned, width, height } = inputs;
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(HDR_FORMAT, width, height));
@@ -354,6 +409,10 @@ impl Forward {
         let frame = self.frame.buffer;
         let draws = self.draws();
         let shadow_binding = shadow.map(|h| Binding::Sampled { binding: 1, image: h.id(), sampler: self.shadow_sampler });
+        let import = ImageImport { initial: Some(Access::SampledRead(Stage::Fragment)), final_access: Access::SampledRead(Stage::Fragment), read_only: true };
+        let lightmaps: Vec<ImageHandle> =
+            self.lightmaps.iter().enumerate().map(|(k, img)| g.import_image(&format!("lightmap_{k}"), img.desc.clone(), import)).collect();
+        let lightmap_sampler = self.lightmap_sampler;
         let scene = self.scene.clone();
         let [r, gr, b] = scene.background;
         let mut pass = g.add_pass("forward", PassKind::Raster);
@@ -366,22 +425,29 @@ impl Forward {
         for b in skinned {
             pass.read_buffer(b, Access::VertexBuffer);
         }
+        for l in &lightmaps {
+            pass.read_image(l, Access::SampledRead(Stage::Fragment));
+        }
         let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
+        let lightmap_ids: Vec<ResourceId> = lightmaps.iter().map(ImageHandle::id).collect();
+        let imported = lightmap_ids.clone();
         pass.record(move |ctx| {
             let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
             ctx.bind_pipeline(&pipeline);
             let uniforms = Binding::ExternalUniform { binding: 0, buffer: frame };
-            match shadow_binding {
-                Some(s) => ctx.push_bindings(&pipeline, &[uniforms, s]),
-                None => ctx.push_bindings(&pipeline, &[uniforms]),
-            }
             for d in &draws {
-                let push = push_for(&scene, d.instance, f.time);
+                let lightmap = Binding::Sampled { binding: 2, image: lightmap_ids[d.lightmap], sampler: lightmap_sampler };
+                match shadow_binding {
+                    Some(s) => ctx.push_bindings(&pipeline, &[uniforms, lightmap, s]),
+                    None => ctx.push_bindings(&pipeline, &[uniforms, lightmap]),
+                }
+                let mut push = push_for(&scene, d.instance, f.time);
+                push.lightmap.x = (d.lightmap > 0) as u32 as f32;
                 ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
                 d.record(ctx, &skinned);
             }
         });
-        hdr
+        (hdr, imported)
     }
 
     pub fn destroy(self, ctx: &Context) {
@@ -394,7 +460,11 @@ impl Forward {
             s.destroy(ctx);
         }
         self.frame.destroy(ctx);
+        for l in self.lightmaps {
+            l.destroy(ctx);
+        }
         ctx.release_pipeline(&self.pipeline);
         ctx.release_sampler(self.shadow_sampler);
+        ctx.release_sampler(self.lightmap_sampler);
     }
 }

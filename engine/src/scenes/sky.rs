@@ -34,7 +34,7 @@ pub struct SkyPass {
 }
 
 impl SkyPass {
-    pub fn new(ctx: &Context, sky: &Sky, scene_name: &str) -> Result<Self> {
+    pub fn new(ctx: &Context, sky: &Sky) -> Result<Self> {
         let rgb = load_exr_rgb(&sky.exr).map_err(|e| EngineError::Io { path: sky.exr.display().to_string(), reason: e.to_string() })?;
         let mut img = EquirectImage { width: rgb.width, height: rgb.height, data: rgb.data };
         let mut sun = None;
@@ -49,7 +49,8 @@ impl SkyPass {
         let clean = |x: f32| half::f16::from_f32(if x.is_finite() { x.clamp(0.0, 65504.0) } else { 0.0 });
         let texels: Vec<[half::f16; 4]> = img.data.iter().map(|p| [clean(p[0]), clean(p[1]), clean(p[2]), half::f16::ONE]).collect();
         let desc = ImageDesc::new_2d(SKY_FORMAT, img.width as u32, img.height as u32);
-        let texture = Image::upload(ctx, &format!("{scene_name}.sky"), &desc, &texels)?;
+        // Named as the graph imports it, so captures show one name.
+        let texture = Image::upload(ctx, "sky_texture", &desc, &texels)?;
         let slots = [
             SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX },
             SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
