@@ -49,7 +49,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: lighting, smoke, whiteout");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: lighting, lightmap, smoke, whiteout");
 }
 
 #[test]
@@ -152,13 +152,18 @@ fn lighting_capture_matches_golden() {
 }
 
 #[test]
+fn lightmap_capture_matches_golden() {
+    capture_matches_golden("lightmap");
+}
+
+#[test]
 fn whiteout_capture_matches_golden() {
     capture_matches_golden("whiteout");
 }
 
 #[test]
 fn every_built_in_scene_has_a_golden_capture_test() {
-    let tested = ["lighting", "smoke", "whiteout"];
+    let tested = ["lighting", "lightmap", "smoke", "whiteout"];
     assert_eq!(built_in_scenes(), tested, "add a *_capture_matches_golden test for each new scene");
 }
 

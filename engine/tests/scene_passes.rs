@@ -9,6 +9,7 @@ use whiteout_engine::scene::Scene;
 /// The live passes each built-in scene must have, in execution order (capture target).
 const EXPECTED: &[(&str, &[&str])] = &[
     ("lighting", &["skinning", "shadow_map", "sky", "forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("lightmap", &["forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("smoke", &["forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("whiteout", &["skinning", "shadow_map", "sky", "forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
 ];

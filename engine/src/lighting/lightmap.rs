@@ -84,6 +84,30 @@ pub fn bake_point_light_f64(size: f64, light: DVec3, intensity: [f64; 3], w: usi
     out
 }
 
+/// A light map holding one constant per face (floor, ceiling, left, right, back): tests use it
+/// to check that each face samples its own tile.
+pub fn constant_tiles(colors: [[f64; 3]; 5], w: usize, h: usize) -> Vec<[f64; 3]> {
+    let mut out = vec![[0.0; 3]; w * h];
+    for (k, c) in colors.iter().enumerate() {
+        let (ci, ri) = (k % COLS, k / COLS);
+        for j in ri * h / ROWS..(ri + 1) * h / ROWS {
+            for i in ci * w / COLS..(ci + 1) * w / COLS {
+                out[j * w + i] = *c;
+            }
+        }
+    }
+    out
+}
+
+/// Writes a light map as a linear float EXR (top row first).
+pub fn write_exr(path: &std::path::Path, texels: &[[f64; 3]], w: usize, h: usize) -> Result<(), String> {
+    exr::prelude::write_rgb_file(path, w, h, |x, y| {
+        let p = texels[y * w + x];
+        (p[0] as f32, p[1] as f32, p[2] as f32)
+    })
+    .map_err(|e| format!("{}: cannot write light map: {e}", path.display()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
