@@ -52,9 +52,11 @@ fov_deg = 60.0
     for (x, y, face) in samples {
         let got = pixel(x, y);
         for c in 0..3 {
-            let want = ALBEDO[c] * FACES[face][c];
-            // Texture and target are float16: two roundings of at most 2^-11 relative each.
-            assert!((got[c] - want).abs() <= want * 2.0 * 2f64.powi(-11) + 1e-7, "face {face} at ({x},{y}) channel {c}: {} vs {want}", got[c]);
+            // Lambert: the light map holds irradiance, radiance is albedo / π · E.
+            let want = ALBEDO[c] / std::f64::consts::PI * FACES[face][c];
+            // Texture and target are float16: two roundings of at most 2^-11 relative each, plus
+            // the f32 arithmetic (a few 2^-24).
+            assert!((got[c] - want).abs() <= want * (2.0 * 2f64.powi(-11) + 8.0 * 2f64.powi(-24)) + 1e-7, "face {face} at ({x},{y}) channel {c}: {} vs {want}", got[c]);
         }
     }
     assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());

@@ -177,3 +177,9 @@ fn nan_and_inf_values_are_rejected() {
     assert_error(&fog, "duration = 2.0", "density >= 0");
     assert_error(&broken("torus = { major = 1.0, minor = 0.25 }", "torus = { major = 1.0, minor = 0.25, sides = 100000 }"), "torus = {", "3 to 4096");
 }
+
+#[test]
+fn material_values_are_range_checked() {
+    assert_error(&broken("torus = { major = 1.0, minor = 0.25 }", "torus = { major = 1.0, minor = 0.25 }\nroughness = 0.0"), "name = \"torus\"", "roughness in (0, 1]");
+    assert_error(&broken("torus = { major = 1.0, minor = 0.25 }", "torus = { major = 1.0, minor = 0.25 }\nalbedo = [1.5, 0.2, 0.2]"), "name = \"torus\"", "albedo must be in [0, 1]");
+}

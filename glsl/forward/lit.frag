@@ -1,7 +1,9 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Directional, point and spot lights, a sky hemisphere term and Blinn-Phong specular, in
-// linear HDR radiance, with exponential distance fog beyond the shot's fog start.
+// Directional, point and spot lights through a simple physically based BRDF (Lambert diffuse
+// plus GGX / Smith-Schlick / Schlick-Fresnel specular, as in Karis 2013, "Real Shading in
+// Unreal Engine 4"), a sky hemisphere term and the baked light map, in linear HDR radiance,
+// with exponential distance fog beyond the shot's fog start.
 #include "forward.glsl"
 
 layout(location = 0) in vec3 world_pos;
@@ -33,7 +35,31 @@ float visibility(vec3 world) {
 }
 #endif
 
-const vec3 ALBEDO = vec3(0.72, 0.18, 0.16);
+const float PI = 3.14159265358979;
+// Dielectric reflectance at normal incidence.
+const vec3 F0 = vec3(0.04);
+
+// The BRDF times cos θ_l for unit n, l, v: what an irradiance E at normal incidence turns into.
+vec3 brdf_cos(vec3 n, vec3 l, vec3 v, vec3 albedo, float roughness) {
+    float ndl = max(dot(n, l), 0.0);
+    float ndv = max(dot(n, v), 1e-4);
+    if (ndl <= 0.0) {
+        return vec3(0.0);
+    }
+    // l = -v has no half vector; n stands in (the term is then 0 anyway through ndl).
+    vec3 lv = l + v;
+    vec3 h = dot(lv, lv) > 1e-12 ? normalize(lv) : n;
+    float a = max(roughness * roughness, 1e-3);
+    float a2 = a * a;
+    float ndh = max(dot(n, h), 0.0);
+    float denom = ndh * ndh * (a2 - 1.0) + 1.0;
+    float d = a2 / (PI * denom * denom);
+    float k = 0.5 * a;
+    float g = (ndl / (ndl * (1.0 - k) + k)) * (ndv / (ndv * (1.0 - k) + k));
+    vec3 f = F0 + (1.0 - F0) * pow(1.0 - max(dot(v, h), 0.0), 5.0);
+    vec3 specular = d * g * f / (4.0 * ndl * ndv);
+    return (albedo / PI * (1.0 - f) + specular) * ndl;
+}
 
 // Irradiance at normal incidence from light i, and the unit vector towards it.
 vec3 incoming(int i, out vec3 l) {
@@ -55,9 +81,13 @@ vec3 incoming(int i, out vec3 l) {
 void main() {
     vec3 n = normalize(world_normal);
     vec3 v = normalize(frame.eye.xyz - world_pos);
-    vec3 radiance = ALBEDO * frame.ambient.rgb * (0.5 + 0.5 * n.y);
+    vec3 albedo = pc.material.rgb;
+    // Lambert under a uniform sky of radiance L gives albedo · L; the hemisphere weight fades
+    // it towards the ground.
+    vec3 radiance = albedo * frame.ambient.rgb * (0.5 + 0.5 * n.y);
     if (pc.lightmap.x > 0.5) {
-        radiance += ALBEDO * texture(lightmap, uv1).rgb;
+        // The light map holds irradiance: Lambert turns it into albedo / π · E.
+        radiance += albedo / PI * texture(lightmap, uv1).rgb;
     }
     int count = min(int(frame.ambient.w), MAX_LIGHTS);
     for (int i = 0; i < count; ++i) {
@@ -68,12 +98,7 @@ void main() {
             e *= visibility(world_pos);
         }
 #endif
-        // l = -v (light straight behind the surface, seen from the front) has no half vector.
-        vec3 lv = l + v;
-        vec3 h = dot(lv, lv) > 1e-12 ? normalize(lv) : n;
-        float ndl = max(dot(n, l), 0.0);
-        float spec = pow(max(dot(n, h), 0.0), 64.0) * ndl;
-        radiance += e * (ALBEDO * ndl + 0.8 * spec);
+        radiance += e * brdf_cos(n, l, v, albedo, pc.material.a);
     }
     float dist = max(length(frame.eye.xyz - world_pos) - frame.fog.x, 0.0);
     float transmittance = exp(-frame.fog_color.w * dist);

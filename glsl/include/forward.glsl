@@ -3,10 +3,12 @@
 #ifndef WHITEOUT_FORWARD_GLSL
 #define WHITEOUT_FORWARD_GLSL
 
-// Per draw: the model matrix as its three affine rows, and whether it has a light map (x).
+// Per draw: the model matrix as its three affine rows, whether it has a light map (x), and
+// its material (rgb: albedo, a: roughness).
 layout(push_constant) uniform Push {
     vec4 model_row[3];
     vec4 lightmap;
+    vec4 material;
 } pc;
 
 const int MAX_LIGHTS = 8;

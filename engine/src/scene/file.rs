@@ -157,6 +157,18 @@ pub struct MeshDef {
     pub room: Option<Spanned<Plane>>,
     /// An EXR light map (irradiance) sampled with the mesh's second UV set.
     pub lightmap: Option<Spanned<String>>,
+    /// Diffuse albedo (linear) and GGX roughness of the mesh's one material.
+    #[serde(default = "default_albedo")]
+    pub albedo: [f32; 3],
+    #[serde(default = "default_roughness")]
+    pub roughness: f32,
+}
+
+fn default_albedo() -> [f32; 3] {
+    [0.72, 0.18, 0.16]
+}
+fn default_roughness() -> f32 {
+    0.45
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]

@@ -30,6 +30,9 @@ pub struct Mesh {
     pub source: MeshSource,
     /// An EXR light map for the mesh's second UV set.
     pub lightmap: Option<PathBuf>,
+    /// Diffuse albedo in [0, 1] and GGX roughness in (0, 1].
+    pub albedo: [f32; 3],
+    pub roughness: f32,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -74,7 +74,10 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
             Some(p)
         }
     };
-    Ok(Mesh { name: m.name.get_ref().clone(), source, lightmap })
+    if !(m.albedo.iter().all(|a| (0.0..=1.0).contains(a)) && m.roughness > 0.0 && m.roughness <= 1.0) {
+        return c.err(m.name.span(), "albedo must be in [0, 1] and roughness in (0, 1]");
+    }
+    Ok(Mesh { name: m.name.get_ref().clone(), source, lightmap, albedo: m.albedo, roughness: m.roughness })
 }
 
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 1)` rejects NaN too.

@@ -33,6 +33,8 @@ pub struct ForwardPush {
     pub model_rows: [Vec4; 3],
     /// x: 1 when the draw samples its light map (binding 2).
     pub lightmap: Vec4,
+    /// rgb: albedo; a: roughness.
+    pub material: Vec4,
 }
 
 /// One light in the `Frame` block (`glsl/include/forward.glsl`).
@@ -127,8 +129,10 @@ fn view_proj_from(camera: &Camera, position: [f32; 3], target: [f32; 3], aspect:
 
 /// The push constants for drawing instance `i` of `scene` at time `t`.
 pub fn push_for(scene: &Scene, instance: usize, t: f64) -> ForwardPush {
-    let m = scene.instances[instance].model(t).transpose();
-    ForwardPush { model_rows: [m.x_axis, m.y_axis, m.z_axis], lightmap: Vec4::ZERO }
+    let inst = &scene.instances[instance];
+    let m = inst.model(t).transpose();
+    let mat = &scene.meshes[inst.mesh];
+    ForwardPush { model_rows: [m.x_axis, m.y_axis, m.z_axis], lightmap: Vec4::ZERO, material: Vec3::from(mat.albedo).extend(mat.roughness) }
 }
 
 fn gpu_light(l: &Light) -> GpuLight {
