@@ -183,3 +183,13 @@ fn material_values_are_range_checked() {
     assert_error(&broken("torus = { major = 1.0, minor = 0.25 }", "torus = { major = 1.0, minor = 0.25 }\nroughness = 0.0"), "name = \"torus\"", "roughness in (0, 1]");
     assert_error(&broken("torus = { major = 1.0, minor = 0.25 }", "torus = { major = 1.0, minor = 0.25 }\nalbedo = [1.5, 0.2, 0.2]"), "name = \"torus\"", "albedo must be in [0, 1]");
 }
+
+#[test]
+fn shot_tone_and_post_settings_parse_and_are_checked() {
+    let s = parse(&broken("duration = 2.0", "duration = 2.0\ntone = { operator = \"curve\" }\npost = { saturation = 0.8, vignette = 0.3 }")).unwrap();
+    assert_eq!(s.shots[0].tone.operator, whiteout_engine::scene::ToneOperator::Curve);
+    assert_eq!((s.shots[0].post.saturation, s.shots[0].post.vignette), (0.8, 0.3));
+    assert_eq!(parse(GOOD).unwrap().shots[0].tone.operator, whiteout_engine::scene::ToneOperator::WardCurve);
+    assert_error(&broken("duration = 2.0", "duration = 2.0\ntone = { operator = \"reinhard\" }"), "tone = {", "unknown variant `reinhard`");
+    assert_error(&broken("duration = 2.0", "duration = 2.0\npost = { vignette = 2.0 }"), "duration = 2.0", "post.vignette in [0, 1]");
+}

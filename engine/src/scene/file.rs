@@ -298,6 +298,50 @@ pub struct ShotDef {
     pub fog: Option<Fog>,
     /// A Lua script whose `update(t)` sets shot parameters (`scene::script`).
     pub script: Option<Spanned<String>>,
+    /// The shot's tone mapping.
+    #[serde(default)]
+    pub tone: Tone,
+    /// The shot's post-processing.
+    #[serde(default)]
+    pub post: Post,
+}
+
+/// Which tone-mapping operator a shot uses (the seed: Ward's histogram adjustment for exposure,
+/// then the artist's S-curve).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum ToneOperator {
+    #[serde(rename = "curve")]
+    Curve,
+    #[serde(rename = "ward")]
+    Ward,
+    #[default]
+    #[serde(rename = "ward+curve")]
+    WardCurve,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Tone {
+    #[serde(default)]
+    pub operator: ToneOperator,
+}
+
+/// Per-shot post-processing settings.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Post {
+    /// 1 keeps the colours; 0 is grey.
+    #[serde(default = "one")]
+    pub saturation: f32,
+    /// Darkening towards the corners, 0 (none) to 1.
+    #[serde(default)]
+    pub vignette: f32,
+}
+
+impl Default for Post {
+    fn default() -> Self {
+        Post { saturation: 1.0, vignette: 0.0 }
+    }
 }
 
 fn default_luminance_scale() -> Spanned<f32> {

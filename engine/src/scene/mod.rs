@@ -8,7 +8,7 @@ mod validate;
 mod watch;
 
 pub use error::{line_col, SceneError};
-pub use file::{Fog, LightKind, Plane, ShadowKey, ShadowKind, Spin, Torus};
+pub use file::{Fog, LightKind, Plane, Post, ShadowKey, ShadowKind, Spin, Tone, ToneOperator, Torus};
 pub use script::{ShotOverrides, ShotScript};
 pub use watch::{Reload, SceneWatcher};
 
@@ -91,6 +91,9 @@ pub struct Shot {
     pub luminance_scale: f32,
     pub fog: Option<Fog>,
     pub script: Option<PathBuf>,
+    /// Tone mapping and post-processing: read and validated; the tone map (HDR issue) uses them.
+    pub tone: Tone,
+    pub post: Post,
 }
 
 #[derive(Clone, Debug, PartialEq)]

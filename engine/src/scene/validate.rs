@@ -246,11 +246,14 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
                 Some(path)
             }
         };
-        shots.push(Shot { name: s.name.clone(), camera, duration, exposure: s.exposure, luminance_scale, fog: s.fog, script });
+        if !(s.post.saturation >= 0.0 && s.post.saturation.is_finite() && (0.0..=1.0).contains(&s.post.vignette) && s.exposure.is_finite()) {
+            return c.err(s.duration.span(), format!("shot {:?}: needs a finite exposure, post.saturation >= 0 and post.vignette in [0, 1]", s.name));
+        }
+        shots.push(Shot { name: s.name.clone(), camera, duration, exposure: s.exposure, luminance_scale, fog: s.fog, script, tone: s.tone, post: s.post });
     }
     if shots.is_empty() {
         // A scene without shots plays its first camera forever.
-        shots.push(Shot { name: "default".into(), camera: 0, duration: f32::INFINITY, exposure: 0.0, luminance_scale: 100.0, fog: None, script: None });
+        shots.push(Shot { name: "default".into(), camera: 0, duration: f32::INFINITY, exposure: 0.0, luminance_scale: 100.0, fog: None, script: None, tone: Default::default(), post: Default::default() });
     }
     let lights = f.light.iter().map(|l| light(&c, l)).collect::<Result<Vec<_>, _>>()?;
     let sky = f.sky.as_ref().map(|s| sky(&c, s, dir)).transpose()?;
