@@ -38,23 +38,7 @@ impl Gpu {
 
     fn fullscreen(&self, frag: &str, slots: &[SlotDesc], push: u32) -> Pipeline {
         let (vert, frag_words) = (self.spirv("fullscreen.vert"), self.spirv(frag));
-        let desc = GraphicsDesc {
-            vert: &vert,
-            frag: &frag_words,
-            color_formats: &[RGBA32F],
-            depth_format: None,
-            samples: vk::SampleCountFlags::TYPE_1,
-            vertex_stride: 0,
-            attributes: &[],
-            slots,
-            push_constant_bytes: push,
-            depth_test: false,
-            depth_write: false,
-            cull: vk::CullModeFlags::NONE,
-            blend: None,
-            depth_bias: None,
-            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
-        };
+        let desc = GraphicsDesc { color_formats: &[RGBA32F], slots, push_constant_bytes: push, ..GraphicsDesc::new(&vert, &frag_words) };
         self.ctx.graphics_pipeline(frag, &desc).unwrap()
     }
 

@@ -38,6 +38,31 @@ pub struct GraphicsDesc<'a> {
     pub topology: vk::PrimitiveTopology,
 }
 
+impl<'a> GraphicsDesc<'a> {
+    /// The common case, to be refined with struct-update syntax: one sample, no attachments,
+    /// no vertex input, no descriptors or push constants, no depth, no culling, opaque
+    /// triangles.
+    pub fn new(vert: &'a [u32], frag: &'a [u32]) -> Self {
+        GraphicsDesc {
+            vert,
+            frag,
+            color_formats: &[],
+            depth_format: None,
+            samples: vk::SampleCountFlags::TYPE_1,
+            vertex_stride: 0,
+            attributes: &[],
+            slots: &[],
+            push_constant_bytes: 0,
+            depth_test: false,
+            depth_write: false,
+            cull: vk::CullModeFlags::NONE,
+            blend: None,
+            depth_bias: None,
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+        }
+    }
+}
+
 /// What the context created for techniques: destroyed with the context, or earlier through
 /// `release_pipeline` / `release_sampler` (a scene swapped out by hot reload).
 #[derive(Default)]

@@ -238,8 +238,6 @@ impl Forward {
         // The shadowed permutation samples the shadow map; the other has no binding 1.
         let frag = if shadowed { whiteout_spirv::compile("forward/lit.frag", &[("SHADOW", "1")])? } else { whiteout_spirv::get("forward/lit.frag")?.to_vec() };
         let desc = GraphicsDesc {
-            vert: whiteout_spirv::get("forward/lit.vert")?,
-            frag: &frag,
             color_formats: &[HDR_FORMAT],
             depth_format: Some(DEPTH_FORMAT),
             samples: SAMPLES,
@@ -250,9 +248,7 @@ impl Forward {
             depth_test: true,
             depth_write: true,
             cull: vk::CullModeFlags::BACK,
-            blend: None,
-            depth_bias: None,
-            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            ..GraphicsDesc::new(whiteout_spirv::get("forward/lit.vert")?, &frag)
         };
         let lights: Vec<Light> = scene.lights.iter().chain(extra_lights).copied().collect();
         let shadow_slots = scene.shadow.is_some() as usize;

@@ -20,21 +20,11 @@ impl FrustumView {
     pub fn new(ctx: &Context) -> Result<Self> {
         let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX }];
         let desc = GraphicsDesc {
-            vert: whiteout_spirv::get("debug/frustum.vert")?,
-            frag: whiteout_spirv::get("debug/frustum.frag")?,
             color_formats: &[HDR_FORMAT],
-            depth_format: None,
-            samples: vk::SampleCountFlags::TYPE_1,
-            vertex_stride: 0,
-            attributes: &[],
             slots: &slots,
             push_constant_bytes: std::mem::size_of::<crate::scenes::forward::ForwardPush>() as u32,
-            depth_test: false,
-            depth_write: false,
-            cull: vk::CullModeFlags::NONE,
-            blend: None,
-            depth_bias: None,
             topology: vk::PrimitiveTopology::LINE_LIST,
+            ..GraphicsDesc::new(whiteout_spirv::get("debug/frustum.vert")?, whiteout_spirv::get("debug/frustum.frag")?)
         };
         Ok(FrustumView { pipeline: ctx.graphics_pipeline("shadow_frustum", &desc)? })
     }

@@ -65,11 +65,7 @@ impl ShadowPass {
     pub fn new(ctx: &Context, shadow: &Shadow) -> Result<Self> {
         let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX }];
         let desc = GraphicsDesc {
-            vert: whiteout_spirv::get("shadow/depth.vert")?,
-            frag: &[],
-            color_formats: &[],
             depth_format: Some(SHADOW_FORMAT),
-            samples: vk::SampleCountFlags::TYPE_1,
             vertex_stride: VERTEX_STRIDE,
             attributes: &[(0, vk::Format::R32G32B32_SFLOAT, 0)],
             slots: &slots,
@@ -79,9 +75,8 @@ impl ShadowPass {
             // Both faces: closed meshes then shadow themselves without light leaking at
             // silhouettes; the slope-scaled bias removes the acne.
             cull: vk::CullModeFlags::NONE,
-            blend: None,
             depth_bias: (shadow.bias != 0.0 || shadow.slope_bias != 0.0).then_some((shadow.bias, shadow.slope_bias)),
-            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            ..GraphicsDesc::new(whiteout_spirv::get("shadow/depth.vert")?, &[])
         };
         Ok(ShadowPass { pipeline: ctx.graphics_pipeline("shadow_map", &desc)?, size: shadow.size })
     }

@@ -56,21 +56,11 @@ impl SkyPass {
             SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
         ];
         let gd = GraphicsDesc {
-            vert: whiteout_spirv::get("sky/sky.vert")?,
-            frag: whiteout_spirv::get("sky/sky.frag")?,
             color_formats: &[HDR_FORMAT],
-            depth_format: None,
             samples: SAMPLES,
-            vertex_stride: 0,
-            attributes: &[],
             slots: &slots,
             push_constant_bytes: std::mem::size_of::<SkyPush>() as u32,
-            depth_test: false,
-            depth_write: false,
-            cull: vk::CullModeFlags::NONE,
-            blend: None,
-            depth_bias: None,
-            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            ..GraphicsDesc::new(whiteout_spirv::get("sky/sky.vert")?, whiteout_spirv::get("sky/sky.frag")?)
         };
         let pipeline = ctx.graphics_pipeline("sky", &gd)?;
         Ok(SkyPass { pipeline, sampler: ctx.equirect_sampler()?, texture, sun, intensity: sky.intensity })
