@@ -1,0 +1,64 @@
+//! The `sky` pass against its f64 CPU twin (`SkyPass::radiance_f64`): every pixel of a frame
+//! showing only the sky, under validation.
+use glam::{DVec3, DVec4};
+use std::path::Path;
+use whiteout_engine::capture::{render_frames, CaptureRequest};
+use whiteout_engine::context::{Context, ContextDesc};
+use whiteout_engine::renderer::SceneObjects;
+use whiteout_engine::scene::Scene;
+use whiteout_engine::scenes::forward::view_proj;
+
+#[test]
+fn sky_pixels_match_the_f64_twin() {
+    let text = r#"
+[scene]
+name = "sky"
+[sky]
+exr = "/usr/share/blender/datafiles/studiolights/world/courtyard.exr"
+intensity = 0.5
+[[camera]]
+name = "c"
+position = [0.0, 0.0, 0.0]
+target = [0.3, 0.2, -1.0]
+fov_deg = 70.0
+"#;
+    let scene = Scene::parse("sky.toml", text, Path::new(".")).unwrap();
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let (w, h) = (96u32, 54u32);
+    let req = CaptureRequest { name: "sky".into(), scene: scene.clone(), out_dir: std::env::temp_dir(), frames: 1, width: w, height: h, fps: 30.0, time: None, shot: 0, renderdoc: false, views: Default::default() };
+    let (frame, _) = render_frames(&ctx, &req).unwrap();
+    let objects = SceneObjects::new(&ctx, &scene).unwrap();
+    let sky = objects.sky.as_ref().unwrap();
+    let inv = view_proj(&scene.cameras[0], w as f32 / h as f32).as_dmat4().inverse();
+    // Bilinear weights are quantised to subTexelPrecisionBits. Vulkan allows atan and acos an
+    // error of 4096 ulp (spec, "Precision of SPIR-V instructions"): at most 4096 · ulp_f32(π)
+    // radians, which moves the sample by that much of the map's 2π (u) or π (v) span.
+    let weight_step = 2f64.powi(-(ctx.properties.limits.sub_texel_precision_bits as i32));
+    let angle_error = 4096.0 * (std::f64::consts::PI * f64::from(f32::EPSILON) / 2.0);
+    let texel_error = (angle_error / std::f64::consts::TAU * sky.width() as f64).max(angle_error / std::f64::consts::PI * sky.height() as f64);
+    let mut worst = 0.0f64;
+    for j in 0..h {
+        for i in 0..w {
+            let ndc = |z: f64| {
+                let p = inv * DVec4::new((i as f64 + 0.5) / w as f64 * 2.0 - 1.0, (j as f64 + 0.5) / h as f64 * 2.0 - 1.0, z, 1.0);
+                p.truncate() / p.w
+            };
+            let dir: DVec3 = ndc(1.0) - ndc(0.0);
+            let (want, spread) = sky.radiance_f64(dir);
+            let got = &frame.hdr[((j * w + i) * 4) as usize..][..3];
+            for c in 0..3 {
+                let g = got[c].to_f64();
+                // Filtering: each of the two weights may be off by a step, and the sample point by
+                // the angle error, times the texels' spread. The float16 target: Vulkan leaves
+                // f32 → f16 rounding to the implementation (nearest or toward zero), so one ulp,
+                // 2^-10 relative.
+                let tolerance = spread * (2.0 * weight_step + texel_error) + want[c].abs() * 2f64.powi(-10) + 1e-6;
+                worst = worst.max((g - want[c]).abs() / tolerance);
+                assert!((g - want[c]).abs() <= tolerance, "pixel ({i},{j}) channel {c}: GPU {g}, CPU {}, tolerance {tolerance}", want[c]);
+            }
+        }
+    }
+    eprintln!("worst error / tolerance: {worst:.3}");
+    objects.destroy(&ctx);
+    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+}
