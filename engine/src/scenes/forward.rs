@@ -61,6 +61,29 @@ pub struct FrameUniforms {
     lights: [GpuLight; MAX_LIGHTS],
 }
 
+/// The f64 CPU twin of `brdf_cos` in `forward/lit.frag`: Lambert diffuse plus GGX specular with
+/// Smith-Schlick visibility and Schlick's Fresnel (F0 = 0.04), times cos θ_l, for unit vectors
+/// `n`, `l`, `v`. Radiance out = this × the light's irradiance at normal incidence.
+pub fn brdf_cos_f64(n: glam::DVec3, l: glam::DVec3, v: glam::DVec3, albedo: [f64; 3], roughness: f64) -> [f64; 3] {
+    let ndl = n.dot(l).max(0.0);
+    let ndv = n.dot(v).max(1e-4);
+    if ndl <= 0.0 {
+        return [0.0; 3];
+    }
+    let lv = l + v;
+    let h = if lv.length_squared() > 1e-12 { lv.normalize() } else { n };
+    let a = (roughness * roughness).max(1e-3);
+    let a2 = a * a;
+    let ndh = n.dot(h).max(0.0);
+    let denom = ndh * ndh * (a2 - 1.0) + 1.0;
+    let d = a2 / (std::f64::consts::PI * denom * denom);
+    let k = 0.5 * a;
+    let g = (ndl / (ndl * (1.0 - k) + k)) * (ndv / (ndv * (1.0 - k) + k));
+    let fresnel = 0.04 + 0.96 * (1.0 - v.dot(h).max(0.0)).powi(5);
+    let specular = d * g * fresnel / (4.0 * ndl * ndv);
+    albedo.map(|c| (c / std::f64::consts::PI * (1.0 - fresnel) + specular) * ndl)
+}
+
 /// What the `forward` pass draws on and reads.
 pub struct ForwardInputs<'a> {
     /// The MSAA colour target, cleared to the background unless `load` (a sky was drawn first).
