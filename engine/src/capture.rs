@@ -59,10 +59,31 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         return Err(EngineError::Io { path: req.scene.path.clone(), reason: "--view shadow_frustum needs a scene with a [shadow] light".into() });
     }
     let mut objects = SceneObjects::new(ctx, &req.scene)?;
-    let mut r = Renderer::new(ctx, &objects, Target::Capture, req.views, (req.width, req.height), &mut rendergraph::PlanCache::new())?;
+    let mut r = match Renderer::new(ctx, &objects, Target::Capture, req.views, (req.width, req.height), &mut rendergraph::PlanCache::new()) {
+        Ok(r) => r,
+        Err(e) => {
+            objects.destroy(ctx);
+            return Err(e);
+        }
+    };
     let pixels = req.width as u64 * req.height as u64;
-    let ldr_buf = Buffer::new(ctx, "ldr_readback", pixels * LDR_BYTES, ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
-    let hdr_buf = Buffer::new(ctx, "hdr_readback", pixels * HDR_BYTES, ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+    let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
+    let buffers = Buffer::new(ctx, "ldr_readback", pixels * LDR_BYTES, usage, MemoryLocation::GpuToCpu)
+        .and_then(|l| match Buffer::new(ctx, "hdr_readback", pixels * HDR_BYTES, usage, MemoryLocation::GpuToCpu) {
+            Ok(h) => Ok((l, h)),
+            Err(e) => {
+                l.destroy(ctx);
+                Err(e)
+            }
+        });
+    let (ldr_buf, hdr_buf) = match buffers {
+        Ok(b) => b,
+        Err(e) => {
+            r.destroy(ctx);
+            objects.destroy(ctx);
+            return Err(e);
+        }
+    };
     let result = run_frames(ctx, req, &mut r, &mut objects, &ldr_buf, &hdr_buf);
     let frame = result.and_then(|times| {
         let ldr = ldr_buf.read_bytes()?;
