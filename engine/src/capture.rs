@@ -33,6 +33,26 @@ pub struct CaptureRequest {
     pub views: crate::frame::Views,
 }
 
+impl CaptureRequest {
+    /// One frame of `scene` at time 0 of its first shot, named after the scene, written to
+    /// the current directory: refine with struct-update syntax.
+    pub fn new(scene: crate::scene::Scene, width: u32, height: u32) -> Self {
+        CaptureRequest {
+            name: scene.name.clone(),
+            scene,
+            out_dir: PathBuf::from("."),
+            frames: 1,
+            width,
+            height,
+            fps: 30.0,
+            time: None,
+            shot: 0,
+            renderdoc: false,
+            views: Default::default(),
+        }
+    }
+}
+
 /// The pixels of a captured frame.
 pub struct CapturedFrame {
     pub width: u32,

@@ -26,25 +26,8 @@ const SKIES: [&str; 8] = [
 
 fn load_sky(name: &str) -> EquirectImage {
     let path = Path::new(WORLDS).join(format!("{name}.exr"));
-    let image = exr::prelude::read_first_rgba_layer_from_file(
-        &path,
-        |res, _| {
-            let (w, h) = (res.width(), res.height());
-            (w, h, vec![[0.0f32; 3]; w * h])
-        },
-        |(w, _, data): &mut (usize, usize, Vec<[f32; 3]>),
-         pos,
-         (r, g, b, _a): (f32, f32, f32, f32)| {
-            data[pos.y() * *w + pos.x()] = [r, g, b];
-        },
-    )
-    .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
-    let (width, height, data) = image.layer_data.channel_data.pixels;
-    EquirectImage {
-        width,
-        height,
-        data,
-    }
+    let image = whiteout_engine::assets::load_exr_rgb(&path).unwrap_or_else(|e| panic!("{e}"));
+    EquirectImage { width: image.width, height: image.height, data: image.data }
 }
 
 fn deg(rad: f64) -> f64 {

@@ -6,7 +6,7 @@ use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::display::encode_pixel_f64;
 
 fn request(frames: u32) -> CaptureRequest {
-    CaptureRequest { name: "smoke".into(), scene: smoke_scene(), out_dir: std::env::temp_dir(), frames, width: 160, height: 90, fps: 30.0, time: None, shot: 0, renderdoc: false, views: Default::default() }
+    CaptureRequest { frames, ..CaptureRequest::new(smoke_scene(), 160, 90) }
 }
 
 #[test]
