@@ -146,6 +146,7 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &m
     bind_readbacks(r, &r.outputs.clone(), ldr, hdr);
     let mut rdoc = if req.renderdoc { Some(crate::renderdoc::FrameCapture::connect()?) } else { None };
     let mut times = vec![Vec::with_capacity(req.frames as usize); r.executor.pass_names().len()];
+    let mut prev: Option<FrameParams> = None;
     for k in 0..req.frames {
         let last = k + 1 == req.frames;
         let local = match (last, req.time) {
@@ -153,7 +154,8 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &m
             _ => k as f64 / req.fps,
         };
         let time = req.scene.shot_start(req.shot) + local;
-        let params = FrameParams { time, width: req.width, height: req.height };
+        let params = FrameParams::at(&req.scene, time, req.width, req.height, prev.as_ref());
+        prev = Some(params);
         let mut rdoc = rdoc.as_mut().filter(|_| last);
         if let Some(rd) = rdoc.as_deref_mut() {
             rd.start();

@@ -12,6 +12,24 @@ pub struct FrameParams {
     pub time: f64,
     pub width: u32,
     pub height: u32,
+    /// The shot playing (index into `Scene::shots`).
+    pub shot: usize,
+    /// A cut: the first frame, a new shot, or a jump in time. Temporal state (exposure
+    /// adaptation) starts over instead of blending from the previous frame.
+    pub reset: bool,
+    /// Simulated seconds since the previous frame.
+    pub dt: f32,
+}
+
+impl FrameParams {
+    /// Frame parameters at simulated time `time` of `scene`, following `prev` (None: the first
+    /// frame). A change of shot, or time not moving forward, is a cut.
+    pub fn at(scene: &crate::scene::Scene, time: f64, width: u32, height: u32, prev: Option<&FrameParams>) -> Self {
+        let (shot, _) = scene.shot_at(time);
+        let dt = prev.map_or(0.0, |p| time - p.time);
+        let reset = prev.is_none_or(|p| p.shot != shot || !(dt > 0.0));
+        FrameParams { time, width, height, shot, reset, dt: dt.max(0.0) as f32 }
+    }
 }
 
 /// Where a frame goes.
@@ -29,6 +47,8 @@ pub enum Target {
 pub struct Views {
     /// The shadow light's frustum as lines (key F in `run`, `--view shadow_frustum`).
     pub shadow_frustum: bool,
+    /// The tone-map overlay: histogram, ceilings, map, curve, exposure (key H, `--overlay`).
+    pub overlay: bool,
 }
 
 impl Views {
@@ -55,6 +75,8 @@ pub struct Outputs {
     pub sky_texture: Option<ResourceId>,
     /// The imported light maps (index as in `Forward::lightmaps`), bound once.
     pub lightmaps: Vec<ResourceId>,
+    /// The tone map's persistent state buffer, bound once.
+    pub tone_state: Option<ResourceId>,
 }
 
 /// Bytes per pixel of the two readbacks.
@@ -67,7 +89,7 @@ fn readback_import() -> BufferImport {
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
 pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, height: u32) -> (Graph, Outputs) {
-    let SceneObjects { scene, sky, shadow, skinning, forward, display, frustum_view } = objects;
+    let SceneObjects { scene, sky, shadow, skinning, forward, display, frustum_view, tonemap } = objects;
     let (sky, shadow) = (sky.as_ref(), shadow.as_ref());
     let mut g = Graph::new();
     let mut out = Outputs::default();
@@ -83,7 +105,9 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
     if let (true, Some(view)) = (views.shadow_frustum, frustum_view) {
         view.add_pass(&mut g, &mut hdr, forward.frame_buffer());
     }
-    let ldr = display.add_encode(&mut g, &hdr, width, height);
+    let tone = tonemap.add_passes(&mut g, &hdr, width, height, views.overlay);
+    out.tone_state = Some(tone.state.id());
+    let ldr = display.add_encode(&mut g, &tone.display, width, height);
     let pixels = width as u64 * height as u64;
     match target {
         Target::Capture => {

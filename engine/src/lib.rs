@@ -15,6 +15,7 @@ pub mod scene;
 pub mod renderer;
 pub mod scenes;
 pub mod stats;
+pub mod techniques;
 pub mod window;
 
 pub use error::{EngineError, Result};

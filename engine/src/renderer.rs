@@ -9,6 +9,7 @@ use crate::scenes::frustum_view::FrustumView;
 use crate::scenes::shadow::ShadowPass;
 use crate::scenes::skinning::Skinning;
 use crate::scenes::sky::SkyPass;
+use crate::techniques::tonemap::Tonemap;
 use rendergraph::executor::{DeviceRequirements, Executor};
 use rendergraph::{Graph, Plan, PlanCache, PlanSummary};
 
@@ -22,6 +23,7 @@ pub struct SceneObjects {
     pub display: Display,
     /// The shadow-frustum debug view's pipeline, when the scene has a shadow light.
     pub frustum_view: Option<FrustumView>,
+    pub tonemap: Tonemap,
 }
 
 impl SceneObjects {
@@ -41,7 +43,8 @@ impl SceneObjects {
         let shadow = scene.shadow.as_ref().map(|s| ShadowPass::new(ctx, s)).transpose()?;
         let skinning = if forward.skinned.is_empty() { None } else { Some(Skinning::new(ctx)?) };
         let frustum_view = scene.shadow.as_ref().map(|_| FrustumView::new(ctx)).transpose()?;
-        Ok(SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)?, frustum_view })
+        let tonemap = Tonemap::new(ctx, scene)?;
+        Ok(SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)?, frustum_view, tonemap })
     }
 
     pub fn build(&self, target: Target, views: Views, width: u32, height: u32) -> (Graph, Outputs) {
@@ -60,6 +63,9 @@ impl SceneObjects {
         }
         for (&id, img) in outputs.lightmaps.iter().zip(self.forward.lightmaps()) {
             executor.bind_image(id, img.image, img.view);
+        }
+        if let Some(id) = outputs.tone_state {
+            executor.bind_buffer(id, self.tonemap.state_buffer());
         }
     }
 
@@ -80,6 +86,7 @@ impl SceneObjects {
         if let Some(v) = self.frustum_view {
             v.destroy(ctx);
         }
+        self.tonemap.destroy(ctx);
     }
 }
 

@@ -35,7 +35,7 @@ pub struct RunOptions {
     pub resize_every: Option<u32>,
     /// The scene file, watched for edits (hot reload); None for no watching.
     pub scene_path: Option<PathBuf>,
-    /// Debug views; F toggles the shadow frustum.
+    /// Debug views; F toggles the shadow frustum, H the tone-map overlay.
     pub views: crate::frame::Views,
 }
 
@@ -77,12 +77,14 @@ struct App {
     live: Option<Live>,
     error: Option<EngineError>,
     report: RunReport,
+    /// The previous frame's parameters (None before the first): shot cuts reset adaptation.
+    last: Option<FrameParams>,
 }
 
 /// Opens the window and runs until Esc, close, or `--frames`.
 pub fn run(opts: RunOptions) -> Result<RunReport> {
     let event_loop = EventLoop::new().map_err(|e| EngineError::Window(format!("cannot open a window ({e}); is DISPLAY set? Use `whiteout capture` when headless")))?;
-    let mut app = App { opts, live: None, error: None, report: RunReport::default() };
+    let mut app = App { opts, live: None, error: None, report: RunReport::default(), last: None };
     event_loop.run_app(&mut app).map_err(|e| EngineError::Window(e.to_string()))?;
     if let Some(live) = app.live.take() {
         app.report.validation_errors = live.ctx.validation_counts().errors;
@@ -226,7 +228,9 @@ impl App {
             r.executor.bind_buffer(id, b.buffer);
         }
         ctx.begin_frame(&r.slot)?;
-        let params = FrameParams { time: self.opts.scene.shot_start(self.opts.shot) + self.report.frames as f64 / self.opts.fps, width: sc.extent.width, height: sc.extent.height };
+        let time = self.opts.scene.shot_start(self.opts.shot) + self.report.frames as f64 / self.opts.fps;
+        let params = FrameParams::at(&self.opts.scene, time, sc.extent.width, sc.extent.height, self.last.as_ref());
+        self.last = Some(params);
         if let Some(o) = live.objects.as_mut() {
             o.prepare_frame(&params)?;
         }
@@ -291,6 +295,15 @@ impl ApplicationHandler for App {
                 // The view is a pass of its own: rebuild the graph with or without it.
                 if let Some(l) = self.live.as_mut().filter(|_| self.opts.scene.shadow.is_some()) {
                     self.opts.views.shadow_frustum = !self.opts.views.shadow_frustum;
+                    l.stale = true;
+                }
+            }
+            WindowEvent::KeyboardInput { event: KeyEvent { logical_key: Key::Character(c), state: ElementState::Pressed, repeat: false, .. }, .. }
+                if c.eq_ignore_ascii_case("h") =>
+            {
+                // The overlay is a pass of its own, like the frustum view.
+                if let Some(l) = self.live.as_mut() {
+                    self.opts.views.overlay = !self.opts.views.overlay;
                     l.stale = true;
                 }
             }

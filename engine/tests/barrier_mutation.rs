@@ -109,7 +109,7 @@ fn run(mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     let slot = ctx.frame_slot("mutation").unwrap();
     for k in 0..2 {
         ctx.begin_frame(&slot).unwrap();
-        let params = FrameParams { time: k as f64 / 30.0, width: W, height: H };
+        let params = FrameParams { time: k as f64 / 30.0, width: W, height: H, ..Default::default() };
         objects.prepare_frame(&params).unwrap();
         exec.record(&gpu, slot.cmd, &params).unwrap();
         ctx.submit_frame(&slot, None, None).unwrap();

@@ -43,7 +43,7 @@ fn frames_after_warm_up_allocate_nothing() {
     r.executor.bind_buffer(r.outputs.ldr_readback.unwrap(), ldr.buffer);
     r.executor.bind_buffer(r.outputs.hdr_readback.unwrap(), hdr.buffer);
     let mut frame = |k: u32| {
-        let params = FrameParams { time: k as f64 / 30.0, width: w, height: h };
+        let params = FrameParams { time: k as f64 / 30.0, width: w, height: h, ..Default::default() };
         ctx.begin_frame(&r.slot).unwrap();
         objects.prepare_frame(&params).unwrap();
         r.record(&ctx, &params).unwrap();

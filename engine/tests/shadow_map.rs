@@ -82,7 +82,7 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
     let readback = Buffer::new(&ctx, "depth_out", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
     exec.bind_buffer(o, readback.buffer);
-    let params = FrameParams { time: 0.0, width: 64, height: 64 };
+    let params = FrameParams { time: 0.0, width: 64, height: 64, ..Default::default() };
     let slot = ctx.frame_slot("shadow-test").unwrap();
     ctx.begin_frame(&slot).unwrap();
     objects.prepare_frame(&params).unwrap();

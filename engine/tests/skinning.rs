@@ -42,7 +42,7 @@ fn gpu_positions(ctx: &Context, t: f64) -> Vec<[f32; 3]> {
     let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
     let readback = Buffer::new(ctx, "skinned_out", n * SKINNED_STRIDE, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
     exec.bind_buffer(dst, readback.buffer);
-    let params = FrameParams { time: t, width: 16, height: 16 };
+    let params = FrameParams { time: t, width: 16, height: 16, ..Default::default() };
     let slot = ctx.frame_slot("skinning-test").unwrap();
     ctx.begin_frame(&slot).unwrap();
     objects.prepare_frame(&params).unwrap();

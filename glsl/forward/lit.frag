@@ -5,6 +5,7 @@
 // Unreal Engine 4"), a sky hemisphere term and the baked light map, in linear HDR radiance,
 // with exponential distance fog beyond the shot's fog start.
 #include "forward.glsl"
+#include "color.glsl"
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -102,5 +103,5 @@ void main() {
     }
     float dist = max(length(frame.eye.xyz - world_pos) - frame.fog.x, 0.0);
     float transmittance = exp(-frame.fog_color.w * dist);
-    out_color = vec4(mix(frame.fog_color.rgb, radiance, transmittance), 1.0);
+    out_color = vec4(hdr_store(mix(frame.fog_color.rgb, radiance, transmittance)), 1.0);
 }

@@ -13,6 +13,21 @@ vec3 sanitize(vec3 c) {
     return mix(c, vec3(0.0), isnan(c));
 }
 
+// The most a pass writes into the float16 scene colour: headroom below fp16's 65504 (values
+// ≥ 65520 round to +Inf) for blending and the MSAA resolve. Reference page §C.
+#define HDR_MAX 32000.0
+
+// Scene colour as it may be stored: NaN, negative and −Inf become 0, +Inf and huge values
+// HDR_MAX. Comparisons, not isnan (which drivers may optimise away), and before any averaging
+// (one NaN sample would poison the MSAA box resolve).
+float hdr_store(float x) {
+    return x > 0.0 ? min(x, HDR_MAX) : 0.0;
+}
+
+vec3 hdr_store(vec3 c) {
+    return vec3(hdr_store(c.r), hdr_store(c.g), hdr_store(c.b));
+}
+
 float srgb_encode(float x) {
     x = clamp(x, 0.0, 1.0);
     return x <= 0.0031308 ? 12.92 * x : 1.055 * pow(x, 1.0 / 2.4) - 0.055;

@@ -16,5 +16,5 @@ const float PI = 3.14159265358979;
 void main() {
     vec3 d = normalize(ray);
     vec2 uv = vec2(0.5 + atan(d.x, -d.z) / (2.0 * PI), acos(clamp(d.y, -1.0, 1.0)) / PI);
-    out_color = vec4(sanitize(texture(sky, uv).rgb) * sp.scale.rgb, 1.0);
+    out_color = vec4(hdr_store(texture(sky, uv).rgb * sp.scale.rgb), 1.0);
 }

@@ -142,6 +142,18 @@ impl Context {
         self.debug_device.as_ref()
     }
 
+    /// Whether colour attachments of `format` can blend (`COLOR_ATTACHMENT_BLEND`): not
+    /// mandatory for R32_SFLOAT, so the histogram scatter asks. `WHITEOUT_NO_FLOAT32_BLEND=1`
+    /// answers no, so that the fallback can be exercised on a device that has it.
+    pub fn can_blend(&self, format: vk::Format) -> bool {
+        if std::env::var("WHITEOUT_NO_FLOAT32_BLEND").is_ok_and(|v| v == "1") && format == vk::Format::R32_SFLOAT {
+            return false;
+        }
+        // SAFETY: plain query on this instance's physical device.
+        let props = unsafe { self.instance.get_physical_device_format_properties(self.physical, format) };
+        props.optimal_tiling_features.contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND)
+    }
+
     /// Nanoseconds per timestamp tick.
     pub fn timestamp_period_ns(&self) -> f64 {
         self.properties.limits.timestamp_period as f64

@@ -20,6 +20,7 @@ pub struct SceneFile {
     pub shot: Vec<ShotDef>,
     pub sky: Option<SkyDef>,
     pub shadow: Option<Spanned<ShadowDef>>,
+    pub histogram: Option<Spanned<HistogramDef>>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -319,11 +320,108 @@ pub enum ToneOperator {
     WardCurve,
 }
 
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+/// A shot's tone mapping (`[shot.tone]`; engine::techniques::tonemap).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Tone {
     #[serde(default)]
     pub operator: ToneOperator,
+    /// The artist's S-curve (`curve` and `ward+curve`).
+    #[serde(default)]
+    pub curve: Curve,
+    /// 0: evaluate the curve per pixel; N ≥ 2: bake it into an N-entry LUT each frame.
+    #[serde(default)]
+    pub lut_size: u32,
+    /// Adaptation speed towards a brighter map, and towards a darker one, per second (the
+    /// fraction 1 − e^(−speed·dt) of the log-distance is covered per frame).
+    #[serde(default = "default_adapt_up")]
+    pub adapt_up: f32,
+    #[serde(default = "default_adapt_down")]
+    pub adapt_down: f32,
+    /// Ward's histogram ceiling: "human" (Ferwerda's visibility thresholds) or "linear".
+    #[serde(default)]
+    pub ceiling: CeilingKind,
+}
+
+impl Default for Tone {
+    fn default() -> Self {
+        Tone {
+            operator: ToneOperator::default(),
+            curve: Curve::default(),
+            lut_size: 0,
+            adapt_up: default_adapt_up(),
+            adapt_down: default_adapt_down(),
+            ceiling: CeilingKind::default(),
+        }
+    }
+}
+
+fn default_adapt_up() -> f32 {
+    3.0
+}
+fn default_adapt_down() -> f32 {
+    1.0
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum CeilingKind {
+    #[default]
+    Human,
+    Linear,
+}
+
+/// The S-curve's artist controls: P0, P1, P4, P5, and where P2 and P3 sit on P1P4.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Curve {
+    pub p0: [f32; 2],
+    pub p1: [f32; 2],
+    pub p4: [f32; 2],
+    pub p5: [f32; 2],
+    pub s2: f32,
+    pub s3: f32,
+}
+
+impl Default for Curve {
+    /// A gentle film-like S (toe and shoulder slope 0.5, mid-tones 4/3).
+    fn default() -> Self {
+        Curve { p0: [0.0, 0.0], p1: [0.2, 0.1], p4: [0.8, 0.9], p5: [1.0, 1.0], s2: 0.25, s3: 0.75 }
+    }
+}
+
+/// The scene's histogram (`[histogram]`), shared by its shots.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HistogramDef {
+    #[serde(default = "default_bins")]
+    pub bins: u32,
+    #[serde(default = "default_log2_min")]
+    pub log2_min: f32,
+    #[serde(default = "default_log2_max")]
+    pub log2_max: f32,
+    /// "scatter" (the seed's point scatter) or "compute" (atomics).
+    #[serde(default = "default_path")]
+    pub path: String,
+}
+
+impl Default for HistogramDef {
+    fn default() -> Self {
+        HistogramDef { bins: default_bins(), log2_min: default_log2_min(), log2_max: default_log2_max(), path: default_path() }
+    }
+}
+
+fn default_bins() -> u32 {
+    128
+}
+fn default_log2_min() -> f32 {
+    -12.0
+}
+fn default_log2_max() -> f32 {
+    20.0
+}
+fn default_path() -> String {
+    "scatter".into()
 }
 
 /// Per-shot post-processing settings.

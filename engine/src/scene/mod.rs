@@ -8,7 +8,7 @@ mod validate;
 mod watch;
 
 pub use error::{line_col, SceneError};
-pub use file::{Fog, LightKind, Plane, Post, ShadowKey, ShadowKind, Spin, Tone, ToneOperator, Torus};
+pub use file::{CeilingKind, Curve, Fog, HistogramDef, LightKind, Plane, Post, ShadowKey, ShadowKind, Spin, Tone, ToneOperator, Torus};
 pub use script::{ShotOverrides, ShotScript};
 pub use watch::{Reload, SceneWatcher};
 
@@ -91,7 +91,7 @@ pub struct Shot {
     pub luminance_scale: f32,
     pub fog: Option<Fog>,
     pub script: Option<PathBuf>,
-    /// Tone mapping and post-processing: read and validated; the tone map (HDR issue) uses them.
+    /// Tone mapping and post-processing (engine::techniques::tonemap).
     pub tone: Tone,
     pub post: Post,
 }
@@ -171,6 +171,8 @@ pub struct Scene {
     pub shots: Vec<Shot>,
     pub sky: Option<Sky>,
     pub shadow: Option<Shadow>,
+    /// The histogram's bins and path (`[histogram]`, defaults when absent).
+    pub histogram: HistogramDef,
 }
 
 impl Scene {

@@ -249,6 +249,9 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         if !(s.post.saturation >= 0.0 && s.post.saturation.is_finite() && (0.0..=1.0).contains(&s.post.vignette) && s.exposure.is_finite()) {
             return c.err(s.duration.span(), format!("shot {:?}: needs a finite exposure, post.saturation >= 0 and post.vignette in [0, 1]", s.name));
         }
+        if let Err(e) = tone(&s.tone) {
+            return c.err(s.duration.span(), format!("shot {:?}: tone: {e}", s.name));
+        }
         shots.push(Shot { name: s.name.clone(), camera, duration, exposure: s.exposure, luminance_scale, fog: s.fog, script, tone: s.tone, post: s.post });
     }
     if shots.is_empty() {
@@ -258,7 +261,19 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     let lights = f.light.iter().map(|l| light(&c, l)).collect::<Result<Vec<_>, _>>()?;
     let sky = f.sky.as_ref().map(|s| sky(&c, s, dir)).transpose()?;
     let shadow = f.shadow.as_ref().map(|s| shadow(&c, s)).transpose()?;
+    let histogram = match &f.histogram {
+        None => Default::default(),
+        Some(h) => {
+            let def = h.get_ref().clone();
+            let layout = crate::techniques::tonemap::histogram::BinLayout { bins: def.bins, log2_min: def.log2_min, log2_max: def.log2_max };
+            if let Err(e) = layout.validate().and_then(|_| crate::techniques::tonemap::histogram::HistogramPath::parse(&def.path).map(|_| ())) {
+                return c.err(h.span(), format!("histogram: {e}"));
+            }
+            def
+        }
+    };
     Ok(Scene {
+        histogram,
         path: path.to_string(),
         name: f.scene.name,
         description: f.scene.description,
@@ -272,4 +287,17 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         sky,
         shadow,
     })
+}
+
+/// A shot's tone settings: the curve must be a monotonic function, the LUT size usable and the
+/// adaptation speeds finite and non-negative.
+fn tone(t: &super::Tone) -> Result<(), String> {
+    crate::techniques::tonemap::curve_controls(&t.curve).validate()?;
+    if t.lut_size == 1 || t.lut_size > crate::techniques::tonemap::MAX_CURVE_LUT {
+        return Err(format!("lut_size must be 0 (analytic) or 2..={}, got {}", crate::techniques::tonemap::MAX_CURVE_LUT, t.lut_size));
+    }
+    if !(t.adapt_up >= 0.0 && t.adapt_up.is_finite() && t.adapt_down >= 0.0 && t.adapt_down.is_finite()) {
+        return Err("adapt_up and adapt_down must be finite and >= 0 (per second)".into());
+    }
+    Ok(())
 }

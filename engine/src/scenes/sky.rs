@@ -103,7 +103,9 @@ impl SkyPass {
         for k in 0..3 {
             let top = a[k] + (b[k] - a[k]) * fx;
             let bottom = c[k] + (e[k] - c[k]) * fx;
-            out[k] = (top + (bottom - top) * fy) * self.intensity as f64;
+            // hdr_store (color.glsl): the stored scene colour is clamped to [0, HDR_MAX].
+            let r = (top + (bottom - top) * fy) * self.intensity as f64;
+            out[k] = if r > 0.0 { r.min(crate::techniques::hdr::HDR_MAX) } else { 0.0 };
             let vals = [a[k], b[k], c[k], e[k]];
             let (lo, hi) = vals.iter().fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
             spread = spread.max((hi - lo) * self.intensity as f64);

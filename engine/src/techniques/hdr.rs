@@ -1,0 +1,39 @@
+//! HDR scene colour (the seed: "render into a multi-sampled float16 buffer, then tone-map into
+//! the monitor's range").
+//!
+//! The scene renders into `R16G16B16A16_SFLOAT` with 4× MSAA (`scenes::forward::HDR_FORMAT`,
+//! `SAMPLES`), resolved by the graph through a dynamic-rendering resolve attachment. Every
+//! pass that writes it stores through `hdr_store` (`glsl/include/color.glsl`), so NaN and
+//! negative values become 0 and anything above [`HDR_MAX`] is clamped *before* the resolve
+//! averages samples: one NaN or Inf sample would poison the box filter, and fp16 rounds values
+//! ≥ 65520 to +Inf.
+
+/// The largest value passes store into the float16 scene colour (`HDR_MAX` in color.glsl):
+/// headroom under fp16's 65504 for blending.
+pub const HDR_MAX: f64 = 32000.0;
+
+/// The f64 twin of `hdr_store`.
+pub fn hdr_store_f64(x: f64) -> f64 {
+    if x > 0.0 {
+        x.min(HDR_MAX)
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use half::f16;
+
+    #[test]
+    fn stored_values_survive_float16() {
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0, 1e9, 70000.0, 65504.0, 1.0] {
+            let h = f16::from_f64(hdr_store_f64(x));
+            assert!(h.is_finite(), "{x} stores as {h}");
+            assert!(h.to_f64() >= 0.0);
+        }
+        // Without the clamp, fp16 overflows: the hazard this guards against.
+        assert!(f16::from_f64(65520.0).is_infinite());
+    }
+}
