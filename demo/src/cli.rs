@@ -17,6 +17,52 @@ pub enum Command {
     Capture(CaptureArgs),
     /// Print the compiled render graph as DOT, or its JSON summary with --json.
     Graph(GraphArgs),
+    /// Tone-map an EXR (taken as the resolved HDR image) through the GPU passes into a PNG.
+    Tonemap(TonemapArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct TonemapArgs {
+    /// The HDR image (linear, scene-referred EXR).
+    #[arg(long)]
+    pub input: PathBuf,
+    /// The PNG to write (sRGB, same size).
+    #[arg(long)]
+    pub output: PathBuf,
+    /// ward, curve or ward+curve.
+    #[arg(long, default_value = "ward+curve")]
+    pub operator: String,
+    /// Regular histogram bins (1..=2048).
+    #[arg(long, default_value_t = 128)]
+    pub bins: u32,
+    #[arg(long, default_value_t = -12.0, allow_hyphen_values = true)]
+    pub log2_min: f32,
+    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
+    pub log2_max: f32,
+    /// cd/m² per unit of scene radiance (conventions.md).
+    #[arg(long, default_value_t = 100.0, value_parser = positive_f32)]
+    pub luminance_scale: f32,
+    /// Exposure bias in stops before the curve.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub exposure: f32,
+    /// Histogram path: scatter (point scatter, the seed's) or compute (atomics).
+    #[arg(long, default_value = "scatter")]
+    pub histogram: String,
+    /// Draw the histogram, ceilings, map, curve and exposure marker into the image.
+    #[arg(long)]
+    pub overlay: bool,
+    /// Print the histogram and the map as JSON on stdout (conventions.md).
+    #[arg(long)]
+    pub json: bool,
+    #[arg(long)]
+    pub device: Option<String>,
+}
+
+fn positive_f32(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a positive number, got {s:?}")),
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -78,6 +124,9 @@ pub struct CaptureArgs {
     /// A debug view to draw into the capture: shadow_frustum (the shadow light's frustum).
     #[arg(long = "view")]
     pub views: Vec<String>,
+    /// Draw the tone-map overlay (histogram, ceilings, map, curve, exposure) into the capture.
+    #[arg(long)]
+    pub overlay: bool,
     /// Capture the measured (last) frame through RenderDoc's in-app API; run under
     /// `renderdoccmd capture -c PREFIX`.
     #[arg(long)]
@@ -94,6 +143,9 @@ pub struct GraphArgs {
     /// A debug view to include: shadow_frustum.
     #[arg(long = "view")]
     pub views: Vec<String>,
+    /// Include the tone-map overlay pass.
+    #[arg(long)]
+    pub overlay: bool,
     /// Write the DOT here instead of stdout.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,

@@ -1,5 +1,6 @@
 //! What each subcommand does.
 use crate::cli::{CaptureArgs, Cli, Command, Common, GraphArgs, RunArgs};
+use crate::tonemap::tonemap_cmd;
 use anyhow::{bail, Context as _, Result};
 use std::path::Path;
 use whiteout_engine::capture::{capture, CaptureRequest};
@@ -14,6 +15,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Run(a) => run_cmd(a),
         Command::Capture(a) => capture_cmd(a),
         Command::Graph(a) => graph_cmd(a),
+        Command::Tonemap(a) => tonemap_cmd(a),
     }
 }
 
@@ -66,7 +68,7 @@ fn context(common: &Common) -> Result<Context> {
 
 fn capture_cmd(a: CaptureArgs) -> Result<()> {
     let (name, scene) = load_scene(&a.common)?;
-    let views = Views::parse(&a.views).map_err(anyhow::Error::msg)?;
+    let views = Views { overlay: a.overlay, ..Views::parse(&a.views).map_err(anyhow::Error::msg)? };
     if a.out.exists() && !a.out.is_dir() {
         bail!("{}: --out must be a directory", a.out.display());
     }
@@ -125,7 +127,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
 
 fn graph_cmd(a: GraphArgs) -> Result<()> {
     let (name, scene) = load_scene(&a.common)?;
-    let views = Views::parse(&a.views).map_err(anyhow::Error::msg)?;
+    let views = Views { overlay: a.overlay, ..Views::parse(&a.views).map_err(anyhow::Error::msg)? };
     let ctx = context(&a.common)?;
     let objects = SceneObjects::new(&ctx, &scene)?;
     let (graph, _) = objects.build(Target::Capture, views, a.width, a.height);

@@ -1,6 +1,7 @@
 //! `whiteout`: the demo binary. Logs and progress go to stderr; JSON goes to stdout.
 mod cli;
 mod commands;
+mod tonemap;
 
 use clap::Parser;
 use std::process::ExitCode;

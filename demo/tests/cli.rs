@@ -49,7 +49,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: lighting, lightmap, smoke, whiteout");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: lighting, lightmap, smoke, tonemap, whiteout");
 }
 
 #[test]
@@ -115,8 +115,14 @@ fn read_json(path: &Path) -> serde_json::Value {
 
 /// Captures a built-in scene as CI does and checks it against ci/golden with FLIP.
 fn capture_matches_golden(scene: &str) {
+    capture_matches_golden_with(scene, &[]);
+}
+
+fn capture_matches_golden_with(scene: &str, extra: &[&str]) {
     let dir = scratch(scene);
-    let o = run(&["capture", "--scene", scene, "--out", dir.to_str().unwrap(), "--frames", "8"]);
+    let mut args = vec!["capture", "--scene", scene, "--out", dir.to_str().unwrap(), "--frames", "8"];
+    args.extend_from_slice(extra);
+    let o = run(&args);
     assert!(o.status.success(), "capture failed: {}", stderr(&o));
     for f in [format!("{scene}.png"), format!("{scene}.exr"), "stats.json".into()] {
         assert!(dir.join(&f).is_file(), "{f} missing");
@@ -161,9 +167,15 @@ fn whiteout_capture_matches_golden() {
     capture_matches_golden("whiteout");
 }
 
+/// The tone-map scene is captured with its overlay on (histogram, ceilings, map, curve).
+#[test]
+fn tonemap_capture_matches_golden() {
+    capture_matches_golden_with("tonemap", &["--overlay"]);
+}
+
 #[test]
 fn every_built_in_scene_has_a_golden_capture_test() {
-    let tested = ["lighting", "lightmap", "smoke", "whiteout"];
+    let tested = ["lighting", "lightmap", "smoke", "tonemap", "whiteout"];
     assert_eq!(built_in_scenes(), tested, "add a *_capture_matches_golden test for each new scene");
 }
 
@@ -450,4 +462,60 @@ fn shadow_frustum_view_is_a_pass_that_draws_lines() {
     assert!(changed > 50, "the frustum lines changed only {changed} pixels");
     assert_clean_failure(&run(&["capture", "--scene", "smoke", "--view", "shadow_frustum", "--out", dir.join("x").to_str().unwrap()]), "needs a scene with a [shadow] light");
     assert_clean_failure(&run(&["capture", "--view", "bogus", "--out", dir.join("y").to_str().unwrap()]), "unknown view \"bogus\"");
+}
+
+const SUNRISE: &str = "/usr/share/blender/datafiles/studiolights/world/sunrise.exr";
+
+/// `whiteout tonemap --json` on a real HDR sky: the keys of conventions.md, `bins + 1`
+/// counts that sum to the pixel count exactly, a LUT in [0, 1] that never decreases, and a
+/// PNG of the input's size.
+#[test]
+fn tonemap_command_writes_the_png_and_the_json_of_conventions() {
+    let dir = scratch("tonemap-cmd");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("sunrise.png");
+    for op in ["ward", "curve", "ward+curve"] {
+        let o = run(&["tonemap", "--input", SUNRISE, "--output", png.to_str().unwrap(), "--operator", op, "--bins", "64", "--json"]);
+        assert!(o.status.success(), "{op}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        for key in ["operator", "bins", "log2_min", "log2_max", "counts", "underflow", "nonfinite_input_pixels", "iterations", "fallback", "exposure", "lut"] {
+            assert!(!v[key].is_null(), "{op}: no {key:?} in {v}");
+        }
+        let counts: Vec<u64> = v["counts"].as_array().unwrap().iter().map(|c| c.as_u64().unwrap()).collect();
+        assert_eq!(counts.len(), 65);
+        assert_eq!(counts.iter().sum::<u64>(), 1024 * 512, "{op}: counts must sum to the pixel count");
+        assert_eq!(v["underflow"].as_u64(), Some(counts[0]));
+        let lut: Vec<f64> = v["lut"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap()).collect();
+        assert_eq!(lut.len(), 64);
+        assert!(lut.iter().all(|x| (0.0..=1.0).contains(x)) && lut.windows(2).all(|w| w[1] >= w[0]), "{op}: {lut:?}");
+        assert!(v["iterations"].as_u64().unwrap() <= 40);
+        assert!(v["exposure"].as_f64().is_some_and(|e| e.is_finite() && e > 0.0));
+        let img = image::open(&png).unwrap();
+        assert_eq!((img.width(), img.height()), (1024, 512));
+    }
+}
+
+#[test]
+fn tonemap_command_rejects_bad_input_with_one_line_and_writes_nothing() {
+    let dir = scratch("tonemap-bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("out.png");
+    let not_exr = dir.join("not.exr");
+    std::fs::write(&not_exr, b"this is not an EXR").unwrap();
+    let out = png.to_str().unwrap();
+    let jpg = dir.join("out.jpg");
+    let cases: &[(&[&str], &str)] = &[
+        (&["tonemap", "--input", "/nonexistent.exr", "--output", out], "nonexistent.exr"),
+        (&["tonemap", "--input", not_exr.to_str().unwrap(), "--output", out], "not.exr"),
+        (&["tonemap", "--input", SUNRISE, "--output", out, "--operator", "reinhard"], "--operator"),
+        (&["tonemap", "--input", SUNRISE, "--output", out, "--bins", "0"], "bins"),
+        (&["tonemap", "--input", SUNRISE, "--output", out, "--log2-min", "5", "--log2-max", "1"], "log2_min < log2_max"),
+        (&["tonemap", "--input", SUNRISE, "--output", jpg.to_str().unwrap()], ".png"),
+    ];
+    for (args, needle) in cases {
+        let o = run(args);
+        assert_clean_failure(&o, needle);
+        assert_eq!(stderr(&o).trim().lines().count(), 1, "one line: {}", stderr(&o));
+        assert!(!png.exists() && !dir.join("out.png.partial").exists(), "{args:?} wrote output");
+    }
 }

@@ -73,10 +73,24 @@ fn untracked_reason(plan: &Plan, at: Where, kind: Kind) -> Option<&'static str> 
         Kind::Buffer(k) if b.buffers[k].dst_access.contains(Access::HostRead.info().access) => {
             Some("host visibility of a readback (HOST/HOST_READ): the spec requires it before the host reads, but sync validation does not track host accesses")
         }
+        Kind::Buffer(k) if crosses_frames(plan, at, b.buffers[k].buffer) => {
+            Some("orders a persistent import (the tone map's adaptation state) against its use by the previous or next frame, which is another queue submission: sync validation 1.3.239 finds hazards within a submission only")
+        }
         Kind::Image(k) if b.images[k].old_layout == ash::vk::ImageLayout::UNDEFINED && discarded_clear(plan, at, b.images[k].image) => {
             Some("layout transition of a cleared, discarded (store DONT_CARE) attachment out of UNDEFINED: the spec requires the attachment to be in VkRenderingAttachmentInfo::imageLayout, but validation 1.3.239 does not report such an attachment left in UNDEFINED")
         }
         _ => None,
+    }
+}
+
+/// Whether a buffer barrier at `at` pairs this frame's access with another frame's: the
+/// end-of-frame transition of a buffer that frames read and write (not a host readback), or
+/// the first barrier of such a buffer in the frame.
+fn crosses_frames(plan: &Plan, at: Where, buffer: rendergraph::ResourceId) -> bool {
+    let persistent = plan.final_barriers.buffers.iter().any(|b| b.buffer == buffer && !b.dst_access.contains(Access::HostRead.info().access));
+    match at {
+        Where::Final => persistent,
+        Where::Pass(i) => persistent && !plan.passes[..i].iter().any(|p| p.barriers.buffers.iter().any(|b| b.buffer == buffer)),
     }
 }
 

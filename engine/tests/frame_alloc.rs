@@ -60,7 +60,9 @@ fn frames_after_warm_up_allocate_nothing() {
         passes += frame(k);
     }
     let allocs = ALLOCS.load(Ordering::SeqCst) - before;
-    assert_eq!(passes, 20 * 4, "every frame ran the four live passes");
+    let live = r.summary.passes.len();
+    assert!(live >= 8, "the smoke frame has its forward, tone-map and readback passes: {:?}", r.summary.passes);
+    assert_eq!(passes, 20 * live, "every frame ran every live pass");
     assert_eq!(allocs, 0, "20 frames allocated {allocs} times");
     assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
     ldr.destroy(&ctx);

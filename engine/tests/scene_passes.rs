@@ -8,10 +8,11 @@ use whiteout_engine::scene::Scene;
 
 /// The live passes each built-in scene must have, in execution order (capture target).
 const EXPECTED: &[(&str, &[&str])] = &[
-    ("lighting", &["skinning", "shadow_map", "sky", "forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
-    ("lightmap", &["forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
-    ("smoke", &["forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
-    ("whiteout", &["skinning", "shadow_map", "sky", "forward", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("lighting", &["skinning", "shadow_map", "sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("lightmap", &["forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("smoke", &["forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("tonemap", &["sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "s_curve_lut", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("whiteout", &["skinning", "shadow_map", "sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
 ];
 
 #[test]
@@ -83,5 +84,34 @@ target = [0.0, 0.0, 0.0]
     let err = SceneObjects::new(&ctx, &scene).err().expect("a corrupt glTF must fail").to_string();
     assert!(err.contains("bad.glb"), "{err}");
     assert_eq!(ctx.owned_objects(), before, "objects leaked: {err}");
+    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+}
+
+/// A scene whose shots all use the artist curve alone pays for no histogram and no Ward pass,
+/// unless the overlay (which shows them) is on; the histogram path comes from `[histogram]`.
+#[test]
+fn tone_passes_follow_the_shots_operators_and_the_overlay() {
+    let text = |op: &str, path: &str| {
+        format!(
+            "[scene]\nname = \"t\"\n[histogram]\npath = \"{path}\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
+             [[shot]]\nname = \"a\"\ncamera = \"c\"\nduration = 1.0\n[shot.tone]\noperator = \"{op}\"\n"
+        )
+    };
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let live = |op: &str, path: &str, overlay: bool| {
+        let scene = Scene::parse("t.toml", &text(op, path), Path::new(".")).unwrap();
+        let objects = SceneObjects::new(&ctx, &scene).unwrap();
+        let views = whiteout_engine::frame::Views { overlay, ..Default::default() };
+        let plan = compile(&ctx, &objects.build(Target::Capture, views, 32, 32).0).unwrap();
+        objects.destroy(&ctx);
+        plan.passes.iter().map(|p| p.name.clone()).collect::<Vec<_>>()
+    };
+    let curve = live("curve", "scatter", false);
+    assert!(!curve.iter().any(|p| p.starts_with("histogram") || p == "ward_adjust"), "{curve:?}");
+    assert!(curve.iter().any(|p| p == "tonemap"));
+    let shown = live("curve", "scatter", true);
+    assert!(shown.iter().any(|p| p == "histogram_scatter") && shown.iter().any(|p| p == "overlay"), "{shown:?}");
+    let compute = live("ward", "compute", false);
+    assert!(compute.iter().any(|p| p == "histogram_compute") && !compute.iter().any(|p| p == "histogram_scatter"), "{compute:?}");
     assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
 }

@@ -4,6 +4,8 @@
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::display::encode_pixel_f64;
+use whiteout_engine::scene::ToneOperator;
+use whiteout_engine::techniques::tonemap::{histogram::BinLayout, tonemap_pixel_f64, ShotTone};
 
 fn request(frames: u32) -> CaptureRequest {
     CaptureRequest { frames, ..CaptureRequest::new(smoke_scene(), 160, 90) }
@@ -15,7 +17,8 @@ fn smoke_frames_run_with_zero_validation_messages() {
     let (frame, stats) = render_frames(&ctx, &request(3)).unwrap();
     assert_eq!((stats.validation_errors, stats.validation_warnings), (0, 0), "{:#?}", ctx.validation_messages());
     assert_eq!(frame.nonfinite_pixels(), 0);
-    assert_eq!(stats.passes, ["forward", "encode_srgb", "readback_ldr", "readback_hdr"]);
+    // The curve operator needs no histogram: the scene pays for the tone map it uses.
+    assert_eq!(stats.passes, ["forward", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]);
     assert!(stats.pass_gpu_ms.values().all(|ms| ms.is_finite() && *ms >= 0.0));
     // The torus is lit: some pixels are far brighter than the background clear colour.
     let bright = frame.ldr.chunks_exact(4).filter(|p| p[0] > 150).count();
@@ -25,13 +28,21 @@ fn smoke_frames_run_with_zero_validation_messages() {
 /// The GPU computes in f32 and converts to UNORM8 with round-to-nearest (Vulkan allows the
 /// conversion 0.6 ULP of slack). A value within f32 error of a rounding midpoint can thus land
 /// on either neighbour: the bound is 1 code value, and anything more is a real difference.
+/// The tone map's float16 output adds at most 2^−11 relative, under 0.06 code values (the
+/// sRGB curve's x·dE/dx ≤ 0.44 · 255). The twin is the encode of the tone map's twin.
 #[test]
 fn encode_srgb_matches_f64_twin_within_one_code_value() {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
-    let (frame, _) = render_frames(&ctx, &request(1)).unwrap();
+    let req = request(1);
+    let (frame, _) = render_frames(&ctx, &req).unwrap();
+    let shot = ShotTone::from_shot(&req.scene.shots[0]);
+    let layout = BinLayout::default();
     let mut worst = 0i32;
-    for (hdr, ldr) in frame.hdr.chunks_exact(4).zip(frame.ldr.chunks_exact(4)) {
-        let want = encode_pixel_f64([hdr[0].to_f64(), hdr[1].to_f64(), hdr[2].to_f64()]);
+    for (i, (hdr, ldr)) in frame.hdr.chunks_exact(4).zip(frame.ldr.chunks_exact(4)).enumerate() {
+        let (x, y) = ((i % 160) as f64, (i / 160) as f64);
+        let uv = [(x + 0.5) / 160.0, (y + 0.5) / 90.0];
+        let display = tonemap_pixel_f64([hdr[0].to_f64(), hdr[1].to_f64(), hdr[2].to_f64()], &shot, &layout, &[0.0; 128], None, uv);
+        let want = encode_pixel_f64(display);
         for c in 0..4 {
             worst = worst.max((want[c] as i32 - ldr[c] as i32).abs());
         }
@@ -50,9 +61,23 @@ fn simulated_time_makes_frames_deterministic() {
     assert_ne!(a.ldr, c.ldr, "the torus rotates with time");
 }
 
+/// The smoke scene with its tone map made the identity for display values: the `curve`
+/// operator with the identity curve at exposure 0 maps a pixel of luminance ≤ 1 to itself
+/// (`tonemap_pixel_f64`), so these tests reason about the display encode and the scene's
+/// radiance directly. The tone map has tests of its own (tests/tonemap.rs).
 fn smoke_scene() -> whiteout_engine::scene::Scene {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes/smoke.toml");
-    whiteout_engine::scene::Scene::load(&p).unwrap()
+    let mut scene = whiteout_engine::scene::Scene::load(&p).unwrap();
+    for s in &mut scene.shots {
+        s.tone.operator = ToneOperator::Curve;
+        s.tone.curve = identity_curve();
+        s.exposure = 0.0;
+    }
+    scene
+}
+
+fn identity_curve() -> whiteout_engine::scene::Curve {
+    whiteout_engine::scene::Curve { p0: [0.0, 0.0], p1: [0.25, 0.25], p4: [0.75, 0.75], p5: [1.0, 1.0], s2: 0.25, s3: 0.75 }
 }
 
 /// Dense shot fog: every pixel the torus covers becomes the fog colour (the clear colour

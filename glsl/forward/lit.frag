@@ -90,6 +90,7 @@ void main() {
         // The light map holds irradiance: Lambert turns it into albedo / π · E.
         radiance += albedo / PI * texture(lightmap, uv1).rgb;
     }
+    radiance += pc.emission.rgb;
     int count = min(int(frame.ambient.w), MAX_LIGHTS);
     for (int i = 0; i < count; ++i) {
         vec3 l;

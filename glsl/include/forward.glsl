@@ -9,6 +9,7 @@ layout(push_constant) uniform Push {
     vec4 model_row[3];
     vec4 lightmap;
     vec4 material;
+    vec4 emission;
 } pc;
 
 const int MAX_LIGHTS = 8;

@@ -62,7 +62,9 @@ pub enum Access {
     BlitSrc,
     /// Destination of `vkCmdBlitImage`.
     BlitDst,
-    /// Destination of `vkCmdFillBuffer` / `vkCmdClearColorImage` (CLEAR stage).
+    /// Destination of `vkCmdFillBuffer` / `vkCmdClearColorImage`. The stage is ALL_TRANSFER:
+    /// the spec calls fill a "transfer" operation without naming a sub-stage, and validation
+    /// files `vkCmdFillBuffer` under COPY while clears of images run in CLEAR.
     ClearDst,
     /// Vertex buffer bound with `vkCmdBindVertexBuffers`. Buffers only.
     VertexBuffer,
@@ -288,7 +290,7 @@ impl Access {
                 Images,
             ),
             Access::ClearDst => row(
-                S::CLEAR,
+                S::ALL_TRANSFER,
                 A::TRANSFER_WRITE,
                 L::TRANSFER_DST_OPTIMAL,
                 true,

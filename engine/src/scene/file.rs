@@ -163,6 +163,9 @@ pub struct MeshDef {
     pub albedo: [f32; 3],
     #[serde(default = "default_roughness")]
     pub roughness: f32,
+    /// Emitted radiance in linear scene units (added to the shaded colour).
+    #[serde(default)]
+    pub emission: [f32; 3],
 }
 
 fn default_albedo() -> [f32; 3] {

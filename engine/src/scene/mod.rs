@@ -33,6 +33,8 @@ pub struct Mesh {
     /// Diffuse albedo in [0, 1] and GGX roughness in (0, 1].
     pub albedo: [f32; 3],
     pub roughness: f32,
+    /// Emitted radiance, linear scene units (a lamp, a glowing sign): 0 by default.
+    pub emission: [f32; 3],
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -77,7 +77,10 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
     if !(m.albedo.iter().all(|a| (0.0..=1.0).contains(a)) && m.roughness > 0.0 && m.roughness <= 1.0) {
         return c.err(m.name.span(), "albedo must be in [0, 1] and roughness in (0, 1]");
     }
-    Ok(Mesh { name: m.name.get_ref().clone(), source, lightmap, albedo: m.albedo, roughness: m.roughness })
+    if !m.emission.iter().all(|e| e.is_finite() && *e >= 0.0) {
+        return c.err(m.name.span(), format!("mesh {:?}: emission must be finite and >= 0", m.name.get_ref()));
+    }
+    Ok(Mesh { name: m.name.get_ref().clone(), source, lightmap, albedo: m.albedo, roughness: m.roughness, emission: m.emission })
 }
 
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 1)` rejects NaN too.

@@ -35,6 +35,8 @@ pub struct ForwardPush {
     pub lightmap: Vec4,
     /// rgb: albedo; a: roughness.
     pub material: Vec4,
+    /// rgb: emitted radiance (scene units), added before fog.
+    pub emission: Vec4,
 }
 
 /// One light in the `Frame` block (`glsl/include/forward.glsl`).
@@ -155,7 +157,7 @@ pub fn push_for(scene: &Scene, instance: usize, t: f64) -> ForwardPush {
     let inst = &scene.instances[instance];
     let m = inst.model(t).transpose();
     let mat = &scene.meshes[inst.mesh];
-    ForwardPush { model_rows: [m.x_axis, m.y_axis, m.z_axis], lightmap: Vec4::ZERO, material: Vec3::from(mat.albedo).extend(mat.roughness) }
+    ForwardPush { model_rows: [m.x_axis, m.y_axis, m.z_axis], lightmap: Vec4::ZERO, material: Vec3::from(mat.albedo).extend(mat.roughness), emission: Vec3::from(mat.emission).extend(0.0) }
 }
 
 fn gpu_light(l: &Light) -> GpuLight {

@@ -169,6 +169,26 @@ impl<'a> PassContext<'a> {
         };
     }
 
+    /// Copies mip 0 of an image (declared `TransferSrc`) into another of the same size and
+    /// format (declared `TransferDst`): `vkCmdCopyImage`, the bench's yardstick.
+    pub fn copy_image(&mut self, src: ResourceId, dst: ResourceId) {
+        let region = vk::ImageCopy::default()
+            .src_subresource(self.color_layers(src))
+            .dst_subresource(self.color_layers(dst))
+            .extent(self.image_extent(src));
+        // SAFETY: both images are bound and in the transfer layouts the planner transitioned to.
+        unsafe {
+            self.device.cmd_copy_image(
+                self.cmd,
+                self.phys.images[src.0 as usize],
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.phys.images[dst.0 as usize],
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
+        };
+    }
+
     /// Copies a whole buffer (declared `TransferSrc`) into another (declared `TransferDst`).
     pub fn copy_buffer(&mut self, src: ResourceId, dst: ResourceId) {
         let size = self.buffer_sizes[src.0 as usize].min(self.buffer_sizes[dst.0 as usize]);

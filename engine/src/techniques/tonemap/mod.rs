@@ -12,6 +12,7 @@
 //!
 //! [`tonemap_pixel_f64`] is the f64 twin of the `tonemap` pass.
 pub mod histogram;
+pub mod run;
 pub mod s_curve;
 pub mod ward;
 
@@ -157,6 +158,16 @@ struct OverlayPush {
     points: [[f32; 2]; 6],
 }
 
+/// Choices for `Tonemap::add_passes_with`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ToneGraph {
+    pub overlay: bool,
+    /// Override the scene's histogram path.
+    pub path: Option<HistogramPath>,
+    /// Build the histogram (and Ward) even when no shot's operator needs it.
+    pub histogram: bool,
+}
+
 /// What the tone map added to a graph.
 pub struct TonePasses {
     /// Display-linear colour in [0, 1], ready for the sRGB encode.
@@ -175,7 +186,7 @@ pub struct Tonemap {
     apply: Pipeline,
     curve_lut: Pipeline,
     overlay: Pipeline,
-    state: Buffer,
+    pub(crate) state: Buffer,
     sampler: vk::Sampler,
 }
 
@@ -242,11 +253,17 @@ impl Tonemap {
 
     /// Adds the tone map over the resolved `hdr` image (`width` × `height`).
     pub fn add_passes(&self, g: &mut Graph, hdr: &ImageHandle, width: u32, height: u32, overlay: bool) -> TonePasses {
+        self.add_passes_with(g, hdr, width, height, ToneGraph { overlay, ..Default::default() })
+    }
+
+    /// As `add_passes`, with the caller's choices (the `tonemap` command, tests, bench).
+    pub fn add_passes_with(&self, g: &mut Graph, hdr: &ImageHandle, width: u32, height: u32, opts: ToneGraph) -> TonePasses {
+        let (overlay, path) = (opts.overlay, opts.path);
         let desc = BufferDesc { size: self.state.size, usage: vk::BufferUsageFlags::empty() };
         let import = BufferImport { initial: Some(Access::StorageReadWrite(Stage::Compute)), final_access: Access::StorageReadWrite(Stage::Compute), read_only: false };
         let mut state = g.import_buffer("tone_state", desc, import);
-        let counts = self.needs_ward(overlay).then(|| {
-            let counts = self.histogram.add_passes(g, hdr, width, height);
+        let counts = (opts.histogram || self.needs_ward(overlay)).then(|| {
+            let counts = self.histogram.add_path(g, path.unwrap_or(self.histogram.path), hdr, width, height);
             self.add_ward(g, &counts, &mut state);
             counts
         });

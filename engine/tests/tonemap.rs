@@ -1,0 +1,373 @@
+//! The tone map's GPU passes against each other and against their f64 CPU twins, under
+//! validation (synchronization validation included): the histogram (scatter = compute exactly;
+//! both against the twin), Ward's LUT, the per-pixel tone map, temporal adaptation, and the
+//! hard cases of reference/techniques.md §C, each end to end on the GPU.
+use ash::vk;
+use whiteout_engine::context::{Context, ContextDesc};
+use whiteout_engine::frame::FrameParams;
+use whiteout_engine::scene::ToneOperator;
+use whiteout_engine::techniques::tonemap::histogram::{histogram_f64, compare_with_twin, BinLayout, HistogramPath};
+use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun, ToneRunner};
+use whiteout_engine::techniques::tonemap::s_curve::CurveControls;
+use whiteout_engine::techniques::tonemap::ward::{adapt_f64, ward_f64, AdaptState, Fallback};
+use whiteout_engine::techniques::tonemap::{tonemap_pixel_f64, ShotTone, Tonemap};
+
+const F16: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+const F32: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+
+fn ctx() -> Context {
+    // Validation messages are logged as they are counted: RUST_LOG=warn shows them.
+    let _ = env_logger::builder().is_test(true).try_init();
+    Context::new(&ContextDesc { validation: true, device: None }).unwrap()
+}
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Log-uniform luminance over 2^[lo, hi] with random hues, and a sprinkling of the values a
+/// renderer must survive: black, negative, NaN, ±Inf.
+fn random_image(seed: u64, n: usize, lo: f64, hi: f64) -> Vec<[f32; 4]> {
+    let mut r = Rng(seed);
+    (0..n)
+        .map(|_| {
+            let pick = r.next();
+            if pick < 0.01 {
+                return [0.0, 0.0, 0.0, 1.0];
+            }
+            if pick < 0.015 {
+                return [f32::NAN, 1.0, 1.0, 1.0];
+            }
+            if pick < 0.02 {
+                return [1.0, f32::INFINITY, 1.0, 1.0];
+            }
+            if pick < 0.025 {
+                return [-1.0, -2.0, 0.5, 1.0];
+            }
+            let l = (lo + (hi - lo) * r.next()).exp2();
+            let tint = [0.5 + r.next(), 0.5 + r.next(), 0.5 + r.next()];
+            [(l * tint[0]) as f32, (l * tint[1]) as f32, (l * tint[2]) as f32, 1.0]
+        })
+        .collect()
+}
+
+/// The pixels as the GPU sees them: through the image format's rounding.
+fn as_stored(format: vk::Format, px: &[[f32; 4]]) -> Vec<[f64; 3]> {
+    px.iter()
+        .map(|p| {
+            let q = |v: f32| if format == F16 { half::f16::from_f32(v).to_f64() } else { v as f64 };
+            [q(p[0]), q(p[1]), q(p[2])]
+        })
+        .collect()
+}
+
+fn shot(operator: ToneOperator) -> ShotTone {
+    let scene = whiteout_engine::scene::Scene::parse("t.toml", "[scene]\nname = \"t\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n", std::path::Path::new(".")).unwrap();
+    let mut s = ShotTone::from_shot(&scene.shots[0]);
+    s.operator = operator;
+    s
+}
+
+fn tonemap(ctx: &Context, layout: BinLayout, shots: Vec<ShotTone>) -> Tonemap {
+    Tonemap::with_layout(ctx, layout, HistogramPath::Scatter, shots).unwrap()
+}
+
+fn first_frame() -> FrameParams {
+    FrameParams { width: 0, height: 0, reset: true, ..Default::default() }
+}
+
+/// One run of `px` through a fresh tone map.
+fn run_once(ctx: &Context, tone: &Tonemap, w: u32, h: u32, format: vk::Format, px: &[[f32; 4]], opts: RunnerOptions) -> ToneRun {
+    let image = upload_rgba(ctx, w, h, format, px).unwrap();
+    let mut runner = ToneRunner::new(ctx, tone, w, h, format, opts).unwrap();
+    let run = runner.run(ctx, &image, &first_frame()).unwrap();
+    runner.destroy(ctx);
+    image.destroy(ctx);
+    run
+}
+
+fn assert_clean(ctx: &Context) {
+    let c = ctx.validation_counts();
+    assert_eq!((c.errors, c.warnings), (0, 0), "validation messages");
+}
+
+#[test]
+fn scatter_and_compute_histograms_are_identical_and_match_the_f64_twin() {
+    let ctx = ctx();
+    let layout = BinLayout::default();
+    let tone = tonemap(&ctx, layout, vec![shot(ToneOperator::Ward)]);
+    assert_eq!(tone.histogram.path, HistogramPath::Scatter, "lavapipe blends R32_SFLOAT");
+    let (w, h) = (193u32, 67u32);
+    for seed in [1u64, 7, 1234567] {
+        let px = random_image(seed, (w * h) as usize, -16.0, 24.0);
+        let scatter = run_once(&ctx, &tone, w, h, F16, &px, RunnerOptions { path: Some(HistogramPath::Scatter), ..Default::default() });
+        let compute = run_once(&ctx, &tone, w, h, F16, &px, RunnerOptions { path: Some(HistogramPath::Compute), ..Default::default() });
+        assert_eq!(scatter.counts, compute.counts, "seed {seed}: the two GPU paths differ");
+        assert_eq!(scatter.counts.iter().sum::<u64>(), (w * h) as u64);
+        let cpu = histogram_f64(&layout, as_stored(F16, &px).into_iter());
+        compare_with_twin(&scatter.counts, &cpu).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert!(scatter.counts[0] > 0, "NaN, Inf, negative and black pixels go to underflow");
+    }
+    tone.destroy(&ctx);
+    assert_clean(&ctx);
+}
+
+#[test]
+fn the_histogram_counts_every_pixel_of_an_8k_frame_in_one_bin() {
+    // 7680 × 4320 = 33,177,600 pixels in one bin: twice what an R32F counter holds exactly.
+    let ctx = ctx();
+    let layout = BinLayout::default();
+    let tone = tonemap(&ctx, layout, vec![shot(ToneOperator::Ward)]);
+    let (w, h) = (7680u32, 4320u32);
+    let px = vec![[1.0f32, 1.0, 1.0, 1.0]; (w * h) as usize];
+    let expect_bin = layout.bin_of_f64([1.0; 3], &layout.edges());
+    for path in [HistogramPath::Scatter, HistogramPath::Compute] {
+        let run = run_once(&ctx, &tone, w, h, F16, &px, RunnerOptions { path: Some(path), ..Default::default() });
+        assert_eq!(run.counts[expect_bin], (w * h) as u64, "{path:?}");
+        assert_eq!(run.counts.iter().sum::<u64>(), (w * h) as u64, "{path:?}");
+    }
+    tone.destroy(&ctx);
+    assert_clean(&ctx);
+}
+
+/// Ward's GPU map in f32 against the f64 twin. Per trimming pass the CDF is an f32 sum of at
+/// most `bins` terms (relative error ≤ bins·u) and each ceiling comes from a few f32
+/// transcendentals (≤ 16 ulp together); the passes add up, and the map is exp of
+/// ln Ldmin + cf·ln(Ldmax/Ldmin), so ln Ld moves by ln(32) times the CDF error.
+fn ward_tolerance(bins: u32, iterations: u32) -> f64 {
+    let u = f32::EPSILON as f64 / 2.0;
+    32f64.ln() * (iterations as f64 + 1.0) * (bins as f64 + 16.0) * u
+}
+
+fn check_ward_against_twin(run: &ToneRun, layout: &BinLayout, s: &ShotTone, label: &str) {
+    let cpu = ward_f64(&run.counts, layout.log2_min as f64, layout.log2_max as f64, &s.ward);
+    assert_eq!(run.state.iterations, cpu.iterations, "{label}: iterations");
+    let fallback = if cpu.fallback == Fallback::Linear { 1 } else { 0 };
+    assert_eq!(run.state.fallback, fallback, "{label}: fallback");
+    let tol = ward_tolerance(layout.bins, cpu.iterations);
+    for (k, (&g, &c)) in run.state.frame_lut.iter().zip(&cpu.lut).enumerate() {
+        let err = (g as f64 - c).abs() / c.max(1e-6);
+        assert!(err <= tol + 1e-6 / c.max(1e-6), "{label}: bin {}: GPU {g} vs CPU {c} (relative {err:.2e} > {tol:.2e})", k + 1);
+    }
+    let e = (run.state.frame_exposure as f64 - cpu.exposure).abs() / cpu.exposure;
+    assert!(e <= tol + 1e-6, "{label}: exposure GPU {} vs CPU {} ({e:.2e})", run.state.frame_exposure, cpu.exposure);
+}
+
+#[test]
+fn ward_on_the_gpu_matches_the_f64_twin() {
+    let ctx = ctx();
+    let layout = BinLayout::default();
+    let s = shot(ToneOperator::Ward);
+    let tone = tonemap(&ctx, layout, vec![s]);
+    let (w, h) = (160u32, 90u32);
+    for (seed, lo, hi) in [(3u64, -10.0, 16.0), (99, -4.0, 12.0), (5, -12.0, 19.0)] {
+        let px = random_image(seed, (w * h) as usize, lo, hi);
+        let run = run_once(&ctx, &tone, w, h, F32, &px, RunnerOptions::default());
+        let cpu = ward_f64(&run.counts, layout.log2_min as f64, layout.log2_max as f64, &s.ward);
+        assert_eq!(cpu.fallback, Fallback::None, "seed {seed}: a wide image is compressed, not linear");
+        check_ward_against_twin(&run, &layout, &s, &format!("seed {seed}"));
+    }
+    tone.destroy(&ctx);
+    assert_clean(&ctx);
+}
+
+fn monotonic(v: &[f32]) -> bool {
+    v.windows(2).all(|w| w[1] >= w[0])
+}
+
+/// The hard cases, end to end: the loop ends within 40 passes, the image and LUT hold no NaN
+/// or Inf, the map is monotonic, and the GPU agrees with the twin.
+fn hard_case(ctx: &Context, name: &str, px: Vec<[f32; 4]>, w: u32, h: u32, expect: Fallback) {
+    let layout = BinLayout::default();
+    let s = shot(ToneOperator::WardCurve);
+    let tone = tonemap(ctx, layout, vec![s]);
+    let run = run_once(ctx, &tone, w, h, F32, &px, RunnerOptions::default());
+    assert!(run.state.iterations <= 40, "{name}: {} iterations", run.state.iterations);
+    assert!(run.display.iter().flatten().all(|v| v.is_finite() && (0.0..=1.0).contains(v)), "{name}: display values outside [0, 1]");
+    assert!(run.state.lut.iter().chain(&run.state.frame_lut).all(|v| v.is_finite()), "{name}: non-finite LUT");
+    assert!(run.state.exposure.is_finite() && run.state.exposure > 0.0, "{name}: exposure {}", run.state.exposure);
+    assert!(monotonic(&run.state.frame_lut), "{name}: the map is not monotonic");
+    assert_eq!(run.counts.iter().sum::<u64>(), (w * h) as u64, "{name}: counts");
+    let cpu = ward_f64(&run.counts, layout.log2_min as f64, layout.log2_max as f64, &s.ward);
+    assert_eq!(cpu.fallback, expect, "{name}: the twin's fallback");
+    check_ward_against_twin(&run, &layout, &s, name);
+    tone.destroy(ctx);
+}
+
+#[test]
+fn hard_case_all_black() {
+    let ctx = ctx();
+    hard_case(&ctx, "all black", vec![[0.0, 0.0, 0.0, 1.0]; 64 * 64], 64, 64, Fallback::Linear);
+    assert_clean(&ctx);
+}
+
+#[test]
+fn hard_case_all_one_value() {
+    let ctx = ctx();
+    hard_case(&ctx, "one value", vec![[0.7, 0.7, 0.7, 1.0]; 64 * 64], 64, 64, Fallback::Linear);
+    assert_clean(&ctx);
+}
+
+#[test]
+fn hard_case_one_sun_pixel_over_200000_at_one() {
+    let ctx = ctx();
+    let (w, h) = (401u32, 499u32); // 200,099 pixels
+    let mut px = vec![[1.0f32, 1.0, 1.0, 1.0]; (w * h) as usize];
+    px[12345] = [1e9, 1e9, 1e9, 1.0];
+    hard_case(&ctx, "sun outlier", px, w, h, Fallback::Linear);
+    assert_clean(&ctx);
+}
+
+#[test]
+fn hard_case_nan_and_inf_pixels() {
+    let ctx = ctx();
+    let mut px = random_image(11, 96 * 96, -6.0, 14.0);
+    for (i, p) in px.iter_mut().enumerate().filter(|(i, _)| i % 7 == 0) {
+        *p = if i % 2 == 0 { [f32::NAN; 4] } else { [f32::INFINITY, f32::NEG_INFINITY, f32::NAN, 1.0] };
+    }
+    hard_case(&ctx, "NaN and Inf", px, 96, 96, Fallback::None);
+    assert_clean(&ctx);
+}
+
+#[test]
+fn hard_case_values_above_fp16_max() {
+    let ctx = ctx();
+    let px: Vec<[f32; 4]> = random_image(12, 96 * 96, 14.0, 19.5).into_iter().map(|p| [p[0] * 2.0, p[1] * 2.0, p[2] * 2.0, 1.0]).collect();
+    assert!(px.iter().filter(|p| p[0] > 65504.0).count() > 1000);
+    // About 7 stops (5.5 of luminance, 1.6 of tint) against the display's 5: compressed.
+    hard_case(&ctx, "above 65504", px, 96, 96, Fallback::None);
+    assert_clean(&ctx);
+}
+
+#[test]
+fn hard_case_range_that_already_fits_the_display() {
+    let ctx = ctx();
+    hard_case(&ctx, "fits", random_image(13, 96 * 96, 0.0, 3.0), 96, 96, Fallback::Linear);
+    assert_clean(&ctx);
+}
+
+/// The tone map writes float16: a full fp16 ulp at values in [0.5, 1] is 2^−11 (rounding mode
+/// is the implementation's); f32 evaluation of the curve root, log2 (2^−21 absolute near 1,
+/// times 1/w = 4 bins per stop) and the colour ratio add < 1e-5.
+const DISPLAY_TOL: f64 = 1.0 / 2048.0 + 1e-5;
+
+#[test]
+fn the_tonemap_pass_matches_its_f64_twin_in_every_mode() {
+    let ctx = ctx();
+    let layout = BinLayout::default();
+    let (w, h) = (64u32, 48u32);
+    let px = random_image(21, (w * h) as usize, -8.0, 10.0);
+    let stored = as_stored(F16, &px);
+    let mut lut_shot = shot(ToneOperator::Curve);
+    lut_shot.lut_size = 64;
+    let mut graded = shot(ToneOperator::WardCurve);
+    graded.saturation = 0.6;
+    graded.vignette = 0.5;
+    graded.exposure_scale = 1.5;
+    for (label, s) in [("curve", shot(ToneOperator::Curve)), ("curve LUT", lut_shot), ("ward", shot(ToneOperator::Ward)), ("ward+curve", graded)] {
+        let tone = tonemap(&ctx, layout, vec![s]);
+        let run = run_once(&ctx, &tone, w, h, F16, &px, RunnerOptions::default());
+        let ward_lut: Vec<f64> = run.state.lut.iter().map(|&v| v as f64).collect();
+        let curve_lut = (s.lut_size > 0).then(|| CurveControls { ..curve_of(&s) }.bake_lut(s.lut_size as usize));
+        let mut worst = 0.0f64;
+        for (i, rgb) in stored.iter().enumerate() {
+            let (x, y) = (i as u32 % w, i as u32 / w);
+            let uv = [(x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64];
+            let want = tonemap_pixel_f64(*rgb, &s, &layout, &ward_lut, curve_lut.as_deref(), uv);
+            for c in 0..3 {
+                worst = worst.max((run.display[i][c] as f64 - want[c]).abs());
+            }
+        }
+        assert!(worst <= DISPLAY_TOL, "{label}: worst difference {worst:.2e} > {DISPLAY_TOL:.2e}");
+        tone.destroy(&ctx);
+    }
+    assert_clean(&ctx);
+}
+
+fn curve_of(s: &ShotTone) -> CurveControls {
+    // The shot's six points; the LUT bake reads only these.
+    let p = s.points.map(|q| [q[0] as f64, q[1] as f64]);
+    let s2 = if p[4][0] != p[1][0] { (p[2][0] - p[1][0]) / (p[4][0] - p[1][0]) } else { 0.0 };
+    let s3 = if p[4][0] != p[1][0] { (p[3][0] - p[1][0]) / (p[4][0] - p[1][0]) } else { 0.0 };
+    CurveControls { p0: p[0], p1: p[1], p4: p[4], p5: p[5], s2, s3 }
+}
+
+#[test]
+fn adaptation_survives_a_nan_frame_and_resets_on_a_cut() {
+    let ctx = ctx();
+    let layout = BinLayout::default();
+    let s = shot(ToneOperator::Ward);
+    let tone = tonemap(&ctx, layout, vec![s]);
+    let (w, h) = (64u32, 64u32);
+    let dark = upload_rgba(&ctx, w, h, F32, &random_image(31, (w * h) as usize, -10.0, 2.0)).unwrap();
+    let bright = upload_rgba(&ctx, w, h, F32, &random_image(32, (w * h) as usize, 2.0, 18.0)).unwrap();
+    let poison = upload_rgba(&ctx, w, h, F32, &vec![[f32::NAN, f32::INFINITY, f32::NAN, 1.0]; (w * h) as usize]).unwrap();
+    let mut runner = ToneRunner::new(&ctx, &tone, w, h, F32, RunnerOptions::default()).unwrap();
+    let step = |reset: bool| FrameParams { reset, dt: 1.0 / 30.0, ..Default::default() };
+    let mut cpu = AdaptState::default();
+    let twin = |cpu: &mut AdaptState, run: &ToneRun, reset: bool| {
+        let frame = ward_f64(&run.counts, layout.log2_min as f64, layout.log2_max as f64, &s.ward);
+        adapt_f64(cpu, &frame, reset, s.adapt_up as f64, s.adapt_down as f64, 1.0 / 30.0);
+    };
+    let a = runner.run(&ctx, &dark, &step(true)).unwrap();
+    twin(&mut cpu, &a, true);
+    assert_eq!(a.state.lut, a.state.frame_lut, "a reset takes the frame's map");
+    let p = runner.run(&ctx, &poison, &step(false)).unwrap();
+    twin(&mut cpu, &p, false);
+    assert!(p.state.lut.iter().all(|v| v.is_finite()) && p.state.exposure.is_finite(), "the NaN frame reached the state");
+    let b = runner.run(&ctx, &bright, &step(false)).unwrap();
+    twin(&mut cpu, &b, false);
+    assert!(b.state.lut.iter().all(|v| v.is_finite()));
+    assert_ne!(b.state.lut, b.state.frame_lut, "without a cut, the map adapts instead of jumping");
+    let tol = ward_tolerance(layout.bins, b.state.iterations) * 4.0;
+    for (k, (&g, &c)) in b.state.lut.iter().zip(&cpu.lut).enumerate() {
+        assert!((g as f64 - c).abs() <= tol * c.max(1e-3) + 1e-6, "bin {}: adapted GPU {g} vs twin {c}", k + 1);
+    }
+    let cut = runner.run(&ctx, &bright, &step(true)).unwrap();
+    assert_eq!(cut.state.lut, cut.state.frame_lut, "a shot cut resets adaptation");
+    runner.destroy(&ctx);
+    for i in [dark, bright, poison] {
+        i.destroy(&ctx);
+    }
+    tone.destroy(&ctx);
+    assert_clean(&ctx);
+}
+
+#[test]
+fn the_overlay_exists_only_when_on_and_draws_only_in_its_panel() {
+    let ctx = ctx();
+    let layout = BinLayout::default();
+    let tone = tonemap(&ctx, layout, vec![shot(ToneOperator::WardCurve)]);
+    let (w, h) = (200u32, 100u32);
+    let px = random_image(41, (w * h) as usize, -6.0, 12.0);
+    let image = upload_rgba(&ctx, w, h, F16, &px).unwrap();
+    let mut plain = ToneRunner::new(&ctx, &tone, w, h, F16, RunnerOptions::default()).unwrap();
+    let mut over = ToneRunner::new(&ctx, &tone, w, h, F16, RunnerOptions { overlay: true, ..Default::default() }).unwrap();
+    assert!(!plain.pass_names().iter().any(|n| n == "overlay"));
+    assert!(over.pass_names().iter().any(|n| n == "overlay"));
+    let a = plain.run(&ctx, &image, &first_frame()).unwrap();
+    let b = over.run(&ctx, &image, &first_frame()).unwrap();
+    let (x0, y0, pw, ph) = whiteout_engine::techniques::tonemap::overlay_panel(w, h);
+    let mut changed_inside = 0;
+    for (i, (p, q)) in a.display.iter().zip(&b.display).enumerate() {
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        let inside = x >= x0 && x < x0 + pw && y >= y0 && y < y0 + ph;
+        if !inside {
+            assert_eq!(p, q, "the overlay touched ({x}, {y}) outside its panel");
+        } else if p != q {
+            changed_inside += 1;
+        }
+    }
+    assert!(changed_inside > (pw * ph / 2) as usize, "the overlay drew only {changed_inside} pixels");
+    plain.destroy(&ctx);
+    over.destroy(&ctx);
+    image.destroy(&ctx);
+    tone.destroy(&ctx);
+    assert_clean(&ctx);
+}
