@@ -19,6 +19,26 @@ pub enum Command {
     Graph(GraphArgs),
     /// Tone-map an EXR (taken as the resolved HDR image) through the GPU passes into a PNG.
     Tonemap(TonemapArgs),
+    /// Accuracy against the f64 twins beside GPU time, per knob: DIR/bench.csv and bench.md.
+    Bench(BenchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Only knobs whose name contains this (bins, histogram, curve).
+    #[arg(long)]
+    pub filter: Option<String>,
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Frames per configuration; the median is reported.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub runs: u32,
+    #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: u32,
+    #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: u32,
+    #[arg(long)]
+    pub device: Option<String>,
 }
 
 #[derive(Args, Debug)]

@@ -16,6 +16,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Capture(a) => capture_cmd(a),
         Command::Graph(a) => graph_cmd(a),
         Command::Tonemap(a) => tonemap_cmd(a),
+        Command::Bench(a) => crate::bench::bench_cmd(a),
     }
 }
 

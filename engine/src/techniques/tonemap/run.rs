@@ -58,6 +58,7 @@ pub struct ToneRunner {
     slot: FrameSlot,
     display: Display,
     buffers: Vec<Buffer>,
+    copy_target: Option<Image>,
     ids: Ids,
     width: u32,
     height: u32,
@@ -80,8 +81,12 @@ impl ToneRunner {
         let desc = ImageDesc::new_2d(format, width, height);
         let import = ImageImport { initial: Some(Access::SampledRead(Stage::Fragment)), final_access: Access::SampledRead(Stage::Fragment), read_only: true };
         let input = g.import_image("hdr_input", desc.clone(), import);
-        if opts.copy_reference {
-            let mut copy = g.create_image("copy_reference", desc);
+        let copy_target = if opts.copy_reference { Some(Image::new(ctx, "copy_reference", &desc, vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED)?) } else { None };
+        let mut copy_id = None;
+        if let Some(target) = &copy_target {
+            let import = ImageImport { initial: None, final_access: Access::TransferDst, read_only: false };
+            let mut copy = g.import_image("copy_reference", target.desc.clone(), import);
+            copy_id = Some(copy.id());
             let (src, dst) = (input.id(), copy.id());
             let mut pass = g.add_pass("copy_reference", PassKind::Transfer);
             pass.read_image(&input, Access::TransferSrc);
@@ -136,8 +141,11 @@ impl ToneRunner {
         }
         executor.bind_buffer(ids.display_readback, buffers[2].buffer);
         executor.bind_buffer(ids.ldr_readback, buffers[3].buffer);
+        if let (Some(id), Some(t)) = (copy_id, &copy_target) {
+            executor.bind_image(id, t.image, t.view);
+        }
         let slot = ctx.frame_slot("tonemap")?;
-        Ok(ToneRunner { executor, slot, display, buffers, ids, width, height, bins })
+        Ok(ToneRunner { executor, slot, display, buffers, copy_target, ids, width, height, bins })
     }
 
     /// The live passes, in the order `ToneRun::pass_ms` lists them.
@@ -182,6 +190,9 @@ impl ToneRunner {
         for b in self.buffers {
             b.destroy(ctx);
         }
+        if let Some(i) = self.copy_target {
+            i.destroy(ctx);
+        }
         self.display.destroy(ctx);
     }
 }
@@ -197,7 +208,8 @@ fn copy_buffer_pass(g: &mut Graph, name: &str, src: &rendergraph::BufferHandle, 
 /// Uploads float RGBA pixels as an image of `format` (R16G16B16A16_SFLOAT or
 /// R32G32B32A32_SFLOAT) for a runner.
 pub fn upload_rgba(ctx: &Context, width: u32, height: u32, format: vk::Format, rgba: &[[f32; 4]]) -> Result<Image> {
-    let desc = ImageDesc::new_2d(format, width, height);
+    // TRANSFER_SRC: the bench copies it (`copy_reference`).
+    let desc = ImageDesc::new_2d(format, width, height).usage(vk::ImageUsageFlags::TRANSFER_SRC);
     match format {
         vk::Format::R16G16B16A16_SFLOAT => {
             let texels: Vec<[f16; 4]> = rgba.iter().map(|p| p.map(f16::from_f32)).collect();

@@ -1,0 +1,186 @@
+//! `whiteout bench`: what each tone-map knob costs in GPU time beside what it buys in accuracy
+//! against the f64 twin. Each row: knob, value, error (with its metric), GPU ms (median of
+//! `--runs`, from timestamp queries) and the device. Writes DIR/bench.csv and DIR/bench.md.
+//!
+//! On lavapipe a "GPU" time is CPU time; the histogram row is therefore also given as a ratio
+//! to a same-run `vkCmdCopyImage` of the same HDR image (`copy_reference`).
+use crate::cli::BenchArgs;
+use anyhow::{Context as _, Result};
+use ash::vk;
+use std::fmt::Write as _;
+use whiteout_engine::context::{Context, ContextDesc};
+use whiteout_engine::frame::FrameParams;
+use whiteout_engine::scene::{Shot, ToneOperator};
+use whiteout_engine::stats::median;
+use whiteout_engine::techniques::tonemap::histogram::{compare_with_twin, histogram_f64, BinLayout, HistogramPath};
+use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun, ToneRunner};
+use whiteout_engine::techniques::tonemap::ward::ward_f64;
+use whiteout_engine::techniques::tonemap::{tonemap_pixel_f64, ward_map_f64, ShotTone, Tonemap};
+
+struct Row {
+    knob: &'static str,
+    value: String,
+    error: f64,
+    metric: &'static str,
+    ms: f64,
+}
+
+/// A deterministic HDR test image: log-uniform luminance over 2^−8 … 2^14 with random hues.
+fn image(w: u32, h: u32) -> Vec<[f32; 4]> {
+    let mut s = 0x9E3779B97F4A7C15u64;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..w * h)
+        .map(|_| {
+            let l = (-8.0 + 22.0 * next()).exp2();
+            [(l * (0.5 + next())) as f32, (l * (0.5 + next())) as f32, (l * (0.5 + next())) as f32, 1.0]
+        })
+        .collect()
+}
+
+fn default_shot(op: ToneOperator, lut: u32) -> ShotTone {
+    let mut shot = Shot {
+        name: "bench".into(),
+        camera: 0,
+        duration: 1.0,
+        exposure: 0.0,
+        luminance_scale: 100.0,
+        fog: None,
+        script: None,
+        tone: Default::default(),
+        post: Default::default(),
+    };
+    shot.tone.operator = op;
+    shot.tone.lut_size = lut;
+    ShotTone::from_shot(&shot)
+}
+
+/// Runs `runs` frames; returns the last run and the median ms of the passes whose names
+/// satisfy `pick`, summed.
+fn measure(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], w: u32, h: u32, opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, f64, f64)> {
+    let format = vk::Format::R16G16B16A16_SFLOAT;
+    let image = upload_rgba(ctx, w, h, format, px)?;
+    let mut runner = match ToneRunner::new(ctx, tone, w, h, format, RunnerOptions { copy_reference: true, ..opts }) {
+        Ok(r) => r,
+        Err(e) => {
+            image.destroy(ctx);
+            return Err(e.into());
+        }
+    };
+    let result = frames(ctx, &mut runner, &image, w, h, runs, pick);
+    runner.destroy(ctx);
+    image.destroy(ctx);
+    result
+}
+
+fn frames(ctx: &Context, runner: &mut ToneRunner, image: &whiteout_engine::memory::Image, w: u32, h: u32, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, f64, f64)> {
+    let names = runner.pass_names().to_vec();
+    let (mut picked, mut copy, mut last) = (Vec::new(), Vec::new(), None);
+    for _ in 0..runs.max(1) {
+        let run = runner.run(ctx, image, &FrameParams { width: w, height: h, reset: true, ..Default::default() })?;
+        picked.push(names.iter().zip(&run.pass_ms).filter(|(n, _)| pick(n)).map(|(_, m)| m).sum::<f64>());
+        copy.push(names.iter().zip(&run.pass_ms).filter(|(n, _)| *n == "copy_reference").map(|(_, m)| *m).sum::<f64>());
+        last = Some(run);
+    }
+    let last = last.context("no frame ran")?;
+    Ok((last, median(&picked), median(&copy)))
+}
+
+pub fn bench_cmd(a: BenchArgs) -> Result<()> {
+    let ctx = Context::new(&ContextDesc::from_env(a.device.clone()))?;
+    let (w, h) = (a.width, a.height);
+    let px = image(w, h);
+    let stored: Vec<[f64; 3]> = px.iter().map(|p| [0, 1, 2].map(|c| half::f16::from_f32(p[c]).to_f64())).collect();
+    let want = |k: &str| a.filter.as_deref().is_none_or(|f| k.contains(f));
+    let mut rows = Vec::new();
+    let mut notes = Vec::new();
+    let is_hist = |n: &str| n.starts_with("histogram");
+    if want("bins") {
+        // Reference map: Ward on a 2048-bin f64 histogram of the same pixels.
+        let fine = BinLayout { bins: 2048, ..BinLayout::default() };
+        let s = default_shot(ToneOperator::Ward, 0);
+        let ref_lut = ward_f64(&histogram_f64(&fine, stored.iter().copied()).counts, fine.log2_min as f64, fine.log2_max as f64, &s.ward).lut;
+        for bins in [64u32, 128, 256, 1024] {
+            let layout = BinLayout { bins, ..BinLayout::default() };
+            let tone = Tonemap::with_layout(&ctx, layout, HistogramPath::Scatter, vec![s])?;
+            let (run, ms, _) = measure(&ctx, &tone, &px, w, h, RunnerOptions::default(), a.runs, &|n| is_hist(n) || n == "ward_adjust")?;
+            let gpu: Vec<f64> = run.state.lut.iter().map(|&v| v as f64).collect();
+            let err = stored
+                .iter()
+                .step_by(7)
+                .map(|c| whiteout_engine::techniques::tonemap::histogram::luminance_f64(*c))
+                .map(|l| (ward_map_f64(l, &layout, &gpu) - ward_map_f64(l, &fine, &ref_lut)).abs())
+                .fold(0.0, f64::max);
+            rows.push(Row { knob: "bins", value: bins.to_string(), error: err, metric: "map L∞ vs 2048-bin f64 Ward", ms });
+            tone.destroy(&ctx);
+        }
+    }
+    if want("histogram") {
+        let layout = BinLayout::default();
+        let tone = Tonemap::with_layout(&ctx, layout, HistogramPath::Scatter, vec![default_shot(ToneOperator::Ward, 0)])?;
+        let cpu = histogram_f64(&layout, stored.iter().copied());
+        for path in [HistogramPath::Scatter, HistogramPath::Compute] {
+            let (run, ms, copy) = measure(&ctx, &tone, &px, w, h, RunnerOptions { path: Some(path), ..Default::default() }, a.runs, &is_hist)?;
+            let off: u64 = run.counts.iter().zip(&cpu.counts).map(|(g, c)| g.abs_diff(*c)).sum();
+            let within = compare_with_twin(&run.counts, &cpu).is_ok();
+            rows.push(Row { knob: "histogram", value: path.name().into(), error: off as f64, metric: "pixels binned unlike the f64 twin", ms });
+            let ratio = ms / copy.max(1e-9);
+            notes.push(format!(
+                "histogram_{} / copy_reference = {ms:.3} ms / {copy:.3} ms = {ratio:.2}× on {} (target ≤ 3×: {}); twin agreement within near-edge pixels: {within}",
+                path.name(),
+                ctx.device_name,
+                if ratio <= 3.0 { "met" } else { "not met" }
+            ));
+        }
+        tone.destroy(&ctx);
+    }
+    if want("curve") {
+        let layout = BinLayout::default();
+        let analytic = default_shot(ToneOperator::Curve, 0);
+        for lut in [0u32, 64, 256, 1024, 4096] {
+            let s = default_shot(ToneOperator::Curve, lut);
+            let tone = Tonemap::with_layout(&ctx, layout, HistogramPath::Scatter, vec![s])?;
+            let (run, ms, _) = measure(&ctx, &tone, &px, w, h, RunnerOptions::default(), a.runs, &|n| n == "tonemap" || n == "s_curve_lut")?;
+            let err = stored
+                .iter()
+                .enumerate()
+                .step_by(3)
+                .map(|(i, c)| {
+                    let uv = [((i as u32 % w) as f64 + 0.5) / w as f64, ((i as u32 / w) as f64 + 0.5) / h as f64];
+                    let want = tonemap_pixel_f64(*c, &analytic, &layout, &[0.0; 128], None, uv);
+                    (0..3).map(|k| (run.display[i][k] as f64 - want[k]).abs()).fold(0.0, f64::max)
+                })
+                .fold(0.0, f64::max);
+            let value = if lut == 0 { "analytic".to_string() } else { format!("lut {lut}") };
+            rows.push(Row { knob: "curve", value, error: err, metric: "display L∞ vs analytic f64 curve", ms });
+            tone.destroy(&ctx);
+        }
+    }
+    write_outputs(&a, &ctx.device_name, w, h, &rows, &notes)
+}
+
+fn write_outputs(a: &BenchArgs, device: &str, w: u32, h: u32, rows: &[Row], notes: &[String]) -> Result<()> {
+    std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
+    let mut csv = String::from("knob,value,error,metric,gpu_ms_median,device\n");
+    let mut md = format!("# whiteout bench ({w}x{h}, median of {} runs, {device})\n\n| knob | value | error | metric | GPU ms | device |\n|---|---|---|---|---|---|\n", a.runs);
+    for r in rows {
+        writeln!(csv, "{},{},{:.6e},{},{:.4},{}", r.knob, r.value, r.error, r.metric, r.ms, device).unwrap();
+        writeln!(md, "| {} | {} | {:.3e} | {} | {:.3} | {} |", r.knob, r.value, r.error, r.metric, r.ms, device).unwrap();
+    }
+    if !notes.is_empty() {
+        md.push('\n');
+        for n in notes {
+            writeln!(md, "- {n}").unwrap();
+        }
+    }
+    for (name, text) in [("bench.csv", &csv), ("bench.md", &md)] {
+        let path = a.out.join(name);
+        std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
+    }
+    eprint!("{md}");
+    Ok(())
+}
