@@ -143,3 +143,27 @@ fn add_ldr_readback(g: &mut Graph, ldr: &rendergraph::ImageHandle, pixels: u64) 
     g.export_buffer(&buf);
     buf.id()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene() -> crate::scene::Scene {
+        let text = "[scene]\nname = \"t\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
+                    [[shot]]\nname = \"a\"\ncamera = \"c\"\nduration = 1.0\n[[shot]]\nname = \"b\"\ncamera = \"c\"\nduration = 1.0\n";
+        crate::scene::Scene::parse("t.toml", text, std::path::Path::new(".")).unwrap()
+    }
+
+    #[test]
+    fn the_first_frame_a_new_shot_and_a_jump_back_are_cuts() {
+        let s = scene();
+        let first = FrameParams::at(&s, 0.0, 8, 8, None);
+        assert!(first.reset && first.shot == 0 && first.dt == 0.0);
+        let next = FrameParams::at(&s, 0.5, 8, 8, Some(&first));
+        assert!(!next.reset && next.shot == 0 && (next.dt - 0.5).abs() < 1e-6);
+        let cut = FrameParams::at(&s, 1.2, 8, 8, Some(&next));
+        assert!(cut.reset && cut.shot == 1, "a new shot is a cut");
+        let back = FrameParams::at(&s, 1.1, 8, 8, Some(&cut));
+        assert!(back.reset && back.dt == 0.0, "time going back is a cut");
+    }
+}
