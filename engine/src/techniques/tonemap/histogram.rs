@@ -234,8 +234,7 @@ impl Histogram {
         } else {
             path
         };
-        let (c, v, f) = (vk::ShaderStageFlags::COMPUTE, vk::ShaderStageFlags::VERTEX, vk::ShaderStageFlags::FRAGMENT);
-        let _ = f;
+        let (c, v) = (vk::ShaderStageFlags::COMPUTE, vk::ShaderStageFlags::VERTEX);
         let (sampled, storage, image) =
             (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::DescriptorType::STORAGE_BUFFER, vk::DescriptorType::STORAGE_IMAGE);
         let scatter = if path == HistogramPath::Scatter {
