@@ -10,7 +10,7 @@ use ash::vk;
 use std::fmt::Write as _;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
-use whiteout_engine::scene::{Shot, ToneOperator};
+use whiteout_engine::scene::ToneOperator;
 use whiteout_engine::stats::median;
 use whiteout_engine::techniques::tonemap::histogram::{compare_with_twin, histogram_f64, BinLayout, HistogramPath};
 use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun, ToneRunner};
@@ -43,20 +43,7 @@ fn image(w: u32, h: u32) -> Vec<[f32; 4]> {
 }
 
 fn default_shot(op: ToneOperator, lut: u32) -> ShotTone {
-    let mut shot = Shot {
-        name: "bench".into(),
-        camera: 0,
-        duration: 1.0,
-        exposure: 0.0,
-        luminance_scale: 100.0,
-        fog: None,
-        script: None,
-        tone: Default::default(),
-        post: Default::default(),
-    };
-    shot.tone.operator = op;
-    shot.tone.lut_size = lut;
-    ShotTone::from_shot(&shot)
+    ShotTone { lut_size: lut, ..ShotTone::for_image(op, 0.0, 100.0) }
 }
 
 /// Runs `runs` frames; returns the last run and the median ms of the passes whose names

@@ -2,12 +2,13 @@
 //! (design.md). Writes a PNG of the same size; `--json` prints the histogram and the map
 //! (conventions.md, `whiteout tonemap --json`).
 use crate::cli::TonemapArgs;
-use anyhow::{bail, Context as _, Result};
+use anyhow::{bail, Result};
 use ash::vk;
 use whiteout_engine::assets::load_exr_rgb;
+use whiteout_engine::capture::{write_png_atomically, CapturedFrame};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
-use whiteout_engine::scene::{Shot, Tone, ToneOperator};
+use whiteout_engine::scene::ToneOperator;
 use whiteout_engine::techniques::tonemap::histogram::{BinLayout, HistogramPath};
 use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun, ToneRunner};
 use whiteout_engine::techniques::tonemap::{ward_map_f64, ShotTone, Tonemap};
@@ -25,19 +26,7 @@ fn operator(name: &str) -> Result<ToneOperator> {
 }
 
 fn shot(a: &TonemapArgs) -> Result<ShotTone> {
-    let tone = Tone { operator: operator(&a.operator)?, ..Default::default() };
-    let s = Shot {
-        name: "tonemap".into(),
-        camera: 0,
-        duration: f32::INFINITY,
-        exposure: a.exposure,
-        luminance_scale: a.luminance_scale,
-        fog: None,
-        script: None,
-        tone,
-        post: Default::default(),
-    };
-    Ok(ShotTone::from_shot(&s))
+    Ok(ShotTone::for_image(operator(&a.operator)?, a.exposure, a.luminance_scale))
 }
 
 pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
@@ -73,26 +62,13 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     if ctx.validation && counts.errors + counts.warnings > 0 {
         bail!("validation reported {} errors and {} warnings", counts.errors, counts.warnings);
     }
-    write_png(&a.output, &run, w, h)?;
-    if a.json {
-        println!("{}", json(&a, &layout, &s, &run, img.nonfinite));
+    let report = a.json.then(|| json(&a, &layout, &s, &run, img.nonfinite));
+    write_png_atomically(&a.output, &CapturedFrame { width: w, height: h, ldr: run.ldr, hdr: Vec::new() })?;
+    if let Some(report) = report {
+        println!("{report}");
     }
     eprintln!("tone-mapped {} ({w}x{h}, {}) into {} on {}", a.input.display(), a.operator, a.output.display(), ctx.device_name);
     Ok(())
-}
-
-/// Writes under a temporary name and renames, so a failure leaves no partial PNG.
-fn write_png(path: &std::path::Path, run: &ToneRun, w: u32, h: u32) -> Result<()> {
-    let mut tmp = path.as_os_str().to_os_string();
-    tmp.push(".partial");
-    let tmp = std::path::PathBuf::from(tmp);
-    let saved = image::save_buffer_with_format(&tmp, &run.ldr, w, h, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
-        .with_context(|| format!("{}: cannot write PNG", path.display()))
-        .and_then(|_| std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write PNG", path.display())));
-    if saved.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    saved
 }
 
 /// The JSON of conventions.md. `lut` and `exposure` describe the operator's whole map (Ward's
@@ -100,7 +76,7 @@ fn write_png(path: &std::path::Path, run: &ToneRun, w: u32, h: u32) -> Result<()
 /// GPU's Ward state.
 fn json(a: &TonemapArgs, layout: &BinLayout, s: &ShotTone, run: &ToneRun, nonfinite: usize) -> String {
     let ward_lut: Vec<f64> = run.state.lut.iter().map(|&v| v as f64).collect();
-    let curve = whiteout_engine::techniques::tonemap::curve_controls(&Tone::default().curve);
+    let curve = &s.curve;
     let ev = s.exposure_scale as f64;
     let map = |lum: f64| match s.operator {
         ToneOperator::Ward => ward_map_f64(lum, layout, &ward_lut),

@@ -211,6 +211,17 @@ pub fn write_png(path: &Path, frame: &CapturedFrame) -> Result<()> {
         .map_err(|e| io_err(path)(e.to_string()))
 }
 
+/// Writes the PNG under a temporary name and renames it, so that a failure leaves no partial
+/// file behind (the `tonemap` command's one output).
+pub fn write_png_atomically(path: &Path, frame: &CapturedFrame) -> Result<()> {
+    let partial = tmp(path);
+    let written = write_png(&partial, frame).and_then(|_| std::fs::rename(&partial, path).map_err(|e| io_err(path)(e.to_string())));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
+    written
+}
+
 /// Writes the EXR (linear half). Non-finite values, which stats.json counts, are written as 0
 /// (NaN) or ±65504 (±Inf) so that no NaN or Inf ever reaches a capture.
 pub fn write_exr(path: &Path, frame: &CapturedFrame) -> Result<()> {

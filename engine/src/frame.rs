@@ -83,7 +83,8 @@ pub struct Outputs {
 pub const LDR_BYTES: u64 = 4;
 pub const HDR_BYTES: u64 = 8;
 
-fn readback_import() -> BufferImport {
+/// How a host readback buffer is imported: written by the frame, read by the host after it.
+pub fn readback_import() -> BufferImport {
     BufferImport { initial: None, final_access: Access::HostRead, read_only: false }
 }
 

@@ -8,7 +8,6 @@ use whiteout_engine::frame::FrameParams;
 use whiteout_engine::scene::ToneOperator;
 use whiteout_engine::techniques::tonemap::histogram::{histogram_f64, compare_with_twin, BinLayout, HistogramPath};
 use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun, ToneRunner};
-use whiteout_engine::techniques::tonemap::s_curve::CurveControls;
 use whiteout_engine::techniques::tonemap::ward::{adapt_f64, ward_f64, AdaptState, Fallback};
 use whiteout_engine::techniques::tonemap::{tonemap_pixel_f64, ShotTone, Tonemap};
 
@@ -68,10 +67,7 @@ fn as_stored(format: vk::Format, px: &[[f32; 4]]) -> Vec<[f64; 3]> {
 }
 
 fn shot(operator: ToneOperator) -> ShotTone {
-    let scene = whiteout_engine::scene::Scene::parse("t.toml", "[scene]\nname = \"t\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n", std::path::Path::new(".")).unwrap();
-    let mut s = ShotTone::from_shot(&scene.shots[0]);
-    s.operator = operator;
-    s
+    ShotTone::for_image(operator, 0.0, 100.0)
 }
 
 fn tonemap(ctx: &Context, layout: BinLayout, shots: Vec<ShotTone>) -> Tonemap {
@@ -274,7 +270,7 @@ fn the_tonemap_pass_matches_its_f64_twin_in_every_mode() {
         let tone = tonemap(&ctx, layout, vec![s]);
         let run = run_once(&ctx, &tone, w, h, F16, &px, RunnerOptions::default());
         let ward_lut: Vec<f64> = run.state.lut.iter().map(|&v| v as f64).collect();
-        let curve_lut = (s.lut_size > 0).then(|| CurveControls { ..curve_of(&s) }.bake_lut(s.lut_size as usize));
+        let curve_lut = (s.lut_size > 0).then(|| s.curve.bake_lut(s.lut_size as usize));
         let mut worst = 0.0f64;
         for (i, rgb) in stored.iter().enumerate() {
             let (x, y) = (i as u32 % w, i as u32 / w);
@@ -288,14 +284,6 @@ fn the_tonemap_pass_matches_its_f64_twin_in_every_mode() {
         tone.destroy(&ctx);
     }
     assert_clean(&ctx);
-}
-
-fn curve_of(s: &ShotTone) -> CurveControls {
-    // The shot's six points; the LUT bake reads only these.
-    let p = s.points.map(|q| [q[0] as f64, q[1] as f64]);
-    let s2 = if p[4][0] != p[1][0] { (p[2][0] - p[1][0]) / (p[4][0] - p[1][0]) } else { 0.0 };
-    let s3 = if p[4][0] != p[1][0] { (p[3][0] - p[1][0]) / (p[4][0] - p[1][0]) } else { 0.0 };
-    CurveControls { p0: p[0], p1: p[1], p4: p[4], p5: p[5], s2, s3 }
 }
 
 #[test]

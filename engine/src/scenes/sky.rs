@@ -103,9 +103,8 @@ impl SkyPass {
         for k in 0..3 {
             let top = a[k] + (b[k] - a[k]) * fx;
             let bottom = c[k] + (e[k] - c[k]) * fx;
-            // hdr_store (color.glsl): the stored scene colour is clamped to [0, HDR_MAX].
-            let r = (top + (bottom - top) * fy) * self.intensity as f64;
-            out[k] = if r > 0.0 { r.min(crate::techniques::hdr::HDR_MAX) } else { 0.0 };
+            // The pass stores through hdr_store (color.glsl).
+            out[k] = crate::techniques::hdr::hdr_store_f64((top + (bottom - top) * fy) * self.intensity as f64);
             let vals = [a[k], b[k], c[k], e[k]];
             let (lo, hi) = vals.iter().fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
             spread = spread.max((hi - lo) * self.intensity as f64);

@@ -47,7 +47,8 @@ pub struct ShotTone {
     pub operator: ToneOperator,
     /// 2^(shot exposure in stops): the scale before the curve.
     pub exposure_scale: f32,
-    pub points: [[f32; 2]; 6],
+    /// The artist's S-curve.
+    pub curve: CurveControls,
     pub lut_size: u32,
     pub saturation: f32,
     pub vignette: f32,
@@ -58,7 +59,6 @@ pub struct ShotTone {
 
 impl ShotTone {
     pub fn from_shot(s: &Shot) -> Self {
-        let p = curve_controls(&s.tone.curve).points();
         let ward = ward::WardSettings {
             luminance_scale: s.luminance_scale as f64,
             ceiling: match s.tone.ceiling {
@@ -70,7 +70,7 @@ impl ShotTone {
         ShotTone {
             operator: s.tone.operator,
             exposure_scale: s.exposure.exp2(),
-            points: p.map(|q| [q[0] as f32, q[1] as f32]),
+            curve: curve_controls(&s.tone.curve),
             lut_size: s.tone.lut_size,
             saturation: s.post.saturation,
             vignette: s.post.vignette,
@@ -78,6 +78,28 @@ impl ShotTone {
             adapt_up: s.tone.adapt_up,
             adapt_down: s.tone.adapt_down,
         }
+    }
+
+    /// A shot for tone-mapping an image outside any scene (`whiteout tonemap`, bench, tests):
+    /// the scene file's defaults with this operator, exposure (stops) and luminance scale.
+    pub fn for_image(operator: ToneOperator, exposure: f32, luminance_scale: f32) -> Self {
+        let shot = Shot {
+            name: "image".into(),
+            camera: 0,
+            duration: f32::INFINITY,
+            exposure,
+            luminance_scale,
+            fog: None,
+            script: None,
+            tone: crate::scene::Tone { operator, ..Default::default() },
+            post: Default::default(),
+        };
+        Self::from_shot(&shot)
+    }
+
+    /// The six control points as the shaders take them.
+    pub fn points(&self) -> [[f32; 2]; 6] {
+        self.curve.points().map(|q| [q[0] as f32, q[1] as f32])
     }
 
     pub fn uses_ward(&self) -> bool {
@@ -90,18 +112,6 @@ impl ShotTone {
             ToneOperator::Ward => 1,
             ToneOperator::WardCurve => 2,
         }
-    }
-
-    fn curve(&self) -> CurveControls {
-        let d = |p: [f32; 2]| [p[0] as f64, p[1] as f64];
-        let p = self.points;
-        // P2 and P3 lie on P1P4 already; recover their scalars along it.
-        let along = |q: [f32; 2]| {
-            let (dx, dy) = (p[4][0] - p[1][0], p[4][1] - p[1][1]);
-            let len2 = dx * dx + dy * dy;
-            if len2 > 0.0 { ((q[0] - p[1][0]) * dx + (q[1] - p[1][1]) * dy) as f64 / len2 as f64 } else { 0.0 }
-        };
-        CurveControls { p0: d(p[0]), p1: d(p[1]), p4: d(p[4]), p5: d(p[5]), s2: along(p[2]), s3: along(p[3]) }
     }
 }
 
@@ -241,12 +251,6 @@ impl Tonemap {
         self.state.buffer
     }
 
-    /// The state as the GPU last left it (read after the frame's fence).
-    pub fn read_state(&self) -> Result<ToneState> {
-        let bytes = self.state.read_bytes()?;
-        Ok(ToneState::from_bytes(&bytes, self.histogram.layout.bins as usize))
-    }
-
     fn needs_ward(&self, overlay: bool) -> bool {
         overlay || self.shots.iter().any(ShotTone::uses_ward)
     }
@@ -324,7 +328,7 @@ impl Tonemap {
         pass.write_buffer(&mut lut, Access::StorageWrite(Stage::Compute));
         pass.record(move |ctx| {
             let (s, _) = Self::shot_of(&shots, ctx);
-            let push = LutPush { size: s.lut_size.max(2), pad: 0, points: s.points };
+            let push = LutPush { size: s.lut_size.max(2), pad: 0, points: s.points() };
             ctx.bind_pipeline(&pipeline);
             ctx.push_bindings(&pipeline, &[Binding::StorageBuffer { binding: 0, buffer: lut_id }]);
             ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &push);
@@ -359,7 +363,7 @@ impl Tonemap {
                 lut_size: s.lut_size,
                 saturation: s.saturation,
                 vignette: s.vignette,
-                points: s.points,
+                points: s.points(),
             };
             ctx.bind_pipeline(&pipeline);
             ctx.push_bindings(
@@ -399,7 +403,7 @@ impl Tonemap {
                 log2_min: layout.log2_min,
                 inv_width: (1.0 / layout.width()) as f32,
                 has_counts,
-                points: s.points,
+                points: s.points(),
             };
             ctx.bind_pipeline(&pipeline);
             ctx.push_bindings(&pipeline, &[counts_binding, Binding::StorageBuffer { binding: 1, buffer: state_id }, Binding::StorageImage { binding: 2, image: display_id }]);
@@ -462,7 +466,7 @@ pub fn tonemap_pixel_f64(rgb: [f64; 3], s: &ShotTone, layout: &BinLayout, ward_l
     let clean = |v: f64| if v >= 0.0 && v < 3.0e38 { v } else { 0.0 };
     let c = rgb.map(clean);
     let lum = histogram::luminance_f64(c);
-    let curve = s.curve();
+    let curve = &s.curve;
     let curve_at = |x: f64| match curve_lut {
         Some(l) => s_curve::lut_eval(l, x),
         None => curve.eval(x),

@@ -7,14 +7,14 @@ use super::{ToneState, Tonemap};
 use crate::context::{Context, FrameSlot};
 use crate::display::{add_readback, Display};
 use crate::error::{EngineError, Result};
-use crate::frame::FrameParams;
+use crate::frame::{readback_import, FrameParams};
 use crate::memory::{Buffer, Image};
 use crate::renderer::exec_err;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use half::f16;
 use rendergraph::executor::{DeviceRequirements, Executor};
-use rendergraph::{Access, BufferDesc, BufferImport, Graph, ImageDesc, ImageImport, PassKind, ResourceId, Stage};
+use rendergraph::{Access, BufferDesc, Graph, ImageDesc, ImageImport, PassKind, ResourceId, Stage};
 
 /// What one run read back.
 #[derive(Clone, Debug)]
@@ -67,10 +67,6 @@ pub struct ToneRunner {
 
 fn host(ctx: &Context, name: &str, size: u64) -> Result<Buffer> {
     Buffer::new(ctx, name, size.max(4), vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)
-}
-
-fn readback_import() -> BufferImport {
-    BufferImport { initial: None, final_access: Access::HostRead, read_only: false }
 }
 
 impl ToneRunner {
