@@ -1,6 +1,7 @@
 //! `whiteout bench`: what each tone-map knob costs in GPU time beside what it buys in accuracy
 //! against the f64 twin. Each row: knob, value, error (with its metric), GPU ms (median of
-//! `--runs`, from timestamp queries) and the device. Writes DIR/bench.csv and DIR/bench.md.
+//! `--runs`, from timestamp queries) and the device. Writes DIR/bench.csv, DIR/bench.md and
+//! DIR/bench.png (error over time, one panel per knob).
 //!
 //! On lavapipe a "GPU" time is CPU time; the histogram row is therefore also given as a ratio
 //! to a same-run `vkCmdCopyImage` of the same HDR image (`copy_reference`).
@@ -49,7 +50,11 @@ fn default_shot(op: ToneOperator, lut: u32) -> ShotTone {
 /// Runs `runs` frames; returns the last run and the median ms of the passes whose names
 /// satisfy `pick`, summed.
 fn measure(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], w: u32, h: u32, opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, f64, f64)> {
-    let format = vk::Format::R16G16B16A16_SFLOAT;
+    measure_format(ctx, tone, px, (w, h, vk::Format::R16G16B16A16_SFLOAT), opts, runs, pick)
+}
+
+/// As `measure`, with the HDR image stored in `format`.
+fn measure_format(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], (w, h, format): (u32, u32, vk::Format), opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, f64, f64)> {
     let image = upload_rgba(ctx, w, h, format, px)?;
     let mut runner = match ToneRunner::new(ctx, tone, w, h, format, RunnerOptions { copy_reference: true, ..opts }) {
         Ok(r) => r,
@@ -132,22 +137,43 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             let s = default_shot(ToneOperator::Curve, lut);
             let tone = Tonemap::with_layout(&ctx, layout, HistogramPath::Scatter, vec![s])?;
             let (run, ms, _) = measure(&ctx, &tone, &px, w, h, RunnerOptions::default(), a.runs, &|n| n == "tonemap" || n == "s_curve_lut")?;
-            let err = stored
-                .iter()
-                .enumerate()
-                .step_by(3)
-                .map(|(i, c)| {
-                    let uv = [((i as u32 % w) as f64 + 0.5) / w as f64, ((i as u32 / w) as f64 + 0.5) / h as f64];
-                    let want = tonemap_pixel_f64(*c, &analytic, &layout, &[0.0; 128], None, uv);
-                    (0..3).map(|k| (run.display[i][k] as f64 - want[k]).abs()).fold(0.0, f64::max)
-                })
-                .fold(0.0, f64::max);
+            let err = display_error(&run, &stored, &analytic, &layout, w, h);
             let value = if lut == 0 { "analytic".to_string() } else { format!("lut {lut}") };
             rows.push(Row { knob: "curve", value, error: err, metric: "display L∞ vs analytic f64 curve", ms });
             tone.destroy(&ctx);
         }
     }
+    if want("scene_colour") {
+        // The HDR image the tone map reads, stored in float16 or float32; the error is against
+        // the f64 curve on the unrounded pixels, so it shows what float16 storage costs.
+        let layout = BinLayout::default();
+        let s = default_shot(ToneOperator::Curve, 0);
+        let exact: Vec<[f64; 3]> = px.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
+        for (name, format) in [("fp16", vk::Format::R16G16B16A16_SFLOAT), ("fp32", vk::Format::R32G32B32A32_SFLOAT)] {
+            let tone = Tonemap::with_layout(&ctx, layout, HistogramPath::Scatter, vec![s])?;
+            let pick = |n: &str| is_hist(n) || n == "tonemap";
+            let (run, ms, _) = measure_format(&ctx, &tone, &px, (w, h, format), RunnerOptions { histogram: true, ..Default::default() }, a.runs, &pick)?;
+            let err = display_error(&run, &exact, &s, &layout, w, h);
+            rows.push(Row { knob: "scene_colour", value: name.into(), error: err, metric: "display L∞ vs f64 curve on the unrounded image", ms });
+            tone.destroy(&ctx);
+        }
+    }
     write_outputs(&a, &ctx.device_name, w, h, &rows, &notes)
+}
+
+/// The largest channel difference between the GPU's display image and the f64 twin of the
+/// `curve` operator on `pixels` (every third pixel).
+fn display_error(run: &ToneRun, pixels: &[[f64; 3]], s: &ShotTone, layout: &BinLayout, w: u32, h: u32) -> f64 {
+    pixels
+        .iter()
+        .enumerate()
+        .step_by(3)
+        .map(|(i, c)| {
+            let uv = [((i as u32 % w) as f64 + 0.5) / w as f64, ((i as u32 / w) as f64 + 0.5) / h as f64];
+            let want = tonemap_pixel_f64(*c, s, layout, &[0.0; 128], None, uv);
+            (0..3).map(|k| (run.display[i][k] as f64 - want[k]).abs()).fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
 }
 
 fn write_outputs(a: &BenchArgs, device: &str, w: u32, h: u32, rows: &[Row], notes: &[String]) -> Result<()> {
@@ -168,6 +194,11 @@ fn write_outputs(a: &BenchArgs, device: &str, w: u32, h: u32, rows: &[Row], note
         let path = a.out.join(name);
         std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
     }
+    let points: Vec<_> = rows
+        .iter()
+        .map(|r| crate::bench_plot::Point { knob: r.knob, value: &r.value, error: r.error, metric: r.metric, ms: r.ms })
+        .collect();
+    crate::bench_plot::plot(&a.out.join("bench.png"), &format!("whiteout bench, {w}x{h}, {device}"), &points)?;
     eprint!("{md}");
     Ok(())
 }

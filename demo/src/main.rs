@@ -1,6 +1,7 @@
 //! `whiteout`: the demo binary. Logs and progress go to stderr; JSON goes to stdout.
 mod cli;
 mod bench;
+mod bench_plot;
 mod commands;
 mod tonemap;
 

@@ -520,8 +520,8 @@ fn tonemap_command_rejects_bad_input_with_one_line_and_writes_nothing() {
     }
 }
 
-/// `whiteout bench` writes a CSV and a markdown table with a row per knob value: error against
-/// the f64 twin beside the median GPU time, and the device.
+/// `whiteout bench` writes a CSV and a markdown table with a row per knob value (error against
+/// the f64 twin beside the median GPU time, and the device) and a PNG plot of them.
 #[test]
 fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     let dir = scratch("bench");
@@ -529,7 +529,7 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
-    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5)] {
+    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("scene_colour", 2)] {
         assert_eq!(rows.iter().filter(|r| r[0] == knob).count(), n, "{knob} rows in {csv}");
     }
     for r in &rows {
@@ -537,6 +537,8 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
         assert!(err.is_finite() && err >= 0.0 && ms.is_finite() && ms >= 0.0, "{r:?}");
         assert!(!r[5].is_empty(), "no device in {r:?}");
     }
+    let plot = image::open(dir.join("bench.png")).unwrap();
+    assert_eq!((plot.width(), plot.height()), (4 * 420, 420), "one panel per knob");
     let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();
     assert!(md.contains("| knob |") && md.contains("copy_reference"), "{md}");
     assert!(stderr(&o).lines().all(|l| !l.contains("Validation Error")), "{}", stderr(&o));
