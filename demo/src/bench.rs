@@ -11,7 +11,8 @@ use ash::vk;
 use std::fmt::Write as _;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
-use whiteout_engine::scene::ToneOperator;
+use whiteout_engine::capture::{render_frames, CaptureRequest};
+use whiteout_engine::scene::{Scene, SceneColour, ToneOperator};
 use whiteout_engine::stats::median;
 use whiteout_engine::techniques::tonemap::histogram::{compare_with_twin, histogram_f64, BinLayout, HistogramPath};
 use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun, ToneRunner};
@@ -143,7 +144,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             tone.destroy(&ctx);
         }
     }
-    if want("scene_colour") {
+    if want("tone_input") {
         // The HDR image the tone map reads, stored in float16 or float32; the error is against
         // the f64 curve on the unrounded pixels, so it shows what float16 storage costs.
         let layout = BinLayout::default();
@@ -154,11 +155,39 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             let pick = |n: &str| is_hist(n) || n == "tonemap";
             let (run, ms, _) = measure_format(&ctx, &tone, &px, (w, h, format), RunnerOptions { histogram: true, ..Default::default() }, a.runs, &pick)?;
             let err = display_error(&run, &exact, &s, &layout, w, h);
-            rows.push(Row { knob: "scene_colour", value: name.into(), error: err, metric: "display L∞ vs f64 curve on the unrounded image", ms });
+            rows.push(Row { knob: "tone_input", value: name.into(), error: err, metric: "display L∞ vs f64 curve on the unrounded image", ms });
             tone.destroy(&ctx);
         }
     }
+    if want("scene_colour") {
+        scene_colour_rows(&ctx, w, h, &mut rows, &mut notes)?;
+    }
     write_outputs(&a, &ctx.device_name, w, h, &rows, &notes)
+}
+
+/// The `tonemap` scene rendered with a float16 and a float32 scene colour. A whole frame has
+/// no f64 twin, so the float32 render is the reference: the error is the largest sRGB
+/// difference of the fp16 frame from it (code values / 255); the time is `forward` + `sky`,
+/// the passes that write the scene colour.
+fn scene_colour_rows(ctx: &Context, w: u32, h: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tonemap.toml");
+    let mut frames = Vec::new();
+    for colour in [SceneColour::Fp32, SceneColour::Fp16] {
+        let mut scene = Scene::load(&path)?;
+        scene.scene_colour = colour;
+        let req = CaptureRequest { frames: 3, ..CaptureRequest::new(scene, w, h) };
+        let (frame, stats) = render_frames(ctx, &req)?;
+        let ms: f64 = ["forward", "sky"].iter().filter_map(|p| stats.pass_gpu_ms.get(*p)).sum();
+        notes.push(format!("scene_colour {colour:?}: {} non-finite scene-colour pixels", frame.nonfinite_pixels()));
+        frames.push((colour, frame, ms));
+    }
+    let reference = frames[0].1.ldr.clone();
+    for (colour, frame, ms) in &frames {
+        let err = frame.ldr.iter().zip(&reference).map(|(a, b)| a.abs_diff(*b)).max().unwrap_or(0) as f64 / 255.0;
+        let value = if *colour == SceneColour::Fp16 { "fp16" } else { "fp32" };
+        rows.push(Row { knob: "scene_colour", value: value.into(), error: err, metric: "tonemap scene: sRGB L∞ vs the fp32 render", ms: *ms });
+    }
+    Ok(())
 }
 
 /// The largest channel difference between the GPU's display image and the f64 twin of the

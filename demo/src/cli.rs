@@ -25,7 +25,7 @@ pub enum Command {
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Only knobs whose name contains this (bins, histogram, curve, scene_colour).
+    /// Only knobs whose name contains this (bins, histogram, curve, tone_input, scene_colour).
     #[arg(long)]
     pub filter: Option<String>,
     #[arg(long)]

@@ -5,7 +5,7 @@
 //! no partly written output behind.
 use crate::context::Context;
 use crate::error::{EngineError, Result};
-use crate::frame::{FrameParams, Outputs, Target, HDR_BYTES, LDR_BYTES};
+use crate::frame::{FrameParams, Outputs, Target, LDR_BYTES};
 use crate::memory::Buffer;
 use crate::renderer::{Renderer, SceneObjects};
 use crate::stats::{median, Stats, TransientBytesJson};
@@ -87,9 +87,10 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         }
     };
     let pixels = req.width as u64 * req.height as u64;
+    let hdr_bytes = crate::techniques::hdr::bytes(req.scene.scene_colour);
     let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
     let buffers = Buffer::new(ctx, "ldr_readback", pixels * LDR_BYTES, usage, MemoryLocation::GpuToCpu)
-        .and_then(|l| match Buffer::new(ctx, "hdr_readback", pixels * HDR_BYTES, usage, MemoryLocation::GpuToCpu) {
+        .and_then(|l| match Buffer::new(ctx, "hdr_readback", pixels * hdr_bytes, usage, MemoryLocation::GpuToCpu) {
             Ok(h) => Ok((l, h)),
             Err(e) => {
                 l.destroy(ctx);
@@ -107,8 +108,8 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
     let result = run_frames(ctx, req, &mut r, &mut objects, &ldr_buf, &hdr_buf);
     let frame = result.and_then(|times| {
         let ldr = ldr_buf.read_bytes()?;
-        let hdr_bytes = hdr_buf.read_bytes()?;
-        let hdr = hdr_bytes.chunks_exact(2).map(|b| f16::from_le_bytes([b[0], b[1]])).collect();
+        let raw = hdr_buf.read_bytes()?;
+        let hdr = decode_hdr(&raw, req.scene.scene_colour);
         Ok((CapturedFrame { width: req.width, height: req.height, ldr, hdr }, times))
     });
     let summary = r.summary.clone();
@@ -175,6 +176,15 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &m
         }
     }
     Ok(times)
+}
+
+/// The scene colour's readback as half floats (a float32 scene colour is rounded: captures
+/// write linear half EXRs).
+fn decode_hdr(bytes: &[u8], colour: crate::scene::SceneColour) -> Vec<f16> {
+    match colour {
+        crate::scene::SceneColour::Fp16 => bytes.chunks_exact(2).map(|b| f16::from_le_bytes([b[0], b[1]])).collect(),
+        crate::scene::SceneColour::Fp32 => bytes.chunks_exact(4).map(|b| f16::from_f32(f32::from_le_bytes([b[0], b[1], b[2], b[3]]))).collect(),
+    }
 }
 
 fn bind_readbacks(r: &mut Renderer, out: &Outputs, ldr: &Buffer, hdr: &Buffer) {

@@ -1,7 +1,7 @@
 //! Builds one frame's render graph for a scene and a target, and what the passes read per frame.
 use crate::display::{add_present_blit, add_readback};
 use crate::renderer::SceneObjects;
-use crate::scenes::forward::{Forward, ForwardInputs};
+use crate::scenes::forward::ForwardInputs;
 use ash::vk;
 use rendergraph::{Access, BufferDesc, BufferImport, Graph, ImageDesc, ImageImport, ResourceId};
 
@@ -79,7 +79,8 @@ pub struct Outputs {
     pub tone_state: Option<ResourceId>,
 }
 
-/// Bytes per pixel of the two readbacks.
+/// Bytes per pixel of the two readbacks (HDR: the default float16 scene colour;
+/// `techniques::hdr::bytes` gives it for any).
 pub const LDR_BYTES: u64 = 4;
 pub const HDR_BYTES: u64 = 8;
 
@@ -96,7 +97,7 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
     let mut out = Outputs::default();
     let skinned = skinning.as_ref().map(|s| s.add_pass(&mut g, &forward.skinned)).unwrap_or_default();
     let shadow_map = shadow.map(|s| s.add_pass(&mut g, forward.frame_buffer(), forward.draws(), &skinned, scene));
-    let mut msaa = Forward::create_target(&mut g, width, height);
+    let mut msaa = forward.create_target(&mut g, width, height);
     if let Some(sky) = sky {
         out.sky_texture = Some(sky.add_pass(&mut g, &mut msaa, forward.frame_buffer()));
     }
@@ -115,7 +116,7 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
             out.ldr_readback = Some(add_ldr_readback(&mut g, &ldr, pixels));
             let mut hdr_buf = g.import_buffer(
                 "hdr_readback",
-                BufferDesc { size: pixels * HDR_BYTES, usage: vk::BufferUsageFlags::TRANSFER_DST },
+                BufferDesc { size: pixels * crate::techniques::hdr::bytes(scene.scene_colour), usage: vk::BufferUsageFlags::TRANSFER_DST },
                 readback_import(),
             );
             add_readback(&mut g, "readback_hdr", &hdr, &mut hdr_buf);

@@ -28,7 +28,7 @@ pub struct SceneObjects {
 
 impl SceneObjects {
     pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
-        let sky = scene.sky.as_ref().map(|s| SkyPass::new(ctx, s)).transpose()?;
+        let sky = scene.sky.as_ref().map(|s| SkyPass::new(ctx, s, scene.scene_colour)).transpose()?;
         let sun: Vec<_> = sky.iter().filter_map(SkyPass::sun_light).collect();
         let forward = match Forward::new(ctx, scene, &sun) {
             Ok(f) => f,
@@ -42,7 +42,7 @@ impl SceneObjects {
         };
         let shadow = scene.shadow.as_ref().map(|s| ShadowPass::new(ctx, s)).transpose()?;
         let skinning = if forward.skinned.is_empty() { None } else { Some(Skinning::new(ctx)?) };
-        let frustum_view = scene.shadow.as_ref().map(|_| FrustumView::new(ctx)).transpose()?;
+        let frustum_view = scene.shadow.as_ref().map(|_| FrustumView::new(ctx, forward.hdr_format)).transpose()?;
         let tonemap = Tonemap::new(ctx, scene)?;
         Ok(SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)?, frustum_view, tonemap })
     }

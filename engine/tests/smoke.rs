@@ -128,3 +128,20 @@ fn shot_script_sets_light_intensity_and_camera() {
     assert_eq!(kept.ldr, plain.ldr, "a failing script leaves the scene file's values");
     assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
 }
+
+/// A float32 scene colour (`[scene] scene_colour = "fp32"`) renders through the same graph
+/// under validation, and differs from the float16 frame only by float16's rounding: 2^−11
+/// relative, under 0.06 sRGB code values, so at most 1 after the encode's own rounding.
+#[test]
+fn a_float32_scene_colour_matches_the_float16_frame_within_one_code_value() {
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let half = render_frames(&ctx, &request(1)).unwrap().0;
+    let mut req = request(1);
+    req.scene.scene_colour = whiteout_engine::scene::SceneColour::Fp32;
+    let (full, stats) = render_frames(&ctx, &req).unwrap();
+    assert_eq!((stats.validation_errors, stats.validation_warnings), (0, 0), "{:#?}", ctx.validation_messages());
+    assert_eq!(full.nonfinite_pixels(), 0);
+    let worst = half.ldr.iter().zip(&full.ldr).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+    assert!(worst <= 1, "fp32 and fp16 frames differ by {worst} code values");
+    assert!(full.ldr.chunks_exact(4).filter(|p| p[0] > 150).count() > 100, "the fp32 frame drew the torus");
+}

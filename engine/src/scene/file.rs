@@ -132,6 +132,20 @@ pub struct Header {
     /// Sky radiance for the hemisphere ambient term, until skies light the scene.
     #[serde(default = "default_ambient")]
     pub ambient: [f32; 3],
+    /// The scene colour's format: "fp16" (the seed's float16, default) or "fp32".
+    #[serde(default)]
+    pub scene_colour: SceneColour,
+}
+
+/// The format the scene renders into (engine::techniques::hdr).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum SceneColour {
+    /// R16G16B16A16_SFLOAT.
+    #[default]
+    Fp16,
+    /// R32G32B32A32_SFLOAT: twice the bandwidth, for measuring what float16 costs.
+    Fp32,
 }
 
 fn default_ambient() -> [f32; 3] {

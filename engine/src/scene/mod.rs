@@ -8,7 +8,7 @@ mod validate;
 mod watch;
 
 pub use error::{line_col, SceneError};
-pub use file::{CeilingKind, Curve, Fog, HistogramDef, LightKind, Plane, Post, ShadowKey, ShadowKind, Spin, Tone, ToneOperator, Torus};
+pub use file::{CeilingKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, ShadowKey, ShadowKind, Spin, Tone, ToneOperator, Torus};
 pub use script::{ShotOverrides, ShotScript};
 pub use watch::{Reload, SceneWatcher};
 
@@ -175,6 +175,8 @@ pub struct Scene {
     pub shadow: Option<Shadow>,
     /// The histogram's bins and path (`[histogram]`, defaults when absent).
     pub histogram: HistogramDef,
+    /// The scene colour's format (`[scene] scene_colour`).
+    pub scene_colour: SceneColour,
 }
 
 impl Scene {

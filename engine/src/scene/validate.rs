@@ -281,6 +281,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         name: f.scene.name,
         description: f.scene.description,
         background: f.scene.background,
+        scene_colour: f.scene.scene_colour,
         ambient: f.scene.ambient,
         meshes,
         instances,

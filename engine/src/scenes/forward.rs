@@ -232,6 +232,8 @@ pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t
 
 pub struct Forward {
     pipeline: Pipeline,
+    /// The scene colour's format (`techniques::hdr::format`).
+    pub hdr_format: vk::Format,
     meshes: Vec<MeshParts>,
     /// Skinned meshes and the glTF scene (index into `gltf`) whose animation moves each.
     pub skinned: Vec<SkinnedMesh>,
@@ -253,6 +255,7 @@ pub struct Forward {
 impl Forward {
     /// `extra_lights`: lights the scene implies, such as the sun extracted from its sky.
     pub fn new(ctx: &Context, scene: &Scene, extra_lights: &[Light]) -> Result<Self> {
+        let hdr_format = crate::techniques::hdr::format(scene.scene_colour);
         let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12), (2, vk::Format::R32G32_SFLOAT, 24)];
         let shadowed = scene.shadow.is_some();
         let slots = [
@@ -263,7 +266,7 @@ impl Forward {
         // The shadowed permutation samples the shadow map; the other has no binding 1.
         let frag = if shadowed { whiteout_spirv::compile("forward/lit.frag", &[("SHADOW", "1")])? } else { whiteout_spirv::get("forward/lit.frag")?.to_vec() };
         let desc = GraphicsDesc {
-            color_formats: &[HDR_FORMAT],
+            color_formats: &[hdr_format],
             depth_format: Some(DEPTH_FORMAT),
             samples: SAMPLES,
             vertex_stride: VERTEX_STRIDE,
@@ -309,6 +312,7 @@ impl Forward {
         let lightmap_sampler = ctx.sampler(true)?;
         let mut f = Forward {
             pipeline,
+            hdr_format,
             meshes: Vec::new(),
             skinned: Vec::new(),
             skinned_scene: Vec::new(),
@@ -398,9 +402,9 @@ impl Forward {
         self.frame.write(&[u])
     }
 
-    /// Creates the float16 4× MSAA colour target the sky (if any) and `forward` draw into.
-    pub fn create_target(g: &mut Graph, width: u32, height: u32) -> ImageHandle {
-        g.create_image("hdr_msaa", ImageDesc::new_2d(HDR_FORMAT, width, height).samples(SAMPLES))
+    /// Creates the 4× MSAA scene-colour target the sky (if any) and `forward` draw into.
+    pub fn create_target(&self, g: &mut Graph, width: u32, height: u32) -> ImageHandle {
+        g.create_image("hdr_msaa", ImageDesc::new_2d(self.hdr_format, width, height).samples(SAMPLES))
     }
 
     /// What the pass draws: each instance's static part and skinned meshes.
@@ -429,7 +433,7 @@ impl Forward {
     pub fn add_passes(&self, g: &mut Graph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>) {
         let ForwardInputs { mut msaa, load, shadow, skinned, width, height } = inputs;
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
-        let mut hdr = g.create_image("hdr", ImageDesc::new_2d(HDR_FORMAT, width, height));
+        let mut hdr = g.create_image("hdr", ImageDesc::new_2d(self.hdr_format, width, height));
         let pipeline = self.pipeline;
         let frame = self.frame.buffer;
         let draws = self.draws();

@@ -3,7 +3,6 @@
 //! graph only while it is on (key F in `run`, `--view shadow_frustum` in `capture`).
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::Result;
-use crate::scenes::forward::HDR_FORMAT;
 use ash::vk;
 use rendergraph::executor::Binding;
 use rendergraph::{Graph, ImageHandle, LoadOp, PassKind};
@@ -17,10 +16,11 @@ impl FrustumView {
         ctx.release_pipeline(&self.pipeline);
     }
 
-    pub fn new(ctx: &Context) -> Result<Self> {
+    /// A pipeline drawing into the resolved scene colour of `hdr_format`.
+    pub fn new(ctx: &Context, hdr_format: vk::Format) -> Result<Self> {
         let slots = [SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX }];
         let desc = GraphicsDesc {
-            color_formats: &[HDR_FORMAT],
+            color_formats: &[hdr_format],
             slots: &slots,
             push_constant_bytes: std::mem::size_of::<crate::scenes::forward::ForwardPush>() as u32,
             topology: vk::PrimitiveTopology::LINE_LIST,

@@ -8,7 +8,7 @@ use crate::error::{EngineError, Result};
 use crate::lighting::{extract_sun, EquirectImage, SunExtraction, SunSettings};
 use crate::memory::Image;
 use crate::scene::{Light, LightKind, Sky};
-use crate::scenes::forward::{HDR_FORMAT, SAMPLES};
+use crate::scenes::forward::SAMPLES;
 use ash::vk;
 use glam::Vec4;
 use rendergraph::executor::Binding;
@@ -38,7 +38,8 @@ pub struct SkyPass {
 }
 
 impl SkyPass {
-    pub fn new(ctx: &Context, sky: &Sky) -> Result<Self> {
+    /// The sky for a scene whose colour target has the format of `scene_colour`.
+    pub fn new(ctx: &Context, sky: &Sky, scene_colour: crate::scene::SceneColour) -> Result<Self> {
         let rgb = load_exr_rgb(&sky.exr).map_err(|e| EngineError::Io { path: sky.exr.display().to_string(), reason: e.to_string() })?;
         let mut img = EquirectImage { width: rgb.width, height: rgb.height, data: rgb.data };
         let mut sun = None;
@@ -61,7 +62,7 @@ impl SkyPass {
             SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
         ];
         let gd = GraphicsDesc {
-            color_formats: &[HDR_FORMAT],
+            color_formats: &[crate::techniques::hdr::format(scene_colour)],
             samples: SAMPLES,
             slots: &slots,
             push_constant_bytes: std::mem::size_of::<SkyPush>() as u32,

@@ -1,12 +1,31 @@
 //! HDR scene colour (the seed: "render into a multi-sampled float16 buffer, then tone-map into
 //! the monitor's range").
 //!
-//! The scene renders into `R16G16B16A16_SFLOAT` with 4× MSAA (`scenes::forward::HDR_FORMAT`,
-//! `SAMPLES`), resolved by the graph through a dynamic-rendering resolve attachment. Every
+//! The scene renders into `R16G16B16A16_SFLOAT` (or, with `[scene] scene_colour = "fp32"`,
+//! `R32G32B32A32_SFLOAT`, for measuring what float16 costs) with 4× MSAA (`scenes::forward::SAMPLES`), resolved by the graph through a dynamic-rendering resolve attachment. Every
 //! pass that writes it stores through `hdr_store` (`glsl/include/color.glsl`), so NaN and
 //! negative values become 0 and anything above [`HDR_MAX`] is clamped *before* the resolve
 //! averages samples: one NaN or Inf sample would poison the box filter, and fp16 rounds values
 //! ≥ 65520 to +Inf.
+
+use crate::scene::SceneColour;
+use ash::vk;
+
+/// The scene colour's Vulkan format.
+pub fn format(c: SceneColour) -> vk::Format {
+    match c {
+        SceneColour::Fp16 => vk::Format::R16G16B16A16_SFLOAT,
+        SceneColour::Fp32 => vk::Format::R32G32B32A32_SFLOAT,
+    }
+}
+
+/// Bytes per texel of the scene colour (its readback).
+pub fn bytes(c: SceneColour) -> u64 {
+    match c {
+        SceneColour::Fp16 => 8,
+        SceneColour::Fp32 => 16,
+    }
+}
 
 /// The largest value passes store into the float16 scene colour (`HDR_MAX` in color.glsl):
 /// headroom under fp16's 65504 for blending.
