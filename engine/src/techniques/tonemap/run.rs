@@ -65,6 +65,10 @@ pub struct ToneRunner {
     bins: usize,
 }
 
+/// The host buffers a run reads back, in `ToneRunner::buffers` order: the state, the counts,
+/// the display image (RGBA16F) and the encoded image (RGBA8).
+const READBACKS: [&str; 4] = ["tone_state_readback", "histogram_readback", "display_readback", "ldr_readback"];
+
 fn host(ctx: &Context, name: &str, size: u64) -> Result<Buffer> {
     Buffer::new(ctx, name, size.max(4), vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)
 }
@@ -94,20 +98,24 @@ impl ToneRunner {
         let passes = tone.add_passes_with(&mut g, &input, width, height, choice);
         let pixels = width as u64 * height as u64;
         let bins = tone.histogram.layout.bins as usize;
-        let mut state_rb = g.import_buffer("tone_state_readback", BufferDesc::new(tone.state.size), readback_import());
+        // The host buffers first: the graph imports them at their sizes.
+        let sizes = [tone.state.size, (bins as u64 + 1) * 4, pixels * 8, pixels * 4];
+        let buffers = READBACKS.iter().zip(sizes).map(|(name, size)| host(ctx, name, size)).collect::<Result<Vec<_>>>()?;
+        let import = |g: &mut Graph, i: usize| g.import_buffer(READBACKS[i], BufferDesc::new(buffers[i].size), readback_import());
+        let mut state_rb = import(&mut g, 0);
         copy_buffer_pass(&mut g, "readback_tone_state", &passes.state, &mut state_rb);
         g.export_buffer(&state_rb);
         let counts_rb = passes.counts.as_ref().map(|c| {
-            let mut rb = g.import_buffer("histogram_readback", BufferDesc::new((bins as u64 + 1) * 4), readback_import());
+            let mut rb = import(&mut g, 1);
             copy_buffer_pass(&mut g, "readback_histogram", c, &mut rb);
             g.export_buffer(&rb);
             rb.id()
         });
-        let mut display_rb = g.import_buffer("display_readback", BufferDesc::new(pixels * 8), readback_import());
+        let mut display_rb = import(&mut g, 2);
         add_readback(&mut g, "readback_display", &passes.display, &mut display_rb);
         g.export_buffer(&display_rb);
         let ldr = display.add_encode(&mut g, &passes.display, width, height);
-        let mut ldr_rb = g.import_buffer("ldr_readback", BufferDesc::new(pixels * 4), readback_import());
+        let mut ldr_rb = import(&mut g, 3);
         add_readback(&mut g, "readback_ldr", &ldr, &mut ldr_rb);
         g.export_buffer(&ldr_rb);
         let ids = Ids {
@@ -121,15 +129,6 @@ impl ToneRunner {
         };
         let plan = g.compile(&DeviceRequirements(&ctx.device))?;
         let mut executor = Executor::new(&ctx.gpu(), &mut ctx.allocator(), &mut g, plan).map_err(exec_err)?;
-        let mut buffers = Vec::new();
-        for (name, size) in [
-            ("tone_state_readback", tone.state.size),
-            ("histogram_readback", (bins as u64 + 1) * 4),
-            ("display_readback", pixels * 8),
-            ("ldr_readback", pixels * 4),
-        ] {
-            buffers.push(host(ctx, name, size)?);
-        }
         executor.bind_buffer(ids.state, tone.state_buffer());
         executor.bind_buffer(ids.state_readback, buffers[0].buffer);
         if let Some(id) = ids.counts_readback {
