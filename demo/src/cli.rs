@@ -21,6 +21,37 @@ pub enum Command {
     Tonemap(TonemapArgs),
     /// Accuracy against the f64 twins beside GPU time, per knob: DIR/bench.csv and bench.md.
     Bench(BenchArgs),
+    /// Bake per-vertex PRT transfer vectors of a glTF file's meshes into a .prt file.
+    BakePrt(BakePrtArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct BakePrtArgs {
+    /// The mesh: a .glb or .gltf. Every triangle of its meshes, in world space; skinned
+    /// meshes in their bind pose.
+    #[arg(long)]
+    pub mesh: PathBuf,
+    /// SH order (bands): 2, 3 or 4 (4, 9 or 16 coefficients per vertex).
+    #[arg(long)]
+    pub order: u32,
+    /// Interreflection bounces after the direct (shadowed) pass.
+    #[arg(long, default_value_t = 1)]
+    pub bounces: u32,
+    /// Ray directions per vertex and pass.
+    #[arg(long, default_value_t = 256)]
+    pub samples: u32,
+    /// Seeds every vertex's directions (the same seed gives the same file).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Diffuse albedo of the surfaces light bounces off, 0..=1.
+    #[arg(long, default_value_t = 0.8)]
+    pub albedo: f32,
+    /// The .prt file to write (atomically).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// No progress bar (it is hidden anyway when stderr is not a terminal).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 #[derive(Args, Debug)]

@@ -1,5 +1,6 @@
 //! `whiteout`: the demo binary. Logs and progress go to stderr; JSON goes to stdout.
 mod cli;
+mod bake_prt;
 mod bench;
 mod bench_plot;
 mod commands;

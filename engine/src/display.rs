@@ -77,6 +77,15 @@ pub fn add_readback(g: &mut Graph, name: &str, image: &ImageHandle, buffer: &mut
     pass.record(move |ctx| ctx.copy_image_to_buffer(image_id, buffer_id));
 }
 
+/// Adds a transfer pass copying a graph buffer into the (imported, host-visible) `buffer`.
+pub fn add_buffer_readback(g: &mut Graph, name: &str, src: &BufferHandle, buffer: &mut BufferHandle) {
+    let (s, d) = (src.id(), buffer.id());
+    let mut pass = g.add_pass(name, PassKind::Transfer);
+    pass.read_buffer(src, Access::TransferSrc);
+    pass.write_buffer(buffer, Access::TransferDst);
+    pass.record(move |ctx| ctx.copy_buffer(s, d));
+}
+
 /// Adds the pass that blits the encoded frame onto the (imported) swapchain image.
 pub fn add_present_blit(g: &mut Graph, ldr: &ImageHandle, swapchain: &mut ImageHandle) {
     let (src, dst) = (ldr.id(), swapchain.id());

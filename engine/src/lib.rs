@@ -12,6 +12,7 @@ pub mod memory;
 pub mod mesh;
 pub mod renderdoc;
 pub mod scene;
+pub mod sh;
 pub mod renderer;
 pub mod scenes;
 pub mod stats;

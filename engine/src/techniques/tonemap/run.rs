@@ -5,7 +5,7 @@
 use super::histogram::HistogramPath;
 use super::{ToneState, Tonemap};
 use crate::context::{Context, FrameSlot};
-use crate::display::{add_readback, Display};
+use crate::display::{add_buffer_readback, add_readback, Display};
 use crate::error::{EngineError, Result};
 use crate::frame::{readback_import, FrameParams};
 use crate::memory::{Buffer, Image};
@@ -103,11 +103,11 @@ impl ToneRunner {
         let buffers = READBACKS.iter().zip(sizes).map(|(name, size)| host(ctx, name, size)).collect::<Result<Vec<_>>>()?;
         let import = |g: &mut Graph, i: usize| g.import_buffer(READBACKS[i], BufferDesc::new(buffers[i].size), readback_import());
         let mut state_rb = import(&mut g, 0);
-        copy_buffer_pass(&mut g, "readback_tone_state", &passes.state, &mut state_rb);
+        add_buffer_readback(&mut g, "readback_tone_state", &passes.state, &mut state_rb);
         g.export_buffer(&state_rb);
         let counts_rb = passes.counts.as_ref().map(|c| {
             let mut rb = import(&mut g, 1);
-            copy_buffer_pass(&mut g, "readback_histogram", c, &mut rb);
+            add_buffer_readback(&mut g, "readback_histogram", c, &mut rb);
             g.export_buffer(&rb);
             rb.id()
         });
@@ -190,14 +190,6 @@ impl ToneRunner {
         }
         self.display.destroy(ctx);
     }
-}
-
-fn copy_buffer_pass(g: &mut Graph, name: &str, src: &rendergraph::BufferHandle, dst: &mut rendergraph::BufferHandle) {
-    let (s, d) = (src.id(), dst.id());
-    let mut pass = g.add_pass(name, PassKind::Transfer);
-    pass.read_buffer(src, Access::TransferSrc);
-    pass.write_buffer(dst, Access::TransferDst);
-    pass.record(move |ctx| ctx.copy_buffer(s, d));
 }
 
 /// Uploads float RGBA pixels as an image of `format` (R16G16B16A16_SFLOAT or

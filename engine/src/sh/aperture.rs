@@ -1,0 +1,1 @@
+//! The visibility aperture from SH bands 0–1 (to be written).

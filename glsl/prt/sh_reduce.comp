@@ -1,0 +1,42 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// sh_project, levels ≥ 1: tree-sums groups of 256 partial sums per coefficient, as level 0
+// does. The last level (one workgroup left) also adds the sun analytically as a zonal cone
+// (DirectXSH XMSHEvalConeLight): a 2° disk point-sampled in a 64² capture misses or doubles
+// texels, so the capture paints it down and this pass adds it back exactly.
+#include "sh.glsl"
+layout(local_size_x = 256) in;
+layout(std430, set = 0, binding = 0) readonly buffer In { vec4 partials_in[]; };
+layout(std430, set = 0, binding = 1) writeonly buffer Out { vec4 partials_out[]; };
+
+layout(push_constant) uniform Push {
+    vec4 sun_dir;      // xyz: unit direction toward the sun; w: 1 − cos of its half-angle
+    vec4 sun_radiance; // rgb: the disk's radiance; w: 1 to add it (last level only)
+    uint count;        // partial sums in, per coefficient
+    uint coeffs;
+} pc;
+
+shared vec3 sums[256];
+
+void main() {
+    uint k = gl_GlobalInvocationID.x;
+    uint lid = gl_LocalInvocationID.x;
+    for (uint c = 0u; c < pc.coeffs; ++c) {
+        sums[lid] = k < pc.count ? partials_in[k * pc.coeffs + c].rgb : vec3(0.0);
+        barrier();
+        for (uint s = 128u; s > 0u; s >>= 1u) {
+            if (lid < s) {
+                sums[lid] += sums[lid + s];
+            }
+            barrier();
+        }
+        if (lid == 0u) {
+            vec3 sum = sums[0];
+            if (pc.sun_radiance.w > 0.0) {
+                sum += pc.sun_radiance.rgb * sh_cone_light(c, pc.sun_dir.xyz, pc.sun_dir.w);
+            }
+            partials_out[gl_WorkGroupID.x * pc.coeffs + c] = vec4(sum, 0.0);
+        }
+        barrier();
+    }
+}
