@@ -21,8 +21,32 @@ pub enum Command {
     Tonemap(TonemapArgs),
     /// Accuracy against the f64 twins beside GPU time, per knob: DIR/bench.csv and bench.md.
     Bench(BenchArgs),
+    /// Project an equirectangular EXR onto SH through the GPU path (EXR → cube → sh_project).
+    Sh(ShArgs),
     /// Bake per-vertex PRT transfer vectors of a glTF file's meshes into a .prt file.
     BakePrt(BakePrtArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ShArgs {
+    /// The environment: an equirectangular (longitude–latitude) EXR, projected as it is (no
+    /// sun extraction).
+    #[arg(long)]
+    pub env: PathBuf,
+    /// SH order (bands): 1 to 4.
+    #[arg(long)]
+    pub order: usize,
+    /// Cube face size in texels.
+    #[arg(long, default_value_t = 64)]
+    pub face_size: u32,
+    /// Project with the f64 CPU twin instead of the GPU.
+    #[arg(long)]
+    pub cpu: bool,
+    /// Print conventions.md's JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    #[arg(long)]
+    pub device: Option<String>,
 }
 
 #[derive(Args, Debug)]

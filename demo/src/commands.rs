@@ -17,6 +17,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Graph(a) => graph_cmd(a),
         Command::Tonemap(a) => tonemap_cmd(a),
         Command::Bench(a) => crate::bench::bench_cmd(a),
+        Command::Sh(a) => crate::sh::sh_cmd(a),
         Command::BakePrt(a) => crate::bake_prt::bake_prt_cmd(a),
     }
 }

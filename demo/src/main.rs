@@ -4,6 +4,7 @@ mod bake_prt;
 mod bench;
 mod bench_plot;
 mod commands;
+mod sh;
 mod tonemap;
 
 use clap::Parser;
