@@ -1,4 +1,4 @@
-//! `whiteout bench`: what each tone-map knob costs in GPU time beside what it buys in accuracy
+//! `whiteout bench`: what each tone-map and SH knob (`bench_sh`) costs in GPU time beside what it buys in accuracy
 //! against the f64 twin. Each row: knob, value, error (with its metric), GPU ms (median of
 //! `--runs`, from timestamp queries) and the device. Writes DIR/bench.csv, DIR/bench.md and
 //! DIR/bench.png (error over time, one panel per knob).
@@ -19,12 +19,12 @@ use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, Tone
 use whiteout_engine::techniques::tonemap::ward::ward_f64;
 use whiteout_engine::techniques::tonemap::{tonemap_pixel_f64, ward_map_f64, ShotTone, Tonemap};
 
-struct Row {
-    knob: &'static str,
-    value: String,
-    error: f64,
-    metric: &'static str,
-    ms: f64,
+pub(crate) struct Row {
+    pub knob: &'static str,
+    pub value: String,
+    pub error: f64,
+    pub metric: &'static str,
+    pub ms: f64,
 }
 
 /// A deterministic HDR test image: log-uniform luminance over 2^−8 … 2^14 with random hues.
@@ -161,6 +161,9 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     }
     if want("scene_colour") {
         scene_colour_rows(&ctx, w, h, &mut rows, &mut notes)?;
+    }
+    if want("sh_project") {
+        crate::bench_sh::sh_project_rows(&ctx, a.runs, &mut rows, &mut notes)?;
     }
     write_outputs(&a, &ctx.device_name, w, h, &rows, &notes)
 }

@@ -80,7 +80,8 @@ pub struct BakePrtArgs {
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Only knobs whose name contains this (bins, histogram, curve, tone_input, scene_colour).
+    /// Only knobs whose name contains this (bins, histogram, curve, tone_input, scene_colour,
+    /// sh_project).
     #[arg(long)]
     pub filter: Option<String>,
     #[arg(long)]

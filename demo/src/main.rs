@@ -3,6 +3,7 @@ mod cli;
 mod bake_prt;
 mod bench;
 mod bench_plot;
+mod bench_sh;
 mod commands;
 mod sh;
 mod tonemap;

@@ -1,9 +1,10 @@
 #version 450
-// sh_project, level 0: each invocation multiplies one cube-atlas texel by its solid angle ×
-// basis weights (a LUT built in f64 on the CPU and rounded once to f32) and each workgroup
-// tree-sums its 256 products in fp32, one coefficient at a time. Pairwise summation keeps the
-// error near log2(n)·u instead of the naive sum's n·u (reference/techniques.md §C).
-layout(local_size_x = 256) in;
+#extension GL_GOOGLE_include_directive : require
+// sh_project, level 0: each cube-atlas texel times its solid angle × basis weights (a LUT
+// built in f64 on the CPU and rounded once to f32), tree-summed 256 texels per workgroup
+// (sh_tree.glsl). The item order inside a group does not change the tree's depth.
+#include "sh_tree.glsl"
+layout(local_size_x = 64) in;
 layout(set = 0, binding = 0) uniform sampler2D atlas;
 layout(std430, set = 0, binding = 1) readonly buffer Lut { float lut[]; };
 layout(std430, set = 0, binding = 2) writeonly buffer Partials { vec4 partials[]; };
@@ -13,27 +14,29 @@ layout(push_constant) uniform Push {
     uint coeffs; // order²
 } pc;
 
-shared vec3 sums[256];
+void term(uint t, uint texels, uint width, inout vec3 acc[SH_MAX_COEFFS]) {
+    vec3 radiance = t < texels ? texelFetch(atlas, ivec2(t % width, t / width), 0).rgb : vec3(0.0);
+    for (uint c = 0u; c < pc.coeffs; ++c) {
+        acc[c] = radiance * (t < texels ? lut[t * pc.coeffs + c] : 0.0);
+    }
+}
 
 void main() {
-    uint t = gl_GlobalInvocationID.x;
     uint width = 6u * pc.face;
     uint texels = width * pc.face;
-    vec3 radiance = t < texels ? texelFetch(atlas, ivec2(t % width, t / width), 0).rgb : vec3(0.0);
-    uint lid = gl_LocalInvocationID.x;
-    for (uint c = 0u; c < pc.coeffs; ++c) {
-        float w = t < texels ? lut[t * pc.coeffs + c] : 0.0;
-        sums[lid] = radiance * w;
-        barrier();
-        for (uint s = 128u; s > 0u; s >>= 1u) {
-            if (lid < s) {
-                sums[lid] += sums[lid + s];
-            }
-            barrier();
-        }
-        if (lid == 0u) {
-            partials[gl_WorkGroupID.x * pc.coeffs + c] = vec4(sums[0], 0.0);
-        }
-        barrier();
+    // Items base + lid + {0, 64, 128, 192}: neighbouring invocations read neighbouring texels.
+    uint base = gl_WorkGroupID.x * (SH_TREE_THREADS * SH_TREE_ITEMS) + gl_LocalInvocationID.x;
+    vec3 a[SH_MAX_COEFFS], b[SH_MAX_COEFFS];
+    term(base, texels, width, a);
+    term(base + SH_TREE_THREADS, texels, width, b);
+    for (uint c = 0u; c < pc.coeffs; ++c) a[c] += b[c];
+    vec3 d[SH_MAX_COEFFS];
+    term(base + 2u * SH_TREE_THREADS, texels, width, b);
+    term(base + 3u * SH_TREE_THREADS, texels, width, d);
+    for (uint c = 0u; c < pc.coeffs; ++c) a[c] += b[c] + d[c];
+    sh_tree_reduce(a, pc.coeffs);
+    if (gl_LocalInvocationID.x < pc.coeffs) {
+        uint c = gl_LocalInvocationID.x;
+        partials[gl_WorkGroupID.x * pc.coeffs + c] = vec4(sh_tree[c][0], 0.0);
     }
 }

@@ -7,15 +7,23 @@ use super::ShRgb;
 use crate::lighting::equirect::EquirectImage;
 
 /// c_i = ∫ f(ω) Y_i(ω) dω by an n × n-per-face cube quadrature with exact texel solid angles,
-/// f sampled at texel centres.
+/// f sampled at texel centres. Streams texel by texel (no table), so n = 1024 — the bench's
+/// reference — fits in memory.
 pub fn project_fn(order: usize, n: usize, f: impl Fn([f64; 3]) -> [f64; 3]) -> ShRgb {
-    let texels: Vec<[f64; 3]> = (0..6 * n * n)
-        .map(|k| {
-            let (face, i, j) = atlas_texel(k, n);
-            f(texel_direction(face, i, j, n))
-        })
-        .collect();
-    project_atlas(order, n, &texels)
+    let k = coefficient_count(order);
+    let mut out = vec![[0.0; 3]; k];
+    for t in 0..6 * n * n {
+        let (face, i, j) = atlas_texel(t, n);
+        let d = texel_direction(face, i, j, n);
+        let omega = super::cube::texel_solid_angle(i, j, n);
+        let rgb = f(d);
+        for (c, y) in eval_basis(order, d).iter().enumerate() {
+            for ch in 0..3 {
+                out[c][ch] += omega * y * rgb[ch];
+            }
+        }
+    }
+    out
 }
 
 /// The projection of a 6n × n atlas (row-major RGB) with the f64 lookup table.

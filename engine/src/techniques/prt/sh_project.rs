@@ -18,7 +18,7 @@ use rendergraph::{Access, BufferDesc, BufferHandle, Graph, ImageDesc, ImageHandl
 
 /// The capture's pixel format: float16, as every HDR target (conventions.md).
 pub const ATLAS_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
-/// Invocations per workgroup, and so the fan-in of every tree level.
+/// Items a workgroup sums (64 invocations × 4, sh_tree.glsl): the fan-in of every tree level.
 pub const GROUP: u32 = 256;
 
 /// The sun, added analytically: a disk of uniform radiance about a direction.

@@ -1,0 +1,102 @@
+//! `whiteout bench`'s SH rows: SH order 2/3/4 × cube face 16…256 through the GPU's
+//! `sh_project`, against an f64 projection of the same environment at 1024² per face. Two
+//! errors per configuration — the coefficients (relative to c0) and the irradiance they give
+//! (relative to the reference's peak) — beside the median GPU time of the projection, and the
+//! projection's time as a ratio to a same-run copy of the cube's bytes.
+use crate::bench::Row;
+use anyhow::Result;
+use whiteout_engine::context::Context;
+use whiteout_engine::sh::cube::{atlas_texel, texel_direction};
+use whiteout_engine::sh::light::{cone_light, disk_radiance};
+use whiteout_engine::sh::project::{irradiance, project_fn};
+use whiteout_engine::stats::median;
+use whiteout_engine::techniques::prt::run::{stored_atlas, upload_atlas, ShRunner};
+use whiteout_engine::techniques::prt::sh_project::SunCone;
+
+const REFERENCE_FACE: usize = 1024;
+
+/// The bench's environment: a sky gradient with a warm horizon band (the painted-down sky of a
+/// capture), the sun being added analytically by `sh_project` as in frames.
+fn sky(d: [f64; 3]) -> [f64; 3] {
+    let up = d[1].max(0.0);
+    let band = (-(d[1] * d[1]) / 0.02).exp();
+    let ground = if d[1] < 0.0 { 0.15 } else { 0.0 };
+    [0.3 + 0.4 * up + 2.0 * band + ground, 0.45 + 0.5 * up + 1.2 * band + ground, 0.9 + 0.6 * up + 0.4 * band + ground]
+}
+
+fn sun() -> SunCone {
+    let d = [0.4f64, 0.35, -0.85];
+    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let half_angle = 0.267f64.to_radians();
+    SunCone { direction: d.map(|v| v / n), half_angle, radiance: disk_radiance([60.0, 55.0, 45.0], half_angle) }
+}
+
+/// Unit normals spread over the sphere (a Fibonacci lattice).
+fn normals(n: usize) -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let y = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let r = (1.0 - y * y).sqrt();
+            [r * (golden * i as f64).cos(), y, r * (golden * i as f64).sin()]
+        })
+        .collect()
+}
+
+pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+    let s = sun();
+    let mut reference = project_fn(4, REFERENCE_FACE, sky);
+    for (r, c) in reference.iter_mut().zip(cone_light(4, s.direction, s.half_angle, s.radiance)) {
+        for ch in 0..3 {
+            r[ch] += c[ch];
+        }
+    }
+    let dirs = normals(256);
+    let ref_e: Vec<[f64; 3]> = dirs.iter().map(|n| irradiance(&reference, *n)).collect();
+    let peak = ref_e.iter().flatten().fold(0.0f64, |m, v| m.max(*v));
+    for face in [16u32, 32, 64, 128, 256] {
+        let n = face as usize;
+        let atlas: Vec<[f64; 3]> = (0..6 * n * n).map(|t| { let (f, i, j) = atlas_texel(t, n); sky(texel_direction(f, i, j, n)) }).collect();
+        let image = upload_atlas(ctx, face, &stored_atlas(&atlas))?;
+        for order in 2..=4usize {
+            let mut runner = ShRunner::new(ctx, order, face, Some(s), true)?;
+            let (mut project_ms, mut copy_ms, mut last) = (Vec::new(), Vec::new(), None);
+            for _ in 0..runs {
+                let run = runner.run(ctx, &image)?;
+                let names = runner.pass_names();
+                project_ms.push(names.iter().zip(&run.pass_ms).filter(|(p, _)| p.starts_with("sh_")).map(|(_, m)| m).sum::<f64>());
+                copy_ms.push(names.iter().zip(&run.pass_ms).filter(|(p, _)| *p == "copy_reference").map(|(_, m)| *m).sum::<f64>());
+                last = Some(run);
+            }
+            runner.destroy(ctx);
+            let coeffs: Vec<[f64; 3]> = last.unwrap().coeffs.iter().map(|c| c.map(|v| v as f64)).collect();
+            let c0 = reference[0].iter().fold(0.0f64, |m, v| m.max(*v));
+            let coeff_err = coeffs.iter().zip(&reference).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
+            let irr_err = dirs.iter().zip(&ref_e).flat_map(|(d, r)| { let e = irradiance(&coeffs, *d); (0..3).map(move |ch| (e[ch] - r[ch]).abs()) }).fold(0.0, f64::max) / peak;
+            let (ms, copy) = (median(&project_ms), median(&copy_ms));
+            let value = format!("order {order} × {face}²");
+            rows.push(Row { knob: "sh_project_coeffs", value: value.clone(), error: coeff_err, metric: "max |c − c_ref| / c0 vs f64 order 4 at 1024²", ms });
+            rows.push(Row { knob: "sh_project_irradiance", value, error: irr_err, metric: "max |E − E_ref| / peak E over 256 normals", ms });
+            if order == 4 {
+                // What the face size alone costs: the f64 projection of the unrounded atlas.
+                let mut quad = project_fn(4, n, sky);
+                for (q, c) in quad.iter_mut().zip(cone_light(4, s.direction, s.half_angle, s.radiance)) {
+                    for ch in 0..3 {
+                        q[ch] += c[ch];
+                    }
+                }
+                let quad_err = quad.iter().zip(&reference).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
+                notes.push(format!("{face}²: the f64 projection of the same sky (no float16, no fp32) errs by {quad_err:.3e} of c0; the GPU row's {coeff_err:.3e} adds the float16 atlas and the fp32 sums"));
+                let ratio = ms / copy.max(1e-9);
+                notes.push(format!(
+                    "sh_project (order 4, {face}²) / copy_reference of the cube's bytes = {ms:.3} ms / {copy:.3} ms = {ratio:.2}× on {} (target ≤ 2×: {}){}",
+                    ctx.device_name,
+                    if ratio <= 2.0 { "met" } else { "not met" },
+                    if ctx.device_name.contains("llvmpipe") && face <= 64 { "; on llvmpipe a dispatch's fixed cost dominates a cube this small" } else { "" }
+                ));
+            }
+        }
+        image.destroy(ctx);
+    }
+    Ok(())
+}
