@@ -1,0 +1,449 @@
+//! `glsl/include/sh_rotate.glsl` and `sh_aperture.glsl` on the GPU (through the test-only
+//! compute shader `glsl/prt/sh_rotate_check.comp`) against their f64 twins
+//! (`engine::sh::rotate`, `engine::sh::aperture`), under validation with synchronization
+//! validation: blended skinning matrices orthonormalised (ordinary and degenerate blends), 16
+//! coefficients rotated by them (one channel and RGB, orders 1–4), and the visibility cone with
+//! its specular occlusion and cap–cap overlap, degenerate inputs included.
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use rendergraph::executor::{Binding, Executor};
+use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind, Stage};
+use std::f64::consts::PI;
+use whiteout_engine::context::{Context, ContextDesc, Pipeline, SlotDesc};
+use whiteout_engine::frame::FrameParams;
+use whiteout_engine::memory::Buffer;
+use whiteout_engine::renderer::compile;
+use whiteout_engine::sh::aperture::{cap_intersection_half, specular_occlusion, visibility_cone, HalfAngle, VisibilityCone};
+use whiteout_engine::sh::rotate::{axis_angle, orthonormalize, sh_rotation, Mat3};
+
+/// Floats per record, in and out: both structs are 400 bytes in std430 (every member is a
+/// vec4, a vec4 array or a float array with stride 4; see the shader).
+const RECORD_FLOATS: usize = 100;
+
+/// The input record, laid out as `Record` in sh_rotate_check.comp.
+#[derive(Clone, Debug)]
+struct Record {
+    blend: [[f32; 3]; 3],
+    rgb: [[f32; 3]; 16],
+    vis: [f32; 4],
+    normal: [f32; 3],
+    reflection: [f32; 3],
+    lobe_cos: f32,
+    half_a: [f32; 2],
+    half_b: [f32; 2],
+    half_g: [f32; 2],
+    order: u32,
+}
+
+impl Record {
+    fn pack(&self) -> [f32; RECORD_FLOATS] {
+        let mut f = [0.0f32; RECORD_FLOATS];
+        for c in 0..3 {
+            f[4 * c..4 * c + 3].copy_from_slice(&self.blend[c]);
+        }
+        for k in 0..16 {
+            f[12 + 4 * k..12 + 4 * k + 3].copy_from_slice(&self.rgb[k]);
+        }
+        f[76..80].copy_from_slice(&self.vis);
+        f[80..83].copy_from_slice(&self.normal);
+        f[84..87].copy_from_slice(&self.reflection);
+        f[87] = self.lobe_cos;
+        f[88..90].copy_from_slice(&self.half_a);
+        f[90..92].copy_from_slice(&self.half_b);
+        f[92..94].copy_from_slice(&self.half_g);
+        f[96] = f32::from_bits(self.order);
+        f
+    }
+}
+
+/// What the shader wrote for one record (`Result` in the shader).
+#[derive(Clone, Debug)]
+struct Output {
+    rotation: [[f32; 3]; 3],
+    rgb: [[f32; 3]; 16],
+    c: [f32; 16],
+    cone: [f32; 4],
+    specular_occlusion: f32,
+    overlap: f32,
+}
+
+impl Output {
+    fn unpack(f: &[f32]) -> Self {
+        Output {
+            rotation: std::array::from_fn(|c| [f[4 * c], f[4 * c + 1], f[4 * c + 2]]),
+            rgb: std::array::from_fn(|k| [f[12 + 4 * k], f[13 + 4 * k], f[14 + 4 * k]]),
+            c: std::array::from_fn(|k| f[76 + k]),
+            cone: [f[92], f[93], f[94], f[95]],
+            specular_occlusion: f[96],
+            overlap: f[97],
+        }
+    }
+}
+
+/// The check shader's pipeline, and one graph per run: the compute pass writes a graph
+/// buffer that a transfer pass copies into a host-visible readback, so the graph plans every
+/// barrier (validation sees them).
+struct CheckRunner {
+    pipeline: Pipeline,
+}
+
+impl CheckRunner {
+    fn new(ctx: &Context) -> Self {
+        let slot = |binding| SlotDesc { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::COMPUTE };
+        let words = whiteout_spirv::get("prt/sh_rotate_check.comp").unwrap();
+        CheckRunner { pipeline: ctx.compute_pipeline("sh_rotate_check", words, &[slot(0), slot(1)], 4).unwrap() }
+    }
+
+    fn run(&self, ctx: &Context, records: &[Record]) -> Vec<Output> {
+        let packed: Vec<f32> = records.iter().flat_map(|r| r.pack()).collect();
+        let input = Buffer::with_data(ctx, "sh_rotate_records", vk::BufferUsageFlags::STORAGE_BUFFER, &packed).unwrap();
+        let size = (records.len() * RECORD_FLOATS * 4) as u64;
+        let mut g = Graph::new();
+        let mut results = g.create_buffer("sh_rotate_results", BufferDesc { size, usage: vk::BufferUsageFlags::empty() });
+        let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
+        let mut rb = g.import_buffer("sh_rotate_readback", BufferDesc { size, usage: vk::BufferUsageFlags::empty() }, import);
+        let (pipeline, source, out, count) = (self.pipeline, input.buffer, results.id(), records.len() as u32);
+        let mut pass = g.add_pass("sh_rotate_check", PassKind::Compute);
+        pass.write_buffer(&mut results, Access::StorageWrite(Stage::Compute));
+        pass.record(move |ctx| {
+            ctx.bind_pipeline(&pipeline);
+            ctx.push_bindings(&pipeline, &[Binding::ExternalStorage { binding: 0, buffer: source }, Binding::StorageBuffer { binding: 1, buffer: out }]);
+            ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &count);
+            ctx.dispatch(count.div_ceil(64), 1, 1);
+        });
+        let (src, dst) = (results.id(), rb.id());
+        let mut copy = g.add_pass("readback_sh_rotate", PassKind::Transfer);
+        copy.read_buffer(&results, Access::TransferSrc);
+        copy.write_buffer(&mut rb, Access::TransferDst);
+        copy.record(move |ctx| ctx.copy_buffer(src, dst));
+        g.export_buffer(&rb);
+
+        let plan = compile(ctx, &g).unwrap();
+        let gpu = ctx.gpu();
+        let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
+        let readback = Buffer::new(ctx, "sh_rotate_readback", size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
+        exec.bind_buffer(dst, readback.buffer);
+        let params = FrameParams { width: 1, height: 1, ..Default::default() };
+        let slot = ctx.frame_slot("sh-rotate-test").unwrap();
+        ctx.begin_frame(&slot).unwrap();
+        exec.record(&gpu, slot.cmd, &params).unwrap();
+        ctx.submit_frame(&slot, None, None).unwrap();
+        ctx.wait_frame(&slot).unwrap();
+        let floats: Vec<f32> = readback.read_bytes().unwrap().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+        ctx.destroy_frame_slot(slot);
+        exec.destroy(&gpu, &mut ctx.allocator());
+        readback.destroy(ctx);
+        input.destroy(ctx);
+        floats.chunks_exact(RECORD_FLOATS).map(Output::unpack).collect()
+    }
+
+    fn destroy(self, ctx: &Context) {
+        let _ = ctx.wait_idle();
+        ctx.release_pipeline(&self.pipeline);
+    }
+}
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn signed(&mut self) -> f64 {
+        2.0 * self.next() - 1.0
+    }
+    fn unit(&mut self) -> [f64; 3] {
+        loop {
+            let v = [self.signed(), self.signed(), self.signed()];
+            let n2 = dot(v, v);
+            if n2 > 1e-4 && n2 <= 1.0 {
+                return v.map(|x| x / n2.sqrt());
+            }
+        }
+    }
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn f32s<const N: usize>(v: [f64; N]) -> [f32; N] {
+    v.map(|x| x as f32)
+}
+
+fn f64s<const N: usize>(v: [f32; N]) -> [f64; N] {
+    v.map(|x| x as f64)
+}
+
+fn mat_f32(m: &Mat3) -> [[f32; 3]; 3] {
+    m.map(f32s)
+}
+
+/// Σ wᵢ·sᵢ·Rᵢ: a linear-blend-skinning 3×3 (bones with uniform scales sᵢ).
+fn blend(bones: &[(f64, f64, Mat3)]) -> Mat3 {
+    let mut m = [[0.0; 3]; 3];
+    for (w, s, r) in bones {
+        for c in 0..3 {
+            for k in 0..3 {
+                m[c][k] += w * s * r[c][k];
+            }
+        }
+    }
+    m
+}
+
+/// The exact bands 0–1 of a visibility cap (axis, α): v0 = √π(1 − cosα), band 1 =
+/// (√(3π)/2) sin²α·(−a_y, a_z, −a_x) (reference/techniques.md §A; checked against quadrature
+/// in engine::sh::aperture's tests).
+fn cap_visibility(axis: [f64; 3], alpha: f64) -> [f64; 4] {
+    let k = (3.0 * PI).sqrt() / 2.0 * alpha.sin().powi(2);
+    [PI.sqrt() * (1.0 - alpha.cos()), -k * axis[1], k * axis[2], -k * axis[0]]
+}
+
+/// `axis` tilted by `angle` toward some perpendicular.
+fn tilt(axis: [f64; 3], angle: f64, rng: &mut Rng) -> [f64; 3] {
+    let p = cross(axis, rng.unit());
+    let p = p.map(|x| x / dot(p, p).sqrt());
+    std::array::from_fn(|k| angle.cos() * axis[k] + angle.sin() * p[k])
+}
+
+/// A record with everything but the blend and order filled at random (coefficients in
+/// [−1, 1], an arbitrary aperture configuration).
+fn record(rng: &mut Rng, blend: &Mat3, order: u32) -> Record {
+    let axis = rng.unit();
+    let alpha = 0.2 + 2.7 * rng.next();
+    Record {
+        blend: mat_f32(blend),
+        rgb: std::array::from_fn(|_| f32s([rng.signed(), rng.signed(), rng.signed()])),
+        vis: f32s(cap_visibility(axis, alpha)),
+        normal: f32s(rng.unit()),
+        reflection: f32s(rng.unit()),
+        lobe_cos: (0.3 + 0.69 * rng.next()) as f32,
+        half_a: [0.0, 1.0],
+        half_b: [0.0, 1.0],
+        half_g: [0.0, 1.0],
+        order,
+    }
+}
+
+/// The blends: bone pairs up to 150° apart and triples with random weights and scales, the
+/// 90° 50/50 case of reference §C, and degenerate blends that take the Gram–Schmidt fallback
+/// (exactly representable in f32, so the GPU and the twin see the same matrix and branch).
+fn blends(rng: &mut Rng) -> Vec<(&'static str, Mat3)> {
+    let z = [0.0, 0.0, 1.0];
+    let mut out = vec![
+        ("90° 50/50", blend(&[(0.5, 1.0, axis_angle(z, 0.0)), (0.5, 1.0, axis_angle(z, PI / 2.0))])),
+        ("identity", axis_angle(z, 0.0)),
+        ("half turn 50/50 (rank 1)", [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+        ("reflection", [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]),
+        ("rank 2", [[2.0, 0.0, 0.0], [0.0, 0.5, 0.5], [0.0, 0.5, 0.5]]),
+        ("zero", [[0.0; 3]; 3]),
+    ];
+    for _ in 0..80 {
+        let a = axis_angle(rng.unit(), PI * rng.signed());
+        let spread = axis_angle(rng.unit(), 150f64.to_radians() * rng.next());
+        let b: Mat3 = std::array::from_fn(|c| whiteout_engine::sh::rotate::mul_vec(&a, spread[c]));
+        let w = rng.next();
+        let s = 0.5 + 1.5 * rng.next();
+        out.push(("pair", blend(&[(w, s, a), (1.0 - w, s, b)])));
+    }
+    for _ in 0..40 {
+        // Three bones around one: rotations of at most 60° from a common base.
+        let base = axis_angle(rng.unit(), PI * rng.signed());
+        let bones: Vec<(f64, f64, Mat3)> = (0..3)
+            .map(|_| {
+                let d = axis_angle(rng.unit(), PI / 3.0 * rng.next());
+                let r: Mat3 = std::array::from_fn(|c| whiteout_engine::sh::rotate::mul_vec(&base, d[c]));
+                (rng.next() + 0.1, 1.0, r)
+            })
+            .collect();
+        let total: f64 = bones.iter().map(|b| b.0).sum();
+        out.push(("triple", blend(&bones.iter().map(|&(w, s, r)| (w / total, s, r)).collect::<Vec<_>>())));
+    }
+    out
+}
+
+/// Aperture configurations (α, β, γ) at least `MARGIN` from every case boundary of the
+/// cap–cap formula (γ = α + β, γ = |α − β|, α + β + γ = 2π), so that rounding cannot send
+/// the GPU and the twin down different branches.
+const MARGIN: f64 = 0.05;
+
+fn away_from_case_boundaries(alpha: f64, beta: f64, gamma: f64) -> bool {
+    (gamma - (alpha + beta)).abs() > MARGIN && (gamma - (alpha - beta).abs()).abs() > MARGIN && (alpha + beta + gamma - 2.0 * PI).abs() > MARGIN
+}
+
+fn ctx() -> Context {
+    let _ = env_logger::builder().is_test(true).try_init();
+    Context::new(&ContextDesc { validation: true, device: None }).unwrap()
+}
+
+/// ulp of an f32 in [2^e, 2^(e+1)).
+fn ulp_f32(x: f64) -> f64 {
+    2f64.powi(x.abs().log2().floor() as i32 - 23)
+}
+
+#[test]
+fn gpu_sh_rotation_and_orthonormalization_match_the_f64_twin() {
+    let ctx = ctx();
+    let runner = CheckRunner::new(&ctx);
+    let mut rng = Rng(0x0b5e_55ed_2024);
+    let blends = blends(&mut rng);
+    let records: Vec<Record> = blends.iter().enumerate().map(|(k, (_, m))| record(&mut rng, m, [4, 4, 4, 3, 2, 1][k % 6])).collect();
+    let got = runner.run(&ctx, &records);
+
+    // The brief's bound for coefficients of magnitude ≤ 1. What it covers: the f32 recursion
+    // and products (1.9e-7 against f64 on the CPU, rotate.rs's tests) and the f32 polar factor,
+    // whose sensitivity 2/(σ₂ + σ₃)·ε stays ≤ 6e-7 for these blends (σ ≥ cos 75° ≈ 0.26).
+    const TOLERANCE: f64 = 1e-5;
+    let mut worst_q = 0.0f64;
+    let mut worst_c = 0.0f64;
+    for ((name, _), (rec, out)) in blends.iter().zip(records.iter().zip(&got)) {
+        // The twin works on exactly what the GPU read.
+        let m: Mat3 = rec.blend.map(f64s);
+        let q = orthonormalize(m);
+        for c in 0..3 {
+            for r in 0..3 {
+                let e = (out.rotation[c][r] as f64 - q[c][r]).abs();
+                worst_q = worst_q.max(e);
+                assert!(e <= TOLERANCE, "{name}: GPU rotation {:?}, twin {q:?}", out.rotation);
+            }
+        }
+        let order = rec.order as usize;
+        let n = order * order;
+        let rot = sh_rotation(order, q);
+        let input: Vec<[f64; 3]> = rec.rgb.iter().map(|v| f64s(*v)).collect();
+        let want_rgb = rot.apply_rgb(&input[..n]);
+        for k in 0..16 {
+            for ch in 0..3 {
+                let (g, w) = (out.rgb[k][ch] as f64, if k < n { want_rgb[k][ch] } else { input[k][ch] });
+                if k >= n {
+                    // Coefficients beyond the order are passed through untouched.
+                    assert_eq!(g, w, "{name}, order {order}: coefficient {k} changed");
+                }
+                let e = (g - w).abs();
+                worst_c = worst_c.max(e);
+                assert!(e <= TOLERANCE, "{name}, order {order}: rgb[{k}][{ch}] GPU {g}, twin {w}");
+            }
+            // The single-channel path rotates channel 0 alike.
+            let w = if k < n { want_rgb[k][0] } else { input[k][0] };
+            assert!((out.c[k] as f64 - w).abs() <= TOLERANCE, "{name}, order {order}: c[{k}] GPU {}, twin {w}", out.c[k]);
+        }
+    }
+    eprintln!("sh_rotate: worst |ΔQ| {worst_q:e}, worst |Δc| {worst_c:e} over {} records", records.len());
+    runner.destroy(&ctx);
+    let c = ctx.validation_counts();
+    assert_eq!((c.errors, c.warnings), (0, 0), "{:#?}", ctx.validation_messages());
+}
+
+#[test]
+fn gpu_visibility_cone_and_specular_occlusion_match_the_f64_twin() {
+    let ctx = ctx();
+    let runner = CheckRunner::new(&ctx);
+    let mut rng = Rng(0xa9e7_0c0e);
+    let identity = axis_angle([0.0, 0.0, 1.0], 0.0);
+    let mut records = Vec::new();
+    // Ordinary apertures and lobes, away from the formula's case boundaries; the lobe at least
+    // 0.3 rad wide (so its solid angle, the divisor, is ≥ 0.28 sr).
+    while records.len() < 200 {
+        let (alpha, beta, gamma) = (0.1 + 2.9 * rng.next(), 0.3 + 1.2 * rng.next(), PI * rng.next());
+        if !away_from_case_boundaries(alpha, beta, gamma) {
+            continue;
+        }
+        let axis = rng.unit();
+        let mut r = record(&mut rng, &identity, 4);
+        r.vis = f32s(cap_visibility(axis, alpha));
+        r.reflection = f32s(tilt(axis, gamma, &mut rng));
+        r.lobe_cos = beta.cos() as f32;
+        // An unrelated cap pair for the direct overlap check.
+        let (a2, b2, g2) = (PI * rng.next(), PI * rng.next(), PI * rng.next());
+        if away_from_case_boundaries(a2, b2, g2) {
+            let h = |x: f64| f32s([(0.5 * x).sin(), (0.5 * x).cos()]);
+            (r.half_a, r.half_b, r.half_g) = (h(a2), h(b2), h(g2));
+        }
+        records.push(r);
+    }
+    let ordinary = records.len();
+    // Degenerate visibility and lobes: every output must be finite and equal the twin's.
+    let normal = [0.0f32, 0.6, 0.8];
+    let degenerate: [([f32; 4], [f32; 3], f32); 9] = [
+        ([0.0; 4], [0.0, 1.0, 0.0], 0.9),               // nothing visible
+        ([1e-9, 1e-10, -1e-10, 1e-10], [1.0, 0.0, 0.0], 0.5), // v0 → 0
+        ([-0.1, 0.05, 0.0, 0.0], [0.0, 0.0, 1.0], 0.5),  // negative v0 (ringing)
+        ([3.5449077, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0], 0.7), // unoccluded sphere: |v1| = 0
+        ([1.0, 1e-9, 0.0, -1e-9], [0.0, 0.0, -1.0], -1.0), // |v1| → 0, a whole-sphere lobe
+        ([1.7724539, 0.0, 1.5349900, 0.0], [0.0, 0.0, 1.0], 1.0), // hemisphere about z, ray inside
+        ([1.7724539, 0.0, 1.5349900, 0.0], [0.0, 0.0, -1.0], 1.0), // … ray outside
+        ([1.7724539, 0.0, 1.5349900, 0.0], [0.0, 0.0, 0.0], 0.5), // zero reflection vector
+        ([1.7724539, 0.0, 1.5349900, 0.0], [0.3, 0.1, 0.9], -1.0), // a whole-sphere lobe
+    ];
+    for (vis, reflection, lobe_cos) in degenerate {
+        let mut r = record(&mut rng, &identity, 4);
+        (r.vis, r.normal, r.reflection, r.lobe_cos) = (vis, normal, reflection, lobe_cos);
+        records.push(r);
+    }
+    let got = runner.run(&ctx, &records);
+
+    // Tolerances from the Vulkan precision table ("Precision of SPIR-V instructions"), in f32
+    // ulps: the cone uses only +, ×, ÷ (2.5 ulp), sqrt (inherited from 1/inversesqrt: 4.5 ulp)
+    // and clamp: |v1| ≈ 6 ulp, the ratio 2|v1|/(√3 v0) ≈ 14 ulp of a value ≤ 2; the bent
+    // normal ≈ 9 ulp of 1. atan is allowed 4096 ulp: each of ψ, φ_A, φ_B = 2·atan(…) ≤ π may be
+    // off by 2·4096·ulp(π/2), and Ω = 2(π − ψ − φ_A cosα − φ_B cosβ) by 2(1 + |cosα| + |cosβ|)
+    // times that. The four sines feeding them carry ~4 ulp of 1 over a value ≥ sin(MARGIN/2),
+    // which moves each angle by at most ½ of that relative error per sine (four per angle).
+    // Observed on lavapipe: 1.4e-5 sr on the overlap; the same fp32 algorithm on the CPU with
+    // a correctly rounded atan2 stays within 1.7e-6 sr, so the rest is the device's atan
+    // (a polynomial approximation, well inside the 4096 ulp the specification allows).
+    let cos_tolerance = 24.0 * ulp_f32(2.0);
+    let normal_tolerance = 16.0 * ulp_f32(1.0);
+    let angle_error = 2.0 * 4096.0 * ulp_f32(1.5) + 4.0 * 0.5 * 4.0 * ulp_f32(1.0) / (MARGIN / 2.0).sin();
+    let omega_tolerance = |cos_a: f64, cos_b: f64| 2.0 * (1.0 + cos_a.abs() + cos_b.abs()) * angle_error + 64.0 * ulp_f32(4.0 * PI);
+    let (mut worst_cone, mut worst_so, mut worst_overlap) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, (rec, out)) in records.iter().zip(&got).enumerate() {
+        let vis = f64s(rec.vis);
+        let cone = visibility_cone(&vis, f64s(rec.normal));
+        for v in out.cone.iter().chain([&out.specular_occlusion, &out.overlap]) {
+            assert!(v.is_finite(), "record {k}: non-finite output {out:?}");
+        }
+        let got_normal = [out.cone[0] as f64, out.cone[1] as f64, out.cone[2] as f64];
+        for i in 0..3 {
+            let e = (got_normal[i] - cone.bent_normal[i]).abs();
+            worst_cone = worst_cone.max(e);
+            assert!(e <= normal_tolerance, "record {k}: bent normal GPU {got_normal:?}, twin {:?}", cone.bent_normal);
+        }
+        assert!((out.cone[3] as f64 - cone.cos_alpha).abs() <= cos_tolerance, "record {k}: cosα GPU {}, twin {}", out.cone[3], cone.cos_alpha);
+        // The twin on the GPU's own cone (as f64), so that only the occlusion's error counts.
+        let gpu_cone = VisibilityCone { bent_normal: got_normal, cos_alpha: out.cone[3] as f64 };
+        let want = specular_occlusion(&gpu_cone, f64s(rec.reflection), rec.lobe_cos as f64);
+        let so = out.specular_occlusion as f64;
+        assert!((0.0..=1.0).contains(&so), "record {k}: specular occlusion {so} outside [0, 1]");
+        let lobe = 2.0 * PI * (1.0 - rec.lobe_cos as f64);
+        let so_tolerance = if k < ordinary { omega_tolerance(cone.cos_alpha, rec.lobe_cos as f64) / lobe } else { 1e-5 };
+        worst_so = worst_so.max((so - want).abs());
+        assert!((so - want).abs() <= so_tolerance, "record {k}: specular occlusion GPU {so}, twin {want} (tolerance {so_tolerance:e})");
+
+        let h = |v: [f32; 2]| HalfAngle { sin: v[0] as f64, cos: v[1] as f64 };
+        let (a, b, g) = (h(rec.half_a), h(rec.half_b), h(rec.half_g));
+        let overlap = cap_intersection_half(a, b, g);
+        let tol = omega_tolerance(a.cos * a.cos - a.sin * a.sin, b.cos * b.cos - b.sin * b.sin);
+        worst_overlap = worst_overlap.max((out.overlap as f64 - overlap).abs());
+        assert!((out.overlap as f64 - overlap).abs() <= tol, "record {k}: cap overlap GPU {}, twin {overlap}", out.overlap);
+    }
+    // The degenerate records' exact outcomes.
+    let deg = &got[ordinary..];
+    assert_eq!(deg[0].cone, [0.0, 0.6, 0.8, 1.0], "nothing visible: the normal, an empty aperture");
+    assert_eq!(deg[0].specular_occlusion, 0.0);
+    assert_eq!(deg[3].cone, [0.0, 0.6, 0.8, -1.0], "unoccluded: the normal, the whole sphere");
+    assert_eq!(deg[3].specular_occlusion, 1.0);
+    assert_eq!((deg[5].specular_occlusion, deg[6].specular_occlusion), (1.0, 0.0), "ray lobe inside / outside the hemisphere");
+    assert_eq!(deg[7].specular_occlusion, 1.0, "zero reflection vector");
+    eprintln!("sh_aperture: worst |Δcone| {worst_cone:e}, |Δocclusion| {worst_so:e}, |Δoverlap| {worst_overlap:e} sr");
+    runner.destroy(&ctx);
+    let c = ctx.validation_counts();
+    assert_eq!((c.errors, c.warnings), (0, 0), "{:#?}", ctx.validation_messages());
+}
