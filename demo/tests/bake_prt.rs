@@ -127,6 +127,7 @@ fn bake_prt_rejects_bad_input_with_one_line_and_writes_nothing() {
     let sub = dir.join("sub");
     std::fs::create_dir(&sub).unwrap();
     let missing_dir = dir.join("nope/out.prt");
+    let bin = dir.join("out.bin");
     let cases: &[(&[&str], &str)] = &[
         (&["--mesh", "/nonexistent/m.glb", "--order", "3", "--out", o], "/nonexistent/m.glb: cannot open: No such file or directory"),
         (&["--mesh", not_gltf.to_str().unwrap(), "--order", "3", "--out", o], "not.glb: not a glTF 2.0 file"),
@@ -136,7 +137,7 @@ fn bake_prt_rejects_bad_input_with_one_line_and_writes_nothing() {
         (&["--mesh", BOX_GLB, "--order", "3", "--samples", "0", "--out", o], "--samples 0 (expected 1..="),
         (&["--mesh", BOX_GLB, "--order", "3", "--albedo", "2", "--out", o], "--albedo 2 (expected 0..=1)"),
         (&["--mesh", BOX_GLB, "--order", "3", "--out", sub.to_str().unwrap()], "is a directory"),
-        (&["--mesh", BOX_GLB, "--order", "3", "--out", dir.join("out.bin").to_str().unwrap()], "--out must name a .prt file"),
+        (&["--mesh", BOX_GLB, "--order", "3", "--out", bin.to_str().unwrap()], "--out must name a .prt file"),
         (&["--mesh", BOX_GLB, "--order", "3", "--out", missing_dir.to_str().unwrap()], "does not exist"),
     ];
     for (args, needle) in cases {
@@ -147,6 +148,7 @@ fn bake_prt_rejects_bad_input_with_one_line_and_writes_nothing() {
         assert!(!r.status.success(), "{args:?} succeeded");
         assert!(err.contains(needle), "{args:?}: stderr lacks {needle:?}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
+        assert_eq!(err.matches(needle).count(), 1, "{args:?}: said once: {err}");
         assert!(!err.contains("panicked"), "{err}");
         assert_eq!(files_in(&dir), vec!["empty.gltf", "not.glb", "sub"], "{args:?} wrote something");
         assert!(files_in(&sub).is_empty());

@@ -97,11 +97,14 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
     let mut out = Outputs::default();
     let skinned = skinning.as_ref().map(|s| s.add_pass(&mut g, &forward.skinned)).unwrap_or_default();
     let shadow_map = shadow.map(|s| s.add_pass(&mut g, forward.frame_buffer(), forward.draws(), &skinned, scene));
+    let lightmap_images = forward.import_lightmaps(&mut g);
+    let sky_texture = sky.map(|s| s.import(&mut g));
+    out.sky_texture = sky_texture.as_ref().map(|t| t.id());
     let mut msaa = forward.create_target(&mut g, width, height);
-    if let Some(sky) = sky {
-        out.sky_texture = Some(sky.add_pass(&mut g, &mut msaa, forward.frame_buffer()));
+    if let (Some(sky), Some(texture)) = (sky, &sky_texture) {
+        sky.add_pass_with(&mut g, texture, &mut msaa, forward.frame_buffer());
     }
-    let inputs = ForwardInputs { msaa, load: sky.is_some(), shadow: shadow_map.as_ref(), skinned: &skinned, width, height };
+    let inputs = ForwardInputs { msaa, load: sky.is_some(), shadow: shadow_map.as_ref(), skinned: &skinned, lightmaps: &lightmap_images, width, height };
     let (mut hdr, lightmaps) = forward.add_passes(&mut g, inputs);
     out.lightmaps = lightmaps;
     if let (true, Some(view)) = (views.shadow_frustum, frustum_view) {

@@ -21,6 +21,9 @@ pub struct SceneFile {
     pub sky: Option<SkyDef>,
     pub shadow: Option<Spanned<ShadowDef>>,
     pub histogram: Option<Spanned<HistogramDef>>,
+    pub prt: Option<super::prt::PrtDef>,
+    #[serde(default)]
+    pub light_card: Vec<super::prt::LightCardDef>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]

@@ -3,12 +3,14 @@
 //! mistake as one `PATH:LINE:COL: message` line.
 mod error;
 mod file;
+mod prt;
 mod script;
 mod validate;
 mod watch;
 
 pub use error::{line_col, SceneError};
 pub use file::{CeilingKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, ShadowKey, ShadowKind, Spin, Tone, ToneOperator, Torus};
+pub use prt::{LightCard, Orbit, Prt};
 pub use script::{ShotOverrides, ShotScript};
 pub use watch::{Reload, SceneWatcher};
 
@@ -177,6 +179,10 @@ pub struct Scene {
     pub histogram: HistogramDef,
     /// The scene colour's format (`[scene] scene_colour`).
     pub scene_colour: SceneColour,
+    /// PRT shading of a hero mesh, lit by a per-frame cube capture (`[prt]`).
+    pub prt: Option<Prt>,
+    /// Emissive cards drawn only into the cube capture (`[[light_card]]`).
+    pub light_cards: Vec<LightCard>,
 }
 
 impl Scene {

@@ -275,7 +275,19 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
             def
         }
     };
+    let err: super::prt::Err = {
+        let (path, text) = (path.to_string(), text.to_string());
+        Box::new(move |span, message| SceneError::at(&path, &text, Some(span), message))
+    };
+    let instance_meshes: Vec<usize> = instances.iter().map(|i| i.mesh).collect();
+    let prt = f.prt.as_ref().map(|p| super::prt::resolve(p, &mesh_names, &instance_meshes, &err)).transpose()?;
+    let light_cards = f.light_card.iter().map(|l| super::prt::light_card(l, &err)).collect::<Result<Vec<_>, _>>()?;
+    if !light_cards.is_empty() && prt.is_none() {
+        return c.err(0..0, "light_card needs a [prt] block: cards are drawn only into its cube capture");
+    }
     Ok(Scene {
+        prt,
+        light_cards,
         histogram,
         path: path.to_string(),
         name: f.scene.name,

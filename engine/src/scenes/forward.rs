@@ -95,6 +95,8 @@ pub struct ForwardInputs<'a> {
     pub shadow: Option<&'a ImageHandle>,
     /// The skinning pass's vertex buffers.
     pub skinned: &'a [BufferHandle],
+    /// The light maps, imported by [`Forward::import_lightmaps`].
+    pub lightmaps: &'a [ImageHandle],
     pub width: u32,
     pub height: u32,
 }
@@ -428,19 +430,23 @@ impl Forward {
         self.frame.buffer
     }
 
+    /// Imports the light maps (read-only; index 0 is the black one), to bind once in
+    /// `lightmaps()` order.
+    pub fn import_lightmaps(&self, g: &mut Graph) -> Vec<ImageHandle> {
+        let import = ImageImport { initial: Some(Access::SampledRead(Stage::Fragment)), final_access: Access::SampledRead(Stage::Fragment), read_only: true };
+        self.lightmaps.iter().enumerate().map(|(k, img)| g.import_image(&format!("lightmap_{k}"), img.desc.clone(), import)).collect()
+    }
+
     /// Adds the `forward` pass (see [`ForwardInputs`]); returns the resolved single-sample HDR
-    /// image and the imported light maps (to bind once, in `lightmaps()` order).
+    /// image and the light maps' ids.
     pub fn add_passes(&self, g: &mut Graph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>) {
-        let ForwardInputs { mut msaa, load, shadow, skinned, width, height } = inputs;
+        let ForwardInputs { mut msaa, load, shadow, skinned, lightmaps, width, height } = inputs;
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(self.hdr_format, width, height));
         let pipeline = self.pipeline;
         let frame = self.frame.buffer;
         let draws = self.draws();
         let shadow_binding = shadow.map(|h| Binding::Sampled { binding: 1, image: h.id(), sampler: self.shadow_sampler });
-        let import = ImageImport { initial: Some(Access::SampledRead(Stage::Fragment)), final_access: Access::SampledRead(Stage::Fragment), read_only: true };
-        let lightmaps: Vec<ImageHandle> =
-            self.lightmaps.iter().enumerate().map(|(k, img)| g.import_image(&format!("lightmap_{k}"), img.desc.clone(), import)).collect();
         let lightmap_sampler = self.lightmap_sampler;
         let scene = self.scene.clone();
         let [r, gr, b] = scene.background;
@@ -454,7 +460,7 @@ impl Forward {
         for b in skinned {
             pass.read_buffer(b, Access::VertexBuffer);
         }
-        for l in &lightmaps {
+        for l in lightmaps {
             pass.read_image(l, Access::SampledRead(Stage::Fragment));
         }
         let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();

@@ -130,11 +130,28 @@ impl SkyPass {
     /// Adds the sky texture (imported, read-only) and the `sky` pass clearing and filling
     /// `msaa`. Returns the texture's id, which the renderer binds once.
     pub fn add_pass(&self, g: &mut Graph, msaa: &mut ImageHandle, frame: vk::Buffer) -> ResourceId {
+        let texture = self.import(g);
+        self.add_pass_with(g, &texture, msaa, frame);
+        texture.id()
+    }
+
+    /// Imports the sky texture (read-only), for passes that read it besides `sky` (the cube
+    /// capture). The renderer binds it once.
+    pub fn import(&self, g: &mut Graph) -> ImageHandle {
         let import = ImageImport { initial: Some(Access::SampledRead(Stage::Fragment)), final_access: Access::SampledRead(Stage::Fragment), read_only: true };
-        let texture = g.import_image("sky_texture", self.texture.desc.clone(), import);
+        g.import_image("sky_texture", self.texture.desc.clone(), import)
+    }
+
+    /// The sky's radiance scale.
+    pub fn intensity(&self) -> f32 {
+        self.intensity
+    }
+
+    /// Adds the `sky` pass over an imported texture (see [`SkyPass::import`]).
+    pub fn add_pass_with(&self, g: &mut Graph, texture: &ImageHandle, msaa: &mut ImageHandle, frame: vk::Buffer) {
         let (pipeline, sampler, tex, scale) = (self.pipeline, self.sampler, texture.id(), Vec4::splat(self.intensity));
         let mut pass = g.add_pass("sky", PassKind::Raster);
-        pass.read_image(&texture, Access::SampledRead(Stage::Fragment));
+        pass.read_image(texture, Access::SampledRead(Stage::Fragment));
         pass.color_attachment(msaa, LoadOp::Clear([0.0, 0.0, 0.0, 1.0]));
         pass.record(move |ctx| {
             let push = SkyPush { scale };
@@ -143,7 +160,6 @@ impl SkyPass {
             ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
             ctx.draw(3, 1);
         });
-        tex
     }
 
     pub fn destroy(self, ctx: &Context) {

@@ -125,6 +125,19 @@ impl<'a> PassContext<'a> {
         unsafe { self.device.cmd_bind_index_buffer(self.cmd, buffer, 0, index_type) };
     }
 
+    /// Restricts the following draws to the rectangle (x, y, width, height) of the render area:
+    /// viewport and scissor both, depth range [0, 1]. A cube capture draws its six faces side
+    /// by side this way.
+    pub fn set_viewport(&mut self, x: u32, y: u32, width: u32, height: u32) {
+        let viewport = vk::Viewport { x: x as f32, y: y as f32, width: width as f32, height: height as f32, min_depth: 0.0, max_depth: 1.0 };
+        let scissor = vk::Rect2D { offset: vk::Offset2D { x: x as i32, y: y as i32 }, extent: vk::Extent2D { width, height } };
+        // SAFETY: viewport and scissor are dynamic state of every pipeline the engine makes.
+        unsafe {
+            self.device.cmd_set_viewport(self.cmd, 0, &[viewport]);
+            self.device.cmd_set_scissor(self.cmd, 0, &[scissor]);
+        }
+    }
+
     pub fn draw(&mut self, vertices: u32, instances: u32) {
         // SAFETY: inside the dynamic-rendering scope the executor opened.
         unsafe { self.device.cmd_draw(self.cmd, vertices, instances, 0, 0) };

@@ -2,5 +2,6 @@
 //! of per-vertex transfer vectors, the per-frame cube capture of the lighting, its projection to
 //! SH (`sh_project`), and the transfer dot products of the shading.
 pub mod bake;
+pub mod cube_capture;
 pub mod run;
 pub mod sh_project;

@@ -1,6 +1,6 @@
 //! A bounding volume hierarchy over the mesh's triangles, built top-down with the binned surface
 //! area heuristic (Wald, "On fast construction of SAH-based bounding volume hierarchies", IEEE
-//! RT 2007), and the two queries the baker needs: any hit (is this direction blocked?) and the
+//! RT 2007; object median where the SAH cannot bin), and the two queries the baker needs: any hit (is this direction blocked?) and the
 //! closest hit (what does it see?).
 //!
 //! Written here rather than taken from a crate: the baker needs f64 arithmetic, barycentrics
@@ -12,6 +12,10 @@ use super::triangle::{Aabb, Hit, Ray, Triangle};
 
 /// Triangles per leaf below which a node is never split.
 const MIN_SPLIT: usize = 4;
+/// Above this a node is split even where the SAH would rather not: long triangles that overlap
+/// each other's boxes (CAD cylinders, hair) make every split look no cheaper than a leaf, and a
+/// leaf of a thousand of them costs every ray through it a thousand tests.
+const MAX_LEAF: usize = 16;
 /// Centroid bins per axis for the SAH sweep.
 const BINS: usize = 16;
 /// Below this depth the SAH decides; beyond it nodes are halved by index, so the depth stays
@@ -68,8 +72,8 @@ fn sah_split(prims: &[Prim], centroids: &Aabb) -> Option<(usize, usize)> {
     let mut best: Option<(f64, usize, usize)> = None;
     for axis in 0..3 {
         let (lo, hi) = (centroids.min[axis], centroids.max[axis]);
-        if !(hi > lo) {
-            continue;
+        if hi <= lo {
+            continue; // flat along this axis (centroids are finite: triangles were checked)
         }
         let mut bins = [(Aabb::EMPTY, 0usize); BINS];
         for p in prims {
@@ -100,7 +104,18 @@ fn sah_split(prims: &[Prim], centroids: &Aabb) -> Option<(usize, usize)> {
     }
     let parent_area = bounds_of(prims).0.half_area();
     // SAH with unit traversal and intersection costs: split when 1 + cost/area < leaf cost.
-    best.filter(|(cost, _, _)| parent_area <= 0.0 || 1.0 + cost / parent_area < leaf_cost).map(|(_, a, k)| (a, k))
+    let worth = |cost: f64| parent_area <= 0.0 || 1.0 + cost / parent_area < leaf_cost || prims.len() > MAX_LEAF;
+    best.filter(|(cost, _, _)| worth(*cost)).map(|(_, a, k)| (a, k))
+}
+
+/// The object median along the centroids' longest axis: the fallback split for a node the
+/// SAH cannot bin (all centroids in one bin, or coinciding). Returns the left count.
+fn median_split(prims: &mut [Prim], centroids: &Aabb) -> usize {
+    let extent = [0, 1, 2].map(|i| centroids.max[i] - centroids.min[i]);
+    let axis = (0..3).fold(0, |best, i| if extent[i] > extent[best] { i } else { best });
+    let mid = prims.len() / 2;
+    prims.select_nth_unstable_by(mid, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
+    mid
 }
 
 fn bin_of(x: f64, lo: f64, hi: f64) -> usize {
@@ -139,13 +154,11 @@ impl Bvh {
             }
             let slice = &mut prims[start..start + count];
             let (_, centroids) = bounds_of(slice);
-            let left = if depth >= FORCED_DEPTH {
-                count / 2
-            } else {
-                match sah_split(slice, &centroids) {
-                    Some((axis, k)) => partition(slice, axis, k, &centroids),
-                    None => continue,
-                }
+            let left = match (depth >= FORCED_DEPTH, sah_split(slice, &centroids)) {
+                (true, _) => count / 2,
+                (false, Some((axis, k))) => partition(slice, axis, k, &centroids),
+                (false, None) if count > MAX_LEAF => median_split(slice, &centroids),
+                (false, None) => continue,
             };
             let l = nodes.len();
             for (first, n) in [(start, left), (start + left, count - left)] {
@@ -187,20 +200,24 @@ impl Bvh {
     }
 
     /// Depth-first traversal, nearer child first. `visit(tri, t_limit)` returns a new t limit
-    /// when it accepted a hit (0 stops the walk: any-hit).
+    /// when it accepted a hit (0 stops the walk: any-hit). Each box is tested once, when its
+    /// parent is opened; the stack keeps its entry distance, so a node that a closer hit has
+    /// since put out of reach is skipped without testing it again.
     fn walk(&self, ray: &Ray, t_max: f64, mut visit: impl FnMut(&Triangle, f64) -> Option<f64>) {
-        if self.nodes.is_empty() || self.nodes[0].bounds.hit(ray, 0.0, t_max).is_none() {
+        let Some(t_root) = self.nodes.first().and_then(|n| n.bounds.hit(ray, 0.0, t_max)) else {
             return;
-        }
+        };
         let mut limit = t_max;
-        let mut stack = [0u32; STACK];
+        let mut stack = [(0u32, 0f64); STACK];
+        stack[0] = (0, t_root);
         let mut top = 1;
         while top > 0 {
             top -= 1;
-            let node = self.nodes[stack[top] as usize];
-            if node.bounds.hit(ray, 0.0, limit).is_none() {
+            let (index, t_entry) = stack[top];
+            if t_entry > limit {
                 continue;
             }
+            let node = &self.nodes[index as usize];
             if node.count > 0 {
                 let tris = &self.tris[node.first as usize..(node.first + node.count) as usize];
                 for tri in tris {
@@ -217,15 +234,13 @@ impl Bvh {
             let ta = self.nodes[a as usize].bounds.hit(ray, 0.0, limit);
             let tb = self.nodes[b as usize].bounds.hit(ray, 0.0, limit);
             // Push the farther child first so the nearer one is popped next.
-            let order = match (ta, tb) {
-                (Some(x), Some(y)) if y < x => [Some(a), Some(b)],
-                (Some(_), Some(_)) => [Some(b), Some(a)],
-                (Some(_), None) => [None, Some(a)],
-                (None, Some(_)) => [None, Some(b)],
-                (None, None) => [None, None],
+            let (first, second) = match (ta, tb) {
+                (Some(x), Some(y)) if y < x => (Some((a, x)), Some((b, y))),
+                (Some(x), Some(y)) => (Some((b, y)), Some((a, x))),
+                (x, y) => (x.map(|t| (a, t)), y.map(|t| (b, t))),
             };
-            for c in order.into_iter().flatten() {
-                stack[top] = c;
+            for entry in [first, second].into_iter().flatten() {
+                stack[top] = entry;
                 top += 1;
             }
         }
@@ -306,12 +321,15 @@ mod tests {
 
     #[test]
     fn a_pathological_stack_of_coincident_triangles_builds_and_traverses() {
-        // 5000 identical triangles: the centroids coincide, so the SAH cannot split them and
-        // they end in one leaf; the query still returns the hit.
+        // 5000 identical triangles: the centroids coincide, so the SAH cannot bin them and the
+        // median split halves them by index down to small leaves; the query still hits.
         let t = Triangle::new([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], 0).unwrap();
         let tris: Vec<Triangle> = (0..5000).map(|k| Triangle { id: k, ..t }).collect();
         let bvh = Bvh::build(tris);
+        let largest = bvh.nodes.iter().map(|n| n.count as usize).max().unwrap();
+        assert!(largest <= MAX_LEAF, "a leaf of {largest} triangles");
         let ray = Ray::new([0.2, 0.2, 1.0], [0.0, 0.0, -1.0]);
         assert!(bvh.closest(&ray, f64::INFINITY).is_some_and(|h| (h.t - 1.0).abs() < 1e-15));
     }
 }
+

@@ -13,8 +13,9 @@ pub enum PrtError {
     /// The mesh cannot be baked (mismatched counts, an index out of range, NaN positions).
     #[error("{0}")]
     Mesh(String),
-    /// The glTF file did not load.
-    #[error("{0}")]
+    /// The glTF file did not load. Transparent, so that an error chain (anyhow's `{:#}`)
+    /// prints the asset's one line once rather than again as a "source".
+    #[error(transparent)]
     Asset(#[from] AssetError),
     /// A `.prt` file could not be read, written or trusted.
     #[error("{}: {kind}", path.display())]

@@ -101,7 +101,7 @@ fn not_a_prt_file_and_unknown_versions_are_named() {
 }
 
 /// Rewrites the checksum so that only the edit under test is wrong.
-fn reseal(b: &mut Vec<u8>) {
+fn reseal(b: &mut [u8]) {
     let n = b.len() - 4;
     let crc = crc32fast::hash(&b[..n]);
     b[n..].copy_from_slice(&crc.to_le_bytes());

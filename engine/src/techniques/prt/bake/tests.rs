@@ -17,8 +17,11 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
+/// Positions, normals and indices of a part of a test mesh.
+type Part = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>);
+
 /// A square of side `size` centred at `c` facing `n`: 4 vertices, 2 triangles.
-fn quad(c: [f64; 3], n: [f64; 3], size: f64) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
+fn quad(c: [f64; 3], n: [f64; 3], size: f64) -> Part {
     let n = normalize(n);
     let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
     let t = normalize(cross(helper, n));
@@ -30,7 +33,7 @@ fn quad(c: [f64; 3], n: [f64; 3], size: f64) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, V
 }
 
 /// Several parts in one mesh.
-fn join(parts: &[(Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>)]) -> PrtMesh {
+fn join(parts: &[Part]) -> PrtMesh {
     let (mut p, mut n, mut i) = (Vec::new(), Vec::new(), Vec::new());
     for (pp, nn, ii) in parts {
         let base = p.len() as u32;
@@ -43,7 +46,7 @@ fn join(parts: &[(Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>)]) -> PrtMesh {
 
 /// A face of the cube [−1, 1]³ as a 2×2 grid of quads (so it has a vertex strictly inside),
 /// unwelded, its normal along `n` (an axis, ±).
-fn cube_face(axis: usize, outside: f64, n_sign: f64) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
+fn cube_face(axis: usize, outside: f64, n_sign: f64) -> Part {
     let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
     let mut normal = [0f32; 3];
     normal[axis] = n_sign as f32;
@@ -67,7 +70,7 @@ fn cube_face(axis: usize, outside: f64, n_sign: f64) -> (Vec<[f32; 3]>, Vec<[f32
 }
 
 /// The six faces of [−1, 1]³ with inward normals, optionally without the +z face (a tray).
-fn box_faces(with_lid: bool) -> Vec<(Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>)> {
+fn box_faces(with_lid: bool) -> Vec<Part> {
     let mut faces = Vec::new();
     for axis in 0..3 {
         for side in [-1.0, 1.0] {
@@ -136,8 +139,9 @@ fn single_sided_quad_under_constant_sky_gives_unshadowed_cosine_transfer() {
         let q = hemisphere_integral(pole, |d| d[2] * eval_basis(4, d)[l * (l + 1)]);
         assert!((q - zl).abs() < 1e-12, "z_{l}: quadrature {q} vs closed form {zl}");
     }
+    // 16384 samples: 4σ is then 1.4% of T₀ (3.6% at 256 would let a 3% scale error pass).
     let n = normalize([1.0, 2.0, 2.0]);
-    let (samples, order) = (256, 4);
+    let (samples, order) = (16384, 4);
     let mesh = join(&[quad([0.3, -0.2, 0.5], n, 2.0)]);
     let bake = bake(&mesh, &settings(order, 1, samples, 3)).unwrap();
     let want: Vec<f64> = rotated_zonal(order, n, &z).iter().map(|c| c / PI).collect();
@@ -161,7 +165,7 @@ fn visibility_bands_of_an_unoccluded_vertex_are_the_hemisphere_projection() {
     // ∫_{cosθ>0} Y_l0 dω: l = 0: √π, l = 1: √(3π)/2 (a cap of half-angle 90°).
     let h = [PI.sqrt(), (3.0 * PI).sqrt() / 2.0];
     let n = normalize([-0.3, 0.2, -0.9]);
-    let samples = 256;
+    let samples = 16384; // 4σ = 1.1% of V₀
     let mesh = join(&[quad([1.0, 2.0, 3.0], n, 0.5)]);
     let bake = bake(&mesh, &settings(2, 0, samples, 9)).unwrap();
     let want = rotated_zonal(2, n, &h);

@@ -4,10 +4,12 @@
 //! With N directions ω_k uniform on the hemisphere around the unit normal n (pdf 1/(2π),
 //! `sampling`), V(ω) = 1 when the ray escapes, and Y_i the real SH basis (`crate::sh`):
 //!
-//! * direct (Sloan, Kautz & Snyder, "Precomputed radiance transfer for real-time rendering in
-//!   dynamic, low-frequency lighting environments", SIGGRAPH 2002, eq. 8 with the albedo taken
-//!   out): T⁰_i = (1/π)∫ V(ω) max(n·ω, 0) Y_i(ω) dω ≈ (2/N) Σ_k V(ω_k) (n·ω_k) Y_i(ω_k);
-//! * bounce b ≥ 1 (ibid. §5, interreflected transfer): the light the previous bounce leaves
+//! * direct, the paper's shadowed diffuse transfer T_DS with the albedo taken out (Sloan,
+//!   Kautz & Snyder, "Precomputed radiance transfer for real-time rendering in dynamic,
+//!   low-frequency lighting environments", SIGGRAPH 2002):
+//!   T⁰_i = (1/π)∫ V(ω) max(n·ω, 0) Y_i(ω) dω ≈ (2/N) Σ_k V(ω_k) (n·ω_k) Y_i(ω_k);
+//! * bounce b ≥ 1, the paper's interreflected transfer T_DI, gathered one bounce per pass as
+//!   its precomputation does: the light the previous bounce leaves
 //!   at the first surface point q a blocked ray meets, reflected by q's albedo ρ (one constant
 //!   for the whole mesh, [`super::BakeSettings::albedo`]) towards the vertex:
 //!   T^b_i = (ρ/π)∫ (1 − V(ω)) max(n·ω, 0) T^{b−1}_i(q(ω)) dω ≈ (2ρ/N) Σ_{k blocked, front}
@@ -183,7 +185,7 @@ impl<'a> BakeScene<'a> {
             let Some(hit) = self.bvh.closest(&Ray::new(origin, d), f64::INFINITY) else { continue };
             let (corners, w) = self.corners(&hit);
             let n_q = [0, 1, 2].map(|i| (0..3).map(|c| w[c] * self.normals[corners[c]][i]).sum::<f64>());
-            if !(dot(d, n_q) < 0.0) {
+            if dot(d, n_q) >= 0.0 {
                 continue; // the back of the surface, or no normal there
             }
             for i in 0..count {

@@ -1,5 +1,7 @@
 //! Ray–triangle and ray–box tests in f64, written so that degenerate input gives "no hit",
 //! never NaN.
+// The negated comparisons are the NaN handling: `!(x > y)` is true for a NaN x.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 /// A ray: origin and unit direction, with the reciprocal direction precomputed for box tests.
 #[derive(Clone, Copy, Debug)]
@@ -82,7 +84,7 @@ impl Triangle {
         let inv = 1.0 / det;
         let s = sub(ray.origin, self.v0);
         let u = dot(s, p) * inv;
-        if !(u >= -EDGE_SLACK && u <= 1.0 + EDGE_SLACK) {
+        if !(-EDGE_SLACK..=1.0 + EDGE_SLACK).contains(&u) {
             return None;
         }
         let q = cross(s, self.e1);
