@@ -105,7 +105,31 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
             return Err(e);
         }
     };
+    let sh_buf = match &objects.prt {
+        Some(p) => match Buffer::new(ctx, "sh_readback", p.project.coeffs_desc().size, usage, MemoryLocation::GpuToCpu) {
+            Ok(b) => Some(b),
+            Err(e) => {
+                ldr_buf.destroy(ctx);
+                hdr_buf.destroy(ctx);
+                r.destroy(ctx);
+                objects.destroy(ctx);
+                return Err(e);
+            }
+        },
+        None => None,
+    };
+    if let (Some(id), Some(b)) = (r.outputs.sh_readback, &sh_buf) {
+        r.executor.bind_buffer(id, b.buffer);
+    }
     let result = run_frames(ctx, req, &mut r, &mut objects, &ldr_buf, &hdr_buf);
+    let sh_coefficients = sh_buf.as_ref().map(|b| b.read_bytes().map(|bytes| {
+        let f = |c: &[u8]| f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+        bytes.chunks_exact(16).map(|c| [f(&c[0..4]), f(&c[4..8]), f(&c[8..12])]).collect::<Vec<_>>()
+    }));
+    if let Some(b) = sh_buf {
+        b.destroy(ctx);
+    }
+    let sh_coefficients = sh_coefficients.transpose()?;
     let frame = result.and_then(|times| {
         let ldr = ldr_buf.read_bytes()?;
         let raw = hdr_buf.read_bytes()?;
@@ -138,6 +162,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         height: req.height,
         device: ctx.device_name.clone(),
         validation: ctx.validation,
+        sh_coefficients,
     };
     Ok((frame, stats))
 }

@@ -77,6 +77,8 @@ pub struct Outputs {
     pub lightmaps: Vec<ResourceId>,
     /// The tone map's persistent state buffer, bound once.
     pub tone_state: Option<ResourceId>,
+    /// Capture only: the host buffer the frame's SH coefficients are copied into (PRT scenes).
+    pub sh_readback: Option<ResourceId>,
 }
 
 /// Bytes per pixel of the two readbacks (HDR: the default float16 scene colour;
@@ -91,7 +93,7 @@ pub fn readback_import() -> BufferImport {
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
 pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, height: u32) -> (Graph, Outputs) {
-    let SceneObjects { scene, sky, shadow, skinning, forward, display, frustum_view, tonemap } = objects;
+    let SceneObjects { scene, sky, shadow, skinning, forward, display, frustum_view, tonemap, prt } = objects;
     let (sky, shadow) = (sky.as_ref(), shadow.as_ref());
     let mut g = Graph::new();
     let mut out = Outputs::default();
@@ -100,11 +102,24 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
     let lightmap_images = forward.import_lightmaps(&mut g);
     let sky_texture = sky.map(|s| s.import(&mut g));
     out.sky_texture = sky_texture.as_ref().map(|t| t.id());
+    let prt_out = prt.as_ref().map(|p| {
+        let inputs = crate::techniques::prt::cube_capture::CaptureInputs {
+            sky: sky.zip(sky_texture.as_ref()).map(|(s, t)| (t, s.intensity())),
+            lightmaps: &lightmap_images,
+            frame: forward.frame_buffer(),
+            draws: forward.draws(),
+        };
+        p.add_passes(&mut g, scene, inputs)
+    });
     let mut msaa = forward.create_target(&mut g, width, height);
     if let (Some(sky), Some(texture)) = (sky, &sky_texture) {
         sky.add_pass_with(&mut g, texture, &mut msaa, forward.frame_buffer());
     }
-    let inputs = ForwardInputs { msaa, load: sky.is_some(), shadow: shadow_map.as_ref(), skinned: &skinned, lightmaps: &lightmap_images, width, height };
+    let inputs = ForwardInputs { msaa, load: sky.is_some(), shadow: shadow_map.as_ref(), skinned: &skinned, lightmaps: &lightmap_images, prt: None, width, height };
+    let inputs = ForwardInputs {
+        prt: prt.as_ref().zip(prt_out.as_ref()).map(|(p, o)| crate::scenes::forward::PrtDraws { hero: &p.hero, coeffs: &o.coeffs, world: &o.world, atlas: &o.atlas }),
+        ..inputs
+    };
     let (mut hdr, lightmaps) = forward.add_passes(&mut g, inputs);
     out.lightmaps = lightmaps;
     if let (true, Some(view)) = (views.shadow_frustum, frustum_view) {
@@ -125,6 +140,12 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
             add_readback(&mut g, "readback_hdr", &hdr, &mut hdr_buf);
             g.export_buffer(&hdr_buf);
             out.hdr_readback = Some(hdr_buf.id());
+            if let (Some(p), Some(o)) = (prt, &prt_out) {
+                let mut sh = g.import_buffer("sh_readback", BufferDesc { size: p.project.coeffs_desc().size, usage: vk::BufferUsageFlags::TRANSFER_DST }, readback_import());
+                crate::display::add_buffer_readback(&mut g, "readback_sh", &o.coeffs, &mut sh);
+                g.export_buffer(&sh);
+                out.sh_readback = Some(sh.id());
+            }
         }
         Target::Window { format, screenshot } => {
             if screenshot {

@@ -24,6 +24,8 @@ pub struct SceneObjects {
     /// The shadow-frustum debug view's pipeline, when the scene has a shadow light.
     pub frustum_view: Option<FrustumView>,
     pub tonemap: Tonemap,
+    /// The PRT passes, when the scene has a `[prt]` hero.
+    pub prt: Option<crate::techniques::prt::PrtPasses>,
 }
 
 impl SceneObjects {
@@ -44,7 +46,19 @@ impl SceneObjects {
         let skinning = if forward.skinned.is_empty() { None } else { Some(Skinning::new(ctx)?) };
         let frustum_view = scene.shadow.as_ref().map(|_| FrustumView::new(ctx, forward.hdr_format)).transpose()?;
         let tonemap = Tonemap::new(ctx, scene)?;
-        Ok(SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)?, frustum_view, tonemap })
+        let sun_light = sky.as_ref().and_then(|s| s.sun.as_ref()).map(|_| scene.lights.len());
+        let sun = sky.as_ref().and_then(|s| s.sun.as_ref().map(|x| (x, s.intensity())));
+        let prt = scene.prt.as_ref().map(|p| crate::techniques::prt::PrtPasses::new(ctx, scene, p, &forward, sun, sun_light)).transpose();
+        let mut objects = SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)?, frustum_view, tonemap, prt: None };
+        match prt {
+            Ok(p) => objects.prt = p,
+            // A stale or unbakeable PRT hero is reported; what was made is freed.
+            Err(e) => {
+                objects.destroy(ctx);
+                return Err(e);
+            }
+        }
+        Ok(objects)
     }
 
     pub fn build(&self, target: Target, views: Views, width: u32, height: u32) -> (Graph, Outputs) {
@@ -53,6 +67,9 @@ impl SceneObjects {
 
     /// Writes the per-frame uniforms. Call after the previous frame's fence was waited on.
     pub fn prepare_frame(&mut self, params: &FrameParams) -> Result<()> {
+        if let Some(p) = &mut self.prt {
+            p.prepare_frame(&self.scene, params)?;
+        }
         self.forward.prepare_frame(params)
     }
 
@@ -87,6 +104,9 @@ impl SceneObjects {
             v.destroy(ctx);
         }
         self.tonemap.destroy(ctx);
+        if let Some(p) = self.prt {
+            p.destroy(ctx);
+        }
     }
 }
 

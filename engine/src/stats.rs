@@ -26,6 +26,10 @@ pub struct Stats {
     pub device: String,
     /// Whether the Khronos validation layers (with synchronization validation) were on.
     pub validation: bool,
+    /// The last frame's SH lighting from `sh_project` (order² RGB rows, conventions.md's
+    /// basis), when the scene has a `[prt]` hero.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sh_coefficients: Option<Vec<[f32; 3]>>,
 }
 
 /// The median of a non-empty sample (the mean of the two middle values for even counts).

@@ -12,72 +12,7 @@ layout(location = 1) in vec3 world_normal;
 layout(location = 2) in vec2 uv1;
 layout(location = 0) out vec4 out_color;
 
-// The mesh's baked irradiance on its second UV set (a black texel when it has none).
-layout(set = 0, binding = 2) uniform sampler2D lightmap;
-
-#ifdef SHADOW
-layout(set = 0, binding = 1) uniform sampler2DShadow shadow_map;
-
-// Percentage-closer filtering over (2r+1)² taps of a linear comparison sampler: the fraction
-// of the neighbourhood the shadow light sees. Outside the map the light is unshadowed.
-float visibility(vec3 world) {
-    vec4 sc = shadow_coord(world);
-    if (sc.w == 0.0) {
-        return 1.0;
-    }
-    int r = int(frame.shadow.y);
-    float sum = 0.0;
-    for (int y = -r; y <= r; ++y) {
-        for (int x = -r; x <= r; ++x) {
-            sum += texture(shadow_map, vec3(sc.xy + vec2(x, y) * frame.shadow.x, sc.z));
-        }
-    }
-    return sum / float((2 * r + 1) * (2 * r + 1));
-}
-#endif
-
-const float PI = 3.14159265358979;
-// Dielectric reflectance at normal incidence.
-const vec3 F0 = vec3(0.04);
-
-// The BRDF times cos θ_l for unit n, l, v: what an irradiance E at normal incidence turns into.
-vec3 brdf_cos(vec3 n, vec3 l, vec3 v, vec3 albedo, float roughness) {
-    float ndl = max(dot(n, l), 0.0);
-    float ndv = max(dot(n, v), 1e-4);
-    if (ndl <= 0.0) {
-        return vec3(0.0);
-    }
-    // l = -v has no half vector; n stands in (the term is then 0 anyway through ndl).
-    vec3 lv = l + v;
-    vec3 h = dot(lv, lv) > 1e-12 ? normalize(lv) : n;
-    float a = max(roughness * roughness, 1e-3);
-    float a2 = a * a;
-    float ndh = max(dot(n, h), 0.0);
-    float denom = ndh * ndh * (a2 - 1.0) + 1.0;
-    float d = a2 / (PI * denom * denom);
-    float k = 0.5 * a;
-    float g = (ndl / (ndl * (1.0 - k) + k)) * (ndv / (ndv * (1.0 - k) + k));
-    vec3 f = F0 + (1.0 - F0) * pow(1.0 - max(dot(v, h), 0.0), 5.0);
-    vec3 specular = d * g * f / (4.0 * ndl * ndv);
-    return (albedo / PI * (1.0 - f) + specular) * ndl;
-}
-
-// Irradiance at normal incidence from light i, and the unit vector towards it.
-vec3 incoming(int i, out vec3 l) {
-    Light light = frame.lights[i];
-    if (light.position.w == LIGHT_DIRECTIONAL) {
-        l = light.position.xyz;
-        return light.radiance.rgb;
-    }
-    vec3 to_light = light.position.xyz - world_pos;
-    float d2 = max(dot(to_light, to_light), 1e-8);
-    l = to_light * inversesqrt(d2);
-    vec3 e = light.radiance.rgb / d2;  // inverse-square falloff
-    if (light.position.w == LIGHT_SPOT) {
-        e *= smoothstep(light.axis.w, light.cone.x, dot(-l, light.axis.xyz));
-    }
-    return e;
-}
+#include "forward_light.glsl"
 
 void main() {
     vec3 n = normalize(world_normal);

@@ -30,6 +30,13 @@ pub struct PrtDef {
     /// The capture point relative to the hero instance's origin (its chest, say).
     #[serde(default)]
     pub capture_offset: [f32; 3],
+    /// Normal-mapped PRT: band l = 1 rotated per pixel to the bumped normal (true), or dotted
+    /// per vertex with the rest (false).
+    #[serde(default)]
+    pub l1_per_pixel: bool,
+    /// Slope of the procedural bump that stands in for the hero's normal map (0: none).
+    #[serde(default)]
+    pub bump: f32,
     /// The capture's near and far planes.
     #[serde(default = "default_near")]
     pub near: f32,
@@ -89,6 +96,8 @@ pub struct Prt {
     pub bounces: u32,
     pub seed: u64,
     pub capture_offset: [f32; 3],
+    pub l1_per_pixel: bool,
+    pub bump: f32,
     pub near: f32,
     pub far: f32,
 }
@@ -136,6 +145,9 @@ pub(super) fn resolve(def: &PrtDef, mesh_names: &[String], instance_meshes: &[us
     if !(4..=1024).contains(&face_size) {
         return Err(err(def.face_size.span(), format!("prt face_size {face_size}: expected 4 to 1024 texels")));
     }
+    if !(def.bump >= 0.0 && def.bump.is_finite()) {
+        return Err(err(def.hero.span(), format!("prt bump {}: expected a finite slope ≥ 0", def.bump)));
+    }
     if def.samples == 0 || !(def.near > 0.0 && def.far > def.near && def.far.is_finite()) {
         return Err(err(def.hero.span(), "prt: samples must be ≥ 1 and 0 < near < far (finite)".into()));
     }
@@ -149,6 +161,8 @@ pub(super) fn resolve(def: &PrtDef, mesh_names: &[String], instance_meshes: &[us
         bounces: def.bounces,
         seed: def.seed,
         capture_offset: def.capture_offset,
+        l1_per_pixel: def.l1_per_pixel,
+        bump: def.bump,
         near: def.near,
         far: def.far,
     })

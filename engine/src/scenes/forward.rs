@@ -97,8 +97,19 @@ pub struct ForwardInputs<'a> {
     pub skinned: &'a [BufferHandle],
     /// The light maps, imported by [`Forward::import_lightmaps`].
     pub lightmaps: &'a [ImageHandle],
+    /// The PRT hero's draws, when the scene has one.
+    pub prt: Option<PrtDraws<'a>>,
     pub width: u32,
     pub height: u32,
+}
+
+/// What the PRT hero's draws read: the frame's SH coefficients (`sh_project`), each part's
+/// world transfer (`prt_transfer`) and the capture atlas (reflections).
+pub struct PrtDraws<'a> {
+    pub hero: &'a crate::techniques::prt::transfer::PrtHero,
+    pub coeffs: &'a BufferHandle,
+    pub world: &'a [BufferHandle],
+    pub atlas: &'a ImageHandle,
 }
 
 /// Where a draw's vertices come from.
@@ -252,6 +263,8 @@ pub struct Forward {
     /// Per shot, its Lua script if it has one, and the last error reported from it.
     scripts: Vec<Option<ShotScript>>,
     last_script_error: Option<String>,
+    /// The PRT hero mesh's static vertices as uploaded (for its bake), when the scene has one.
+    pub hero_static: Option<crate::mesh::MeshData>,
 }
 
 impl Forward {
@@ -308,6 +321,7 @@ impl Forward {
                 }
             });
         }
+        let hero_static = scene.prt.as_ref().map(|p| cpu[p.hero_mesh].0.clone());
         let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;
         let frame = Buffer::with_data(ctx, "forward.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
         let shadow_sampler = ctx.shadow_sampler()?;
@@ -327,6 +341,7 @@ impl Forward {
             lightmaps: Vec::new(),
             scripts,
             last_script_error: None,
+            hero_static,
         };
         // On an upload error, free what was made so far.
         match f.upload_lightmaps(ctx, lightmap_data).and_then(|_| f.upload(ctx, cpu)) {
@@ -425,6 +440,16 @@ impl Forward {
         out
     }
 
+    /// The skinned meshes (indices into `skinned`) of scene mesh `mesh`.
+    pub fn skinned_of_mesh(&self, mesh: usize) -> &[usize] {
+        &self.meshes[mesh].skinned
+    }
+
+    /// The lights of the `Frame` block, in order (the scene's, then the sky's sun).
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
     /// The `Frame` uniform buffer (the shadow pass reads it too).
     pub fn frame_buffer(&self) -> vk::Buffer {
         self.frame.buffer
@@ -440,7 +465,7 @@ impl Forward {
     /// Adds the `forward` pass (see [`ForwardInputs`]); returns the resolved single-sample HDR
     /// image and the light maps' ids.
     pub fn add_passes(&self, g: &mut Graph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>) {
-        let ForwardInputs { mut msaa, load, shadow, skinned, lightmaps, width, height } = inputs;
+        let ForwardInputs { mut msaa, load, shadow, skinned, lightmaps, prt, width, height } = inputs;
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(self.hdr_format, width, height));
         let pipeline = self.pipeline;
@@ -463,6 +488,8 @@ impl Forward {
         for l in lightmaps {
             pass.read_image(l, Access::SampledRead(Stage::Fragment));
         }
+        let hero = prt.as_ref().map(|p| hero_draws(&mut pass, p, &draws));
+        let draws: Vec<Draw> = draws.into_iter().filter(|d| hero.as_ref().is_none_or(|h| d.instance != h.instance)).collect();
         let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
         let lightmap_ids: Vec<ResourceId> = lightmaps.iter().map(ImageHandle::id).collect();
         let imported = lightmap_ids.clone();
@@ -470,6 +497,10 @@ impl Forward {
             let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
             ctx.bind_pipeline(&pipeline);
             let uniforms = Binding::ExternalUniform { binding: 0, buffer: frame };
+            if let Some(h) = &hero {
+                h.record(ctx, &scene, f.time, [uniforms, Binding::Sampled { binding: 2, image: lightmap_ids[0], sampler: lightmap_sampler }], shadow_binding, &skinned);
+                ctx.bind_pipeline(&pipeline);
+            }
             for d in &draws {
                 let lightmap = Binding::Sampled { binding: 2, image: lightmap_ids[d.lightmap], sampler: lightmap_sampler };
                 match shadow_binding {
@@ -501,5 +532,73 @@ impl Forward {
         ctx.release_pipeline(&self.pipeline);
         ctx.release_sampler(self.shadow_sampler);
         ctx.release_sampler(self.lightmap_sampler);
+    }
+}
+
+/// The hero's draws through the PRT pipeline, with what each reads.
+struct HeroDraws {
+    instance: usize,
+    pipeline: Pipeline,
+    /// Per draw: the draw and its part's world-transfer buffer.
+    draws: Vec<(Draw, ResourceId)>,
+    coeffs: ResourceId,
+    atlas: ResourceId,
+    atlas_sampler: vk::Sampler,
+    /// pc.lightmap: y band 1 per pixel, z the light to skip, w the bump; pc.emission.a the face.
+    knobs: Vec4,
+    face: f32,
+}
+
+/// Declares the hero's reads on the forward pass and picks its draws.
+fn hero_draws(pass: &mut rendergraph::PassBuilder<'_>, p: &PrtDraws<'_>, draws: &[Draw]) -> HeroDraws {
+    let h = p.hero;
+    pass.read_buffer(p.coeffs, Access::StorageRead(Stage::Vertex));
+    for w in p.world {
+        pass.read_buffer(w, Access::StorageRead(Stage::Vertex));
+    }
+    pass.read_image(p.atlas, Access::SampledRead(Stage::Fragment));
+    let mine = draws
+        .iter()
+        .filter(|d| d.instance == h.prt.hero_instance)
+        .filter_map(|d| {
+            let skinned = match d.vertices {
+                VertexSource::Skinned(k) => Some(k),
+                VertexSource::Buffer(_) => None,
+            };
+            h.part_of(skinned).map(|part| (*d, p.world[part].id()))
+        })
+        .collect();
+    let skip = h.sun_light.map_or(-1.0, |i| i as f32);
+    HeroDraws {
+        instance: h.prt.hero_instance,
+        pipeline: h.lit,
+        draws: mine,
+        coeffs: p.coeffs.id(),
+        atlas: p.atlas.id(),
+        atlas_sampler: h.atlas_sampler,
+        knobs: Vec4::new(0.0, h.prt.l1_per_pixel as u32 as f32, skip, h.prt.bump),
+        face: h.prt.face_size as f32,
+    }
+}
+
+impl HeroDraws {
+    fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_>, scene: &Scene, t: f64, base: [Binding; 2], shadow: Option<Binding>, skinned: &[ResourceId]) {
+        ctx.bind_pipeline(&self.pipeline);
+        for (d, world) in &self.draws {
+            let mut b = vec![
+                base[0],
+                base[1],
+                Binding::StorageBuffer { binding: 4, buffer: self.coeffs },
+                Binding::StorageBuffer { binding: 5, buffer: *world },
+                Binding::Sampled { binding: 6, image: self.atlas, sampler: self.atlas_sampler },
+            ];
+            b.extend(shadow);
+            ctx.push_bindings(&self.pipeline, &b);
+            let mut push = push_for(scene, d.instance, t);
+            push.lightmap = self.knobs;
+            push.emission.w = self.face;
+            ctx.push_constants(&self.pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
+            d.record(ctx, skinned);
+        }
     }
 }

@@ -84,6 +84,16 @@ impl SkinnedMesh {
         self.joints.as_mut().ok_or_else(|| EngineError::Memory("skinned mesh not uploaded".into()))?.write(matrices)
     }
 
+    /// The source vertices (positions, normals, joints, weights) and this frame's joint
+    /// matrices, for passes that blend the bones themselves (PRT's transfer rotation).
+    pub fn source_buffer(&self) -> vk::Buffer {
+        self.source.as_ref().map_or(vk::Buffer::null(), |b| b.buffer)
+    }
+
+    pub fn joints_buffer(&self) -> vk::Buffer {
+        self.joints.as_ref().map_or(vk::Buffer::null(), |b| b.buffer)
+    }
+
     pub fn index_buffer(&self) -> vk::Buffer {
         self.index_buffer.as_ref().map_or(vk::Buffer::null(), |b| b.buffer)
     }

@@ -5,3 +5,6 @@ pub mod bake;
 pub mod cube_capture;
 pub mod run;
 pub mod sh_project;
+pub mod transfer;
+pub mod passes;
+pub use passes::{PrtOutputs, PrtPasses};

@@ -1,0 +1,77 @@
+//! The PRT technique's objects in a frame: `cube_capture` → `sh_project` (with the sun added
+//! as a cone) → `prt_transfer`, whose outputs the hero's forward draws read.
+use super::cube_capture::{CaptureInputs, CubeCapture};
+use super::sh_project::{ShProject, SunCone};
+use super::transfer::PrtHero;
+use crate::context::Context;
+use crate::error::Result;
+use crate::frame::FrameParams;
+use crate::lighting::sun::SunExtraction;
+use crate::scene::{Prt, Scene};
+use crate::scenes::forward::Forward;
+use rendergraph::{BufferHandle, Graph, ImageHandle};
+
+pub struct PrtPasses {
+    pub capture: CubeCapture,
+    pub project: ShProject,
+    pub hero: PrtHero,
+    pub sun: Option<SunCone>,
+}
+
+/// What the PRT passes leave for the forward pass.
+pub struct PrtOutputs {
+    pub atlas: ImageHandle,
+    pub coeffs: BufferHandle,
+    pub world: Vec<BufferHandle>,
+}
+
+/// The sky's extracted sun as the cone `sh_project` adds: its solid angle Ω gives the half-angle
+/// (Ω = 2π(1 − cosα)), and its irradiance at normal incidence, scaled like the sky, the
+/// radiance (E = π·L·sin²α), so the cone carries exactly the energy taken out of the texture.
+pub fn sun_cone(sun: &SunExtraction, intensity: f32) -> SunCone {
+    let cos_alpha = (1.0 - sun.solid_angle / (2.0 * std::f64::consts::PI)).clamp(-1.0, 1.0);
+    let half_angle = cos_alpha.acos().max(1e-4);
+    let e = sun.irradiance.map(|v| v * intensity as f64);
+    SunCone { direction: sun.direction, half_angle, radiance: crate::sh::light::disk_radiance(e, half_angle) }
+}
+
+impl PrtPasses {
+    /// `sun`: the sky's extracted sun and the sky's intensity; `sun_light`: its index among
+    /// the forward pass's lights.
+    pub fn new(ctx: &Context, scene: &Scene, prt: &Prt, forward: &Forward, sun: Option<(&SunExtraction, f32)>, sun_light: Option<usize>) -> Result<Self> {
+        let hero = PrtHero::new(ctx, scene, prt, forward, sun_light)?;
+        let capture = match CubeCapture::new(ctx, scene, prt) {
+            Ok(c) => c,
+            Err(e) => {
+                hero.destroy(ctx);
+                return Err(e);
+            }
+        };
+        let project = match ShProject::new(ctx, prt.order, prt.face_size) {
+            Ok(p) => p,
+            Err(e) => {
+                hero.destroy(ctx);
+                capture.destroy(ctx);
+                return Err(e);
+            }
+        };
+        Ok(PrtPasses { capture, project, hero, sun: sun.map(|(s, i)| sun_cone(s, i)) })
+    }
+
+    pub fn prepare_frame(&mut self, scene: &Scene, params: &FrameParams) -> Result<()> {
+        self.capture.prepare_frame(scene, params)
+    }
+
+    pub fn add_passes(&self, g: &mut Graph, scene: &Scene, inputs: CaptureInputs<'_>) -> PrtOutputs {
+        let atlas = self.capture.add_pass(g, scene, inputs);
+        let coeffs = self.project.add_passes(g, &atlas, self.sun);
+        let world = self.hero.add_transfer_pass(g, scene);
+        PrtOutputs { atlas, coeffs, world }
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        self.capture.destroy(ctx);
+        self.project.destroy(ctx);
+        self.hero.destroy(ctx);
+    }
+}

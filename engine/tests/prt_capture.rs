@@ -1,0 +1,134 @@
+//! `cube_capture` → `sh_project` in a real frame graph, under validation: a light card's
+//! coefficients against an f64 twin that rasterizes the same card into the same atlas texels
+//! (so face orientation, the face matrices and the card's placement are all checked), and the
+//! coefficients following the card as it orbits. The hero is a torus whose bake is cached in a
+//! scratch directory.
+use whiteout_engine::capture::{render_frames, CaptureRequest};
+use whiteout_engine::context::{Context, ContextDesc};
+use whiteout_engine::scene::Scene;
+use whiteout_engine::sh::basis::coefficient_count;
+use whiteout_engine::sh::cube::{atlas_texel, face_direction, projection_lut};
+use whiteout_engine::techniques::prt::sh_project::{sh_project_f64, tree_error_bound};
+
+const FACE: usize = 32;
+const RADIANCE: f64 = 8.0; // exact in float16
+
+fn ctx() -> Context {
+    let _ = env_logger::builder().is_test(true).try_init();
+    let dir = std::env::temp_dir().join(format!("whiteout-prt-capture-{}", std::process::id()));
+    std::env::set_var("WHITEOUT_CACHE", &dir);
+    Context::new(&ContextDesc { validation: true, device: None }).unwrap()
+}
+
+/// A torus hero at the origin (captured from (0, 0.2, 0)), black surroundings, one card.
+fn scene(card: &str) -> Scene {
+    let text = format!(
+        "[scene]\nname = \"capture_test\"\nambient = [0.0, 0.0, 0.0]\nbackground = [0.0, 0.0, 0.0]\n\
+         [[mesh]]\nname = \"hero\"\ntorus = {{ major = 0.3, minor = 0.1, rings = 16, sides = 8 }}\n\
+         [[instance]]\nmesh = \"hero\"\n\
+         [[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n\
+         [prt]\nhero = \"hero\"\norder = 4\nface_size = {FACE}\nsamples = 8\nbounces = 0\ncapture_offset = [0.0, 0.2, 0.0]\n\
+         [[light_card]]\n{card}\nradiance = [{RADIANCE}, {h}, {q}]\n",
+        h = RADIANCE / 2.0,
+        q = RADIANCE / 4.0
+    );
+    Scene::parse("capture_test.toml", &text, std::path::Path::new(".")).unwrap()
+}
+
+/// Whether the ray from `eye` along `d` hits the square of half-size `h` at `c` facing `eye`
+/// (the construction of light_card.vert, in f64).
+fn hits_card(eye: [f64; 3], d: [f64; 3], c: [f64; 3], h: f64) -> bool {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let norm = |a: [f64; 3]| { let l = dot(a, a).sqrt(); a.map(|v| v / l) };
+    let dir = norm(sub(eye, c));
+    let up = if dir[1].abs() < 0.99 { [0.0, 1.0, 0.0] } else { [1.0, 0.0, 0.0] };
+    let right = norm(cross(up, dir));
+    let up2 = cross(dir, right);
+    let denom = dot(d, dir);
+    if denom >= 0.0 {
+        return false;
+    }
+    let t = dot(sub(c, eye), dir) / denom;
+    let p = [eye[0] + t * d[0], eye[1] + t * d[1], eye[2] + t * d[2]];
+    let q = sub(p, c);
+    dot(q, right).abs() <= h && dot(q, up2).abs() <= h
+}
+
+/// The f64 twin of the capture (texel centres inside the card get its radiance) and, per
+/// coefficient, the weight of texels whose coverage a hundredth of a texel could flip.
+fn twin(eye: [f64; 3], centre: [f64; 3], half: f64) -> (Vec<[f64; 3]>, Vec<f64>) {
+    let k = coefficient_count(4);
+    let lut = projection_lut(FACE, 4);
+    let mut atlas = vec![[0.0; 3]; 6 * FACE * FACE];
+    let mut ambiguous = vec![0.0; k];
+    for (t, texel) in atlas.iter_mut().enumerate() {
+        let (f, i, j) = atlas_texel(t, FACE);
+        let at = |di: f64, dj: f64| {
+            let u = 2.0 * (i as f64 + 0.5 + di) / FACE as f64 - 1.0;
+            let v = 2.0 * (j as f64 + 0.5 + dj) / FACE as f64 - 1.0;
+            hits_card(eye, face_direction(f, u, v), centre, half)
+        };
+        if at(0.0, 0.0) {
+            *texel = [RADIANCE, RADIANCE / 2.0, RADIANCE / 4.0];
+        }
+        let flips = [(0.01, 0.0), (-0.01, 0.0), (0.0, 0.01), (0.0, -0.01)].iter().any(|&(a, b)| at(a, b) != at(0.0, 0.0));
+        if flips {
+            for c in 0..k {
+                ambiguous[c] += lut[t * k + c].abs() * RADIANCE;
+            }
+        }
+    }
+    let coeffs = sh_project_f64(4, FACE, &atlas, None);
+    let bound = tree_error_bound(4, FACE, &atlas, None);
+    let tol = ambiguous.iter().zip(&bound).map(|(a, b)| a + b[0]).collect();
+    (coeffs, tol)
+}
+
+fn capture(ctx: &Context, s: Scene, time: f64) -> Vec<[f32; 3]> {
+    let req = CaptureRequest { time: Some(time), ..CaptureRequest::new(s, 32, 18) };
+    let (_, stats) = render_frames(ctx, &req).unwrap();
+    assert_eq!((stats.validation_errors, stats.validation_warnings), (0, 0), "validation: {:?}", ctx.validation_messages());
+    for p in ["cube_capture", "sh_project", "prt_transfer", "forward"] {
+        assert!(stats.passes.iter().any(|q| q == p), "{p} not live in {:?}", stats.passes);
+    }
+    stats.sh_coefficients.expect("a PRT scene reports its SH coefficients")
+}
+
+#[test]
+fn cube_capture_of_a_light_card_matches_its_f64_twin() {
+    let ctx = ctx();
+    // The card 1.5 m from the capture point towards +x, a little up and behind: it lands on
+    // the +X face, off centre, so a wrong face orientation or matrix moves it.
+    let gpu = capture(&ctx, scene("position = [1.5, 0.5, -0.4]\nsize = 0.6"), 0.0);
+    let (cpu, tol) = twin([0.0, 0.2, 0.0], [1.5, 0.5, -0.4], 0.3);
+    assert!(cpu[0][0] > 0.1, "the twin sees the card: c0 = {}", cpu[0][0]);
+    for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+        // Red carries RADIANCE; green and blue are halves and quarters, so the tolerance scales.
+        for (ch, scale) in [1.0, 0.5, 0.25].iter().enumerate() {
+            let e = (g[ch] as f64 - c[ch]).abs();
+            assert!(e <= tol[i] * scale, "c{i}[{ch}]: gpu {} twin {} (tolerance {})", g[ch], c[ch], tol[i] * scale);
+        }
+    }
+    // The card is at +x: Y11 = −K·x, so c3 is negative, as large as band 1 gets.
+    assert!(gpu[3][0] < 0.0 && gpu[3][0].abs() > gpu[1][0].abs() && gpu[3][0].abs() > gpu[2][0].abs(), "{:?}", &gpu[..4]);
+}
+
+#[test]
+fn sh_lighting_follows_an_orbiting_light_card() {
+    let ctx = ctx();
+    // An orbit of radius 1.5 about (0, 0.4, 0) at 1 rad/s: at t = 0 the card is at +x, at
+    // t = π/2 at +z (orbit angle a: (r·cos a, ·, r·sin a)).
+    let s = scene("position = [0.0, 0.4, 0.0]\nsize = 0.5\norbit = { radius = 1.5, speed = 1.0 }");
+    let a = capture(&ctx, s.clone(), 0.0);
+    let b = capture(&ctx, s, std::f64::consts::FRAC_PI_2);
+    // Band 1 points at the card: (−c11, −c1−1, c10) ∝ its direction.
+    let dir = |c: &[[f32; 3]]| [-c[3][0], -c[1][0], c[2][0]];
+    let (da, db) = (dir(&a), dir(&b));
+    assert!(da[0] > 0.0 && da[0] > da[2].abs() * 5.0, "t = 0: band 1 should point to +x: {da:?}");
+    assert!(db[2] > 0.0 && db[2] > db[0].abs() * 5.0, "t = π/2: band 1 should point to +z: {db:?}");
+    // The same card at the same distance: c0 is unchanged to within the capture's texel
+    // coverage (a few per cent at 32²).
+    assert!((a[0][0] - b[0][0]).abs() < 0.1 * a[0][0], "c0 {} vs {}", a[0][0], b[0][0]);
+}

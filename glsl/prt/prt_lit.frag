@@ -1,0 +1,63 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// The hero, PRT-lit: albedo × the transfer-weighted SH lighting (clamped at 0), with band 1
+// rotated per pixel to the bumped normal when asked (the seed's normal-mapped PRT), plus the
+// scene's direct lights except the sun (it is in the SH, added by sh_project as a cone, and in
+// the transfer's self-shadowing), plus the capture's reflection masked by specular occlusion
+// from the visibility aperture of bands 0–1.
+#include "forward.glsl"
+#include "color.glsl"
+#include "sh_aperture.glsl"
+#include "prt_shading.glsl"
+
+layout(location = 0) in vec3 world_pos;
+layout(location = 1) in vec3 world_normal;
+layout(location = 2) in vec2 uv1;
+layout(location = 3) in vec3 prt_rest;
+layout(location = 4) in vec3 prt_l1;
+layout(location = 5) in vec4 visibility_bands;
+layout(location = 0) out vec4 out_color;
+
+layout(location = 6) flat in vec3 sh_l1[3];
+layout(set = 0, binding = 6) uniform sampler2D atlas;
+
+#include "forward_light.glsl"
+
+// pc.lightmap: y = 1 for band 1 per pixel; z = the light index to skip (the sun), −1 none;
+// w = bump strength. pc.emission.a: the capture's face size.
+void main() {
+    vec3 nv = normalize(world_normal);
+    vec3 n = bumped_normal(nv, world_pos, pc.lightmap.w);
+    vec3 v = normalize(frame.eye.xyz - world_pos);
+    vec3 albedo = pc.material.rgb;
+    vec3 prt = prt_rest;
+    if (pc.lightmap.y > 0.5) {
+        vec3 t1 = rotate_band1(rotation_between(nv, n), prt_l1);
+        prt += t1.x * sh_l1[0] + t1.y * sh_l1[1] + t1.z * sh_l1[2];
+    }
+    vec3 radiance = albedo * max(prt, vec3(0.0)) + pc.emission.rgb;
+    int count = min(int(frame.ambient.w), MAX_LIGHTS);
+    for (int i = 0; i < count; ++i) {
+        if (i == int(pc.lightmap.z)) {
+            continue;
+        }
+        vec3 l;
+        vec3 e = incoming(i, l);
+#ifdef SHADOW
+        if (i == int(frame.shadow.z)) {
+            e *= visibility(world_pos);
+        }
+#endif
+        radiance += e * brdf_cos(n, l, v, albedo, pc.material.a);
+    }
+    // The reflection of the capture, masked where the vertex's own geometry hides it. The
+    // lobe's half-angle grows with roughness (a heuristic: π/2 at roughness 1).
+    vec3 r = reflect(-v, n);
+    float lobe_cos = cos(clamp(pc.material.a, 0.02, 1.0) * 1.5707963);
+    float occlusion = specular_occlusion(visibility_cone(visibility_bands, nv), r, lobe_cos);
+    float fresnel = 0.04 + 0.96 * pow(1.0 - max(dot(n, v), 0.0), 5.0);
+    radiance += fresnel * occlusion * sample_atlas(atlas, r, pc.emission.a);
+    float dist = max(length(frame.eye.xyz - world_pos) - frame.fog.x, 0.0);
+    float transmittance = exp(-frame.fog_color.w * dist);
+    out_color = vec4(hdr_store(mix(frame.fog_color.rgb, radiance, transmittance)), 1.0);
+}
