@@ -169,13 +169,18 @@ fn whiteout_capture_matches_golden() {
 
 /// The tone-map scene is captured with its overlay on (histogram, ceilings, map, curve).
 #[test]
+fn prt_capture_matches_golden() {
+    capture_matches_golden("prt");
+}
+
+#[test]
 fn tonemap_capture_matches_golden() {
     capture_matches_golden_with("tonemap", &["--overlay"]);
 }
 
 #[test]
 fn every_built_in_scene_has_a_golden_capture_test() {
-    let tested = ["lighting", "lightmap", "smoke", "tonemap", "whiteout"];
+    let tested = ["lighting", "lightmap", "prt", "smoke", "tonemap", "whiteout"];
     assert_eq!(built_in_scenes(), tested, "add a *_capture_matches_golden test for each new scene");
 }
 

@@ -132,3 +132,61 @@ fn sh_lighting_follows_an_orbiting_light_card() {
     // coverage (a few per cent at 32²).
     assert!((a[0][0] - b[0][0]).abs() < 0.1 * a[0][0], "c0 {} vs {}", a[0][0], b[0][0]);
 }
+
+/// The torus hero under the sunrise sky (sun extracted and added back as a cone), seen close.
+fn lit_scene(knobs: &str) -> Scene {
+    let text = format!(
+        "[scene]\nname = \"prt_knobs\"\nambient = [0.0, 0.0, 0.0]\n\
+         [sky]\nexr = \"/usr/share/blender/datafiles/studiolights/world/sunrise.exr\"\nintensity = 0.15\n\
+         [[mesh]]\nname = \"hero\"\ntorus = {{ major = 0.5, minor = 0.2, rings = 24, sides = 12 }}\nalbedo = [0.8, 0.8, 0.8]\nroughness = 0.9\n\
+         [[instance]]\nmesh = \"hero\"\nrotation_deg = [70.0, 0.0, 0.0]\n\
+         [[camera]]\nname = \"c\"\nposition = [0.0, 0.3, 1.8]\ntarget = [0.0, 0.0, 0.0]\n\
+         [prt]\nhero = \"hero\"\norder = 3\nface_size = 16\nsamples = 16\nbounces = 0\n{knobs}\n"
+    );
+    Scene::parse("prt_knobs.toml", &text, std::path::Path::new(".")).unwrap()
+}
+
+fn frame(ctx: &Context, s: Scene) -> Vec<u8> {
+    let (f, stats) = render_frames(ctx, &CaptureRequest::new(s, 96, 64)).unwrap();
+    assert_eq!((stats.validation_errors, stats.validation_warnings, stats.nonfinite_pixels), (0, 0, 0));
+    f.ldr
+}
+
+fn max_code_difference(a: &[u8], b: &[u8]) -> u8 {
+    a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0)
+}
+
+#[test]
+fn band_one_per_pixel_without_a_bump_equals_the_per_vertex_dot_product() {
+    let ctx = ctx();
+    // Interpolation is linear, so dotting band 1 per pixel with the unrotated transfer gives
+    // what the vertex shader's dot product interpolates to: equal up to fp32 rounding.
+    let vertex = frame(&ctx, lit_scene("l1_per_pixel = false"));
+    let pixel = frame(&ctx, lit_scene("l1_per_pixel = true\nbump = 0.0"));
+    assert!(max_code_difference(&vertex, &pixel) <= 1, "per-pixel band 1 differs by {} code values", max_code_difference(&vertex, &pixel));
+    // A bump rotates band 1 per pixel: the picture changes.
+    let bumped = frame(&ctx, lit_scene("l1_per_pixel = true\nbump = 0.5"));
+    assert!(max_code_difference(&vertex, &bumped) > 4, "the bump does not change the shading");
+    // So does the ringing window on the transfer.
+    let hann = frame(&ctx, lit_scene("window = \"hann\""));
+    assert!(max_code_difference(&vertex, &hann) > 2, "the window does not change the shading");
+}
+
+#[test]
+fn a_corrupt_prt_cache_is_reported_and_rebaked() {
+    let ctx = ctx();
+    // Its own name, so its cache file is not one the other tests read concurrently.
+    let s = Scene { name: "corrupt_cache_test".into(), ..scene("position = [1.5, 0.5, -0.4]\nsize = 0.6") };
+    let path = whiteout_engine::techniques::prt::transfer::cache_path(&s, s.prt.as_ref().unwrap());
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(&path, b"WPRT but not really a PRT file").unwrap();
+    let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &s).unwrap();
+    let why = objects.prt.as_ref().unwrap().hero.baked_because.clone();
+    objects.destroy(&ctx);
+    let why = why.expect("a corrupt cache must be re-baked, not used");
+    assert!(why.contains(&path.display().to_string()), "the reason names the file: {why}");
+    // The re-bake replaced it with a good file, which the next load uses as it is.
+    let again = whiteout_engine::renderer::SceneObjects::new(&ctx, &s).unwrap();
+    assert_eq!(again.prt.as_ref().unwrap().hero.baked_because, None);
+    again.destroy(&ctx);
+}

@@ -1,0 +1,172 @@
+//! `prt_transfer.comp` on the GPU against its f64 twin (`transfer::world_transfer_f64`), under
+//! validation: skinned vertices blending two to four bones (two 90° apart among them, whose
+//! linear blend is not a rotation), a scaled and rotated instance, every ringing window, and
+//! static vertices. Tolerance 1e-5 on coefficients of magnitude ≤ 1, the bound for
+//! fp32 SH rotation.
+use ash::vk;
+use glam::{Mat4, Quat, Vec3, Vec4};
+use gpu_allocator::MemoryLocation;
+use rendergraph::executor::{Binding, Executor};
+use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind, Stage};
+use whiteout_engine::context::{Context, ContextDesc, SlotDesc};
+use whiteout_engine::frame::FrameParams;
+use whiteout_engine::memory::Buffer;
+use whiteout_engine::renderer::compile;
+use whiteout_engine::scenes::skinning::SkinVertex;
+use whiteout_engine::sh::rotate::Mat3;
+use whiteout_engine::sh::window::RingingWindow;
+use whiteout_engine::techniques::prt::transfer::{world_transfer_f64, WORLD_FLOATS};
+
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct Push {
+    instance_rows: [Vec4; 3],
+    window: Vec4,
+    count: u32,
+    order: u32,
+    skinned: u32,
+}
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn signed(&mut self) -> f32 {
+        2.0 * self.next() - 1.0
+    }
+}
+
+fn joints() -> Vec<Mat4> {
+    let r = |axis: Vec3, deg: f32| Quat::from_axis_angle(axis.normalize(), deg.to_radians());
+    vec![
+        Mat4::from_rotation_translation(r(Vec3::Y, 0.0), Vec3::new(0.1, 0.0, 0.0)),
+        Mat4::from_rotation_translation(r(Vec3::Y, 90.0), Vec3::new(0.0, 0.2, 0.0)),
+        Mat4::from_scale_rotation_translation(Vec3::splat(1.3), r(Vec3::new(1.0, 2.0, 0.5), 40.0), Vec3::ZERO),
+        Mat4::from_rotation_translation(r(Vec3::new(-0.3, 0.2, 1.0), 170.0), Vec3::new(0.0, 0.0, 0.3)),
+    ]
+}
+
+fn vertices(rng: &mut Rng, n: usize) -> Vec<SkinVertex> {
+    (0..n)
+        .map(|i| {
+            let mut w = [rng.next() + 0.01, rng.next(), rng.next(), rng.next()];
+            if i % 3 == 0 {
+                // Exactly the two bones 90° apart, half and half.
+                w = [0.5, 0.5, 0.0, 0.0];
+            }
+            let s: f32 = w.iter().sum();
+            SkinVertex { position: [0.0, 0.0, 0.0, 1.0], normal: [0.0, 1.0, 0.0, 0.0], joints: [0, 1, 2, 3], weights: w.map(|x| x / s) }
+        })
+        .collect()
+}
+
+fn blend_f64(v: &SkinVertex, joints: &[Mat4]) -> Mat3 {
+    let mut m = [[0.0f64; 3]; 3];
+    for (k, &j) in v.joints.iter().enumerate() {
+        let cols = glam::Mat3::from_mat4(joints[j as usize]).to_cols_array_2d();
+        for c in 0..3 {
+            for r in 0..3 {
+                m[c][r] += v.weights[k] as f64 * cols[c][r] as f64;
+            }
+        }
+    }
+    m
+}
+
+/// Runs the pass over `verts` with baked data `baked` (order² + 4 floats per vertex).
+fn run(ctx: &Context, verts: &[SkinVertex], joints: &[Mat4], baked: &[f32], push: Push) -> Vec<f32> {
+    let slot = |binding| SlotDesc { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::COMPUTE };
+    let words = whiteout_spirv::get("prt/prt_transfer.comp").unwrap();
+    let pipeline = ctx.compute_pipeline("prt_transfer_test", words, &[slot(0), slot(1), slot(2), slot(3)], std::mem::size_of::<Push>() as u32).unwrap();
+    let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+    let src = Buffer::with_data(ctx, "src", storage, verts).unwrap();
+    let jnt = Buffer::with_data(ctx, "joints", storage, joints).unwrap();
+    let bkd = Buffer::with_data(ctx, "baked", storage, baked).unwrap();
+    let size = (verts.len() * WORLD_FLOATS * 4) as u64;
+    let mut g = Graph::new();
+    let mut out = g.create_buffer("world", BufferDesc { size, usage: vk::BufferUsageFlags::empty() });
+    let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
+    let mut rb = g.import_buffer("readback", BufferDesc { size, usage: vk::BufferUsageFlags::empty() }, import);
+    let (s, j, b, o) = (src.buffer, jnt.buffer, bkd.buffer, out.id());
+    let mut pass = g.add_pass("prt_transfer", PassKind::Compute);
+    pass.write_buffer(&mut out, Access::StorageWrite(Stage::Compute));
+    pass.record(move |ctx| {
+        ctx.bind_pipeline(&pipeline);
+        let bindings = [
+            Binding::ExternalStorage { binding: 0, buffer: s },
+            Binding::ExternalStorage { binding: 1, buffer: j },
+            Binding::ExternalStorage { binding: 2, buffer: b },
+            Binding::StorageBuffer { binding: 3, buffer: o },
+        ];
+        ctx.push_bindings(&pipeline, &bindings);
+        ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &push);
+        ctx.dispatch(push.count.div_ceil(64), 1, 1);
+    });
+    whiteout_engine::display::add_buffer_readback(&mut g, "readback", &out, &mut rb);
+    g.export_buffer(&rb);
+    let plan = compile(ctx, &g).unwrap();
+    let gpu = ctx.gpu();
+    let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
+    let readback = Buffer::new(ctx, "readback", size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
+    exec.bind_buffer(rb.id(), readback.buffer);
+    let frame = ctx.frame_slot("prt-transfer-test").unwrap();
+    ctx.begin_frame(&frame).unwrap();
+    exec.record(&gpu, frame.cmd, &FrameParams::default()).unwrap();
+    ctx.submit_frame(&frame, None, None).unwrap();
+    ctx.wait_frame(&frame).unwrap();
+    let floats = readback.read_bytes().unwrap().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    ctx.destroy_frame_slot(frame);
+    exec.destroy(&gpu, &mut ctx.allocator());
+    for buf in [readback, src, jnt, bkd] {
+        buf.destroy(ctx);
+    }
+    ctx.release_pipeline(&pipeline);
+    floats
+}
+
+#[test]
+fn prt_transfer_matches_its_f64_twin() {
+    let _ = env_logger::builder().is_test(true).try_init();
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let joints = joints();
+    let instance = Quat::from_axis_angle(Vec3::new(0.3, 1.0, -0.2).normalize(), 1.1);
+    let inst3 = glam::Mat3::from_quat(instance);
+    let inst_f64: Mat3 = inst3.to_cols_array_2d().map(|c| c.map(|v| v as f64));
+    let rows = [0, 1, 2].map(|i| inst3.row(i).extend(0.0));
+    let mut worst = 0.0f64;
+    for (order, window, skinned) in [(4, RingingWindow::None, true), (3, RingingWindow::Hann, true), (2, RingingWindow::Lanczos, true), (4, RingingWindow::Hann, false)] {
+        let k = order * order;
+        let n = 150;
+        let verts = vertices(&mut rng, n);
+        let baked: Vec<f32> = (0..n * (k + 4)).map(|_| rng.signed()).collect();
+        let w = window.factors(order);
+        let wv = Vec4::from_array(std::array::from_fn(|l| w.get(l).copied().unwrap_or(0.0) as f32));
+        let push = Push { instance_rows: rows, window: wv, count: n as u32, order: order as u32, skinned: skinned as u32 };
+        let gpu = run(&ctx, &verts, &joints, &baked, push);
+        for (i, v) in verts.iter().enumerate() {
+            let t = &baked[i * (k + 4)..i * (k + 4) + k];
+            let vis: [f32; 4] = baked[i * (k + 4) + k..(i + 1) * (k + 4)].try_into().unwrap();
+            let blend = skinned.then(|| blend_f64(v, &joints));
+            let (wt, wvis) = world_transfer_f64(order, t, vis, blend, inst_f64, window);
+            let g = &gpu[i * WORLD_FLOATS..(i + 1) * WORLD_FLOATS];
+            for c in 0..16 {
+                let want = if c < k { wt[c] } else { 0.0 };
+                let e = (g[c] as f64 - want).abs();
+                worst = worst.max(e);
+                assert!(e < 1e-5, "order {order} {window:?} vertex {i} c{c}: gpu {} twin {want}", g[c]);
+            }
+            for c in 0..4 {
+                let e = (g[16 + c] as f64 - wvis[c]).abs();
+                assert!(e < 1e-5, "visibility {c}: gpu {} twin {}", g[16 + c], wvis[c]);
+            }
+        }
+    }
+    eprintln!("prt_transfer: worst |Δ| = {worst:e}");
+    let c = ctx.validation_counts();
+    assert_eq!((c.errors, c.warnings), (0, 0), "{:?}", ctx.validation_messages());
+}
