@@ -165,6 +165,9 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     if want("sh_project") {
         crate::bench_sh::sh_project_rows(&ctx, a.runs, &mut rows, &mut notes)?;
     }
+    if want("prt") {
+        crate::bench_sh::prt_rows(&ctx, w, h, &mut rows)?;
+    }
     write_outputs(&a, &ctx.device_name, w, h, &rows, &notes)
 }
 

@@ -7,6 +7,7 @@ use crate::bench::Row;
 use anyhow::Result;
 use whiteout_engine::context::Context;
 use whiteout_engine::sh::cube::{atlas_texel, texel_direction};
+use whiteout_engine::sh::window::RingingWindow;
 use whiteout_engine::sh::light::{cone_light, disk_radiance};
 use whiteout_engine::sh::project::{irradiance, project_fn};
 use whiteout_engine::stats::median;
@@ -97,6 +98,48 @@ pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>, not
             }
         }
         image.destroy(ctx);
+    }
+    Ok(())
+}
+
+/// The `prt` scene with its `[prt]` block changed by `edit`, rendered (3 frames at `w`×`h`).
+fn prt_frame(ctx: &Context, w: u32, h: u32, edit: impl Fn(&mut whiteout_engine::scene::Prt)) -> Result<(Vec<u8>, whiteout_engine::stats::Stats)> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/prt.toml");
+    let mut scene = whiteout_engine::scene::Scene::load(&path)?;
+    if let Some(p) = scene.prt.as_mut() {
+        edit(p);
+    }
+    let req = whiteout_engine::capture::CaptureRequest { frames: 3, ..whiteout_engine::capture::CaptureRequest::new(scene, w, h) };
+    let (frame, stats) = whiteout_engine::capture::render_frames(ctx, &req)?;
+    Ok((frame.ldr, stats))
+}
+
+/// The most negative value of an order-`order` delta light's radiance series under `window`,
+/// relative to its peak (techniques.md §C: −25 % unwindowed at order 4).
+fn negative_lobe(order: usize, window: RingingWindow) -> f64 {
+    let f = window.factors(order);
+    let series = |c: f64| (0..order).map(|l| (2 * l + 1) as f64 / (4.0 * std::f64::consts::PI) * f[l] * whiteout_engine::sh::basis::legendre(l, c)).sum::<f64>();
+    let peak = series(1.0);
+    (0..4001).map(|k| series(-1.0 + 2.0 * k as f64 / 4000.0)).fold(f64::INFINITY, f64::min).min(0.0).abs() / peak
+}
+
+/// Per-vertex vs per-pixel band 1 (with the scene's bump; the per-pixel frame is the
+/// reference, its time the `forward` pass that shades the hero), and the ringing window
+/// (negative-lobe depth of the scene's order, its time `prt_transfer`, which applies it).
+pub(crate) fn prt_rows(ctx: &Context, w: u32, h: u32, rows: &mut Vec<Row>) -> Result<()> {
+    let (pixel, pixel_stats) = prt_frame(ctx, w, h, |p| p.l1_per_pixel = true)?;
+    let (vertex, vertex_stats) = prt_frame(ctx, w, h, |p| p.l1_per_pixel = false)?;
+    let linf = |a: &[u8], b: &[u8]| a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0) as f64 / 255.0;
+    let forward = |s: &whiteout_engine::stats::Stats| s.pass_gpu_ms.get("forward").copied().unwrap_or(0.0);
+    let metric = "prt scene: sRGB L∞ vs band 1 per pixel";
+    rows.push(Row { knob: "prt_l1", value: "per-vertex".into(), error: linf(&vertex, &pixel), metric, ms: forward(&vertex_stats) });
+    rows.push(Row { knob: "prt_l1", value: "per-pixel".into(), error: 0.0, metric, ms: forward(&pixel_stats) });
+    for window in [RingingWindow::None, RingingWindow::Hann, RingingWindow::Lanczos] {
+        let (_, stats) = prt_frame(ctx, w, h, |p| p.window = window)?;
+        let order = stats.sh_coefficients.as_ref().map_or(3, |c| (c.len() as f64).sqrt() as usize);
+        let ms = stats.pass_gpu_ms.get("prt_transfer").copied().unwrap_or(0.0);
+        let value = format!("{window:?} (order {order})").to_lowercase();
+        rows.push(Row { knob: "prt_window", value, error: negative_lobe(order, window), metric: "delta light: negative lobe / peak (f64)", ms });
     }
     Ok(())
 }
