@@ -193,3 +193,27 @@ fn shot_tone_and_post_settings_parse_and_are_checked() {
     assert_error(&broken("duration = 2.0", "duration = 2.0\ntone = { operator = \"reinhard\" }"), "tone = {", "unknown variant `reinhard`");
     assert_error(&broken("duration = 2.0", "duration = 2.0\npost = { vignette = 2.0 }"), "duration = 2.0", "post.vignette in [0, 1]");
 }
+
+#[test]
+fn prt_block_errors_are_placed() {
+    let with = |prt: &str| format!("{GOOD}\n[prt]\n{prt}\n");
+    let text = with("hero = \"teapot\"");
+    assert_error(&text, "hero = \"teapot\"", "unknown mesh \"teapot\"; expected one of: torus");
+    let text = with("hero = \"torus\"\norder = 5");
+    assert_error(&text, "order = 5", "prt order 5: expected 2, 3 or 4 bands");
+    let text = with("hero = \"torus\"\nface_size = 2");
+    assert_error(&text, "face_size = 2", "prt face_size 2");
+    let text = with("hero = \"torus\"\nwindow = \"gauss\"");
+    assert_error(&text, "window = \"gauss\"", "unknown variant");
+    let ok = parse(&with("hero = \"torus\"\nwindow = \"lanczos\"\nl1_per_pixel = true")).unwrap();
+    let p = ok.prt.unwrap();
+    assert_eq!((p.hero_instance, p.order, p.face_size), (0, 3, 64), "defaults: order 3, 64² faces");
+}
+
+#[test]
+fn light_cards_need_a_prt_block_and_a_positive_size() {
+    let card = "[[light_card]]\nposition = [1.0, 0.0, 0.0]\nsize = 0.5\nradiance = [1.0, 1.0, 1.0]\n";
+    assert_error(&format!("{GOOD}\n{card}"), "size = 0.5", "light_card needs a [prt] block");
+    let bad = format!("{GOOD}\n[prt]\nhero = \"torus\"\n{}", card.replace("size = 0.5", "size = -1.0"));
+    assert_error(&bad, "size = -1.0", "light_card: size must be positive");
+}
