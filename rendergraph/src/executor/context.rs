@@ -148,6 +148,20 @@ impl<'a> PassContext<'a> {
         unsafe { self.device.cmd_draw_indexed(self.cmd, indices, instances, 0, 0, 0) };
     }
 
+    /// Orders the compute shader writes recorded so far in this pass before the compute shader
+    /// reads and writes that follow: for passes that dispatch several times over their own
+    /// storage (a bitonic sort's stages). Between passes the planner places barriers itself.
+    pub fn compute_barrier(&mut self) {
+        let barrier = vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
+            .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
+            .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::SHADER_STORAGE_WRITE);
+        let dep = vk::DependencyInfo::default().memory_barriers(std::slice::from_ref(&barrier));
+        // SAFETY: a plain global memory barrier outside any render pass instance.
+        unsafe { self.device.cmd_pipeline_barrier2(self.cmd, &dep) };
+    }
+
     pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
         // SAFETY: a compute pipeline was bound by the caller.
         unsafe { self.device.cmd_dispatch(self.cmd, x, y, z) };

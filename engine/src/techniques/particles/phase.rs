@@ -1,0 +1,1 @@
+//! Phase function and particle shading math (to be written).

@@ -1,0 +1,1 @@
+//! GPU bitonic sort (to be written).
