@@ -49,6 +49,9 @@ pub struct Views {
     pub shadow_frustum: bool,
     /// The tone-map overlay: histogram, ceilings, map, curve, exposure (key H, `--overlay`).
     pub overlay: bool,
+    /// Particles and hair cards show their self-shadowing term alone (key T in `run`,
+    /// `--view hair-shadow`).
+    pub hair_shadow: bool,
 }
 
 impl Views {
@@ -58,7 +61,8 @@ impl Views {
         for n in names {
             match n.as_str() {
                 "shadow_frustum" => v.shadow_frustum = true,
-                other => return Err(format!("unknown view {other:?}; expected one of: shadow_frustum")),
+                "hair-shadow" => v.hair_shadow = true,
+                other => return Err(format!("unknown view {other:?}; expected one of: shadow_frustum, hair-shadow")),
             }
         }
         Ok(v)
@@ -79,6 +83,8 @@ pub struct Outputs {
     pub tone_state: Option<ResourceId>,
     /// Capture only: the host buffer the frame's SH coefficients are copied into (PRT scenes).
     pub sh_readback: Option<ResourceId>,
+    /// The particles' persistent state buffer, bound once.
+    pub particle_state: Option<ResourceId>,
 }
 
 /// Bytes per pixel of the two readbacks (HDR: the default float16 scene colour;
@@ -93,7 +99,7 @@ pub fn readback_import() -> BufferImport {
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
 pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, height: u32) -> (Graph, Outputs) {
-    let SceneObjects { scene, sky, shadow, skinning, forward, display, frustum_view, tonemap, prt } = objects;
+    let SceneObjects { scene, sky, shadow, skinning, forward, display, frustum_view, tonemap, prt, particles } = objects;
     let (sky, shadow) = (sky.as_ref(), shadow.as_ref());
     let mut g = Graph::new();
     let mut out = Outputs::default();
@@ -111,6 +117,8 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
         };
         p.add_passes(&mut g, scene, inputs)
     });
+    let particle_shadow = particles.as_ref().map(|p| p.add_shadow_passes(&mut g));
+    out.particle_state = particle_shadow.as_ref().map(|(s, _)| s.id());
     let mut msaa = forward.create_target(&mut g, width, height);
     if let (Some(sky), Some(texture)) = (sky, &sky_texture) {
         sky.add_pass_with(&mut g, texture, &mut msaa, forward.frame_buffer());
@@ -120,7 +128,12 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
         prt: prt.as_ref().zip(prt_out.as_ref()).map(|(p, o)| crate::scenes::forward::PrtDraws { hero: &p.hero, coeffs: &o.coeffs, world: &o.world, atlas: &o.atlas }),
         ..inputs
     };
-    let (mut hdr, lightmaps) = forward.add_passes(&mut g, inputs);
+    let (mut hdr, lightmaps, depth) = forward.add_passes(&mut g, inputs);
+    if let (Some(p), Some((state, min_max)), Some(shadow_map)) = (particles, &particle_shadow, &shadow_map) {
+        let sh = prt.as_ref().zip(prt_out.as_ref()).map(|(p, o)| (&o.coeffs, p.project.coefficient_count() as u32));
+        let inputs = crate::techniques::particles::passes::FrameInputs { shadow_map, scene_depth: &depth, sh, shadow_view: views.hair_shadow };
+        p.add_draw_passes(&mut g, state, min_max, inputs, &mut hdr);
+    }
     out.lightmaps = lightmaps;
     if let (true, Some(view)) = (views.shadow_frustum, frustum_view) {
         view.add_pass(&mut g, &mut hdr, forward.frame_buffer());

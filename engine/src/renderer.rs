@@ -26,6 +26,8 @@ pub struct SceneObjects {
     pub tonemap: Tonemap,
     /// The PRT passes, when the scene has a `[prt]` hero.
     pub prt: Option<crate::techniques::prt::PrtPasses>,
+    /// The particle passes, when the scene has `[particles]`.
+    pub particles: Option<crate::techniques::particles::ParticlePasses>,
 }
 
 impl SceneObjects {
@@ -49,10 +51,16 @@ impl SceneObjects {
         let sun_light = sky.as_ref().and_then(|s| s.sun.as_ref()).map(|_| scene.lights.len());
         let sun = sky.as_ref().and_then(|s| s.sun.as_ref().map(|x| (x, s.intensity())));
         let prt = scene.prt.as_ref().map(|p| crate::techniques::prt::PrtPasses::new(ctx, scene, p, &forward, sun, sun_light)).transpose();
-        let mut objects = SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)?, frustum_view, tonemap, prt: None };
-        match prt {
-            Ok(p) => objects.prt = p,
-            // A stale or unbakeable PRT hero is reported; what was made is freed.
+        let mut objects = SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)?, frustum_view, tonemap, prt: None, particles: None };
+        let particles = prt.and_then(|p| {
+            objects.prt = p;
+            let hdr = objects.forward.hdr_format;
+            scene.particles.as_ref().map(|ps| crate::techniques::particles::ParticlePasses::new(ctx, scene, ps, hdr)).transpose()
+        });
+        match particles {
+            Ok(p) => objects.particles = p,
+            // A stale or unbakeable PRT hero (or a particle pipeline) is reported; what was made
+            // is freed.
             Err(e) => {
                 objects.destroy(ctx);
                 return Err(e);
@@ -70,7 +78,12 @@ impl SceneObjects {
         if let Some(p) = &mut self.prt {
             p.prepare_frame(&self.scene, params)?;
         }
-        self.forward.prepare_frame(params)
+        self.forward.prepare_frame(params)?;
+        if let Some(p) = &mut self.particles {
+            let sh = self.prt.as_ref().map_or(1, |p| p.project.coefficient_count() as u32);
+            p.prepare_frame(&self.scene, &self.forward.camera, sh, params.time)?;
+        }
+        Ok(())
     }
 
     /// Binds the imported resources that do not change per frame (the sky texture).
@@ -83,6 +96,9 @@ impl SceneObjects {
         }
         if let Some(id) = outputs.tone_state {
             executor.bind_buffer(id, self.tonemap.state_buffer());
+        }
+        if let (Some(id), Some(p)) = (outputs.particle_state, &self.particles) {
+            executor.bind_buffer(id, p.sim.state.buffer);
         }
     }
 
@@ -105,6 +121,9 @@ impl SceneObjects {
         }
         self.tonemap.destroy(ctx);
         if let Some(p) = self.prt {
+            p.destroy(ctx);
+        }
+        if let Some(p) = self.particles {
             p.destroy(ctx);
         }
     }

@@ -24,6 +24,9 @@ pub struct SceneFile {
     pub prt: Option<super::prt::PrtDef>,
     #[serde(default)]
     pub light_card: Vec<super::prt::LightCardDef>,
+    pub particles: Option<super::particles::ParticlesDef>,
+    #[serde(default)]
+    pub emitter: Vec<super::particles::EmitterDef>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]

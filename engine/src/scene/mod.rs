@@ -3,6 +3,7 @@
 //! mistake as one `PATH:LINE:COL: message` line.
 mod error;
 mod file;
+mod particles;
 mod prt;
 mod script;
 mod validate;
@@ -10,6 +11,7 @@ mod watch;
 
 pub use error::{line_col, SceneError};
 pub use file::{CeilingKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, ShadowKey, ShadowKind, Spin, Tone, ToneOperator, Torus};
+pub use particles::{Emitter, EmitterKind, Particles, ShadowLookup, MAX_PARTICLES};
 pub use prt::{LightCard, Orbit, Prt};
 pub use script::{ShotOverrides, ShotScript};
 pub use watch::{Reload, SceneWatcher};
@@ -183,6 +185,8 @@ pub struct Scene {
     pub prt: Option<Prt>,
     /// Emissive cards drawn only into the cube capture (`[[light_card]]`).
     pub light_cards: Vec<LightCard>,
+    /// GPU particles (`[particles]` and its `[[emitter]]`s).
+    pub particles: Option<Particles>,
 }
 
 impl Scene {

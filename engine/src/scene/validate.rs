@@ -285,7 +285,15 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     if let (Some(card), None) = (f.light_card.first(), &prt) {
         return c.err(card.size.span(), "light_card needs a [prt] block: cards are drawn only into its cube capture");
     }
+    let particles = f.particles.as_ref().map(|p| super::particles::resolve(p, &f.emitter, &err)).transpose()?;
+    if let (Some(e), None) = (f.emitter.first(), &particles) {
+        return c.err(e.count.span(), "emitter needs a [particles] block");
+    }
+    if let (Some(_), None) = (&particles, &shadow) {
+        return c.err(f.particles.as_ref().unwrap().min_max_size.span(), "[particles] needs a [shadow] light: their self-shadowing is seen from it");
+    }
     Ok(Scene {
+        particles,
         prt,
         light_cards,
         histogram,

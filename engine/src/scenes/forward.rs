@@ -202,22 +202,41 @@ fn shadow_light(s: &Shadow, t: f64) -> Light {
     Light { kind, color: s.color, intensity: s.intensity, direction: Some(towards.to_array()), position, spot_inner_deg: 0.8 * half, spot_outer_deg: half }
 }
 
-/// The `Frame` block for simulated time `t`: the shot's camera and fog, every light, and the
-/// shadow light (last) with its depth-map transform.
-pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t: f64, width: u32, height: u32) -> FrameUniforms {
+/// The camera a frame is seen from: the shot's, moved by its script where the script's values
+/// are usable.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CameraState {
+    pub view_proj: Mat4,
+    pub eye: Vec3,
+    pub target: Vec3,
+    pub near: f32,
+    pub far: f32,
+}
+
+/// The shot's camera at time `t`, with the script's overrides applied when they are usable:
+/// finite, and a camera that looks somewhere; otherwise the scene file's stand.
+pub fn camera_state(scene: &Scene, script: &ShotOverrides, t: f64, width: u32, height: u32) -> CameraState {
     let (shot, _) = scene.shot_at(t);
-    let shot = &scene.shots[shot];
-    let camera = &scene.cameras[shot.camera];
-    // A script's values are used only when they are usable: finite, and a camera that looks
-    // somewhere; otherwise the scene file's stand.
+    let camera = &scene.cameras[scene.shots[shot].camera];
     let finite = |p: &[f32; 3]| p.iter().all(|x| x.is_finite());
     let mut position = script.camera_position.filter(finite).unwrap_or(camera.position);
     let mut target = script.camera_target.filter(finite).unwrap_or(camera.target);
     if position == target {
         (position, target) = (camera.position, camera.target);
     }
+    let view_proj = view_proj_from(camera, position, target, width as f32 / height.max(1) as f32);
+    CameraState { view_proj, eye: Vec3::from(position), target: Vec3::from(target), near: camera.near, far: camera.far }
+}
+
+/// The `Frame` block for simulated time `t`: the shot's camera and fog, every light, and the
+/// shadow light (last) with its depth-map transform.
+pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t: f64, width: u32, height: u32) -> FrameUniforms {
+    let (shot, _) = scene.shot_at(t);
+    let shot = &scene.shots[shot];
+    let c = camera_state(scene, script, t, width, height);
+    let position = c.eye.to_array();
     let mut u = FrameUniforms {
-        view_proj: view_proj_from(camera, position, target, width as f32 / height.max(1) as f32),
+        view_proj: c.view_proj,
         eye: Vec3::from(position).extend(1.0),
         ambient: Vec3::from(scene.ambient).extend(lights.len().min(MAX_LIGHTS) as f32),
         ..Default::default()
@@ -265,6 +284,8 @@ pub struct Forward {
     last_script_error: Option<String>,
     /// The PRT hero mesh's static vertices as uploaded (for its bake), when the scene has one.
     pub hero_static: Option<crate::mesh::MeshData>,
+    /// The camera of the frame last prepared (particles face it).
+    pub camera: CameraState,
 }
 
 impl Forward {
@@ -342,6 +363,7 @@ impl Forward {
             scripts,
             last_script_error: None,
             hero_static,
+            camera: CameraState::default(),
         };
         // On an upload error, free what was made so far.
         match f.upload_lightmaps(ctx, lightmap_data).and_then(|_| f.upload(ctx, cpu)) {
@@ -413,6 +435,7 @@ impl Forward {
             }
         };
         let u = frame_uniforms(&self.scene, &self.lights, &overrides, params.time, params.width, params.height);
+        self.camera = camera_state(&self.scene, &overrides, params.time, params.width, params.height);
         for (m, &g) in self.skinned.iter_mut().zip(&self.skinned_scene) {
             m.write_joints(&joint_matrices(&self.gltf[g], m.skin, params.time))?;
         }
@@ -463,8 +486,8 @@ impl Forward {
     }
 
     /// Adds the `forward` pass (see [`ForwardInputs`]); returns the resolved single-sample HDR
-    /// image and the light maps' ids.
-    pub fn add_passes(&self, g: &mut Graph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>) {
+    /// image, the light maps' ids and the MSAA depth (soft particles read it).
+    pub fn add_passes(&self, g: &mut Graph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>, ImageHandle) {
         let ForwardInputs { mut msaa, load, shadow, skinned, lightmaps, prt, width, height } = inputs;
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(self.hdr_format, width, height));
@@ -513,7 +536,7 @@ impl Forward {
                 d.record(ctx, &skinned);
             }
         });
-        (hdr, imported)
+        (hdr, imported, depth)
     }
 
     pub fn destroy(self, ctx: &Context) {

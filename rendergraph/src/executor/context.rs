@@ -143,6 +143,12 @@ impl<'a> PassContext<'a> {
         unsafe { self.device.cmd_draw(self.cmd, vertices, instances, 0, 0) };
     }
 
+    /// `instances` instances from `first_instance` (gl_InstanceIndex counts from it).
+    pub fn draw_instances(&mut self, vertices: u32, instances: u32, first_instance: u32) {
+        // SAFETY: as for `draw`.
+        unsafe { self.device.cmd_draw(self.cmd, vertices, instances, 0, first_instance) };
+    }
+
     pub fn draw_indexed(&mut self, indices: u32, instances: u32) {
         // SAFETY: as for `draw`.
         unsafe { self.device.cmd_draw_indexed(self.cmd, indices, instances, 0, 0, 0) };

@@ -1,0 +1,178 @@
+//! `min_max_depth`: the particles (and hair cards) seen from the shadow light in one raster
+//! pass into one RGBA16F target — R = front depth with MIN, G = 1 − back depth with MIN,
+//! A = optical depth with ADD (separate colour and alpha blend ops of one attachment) — then a
+//! separable blur (`min_max_blur_x`, `min_max_blur_y`) of `blur_radius` texels.
+//!
+//! Twins: [`min_max_f64`] rasterizes the same sprites for an orthographic (directional) light,
+//! where the sprite's screen footprint is affine; [`blur_f64`] is the blur.
+use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
+use crate::error::Result;
+use ash::vk;
+use rendergraph::executor::Binding;
+use rendergraph::{Access, BufferHandle, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, Stage};
+
+pub const MIN_MAX_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+/// What an empty texel holds: nothing in front (R = 1), nothing behind (G = 1 − 0), no density.
+pub const EMPTY: [f32; 4] = [1.0, 1.0, 1.0, 0.0];
+
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct BlurPush {
+    direction: [i32; 2],
+    radius: i32,
+    size: i32,
+}
+
+pub struct MinMaxDepth {
+    pub size: u32,
+    pub blur_radius: u32,
+    raster: Pipeline,
+    blur: Pipeline,
+    sampler: vk::Sampler,
+}
+
+/// MIN on colour (Vulkan's MIN ignores the factors), ADD of ONE·src + ONE·dst on alpha.
+pub fn min_max_blend() -> vk::PipelineColorBlendAttachmentState {
+    vk::PipelineColorBlendAttachmentState::default()
+        .blend_enable(true)
+        .src_color_blend_factor(vk::BlendFactor::ONE)
+        .dst_color_blend_factor(vk::BlendFactor::ONE)
+        .color_blend_op(vk::BlendOp::MIN)
+        .src_alpha_blend_factor(vk::BlendFactor::ONE)
+        .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+        .alpha_blend_op(vk::BlendOp::ADD)
+        .color_write_mask(vk::ColorComponentFlags::RGBA)
+}
+
+impl MinMaxDepth {
+    pub fn new(ctx: &Context, size: u32, blur_radius: u32) -> Result<Self> {
+        let vf = vk::ShaderStageFlags::VERTEX;
+        let slots = [
+            SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vf },
+            SlotDesc { binding: 1, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vf },
+            SlotDesc { binding: 3, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vf },
+        ];
+        let desc = GraphicsDesc {
+            color_formats: &[MIN_MAX_FORMAT],
+            slots: &slots,
+            blend: Some(min_max_blend()),
+            ..GraphicsDesc::new(whiteout_spirv::get("particles/min_max.vert")?, whiteout_spirv::get("particles/min_max.frag")?)
+        };
+        let raster = ctx.graphics_pipeline("particles.min_max_depth", &desc)?;
+        let c = vk::ShaderStageFlags::COMPUTE;
+        let blur_slots = [
+            SlotDesc { binding: 0, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: c },
+            SlotDesc { binding: 1, ty: vk::DescriptorType::STORAGE_IMAGE, stages: c },
+        ];
+        let blur = ctx.compute_pipeline("particles.min_max_blur", whiteout_spirv::get("particles/min_max_blur.comp")?, &blur_slots, std::mem::size_of::<BlurPush>() as u32)?;
+        Ok(MinMaxDepth { size, blur_radius, raster, blur, sampler: ctx.sampler(false)? })
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.release_pipeline(&self.raster);
+        ctx.release_pipeline(&self.blur);
+        ctx.release_sampler(self.sampler);
+    }
+
+    /// Adds the raster pass (and the blur when its radius is > 0) over `state`'s particles;
+    /// `frame` and `emitters` are the host buffers of `gpu::ParticleBuffers`.
+    pub fn add_passes(&self, g: &mut Graph, state: &BufferHandle, count: u32, frame: vk::Buffer, emitters: vk::Buffer) -> ImageHandle {
+        let desc = ImageDesc::new_2d(MIN_MAX_FORMAT, self.size, self.size);
+        let mut target = g.create_image("min_max", desc.clone());
+        let (pipeline, state_id) = (self.raster, state.id());
+        let mut pass = g.add_pass("min_max_depth", PassKind::Raster);
+        pass.color_attachment(&mut target, LoadOp::Clear(EMPTY));
+        pass.read_buffer(state, Access::StorageRead(Stage::Vertex));
+        pass.record(move |ctx| {
+            ctx.bind_pipeline(&pipeline);
+            let b = [Binding::ExternalUniform { binding: 0, buffer: frame }, Binding::StorageBuffer { binding: 1, buffer: state_id }, Binding::ExternalStorage { binding: 3, buffer: emitters }];
+            ctx.push_bindings(&pipeline, &b);
+            ctx.draw_instances(6, count, 0);
+        });
+        if self.blur_radius == 0 {
+            return target;
+        }
+        let mut x = g.create_image("min_max_blur_x", desc.clone());
+        self.blur_pass(g, "min_max_blur_x", &target, &mut x, [1, 0]);
+        let mut y = g.create_image("min_max_blurred", desc);
+        self.blur_pass(g, "min_max_blur_y", &x, &mut y, [0, 1]);
+        y
+    }
+
+    fn blur_pass(&self, g: &mut Graph, name: &str, src: &ImageHandle, dst: &mut ImageHandle, direction: [i32; 2]) {
+        let (pipeline, sampler, s, d) = (self.blur, self.sampler, src.id(), dst.id());
+        let push = BlurPush { direction, radius: self.blur_radius as i32, size: self.size as i32 };
+        let groups = self.size.div_ceil(8);
+        let mut pass = g.add_pass(name, PassKind::Compute);
+        pass.read_image(src, Access::SampledRead(Stage::Compute));
+        pass.write_image(dst, Access::StorageWrite(Stage::Compute));
+        pass.record(move |ctx| {
+            ctx.bind_pipeline(&pipeline);
+            ctx.push_bindings(&pipeline, &[Binding::Sampled { binding: 0, image: s, sampler }, Binding::StorageImage { binding: 1, image: d }]);
+            ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &push);
+            ctx.dispatch(groups, groups, 1);
+        });
+    }
+}
+
+/// One sprite as the twin sees it from an orthographic light: its centre in target texels,
+/// its radius in texels and in linear depth, its linear depth, and its density-opacity
+/// (opacity × density × the light's range).
+#[derive(Clone, Copy, Debug)]
+pub struct Sprite {
+    pub centre_px: [f64; 2],
+    pub radius_px: f64,
+    pub depth: f64,
+    pub radius_depth: f64,
+    pub density: f64,
+}
+
+/// The f64 twin of `min_max_depth` for an orthographic light: every texel centre inside a
+/// sprite's disk takes min(front), min(1 − back) and the sum of optical depths, as the blend
+/// state does (MIN, MIN, ADD), from the EMPTY clear.
+pub fn min_max_f64(sprites: &[Sprite], size: usize) -> Vec<[f64; 4]> {
+    let mut out = vec![EMPTY.map(|v| v as f64); size * size];
+    for s in sprites {
+        let (x0, x1) = ((s.centre_px[0] - s.radius_px).floor().max(0.0) as usize, ((s.centre_px[0] + s.radius_px).ceil() as usize).min(size));
+        let (y0, y1) = ((s.centre_px[1] - s.radius_px).floor().max(0.0) as usize, ((s.centre_px[1] + s.radius_px).ceil() as usize).min(size));
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let u = (x as f64 + 0.5 - s.centre_px[0]) / s.radius_px;
+                let v = (y as f64 + 0.5 - s.centre_px[1]) / s.radius_px;
+                let r2 = u * u + v * v;
+                if r2 > 1.0 {
+                    continue;
+                }
+                let o = (1.0 - r2).sqrt() * s.radius_depth;
+                let t = &mut out[y * size + x];
+                t[0] = t[0].min(s.depth - o);
+                t[1] = t[1].min(1.0 - (s.depth + o));
+                t[3] += s.density * 2.0 * o;
+            }
+        }
+    }
+    out
+}
+
+/// The f64 twin of one `min_max_blur` direction.
+pub fn blur_f64(src: &[[f64; 4]], size: usize, radius: usize, horizontal: bool) -> Vec<[f64; 4]> {
+    let r = radius as i64;
+    (0..size * size)
+        .map(|k| {
+            let (x, y) = ((k % size) as i64, (k / size) as i64);
+            let (mut depths, mut covered, mut optical) = ([0.0; 2], 0.0, 0.0);
+            for d in -r..=r {
+                let (qx, qy) = if horizontal { ((x + d).clamp(0, size as i64 - 1), y) } else { (x, (y + d).clamp(0, size as i64 - 1)) };
+                let t = src[qy as usize * size + qx as usize];
+                if t[0] < 1.0 {
+                    depths[0] += t[0];
+                    depths[1] += t[1];
+                    covered += 1.0;
+                }
+                optical += t[3];
+            }
+            let rg = if covered > 0.0 { [depths[0] / covered, depths[1] / covered] } else { [1.0, 1.0] };
+            [rg[0], rg[1], 1.0, optical / (2 * radius + 1) as f64]
+        })
+        .collect()
+}

@@ -1,0 +1,101 @@
+//! The particle technique's objects in a frame: `particles_sim` → `min_max_depth` (+ blur) →
+//! `particles_keys` → `particles_sort` → `particles` (after `forward`).
+use super::draw::{DrawInputs, ParticleDraw, ShSource};
+use super::gpu::{particle_frame, ParticleBuffers};
+use super::min_max::MinMaxDepth;
+use super::sim::ParticleSim;
+use crate::context::Context;
+use crate::error::{EngineError, Result};
+use crate::memory::Buffer;
+use crate::scene::{Particles, Scene};
+use crate::scenes::forward::CameraState;
+use ash::vk;
+use rendergraph::{BufferHandle, Graph, ImageHandle};
+
+pub struct ParticlePasses {
+    pub particles: Particles,
+    pub sim: ParticleSim,
+    pub buffers: ParticleBuffers,
+    pub min_max: MinMaxDepth,
+    pub draw: ParticleDraw,
+    /// The scene's ambient as one SH coefficient (c0 = √(4π)·L), for scenes without PRT.
+    ambient: Buffer,
+}
+
+/// What the frame builder hands the particle passes.
+pub struct FrameInputs<'a> {
+    pub shadow_map: &'a ImageHandle,
+    pub scene_depth: &'a ImageHandle,
+    /// The frame's SH coefficients and their count, in a PRT scene.
+    pub sh: Option<(&'a BufferHandle, u32)>,
+    pub shadow_view: bool,
+}
+
+impl ParticlePasses {
+    pub fn new(ctx: &Context, scene: &Scene, p: &Particles, hdr_format: vk::Format) -> Result<Self> {
+        let c0 = scene.ambient.map(|a| a * (4.0 * std::f32::consts::PI).sqrt());
+        let ambient = Buffer::with_data(ctx, "particles.ambient_sh", vk::BufferUsageFlags::STORAGE_BUFFER, &[[c0[0], c0[1], c0[2], 0.0]])?;
+        let sim = ParticleSim::new(ctx, p);
+        let buffers = ParticleBuffers::new(ctx, p);
+        let min_max = MinMaxDepth::new(ctx, p.min_max_size, p.blur_radius);
+        let draw = ParticleDraw::new(ctx, p, hdr_format);
+        match (sim, buffers, min_max, draw) {
+            (Ok(sim), Ok(buffers), Ok(min_max), Ok(draw)) => Ok(ParticlePasses { particles: p.clone(), sim, buffers, min_max, draw, ambient }),
+            (sim, buffers, min_max, draw) => {
+                let mut first = None;
+                let mut note = |e: EngineError| {
+                    first.get_or_insert(e);
+                };
+                match sim {
+                    Ok(s) => s.destroy(ctx),
+                    Err(e) => note(e),
+                }
+                match buffers {
+                    Ok(b) => b.destroy(ctx),
+                    Err(e) => note(e),
+                }
+                match min_max {
+                    Ok(m) => m.destroy(ctx),
+                    Err(e) => note(e),
+                }
+                match draw {
+                    Ok(d) => d.destroy(ctx),
+                    Err(e) => note(e),
+                }
+                ambient.destroy(ctx);
+                Err(first.expect("one part failed"))
+            }
+        }
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        self.sim.destroy(ctx);
+        self.buffers.destroy(ctx);
+        self.min_max.destroy(ctx);
+        self.draw.destroy(ctx);
+        self.ambient.destroy(ctx);
+    }
+
+    /// Writes this frame's block; call after the forward pass prepared its camera.
+    pub fn prepare_frame(&mut self, scene: &Scene, camera: &CameraState, sh_coeffs: u32, t: f64) -> Result<()> {
+        let Some(shadow) = &scene.shadow else { return Ok(()) };
+        self.buffers.frame.write(&[particle_frame(shadow, camera, &self.particles, sh_coeffs, t)])
+    }
+
+    /// Adds the simulation and the min/max-depth passes; returns the state and the target.
+    pub fn add_shadow_passes(&self, g: &mut Graph) -> (BufferHandle, ImageHandle) {
+        let state = self.sim.add_pass(g);
+        let min_max = self.min_max.add_passes(g, &state, self.sim.count, self.buffers.frame.buffer, self.buffers.emitters.buffer);
+        (state, min_max)
+    }
+
+    /// Adds the sort and the draw onto `hdr`.
+    pub fn add_draw_passes(&self, g: &mut Graph, state: &BufferHandle, min_max: &ImageHandle, inputs: FrameInputs<'_>, hdr: &mut ImageHandle) {
+        let sh = match inputs.sh {
+            Some((b, n)) => ShSource::Graph(b, n),
+            None => ShSource::External(self.ambient.buffer, 1),
+        };
+        let d = DrawInputs { state, min_max, shadow_map: inputs.shadow_map, scene_depth: inputs.scene_depth, sh, shadow_view: inputs.shadow_view };
+        self.draw.add_passes(g, &self.buffers, d, hdr);
+    }
+}
