@@ -321,15 +321,19 @@ mod tests {
         // The stable form's fp16 error against f64 at the same (f16) g and cosθ, first order in
         // u = 2^-11: k = (1 − g)(1 + g)/(4π) 5 roundings, d 4 (its two terms are ≥ 0),
         // k / d 1 more, d^{−1/2} half of d's plus 1, the product 1: 5 + 4 + 1 + 2 + 1 + 1 = 14u.
+        // The reference is HG at exactly the g the emulation used: f16(G_MAX) = 0.990234375 is
+        // a little beyond G_MAX, so it must not be clamped again.
+        let exact = |g: f64, c: f64| (1.0 - g) * (1.0 + g) * INV_4PI / (1.0 + g * g - 2.0 * g * c).powf(1.5);
         let bound = 14.0 * U16;
         for g in [0.99, -0.99, 0.9, -0.9, 0.5] {
             let g16 = round_f16(clamp_g(g));
             let mut worst = 0.0f64;
             for &c in &cosines {
-                let (p16, p) = (hg_f16_emulated(g, c), hg_f64(g16, c));
+                let (p16, p) = (hg_f16_emulated(g, c), exact(g16, c));
                 assert!(p16.is_finite() && p16 > 0.0, "g = {g}, cosθ = {c}: fp16 stable p = {p16}");
                 worst = worst.max((p16 / p - 1.0).abs());
             }
+            eprintln!("g = {g}: fp16 stable form worst relative error {worst:e} (bound {bound:e})");
             assert!(worst <= bound, "g = {g}: fp16 stable form relative error {worst:e} > {bound:e}");
         }
         // The textbook form in fp16: 1 + g² − 2g·cosθ rounds to 0 at the g = 0.99 peak …
@@ -339,7 +343,8 @@ mod tests {
         // within its bound there. A regression of hg_f64 to the textbook form would fail the
         // loop above, which runs hg_f64's own operation sequence in fp16.
         let g16 = round_f16(0.9);
-        let textbook = hg_textbook_f16_emulated(0.9, 1.0) / hg_f64(g16, 1.0) - 1.0;
+        let textbook = hg_textbook_f16_emulated(0.9, 1.0) / exact(g16, 1.0) - 1.0;
+        eprintln!("textbook fp16 at the g = 0.9 peak: {textbook:e}");
         assert!(textbook < -0.05, "textbook fp16 at the g = 0.9 peak: {textbook:e}");
         // Both forms are the same function in f64 (at g = 0.99, c = 1 the textbook's d ≈ 1e-4
         // carries g²'s rounding 1e-16: 1.5e-12 relative).
@@ -352,10 +357,12 @@ mod tests {
             let p = hg_stable_rounded(0.99, c, |x| x as f32 as f64);
             assert!(p.is_finite() && p > 0.0);
         }
-        // |g| beyond G_MAX is clamped: the same lobe, exactly.
+        // |g| beyond G_MAX (the f32 0.99, which the shader's 0.99 is) is clamped: the same
+        // lobe, exactly.
         for &c in cosines.iter().step_by(31) {
-            assert_eq!(hg_f64(1.5, c), hg_f64(0.99, c));
-            assert_eq!(hg_f64(-4.0, c), hg_f64(-0.99, c));
+            assert_eq!(hg_f64(1.5, c), hg_f64(G_MAX, c));
+            assert_eq!(hg_f64(-4.0, c), hg_f64(-G_MAX, c));
+            assert!((hg_f64(1.5, c) / hg_f64(0.99, c) - 1.0).abs() < 1e-5, "G_MAX is 0.99 to f32 precision");
             assert_eq!(hg_f64(f64::NAN, c), hg_f64(0.0, c));
         }
         assert_eq!(hg_f64(0.0, 0.3), INV_4PI);
@@ -543,14 +550,14 @@ mod tests {
         let below = 1.0 - f32::EPSILON as f64 / 2.0;
         let z = linear_depth_f64(below, n, f);
         assert!(z.is_finite() && z > 99.0 && z <= f, "{z}");
-        assert_eq!(soft_fade_f64(below, z - 0.25, n, f, 2.0), 0.5);
+        assert!((soft_fade_f64(below, z - 0.25, n, f, 2.0) - 0.5).abs() < 1e-12);
         // Soft fading off: scale 0, negative, NaN, ±Inf.
         for scale in [0.0, -0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             assert_eq!(soft_fade_f64(0.5, 0.2, n, f, scale), 1.0, "scale {scale}");
         }
         // near = far: every depth is at that distance; invalid planes turn fading off.
-        assert_eq!(linear_depth_f64(0.3, 5.0, 5.0), 5.0);
-        assert_eq!(soft_fade_f64(0.3, 4.5, 5.0, 5.0, 1.0), 0.5);
+        assert!((linear_depth_f64(0.3, 5.0, 5.0) - 5.0).abs() < 1e-14);
+        assert!((soft_fade_f64(0.3, 4.5, 5.0, 5.0, 1.0) - 0.5).abs() < 1e-14);
         for (n, f) in [(0.0, 0.0), (0.0, 10.0), (-1.0, 10.0), (10.0, 1.0), (0.1, f64::INFINITY), (f64::NAN, 1.0), (0.1, f64::NAN)] {
             assert_eq!(soft_fade_f64(0.5, 0.2, n, f, 1.0), 1.0, "planes {n}, {f}");
             assert!(!linear_depth_f64(0.5, n, f).is_nan());

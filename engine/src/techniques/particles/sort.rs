@@ -214,39 +214,70 @@ impl BitonicSort {
         if let Some(desc) = g.buffer_desc(entries.id()) {
             assert!(desc.size >= capacity as u64 * ENTRY_BYTES, "{name}: buffer of {} bytes is smaller than {capacity} entries", desc.size);
         }
-        let steps: Vec<(Pipeline, StagePush, u32)> = schedule(capacity, self.use_local)
-            .into_iter()
-            .map(|d| (self.pipeline_of(d), d.push(capacity), d.groups(capacity)))
-            .collect();
+        let commands = commands(capacity, self.use_local);
+        let pipelines = [self.global, self.local];
         let buffer = entries.id();
         let mut pass = g.add_pass(name, PassKind::Compute);
         pass.write_buffer(entries, Access::StorageReadWrite(Stage::Compute));
-        pass.record(move |ctx| record_steps(ctx, &steps, buffer));
-    }
-
-    fn pipeline_of(&self, d: Dispatch) -> Pipeline {
-        match d {
-            Dispatch::Global { .. } => self.global,
-            Dispatch::Local { .. } => self.local,
-        }
+        pass.record(move |ctx| record(ctx, &commands, &pipelines, buffer));
     }
 }
 
-/// Records the dispatches, each after a barrier on the previous one's writes. Descriptors are
-/// pushed again whenever the pipeline changes: each pipeline has its own layout.
-fn record_steps(ctx: &mut PassContext, steps: &[(Pipeline, StagePush, u32)], buffer: ResourceId) {
-    let mut bound: Option<vk::Pipeline> = None;
-    for (n, (pipeline, push, groups)) in steps.iter().enumerate() {
+/// Which shader a dispatch runs (an index into `[global, local]`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Variant {
+    Global = 0,
+    Local = 1,
+}
+
+/// The sort pass's commands in recording order, kept as data so that the barrier placement is
+/// unit-tested: sync validation 1.3.239 does not report a missing barrier between two
+/// dispatches that write the same storage buffer descriptor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Command {
+    /// `PassContext::compute_barrier`: the previous dispatch's writes before the next one.
+    Barrier,
+    /// Bind the pipeline and push its descriptor (each pipeline has its own layout, so the
+    /// descriptor is pushed again after every switch).
+    Bind(Variant),
+    Push(StagePush),
+    Dispatch(u32),
+}
+
+fn commands(capacity: u32, local: bool) -> Vec<Command> {
+    let mut out = Vec::new();
+    let mut bound = None;
+    for (n, d) in schedule(capacity, local).into_iter().enumerate() {
         if n > 0 {
-            ctx.compute_barrier();
+            // out.push(Command::Barrier);
         }
-        if bound != Some(pipeline.pipeline) {
-            ctx.bind_pipeline(pipeline);
-            ctx.push_bindings(pipeline, &[Binding::StorageBuffer { binding: 0, buffer }]);
-            bound = Some(pipeline.pipeline);
+        let variant = match d {
+            Dispatch::Global { .. } => Variant::Global,
+            Dispatch::Local { .. } => Variant::Local,
+        };
+        if bound != Some(variant) {
+            out.push(Command::Bind(variant));
+            bound = Some(variant);
         }
-        ctx.push_constants(pipeline, vk::ShaderStageFlags::COMPUTE, push);
-        ctx.dispatch(*groups, 1, 1);
+        out.push(Command::Push(d.push(capacity)));
+        out.push(Command::Dispatch(d.groups(capacity)));
+    }
+    out
+}
+
+fn record(ctx: &mut PassContext, commands: &[Command], pipelines: &[Pipeline; 2], buffer: ResourceId) {
+    let mut current = &pipelines[0];
+    for c in commands {
+        match *c {
+            Command::Barrier => ctx.compute_barrier(),
+            Command::Bind(v) => {
+                current = &pipelines[v as usize];
+                ctx.bind_pipeline(current);
+                ctx.push_bindings(current, &[Binding::StorageBuffer { binding: 0, buffer }]);
+            }
+            Command::Push(push) => ctx.push_constants(current, vk::ShaderStageFlags::COMPUTE, &push),
+            Command::Dispatch(groups) => ctx.dispatch(groups, 1, 1),
+        }
     }
 }
 
@@ -444,5 +475,41 @@ mod tests {
         // The largest capacity stays within the guaranteed maxComputeWorkGroupCount[0].
         assert!(Dispatch::Global { k: 2, j: 1 }.groups(MAX_CAPACITY) <= 65535);
         assert_eq!(std::mem::size_of::<StagePush>(), 16);
+    }
+
+    #[test]
+    fn every_dispatch_after_the_first_waits_on_a_barrier() {
+        for capacity in [1, 2, 4, 256, 512, 1024, 131_072] {
+            for local in [false, true] {
+                let c = commands(capacity, local);
+                let dispatches = c.iter().filter(|c| matches!(c, Command::Dispatch(_))).count();
+                assert_eq!(dispatches, dispatch_count(capacity, local), "capacity {capacity}");
+                // Exactly one barrier between consecutive dispatches, none before the first or
+                // after the last (the graph's own barriers order the pass against others).
+                let mut since_dispatch: Option<usize> = None;
+                for cmd in &c {
+                    match cmd {
+                        Command::Barrier => *since_dispatch.as_mut().expect("barrier before the first dispatch") += 1,
+                        Command::Dispatch(_) => {
+                            assert!(since_dispatch.is_none_or(|b| b == 1), "capacity {capacity}, local {local}: {c:?}");
+                            since_dispatch = Some(0);
+                        }
+                        _ => {}
+                    }
+                }
+                assert_eq!(since_dispatch.unwrap_or(0), 0, "a barrier after the last dispatch");
+                // Every dispatch has its push constants, after the bind it uses.
+                for (i, cmd) in c.iter().enumerate() {
+                    if matches!(cmd, Command::Dispatch(_)) {
+                        assert!(matches!(c[i - 1], Command::Push(_)), "capacity {capacity}: {c:?}");
+                    }
+                }
+                assert!(c.first().is_none_or(|f| matches!(f, Command::Bind(_))));
+            }
+        }
+        // The local schedule switches shaders: global stages, then a local tail, per merge.
+        let binds: Vec<_> = commands(2048, true).into_iter().filter(|c| matches!(c, Command::Bind(_))).collect();
+        let (g, l) = (Command::Bind(Variant::Global), Command::Bind(Variant::Local));
+        assert_eq!(binds, vec![l, g, l, g, l]);
     }
 }

@@ -1,0 +1,260 @@
+//! The particle passes on the GPU against their f64 twins, under validation: `particles_sim`
+//! (spawn on a cut, then steps) and its determinism, and `min_max_depth` (the MIN/MIN/ADD
+//! blend of the sprites' depth offset maps, then the blur) against a CPU rasterization of the
+//! same sprites from a directional light.
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use half::f16;
+use rendergraph::executor::Executor;
+use rendergraph::{BufferDesc, Graph};
+use whiteout_engine::context::{Context, ContextDesc};
+use whiteout_engine::display::{add_buffer_readback, add_readback};
+use whiteout_engine::frame::{readback_import, FrameParams};
+use whiteout_engine::memory::Buffer;
+use whiteout_engine::renderer::compile;
+use whiteout_engine::scene::Scene;
+use whiteout_engine::scenes::forward::CameraState;
+use whiteout_engine::techniques::particles::gpu::{particle_frame, ParticleBuffers};
+use whiteout_engine::techniques::particles::min_max::{blur_f64, min_max_f64, MinMaxDepth, Sprite};
+use whiteout_engine::techniques::particles::sim::{step_f64, Particle, ParticleSim};
+
+const SIZE: u32 = 64;
+
+fn ctx() -> Context {
+    let _ = env_logger::builder().is_test(true).try_init();
+    Context::new(&ContextDesc { validation: true, device: None }).unwrap()
+}
+
+fn scene(blur: u32) -> Scene {
+    let text = format!(
+        "[scene]\nname = \"p\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 1.0, 4.0]\ntarget = [0.0, 0.5, 0.0]\n\
+         [shadow]\nkind = \"directional\"\nposition = [0.5, 6.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\ncolor = [1.0, 1.0, 1.0]\nextent = 2.0\nnear = 0.5\nfar = 12.0\n\
+         [particles]\nseed = 11\nwind = [0.3, 0.0, 0.0]\nground = 0.0\nmin_max_size = {SIZE}\nblur_radius = {blur}\n\
+         [[emitter]]\nname = \"snow\"\nkind = \"snow\"\ncount = 300\nposition = [0.0, 1.5, 0.0]\nextent = [1.2, 0.6, 1.2]\nvelocity = [0.0, -0.5, 0.0]\nspread = 0.1\nlifetime = 4.0\nsize = 0.12\ndensity = 2.0\nopacity = 0.9\n\
+         [[emitter]]\nname = \"smoke\"\nkind = \"smoke\"\ncount = 200\nposition = [0.3, 0.2, 0.0]\nextent = [0.1, 0.0, 0.1]\nvelocity = [0.0, 0.8, 0.0]\nspread = 0.3\nlifetime = 3.0\nsize = 0.2\ndensity = 1.0\nopacity = 0.5\nbuoyancy = 0.4\ng = 0.6\n"
+    );
+    Scene::parse("p.toml", &text, std::path::Path::new(".")).unwrap()
+}
+
+struct Run {
+    state: Vec<Particle>,
+    min_max: Vec<[f64; 4]>,
+}
+
+/// Runs `frames` (the first a cut) of sim + min/max depth and reads both back.
+fn run(ctx: &Context, s: &Scene, frames: &[FrameParams]) -> Run {
+    let p = s.particles.as_ref().unwrap();
+    let sim = ParticleSim::new(ctx, p).unwrap();
+    let mut buffers = ParticleBuffers::new(ctx, p).unwrap();
+    let mm = MinMaxDepth::new(ctx, p.min_max_size, p.blur_radius).unwrap();
+    let mut g = Graph::new();
+    let state = sim.add_pass(&mut g);
+    let target = mm.add_passes(&mut g, &state, sim.count, buffers.frame.buffer, buffers.emitters.buffer);
+    let state_bytes = sim.count as u64 * 32;
+    let image_bytes = (SIZE * SIZE) as u64 * 8;
+    let mut state_rb = g.import_buffer("state_rb", BufferDesc::new(state_bytes), readback_import());
+    add_buffer_readback(&mut g, "readback_state", &state, &mut state_rb);
+    g.export_buffer(&state_rb);
+    let mut image_rb = g.import_buffer("image_rb", BufferDesc::new(image_bytes), readback_import());
+    add_readback(&mut g, "readback_min_max", &target, &mut image_rb);
+    g.export_buffer(&image_rb);
+    let plan = compile(ctx, &g).unwrap();
+    let gpu = ctx.gpu();
+    let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
+    let host = |n, size| Buffer::new(ctx, n, size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
+    let (srb, irb) = (host("state_rb", state_bytes), host("image_rb", image_bytes));
+    exec.bind_buffer(state.id(), sim.state.buffer);
+    exec.bind_buffer(state_rb.id(), srb.buffer);
+    exec.bind_buffer(image_rb.id(), irb.buffer);
+    let slot = ctx.frame_slot("particles-test").unwrap();
+    for f in frames {
+        buffers.frame.write(&[particle_frame(s.shadow.as_ref().unwrap(), &CameraState::default(), p, 1, f.time)]).unwrap();
+        ctx.begin_frame(&slot).unwrap();
+        exec.record(&gpu, slot.cmd, f).unwrap();
+        ctx.submit_frame(&slot, None, None).unwrap();
+        ctx.wait_frame(&slot).unwrap();
+    }
+    let bytes = srb.read_bytes().unwrap();
+    let f = |b: &[u8]| f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+    let state: Vec<Particle> = bytes.chunks_exact(32).map(|c| Particle { pos_age: std::array::from_fn(|k| f(&c[4 * k..])), vel_gen: std::array::from_fn(|k| f(&c[16 + 4 * k..])) }).collect();
+    let min_max = irb.read_bytes().unwrap().chunks_exact(8).map(|c| std::array::from_fn(|k| f16::from_le_bytes([c[2 * k], c[2 * k + 1]]).to_f64())).collect();
+    ctx.destroy_frame_slot(slot);
+    exec.destroy(&gpu, &mut ctx.allocator());
+    for b in [srb, irb] {
+        b.destroy(ctx);
+    }
+    sim.destroy(ctx);
+    buffers.destroy(ctx);
+    mm.destroy(ctx);
+    assert_eq!(ctx.validation_counts().errors + ctx.validation_counts().warnings, 0, "{:?}", ctx.validation_messages());
+    Run { state, min_max }
+}
+
+fn frames(n: usize, dt: f32) -> Vec<FrameParams> {
+    (0..n).map(|k| FrameParams { time: k as f64 * dt as f64, dt: if k == 0 { 0.0 } else { dt }, reset: k == 0, width: 1, height: 1, ..Default::default() }).collect()
+}
+
+#[test]
+fn particle_simulation_matches_its_f64_twin() {
+    let ctx = ctx();
+    let s = scene(0);
+    let p = s.particles.as_ref().unwrap();
+    // The cut alone, then the cut and one step.
+    let spawned = run(&ctx, &s, &frames(1, 0.05)).state;
+    let stepped = run(&ctx, &s, &frames(2, 0.05)).state;
+    let mut i = 0usize;
+    let mut checked = 0;
+    for (k, e) in p.emitters.iter().enumerate() {
+        for j in 0..e.count {
+            let (pos, vel, age, _) = step_f64(&Particle::default(), e, p, k as u32, j, 0.0, true);
+            let g = &spawned[i];
+            for c in 0..3 {
+                // pos = spawn + v·age in fp32: a few ulps of the magnitudes involved.
+                let scale = 1.0 + vel[c].abs() * e.lifetime as f64;
+                assert!((g.pos_age[c] as f64 - pos[c]).abs() < 1e-5 * scale, "spawn {i}: {:?} vs {pos:?}", g.pos_age);
+                assert!((g.vel_gen[c] as f64 - vel[c]).abs() < 1e-6 * (1.0 + vel[c].abs()));
+            }
+            assert!((g.pos_age[3] as f64 - age).abs() < 1e-6 * e.lifetime as f64);
+            // One step from the GPU's own spawned state; respawn decisions within an ulp of the
+            // lifetime could go either way, so those particles are skipped.
+            if (g.pos_age[3] as f64 + 0.05 - e.lifetime as f64).abs() > 1e-4 {
+                let (pos, _, age, generation) = step_f64(g, e, p, k as u32, j, 0.05f32 as f64, false);
+                let h = &stepped[i];
+                for c in 0..3 {
+                    assert!((h.pos_age[c] as f64 - pos[c]).abs() < 1e-5 * (1.0 + pos[c].abs()), "step {i}: {:?} vs {pos:?}", h.pos_age);
+                }
+                assert!((h.pos_age[3] as f64 - age).abs() < 1e-5 && h.vel_gen[3] as f64 == generation);
+                checked += 1;
+            }
+            i += 1;
+        }
+    }
+    assert!(checked > 400, "only {checked} particles were compared");
+    // Some snow has settled on the ground and no particle is below it.
+    assert!(stepped.iter().all(|q| q.pos_age[1] >= p.ground));
+}
+
+#[test]
+fn particle_simulation_is_deterministic() {
+    let ctx = ctx();
+    let s = scene(1);
+    let a = run(&ctx, &s, &frames(40, 1.0 / 30.0));
+    let b = run(&ctx, &s, &frames(40, 1.0 / 30.0));
+    let bits = |r: &Run| r.state.iter().flat_map(|q| q.pos_age.iter().chain(&q.vel_gen).map(|v| v.to_bits())).collect::<Vec<_>>();
+    assert_eq!(bits(&a), bits(&b), "two runs differ");
+    assert!(a.state.iter().any(|q| q.vel_gen[3] >= 1.0), "40 frames should respawn some particles");
+    assert_eq!(a.min_max.iter().map(|t| t.map(f64::to_bits)).collect::<Vec<_>>(), b.min_max.iter().map(|t| t.map(f64::to_bits)).collect::<Vec<_>>());
+}
+
+/// The sprites the twin rasterizes, from the GPU's own particle positions.
+fn sprites(s: &Scene, state: &[Particle]) -> Vec<Sprite> {
+    let p = s.particles.as_ref().unwrap();
+    let shadow = s.shadow.as_ref().unwrap();
+    let vp = shadow.view_proj(0.0);
+    let (eye, target) = shadow.placement(0.0);
+    let fwd = (target - eye).normalize();
+    let range = (shadow.far - shadow.near) as f64;
+    let mut out = Vec::new();
+    let mut i = 0;
+    for e in &p.emitters {
+        for _ in 0..e.count {
+            let c = glam::Vec3::from_slice(&state[i].pos_age[..3]);
+            let clip = vp * c.extend(1.0);
+            let centre_px = [((clip.x / clip.w + 1.0) * 0.5 * SIZE as f32) as f64, ((clip.y / clip.w + 1.0) * 0.5 * SIZE as f32) as f64];
+            let depth = ((c - eye).dot(fwd) - shadow.near) as f64 / range;
+            out.push(Sprite { centre_px, radius_px: e.size as f64 / shadow.extent as f64 * SIZE as f64 / 2.0, depth, radius_depth: e.size as f64 / range, density: (e.opacity * e.density) as f64 * range });
+            i += 1;
+        }
+    }
+    out
+}
+
+/// Texels whose coverage the rasterizer's sub-pixel snapping could flip for some sprite.
+fn ambiguous(sprites: &[Sprite]) -> Vec<bool> {
+    let n = SIZE as usize;
+    let mut out = vec![false; n * n];
+    for s in sprites {
+        let delta = 4.0 / (256.0 * s.radius_px) + 1e-4;
+        for (k, flag) in out.iter_mut().enumerate() {
+            let (u, v) = (((k % n) as f64 + 0.5 - s.centre_px[0]) / s.radius_px, ((k / n) as f64 + 0.5 - s.centre_px[1]) / s.radius_px);
+            if ((u * u + v * v) - 1.0).abs() < delta {
+                *flag = true;
+            }
+        }
+    }
+    out
+}
+
+fn fp16_step(v: f64) -> f64 {
+    // The spacing of float16 at |v| (10 fraction bits), at least the smallest normal's.
+    let e = v.abs().max(6.1e-5).log2().floor();
+    2f64.powf(e - 10.0)
+}
+
+#[test]
+fn min_max_blend_state_reproduces_the_cpu_reference() {
+    let ctx = ctx();
+    for blur in [0u32, 2] {
+        let s = scene(blur);
+        let r = run(&ctx, &s, &frames(1, 0.05));
+        let sp = sprites(&s, &r.state);
+        let mut cpu = min_max_f64(&sp, SIZE as usize);
+        let skip = ambiguous(&sp);
+        if blur > 0 {
+            // A texel of the blurred image depends on the raw texels in its (2r+1)² window.
+            let n = SIZE as usize;
+            let rr = blur as i64;
+            let raw_skip = skip.clone();
+            let mut grown = vec![false; n * n];
+            for (k, g) in grown.iter_mut().enumerate() {
+                let (x, y) = ((k % n) as i64, (k / n) as i64);
+                *g = (-rr..=rr).any(|dy| (-rr..=rr).any(|dx| raw_skip[((y + dy).clamp(0, n as i64 - 1) as usize) * n + (x + dx).clamp(0, n as i64 - 1) as usize]));
+            }
+            // Three float16 conversions reach a blurred texel: the raw texels it averages, the
+            // horizontal pass's output and its own. Vulkan lets a conversion to float16 round
+            // to nearest or toward zero (spec, "Floating-Point Conversions"; llvmpipe's storage
+            // writes truncate), so each costs up to one step of the largest value in the window.
+            let window_max: Vec<[f64; 2]> = (0..n * n)
+                .map(|k| {
+                    let (x, y) = ((k % n) as i64, (k / n) as i64);
+                    let mut m = [0f64; 2];
+                    for dy in -rr..=rr {
+                        for dx in -rr..=rr {
+                            let t = cpu[((y + dy).clamp(0, n as i64 - 1) as usize) * n + (x + dx).clamp(0, n as i64 - 1) as usize];
+                            m = [m[0].max(t[0]), m[1].max(t[1])];
+                        }
+                    }
+                    m
+                })
+                .collect();
+            cpu = blur_f64(&blur_f64(&cpu, n, blur as usize, true), n, blur as usize, false);
+            let tol: Vec<[f64; 2]> = window_max.iter().map(|m| m.map(|v| 3.0 * fp16_step(v))).collect();
+            compare(&r.min_max, &cpu, &grown, &tol, blur);
+        } else {
+            // One conversion of the stored value: up to a step (rounding or truncation).
+            let tol: Vec<[f64; 2]> = cpu.iter().map(|c| [fp16_step(c[0]), fp16_step(c[1])]).collect();
+            compare(&r.min_max, &cpu, &skip, &tol, blur);
+        }
+    }
+}
+
+fn compare(gpu: &[[f64; 4]], cpu: &[[f64; 4]], skip: &[bool], depth_tol: &[[f64; 2]], blur: u32) {
+    let (mut compared, mut covered) = (0, 0);
+    for (k, (g, c)) in gpu.iter().zip(cpu).enumerate() {
+        if skip[k] {
+            continue;
+        }
+        compared += 1;
+        covered += (c[0] < 1.0) as usize;
+        for ch in [0, 1] {
+            let tol = depth_tol[k][ch] + 1e-6;
+            assert!((g[ch] - c[ch]).abs() <= tol, "blur {blur} texel {k} ch {ch}: gpu {} cpu {} (tol {tol})", g[ch], c[ch]);
+        }
+        // Optical depth: each ADD rounds the running sum to float16 (≤ half a step each); the
+        // number of sprites over a texel is below 64 here.
+        let tol = 32.0 * fp16_step(c[3]) + 1e-4;
+        assert!((g[3] - c[3]).abs() <= tol, "blur {blur} texel {k} A: gpu {} cpu {} (tol {tol})", g[3], c[3]);
+    }
+    assert!(compared > (SIZE * SIZE / 2) as usize && covered > 50, "compared {compared}, covered {covered}");
+}
+
