@@ -224,7 +224,7 @@ fn first_use(
 ) {
     let (src_stage, src_access) = placement.map_or((S::NONE, A::NONE), |p| aliases.previous(p, tracks));
     if let Some(p) = placement {
-        aliases.claim(p, r);
+        aliases.claim(p, r, (src_stage, src_access));
     }
     let t = &mut tracks[r.0 as usize];
     t.started = true;
@@ -245,10 +245,24 @@ fn first_use(
     }
 }
 
-/// Which resource last occupied each byte range of each heap, in execution order.
+/// Which resource last occupied each byte range of each heap, in execution order, and what
+/// every earlier occupant of that range did.
 struct AliasTracker {
-    /// Per heap: disjoint (start, end, resource) segments sorted by start.
-    heaps: Vec<Vec<(u64, u64, u32)>>,
+    /// Per heap: disjoint segments sorted by start.
+    heaps: Vec<Vec<Segment>>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Segment {
+    start: u64,
+    end: u64,
+    owner: u32,
+    /// Stages and writes of the occupants before `owner`. A transient's first-use barrier
+    /// waits on them too, not only on the last occupant: the chain through that occupant's own
+    /// first-use barrier is enough for Vulkan, but synchronization validation (1.3.239) does
+    /// not follow it through a multisampled occupant, and waiting on what already finished
+    /// costs nothing.
+    earlier: (S, A),
 }
 
 impl AliasTracker {
@@ -258,35 +272,35 @@ impl AliasTracker {
         let end = p.offset + p.size;
         let mut stage = S::NONE;
         let mut access = A::NONE;
-        for &(s, e, r) in &self.heaps[p.heap] {
-            if s < end && p.offset < e {
-                let t = &tracks[r as usize];
-                stage |= t.write_stage | t.read_stages;
-                access |= t.write_access;
+        for seg in &self.heaps[p.heap] {
+            if seg.start < end && p.offset < seg.end {
+                let t = &tracks[seg.owner as usize];
+                stage |= t.write_stage | t.read_stages | seg.earlier.0;
+                access |= t.write_access | seg.earlier.1;
             }
         }
         (stage, access)
     }
 
-    /// `r` now owns [offset, offset + size).
-    fn claim(&mut self, p: Placement, r: ResourceId) {
+    /// `r` now owns [offset, offset + size); what the memory saw before is remembered.
+    fn claim(&mut self, p: Placement, r: ResourceId, before: (S, A)) {
         let (start, end) = (p.offset, p.offset + p.size);
         let segments = &mut self.heaps[p.heap];
         let mut kept = Vec::with_capacity(segments.len() + 2);
-        for &(s, e, owner) in segments.iter() {
-            if e <= start || s >= end {
-                kept.push((s, e, owner));
+        for &seg in segments.iter() {
+            if seg.end <= start || seg.start >= end {
+                kept.push(seg);
                 continue;
             }
-            if s < start {
-                kept.push((s, start, owner));
+            if seg.start < start {
+                kept.push(Segment { end: start, ..seg });
             }
-            if e > end {
-                kept.push((end, e, owner));
+            if seg.end > end {
+                kept.push(Segment { start: end, ..seg });
             }
         }
-        kept.push((start, end, r.0));
-        kept.sort_unstable();
+        kept.push(Segment { start, end, owner: r.0, earlier: before });
+        kept.sort_unstable_by_key(|s| s.start);
         *segments = kept;
     }
 }

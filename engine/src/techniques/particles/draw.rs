@@ -38,6 +38,8 @@ pub struct ParticleDraw {
     lookup: ShadowLookup,
     shadow_sampler: vk::Sampler,
     sampler: vk::Sampler,
+    /// Nearest: the scene depth (D32 has no linear filtering everywhere).
+    nearest: vk::Sampler,
     pub count: u32,
     pub capacity: u32,
 }
@@ -99,6 +101,7 @@ impl ParticleDraw {
             lookup: p.shadow_lookup,
             shadow_sampler: ctx.shadow_sampler()?,
             sampler: ctx.sampler(true)?,
+            nearest: ctx.sampler(false)?,
             count,
             capacity: capacity_for(count),
         })
@@ -110,6 +113,7 @@ impl ParticleDraw {
         self.sort.destroy(ctx);
         ctx.release_sampler(self.shadow_sampler);
         ctx.release_sampler(self.sampler);
+        ctx.release_sampler(self.nearest);
     }
 
     /// Adds `particles_keys`, `particles_sort` and `particles` (onto `hdr`, loaded).
@@ -153,7 +157,7 @@ impl ParticleDraw {
             sh,
             Binding::Sampled { binding: 5, image: inputs.shadow_map.id(), sampler: self.shadow_sampler },
             Binding::Sampled { binding: 6, image: inputs.min_max.id(), sampler: self.sampler },
-            Binding::Sampled { binding: 7, image: inputs.scene_depth.id(), sampler: self.sampler },
+            Binding::Sampled { binding: 7, image: inputs.scene_depth.id(), sampler: self.nearest },
         ];
         let (pipeline, count) = (self.draw, self.count);
         let push = DrawPush { view: [inputs.shadow_view as u32 as f32, 0.0, 0.0, 0.0] };

@@ -94,7 +94,8 @@ pub fn hg_textbook_f64(g: f64, cos_theta: f64) -> f64 {
 /// [`hg_f64`]'s exact operation sequence with every intermediate rounded to IEEE half, as a
 /// shader that computed HG in fp16 would (the shader itself uses fp32). Each step is evaluated
 /// in f64 and then rounded once to f16; f64 carries more than 2·11 + 2 bits, so that double
-/// rounding equals correct f16 rounding for +, −, ×, ÷ and √.
+/// rounding equals correct f16 rounding for +, −, ×, ÷ and √. g is clamped first and then
+/// rounded, so it runs at f16(G_MAX) = 0.990234375, a little beyond G_MAX (peak 1661, finite).
 pub fn hg_f16_emulated(g: f64, cos_theta: f64) -> f64 {
     hg_stable_rounded(g, cos_theta, round_f16)
 }

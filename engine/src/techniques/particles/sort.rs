@@ -249,7 +249,7 @@ fn commands(capacity: u32, local: bool) -> Vec<Command> {
     let mut bound = None;
     for (n, d) in schedule(capacity, local).into_iter().enumerate() {
         if n > 0 {
-            // out.push(Command::Barrier);
+            out.push(Command::Barrier);
         }
         let variant = match d {
             Dispatch::Global { .. } => Variant::Global,
