@@ -35,7 +35,8 @@ pub struct RunOptions {
     pub resize_every: Option<u32>,
     /// The scene file, watched for edits (hot reload); None for no watching.
     pub scene_path: Option<PathBuf>,
-    /// Debug views; F toggles the shadow frustum, H the tone-map overlay.
+    /// Debug views; F toggles the shadow frustum, H the tone-map overlay, T the particles'
+    /// self-shadowing term alone.
     pub views: crate::frame::Views,
 }
 
@@ -304,6 +305,16 @@ impl ApplicationHandler for App {
                 // The overlay is a pass of its own, like the frustum view.
                 if let Some(l) = self.live.as_mut() {
                     self.opts.views.overlay = !self.opts.views.overlay;
+                    l.stale = true;
+                }
+            }
+            WindowEvent::KeyboardInput { event: KeyEvent { logical_key: Key::Character(c), state: ElementState::Pressed, repeat: false, .. }, .. }
+                if c.eq_ignore_ascii_case("t") =>
+            {
+                // The self-shadowing term alone on particles (and hair): a push constant of
+                // the particles pass, set when the graph is built.
+                if let Some(l) = self.live.as_mut().filter(|_| self.opts.scene.particles.is_some()) {
+                    self.opts.views.hair_shadow = !self.opts.views.hair_shadow;
                     l.stale = true;
                 }
             }

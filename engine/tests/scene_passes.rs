@@ -10,10 +10,11 @@ use whiteout_engine::scene::Scene;
 const EXPECTED: &[(&str, &[&str])] = &[
     ("lighting", &["skinning", "shadow_map", "sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("lightmap", &["forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("particles", &["shadow_map", "particles_sim", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "forward", "particles_keys", "particles_sort", "particles", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("prt", &["skinning", "shadow_map", "cube_capture", "sh_project", "sh_reduce_1", "prt_transfer", "sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr", "readback_sh"]),
     ("smoke", &["forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("tonemap", &["sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "s_curve_lut", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
-    ("whiteout", &["skinning", "shadow_map", "cube_capture", "sh_project", "sh_reduce_1", "prt_transfer", "sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr", "readback_sh"]),
+    ("whiteout", &["skinning", "shadow_map", "cube_capture", "sh_project", "sh_reduce_1", "prt_transfer", "particles_sim", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "forward", "particles_keys", "particles_sort", "particles", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr", "readback_sh"]),
 ];
 
 #[test]
@@ -37,6 +38,9 @@ fn each_built_in_scene_has_exactly_its_passes() {
         assert_eq!(&live, passes, "{name}");
         assert_eq!(scene.sky.is_some(), live.contains(&"sky"), "{name}: a sky pass exactly when the scene has a sky");
         assert_eq!(scene.shadow.is_some(), live.contains(&"shadow_map"), "{name}: a shadow pass exactly when the scene has a shadow light");
+        for p in ["particles_sim", "min_max_depth", "particles_sort", "particles"] {
+            assert_eq!(scene.particles.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [particles]");
+        }
         for p in ["cube_capture", "sh_project", "prt_transfer"] {
             assert_eq!(scene.prt.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has a [prt] hero");
         }
