@@ -168,6 +168,9 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     if want("prt") {
         crate::bench_sh::prt_rows(&ctx, w, h, &mut rows)?;
     }
+    if want("particle") || want("min_max") {
+        crate::bench_particles::particle_rows(&ctx, w, h, &mut rows, &mut notes)?;
+    }
     write_outputs(&a, &ctx.device_name, w, h, &rows, &notes)
 }
 

@@ -81,7 +81,7 @@ pub struct BakePrtArgs {
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// Only knobs whose name contains this (bins, histogram, curve, tone_input, scene_colour,
-    /// sh_project, prt).
+    /// sh_project, prt, particle, min_max).
     #[arg(long)]
     pub filter: Option<String>,
     #[arg(long)]

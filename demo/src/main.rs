@@ -2,6 +2,7 @@
 mod cli;
 mod bake_prt;
 mod bench;
+mod bench_particles;
 mod bench_plot;
 mod bench_sh;
 mod commands;

@@ -539,7 +539,7 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
-    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("prt_l1", 2), ("prt_window", 3)] {
+    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3)] {
         assert_eq!(rows.iter().filter(|r| r[0] == knob).count(), n, "{knob} rows in {csv}");
     }
     for r in &rows {
@@ -548,8 +548,8 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
         assert!(!r[5].is_empty(), "no device in {r:?}");
     }
     let plot = image::open(dir.join("bench.png")).unwrap();
-    assert_eq!((plot.width(), plot.height()), (9 * 420, 420), "one panel per knob");
+    assert_eq!((plot.width(), plot.height()), (13 * 420, 420), "one panel per knob");
     let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();
-    assert!(md.contains("| knob |") && md.contains("histogram_scatter / copy_reference") && md.contains("sh_project (order 4, 64²) / copy_reference"), "{md}");
+    assert!(md.contains("| knob |") && md.contains("histogram_scatter / copy_reference") && md.contains("sh_project (order 4, 64²) / copy_reference") && md.contains("min_max_depth / depth-only pass"), "{md}");
     assert!(stderr(&o).lines().all(|l| !l.contains("Validation Error")), "{}", stderr(&o));
 }

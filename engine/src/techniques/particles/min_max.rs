@@ -176,3 +176,47 @@ pub fn blur_f64(src: &[[f64; 4]], size: usize, radius: usize, horizontal: bool) 
         })
         .collect()
 }
+
+/// The yardstick of `min_max_depth`'s cost: the same sprites, from the same light, into a
+/// plain D32 depth target with depth test and write and no fragment shader.
+pub struct DepthOnlyReference {
+    pipeline: Pipeline,
+}
+
+impl DepthOnlyReference {
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let vf = vk::ShaderStageFlags::VERTEX;
+        let slots = [
+            SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vf },
+            SlotDesc { binding: 1, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vf },
+            SlotDesc { binding: 3, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vf },
+        ];
+        let desc = GraphicsDesc {
+            depth_format: Some(crate::scenes::forward::DEPTH_FORMAT),
+            slots: &slots,
+            depth_test: true,
+            depth_write: true,
+            ..GraphicsDesc::new(whiteout_spirv::get("particles/min_max.vert")?, &[])
+        };
+        Ok(DepthOnlyReference { pipeline: ctx.graphics_pipeline("particles.depth_only_reference", &desc)? })
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.release_pipeline(&self.pipeline);
+    }
+
+    /// Adds `depth_only_reference` over the particles into `target` (a D32 image of the
+    /// min/max target's size).
+    pub fn add_pass(&self, g: &mut Graph, state: &BufferHandle, count: u32, frame: vk::Buffer, emitters: vk::Buffer, target: &mut ImageHandle) {
+        let (pipeline, state_id) = (self.pipeline, state.id());
+        let mut pass = g.add_pass("depth_only_reference", PassKind::Raster);
+        pass.depth_attachment(target, LoadOp::ClearDepth(1.0));
+        pass.read_buffer(state, Access::StorageRead(Stage::Vertex));
+        pass.record(move |ctx| {
+            ctx.bind_pipeline(&pipeline);
+            let b = [Binding::ExternalUniform { binding: 0, buffer: frame }, Binding::StorageBuffer { binding: 1, buffer: state_id }, Binding::ExternalStorage { binding: 3, buffer: emitters }];
+            ctx.push_bindings(&pipeline, &b);
+            ctx.draw_instances(6, count, 0);
+        });
+    }
+}

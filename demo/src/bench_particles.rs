@@ -1,0 +1,134 @@
+//! `whiteout bench`'s particle rows, on the `particles` scene: per-vertex vs per-pixel shadow
+//! lookups (error against per-pixel), the min/max target's resolution (against 1024²) and the
+//! blur radius (against no blur), each beside its pass's GPU time; the particle count (time
+//! only); and `min_max_depth` against a plain depth-only pass of the same sprites.
+use crate::bench::Row;
+use anyhow::Result;
+use ash::vk;
+use whiteout_engine::rendergraph::executor::Executor;
+use whiteout_engine::rendergraph::{self, Access, Graph, ImageImport};
+use whiteout_engine::capture::{render_frames, CaptureRequest};
+use whiteout_engine::context::Context;
+use whiteout_engine::frame::FrameParams;
+use whiteout_engine::memory::Image;
+use whiteout_engine::renderer::compile;
+use whiteout_engine::scene::{Particles, Scene, ShadowLookup};
+use whiteout_engine::techniques::particles::gpu::{particle_frame, ParticleBuffers};
+use whiteout_engine::techniques::particles::min_max::{DepthOnlyReference, MinMaxDepth};
+use whiteout_engine::techniques::particles::sim::ParticleSim;
+
+fn scene() -> Result<Scene> {
+    Ok(Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/particles.toml"))?)
+}
+
+/// The scene with its `[particles]` changed, rendered (3 frames): sRGB pixels and pass times.
+fn frame(ctx: &Context, w: u32, h: u32, edit: impl Fn(&mut Particles)) -> Result<(Vec<u8>, std::collections::BTreeMap<String, f64>)> {
+    let mut s = scene()?;
+    edit(s.particles.as_mut().expect("the particles scene has [particles]"));
+    let (f, stats) = render_frames(ctx, &CaptureRequest { frames: 3, ..CaptureRequest::new(s, w, h) })?;
+    Ok((f.ldr, stats.pass_gpu_ms))
+}
+
+/// Mean absolute sRGB difference, in code values / 255.
+fn mean_diff(a: &[u8], b: &[u8]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x.abs_diff(*y) as f64).sum::<f64>() / a.len().max(1) as f64 / 255.0
+}
+
+fn ms(t: &std::collections::BTreeMap<String, f64>, prefix: &str) -> f64 {
+    // fold from +0.0: an empty f64 sum is −0.0.
+    t.iter().filter(|(k, _)| k.starts_with(prefix)).fold(0.0, |a, (_, v)| a + v)
+}
+
+pub(crate) fn particle_rows(ctx: &Context, w: u32, h: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+    let (pixel, tp) = frame(ctx, w, h, |p| p.shadow_lookup = ShadowLookup::Pixel)?;
+    let (vertex, tv) = frame(ctx, w, h, |p| p.shadow_lookup = ShadowLookup::Vertex)?;
+    let metric = "particles scene: mean sRGB |Δ| vs per-pixel lookups";
+    rows.push(Row { knob: "particle_shadow", value: "per-vertex".into(), error: mean_diff(&vertex, &pixel), metric, ms: ms(&tv, "particles") - ms(&tv, "particles_") });
+    rows.push(Row { knob: "particle_shadow", value: "per-pixel".into(), error: 0.0, metric, ms: ms(&tp, "particles") - ms(&tp, "particles_") });
+    let (reference, _) = frame(ctx, w, h, |p| p.min_max_size = 1024)?;
+    for size in [128u32, 256, 512, 1024] {
+        let (f, t) = frame(ctx, w, h, |p| p.min_max_size = size)?;
+        rows.push(Row { knob: "min_max_size", value: size.to_string(), error: mean_diff(&f, &reference), metric: "particles scene: mean sRGB |Δ| vs a 1024² target", ms: ms(&t, "min_max_depth") });
+    }
+    let (unblurred, _) = frame(ctx, w, h, |p| p.blur_radius = 0)?;
+    for radius in [0u32, 1, 2, 4] {
+        let (f, t) = frame(ctx, w, h, |p| p.blur_radius = radius)?;
+        rows.push(Row { knob: "min_max_blur", value: radius.to_string(), error: mean_diff(&f, &unblurred), metric: "particles scene: mean sRGB |Δ| vs no blur", ms: ms(&t, "min_max_blur") });
+    }
+    for count in [1_000u32, 10_000, 100_000] {
+        let (_, t) = frame(ctx, w, h, |p| scale_counts(p, count))?;
+        let total = ["particles", "min_max"].iter().map(|k| ms(&t, k)).sum::<f64>();
+        rows.push(Row { knob: "particle_count", value: count.to_string(), error: 0.0, metric: "time only: sim + min/max + keys + sort + draw", ms: total });
+    }
+    notes.push(min_max_against_depth_only(ctx)?);
+    Ok(())
+}
+
+/// The emitters' counts scaled to `total` particles, in proportion.
+fn scale_counts(p: &mut Particles, total: u32) {
+    let now = p.total() as f64;
+    for e in &mut p.emitters {
+        e.count = ((e.count as f64 / now * total as f64).round() as u32).max(1);
+    }
+}
+
+/// One graph: the simulation, `min_max_depth` (no blur) and the depth-only reference of the
+/// same sprites; the ratio of their median times over 5 frames.
+fn min_max_against_depth_only(ctx: &Context) -> Result<String> {
+    let s = scene()?;
+    let p = s.particles.clone().unwrap();
+    let shadow = s.shadow.clone().unwrap();
+    let sim = ParticleSim::new(ctx, &p)?;
+    let mut buffers = ParticleBuffers::new(ctx, &p)?;
+    let mm = MinMaxDepth::new(ctx, p.min_max_size, 0)?;
+    let reference = DepthOnlyReference::new(ctx)?;
+    let desc = rendergraph::ImageDesc::new_2d(whiteout_engine::scenes::forward::DEPTH_FORMAT, p.min_max_size, p.min_max_size);
+    let depth = Image::new(ctx, "depth_only_target", &desc, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT)?;
+    let mut g = Graph::new();
+    let state = sim.add_pass(&mut g);
+    let target = mm.add_passes(&mut g, &state, sim.count, buffers.frame.buffer, buffers.emitters.buffer);
+    let import = ImageImport { initial: None, final_access: Access::DepthAttachmentWrite, read_only: false };
+    let mut d = g.import_image("depth_only_target", desc, import);
+    reference.add_pass(&mut g, &state, sim.count, buffers.frame.buffer, buffers.emitters.buffer, &mut d);
+    g.export_image(&d);
+    let mut sink = g.import_image("min_max_sink", rendergraph::ImageDesc::new_2d(vk::Format::R16G16B16A16_SFLOAT, p.min_max_size, p.min_max_size), ImageImport { initial: None, final_access: Access::TransferDst, read_only: false });
+    let sink_img = Image::new(ctx, "min_max_sink", &rendergraph::ImageDesc::new_2d(vk::Format::R16G16B16A16_SFLOAT, p.min_max_size, p.min_max_size), vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED)?;
+    let (src, dst) = (target.id(), sink.id());
+    let mut copy = g.add_pass("keep_min_max", rendergraph::PassKind::Transfer);
+    copy.read_image(&target, Access::TransferSrc);
+    copy.write_image(&mut sink, Access::TransferDst);
+    copy.record(move |c| c.copy_image(src, dst));
+    g.export_image(&sink);
+    let plan = compile(ctx, &g)?;
+    let gpu = ctx.gpu();
+    let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).map_err(|e| anyhow::anyhow!("{e}"))?;
+    exec.bind_buffer(state.id(), sim.state.buffer);
+    exec.bind_image(d.id(), depth.image, depth.view);
+    exec.bind_image(sink.id(), sink_img.image, sink_img.view);
+    let slot = ctx.frame_slot("bench-min-max")?;
+    let names = exec.pass_names().to_vec();
+    let (mut mm_ms, mut ref_ms) = (Vec::new(), Vec::new());
+    for k in 0..6u32 {
+        let f = FrameParams { time: k as f64 / 30.0, dt: if k == 0 { 0.0 } else { 1.0 / 30.0 }, reset: k == 0, width: 1, height: 1, ..Default::default() };
+        buffers.frame.write(&[particle_frame(&shadow, &Default::default(), &p, 1, f.time)])?;
+        ctx.begin_frame(&slot)?;
+        exec.record(&gpu, slot.cmd, &f).map_err(|e| anyhow::anyhow!("{e}"))?;
+        ctx.submit_frame(&slot, None, None)?;
+        ctx.wait_frame(&slot)?;
+        let t = exec.read_pass_ms(&gpu).map_err(|e| anyhow::anyhow!("{e}"))?;
+        if k > 0 {
+            mm_ms.push(names.iter().zip(t).find(|(n, _)| *n == "min_max_depth").map_or(0.0, |(_, m)| *m));
+            ref_ms.push(names.iter().zip(t).find(|(n, _)| *n == "depth_only_reference").map_or(0.0, |(_, m)| *m));
+        }
+    }
+    ctx.destroy_frame_slot(slot);
+    exec.destroy(&gpu, &mut ctx.allocator());
+    depth.destroy(ctx);
+    sink_img.destroy(ctx);
+    sim.destroy(ctx);
+    buffers.destroy(ctx);
+    mm.destroy(ctx);
+    reference.destroy(ctx);
+    let (a, b) = (whiteout_engine::stats::median(&mm_ms), whiteout_engine::stats::median(&ref_ms));
+    Ok(format!("min_max_depth / depth-only pass of the same {} sprites = {a:.3} ms / {b:.3} ms = {:.2}× on {}", p.total(), a / b.max(1e-9), ctx.device_name))
+}
