@@ -197,7 +197,7 @@ pub struct CaptureArgs {
     /// Simulated time of the captured frame, in seconds from the start of --shot.
     #[arg(long, value_parser = non_negative_f64)]
     pub time: Option<f64>,
-    /// A debug view to draw into the capture: shadow_frustum (the shadow light's frustum), hair-shadow (particles show their self-shadowing term alone).
+    /// A debug view to draw into the capture: shadow_frustum (the shadow light's frustum), hair-shadow (hair and particles show their self-shadowing term alone).
     #[arg(long = "view")]
     pub views: Vec<String>,
     /// Draw the tone-map overlay (histogram, ceilings, map, curve, exposure) into the capture.

@@ -49,7 +49,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: lighting, lightmap, particles, prt, smoke, tonemap, whiteout");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: hair, lighting, lightmap, particles, prt, smoke, tonemap, whiteout");
 }
 
 #[test]
@@ -169,6 +169,11 @@ fn whiteout_capture_matches_golden() {
 
 /// The tone-map scene is captured with its overlay on (histogram, ceilings, map, curve).
 #[test]
+fn hair_capture_matches_golden() {
+    capture_matches_golden("hair");
+}
+
+#[test]
 fn particles_capture_matches_golden() {
     capture_matches_golden("particles");
 }
@@ -185,7 +190,7 @@ fn tonemap_capture_matches_golden() {
 
 #[test]
 fn every_built_in_scene_has_a_golden_capture_test() {
-    let tested = ["lighting", "lightmap", "particles", "prt", "smoke", "tonemap", "whiteout"];
+    let tested = ["hair", "lighting", "lightmap", "particles", "prt", "smoke", "tonemap", "whiteout"];
     assert_eq!(built_in_scenes(), tested, "add a *_capture_matches_golden test for each new scene");
 }
 

@@ -78,8 +78,8 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
     if req.views.shadow_frustum && req.scene.shadow.is_none() {
         return Err(EngineError::Io { path: req.scene.path.clone(), reason: "--view shadow_frustum needs a scene with a [shadow] light".into() });
     }
-    if req.views.hair_shadow && req.scene.particles.is_none() {
-        return Err(EngineError::Io { path: req.scene.path.clone(), reason: "--view hair-shadow needs a scene with [particles]".into() });
+    if req.views.hair_shadow && req.scene.particles.is_none() && req.scene.hair.is_none() {
+        return Err(EngineError::Io { path: req.scene.path.clone(), reason: "--view hair-shadow needs a scene with [hair] or [particles]".into() });
     }
     let mut objects = SceneObjects::new(ctx, &req.scene)?;
     let mut r = match Renderer::new(ctx, &objects, Target::Capture, req.views, (req.width, req.height), &mut rendergraph::PlanCache::new()) {

@@ -99,7 +99,7 @@ pub fn readback_import() -> BufferImport {
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
 pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, height: u32) -> (Graph, Outputs) {
-    let SceneObjects { scene, sky, shadow, skinning, forward, display, frustum_view, tonemap, prt, particles } = objects;
+    let SceneObjects { scene, sky, shadow, skinning, forward, display, frustum_view, tonemap, prt, particles, hair } = objects;
     let (sky, shadow) = (sky.as_ref(), shadow.as_ref());
     let mut g = Graph::new();
     let mut out = Outputs::default();
@@ -117,7 +117,15 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
         };
         p.add_passes(&mut g, scene, inputs)
     });
-    let particle_shadow = particles.as_ref().map(|p| p.add_shadow_passes(&mut g));
+    let hair_vertices = hair.as_ref().map(|h| h.add_cards_pass(&mut g, scene, &skinned));
+    // The frame block the hair is seen through: the particles' when the scene has them.
+    let hair_frame = hair.as_ref().map(|h| particles.as_ref().map_or(h.frame.buffer, |p| p.buffers.frame.buffer));
+    let cards = hair.as_ref().zip(hair_vertices.as_ref()).zip(hair_frame).map(|((h, v), f)| h.min_max_source(v, f));
+    let particle_shadow = particles.as_ref().map(|p| p.add_shadow_passes(&mut g, cards));
+    let hair_min_max = match (hair, &hair_vertices, &particle_shadow) {
+        (Some(h), Some(v), None) => h.min_max.as_ref().map(|m| m.add_passes_with(&mut g, None, Some(h.min_max_source(v, h.frame.buffer)))),
+        _ => None,
+    };
     out.particle_state = particle_shadow.as_ref().map(|(s, _)| s.id());
     let mut msaa = forward.create_target(&mut g, width, height);
     if let (Some(sky), Some(texture)) = (sky, &sky_texture) {
@@ -129,6 +137,15 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
         ..inputs
     };
     let (mut hdr, lightmaps, depth) = forward.add_passes(&mut g, inputs);
+    if let (Some(h), Some(v), Some(f), Some(shadow_map)) = (hair, &hair_vertices, hair_frame, &shadow_map) {
+        let min_max = particle_shadow.as_ref().map(|(_, m)| m).or(hair_min_max.as_ref()).expect("hair has a min/max target");
+        let coeffs = prt_out.as_ref().map(|o| &o.coeffs);
+        let sh = match coeffs {
+            Some(c) => rendergraph::executor::Binding::StorageBuffer { binding: 4, buffer: c.id() },
+            None => rendergraph::executor::Binding::ExternalStorage { binding: 4, buffer: h.ambient.buffer },
+        };
+        h.add_draw_pass(&mut g, f, v, min_max, shadow_map, &depth, sh, coeffs, views.hair_shadow, &mut hdr);
+    }
     if let (Some(p), Some((state, min_max)), Some(shadow_map)) = (particles, &particle_shadow, &shadow_map) {
         let sh = prt.as_ref().zip(prt_out.as_ref()).map(|(p, o)| (&o.coeffs, p.project.coefficient_count() as u32));
         let inputs = crate::techniques::particles::passes::FrameInputs { shadow_map, scene_depth: &depth, sh, shadow_view: views.hair_shadow };

@@ -28,6 +28,8 @@ pub struct SceneObjects {
     pub prt: Option<crate::techniques::prt::PrtPasses>,
     /// The particle passes, when the scene has `[particles]`.
     pub particles: Option<crate::techniques::particles::ParticlePasses>,
+    /// Hair cards, when the scene has `[hair]`.
+    pub hair: Option<crate::techniques::particles::hair::HairCards>,
 }
 
 impl SceneObjects {
@@ -51,14 +53,19 @@ impl SceneObjects {
         let sun_light = sky.as_ref().and_then(|s| s.sun.as_ref()).map(|_| scene.lights.len());
         let sun = sky.as_ref().and_then(|s| s.sun.as_ref().map(|x| (x, s.intensity())));
         let prt = scene.prt.as_ref().map(|p| crate::techniques::prt::PrtPasses::new(ctx, scene, p, &forward, sun, sun_light)).transpose();
-        let mut objects = SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)?, frustum_view, tonemap, prt: None, particles: None };
+        let mut objects = SceneObjects { scene: scene.clone(), sky, shadow, skinning, forward, display: Display::new(ctx)?, frustum_view, tonemap, prt: None, particles: None, hair: None };
         let particles = prt.and_then(|p| {
             objects.prt = p;
             let hdr = objects.forward.hdr_format;
             scene.particles.as_ref().map(|ps| crate::techniques::particles::ParticlePasses::new(ctx, scene, ps, hdr)).transpose()
         });
-        match particles {
-            Ok(p) => objects.particles = p,
+        let hair = particles.and_then(|p| {
+            objects.particles = p;
+            let own = scene.particles.is_none();
+            scene.hair.as_ref().map(|h| crate::techniques::particles::hair::HairCards::new(ctx, scene, h, &objects.forward, own)).transpose()
+        });
+        match hair {
+            Ok(h) => objects.hair = h,
             // A stale or unbakeable PRT hero (or a particle pipeline) is reported; what was made
             // is freed.
             Err(e) => {
@@ -82,6 +89,9 @@ impl SceneObjects {
         if let Some(p) = &mut self.particles {
             let sh = self.prt.as_ref().map_or(1, |p| p.project.coefficient_count() as u32);
             p.prepare_frame(&self.scene, &self.forward.camera, sh, params.time)?;
+        }
+        if let Some(h) = &mut self.hair {
+            h.prepare_frame(&self.scene, &self.forward.camera, params.time)?;
         }
         Ok(())
     }
@@ -125,6 +135,9 @@ impl SceneObjects {
         }
         if let Some(p) = self.particles {
             p.destroy(ctx);
+        }
+        if let Some(h) = self.hair {
+            h.destroy(ctx);
         }
     }
 }

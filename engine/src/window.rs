@@ -313,7 +313,7 @@ impl ApplicationHandler for App {
             {
                 // The self-shadowing term alone on particles (and hair): a push constant of
                 // the particles pass, set when the graph is built.
-                if let Some(l) = self.live.as_mut().filter(|_| self.opts.scene.particles.is_some()) {
+                if let Some(l) = self.live.as_mut().filter(|_| self.opts.scene.particles.is_some() || self.opts.scene.hair.is_some()) {
                     self.opts.views.hair_shadow = !self.opts.views.hair_shadow;
                     l.stale = true;
                 }

@@ -8,6 +8,7 @@ use whiteout_engine::scene::Scene;
 
 /// The live passes each built-in scene must have, in execution order (capture target).
 const EXPECTED: &[(&str, &[&str])] = &[
+    ("hair", &["skinning", "shadow_map", "hair_cards", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "forward", "hair", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("lighting", &["skinning", "shadow_map", "sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("lightmap", &["forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("particles", &["shadow_map", "particles_sim", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "forward", "particles_keys", "particles_sort", "particles", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
@@ -38,9 +39,13 @@ fn each_built_in_scene_has_exactly_its_passes() {
         assert_eq!(&live, passes, "{name}");
         assert_eq!(scene.sky.is_some(), live.contains(&"sky"), "{name}: a sky pass exactly when the scene has a sky");
         assert_eq!(scene.shadow.is_some(), live.contains(&"shadow_map"), "{name}: a shadow pass exactly when the scene has a shadow light");
-        for p in ["particles_sim", "min_max_depth", "particles_sort", "particles"] {
+        for p in ["hair_cards", "hair"] {
+            assert_eq!(scene.hair.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [hair]");
+        }
+        for p in ["particles_sim", "particles_sort", "particles"] {
             assert_eq!(scene.particles.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [particles]");
         }
+        assert_eq!(scene.particles.is_some() || scene.hair.is_some(), live.contains(&"min_max_depth"), "{name}: min_max_depth exactly with particles or hair");
         for p in ["cube_capture", "sh_project", "prt_transfer"] {
             assert_eq!(scene.prt.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has a [prt] hero");
         }

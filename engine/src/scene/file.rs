@@ -27,6 +27,7 @@ pub struct SceneFile {
     pub particles: Option<super::particles::ParticlesDef>,
     #[serde(default)]
     pub emitter: Vec<super::particles::EmitterDef>,
+    pub hair: Option<super::hair::HairDef>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]

@@ -3,6 +3,7 @@
 //! mistake as one `PATH:LINE:COL: message` line.
 mod error;
 mod file;
+mod hair;
 mod particles;
 mod prt;
 mod script;
@@ -11,6 +12,7 @@ mod watch;
 
 pub use error::{line_col, SceneError};
 pub use file::{CeilingKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, ShadowKey, ShadowKind, Spin, Tone, ToneOperator, Torus};
+pub use hair::Hair;
 pub use particles::{Emitter, EmitterKind, Particles, ShadowLookup, MAX_PARTICLES};
 pub use prt::{LightCard, Orbit, Prt};
 pub use script::{ShotOverrides, ShotScript};
@@ -187,6 +189,8 @@ pub struct Scene {
     pub light_cards: Vec<LightCard>,
     /// GPU particles (`[particles]` and its `[[emitter]]`s).
     pub particles: Option<Particles>,
+    /// Hair cards on a skinned character (`[hair]`).
+    pub hair: Option<Hair>,
 }
 
 impl Scene {

@@ -292,7 +292,12 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     if let (Some(_), None) = (&particles, &shadow) {
         return c.err(f.particles.as_ref().unwrap().min_max_size.span(), "[particles] needs a [shadow] light: their self-shadowing is seen from it");
     }
+    let hair = f.hair.as_ref().map(|h| super::hair::resolve(h, &mesh_names, &instance_meshes, &err)).transpose()?;
+    if let (Some(h), None) = (&f.hair, &shadow) {
+        return c.err(h.character.span(), "[hair] needs a [shadow] light: its self-shadowing is seen from it");
+    }
     Ok(Scene {
+        hair,
         particles,
         prt,
         light_cards,

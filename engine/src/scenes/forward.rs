@@ -463,6 +463,11 @@ impl Forward {
         out
     }
 
+    /// Skinned mesh `k`'s joint matrices at time `t` (its animation, as the skinning pass uses).
+    pub fn joint_matrices(&self, k: usize, t: f64) -> Vec<Mat4> {
+        joint_matrices(&self.gltf[self.skinned_scene[k]], self.skinned[k].skin, t)
+    }
+
     /// The skinned meshes (indices into `skinned`) of scene mesh `mesh`.
     pub fn skinned_of_mesh(&self, mesh: usize) -> &[usize] {
         &self.meshes[mesh].skinned

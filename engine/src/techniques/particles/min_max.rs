@@ -23,6 +23,24 @@ struct BlurPush {
     size: i32,
 }
 
+/// The particles a `min_max_depth` pass draws.
+pub struct SpriteSource<'a> {
+    pub state: &'a BufferHandle,
+    pub count: u32,
+    pub frame: vk::Buffer,
+    pub emitters: vk::Buffer,
+}
+
+/// The hair cards a `min_max_depth` pass draws (`hair::HairCards::min_max_source`).
+pub struct CardSource<'a> {
+    pub vertices: &'a BufferHandle,
+    pub vertex_count: u32,
+    pub frame: vk::Buffer,
+    pub pipeline: Pipeline,
+    /// Each card's optical depth: density × card thickness.
+    pub optical_depth: f32,
+}
+
 pub struct MinMaxDepth {
     pub size: u32,
     pub blur_radius: u32,
@@ -74,20 +92,40 @@ impl MinMaxDepth {
         ctx.release_sampler(self.sampler);
     }
 
-    /// Adds the raster pass (and the blur when its radius is > 0) over `state`'s particles;
-    /// `frame` and `emitters` are the host buffers of `gpu::ParticleBuffers`.
+    /// Adds the raster pass (and the blur when its radius is > 0) over the particles and/or the
+    /// hair cards; `frame` and `emitters` are the host buffers of `gpu::ParticleBuffers`.
     pub fn add_passes(&self, g: &mut Graph, state: &BufferHandle, count: u32, frame: vk::Buffer, emitters: vk::Buffer) -> ImageHandle {
+        self.add_passes_with(g, Some(SpriteSource { state, count, frame, emitters }), None)
+    }
+
+    /// As [`MinMaxDepth::add_passes`], with sprites, hair cards, or both in the one pass.
+    pub fn add_passes_with(&self, g: &mut Graph, sprites: Option<SpriteSource<'_>>, cards: Option<CardSource<'_>>) -> ImageHandle {
         let desc = ImageDesc::new_2d(MIN_MAX_FORMAT, self.size, self.size);
         let mut target = g.create_image("min_max", desc.clone());
-        let (pipeline, state_id) = (self.raster, state.id());
         let mut pass = g.add_pass("min_max_depth", PassKind::Raster);
         pass.color_attachment(&mut target, LoadOp::Clear(EMPTY));
-        pass.read_buffer(state, Access::StorageRead(Stage::Vertex));
+        let sprite_job = sprites.map(|s| {
+            pass.read_buffer(s.state, Access::StorageRead(Stage::Vertex));
+            (s.state.id(), s.count, s.frame, s.emitters)
+        });
+        let card_job = cards.map(|c| {
+            pass.read_buffer(c.vertices, Access::StorageRead(Stage::Vertex));
+            (c.vertices.id(), c.vertex_count, c.frame, c.pipeline, c.optical_depth)
+        });
+        let pipeline = self.raster;
         pass.record(move |ctx| {
-            ctx.bind_pipeline(&pipeline);
-            let b = [Binding::ExternalUniform { binding: 0, buffer: frame }, Binding::StorageBuffer { binding: 1, buffer: state_id }, Binding::ExternalStorage { binding: 3, buffer: emitters }];
-            ctx.push_bindings(&pipeline, &b);
-            ctx.draw_instances(6, count, 0);
+            if let Some((state_id, count, frame, emitters)) = sprite_job {
+                ctx.bind_pipeline(&pipeline);
+                let b = [Binding::ExternalUniform { binding: 0, buffer: frame }, Binding::StorageBuffer { binding: 1, buffer: state_id }, Binding::ExternalStorage { binding: 3, buffer: emitters }];
+                ctx.push_bindings(&pipeline, &b);
+                ctx.draw_instances(6, count, 0);
+            }
+            if let Some((verts, n, frame, card_pipeline, optical)) = card_job {
+                ctx.bind_pipeline(&card_pipeline);
+                ctx.push_bindings(&card_pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }, Binding::StorageBuffer { binding: 1, buffer: verts }]);
+                ctx.push_constants(&card_pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &optical);
+                ctx.draw(n, 1);
+            }
         });
         if self.blur_radius == 0 {
             return target;

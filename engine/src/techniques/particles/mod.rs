@@ -4,6 +4,7 @@
 //! with Henyey–Greenstein scattering, SH ambient and soft-particle fades.
 pub mod draw;
 pub mod gpu;
+pub mod hair;
 pub mod min_max;
 pub mod phase;
 pub mod sim;

@@ -82,10 +82,12 @@ impl ParticlePasses {
         self.buffers.frame.write(&[particle_frame(shadow, camera, &self.particles, sh_coeffs, t)])
     }
 
-    /// Adds the simulation and the min/max-depth passes; returns the state and the target.
-    pub fn add_shadow_passes(&self, g: &mut Graph) -> (BufferHandle, ImageHandle) {
+    /// Adds the simulation and the min/max-depth passes (hair cards, when given, go through
+    /// the same pass); returns the state and the target.
+    pub fn add_shadow_passes(&self, g: &mut Graph, cards: Option<super::min_max::CardSource<'_>>) -> (BufferHandle, ImageHandle) {
         let state = self.sim.add_pass(g);
-        let min_max = self.min_max.add_passes(g, &state, self.sim.count, self.buffers.frame.buffer, self.buffers.emitters.buffer);
+        let sprites = super::min_max::SpriteSource { state: &state, count: self.sim.count, frame: self.buffers.frame.buffer, emitters: self.buffers.emitters.buffer };
+        let min_max = self.min_max.add_passes_with(g, Some(sprites), cards);
         (state, min_max)
     }
 

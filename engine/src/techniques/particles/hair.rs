@@ -1,0 +1,298 @@
+//! Hair cards (`[hair]`): procedural cards rooted on the character's scalp, rebuilt every frame
+//! from the skinned vertices (`hair_cards`, so they move with the head), self-shadowed through
+//! `min_max_depth` like the particles — in the particles' own pass when the scene has them —
+//! and drawn after `forward` (`hair`). The roots are chosen on the CPU, deterministically from
+//! the seed ([`choose_roots`], which tests compare).
+use super::gpu::{particle_frame, ParticleFrame};
+use super::min_max::{min_max_blend, CardSource, MinMaxDepth, MIN_MAX_FORMAT};
+use super::sim::{hash_unit, pcg_hash};
+use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
+use crate::error::{EngineError, Result};
+use crate::memory::Buffer;
+use crate::scene::{Hair, Particles, Scene, ShadowLookup};
+use crate::scenes::forward::{push_for, CameraState, Forward};
+use crate::scenes::skinning::SkinVertex;
+use ash::vk;
+use glam::Vec4;
+use rendergraph::executor::Binding;
+use rendergraph::{Access, BufferDesc, BufferHandle, Graph, ImageHandle, LoadOp, PassKind, Stage};
+
+/// Bytes of one card vertex (`HairVertex`: two vec4), six per card.
+pub const VERTEX_BYTES: u64 = 32;
+
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct CardsPush {
+    model_rows: [Vec4; 3],
+    width: f32,
+    droop: f32,
+    count: u32,
+}
+
+/// One card's root: the skinned vertex it grows from, its turn about the normal, its length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Root {
+    pub vertex: u32,
+    pub angle: f32,
+    pub length: f32,
+}
+
+/// Vertices moved by their blended joint matrices (linear-blend skinning, as `skin.comp`).
+pub fn pose(vertices: &[SkinVertex], joints: &[glam::Mat4]) -> Vec<SkinVertex> {
+    vertices
+        .iter()
+        .map(|v| {
+            let m = (0..4).fold(glam::Mat4::ZERO, |acc, k| acc + joints.get(v.joints[k] as usize).copied().unwrap_or(glam::Mat4::IDENTITY) * v.weights[k]);
+            let p = m.transform_point3(glam::Vec3::from_slice(&v.position[..3]));
+            let n = glam::Mat3::from_mat4(m).inverse().transpose() * glam::Vec3::from_slice(&v.normal[..3]);
+            let n = n.normalize_or(glam::Vec3::Y);
+            SkinVertex { position: [p.x, p.y, p.z, 1.0], normal: [n.x, n.y, n.z, 0.0], ..*v }
+        })
+        .collect()
+}
+
+/// The scalp — vertices in the top `scalp` fraction of the mesh's height whose normal points
+/// up (y > 0.2) — and `cards` roots drawn from it by the seeded hash, with angles and lengths
+/// (0.7…1.0 of `length`). Deterministic: the same mesh and settings give the same roots.
+pub fn choose_roots(vertices: &[SkinVertex], hair: &Hair) -> Vec<Root> {
+    let (lo, hi) = vertices.iter().fold((f32::MAX, f32::MIN), |(l, h), v| (l.min(v.position[1]), h.max(v.position[1])));
+    let cut = hi - hair.scalp * (hi - lo);
+    let scalp: Vec<u32> = (0..vertices.len() as u32).filter(|&i| vertices[i as usize].position[1] >= cut && vertices[i as usize].normal[1] > 0.2).collect();
+    if scalp.is_empty() {
+        return Vec::new();
+    }
+    let mut h = pcg_hash(hair.seed as u32 ^ pcg_hash((hair.seed >> 32) as u32));
+    let mut next = || {
+        h = pcg_hash(h);
+        hash_unit(h)
+    };
+    (0..hair.cards)
+        .map(|_| {
+            let vertex = scalp[((next() * scalp.len() as f64) as usize).min(scalp.len() - 1)];
+            let angle = (next() * std::f64::consts::TAU) as f32;
+            let length = hair.length * (0.7 + 0.3 * next() as f32);
+            Root { vertex, angle, length }
+        })
+        .collect()
+}
+
+pub struct HairCards {
+    pub hair: Hair,
+    /// The skinned mesh (index into `Forward::skinned`) the hair grows on.
+    pub part: usize,
+    pub roots: Vec<Root>,
+    root_buffer: Buffer,
+    cards: Pipeline,
+    pub min_max_pipeline: Pipeline,
+    draw: Pipeline,
+    /// The frame block (light and camera) when the scene has no particles to share theirs.
+    pub frame: Buffer,
+    /// Its own min/max target when the scene has no particles.
+    pub min_max: Option<MinMaxDepth>,
+    /// The scene's ambient as one SH coefficient, for scenes without PRT.
+    pub ambient: Buffer,
+    shadow_sampler: vk::Sampler,
+    sampler: vk::Sampler,
+    nearest: vk::Sampler,
+}
+
+/// The settings of a hair-only scene's min/max target, and what `particle_frame` needs.
+fn hair_only_particles() -> Particles {
+    Particles { seed: 0, wind: [0.0; 3], ground: 0.0, min_max_size: 512, blur_radius: 1, soft_scale: 0.0, shadow_lookup: ShadowLookup::Pixel, emitters: Vec::new() }
+}
+
+impl HairCards {
+    pub fn new(ctx: &Context, scene: &Scene, hair: &Hair, forward: &Forward, own_min_max: bool) -> Result<Self> {
+        // The scalp is found on the mesh as the skinning pass poses it at t = 0 (a glTF mesh's
+        // own bind space need not have +y up), on the skinned part that reaches highest (the
+        // head, when the character is split into parts).
+        let parts = forward.skinned_of_mesh(hair.mesh);
+        let posed: Vec<(usize, Vec<SkinVertex>)> = parts.iter().map(|&k| (k, pose(&forward.skinned[k].vertices, &forward.joint_matrices(k, 0.0)))).collect();
+        let top = |v: &[SkinVertex]| v.iter().map(|x| x.position[1]).fold(f32::MIN, f32::max);
+        let (part, posed) = posed
+            .into_iter()
+            .max_by(|a, b| top(&a.1).total_cmp(&top(&b.1)))
+            .ok_or_else(|| EngineError::Io { path: scene.path.clone(), reason: format!("[hair] character {:?} has no skinned mesh", scene.meshes[hair.mesh].name) })?;
+        let roots = choose_roots(&posed, hair);
+        if roots.is_empty() {
+            return Err(EngineError::Io { path: scene.path.clone(), reason: "[hair]: no scalp vertices (none face up in the top of the mesh); raise scalp".into() });
+        }
+        let packed: Vec<[u32; 4]> = roots.iter().map(|r| [r.vertex, r.angle.to_bits(), r.length.to_bits(), 0]).collect();
+        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        let (c, v, f) = (vk::ShaderStageFlags::COMPUTE, vk::ShaderStageFlags::VERTEX, vk::ShaderStageFlags::FRAGMENT);
+        let s = |binding, ty, stages| SlotDesc { binding, ty, stages };
+        let cards = ctx.compute_pipeline("hair.cards", whiteout_spirv::get("hair/cards.comp")?, &[s(0, storage, c), s(1, storage, c), s(2, storage, c)], std::mem::size_of::<CardsPush>() as u32)?;
+        let uniform = vk::DescriptorType::UNIFORM_BUFFER;
+        let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let mm_slots = [s(0, uniform, v), s(1, storage, v)];
+        let mm = GraphicsDesc {
+            color_formats: &[MIN_MAX_FORMAT],
+            slots: &mm_slots,
+            push_constant_bytes: 4,
+            blend: Some(min_max_blend()),
+            ..GraphicsDesc::new(whiteout_spirv::get("hair/min_max.vert")?, whiteout_spirv::get("hair/min_max.frag")?)
+        };
+        let min_max_pipeline = ctx.graphics_pipeline("hair.min_max_depth", &mm)?;
+        let draw_slots = [s(0, uniform, v | f), s(1, storage, v), s(4, storage, f), s(5, sampled, f), s(6, sampled, f), s(7, sampled, f)];
+        let dd = GraphicsDesc {
+            color_formats: &[forward.hdr_format],
+            slots: &draw_slots,
+            push_constant_bytes: 16,
+            ..GraphicsDesc::new(whiteout_spirv::get("hair/draw.vert")?, whiteout_spirv::get("hair/draw.frag")?)
+        };
+        let draw = ctx.graphics_pipeline("hair.draw", &dd)?;
+        let defaults = hair_only_particles();
+        Ok(HairCards {
+            hair: hair.clone(),
+            part,
+            root_buffer: Buffer::with_data(ctx, "hair.roots", vk::BufferUsageFlags::STORAGE_BUFFER, &packed)?,
+            roots,
+            cards,
+            min_max_pipeline,
+            draw,
+            frame: Buffer::with_data(ctx, "hair.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[ParticleFrame::default()])?,
+            ambient: {
+                let c0 = scene.ambient.map(|a| a * (4.0 * std::f32::consts::PI).sqrt());
+                Buffer::with_data(ctx, "hair.ambient_sh", vk::BufferUsageFlags::STORAGE_BUFFER, &[[c0[0], c0[1], c0[2], 0.0]])?
+            },
+            min_max: if own_min_max { Some(MinMaxDepth::new(ctx, defaults.min_max_size, defaults.blur_radius)?) } else { None },
+            shadow_sampler: ctx.shadow_sampler()?,
+            sampler: ctx.sampler(true)?,
+            nearest: ctx.sampler(false)?,
+        })
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        for p in [&self.cards, &self.min_max_pipeline, &self.draw] {
+            ctx.release_pipeline(p);
+        }
+        self.root_buffer.destroy(ctx);
+        self.frame.destroy(ctx);
+        self.ambient.destroy(ctx);
+        if let Some(m) = self.min_max {
+            m.destroy(ctx);
+        }
+        for s in [self.shadow_sampler, self.sampler, self.nearest] {
+            ctx.release_sampler(s);
+        }
+    }
+
+    pub fn vertex_count(&self) -> u32 {
+        self.roots.len() as u32 * 6
+    }
+
+    /// Writes this frame's block (used when the hair has its own min/max target).
+    pub fn prepare_frame(&mut self, scene: &Scene, camera: &CameraState, t: f64) -> Result<()> {
+        let Some(shadow) = &scene.shadow else { return Ok(()) };
+        self.frame.write(&[particle_frame(shadow, camera, &hair_only_particles(), 1, t)])
+    }
+
+    /// Adds `hair_cards` over the skinning pass's output for the character.
+    pub fn add_cards_pass(&self, g: &mut Graph, scene: &Scene, skinned: &[BufferHandle]) -> BufferHandle {
+        let mut out = g.create_buffer("hair_vertices", BufferDesc { size: self.vertex_count() as u64 * VERTEX_BYTES, usage: vk::BufferUsageFlags::empty() });
+        let src = &skinned[self.part];
+        let (pipeline, src_id, roots, dst, count, instance) = (self.cards, src.id(), self.root_buffer.buffer, out.id(), self.roots.len() as u32, self.hair.instance);
+        let (width, scene) = (self.hair.width, scene.clone());
+        let mut pass = g.add_pass("hair_cards", PassKind::Compute);
+        pass.read_buffer(src, Access::StorageRead(Stage::Compute));
+        pass.write_buffer(&mut out, Access::StorageWrite(Stage::Compute));
+        pass.record(move |ctx| {
+            let Some(f) = ctx.frame::<crate::frame::FrameParams>().copied() else { return };
+            let model = push_for(&scene, instance, f.time).model_rows;
+            ctx.bind_pipeline(&pipeline);
+            ctx.push_bindings(&pipeline, &[Binding::StorageBuffer { binding: 0, buffer: src_id }, Binding::ExternalStorage { binding: 1, buffer: roots }, Binding::StorageBuffer { binding: 2, buffer: dst }]);
+            ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &CardsPush { model_rows: model, width, droop: 0.6, count });
+            ctx.dispatch(count.div_ceil(64), 1, 1);
+        });
+        out
+    }
+
+    /// The cards as a `min_max_depth` source, seen through `frame` (the particles' block, or
+    /// the hair's own).
+    pub fn min_max_source<'a>(&self, vertices: &'a BufferHandle, frame: vk::Buffer) -> CardSource<'a> {
+        CardSource { vertices, vertex_count: self.vertex_count(), frame, pipeline: self.min_max_pipeline, optical_depth: self.hair.density * self.hair.card_thickness }
+    }
+
+    /// Adds `hair` onto `hdr` (after `forward`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_draw_pass(&self, g: &mut Graph, frame: vk::Buffer, vertices: &BufferHandle, min_max: &ImageHandle, shadow_map: &ImageHandle, scene_depth: &ImageHandle, sh: Binding, sh_graph: Option<&BufferHandle>, shadow_view: bool, hdr: &mut ImageHandle) {
+        let mut pass = g.add_pass("hair", PassKind::Raster);
+        pass.color_attachment(hdr, LoadOp::Load);
+        pass.read_buffer(vertices, Access::StorageRead(Stage::Vertex));
+        pass.read_image(min_max, Access::SampledRead(Stage::Fragment));
+        pass.read_image(shadow_map, Access::SampledRead(Stage::Fragment));
+        pass.read_image(scene_depth, Access::SampledRead(Stage::Fragment));
+        if let Some(b) = sh_graph {
+            pass.read_buffer(b, Access::StorageRead(Stage::Fragment));
+        }
+        let bindings = [
+            Binding::ExternalUniform { binding: 0, buffer: frame },
+            Binding::StorageBuffer { binding: 1, buffer: vertices.id() },
+            sh,
+            Binding::Sampled { binding: 5, image: shadow_map.id(), sampler: self.shadow_sampler },
+            Binding::Sampled { binding: 6, image: min_max.id(), sampler: self.sampler },
+            Binding::Sampled { binding: 7, image: scene_depth.id(), sampler: self.nearest },
+        ];
+        let (pipeline, n) = (self.draw, self.vertex_count());
+        let push = glam::Vec3::from(self.hair.albedo).extend(shadow_view as u32 as f32);
+        pass.record(move |ctx| {
+            ctx.bind_pipeline(&pipeline);
+            ctx.push_bindings(&pipeline, &bindings);
+            ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
+            ctx.draw(n, 1);
+        });
+    }
+}
+
+/// The f64 twin of one `hair_cards` invocation: the card's six vertices (position, v) from its
+/// root's skinned position and normal, the instance's model rows, the width and the droop.
+pub fn card_vertices_f64(root: &Root, position: [f64; 3], normal: [f64; 3], model_rows: [[f64; 4]; 3], width: f64, droop: f64) -> [([f64; 3], f64); 6] {
+    use glam::DVec3;
+    let rows = model_rows.map(glam::DVec4::from_array);
+    let p = DVec3::new(rows[0].dot(DVec3::from(position).extend(1.0)), rows[1].dot(DVec3::from(position).extend(1.0)), rows[2].dot(DVec3::from(position).extend(1.0)));
+    let linear = glam::DMat3::from_cols(rows[0].truncate(), rows[1].truncate(), rows[2].truncate()).transpose();
+    let n = linear * DVec3::from(normal);
+    let n = if n.length_squared() > 0.0 { n.normalize() } else { DVec3::Y };
+    let d = (n.lerp(DVec3::NEG_Y, droop) + 1e-4 * n).normalize();
+    let side = if d.dot(n).abs() < 0.999 { d.cross(n).normalize() } else { d.cross(DVec3::X).normalize() };
+    let (s, c) = (root.angle as f64).sin_cos();
+    let w = c * side + s * d.cross(side);
+    let tip = p + d * root.length as f64;
+    let (a, b) = (p - 0.5 * width * w, p + 0.5 * width * w);
+    let (e, f) = (tip - 0.15 * width * w, tip + 0.15 * width * w);
+    [(a, 0.0), (b, 0.0), (f, 1.0), (a, 0.0), (f, 1.0), (e, 1.0)].map(|(v, t)| (v.to_array(), t))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hair(cards: u32, seed: u64) -> Hair {
+        Hair { mesh: 0, instance: 0, seed, cards, length: 0.1, width: 0.02, scalp: 0.2, albedo: [0.3; 3], density: 50.0, card_thickness: 0.004 }
+    }
+
+    /// A column of vertices from y = 0 to 1, normals up on the top fifth, sideways below.
+    fn column() -> Vec<SkinVertex> {
+        (0..200)
+            .map(|i| {
+                let y = i as f32 / 199.0;
+                let n = if y > 0.85 { [0.0, 1.0, 0.0, 0.0] } else { [1.0, 0.0, 0.0, 0.0] };
+                SkinVertex { position: [0.0, y, 0.0, 1.0], normal: n, joints: [0; 4], weights: [1.0, 0.0, 0.0, 0.0] }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn hair_roots_are_on_the_scalp_and_deterministic() {
+        let v = column();
+        let roots = choose_roots(&v, &hair(300, 9));
+        assert_eq!(roots.len(), 300);
+        for r in &roots {
+            let p = v[r.vertex as usize];
+            assert!(p.position[1] >= 0.8 - 1e-6 && p.normal[1] > 0.2, "root off the scalp: {p:?}");
+            assert!((0.07..=0.1).contains(&r.length) && (0.0..std::f32::consts::TAU).contains(&r.angle));
+        }
+        assert_eq!(roots, choose_roots(&v, &hair(300, 9)), "same seed, same roots");
+        assert_ne!(roots, choose_roots(&v, &hair(300, 10)), "another seed, other roots");
+    }
+}
