@@ -169,6 +169,21 @@ fn sprites(s: &Scene, state: &[Particle]) -> Vec<Sprite> {
     out
 }
 
+/// How many sprites cover each texel centre: the number of blended ADDs its A went through.
+fn adds(sprites: &[Sprite]) -> Vec<f64> {
+    let n = SIZE as usize;
+    let mut out = vec![0.0; n * n];
+    for s in sprites {
+        for (k, a) in out.iter_mut().enumerate() {
+            let (u, v) = (((k % n) as f64 + 0.5 - s.centre_px[0]) / s.radius_px, ((k / n) as f64 + 0.5 - s.centre_px[1]) / s.radius_px);
+            if u * u + v * v <= 1.0 {
+                *a += 1.0;
+            }
+        }
+    }
+    out
+}
+
 /// Texels whose coverage the rasterizer's sub-pixel snapping could flip for some sprite.
 fn ambiguous(sprites: &[Sprite]) -> Vec<bool> {
     let n = SIZE as usize;
@@ -200,6 +215,7 @@ fn min_max_blend_state_reproduces_the_cpu_reference() {
         let sp = sprites(&s, &r.state);
         let mut cpu = min_max_f64(&sp, SIZE as usize);
         let skip = ambiguous(&sp);
+        let count = adds(&sp);
         if blur > 0 {
             // A texel of the blurred image depends on the raw texels in its (2r+1)² window.
             let n = SIZE as usize;
@@ -214,31 +230,35 @@ fn min_max_blend_state_reproduces_the_cpu_reference() {
             // horizontal pass's output and its own. Vulkan lets a conversion to float16 round
             // to nearest or toward zero (spec, "Floating-Point Conversions"; llvmpipe's storage
             // writes truncate), so each costs up to one step of the largest value in the window.
-            let window_max: Vec<[f64; 2]> = (0..n * n)
+            let window_max: Vec<[f64; 4]> = (0..n * n)
                 .map(|k| {
                     let (x, y) = ((k % n) as i64, (k / n) as i64);
-                    let mut m = [0f64; 2];
+                    let mut m = [0f64; 4];
                     for dy in -rr..=rr {
                         for dx in -rr..=rr {
-                            let t = cpu[((y + dy).clamp(0, n as i64 - 1) as usize) * n + (x + dx).clamp(0, n as i64 - 1) as usize];
-                            m = [m[0].max(t[0]), m[1].max(t[1])];
+                            let q = ((y + dy).clamp(0, n as i64 - 1) as usize) * n + (x + dx).clamp(0, n as i64 - 1) as usize;
+                            let t = cpu[q];
+                            m = [m[0].max(t[0]), m[1].max(t[1]), m[2].max(count[q]), m[3].max(t[3])];
                         }
                     }
                     m
                 })
                 .collect();
             cpu = blur_f64(&blur_f64(&cpu, n, blur as usize, true), n, blur as usize, false);
-            let tol: Vec<[f64; 2]> = window_max.iter().map(|m| m.map(|v| 3.0 * fp16_step(v))).collect();
+            // A: each raw texel's ADDs (≤ one step each of its sum), then the two passes'
+            // conversions.
+            let tol: Vec<[f64; 3]> = window_max.iter().map(|m| [3.0 * fp16_step(m[0]), 3.0 * fp16_step(m[1]), (m[2] + 2.0) * fp16_step(m[3])]).collect();
             compare(&r.min_max, &cpu, &grown, &tol, blur);
         } else {
             // One conversion of the stored value: up to a step (rounding or truncation).
-            let tol: Vec<[f64; 2]> = cpu.iter().map(|c| [fp16_step(c[0]), fp16_step(c[1])]).collect();
+            // A: one conversion per blended ADD, each ≤ a step of the running sum.
+            let tol: Vec<[f64; 3]> = cpu.iter().zip(&count).map(|(c, a)| [fp16_step(c[0]), fp16_step(c[1]), a.max(1.0) * fp16_step(c[3])]).collect();
             compare(&r.min_max, &cpu, &skip, &tol, blur);
         }
     }
 }
 
-fn compare(gpu: &[[f64; 4]], cpu: &[[f64; 4]], skip: &[bool], depth_tol: &[[f64; 2]], blur: u32) {
+fn compare(gpu: &[[f64; 4]], cpu: &[[f64; 4]], skip: &[bool], tol: &[[f64; 3]], blur: u32) {
     let (mut compared, mut covered) = (0, 0);
     for (k, (g, c)) in gpu.iter().zip(cpu).enumerate() {
         if skip[k] {
@@ -247,13 +267,11 @@ fn compare(gpu: &[[f64; 4]], cpu: &[[f64; 4]], skip: &[bool], depth_tol: &[[f64;
         compared += 1;
         covered += (c[0] < 1.0) as usize;
         for ch in [0, 1] {
-            let tol = depth_tol[k][ch] + 1e-6;
+            let tol = tol[k][ch] + 1e-6;
             assert!((g[ch] - c[ch]).abs() <= tol, "blur {blur} texel {k} ch {ch}: gpu {} cpu {} (tol {tol})", g[ch], c[ch]);
         }
-        // Optical depth: each ADD rounds the running sum to float16 (≤ half a step each); the
-        // number of sprites over a texel is below 64 here.
-        let tol = 32.0 * fp16_step(c[3]) + 1e-4;
-        assert!((g[3] - c[3]).abs() <= tol, "blur {blur} texel {k} A: gpu {} cpu {} (tol {tol})", g[3], c[3]);
+        let t = tol[k][2] + 1e-6;
+        assert!((g[3] - c[3]).abs() <= t, "blur {blur} texel {k} A: gpu {} cpu {} (tol {t})", g[3], c[3]);
     }
     assert!(compared > (SIZE * SIZE / 2) as usize && covered > 50, "compared {compared}, covered {covered}");
 }

@@ -81,9 +81,9 @@ fn syntax_error_is_placed() {
 
 #[test]
 fn unknown_table_is_an_error() {
-    let text = GOOD.to_string() + "\n[[particles]]\ncount = 3\n";
+    let text = GOOD.to_string() + "\n[[fireflies]]\ncount = 3\n";
     let e = parse(&text).unwrap_err();
-    assert!(e.contains("unknown field `particles`"), "{e}");
+    assert!(e.contains("unknown field `fireflies`"), "{e}");
 }
 
 #[test]
