@@ -276,3 +276,53 @@ fn compare(gpu: &[[f64; 4]], cpu: &[[f64; 4]], skip: &[bool], tol: &[[f64; 3]], 
     assert!(compared > (SIZE * SIZE / 2) as usize && covered > 50, "compared {compared}, covered {covered}");
 }
 
+
+#[test]
+fn a_single_sprite_gives_the_thickness_of_its_depth_offset_map() {
+    use whiteout_engine::techniques::particles::phase::{attenuation_f64, decode_min_max, receiver_attenuation_f64};
+    let ctx = ctx();
+    // One still particle (no velocity, no spread, no extent) at the light's aim point.
+    let text = format!(
+        "[scene]\nname = \"one\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 1.0, 4.0]\ntarget = [0.0, 0.5, 0.0]\n\
+         [shadow]\nkind = \"directional\"\nposition = [0.0, 6.0, 0.0]\ntarget = [0.0, 0.5, 0.0]\ncolor = [1.0, 1.0, 1.0]\nextent = 2.0\nnear = 0.5\nfar = 12.0\n\
+         [particles]\nmin_max_size = {SIZE}\nblur_radius = 0\nground = -5.0\n\
+         [[emitter]]\nname = \"one\"\nkind = \"snow\"\ncount = 1\nposition = [0.0, 0.5, 0.0]\nvelocity = [0.0, 0.0, 0.0]\nlifetime = 100.0\nsize = 0.25\ndensity = 2.0\nopacity = 1.0\n"
+    );
+    let s = Scene::parse("one.toml", &text, std::path::Path::new(".")).unwrap();
+    let r = run(&ctx, &s, &frames(1, 0.05));
+    let range = 12.0 - 0.5;
+    let (z, radius) = ((5.5 - 0.5) / range, 0.25 / range);
+    // The sprite is centred on the target: its centre texel's chord is nearly the sphere's
+    // diameter (the texel centre is half a texel, 1/32 of the radius, off the exact centre).
+    let centre = r.min_max[(SIZE / 2 * SIZE + SIZE / 2) as usize];
+    let t = decode_min_max(centre);
+    let off = (0.5f64 / (0.25 / 2.0 * SIZE as f64 / 2.0)).powi(2) * 2.0; // r² of the texel centre
+    let chord = 2.0 * (1.0 - off).sqrt() * radius;
+    let step = |v: f64| 2f64.powf(v.abs().log2().floor() - 10.0);
+    assert!((t.min_z - (z - chord / 2.0)).abs() <= step(z), "front {} vs {}", t.min_z, z - chord / 2.0);
+    assert!((t.max_z - (z + chord / 2.0)).abs() <= 2.0 * step(z), "back {} vs {}", t.max_z, z + chord / 2.0);
+    let optical = 2.0 * range * chord; // density × chord in metres
+    assert!((centre[3] - optical).abs() <= step(optical), "A {} vs {optical}", centre[3]);
+    // A receiver behind it sees exp(−A); a particle at its middle half of that. Tolerance:
+    // the largest change of either when each stored channel moves by one float16 step.
+    let ideal = [z - chord / 2.0, 1.0 - (z + chord / 2.0), 1.0, optical];
+    let spread = |f: &dyn Fn([f64; 4]) -> f64| {
+        let mut worst: f64 = 0.0;
+        for ch in [0usize, 1, 3] {
+            for sign in [-1.0, 1.0] {
+                let mut t = ideal;
+                t[ch] += sign * step(ideal[ch]);
+                worst = worst.max((f(t) - f(ideal)).abs());
+            }
+        }
+        worst
+    };
+    let behind = receiver_attenuation_f64(centre);
+    let tol = spread(&|t| receiver_attenuation_f64(t));
+    assert!((behind - (-optical).exp()).abs() <= tol, "behind {behind} vs {} (tol {tol})", (-optical).exp());
+    let middle = attenuation_f64(centre, z);
+    let tol = spread(&|t| attenuation_f64(t, z));
+    assert!((middle - (-optical / 2.0).exp()).abs() <= tol, "middle {middle} vs {} (tol {tol})", (-optical / 2.0).exp());
+    // An empty texel (a corner) attenuates nothing.
+    assert_eq!(attenuation_f64(r.min_max[0], 0.5), 1.0);
+}
