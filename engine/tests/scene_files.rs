@@ -217,3 +217,17 @@ fn light_cards_need_a_prt_block_and_a_positive_size() {
     let bad = format!("{GOOD}\n[prt]\nhero = \"torus\"\n{}", card.replace("size = 0.5", "size = -1.0"));
     assert_error(&bad, "size = -1.0", "light_card: size must be positive");
 }
+
+#[test]
+fn particle_blocks_are_checked() {
+    let shadow = "[shadow]\nkind = \"spot\"\nposition = [0.0, 3.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\ncolor = [1.0, 1.0, 1.0]\n";
+    let emitter = |count: &str| format!("[[emitter]]\nname = \"e\"\nkind = \"snow\"\ncount = {count}\nposition = [0.0, 1.0, 0.0]\nvelocity = [0.0, -1.0, 0.0]\nlifetime = 2.0\nsize = 0.01\n");
+    let err = parse(&format!("{GOOD}\n[particles]\n{}", emitter("10"))).unwrap_err();
+    assert!(err.contains("[particles] needs a [shadow] light"), "{err}");
+    let err = parse(&format!("{GOOD}\n{shadow}\n{}", emitter("10"))).unwrap_err();
+    assert!(err.contains("emitter needs a [particles] block"), "{err}");
+    assert_error(&format!("{GOOD}\n{shadow}\n[particles]\n{}", emitter("0")), "count = 0", "count 0: expected 1 to");
+    let many = format!("{GOOD}\n{shadow}\n[particles]\n{}{}", emitter("1000000"), emitter("1000000").replace("name = \"e\"", "name = \"f\""));
+    assert!(parse(&many).unwrap_err().contains("particles over all emitters"));
+    assert!(parse(&format!("{GOOD}\n{shadow}\n[particles]\n{}", emitter("10"))).unwrap().particles.is_some());
+}

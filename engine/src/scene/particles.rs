@@ -158,6 +158,10 @@ pub(super) fn resolve(def: &ParticlesDef, emitters: &[EmitterDef], err: &super::
         return Err(err(def.min_max_size.span(), "[particles] needs at least one [[emitter]]".into()));
     }
     let out = emitters.iter().map(|e| emitter(e, err)).collect::<Result<Vec<_>, _>>()?;
+    let total: u64 = out.iter().map(|e| e.count as u64).sum();
+    if total > MAX_PARTICLES as u64 {
+        return Err(err(emitters[0].count.span(), format!("{total} particles over all emitters; at most {MAX_PARTICLES}")));
+    }
     Ok(Particles { seed: def.seed, wind: def.wind, ground: def.ground, min_max_size: size, blur_radius: blur, soft_scale: def.soft_scale, shadow_lookup: def.shadow_lookup, emitters: out })
 }
 
