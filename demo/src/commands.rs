@@ -148,3 +148,12 @@ fn graph_cmd(a: GraphArgs) -> Result<()> {
     }
     Ok(())
 }
+
+/// Fails a command whose GPU work drew validation messages (when validation is on).
+pub fn check_validation(ctx: &whiteout_engine::context::Context) -> anyhow::Result<()> {
+    let counts = ctx.validation_counts();
+    if ctx.validation && counts.errors + counts.warnings > 0 {
+        anyhow::bail!("validation reported {} errors and {} warnings", counts.errors, counts.warnings);
+    }
+    Ok(())
+}

@@ -48,10 +48,7 @@ fn gpu(a: &ShArgs, atlas: &[[f64; 3]]) -> Result<(Vec<[f64; 3]>, String)> {
     })();
     image.destroy(&ctx);
     let run = run?;
-    let counts = ctx.validation_counts();
-    if ctx.validation && counts.errors + counts.warnings > 0 {
-        bail!("validation reported {} errors and {} warnings", counts.errors, counts.warnings);
-    }
+    crate::commands::check_validation(&ctx)?;
     let coeffs = run.coeffs.iter().map(|c| c.map(|v| v as f64)).collect();
     Ok((coeffs, ctx.device_name.clone()))
 }

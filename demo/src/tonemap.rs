@@ -58,10 +58,7 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     })();
     tone.destroy(&ctx);
     let run = run?;
-    let counts = ctx.validation_counts();
-    if ctx.validation && counts.errors + counts.warnings > 0 {
-        bail!("validation reported {} errors and {} warnings", counts.errors, counts.warnings);
-    }
+    crate::commands::check_validation(&ctx)?;
     let report = a.json.then(|| json(&a, &layout, &s, &run, img.nonfinite));
     write_png_atomically(&a.output, &CapturedFrame { width: w, height: h, ldr: run.ldr, hdr: Vec::new() })?;
     if let Some(report) = report {

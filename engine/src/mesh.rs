@@ -15,6 +15,11 @@ pub struct Vertex {
 
 pub const VERTEX_STRIDE: u32 = std::mem::size_of::<Vertex>() as u32;
 
+/// The vertex attributes of [`Vertex`] (position, normal, light-map uv), for pipelines that
+/// draw meshes.
+pub const VERTEX_ATTRIBUTES: [crate::context::Attribute; 3] =
+    [(0, ash::vk::Format::R32G32B32_SFLOAT, 0), (1, ash::vk::Format::R32G32B32_SFLOAT, 12), (2, ash::vk::Format::R32G32_SFLOAT, 24)];
+
 #[derive(Clone, Debug, Default)]
 pub struct MeshData {
     pub vertices: Vec<Vertex>,

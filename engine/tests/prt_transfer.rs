@@ -15,7 +15,7 @@ use whiteout_engine::renderer::compile;
 use whiteout_engine::scenes::skinning::SkinVertex;
 use whiteout_engine::sh::rotate::Mat3;
 use whiteout_engine::sh::window::RingingWindow;
-use whiteout_engine::techniques::prt::transfer::{world_transfer_f64, WORLD_FLOATS};
+use whiteout_engine::techniques::prt::transfer::{window_push, world_transfer_f64, WORLD_FLOATS};
 
 #[repr(C)]
 #[derive(Clone, Copy)]
@@ -144,8 +144,7 @@ fn prt_transfer_matches_its_f64_twin() {
         let n = 150;
         let verts = vertices(&mut rng, n);
         let baked: Vec<f32> = (0..n * (k + 4)).map(|_| rng.signed()).collect();
-        let w = window.factors(order);
-        let wv = Vec4::from_array(std::array::from_fn(|l| w.get(l).copied().unwrap_or(0.0) as f32));
+        let wv = window_push(window, order);
         let push = Push { instance_rows: rows, window: wv, count: n as u32, order: order as u32, skinned: skinned as u32 };
         let gpu = run(&ctx, &verts, &joints, &baked, push);
         for (i, v) in verts.iter().enumerate() {

@@ -292,7 +292,6 @@ impl Forward {
     /// `extra_lights`: lights the scene implies, such as the sun extracted from its sky.
     pub fn new(ctx: &Context, scene: &Scene, extra_lights: &[Light]) -> Result<Self> {
         let hdr_format = crate::techniques::hdr::format(scene.scene_colour);
-        let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12), (2, vk::Format::R32G32_SFLOAT, 24)];
         let shadowed = scene.shadow.is_some();
         let slots = [
             SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT },
@@ -306,7 +305,7 @@ impl Forward {
             depth_format: Some(DEPTH_FORMAT),
             samples: SAMPLES,
             vertex_stride: VERTEX_STRIDE,
-            attributes: &attributes,
+            attributes: &crate::mesh::VERTEX_ATTRIBUTES,
             slots: &slots[..if shadowed { 3 } else { 2 }],
             push_constant_bytes: std::mem::size_of::<ForwardPush>() as u32,
             depth_test: true,

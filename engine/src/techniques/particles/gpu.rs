@@ -80,6 +80,13 @@ pub fn particle_frame(shadow: &Shadow, camera: &CameraState, p: &Particles, sh_c
     }
 }
 
+/// The scene's constant ambient radiance as one SH coefficient (c0 = √(4π)·L), the ambient of
+/// particles and hair in scenes without PRT's captured SH.
+pub fn ambient_sh(ctx: &Context, scene: &crate::scene::Scene, name: &str) -> Result<Buffer> {
+    let c0 = scene.ambient.map(|a| a * (4.0 * std::f32::consts::PI).sqrt());
+    Buffer::with_data(ctx, name, vk::BufferUsageFlags::STORAGE_BUFFER, &[[c0[0], c0[1], c0[2], 0.0]])
+}
+
 /// The host-written buffers: the frame block (one frame in flight) and the emitter table.
 pub struct ParticleBuffers {
     pub frame: Buffer,

@@ -151,10 +151,7 @@ impl HairCards {
             min_max_pipeline,
             draw,
             frame: Buffer::with_data(ctx, "hair.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[ParticleFrame::default()])?,
-            ambient: {
-                let c0 = scene.ambient.map(|a| a * (4.0 * std::f32::consts::PI).sqrt());
-                Buffer::with_data(ctx, "hair.ambient_sh", vk::BufferUsageFlags::STORAGE_BUFFER, &[[c0[0], c0[1], c0[2], 0.0]])?
-            },
+            ambient: super::gpu::ambient_sh(ctx, scene, "hair.ambient_sh")?,
             min_max: if own_min_max { Some(MinMaxDepth::new(ctx, defaults.min_max_size, defaults.blur_radius)?) } else { None },
             shadow_sampler: ctx.shadow_sampler()?,
             sampler: ctx.sampler(true)?,

@@ -49,6 +49,17 @@ pub struct MinMaxDepth {
     sampler: vk::Sampler,
 }
 
+/// The descriptors of `particles/min_max.vert`: the frame block, the particle state and the
+/// emitter table, all read by the vertex shader.
+fn sprite_slots() -> [SlotDesc; 3] {
+    let v = vk::ShaderStageFlags::VERTEX;
+    [
+        SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: v },
+        SlotDesc { binding: 1, ty: vk::DescriptorType::STORAGE_BUFFER, stages: v },
+        SlotDesc { binding: 3, ty: vk::DescriptorType::STORAGE_BUFFER, stages: v },
+    ]
+}
+
 /// MIN on colour (Vulkan's MIN ignores the factors), ADD of ONE·src + ONE·dst on alpha.
 pub fn min_max_blend() -> vk::PipelineColorBlendAttachmentState {
     vk::PipelineColorBlendAttachmentState::default()
@@ -64,12 +75,7 @@ pub fn min_max_blend() -> vk::PipelineColorBlendAttachmentState {
 
 impl MinMaxDepth {
     pub fn new(ctx: &Context, size: u32, blur_radius: u32) -> Result<Self> {
-        let vf = vk::ShaderStageFlags::VERTEX;
-        let slots = [
-            SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vf },
-            SlotDesc { binding: 1, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vf },
-            SlotDesc { binding: 3, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vf },
-        ];
+        let slots = sprite_slots();
         let desc = GraphicsDesc {
             color_formats: &[MIN_MAX_FORMAT],
             slots: &slots,
@@ -223,12 +229,7 @@ pub struct DepthOnlyReference {
 
 impl DepthOnlyReference {
     pub fn new(ctx: &Context) -> Result<Self> {
-        let vf = vk::ShaderStageFlags::VERTEX;
-        let slots = [
-            SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vf },
-            SlotDesc { binding: 1, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vf },
-            SlotDesc { binding: 3, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vf },
-        ];
+        let slots = sprite_slots();
         let desc = GraphicsDesc {
             depth_format: Some(crate::scenes::forward::DEPTH_FORMAT),
             slots: &slots,

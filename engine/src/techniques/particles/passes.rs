@@ -33,8 +33,7 @@ pub struct FrameInputs<'a> {
 
 impl ParticlePasses {
     pub fn new(ctx: &Context, scene: &Scene, p: &Particles, hdr_format: vk::Format) -> Result<Self> {
-        let c0 = scene.ambient.map(|a| a * (4.0 * std::f32::consts::PI).sqrt());
-        let ambient = Buffer::with_data(ctx, "particles.ambient_sh", vk::BufferUsageFlags::STORAGE_BUFFER, &[[c0[0], c0[1], c0[2], 0.0]])?;
+        let ambient = super::gpu::ambient_sh(ctx, scene, "particles.ambient_sh")?;
         let sim = ParticleSim::new(ctx, p);
         let buffers = ParticleBuffers::new(ctx, p);
         let min_max = MinMaxDepth::new(ctx, p.min_max_size, p.blur_radius);

@@ -112,14 +112,13 @@ impl CubeCapture {
             push_constant_bytes: std::mem::size_of::<SkyPush>() as u32,
             ..GraphicsDesc::new(whiteout_spirv::get("prt/capture_sky.vert")?, whiteout_spirv::get("prt/capture_sky.frag")?)
         };
-        let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12), (2, vk::Format::R32G32_SFLOAT, 24)];
         let mesh_slots = [slot(0, uniform), slot(2, sampled), slot(3, uniform)];
         // Cull none: half the faces' matrices mirror, which flips the winding.
         let mesh = GraphicsDesc {
             color_formats: &[ATLAS_FORMAT],
             depth_format: Some(DEPTH_FORMAT),
             vertex_stride: VERTEX_STRIDE,
-            attributes: &attributes,
+            attributes: &crate::mesh::VERTEX_ATTRIBUTES,
             slots: &mesh_slots,
             push_constant_bytes: std::mem::size_of::<crate::scenes::forward::ForwardPush>() as u32,
             depth_test: true,

@@ -157,8 +157,7 @@ impl PrtHero {
             let Some(f) = ctx.frame::<crate::frame::FrameParams>().copied() else { return };
             let r = instance_rotation(&scene, instance, f.time);
             let rows = [0, 1, 2].map(|i| glam::Vec3::from(r.row(i)).extend(0.0));
-            let w = window.factors(order as usize);
-            let window = Vec4::from_array(std::array::from_fn(|l| w.get(l).copied().unwrap_or(0.0) as f32));
+            let window = window_push(window, order as usize);
             ctx.bind_pipeline(&pipeline);
             for &(source, joints, baked, out, count, skinned) in &jobs {
                 let b = [
@@ -180,6 +179,13 @@ impl PrtHero {
     pub fn part_of(&self, skinned: Option<usize>) -> Option<usize> {
         self.parts.iter().position(|p| p.skinned == skinned)
     }
+}
+
+/// The ringing window's per-band factors as `prt_transfer` takes them (bands 0–3; unused
+/// bands 0).
+pub fn window_push(window: RingingWindow, order: usize) -> Vec4 {
+    let w = window.factors(order);
+    Vec4::from_array(std::array::from_fn(|l| w.get(l).copied().unwrap_or(0.0) as f32))
 }
 
 /// The instance's rotation at time `t`: its model matrix's linear part without its (uniform)
@@ -207,13 +213,12 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format)
     if shadowed {
         slots.push(SlotDesc { binding: 1, ty: sampled, stages: f });
     }
-    let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12), (2, vk::Format::R32G32_SFLOAT, 24)];
     let desc = GraphicsDesc {
         color_formats: &[hdr_format],
         depth_format: Some(DEPTH_FORMAT),
         samples: SAMPLES,
         vertex_stride: VERTEX_STRIDE,
-        attributes: &attributes,
+        attributes: &crate::mesh::VERTEX_ATTRIBUTES,
         slots: &slots,
         push_constant_bytes: std::mem::size_of::<crate::scenes::forward::ForwardPush>() as u32,
         depth_test: true,
