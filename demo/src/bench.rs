@@ -29,13 +29,8 @@ pub(crate) struct Row {
 
 /// A deterministic HDR test image: log-uniform luminance over 2^−8 … 2^14 with random hues.
 fn image(w: u32, h: u32) -> Vec<[f32; 4]> {
-    let mut s = 0x9E3779B97F4A7C15u64;
-    let mut next = || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = whiteout_engine::rng::XorShift64(0x9E3779B97F4A7C15);
+    let mut next = || rng.next_f64();
     (0..w * h)
         .map(|_| {
             let l = (-8.0 + 22.0 * next()).exp2();

@@ -14,6 +14,7 @@ pub mod renderdoc;
 pub mod scene;
 pub mod sh;
 pub mod renderer;
+pub mod rng;
 pub mod scenes;
 pub mod stats;
 pub mod techniques;

@@ -173,15 +173,8 @@ fn truncated_exr_is_an_error_not_a_panic() {
 #[test]
 fn random_bytes_named_exr_are_not_an_exr() {
     let dir = temp_dir("exr-random");
-    let mut x = 0x2545_F491_4F6C_DD1Du64;
-    let mut bytes: Vec<u8> = (0..8192)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 32) as u8
-        })
-        .collect();
+    let mut rng = whiteout_engine::rng::XorShift64(0x2545_F491_4F6C_DD1D);
+    let mut bytes: Vec<u8> = (0..8192).map(|_| (rng.next_u64() >> 32) as u8).collect();
     let p = dir.join("random.exr");
     std::fs::write(&p, &bytes).unwrap();
     let e = load_err(&p);

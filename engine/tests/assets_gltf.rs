@@ -783,15 +783,8 @@ fn draco_compressed_file_says_the_extension_is_unsupported() {
 fn random_bytes_are_not_a_gltf_file() {
     let dir = temp_dir("random-gltf");
     // A fixed xorshift stream: deterministic "random" bytes.
-    let mut x = 0x9E37_79B9_7F4A_7C15u64;
-    let bytes: Vec<u8> = (0..4096)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 24) as u8
-        })
-        .collect();
+    let mut rng = whiteout_engine::rng::XorShift64(0x9E37_79B9_7F4A_7C15);
+    let bytes: Vec<u8> = (0..4096).map(|_| (rng.next_u64() >> 24) as u8).collect();
     for name in ["random.gltf", "random.glb"] {
         let p = dir.join(name);
         std::fs::write(&p, &bytes).unwrap();

@@ -190,27 +190,7 @@ fn run_checked(records: &[Record]) -> Vec<Output> {
     got
 }
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn signed(&mut self) -> f64 {
-        2.0 * self.next() - 1.0
-    }
-    fn unit(&mut self) -> [f64; 3] {
-        loop {
-            let v = [self.signed(), self.signed(), self.signed()];
-            let n2: f64 = v.iter().map(|x| x * x).sum();
-            if n2 > 1e-4 && n2 <= 1.0 {
-                return v.map(|x| x / n2.sqrt());
-            }
-        }
-    }
-}
+use whiteout_engine::rng::XorShift64 as Rng;
 
 /// The ulp of an f32 of magnitude |x| (0 for 0).
 fn ulp_f32(x: f64) -> f64 {
@@ -502,8 +482,8 @@ fn attenuation_never_brightens_or_goes_subnormal() {
     let mut rng = Rng(0xa77e_2024);
     let mut texels = adversarial_texels();
     for _ in 0..500 {
-        let (z0, z1) = (rng.next() as f32, rng.next() as f32);
-        texels.push(texel(z0.min(z1), z0.max(z1), (40.0 * rng.next()) as f32));
+        let (z0, z1) = (rng.next_f64() as f32, rng.next_f64() as f32);
+        texels.push(texel(z0.min(z1), z0.max(z1), (40.0 * rng.next_f64()) as f32));
     }
     let zs = [-1.0f32, 0.0, 0.05, 0.3, 0.5, 0.7, 0.95, 1.0, 3.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
     let records: Vec<Record> = texels.iter().flat_map(|&t| zs.iter().map(move |&z| Record { texel: t, particle_z: z, ..Default::default() })).collect();
@@ -671,24 +651,24 @@ fn gpu_phase_attenuation_soft_fade_and_ambient_match_the_f64_twins() {
         let mut rec = Record { g: (1.2 * rng.signed()) as f32, cos_theta: rng.signed() as f32, ..Default::default() };
         // A texel with thickness ≥ 2ε (so that f32 rounding cannot cross ε), or an empty one.
         if k % 10 != 0 {
-            let (z0, t) = (0.9 * rng.next(), 2.0 * THICKNESS_EPSILON + 0.5 * rng.next());
+            let (z0, t) = (0.9 * rng.next_f64(), 2.0 * THICKNESS_EPSILON + 0.5 * rng.next_f64());
             let z1 = (z0 + t).min(1.0);
-            let tx = texel(z0 as f32, z1 as f32, (12.0 * rng.next()) as f32);
+            let tx = texel(z0 as f32, z1 as f32, (12.0 * rng.next_f64()) as f32);
             if (1.0 - tx[1] as f64) - tx[0] as f64 >= 2.0 * THICKNESS_EPSILON {
                 rec.texel = tx;
             }
         }
-        rec.particle_z = (1.1 * rng.next() - 0.05) as f32;
-        let near = 0.01 + rng.next();
-        let far = near * (1.0 + 1e4 * rng.next() * rng.next());
+        rec.particle_z = (1.1 * rng.next_f64() - 0.05) as f32;
+        let near = 0.01 + rng.next_f64();
+        let far = near * (1.0 + 1e4 * rng.next_f64() * rng.next_f64());
         rec.near = near as f32;
         rec.far = far as f32;
-        rec.scene_d = rng.next() as f32;
+        rec.scene_d = rng.next_f64() as f32;
         let z = linear_depth_f64(rec.scene_d as f64, rec.near as f64, rec.far as f64);
-        rec.particle_view_z = (z * (0.5 + 0.6 * rng.next())) as f32;
-        rec.scale = (0.01 + 10.0 * rng.next() * rng.next()) as f32;
+        rec.particle_view_z = (z * (0.5 + 0.6 * rng.next_f64())) as f32;
+        rec.scale = (0.01 + 10.0 * rng.next_f64() * rng.next_f64()) as f32;
         rec.viewer = rng.unit().map(|x| x as f32);
-        rec.coeffs = (rng.next() * 17.0) as i32;
+        rec.coeffs = (rng.next_f64() * 17.0) as i32;
         rec.sh = std::array::from_fn(|_| [rng.signed() as f32, rng.signed() as f32, rng.signed() as f32]);
         records.push(rec);
     }

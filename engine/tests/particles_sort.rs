@@ -17,15 +17,7 @@ use whiteout_engine::memory::Buffer;
 use whiteout_engine::renderer::compile;
 use whiteout_engine::techniques::particles::sort::{bitonic_cpu, capacity_for, sort_f64, BitonicSort, ENTRY_BYTES};
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 32) as u32
-    }
-}
+use whiteout_engine::rng::XorShift64 as Rng;
 
 fn ctx() -> Context {
     let _ = env_logger::builder().is_test(true).try_init();
@@ -89,12 +81,12 @@ fn padded(count: u32, mut key: impl FnMut(u32) -> u32) -> Vec<[u32; 2]> {
 
 /// Keys mixing the extremes with many duplicates and arbitrary values.
 fn mixed_key(rng: &mut Rng) -> u32 {
-    match rng.next() % 8 {
+    match rng.next_u32() % 8 {
         0 => 0,
         1 => u32::MAX,
-        2 | 3 => rng.next() % 32,
-        4 => 0x3f80_0000 + rng.next() % 4, // a few near-equal floats' bit patterns
-        _ => rng.next(),
+        2 | 3 => rng.next_u32() % 32,
+        4 => 0x3f80_0000 + rng.next_u32() % 4, // a few near-equal floats' bit patterns
+        _ => rng.next_u32(),
     }
 }
 
@@ -147,7 +139,7 @@ fn sort_is_deterministic() {
     let sort = BitonicSort::new(&ctx).unwrap();
     let mut rng = Rng(0xdede_7e27_0000_0001);
     // Few distinct keys, so nearly every comparison is a tie whose outcome must not vary.
-    let input = padded(50_000, |_| rng.next() % 8);
+    let input = padded(50_000, |_| rng.next_u32() % 8);
     let first = gpu_sort(&ctx, &sort, &input);
     let second = gpu_sort(&ctx, &sort, &input);
     assert!(first == second, "two runs of the same input differ");
@@ -160,12 +152,12 @@ fn sort_is_deterministic() {
 /// Positive f32s across the whole range: zero, subnormals, normals of every exponent, the
 /// largest finite value and +Inf, with repeats.
 fn positive_float(rng: &mut Rng) -> f32 {
-    match rng.next() % 10 {
+    match rng.next_u32() % 10 {
         0 => 0.0,
         1 => f32::INFINITY,
-        2 => f32::from_bits(1 + rng.next() % 0x007f_ffff), // subnormal
-        3 => [f32::MIN_POSITIVE, f32::MAX, 1.0, f32::from_bits(1)][rng.next() as usize % 4],
-        _ => f32::from_bits(rng.next() % 0x7f80_0000), // any finite non-negative
+        2 => f32::from_bits(1 + rng.next_u32() % 0x007f_ffff), // subnormal
+        3 => [f32::MIN_POSITIVE, f32::MAX, 1.0, f32::from_bits(1)][rng.next_u32() as usize % 4],
+        _ => f32::from_bits(rng.next_u32() % 0x7f80_0000), // any finite non-negative
     }
 }
 

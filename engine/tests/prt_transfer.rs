@@ -27,18 +27,7 @@ struct Push {
     skinned: u32,
 }
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn signed(&mut self) -> f32 {
-        2.0 * self.next() - 1.0
-    }
-}
+use whiteout_engine::rng::XorShift64 as Rng;
 
 fn joints() -> Vec<Mat4> {
     let r = |axis: Vec3, deg: f32| Quat::from_axis_angle(axis.normalize(), deg.to_radians());
@@ -53,7 +42,7 @@ fn joints() -> Vec<Mat4> {
 fn vertices(rng: &mut Rng, n: usize) -> Vec<SkinVertex> {
     (0..n)
         .map(|i| {
-            let mut w = [rng.next() + 0.01, rng.next(), rng.next(), rng.next()];
+            let mut w = [rng.next_f32() + 0.01, rng.next_f32(), rng.next_f32(), rng.next_f32()];
             if i % 3 == 0 {
                 // Exactly the two bones 90° apart, half and half.
                 w = [0.5, 0.5, 0.0, 0.0];
@@ -143,7 +132,7 @@ fn prt_transfer_matches_its_f64_twin() {
         let k = order * order;
         let n = 150;
         let verts = vertices(&mut rng, n);
-        let baked: Vec<f32> = (0..n * (k + 4)).map(|_| rng.signed()).collect();
+        let baked: Vec<f32> = (0..n * (k + 4)).map(|_| rng.signed_f32()).collect();
         let wv = window_push(window, order);
         let push = Push { instance_rows: rows, window: wv, count: n as u32, order: order as u32, skinned: skinned as u32 };
         let gpu = run(&ctx, &verts, &joints, &baked, push);

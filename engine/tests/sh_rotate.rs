@@ -143,27 +143,7 @@ impl CheckRunner {
     }
 }
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn signed(&mut self) -> f64 {
-        2.0 * self.next() - 1.0
-    }
-    fn unit(&mut self) -> [f64; 3] {
-        loop {
-            let v = [self.signed(), self.signed(), self.signed()];
-            let n2 = dot(v, v);
-            if n2 > 1e-4 && n2 <= 1.0 {
-                return v.map(|x| x / n2.sqrt());
-            }
-        }
-    }
-}
+use whiteout_engine::rng::XorShift64 as Rng;
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -217,14 +197,14 @@ fn tilt(axis: [f64; 3], angle: f64, rng: &mut Rng) -> [f64; 3] {
 /// [−1, 1], an arbitrary aperture configuration).
 fn record(rng: &mut Rng, blend: &Mat3, order: u32) -> Record {
     let axis = rng.unit();
-    let alpha = 0.2 + 2.7 * rng.next();
+    let alpha = 0.2 + 2.7 * rng.next_f64();
     Record {
         blend: mat_f32(blend),
         rgb: std::array::from_fn(|_| f32s([rng.signed(), rng.signed(), rng.signed()])),
         vis: f32s(cap_visibility(axis, alpha)),
         normal: f32s(rng.unit()),
         reflection: f32s(rng.unit()),
-        lobe_cos: (0.3 + 0.69 * rng.next()) as f32,
+        lobe_cos: (0.3 + 0.69 * rng.next_f64()) as f32,
         half_a: [0.0, 1.0],
         half_b: [0.0, 1.0],
         half_g: [0.0, 1.0],
@@ -247,10 +227,10 @@ fn blends(rng: &mut Rng) -> Vec<(&'static str, Mat3)> {
     ];
     for _ in 0..80 {
         let a = axis_angle(rng.unit(), PI * rng.signed());
-        let spread = axis_angle(rng.unit(), 150f64.to_radians() * rng.next());
+        let spread = axis_angle(rng.unit(), 150f64.to_radians() * rng.next_f64());
         let b: Mat3 = std::array::from_fn(|c| whiteout_engine::sh::rotate::mul_vec(&a, spread[c]));
-        let w = rng.next();
-        let s = 0.5 + 1.5 * rng.next();
+        let w = rng.next_f64();
+        let s = 0.5 + 1.5 * rng.next_f64();
         out.push(("pair", blend(&[(w, s, a), (1.0 - w, s, b)])));
     }
     for _ in 0..40 {
@@ -258,9 +238,9 @@ fn blends(rng: &mut Rng) -> Vec<(&'static str, Mat3)> {
         let base = axis_angle(rng.unit(), PI * rng.signed());
         let bones: Vec<(f64, f64, Mat3)> = (0..3)
             .map(|_| {
-                let d = axis_angle(rng.unit(), PI / 3.0 * rng.next());
+                let d = axis_angle(rng.unit(), PI / 3.0 * rng.next_f64());
                 let r: Mat3 = std::array::from_fn(|c| whiteout_engine::sh::rotate::mul_vec(&base, d[c]));
-                (rng.next() + 0.1, 1.0, r)
+                (rng.next_f64() + 0.1, 1.0, r)
             })
             .collect();
         let total: f64 = bones.iter().map(|b| b.0).sum();
@@ -351,7 +331,7 @@ fn gpu_visibility_cone_and_specular_occlusion_match_the_f64_twin() {
     // Ordinary apertures and lobes, away from the formula's case boundaries; the lobe at least
     // 0.3 rad wide (so its solid angle, the divisor, is ≥ 0.28 sr).
     while records.len() < 200 {
-        let (alpha, beta, gamma) = (0.1 + 2.9 * rng.next(), 0.3 + 1.2 * rng.next(), PI * rng.next());
+        let (alpha, beta, gamma) = (0.1 + 2.9 * rng.next_f64(), 0.3 + 1.2 * rng.next_f64(), PI * rng.next_f64());
         if !away_from_case_boundaries(alpha, beta, gamma) {
             continue;
         }
@@ -361,7 +341,7 @@ fn gpu_visibility_cone_and_specular_occlusion_match_the_f64_twin() {
         r.reflection = f32s(tilt(axis, gamma, &mut rng));
         r.lobe_cos = beta.cos() as f32;
         // An unrelated cap pair for the direct overlap check.
-        let (a2, b2, g2) = (PI * rng.next(), PI * rng.next(), PI * rng.next());
+        let (a2, b2, g2) = (PI * rng.next_f64(), PI * rng.next_f64(), PI * rng.next_f64());
         if away_from_case_boundaries(a2, b2, g2) {
             let h = |x: f64| f32s([(0.5 * x).sin(), (0.5 * x).cos()]);
             (r.half_a, r.half_b, r.half_g) = (h(a2), h(b2), h(g2));

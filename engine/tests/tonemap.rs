@@ -20,15 +20,7 @@ fn ctx() -> Context {
     Context::new(&ContextDesc { validation: true, device: None }).unwrap()
 }
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use whiteout_engine::rng::XorShift64 as Rng;
 
 /// Log-uniform luminance over 2^[lo, hi] with random hues, and a sprinkling of the values a
 /// renderer must survive: black, negative, NaN, ±Inf.
@@ -36,7 +28,7 @@ fn random_image(seed: u64, n: usize, lo: f64, hi: f64) -> Vec<[f32; 4]> {
     let mut r = Rng(seed);
     (0..n)
         .map(|_| {
-            let pick = r.next();
+            let pick = r.next_f64();
             if pick < 0.01 {
                 return [0.0, 0.0, 0.0, 1.0];
             }
@@ -49,8 +41,8 @@ fn random_image(seed: u64, n: usize, lo: f64, hi: f64) -> Vec<[f32; 4]> {
             if pick < 0.025 {
                 return [-1.0, -2.0, 0.5, 1.0];
             }
-            let l = (lo + (hi - lo) * r.next()).exp2();
-            let tint = [0.5 + r.next(), 0.5 + r.next(), 0.5 + r.next()];
+            let l = (lo + (hi - lo) * r.next_f64()).exp2();
+            let tint = [0.5 + r.next_f64(), 0.5 + r.next_f64(), 0.5 + r.next_f64()];
             [(l * tint[0]) as f32, (l * tint[1]) as f32, (l * tint[2]) as f32, 1.0]
         })
         .collect()

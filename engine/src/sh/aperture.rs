@@ -211,24 +211,7 @@ mod tests {
     use super::*;
     use crate::sh::basis::{eval_basis, gauss_legendre, sphere_quadrature};
 
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn unit(&mut self) -> [f64; 3] {
-            loop {
-                let v = [2.0 * self.next() - 1.0, 2.0 * self.next() - 1.0, 2.0 * self.next() - 1.0];
-                let n2 = dot(v, v);
-                if n2 > 1e-4 && n2 <= 1.0 {
-                    return v.map(|x| x / n2.sqrt());
-                }
-            }
-        }
-    }
+    use crate::rng::XorShift64 as Rng;
 
     fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
         [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
@@ -391,7 +374,7 @@ mod tests {
         // Symmetric in the two caps.
         let mut rng = Rng(3);
         for _ in 0..200 {
-            let (a, b, g) = (PI * rng.next(), PI * rng.next(), PI * rng.next());
+            let (a, b, g) = (PI * rng.next_f64(), PI * rng.next_f64(), PI * rng.next_f64());
             let (ab, ba) = (cap_intersection_solid_angle(a, b, g), cap_intersection_solid_angle(b, a, g));
             assert!((ab - ba).abs() < 1e-12 && ab >= 0.0, "({a}, {b}, {g}): {ab} vs {ba}");
         }
@@ -401,9 +384,9 @@ mod tests {
     fn specular_occlusion_is_a_fraction_and_is_one_inside_the_aperture() {
         let mut rng = Rng(0x5bec);
         for _ in 0..2000 {
-            let cone = VisibilityCone { bent_normal: rng.unit(), cos_alpha: 2.0 * rng.next() - 1.0 };
+            let cone = VisibilityCone { bent_normal: rng.unit(), cos_alpha: 2.0 * rng.next_f64() - 1.0 };
             let r = rng.unit();
-            let lobe_cos = 2.0 * rng.next() - 1.0;
+            let lobe_cos = 2.0 * rng.next_f64() - 1.0;
             let so = specular_occlusion(&cone, r, lobe_cos);
             assert!((0.0..=1.0).contains(&so), "{so}");
             // It is the cap overlap over the lobe's solid angle. This reference goes through

@@ -445,33 +445,12 @@ mod tests {
     use super::*;
     use crate::sh::basis::{eval_basis, MAX_ORDER};
 
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn signed(&mut self) -> f64 {
-            2.0 * self.next() - 1.0
-        }
-        fn unit(&mut self) -> [f64; 3] {
-            loop {
-                let v = [self.signed(), self.signed(), self.signed()];
-                let n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-                if n2 > 1e-4 && n2 <= 1.0 {
-                    let n = n2.sqrt();
-                    return v.map(|x| x / n);
-                }
-            }
-        }
-        /// A random rotation: uniform axis, angle uniform in (−π, π). Not Haar-distributed,
-        /// which these tests do not need: any spread of axes and angles exercises every term.
-        fn rotation(&mut self) -> Mat3 {
-            let axis = self.unit();
-            axis_angle(axis, std::f64::consts::PI * self.signed())
-        }
+    use crate::rng::XorShift64 as Rng;
+    /// A random rotation: uniform axis, angle uniform in (−π, π). Not Haar-distributed,
+    /// which these tests do not need: any spread of axes and angles exercises every term.
+    fn random_rotation(rng: &mut Rng) -> Mat3 {
+        let axis = rng.unit();
+        axis_angle(axis, std::f64::consts::PI * rng.signed())
     }
 
     fn matmul(a: &Mat3, b: &Mat3) -> Mat3 {
@@ -533,7 +512,7 @@ mod tests {
         // Σ c'_i Y_i(ω) = Σ c_i Y_i(Rᵀω) for band-limited f, at many directions, for random
         // rotations and the axis-aligned quarter and half turns (where ZYZ methods branch).
         let mut rng = Rng(0x5eed_1234_abcd_0001);
-        let mut rotations: Vec<Mat3> = (0..40).map(|_| rng.rotation()).collect();
+        let mut rotations: Vec<Mat3> = (0..40).map(|_| random_rotation(&mut rng)).collect();
         for axis in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] {
             for angle in [0.0, std::f64::consts::FRAC_PI_2, std::f64::consts::PI, -std::f64::consts::FRAC_PI_2] {
                 rotations.push(axis_angle(axis, angle));
@@ -574,7 +553,7 @@ mod tests {
         // evaluation test's symmetric cases would not.
         let mut rng = Rng(77);
         for _ in 0..20 {
-            let (a, b) = (rng.rotation(), rng.rotation());
+            let (a, b) = (random_rotation(&mut rng), random_rotation(&mut rng));
             let ab = sh_rotation(4, matmul(&a, &b));
             let composed = sh_rotation(4, a).compose(&sh_rotation(4, b));
             let diff = ab.dense().iter().zip(composed.dense()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
@@ -678,13 +657,13 @@ mod tests {
         let mut admitted = 0;
         for trial in 0..4000 {
             let bones = 2 + trial % 3;
-            let mut w: Vec<f64> = (0..bones).map(|_| rng.next() + 1e-3).collect();
+            let mut w: Vec<f64> = (0..bones).map(|_| rng.next_f64() + 1e-3).collect();
             let total: f64 = w.iter().sum();
             w.iter_mut().for_each(|x| *x /= total);
-            let scale = 0.01 + 10.0 * rng.next();
+            let scale = 0.01 + 10.0 * rng.next_f64();
             let mut m = [[0.0; 3]; 3];
             for wi in &w {
-                let r = rng.rotation();
+                let r = random_rotation(&mut rng);
                 for c in 0..3 {
                     for k in 0..3 {
                         m[c][k] += scale * wi * r[c][k];

@@ -381,27 +381,7 @@ mod tests {
         }
     }
 
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn signed(&mut self) -> f64 {
-            2.0 * self.next() - 1.0
-        }
-        fn unit(&mut self) -> [f64; 3] {
-            loop {
-                let v = [self.signed(), self.signed(), self.signed()];
-                let n2: f64 = v.iter().map(|x| x * x).sum();
-                if n2 > 1e-4 && n2 <= 1.0 {
-                    return v.map(|x| x / n2.sqrt());
-                }
-            }
-        }
-    }
+    use crate::rng::XorShift64 as Rng;
 
     #[test]
     fn hg_ambient_matches_quadrature() {
@@ -512,8 +492,8 @@ mod tests {
         let mut rng = Rng(0xa77e_2024);
         let mut texels = adversarial_texels();
         for _ in 0..2000 {
-            let (z0, z1) = (rng.next(), rng.next());
-            texels.push(texel(z0.min(z1), z0.max(z1), 40.0 * rng.next()));
+            let (z0, z1) = (rng.next_f64(), rng.next_f64());
+            texels.push(texel(z0.min(z1), z0.max(z1), 40.0 * rng.next_f64()));
         }
         let zs = [-1.0, 0.0, 0.05, 0.3, 0.5, 0.7, 0.95, 1.0, 3.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
         for tx in &texels {
@@ -579,9 +559,9 @@ mod tests {
         // n/((1 − d) + d·n/f) is n·f/(f − d(f − n)) divided through by f.
         let mut rng = Rng(0x11ea_7de9);
         for _ in 0..1000 {
-            let n = 0.01 + rng.next();
-            let f = n * (1.0 + 1000.0 * rng.next());
-            let d = rng.next();
+            let n = 0.01 + rng.next_f64();
+            let f = n * (1.0 + 1000.0 * rng.next_f64());
+            let d = rng.next_f64();
             let issue = n * f / (f - d * (f - n));
             let z = linear_depth_f64(d, n, f);
             assert!((z / issue - 1.0).abs() < 1e-12, "d {d}, n {n}, f {f}: {z} vs {issue}");

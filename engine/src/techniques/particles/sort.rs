@@ -285,15 +285,7 @@ fn record(ctx: &mut PassContext, commands: &[Command], pipelines: &[Pipeline; 2]
 mod tests {
     use super::*;
 
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> u32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 32) as u32
-        }
-    }
+    use crate::rng::XorShift64 as Rng;
 
     /// What the shaders do for each dispatch of `schedule`, on the CPU: `Global` as
     /// `bitonic.comp`, `Local` block by block with `bitonic_local.comp`'s own loop (so its
@@ -336,11 +328,11 @@ mod tests {
     fn random_entries(rng: &mut Rng, n: usize) -> Vec<[u32; 2]> {
         (0..n as u32)
             .map(|i| {
-                let key = match rng.next() % 8 {
+                let key = match rng.next_u32() % 8 {
                     0 => 0,
                     1 => u32::MAX,
-                    2 | 3 => rng.next() % 16, // many duplicates
-                    _ => rng.next(),
+                    2 | 3 => rng.next_u32() % 16, // many duplicates
+                    _ => rng.next_u32(),
                 };
                 [key, i]
             })
