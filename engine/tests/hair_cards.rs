@@ -1,13 +1,8 @@
 //! `hair_cards` on the GPU against its f64 twin (`hair::card_vertices_f64`), under validation:
 //! cards rebuilt from skinned root vertices and an instance transform.
 use ash::vk;
-use gpu_allocator::MemoryLocation;
-use rendergraph::executor::{Binding, Executor};
-use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind, Stage};
+mod support;
 use whiteout_engine::context::{Context, ContextDesc, SlotDesc};
-use whiteout_engine::frame::FrameParams;
-use whiteout_engine::memory::Buffer;
-use whiteout_engine::renderer::compile;
 use whiteout_engine::techniques::particles::hair::{card_vertices_f64, Root, VERTEX_BYTES};
 
 #[repr(C)]
@@ -38,34 +33,9 @@ fn hair_cards_match_their_f64_twin() {
     let push = Push { model_rows: rows, width: 0.03, droop: 0.6, count: roots.len() as u32 };
     let slot = |b| SlotDesc { binding: b, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::COMPUTE };
     let pipeline = ctx.compute_pipeline("hair_cards_test", whiteout_spirv::get("hair/cards.comp").unwrap(), &[slot(0), slot(1), slot(2)], std::mem::size_of::<Push>() as u32).unwrap();
-    let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-    let (vb, rb) = (Buffer::with_data(&ctx, "verts", storage, &verts).unwrap(), Buffer::with_data(&ctx, "roots", storage, &packed).unwrap());
+    let (vb, rb) = (support::storage(&ctx, "verts", &verts), support::storage(&ctx, "roots", &packed));
     let size = roots.len() as u64 * 6 * VERTEX_BYTES;
-    let mut g = Graph::new();
-    let mut out = g.create_buffer("cards", BufferDesc { size, usage: vk::BufferUsageFlags::empty() });
-    let mut host = g.import_buffer("readback", BufferDesc { size, usage: vk::BufferUsageFlags::empty() }, BufferImport { initial: None, final_access: Access::HostRead, read_only: false });
-    let (v, r, o) = (vb.buffer, rb.buffer, out.id());
-    let mut pass = g.add_pass("hair_cards", PassKind::Compute);
-    pass.write_buffer(&mut out, Access::StorageWrite(Stage::Compute));
-    pass.record(move |c| {
-        c.bind_pipeline(&pipeline);
-        c.push_bindings(&pipeline, &[Binding::ExternalStorage { binding: 0, buffer: v }, Binding::ExternalStorage { binding: 1, buffer: r }, Binding::StorageBuffer { binding: 2, buffer: o }]);
-        c.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &push);
-        c.dispatch(1, 1, 1);
-    });
-    whiteout_engine::display::add_buffer_readback(&mut g, "readback_cards", &out, &mut host);
-    g.export_buffer(&host);
-    let plan = compile(&ctx, &g).unwrap();
-    let gpu = ctx.gpu();
-    let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
-    let readback = Buffer::new(&ctx, "readback", size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
-    exec.bind_buffer(host.id(), readback.buffer);
-    let frame = ctx.frame_slot("hair-test").unwrap();
-    ctx.begin_frame(&frame).unwrap();
-    exec.record(&gpu, frame.cmd, &FrameParams::default()).unwrap();
-    ctx.submit_frame(&frame, None, None).unwrap();
-    ctx.wait_frame(&frame).unwrap();
-    let f: Vec<f32> = readback.read_bytes().unwrap().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    let f = support::floats(&support::run_compute(&ctx, pipeline, &[(0, vb.buffer), (1, rb.buffer)], 2, size, push, [1, 1, 1]));
     let rows64 = rows.map(|r| r.map(|x| x as f64));
     for (c, root) in roots.iter().enumerate() {
         let s = verts[root.vertex as usize].map(|x| x as f64);
@@ -79,9 +49,7 @@ fn hair_cards_match_their_f64_twin() {
             assert_eq!(f[o + 3] as f64, *t);
         }
     }
-    ctx.destroy_frame_slot(frame);
-    exec.destroy(&gpu, &mut ctx.allocator());
-    for b in [readback, vb, rb] {
+    for b in [vb, rb] {
         b.destroy(&ctx);
     }
     ctx.release_pipeline(&pipeline);

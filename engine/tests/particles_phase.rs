@@ -9,14 +9,9 @@
 //! Instructions"): +, −, × correctly rounded (½ ulp), x/y 2.5 ulp, inversesqrt 2 ulp, exp
 //! 3 + 2|x| ulp. An ulp of a result is at most ε = 2^-23 of it, so each is written in ε.
 use ash::vk;
-use gpu_allocator::MemoryLocation;
-use rendergraph::executor::{Binding, Executor};
-use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind, Stage};
+mod support;
 use std::f64::consts::PI;
 use whiteout_engine::context::{Context, ContextDesc, Pipeline, SlotDesc};
-use whiteout_engine::frame::FrameParams;
-use whiteout_engine::memory::Buffer;
-use whiteout_engine::renderer::compile;
 use whiteout_engine::sh::basis::{band_of, eval_basis, gauss_legendre, legendre};
 use whiteout_engine::techniques::particles::phase::{
     attenuation_f64, clamp_g, hg_ambient_f64, hg_f16_emulated, hg_f64, hg_textbook_f16_emulated, linear_depth_f64,
@@ -126,45 +121,11 @@ impl CheckRunner {
 
     fn run(&self, ctx: &Context, records: &[Record]) -> Vec<Output> {
         let packed: Vec<f32> = records.iter().flat_map(|r| r.pack()).collect();
-        let input = Buffer::with_data(ctx, "phase_records", vk::BufferUsageFlags::STORAGE_BUFFER, &packed).unwrap();
-        let size = (records.len() * RESULT_FLOATS * 4) as u64;
-        let mut g = Graph::new();
-        let mut results = g.create_buffer("phase_results", BufferDesc { size, usage: vk::BufferUsageFlags::empty() });
-        let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
-        let mut rb = g.import_buffer("phase_readback", BufferDesc { size, usage: vk::BufferUsageFlags::empty() }, import);
-        let (pipeline, source, out, count) = (self.pipeline, input.buffer, results.id(), records.len() as u32);
-        let mut pass = g.add_pass("phase_check", PassKind::Compute);
-        pass.write_buffer(&mut results, Access::StorageWrite(Stage::Compute));
-        pass.record(move |ctx| {
-            ctx.bind_pipeline(&pipeline);
-            ctx.push_bindings(&pipeline, &[Binding::ExternalStorage { binding: 0, buffer: source }, Binding::StorageBuffer { binding: 1, buffer: out }]);
-            ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &count);
-            ctx.dispatch(count.div_ceil(64), 1, 1);
-        });
-        let (src, dst) = (results.id(), rb.id());
-        let mut copy = g.add_pass("readback_phase", PassKind::Transfer);
-        copy.read_buffer(&results, Access::TransferSrc);
-        copy.write_buffer(&mut rb, Access::TransferDst);
-        copy.record(move |ctx| ctx.copy_buffer(src, dst));
-        g.export_buffer(&rb);
-
-        let plan = compile(ctx, &g).unwrap();
-        let gpu = ctx.gpu();
-        let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
-        let readback = Buffer::new(ctx, "phase_readback", size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
-        exec.bind_buffer(dst, readback.buffer);
-        let params = FrameParams { width: 1, height: 1, ..Default::default() };
-        let slot = ctx.frame_slot("particles-phase-test").unwrap();
-        ctx.begin_frame(&slot).unwrap();
-        exec.record(&gpu, slot.cmd, &params).unwrap();
-        ctx.submit_frame(&slot, None, None).unwrap();
-        ctx.wait_frame(&slot).unwrap();
-        let floats: Vec<f32> = readback.read_bytes().unwrap().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
-        ctx.destroy_frame_slot(slot);
-        exec.destroy(&gpu, &mut ctx.allocator());
-        readback.destroy(ctx);
+        let input = support::storage(ctx, "phase_records", &packed);
+        let count = records.len() as u32;
+        let bytes = support::run_compute(ctx, self.pipeline, &[(0, input.buffer)], 1, (records.len() * RESULT_FLOATS * 4) as u64, count, [count.div_ceil(64), 1, 1]);
         input.destroy(ctx);
-        floats.chunks_exact(RESULT_FLOATS).map(Output::unpack).collect()
+        support::floats(&bytes).chunks_exact(RESULT_FLOATS).map(Output::unpack).collect()
     }
 
     fn destroy(self, ctx: &Context) {

@@ -4,14 +4,9 @@
 //! static vertices. Tolerance 1e-5 on coefficients of magnitude ≤ 1, the bound for
 //! fp32 SH rotation.
 use ash::vk;
+mod support;
 use glam::{Mat4, Quat, Vec3, Vec4};
-use gpu_allocator::MemoryLocation;
-use rendergraph::executor::{Binding, Executor};
-use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind, Stage};
 use whiteout_engine::context::{Context, ContextDesc, SlotDesc};
-use whiteout_engine::frame::FrameParams;
-use whiteout_engine::memory::Buffer;
-use whiteout_engine::renderer::compile;
 use whiteout_engine::scenes::skinning::SkinVertex;
 use whiteout_engine::sh::rotate::Mat3;
 use whiteout_engine::sh::window::RingingWindow;
@@ -71,46 +66,11 @@ fn run(ctx: &Context, verts: &[SkinVertex], joints: &[Mat4], baked: &[f32], push
     let slot = |binding| SlotDesc { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::COMPUTE };
     let words = whiteout_spirv::get("prt/prt_transfer.comp").unwrap();
     let pipeline = ctx.compute_pipeline("prt_transfer_test", words, &[slot(0), slot(1), slot(2), slot(3)], std::mem::size_of::<Push>() as u32).unwrap();
-    let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-    let src = Buffer::with_data(ctx, "src", storage, verts).unwrap();
-    let jnt = Buffer::with_data(ctx, "joints", storage, joints).unwrap();
-    let bkd = Buffer::with_data(ctx, "baked", storage, baked).unwrap();
+    let (src, jnt, bkd) = (support::storage(ctx, "src", verts), support::storage(ctx, "joints", joints), support::storage(ctx, "baked", baked));
     let size = (verts.len() * WORLD_FLOATS * 4) as u64;
-    let mut g = Graph::new();
-    let mut out = g.create_buffer("world", BufferDesc { size, usage: vk::BufferUsageFlags::empty() });
-    let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
-    let mut rb = g.import_buffer("readback", BufferDesc { size, usage: vk::BufferUsageFlags::empty() }, import);
-    let (s, j, b, o) = (src.buffer, jnt.buffer, bkd.buffer, out.id());
-    let mut pass = g.add_pass("prt_transfer", PassKind::Compute);
-    pass.write_buffer(&mut out, Access::StorageWrite(Stage::Compute));
-    pass.record(move |ctx| {
-        ctx.bind_pipeline(&pipeline);
-        let bindings = [
-            Binding::ExternalStorage { binding: 0, buffer: s },
-            Binding::ExternalStorage { binding: 1, buffer: j },
-            Binding::ExternalStorage { binding: 2, buffer: b },
-            Binding::StorageBuffer { binding: 3, buffer: o },
-        ];
-        ctx.push_bindings(&pipeline, &bindings);
-        ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &push);
-        ctx.dispatch(push.count.div_ceil(64), 1, 1);
-    });
-    whiteout_engine::display::add_buffer_readback(&mut g, "readback", &out, &mut rb);
-    g.export_buffer(&rb);
-    let plan = compile(ctx, &g).unwrap();
-    let gpu = ctx.gpu();
-    let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
-    let readback = Buffer::new(ctx, "readback", size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
-    exec.bind_buffer(rb.id(), readback.buffer);
-    let frame = ctx.frame_slot("prt-transfer-test").unwrap();
-    ctx.begin_frame(&frame).unwrap();
-    exec.record(&gpu, frame.cmd, &FrameParams::default()).unwrap();
-    ctx.submit_frame(&frame, None, None).unwrap();
-    ctx.wait_frame(&frame).unwrap();
-    let floats = readback.read_bytes().unwrap().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
-    ctx.destroy_frame_slot(frame);
-    exec.destroy(&gpu, &mut ctx.allocator());
-    for buf in [readback, src, jnt, bkd] {
+    let inputs = [(0, src.buffer), (1, jnt.buffer), (2, bkd.buffer)];
+    let floats = support::floats(&support::run_compute(ctx, pipeline, &inputs, 3, size, push, [push.count.div_ceil(64), 1, 1]));
+    for buf in [src, jnt, bkd] {
         buf.destroy(ctx);
     }
     ctx.release_pipeline(&pipeline);

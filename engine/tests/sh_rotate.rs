@@ -5,14 +5,9 @@
 //! coefficients rotated by them (one channel and RGB, orders 1–4), and the visibility cone with
 //! its specular occlusion and cap–cap overlap, degenerate inputs included.
 use ash::vk;
-use gpu_allocator::MemoryLocation;
-use rendergraph::executor::{Binding, Executor};
-use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind, Stage};
+mod support;
 use std::f64::consts::PI;
 use whiteout_engine::context::{Context, ContextDesc, Pipeline, SlotDesc};
-use whiteout_engine::frame::FrameParams;
-use whiteout_engine::memory::Buffer;
-use whiteout_engine::renderer::compile;
 use whiteout_engine::sh::aperture::{cap_intersection_half, specular_occlusion, visibility_cone, HalfAngle, VisibilityCone};
 use whiteout_engine::sh::rotate::{axis_angle, orthonormalize, sh_rotation, Mat3};
 
@@ -96,45 +91,11 @@ impl CheckRunner {
 
     fn run(&self, ctx: &Context, records: &[Record]) -> Vec<Output> {
         let packed: Vec<f32> = records.iter().flat_map(|r| r.pack()).collect();
-        let input = Buffer::with_data(ctx, "sh_rotate_records", vk::BufferUsageFlags::STORAGE_BUFFER, &packed).unwrap();
-        let size = (records.len() * RECORD_FLOATS * 4) as u64;
-        let mut g = Graph::new();
-        let mut results = g.create_buffer("sh_rotate_results", BufferDesc { size, usage: vk::BufferUsageFlags::empty() });
-        let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
-        let mut rb = g.import_buffer("sh_rotate_readback", BufferDesc { size, usage: vk::BufferUsageFlags::empty() }, import);
-        let (pipeline, source, out, count) = (self.pipeline, input.buffer, results.id(), records.len() as u32);
-        let mut pass = g.add_pass("sh_rotate_check", PassKind::Compute);
-        pass.write_buffer(&mut results, Access::StorageWrite(Stage::Compute));
-        pass.record(move |ctx| {
-            ctx.bind_pipeline(&pipeline);
-            ctx.push_bindings(&pipeline, &[Binding::ExternalStorage { binding: 0, buffer: source }, Binding::StorageBuffer { binding: 1, buffer: out }]);
-            ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &count);
-            ctx.dispatch(count.div_ceil(64), 1, 1);
-        });
-        let (src, dst) = (results.id(), rb.id());
-        let mut copy = g.add_pass("readback_sh_rotate", PassKind::Transfer);
-        copy.read_buffer(&results, Access::TransferSrc);
-        copy.write_buffer(&mut rb, Access::TransferDst);
-        copy.record(move |ctx| ctx.copy_buffer(src, dst));
-        g.export_buffer(&rb);
-
-        let plan = compile(ctx, &g).unwrap();
-        let gpu = ctx.gpu();
-        let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
-        let readback = Buffer::new(ctx, "sh_rotate_readback", size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
-        exec.bind_buffer(dst, readback.buffer);
-        let params = FrameParams { width: 1, height: 1, ..Default::default() };
-        let slot = ctx.frame_slot("sh-rotate-test").unwrap();
-        ctx.begin_frame(&slot).unwrap();
-        exec.record(&gpu, slot.cmd, &params).unwrap();
-        ctx.submit_frame(&slot, None, None).unwrap();
-        ctx.wait_frame(&slot).unwrap();
-        let floats: Vec<f32> = readback.read_bytes().unwrap().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
-        ctx.destroy_frame_slot(slot);
-        exec.destroy(&gpu, &mut ctx.allocator());
-        readback.destroy(ctx);
+        let input = support::storage(ctx, "sh_rotate_records", &packed);
+        let count = records.len() as u32;
+        let bytes = support::run_compute(ctx, self.pipeline, &[(0, input.buffer)], 1, (records.len() * RECORD_FLOATS * 4) as u64, count, [count.div_ceil(64), 1, 1]);
         input.destroy(ctx);
-        floats.chunks_exact(RECORD_FLOATS).map(Output::unpack).collect()
+        support::floats(&bytes).chunks_exact(RECORD_FLOATS).map(Output::unpack).collect()
     }
 
     fn destroy(self, ctx: &Context) {

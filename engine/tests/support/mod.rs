@@ -1,0 +1,59 @@
+//! What the GPU tests of single compute shaders share: a one-pass graph that dispatches a
+//! shader writing a graph buffer, a transfer pass copying it into a host-visible readback (so
+//! the graph plans every barrier and validation sees them), and the run.
+#![allow(dead_code)]
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use rendergraph::executor::{Binding, Executor};
+use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind, Stage};
+use whiteout_engine::context::{Context, Pipeline};
+use whiteout_engine::frame::FrameParams;
+use whiteout_engine::memory::Buffer;
+use whiteout_engine::renderer::compile;
+
+/// One dispatch of `pipeline`: host buffers `inputs` bound as storage at their bindings, the
+/// output (a graph buffer of `out_bytes`) at `out_binding`, `push` as push constants, `groups`
+/// workgroups. Returns the output's bytes.
+pub fn run_compute<T: Copy + Send + Sync + 'static>(ctx: &Context, pipeline: Pipeline, inputs: &[(u32, vk::Buffer)], out_binding: u32, out_bytes: u64, push: T, groups: [u32; 3]) -> Vec<u8> {
+    let mut g = Graph::new();
+    let mut out = g.create_buffer("compute_output", BufferDesc { size: out_bytes, usage: vk::BufferUsageFlags::empty() });
+    let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
+    let mut host = g.import_buffer("compute_readback", BufferDesc { size: out_bytes, usage: vk::BufferUsageFlags::empty() }, import);
+    let mut bindings: Vec<Binding> = inputs.iter().map(|&(binding, buffer)| Binding::ExternalStorage { binding, buffer }).collect();
+    bindings.push(Binding::StorageBuffer { binding: out_binding, buffer: out.id() });
+    let mut pass = g.add_pass("compute_under_test", PassKind::Compute);
+    pass.write_buffer(&mut out, Access::StorageWrite(Stage::Compute));
+    pass.record(move |c| {
+        c.bind_pipeline(&pipeline);
+        c.push_bindings(&pipeline, &bindings);
+        c.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &push);
+        c.dispatch(groups[0], groups[1], groups[2]);
+    });
+    whiteout_engine::display::add_buffer_readback(&mut g, "readback_compute", &out, &mut host);
+    g.export_buffer(&host);
+    let plan = compile(ctx, &g).unwrap();
+    let gpu = ctx.gpu();
+    let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
+    let readback = Buffer::new(ctx, "compute_readback", out_bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
+    exec.bind_buffer(host.id(), readback.buffer);
+    let slot = ctx.frame_slot("compute-test").unwrap();
+    ctx.begin_frame(&slot).unwrap();
+    exec.record(&gpu, slot.cmd, &FrameParams { width: 1, height: 1, ..Default::default() }).unwrap();
+    ctx.submit_frame(&slot, None, None).unwrap();
+    ctx.wait_frame(&slot).unwrap();
+    let bytes = readback.read_bytes().unwrap();
+    ctx.destroy_frame_slot(slot);
+    exec.destroy(&gpu, &mut ctx.allocator());
+    readback.destroy(ctx);
+    bytes
+}
+
+/// Little-endian f32s.
+pub fn floats(bytes: &[u8]) -> Vec<f32> {
+    bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
+}
+
+/// A storage buffer holding `data`, for `run_compute`'s inputs.
+pub fn storage<T: Copy>(ctx: &Context, name: &str, data: &[T]) -> Buffer {
+    Buffer::with_data(ctx, name, vk::BufferUsageFlags::STORAGE_BUFFER, data).unwrap()
+}
