@@ -612,15 +612,16 @@ impl HeroDraws {
     fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_>, scene: &Scene, t: f64, base: [Binding; 2], shadow: Option<Binding>, skinned: &[ResourceId]) {
         ctx.bind_pipeline(&self.pipeline);
         for (d, world) in &self.draws {
-            let mut b = vec![
+            // The shadow map goes last when the scene has one; no allocation per draw.
+            let b = [
                 base[0],
                 base[1],
                 Binding::StorageBuffer { binding: 4, buffer: self.coeffs },
                 Binding::StorageBuffer { binding: 5, buffer: *world },
                 Binding::Sampled { binding: 6, image: self.atlas, sampler: self.atlas_sampler },
+                shadow.unwrap_or(base[0]),
             ];
-            b.extend(shadow);
-            ctx.push_bindings(&self.pipeline, &b);
+            ctx.push_bindings(&self.pipeline, &b[..if shadow.is_some() { 6 } else { 5 }]);
             let mut push = push_for(scene, d.instance, t);
             push.lightmap = self.knobs;
             push.emission.w = self.face;
