@@ -262,6 +262,25 @@ pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t
     u
 }
 
+/// The forward pass's pipeline state for lit meshes (4× MSAA into the scene colour, depth
+/// tested and written, back faces culled, the forward push block); the PRT hero's pipeline
+/// differs only in its shaders and descriptors.
+pub fn lit_desc<'a>(vert: &'a [u32], frag: &'a [u32], hdr_format: &'a [vk::Format; 1], slots: &'a [SlotDesc]) -> GraphicsDesc<'a> {
+    GraphicsDesc {
+        color_formats: hdr_format,
+        depth_format: Some(DEPTH_FORMAT),
+        samples: SAMPLES,
+        vertex_stride: VERTEX_STRIDE,
+        attributes: &crate::mesh::VERTEX_ATTRIBUTES,
+        slots,
+        push_constant_bytes: std::mem::size_of::<ForwardPush>() as u32,
+        depth_test: true,
+        depth_write: true,
+        cull: vk::CullModeFlags::BACK,
+        ..GraphicsDesc::new(vert, frag)
+    }
+}
+
 pub struct Forward {
     pipeline: Pipeline,
     /// The scene colour's format (`techniques::hdr::format`).
@@ -300,19 +319,8 @@ impl Forward {
         ];
         // The shadowed permutation samples the shadow map; the other has no binding 1.
         let frag = if shadowed { whiteout_spirv::compile("forward/lit.frag", &[("SHADOW", "1")])? } else { whiteout_spirv::get("forward/lit.frag")?.to_vec() };
-        let desc = GraphicsDesc {
-            color_formats: &[hdr_format],
-            depth_format: Some(DEPTH_FORMAT),
-            samples: SAMPLES,
-            vertex_stride: VERTEX_STRIDE,
-            attributes: &crate::mesh::VERTEX_ATTRIBUTES,
-            slots: &slots[..if shadowed { 3 } else { 2 }],
-            push_constant_bytes: std::mem::size_of::<ForwardPush>() as u32,
-            depth_test: true,
-            depth_write: true,
-            cull: vk::CullModeFlags::BACK,
-            ..GraphicsDesc::new(whiteout_spirv::get("forward/lit.vert")?, &frag)
-        };
+        let formats = [hdr_format];
+        let desc = lit_desc(whiteout_spirv::get("forward/lit.vert")?, &frag, &formats, &slots[..if shadowed { 3 } else { 2 }]);
         let lights: Vec<Light> = scene.lights.iter().chain(extra_lights).copied().collect();
         let shadow_slots = scene.shadow.is_some() as usize;
         if lights.len() + shadow_slots > MAX_LIGHTS {

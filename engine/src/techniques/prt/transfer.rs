@@ -6,12 +6,11 @@
 //! f64 twins: [`world_transfer_f64`] (the compute pass) and [`exit_radiance_f64`] (the dot
 //! product and clamp of the shaders).
 use super::bake::{load_or_bake, BakeSettings, PrtBake, PrtMesh, PrtSource};
-use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
+use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::memory::Buffer;
-use crate::mesh::VERTEX_STRIDE;
 use crate::scene::{Prt, Scene};
-use crate::scenes::forward::{Forward, DEPTH_FORMAT, SAMPLES};
+use crate::scenes::forward::Forward;
 use crate::sh::rotate::{orthonormalize, sh_rotation, Mat3};
 use crate::sh::window::RingingWindow;
 use ash::vk;
@@ -213,19 +212,8 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format)
     if shadowed {
         slots.push(SlotDesc { binding: 1, ty: sampled, stages: f });
     }
-    let desc = GraphicsDesc {
-        color_formats: &[hdr_format],
-        depth_format: Some(DEPTH_FORMAT),
-        samples: SAMPLES,
-        vertex_stride: VERTEX_STRIDE,
-        attributes: &crate::mesh::VERTEX_ATTRIBUTES,
-        slots: &slots,
-        push_constant_bytes: std::mem::size_of::<crate::scenes::forward::ForwardPush>() as u32,
-        depth_test: true,
-        depth_write: true,
-        cull: vk::CullModeFlags::BACK,
-        ..GraphicsDesc::new(&vert, &frag)
-    };
+    let formats = [hdr_format];
+    let desc = crate::scenes::forward::lit_desc(&vert, &frag, &formats, &slots);
     ctx.graphics_pipeline("prt.prt_lit", &desc)
 }
 
