@@ -2,11 +2,12 @@
 //! lookups (error against per-pixel), the min/max target's resolution (against 1024²) and the
 //! blur radius (against no blur), each beside its pass's GPU time; the particle count (time
 //! only); and `min_max_depth` against a plain depth-only pass of the same sprites.
+use whiteout_engine::frame_state::FrameGraph;
 use crate::bench::Row;
 use anyhow::Result;
 use ash::vk;
 use whiteout_engine::rendergraph::executor::Executor;
-use whiteout_engine::rendergraph::{self, Access, Graph, ImageImport};
+use whiteout_engine::rendergraph::{self, Access, ImageImport};
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
 use whiteout_engine::frame::FrameParams;
@@ -82,9 +83,9 @@ fn min_max_against_depth_only(ctx: &Context) -> Result<String> {
     let mut buffers = ParticleBuffers::new(ctx, &p)?;
     let mm = MinMaxDepth::new(ctx, p.min_max_size, 0)?;
     let reference = DepthOnlyReference::new(ctx)?;
-    let desc = rendergraph::ImageDesc::new_2d(whiteout_engine::scenes::forward::DEPTH_FORMAT, p.min_max_size, p.min_max_size);
+    let desc = rendergraph::ImageDesc::new_2d(whiteout_engine::techniques::forward::DEPTH_FORMAT, p.min_max_size, p.min_max_size);
     let depth = Image::new(ctx, "depth_only_target", &desc, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT)?;
-    let mut g = Graph::new();
+    let mut g = FrameGraph::typed();
     let state = sim.add_pass(&mut g);
     let target = mm.add_passes(&mut g, &state, sim.count, buffers.frame.buffer, buffers.emitters.buffer);
     let import = ImageImport { initial: None, final_access: Access::DepthAttachmentWrite, read_only: false };
@@ -112,7 +113,7 @@ fn min_max_against_depth_only(ctx: &Context) -> Result<String> {
         let f = FrameParams { time: k as f64 / 30.0, dt: if k == 0 { 0.0 } else { 1.0 / 30.0 }, reset: k == 0, width: 1, height: 1, ..Default::default() };
         buffers.frame.write(&[particle_frame(&shadow, &Default::default(), &p, 1, f.time)])?;
         ctx.begin_frame(&slot)?;
-        exec.record(&gpu, slot.cmd, &f).map_err(|e| anyhow::anyhow!("{e}"))?;
+        exec.record(&gpu, slot.cmd, &f.into()).map_err(|e| anyhow::anyhow!("{e}"))?;
         ctx.submit_frame(&slot, None, None)?;
         ctx.wait_frame(&slot)?;
         let t = exec.read_pass_ms(&gpu).map_err(|e| anyhow::anyhow!("{e}"))?;

@@ -190,8 +190,8 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &m
             rd.start();
         }
         ctx.begin_frame(&r.slot)?;
-        objects.prepare_frame(&params)?;
-        r.record(ctx, &params)?;
+        let state = objects.prepare_frame(&params)?;
+        r.record(ctx, &state)?;
         ctx.submit_frame(&r.slot, None, None)?;
         ctx.wait_frame(&r.slot)?;
         if let Some(rd) = rdoc {

@@ -2,11 +2,12 @@
 //! frame off the GPU: readback for captures, blit for the swapchain.
 //!
 //! `encode_srgb_f64` is the CPU twin of `glsl/display/encode_srgb.comp`.
+use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::Result;
 use ash::vk;
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferHandle, Graph, ImageDesc, ImageHandle, PassKind, Stage};
+use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, PassKind, Stage};
 
 pub const LDR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 
@@ -50,7 +51,7 @@ impl Display {
     }
 
     /// Adds `encode_srgb`: HDR in, RGBA8 (sRGB-encoded values in a UNORM image) out.
-    pub fn add_encode(&self, g: &mut Graph, hdr: &ImageHandle, width: u32, height: u32) -> ImageHandle {
+    pub fn add_encode(&self, g: &mut FrameGraph, hdr: &ImageHandle, width: u32, height: u32) -> ImageHandle {
         let mut ldr = g.create_image("ldr", ImageDesc::new_2d(LDR_FORMAT, width, height));
         let (pipeline, sampler, hdr_id, ldr_id) = (self.encode, self.sampler, hdr.id(), ldr.id());
         let mut pass = g.add_pass("encode_srgb", PassKind::Compute);
@@ -69,7 +70,7 @@ impl Display {
 }
 
 /// Adds a transfer pass copying `image` into the (imported, host-visible) `buffer`.
-pub fn add_readback(g: &mut Graph, name: &str, image: &ImageHandle, buffer: &mut BufferHandle) {
+pub fn add_readback(g: &mut FrameGraph, name: &str, image: &ImageHandle, buffer: &mut BufferHandle) {
     let (image_id, buffer_id) = (image.id(), buffer.id());
     let mut pass = g.add_pass(name, PassKind::Transfer);
     pass.read_image(image, Access::TransferSrc);
@@ -78,7 +79,7 @@ pub fn add_readback(g: &mut Graph, name: &str, image: &ImageHandle, buffer: &mut
 }
 
 /// Adds a transfer pass copying a graph buffer into the (imported, host-visible) `buffer`.
-pub fn add_buffer_readback(g: &mut Graph, name: &str, src: &BufferHandle, buffer: &mut BufferHandle) {
+pub fn add_buffer_readback(g: &mut FrameGraph, name: &str, src: &BufferHandle, buffer: &mut BufferHandle) {
     let (s, d) = (src.id(), buffer.id());
     let mut pass = g.add_pass(name, PassKind::Transfer);
     pass.read_buffer(src, Access::TransferSrc);
@@ -87,7 +88,7 @@ pub fn add_buffer_readback(g: &mut Graph, name: &str, src: &BufferHandle, buffer
 }
 
 /// Adds the pass that blits the encoded frame onto the (imported) swapchain image.
-pub fn add_present_blit(g: &mut Graph, ldr: &ImageHandle, swapchain: &mut ImageHandle) {
+pub fn add_present_blit(g: &mut FrameGraph, ldr: &ImageHandle, swapchain: &mut ImageHandle) {
     let (src, dst) = (ldr.id(), swapchain.id());
     let mut pass = g.add_pass("present_blit", PassKind::Transfer);
     pass.read_image(ldr, Access::BlitSrc);

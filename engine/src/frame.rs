@@ -1,9 +1,10 @@
 //! Builds one frame's render graph for a scene and a target, and what the passes read per frame.
+use crate::frame_state::FrameGraph;
 use crate::display::{add_present_blit, add_readback};
 use crate::renderer::SceneObjects;
-use crate::scenes::forward::ForwardInputs;
+use crate::techniques::forward::ForwardInputs;
 use ash::vk;
-use rendergraph::{Access, BufferDesc, BufferImport, Graph, ImageDesc, ImageImport, ResourceId};
+use rendergraph::{Access, BufferDesc, BufferImport, ImageDesc, ImageImport, ResourceId};
 
 /// Per-frame values every pass closure can read through `PassContext::frame`.
 #[derive(Clone, Copy, Debug, Default)]
@@ -98,22 +99,23 @@ pub fn readback_import() -> BufferImport {
 }
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
-pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, height: u32) -> (Graph, Outputs) {
-    let SceneObjects { scene, sky, shadow, skinning, forward, display, frustum_view, tonemap, prt, particles, hair } = objects;
+pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, height: u32) -> (FrameGraph, Outputs) {
+    let SceneObjects { scene, geometry, constants, sky, shadow, skinning, forward, display, frustum_view, tonemap, prt, particles, hair } = objects;
+    let frame = constants.buffer();
     let (sky, shadow) = (sky.as_ref(), shadow.as_ref());
-    let mut g = Graph::new();
+    let mut g = FrameGraph::typed();
     let mut out = Outputs::default();
-    let skinned = skinning.as_ref().map(|s| s.add_pass(&mut g, &forward.skinned)).unwrap_or_default();
-    let shadow_map = shadow.map(|s| s.add_pass(&mut g, forward.frame_buffer(), forward.draws(), &skinned, scene));
-    let lightmap_images = forward.import_lightmaps(&mut g);
+    let skinned = skinning.as_ref().map(|s| s.add_pass(&mut g, &geometry.skinned)).unwrap_or_default();
+    let shadow_map = shadow.map(|s| s.add_pass(&mut g, frame, geometry.draws(), &skinned, scene));
+    let lightmap_images = geometry.import_lightmaps(&mut g);
     let sky_texture = sky.map(|s| s.import(&mut g));
     out.sky_texture = sky_texture.as_ref().map(|t| t.id());
     let prt_out = prt.as_ref().map(|p| {
         let inputs = crate::techniques::prt::cube_capture::CaptureInputs {
             sky: sky.zip(sky_texture.as_ref()).map(|(s, t)| (t, s.intensity())),
             lightmaps: &lightmap_images,
-            frame: forward.frame_buffer(),
-            draws: forward.draws(),
+            frame,
+            draws: geometry.draws(),
         };
         p.add_passes(&mut g, scene, inputs)
     });
@@ -129,13 +131,11 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
     out.particle_state = particle_shadow.as_ref().map(|(s, _)| s.id());
     let mut msaa = forward.create_target(&mut g, width, height);
     if let (Some(sky), Some(texture)) = (sky, &sky_texture) {
-        sky.add_pass_with(&mut g, texture, &mut msaa, forward.frame_buffer());
+        sky.add_pass_with(&mut g, texture, &mut msaa, frame);
     }
-    let inputs = ForwardInputs { msaa, load: sky.is_some(), shadow: shadow_map.as_ref(), skinned: &skinned, lightmaps: &lightmap_images, prt: None, width, height };
-    let inputs = ForwardInputs {
-        prt: prt.as_ref().zip(prt_out.as_ref()).map(|(p, o)| crate::scenes::forward::PrtDraws { hero: &p.hero, coeffs: &o.coeffs, world: &o.world, atlas: &o.atlas }),
-        ..inputs
-    };
+    let hero = prt.as_ref().zip(prt_out.as_ref()).map(|(p, o)| p.hero.hero_draw(&o.coeffs, &o.world, &o.atlas));
+    let draws = geometry.draws();
+    let inputs = ForwardInputs { msaa, load: sky.is_some(), shadow: shadow_map.as_ref(), skinned: &skinned, lightmaps: &lightmap_images, draws, frame, hero, width, height };
     let (mut hdr, lightmaps, depth) = forward.add_passes(&mut g, inputs);
     if let (Some(h), Some(v), Some(f), Some(shadow_map)) = (hair, &hair_vertices, hair_frame, &shadow_map) {
         let min_max = particle_shadow.as_ref().map(|(_, m)| m).or(hair_min_max.as_ref()).expect("hair has a min/max target");
@@ -153,7 +153,7 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
     }
     out.lightmaps = lightmaps;
     if let (true, Some(view)) = (views.shadow_frustum, frustum_view) {
-        view.add_pass(&mut g, &mut hdr, forward.frame_buffer());
+        view.add_pass(&mut g, &mut hdr, frame);
     }
     let tone = tonemap.add_passes(&mut g, &hdr, width, height, views.overlay);
     out.tone_state = Some(tone.state.id());
@@ -192,7 +192,7 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
     (g, out)
 }
 
-fn add_ldr_readback(g: &mut Graph, ldr: &rendergraph::ImageHandle, pixels: u64) -> ResourceId {
+fn add_ldr_readback(g: &mut FrameGraph, ldr: &rendergraph::ImageHandle, pixels: u64) -> ResourceId {
     let desc = BufferDesc { size: pixels * LDR_BYTES, usage: vk::BufferUsageFlags::TRANSFER_DST };
     let mut buf = g.import_buffer("ldr_readback", desc, readback_import());
     add_readback(g, "readback_ldr", ldr, &mut buf);

@@ -232,10 +232,11 @@ impl App {
         let time = self.opts.scene.shot_start(self.opts.shot) + self.report.frames as f64 / self.opts.fps;
         let params = FrameParams::at(&self.opts.scene, time, sc.extent.width, sc.extent.height, self.last.as_ref());
         self.last = Some(params);
-        if let Some(o) = live.objects.as_mut() {
-            o.prepare_frame(&params)?;
-        }
-        r.record(ctx, &params)?;
+        let state = match live.objects.as_mut() {
+            Some(o) => o.prepare_frame(&params)?,
+            None => params.into(),
+        };
+        r.record(ctx, &state)?;
         // Wait on the acquire at the stage of the swapchain image's first use, which is also the
         // source stage of its UNDEFINED transition, so the two chain.
         let wait_stage = r.outputs.swapchain.map_or(vk::PipelineStageFlags2::ALL_COMMANDS, |id| r.executor.plan().wait_stage(id));

@@ -124,8 +124,8 @@ fn run(mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     for k in 0..2 {
         ctx.begin_frame(&slot).unwrap();
         let params = FrameParams { time: k as f64 / 30.0, width: W, height: H, ..Default::default() };
-        objects.prepare_frame(&params).unwrap();
-        exec.record(&gpu, slot.cmd, &params).unwrap();
+        let state = objects.prepare_frame(&params).unwrap();
+        exec.record(&gpu, slot.cmd, &state).unwrap();
         ctx.submit_frame(&slot, None, None).unwrap();
         ctx.wait_frame(&slot).unwrap();
     }

@@ -6,7 +6,7 @@ use std::path::Path;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::scene::Scene;
-use whiteout_engine::scenes::forward::{brdf_cos_f64, view_proj};
+use whiteout_engine::techniques::forward::{brdf_cos_f64, view_proj};
 
 const ALBEDO: [f64; 3] = [0.6, 0.5, 0.4];
 const ROUGHNESS: f64 = 0.35;

@@ -45,8 +45,8 @@ fn frames_after_warm_up_allocate_nothing() {
     let mut frame = |k: u32| {
         let params = FrameParams { time: k as f64 / 30.0, width: w, height: h, ..Default::default() };
         ctx.begin_frame(&r.slot).unwrap();
-        objects.prepare_frame(&params).unwrap();
-        r.record(&ctx, &params).unwrap();
+        let state = objects.prepare_frame(&params).unwrap();
+        r.record(&ctx, &state).unwrap();
         ctx.submit_frame(&r.slot, None, None).unwrap();
         ctx.wait_frame(&r.slot).unwrap();
         r.executor.read_pass_ms(&ctx.gpu()).unwrap().len()

@@ -7,7 +7,7 @@ use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::lighting::lightmap::{bake_point_light_f64, constant_tiles, write_exr};
 use whiteout_engine::scene::Scene;
-use whiteout_engine::scenes::forward::LIGHTMAP_SIZE;
+use whiteout_engine::techniques::forward::LIGHTMAP_SIZE;
 
 /// The forward shader's constant albedo (`glsl/forward/lit.frag`).
 const ALBEDO: [f64; 3] = [0.72, 0.18, 0.16];

@@ -2,18 +2,19 @@
 //! (spawn on a cut, then steps) and its determinism, and `min_max_depth` (the MIN/MIN/ADD
 //! blend of the sprites' depth offset maps, then the blur) against a CPU rasterization of the
 //! same sprites from a directional light.
+use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use half::f16;
 use rendergraph::executor::Executor;
-use rendergraph::{BufferDesc, Graph};
+use rendergraph::BufferDesc;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::display::{add_buffer_readback, add_readback};
 use whiteout_engine::frame::{readback_import, FrameParams};
 use whiteout_engine::memory::Buffer;
 use whiteout_engine::renderer::compile;
 use whiteout_engine::scene::Scene;
-use whiteout_engine::scenes::forward::CameraState;
+use whiteout_engine::view::CameraState;
 use whiteout_engine::techniques::particles::gpu::{particle_frame, ParticleBuffers};
 use whiteout_engine::techniques::particles::min_max::{blur_f64, min_max_f64, MinMaxDepth, Sprite};
 use whiteout_engine::techniques::particles::sim::{step_f64, Particle, ParticleSim};
@@ -47,7 +48,7 @@ fn run(ctx: &Context, s: &Scene, frames: &[FrameParams]) -> Run {
     let sim = ParticleSim::new(ctx, p).unwrap();
     let mut buffers = ParticleBuffers::new(ctx, p).unwrap();
     let mm = MinMaxDepth::new(ctx, p.min_max_size, p.blur_radius).unwrap();
-    let mut g = Graph::new();
+    let mut g = FrameGraph::typed();
     let state = sim.add_pass(&mut g);
     let target = mm.add_passes(&mut g, &state, sim.count, buffers.frame.buffer, buffers.emitters.buffer);
     let state_bytes = sim.count as u64 * 32;
@@ -70,7 +71,7 @@ fn run(ctx: &Context, s: &Scene, frames: &[FrameParams]) -> Run {
     for f in frames {
         buffers.frame.write(&[particle_frame(s.shadow.as_ref().unwrap(), &CameraState::default(), p, 1, f.time)]).unwrap();
         ctx.begin_frame(&slot).unwrap();
-        exec.record(&gpu, slot.cmd, f).unwrap();
+        exec.record(&gpu, slot.cmd, &(*f).into()).unwrap();
         ctx.submit_frame(&slot, None, None).unwrap();
         ctx.wait_frame(&slot).unwrap();
     }

@@ -7,10 +7,11 @@
 //! Each run is one graph: a transfer pass copies the entries from an imported host-visible
 //! upload buffer into a graph buffer, the sort pass sorts it in place, and a readback copies
 //! it into a host-visible buffer, so the graph plans every barrier around the sort.
+use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use rendergraph::executor::Executor;
-use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind};
+use rendergraph::{Access, BufferDesc, BufferImport, PassKind};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
 use whiteout_engine::memory::Buffer;
@@ -35,7 +36,7 @@ fn gpu_sort(ctx: &Context, sort: &BitonicSort, entries: &[[u32; 2]]) -> Vec<[u32
     let size = capacity as u64 * ENTRY_BYTES;
     let upload = Buffer::with_data(ctx, "particle_sort_upload", vk::BufferUsageFlags::TRANSFER_SRC, entries).unwrap();
     let readback = Buffer::new(ctx, "particle_sort_readback", size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
-    let mut g = Graph::new();
+    let mut g = FrameGraph::typed();
     let desc = || BufferDesc { size, usage: vk::BufferUsageFlags::empty() };
     // The host wrote the upload buffer before the submit, which makes those writes visible to
     // the device; the graph only ever reads it, as a copy source.
@@ -60,7 +61,7 @@ fn gpu_sort(ctx: &Context, sort: &BitonicSort, entries: &[[u32; 2]]) -> Vec<[u32
     exec.bind_buffer(rb.id(), readback.buffer);
     let frame = ctx.frame_slot("particle-sort-test").unwrap();
     ctx.begin_frame(&frame).unwrap();
-    exec.record(&gpu, frame.cmd, &FrameParams::default()).unwrap();
+    exec.record(&gpu, frame.cmd, &FrameParams::default().into()).unwrap();
     ctx.submit_frame(&frame, None, None).unwrap();
     ctx.wait_frame(&frame).unwrap();
     let bytes = readback.read_bytes().unwrap();

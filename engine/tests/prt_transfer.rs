@@ -7,7 +7,7 @@ use ash::vk;
 mod support;
 use glam::{Mat4, Quat, Vec3, Vec4};
 use whiteout_engine::context::{Context, ContextDesc, SlotDesc};
-use whiteout_engine::scenes::skinning::SkinVertex;
+use whiteout_engine::techniques::skinning::SkinVertex;
 use whiteout_engine::sh::rotate::Mat3;
 use whiteout_engine::sh::window::RingingWindow;
 use whiteout_engine::techniques::prt::transfer::{window_push, world_transfer_f64, WORLD_FLOATS};

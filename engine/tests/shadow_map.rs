@@ -1,10 +1,11 @@
 //! The shadow light's depth map on the GPU against its f64 CPU twin (`scenes::shadow::depth_f64`,
 //! a ray cast through each sampled texel's centre), for a torus over a ground plane, under validation.
+use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
 use rendergraph::executor::Executor;
-use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind};
+use rendergraph::{Access, BufferDesc, BufferImport, PassKind};
 use std::path::Path;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
@@ -12,7 +13,7 @@ use whiteout_engine::memory::Buffer;
 use whiteout_engine::mesh::{plane, torus, MeshData};
 use whiteout_engine::renderer::{compile, SceneObjects};
 use whiteout_engine::scene::Scene;
-use whiteout_engine::scenes::shadow::depth_f64;
+use whiteout_engine::techniques::shadow::depth_f64;
 
 const SIZE: u32 = 128;
 
@@ -65,9 +66,9 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let scene = Scene::parse("shadow-test.toml", SCENE, Path::new(".")).unwrap();
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
-    let mut g = Graph::new();
+    let mut g = FrameGraph::typed();
     let shadow = objects.shadow.as_ref().unwrap();
-    let map = shadow.add_pass(&mut g, objects.forward.frame_buffer(), objects.forward.draws(), &[], &scene);
+    let map = shadow.add_pass(&mut g, objects.constants.buffer(), objects.geometry.draws(), &[], &scene);
     let bytes = (SIZE * SIZE * 4) as u64;
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
     let mut out = g.import_buffer("depth_out", BufferDesc { size: bytes, usage: vk::BufferUsageFlags::empty() }, import);
@@ -85,8 +86,8 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let params = FrameParams { time: 0.0, width: 64, height: 64, ..Default::default() };
     let slot = ctx.frame_slot("shadow-test").unwrap();
     ctx.begin_frame(&slot).unwrap();
-    objects.prepare_frame(&params).unwrap();
-    exec.record(&gpu, slot.cmd, &params).unwrap();
+    let state = objects.prepare_frame(&params).unwrap();
+    exec.record(&gpu, slot.cmd, &state).unwrap();
     ctx.submit_frame(&slot, None, None).unwrap();
     ctx.wait_frame(&slot).unwrap();
     let got: Vec<f32> = readback.read_bytes().unwrap().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();

@@ -1,9 +1,10 @@
 //! The `skinning` compute pass on simple_skin (Debian's assimp-testmodels) against the f64
 //! linear-blend-skinning reference, at several animation times, under validation.
+use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use rendergraph::executor::Executor;
-use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind};
+use rendergraph::{Access, BufferDesc, BufferImport, PassKind};
 use std::path::Path;
 use whiteout_engine::assets::{load_gltf_with, skin_positions_f64, LoadOptions};
 use whiteout_engine::context::{Context, ContextDesc};
@@ -11,7 +12,7 @@ use whiteout_engine::frame::FrameParams;
 use whiteout_engine::memory::Buffer;
 use whiteout_engine::renderer::{compile, SceneObjects};
 use whiteout_engine::scene::Scene;
-use whiteout_engine::scenes::skinning::SKINNED_STRIDE;
+use whiteout_engine::techniques::skinning::SKINNED_STRIDE;
 
 const GLTF: &str = "/usr/share/assimp/models/glTF2/simple_skin/simple_skin.gltf";
 
@@ -25,10 +26,10 @@ fn scene() -> Scene {
 /// GPU skinned positions at time `t`.
 fn gpu_positions(ctx: &Context, t: f64) -> Vec<[f32; 3]> {
     let mut objects = SceneObjects::new(ctx, &scene()).unwrap();
-    assert_eq!(objects.forward.skinned.len(), 1, "simple_skin has one skinned node");
-    let n = objects.forward.skinned[0].vertices.len() as u64;
-    let mut g = Graph::new();
-    let outs = objects.skinning.as_ref().unwrap().add_pass(&mut g, &objects.forward.skinned);
+    assert_eq!(objects.geometry.skinned.len(), 1, "simple_skin has one skinned node");
+    let n = objects.geometry.skinned[0].vertices.len() as u64;
+    let mut g = FrameGraph::typed();
+    let outs = objects.skinning.as_ref().unwrap().add_pass(&mut g, &objects.geometry.skinned);
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
     let mut rb = g.import_buffer("skinned_out", BufferDesc { size: n * SKINNED_STRIDE, usage: vk::BufferUsageFlags::empty() }, import);
     let (src, dst) = (outs[0].id(), rb.id());
@@ -45,8 +46,8 @@ fn gpu_positions(ctx: &Context, t: f64) -> Vec<[f32; 3]> {
     let params = FrameParams { time: t, width: 16, height: 16, ..Default::default() };
     let slot = ctx.frame_slot("skinning-test").unwrap();
     ctx.begin_frame(&slot).unwrap();
-    objects.prepare_frame(&params).unwrap();
-    exec.record(&gpu, slot.cmd, &params).unwrap();
+    let state = objects.prepare_frame(&params).unwrap();
+    exec.record(&gpu, slot.cmd, &state).unwrap();
     ctx.submit_frame(&slot, None, None).unwrap();
     ctx.wait_frame(&slot).unwrap();
     let f: Vec<f32> = readback.read_bytes().unwrap().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();

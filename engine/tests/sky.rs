@@ -6,7 +6,7 @@ use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::renderer::SceneObjects;
 use whiteout_engine::scene::Scene;
-use whiteout_engine::scenes::forward::view_proj;
+use whiteout_engine::techniques::forward::view_proj;
 
 #[test]
 fn sky_pixels_match_the_f64_twin() {

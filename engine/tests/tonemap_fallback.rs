@@ -12,7 +12,7 @@ fn without_float32_blending_the_histogram_uses_atomics() {
     assert!(!ctx.can_blend(ash::vk::Format::R32_SFLOAT));
     let h = Histogram::new(&ctx, BinLayout::default(), HistogramPath::Scatter).unwrap();
     assert_eq!(h.path, HistogramPath::Compute);
-    let mut g = rendergraph::Graph::new();
+    let mut g = whiteout_engine::frame_state::FrameGraph::typed();
     let hdr = g.create_image("hdr", rendergraph::ImageDesc::new_2d(ash::vk::Format::R16G16B16A16_SFLOAT, 8, 8));
     let counts = h.add_passes(&mut g, &hdr, 8, 8);
     let names: Vec<_> = (0..g.pass_count()).map(|p| g.pass_name(rendergraph::PassId(p as u32)).to_string()).collect();

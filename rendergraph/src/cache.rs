@@ -25,7 +25,7 @@ impl PlanCache {
     }
 
     /// The cached plan for this graph's shape, compiling it on a miss.
-    pub fn get_or_compile(&mut self, graph: &Graph, reqs: &dyn MemoryRequirements) -> Result<&Plan, GraphError> {
+    pub fn get_or_compile<F>(&mut self, graph: &Graph<F>, reqs: &dyn MemoryRequirements) -> Result<&Plan, GraphError> {
         let hash = graph.shape_hash();
         if let Some(i) = self.entries.iter().position(|(h, _)| *h == hash) {
             return Ok(&self.entries[i].1);

@@ -6,13 +6,13 @@
 //! memory in one heap are drawn inside `cluster_heapN_slotM`. Everything is emitted from
 //! vectors in index order; no hash map is iterated and no pointer is printed.
 
-use crate::graph::{AccessDecl, Graph};
+use crate::graph::{AccessDecl, Declarations};
 use crate::plan::Plan;
 use crate::resource::{PassId, ResourceId};
 use std::fmt::Write;
 
 /// DOT text for `graph` compiled into `plan`.
-pub fn to_dot(graph: &Graph, plan: &Plan) -> String {
+pub fn to_dot(graph: &Declarations, plan: &Plan) -> String {
     let mut out = String::new();
     let versions = used_versions(graph);
     out.push_str("digraph rendergraph {\n");
@@ -58,7 +58,7 @@ fn read_write(a: &AccessDecl) -> (Option<u32>, Option<u32>) {
 }
 
 /// Per resource: which versions appear in the graph (plus the final version of exports).
-fn used_versions(graph: &Graph) -> Vec<Vec<bool>> {
+fn used_versions(graph: &Declarations) -> Vec<Vec<bool>> {
     fn mark(used: &mut [Vec<bool>], r: ResourceId, v: u32) {
         let list = &mut used[r.0 as usize];
         if list.len() <= v as usize {
@@ -86,7 +86,7 @@ fn last_version(used: &[bool]) -> u32 {
     used.iter().rposition(|&u| u).unwrap_or(0) as u32
 }
 
-fn write_passes(out: &mut String, graph: &Graph, plan: &Plan) {
+fn write_passes(out: &mut String, graph: &Declarations, plan: &Plan) {
     out.push_str("\n  // passes, declaration order\n");
     for (i, pass) in graph.passes.iter().enumerate() {
         let id = PassId(i as u32);
@@ -129,7 +129,7 @@ fn alias_slots(plan: &Plan) -> Vec<(usize, usize, Vec<ResourceId>)> {
     slots
 }
 
-fn write_version_nodes(out: &mut String, indent: &str, graph: &Graph, plan: &Plan, r: ResourceId, used: &[bool]) {
+fn write_version_nodes(out: &mut String, indent: &str, graph: &Declarations, plan: &Plan, r: ResourceId, used: &[bool]) {
     let decl = &graph.resources[r.0 as usize];
     for (v, _) in used.iter().enumerate().filter(|(_, &u)| u) {
         let mut style = String::new();
@@ -151,7 +151,7 @@ fn write_version_nodes(out: &mut String, indent: &str, graph: &Graph, plan: &Pla
     }
 }
 
-fn write_versions(out: &mut String, graph: &Graph, plan: &Plan, versions: &[Vec<bool>]) {
+fn write_versions(out: &mut String, graph: &Declarations, plan: &Plan, versions: &[Vec<bool>]) {
     out.push_str("\n  // resource versions; transients sharing memory are clustered by alias slot\n");
     let slots = alias_slots(plan);
     let mut clustered = vec![false; graph.resources.len()];
@@ -184,7 +184,7 @@ fn transition_label(plan: &Plan, pass: PassId, r: ResourceId) -> String {
     }
 }
 
-fn write_edges(out: &mut String, graph: &Graph, plan: &Plan) {
+fn write_edges(out: &mut String, graph: &Declarations, plan: &Plan) {
     out.push_str("\n  // reads (version -> pass) and writes (pass -> version)\n");
     let mut seen: Vec<(bool, ResourceId, u32)> = Vec::new();
     for (i, pass) in graph.passes.iter().enumerate() {
@@ -211,7 +211,7 @@ fn write_edges(out: &mut String, graph: &Graph, plan: &Plan) {
 }
 
 /// Imported resources leave the frame in their final state.
-fn write_frame_end(out: &mut String, graph: &Graph, plan: &Plan, versions: &[Vec<bool>]) {
+fn write_frame_end(out: &mut String, graph: &Declarations, plan: &Plan, versions: &[Vec<bool>]) {
     out.push_str("\n  // final states of imported resources\n");
     out.push_str("  frame_end [shape=doubleoctagon, label=\"end of frame\"];\n");
     for (r, decl) in graph.resources.iter().enumerate() {

@@ -14,8 +14,9 @@ use crate::resource::{
 use std::hash::{Hash, Hasher};
 
 /// The pass's recording closure. The executor calls it once per execution with the pass's
-/// command buffer context.
-pub type RecordFn = dyn FnMut(&mut crate::executor::PassContext<'_>) + Send;
+/// command buffer context, which hands it the frame's state `F` (typed: the graph is
+/// `Graph<F>`, so a pass cannot ask for another frame type).
+pub type RecordFn<F> = dyn FnMut(&mut crate::executor::PassContext<'_, F>) + Send;
 
 /// What a color or depth attachment starts with.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -137,17 +138,56 @@ pub(crate) struct PassDecl {
     pub colors: Vec<ColorSlot>,
     pub depth: Vec<DepthSlot>,
     pub resolves: Vec<ResolveDecl>,
-    pub record: Option<Box<RecordFn>>,
 }
 
-/// A frame's render graph: declare resources and passes, then [`Graph::compile`].
+/// What a graph declares: its resources and passes, without the recording closures. Every
+/// compiler phase reads only this.
 #[derive(Default)]
-pub struct Graph {
+pub struct Declarations {
     pub(crate) resources: Vec<ResourceDecl>,
     pub(crate) passes: Vec<PassDecl>,
 }
 
-impl std::fmt::Debug for Graph {
+/// A frame's render graph: declare resources and passes, then [`Graph::compile`]. `F` is the
+/// per-frame state every pass closure reads through [`crate::executor::PassContext::frame`].
+pub struct Graph<F = ()> {
+    decls: Declarations,
+    records: Vec<Option<Box<RecordFn<F>>>>,
+}
+
+impl<F> Default for Graph<F> {
+    fn default() -> Self {
+        Graph { decls: Declarations::default(), records: Vec::new() }
+    }
+}
+
+impl<F> std::ops::Deref for Graph<F> {
+    type Target = Declarations;
+    fn deref(&self) -> &Declarations {
+        &self.decls
+    }
+}
+
+impl Graph<()> {
+    /// A graph whose passes read no frame state (see [`Graph::typed`]).
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+impl<F> Graph<F> {
+    /// A graph whose passes read a frame state of type `F`.
+    pub fn typed() -> Self {
+        Self::default()
+    }
+
+    /// The declarations, for the compiler phases.
+    pub fn declarations(&self) -> &Declarations {
+        &self.decls
+    }
+}
+
+impl std::fmt::Debug for Declarations {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Graph")
             .field("resources", &self.resources.len())
@@ -156,14 +196,10 @@ impl std::fmt::Debug for Graph {
     }
 }
 
-impl Graph {
-    pub fn new() -> Self {
-        Self::default()
-    }
-
+impl<F> Graph<F> {
     fn add_resource(&mut self, name: &str, desc: ResourceDesc, import: Option<Import>) -> ResourceId {
-        let id = ResourceId(self.resources.len() as u32);
-        self.resources.push(ResourceDecl { name: name.to_owned(), desc, import, exported: false });
+        let id = ResourceId(self.decls.resources.len() as u32);
+        self.decls.resources.push(ResourceDecl { name: name.to_owned(), desc, import, exported: false });
         id
     }
 
@@ -199,7 +235,7 @@ impl Graph {
     }
 
     fn export(&mut self, id: ResourceId) {
-        if let Some(r) = self.resources.get_mut(id.0 as usize) {
+        if let Some(r) = self.decls.resources.get_mut(id.0 as usize) {
             r.exported = true;
         }
     }
@@ -216,25 +252,37 @@ impl Graph {
 
     /// Start declaring a pass. The pass exists from this call on, even if the builder is
     /// dropped without [`PassBuilder::record`].
-    pub fn add_pass(&mut self, name: &str, kind: PassKind) -> PassBuilder<'_> {
-        let id = PassId(self.passes.len() as u32);
-        self.passes.push(PassDecl {
+    pub fn add_pass(&mut self, name: &str, kind: PassKind) -> PassBuilder<'_, F> {
+        let id = PassId(self.decls.passes.len() as u32);
+        self.records.push(None);
+        self.decls.passes.push(PassDecl {
             name: name.to_owned(),
             kind,
             accesses: Vec::new(),
             colors: Vec::new(),
             depth: Vec::new(),
             resolves: Vec::new(),
-            record: None,
         });
         PassBuilder { graph: self, id }
     }
 
     /// Validate, cull, order, place memory and compute barriers.
     pub fn compile(&self, reqs: &dyn MemoryRequirements) -> Result<Plan, GraphError> {
-        crate::phases::compile(self, reqs)
+        crate::phases::compile(&self.decls, reqs)
     }
 
+    /// Take a pass's recording closure out of the graph (the executor does this once).
+    pub fn take_record(&mut self, p: PassId) -> Option<Box<RecordFn<F>>> {
+        self.records.get_mut(p.0 as usize)?.take()
+    }
+
+    /// Graphviz DOT of the graph with the plan's culling, barriers and alias slots.
+    pub fn to_dot(&self, plan: &Plan) -> String {
+        crate::dot::to_dot(&self.decls, plan)
+    }
+}
+
+impl Declarations {
     /// Deterministic hash of everything that affects the plan: names, descriptions, imports,
     /// exports, accesses, attachments and their order. Closures are not part of the shape.
     /// Allocation-free, so a plan-cache hit costs only this walk.
@@ -303,30 +351,21 @@ impl Graph {
         Some((i.initial, i.final_access, i.read_only))
     }
 
-    /// Take a pass's recording closure out of the graph (the executor does this once).
-    pub fn take_record(&mut self, p: PassId) -> Option<Box<RecordFn>> {
-        self.passes.get_mut(p.0 as usize)?.record.take()
-    }
-
-    /// Graphviz DOT of the graph with the plan's culling, barriers and alias slots.
-    pub fn to_dot(&self, plan: &Plan) -> String {
-        crate::dot::to_dot(self, plan)
-    }
 }
 
 /// Declares one pass's accesses. Dropping it without `record` keeps the pass, closure-less.
-pub struct PassBuilder<'g> {
-    graph: &'g mut Graph,
+pub struct PassBuilder<'g, F = ()> {
+    graph: &'g mut Graph<F>,
     id: PassId,
 }
 
-impl<'g> PassBuilder<'g> {
+impl<'g, F> PassBuilder<'g, F> {
     pub fn id(&self) -> PassId {
         self.id
     }
 
     fn pass(&mut self) -> &mut PassDecl {
-        &mut self.graph.passes[self.id.0 as usize]
+        &mut self.graph.decls.passes[self.id.0 as usize]
     }
 
     fn push(&mut self, resource: ResourceId, handle: HandleKind, access: Access, version: u32, write: bool) {
@@ -402,11 +441,8 @@ impl<'g> PassBuilder<'g> {
     }
 
     /// Attach the recording closure and finish the pass.
-    pub fn record(
-        mut self,
-        f: impl FnMut(&mut crate::executor::PassContext<'_>) + Send + 'static,
-    ) -> PassId {
-        self.pass().record = Some(Box::new(f));
+    pub fn record(self, f: impl FnMut(&mut crate::executor::PassContext<'_, F>) + Send + 'static) -> PassId {
+        self.graph.records[self.id.0 as usize] = Some(Box::new(f));
         self.id
     }
 }

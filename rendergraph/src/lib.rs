@@ -25,7 +25,7 @@ pub mod executor;
 pub use access::{Access, AccessInfo, Stage};
 pub use cache::PlanCache;
 pub use error::GraphError;
-pub use graph::{Graph, LoadOp, PassBuilder, PassKind, RecordFn};
+pub use graph::{Declarations, Graph, LoadOp, PassBuilder, PassKind, RecordFn};
 pub use plan::{
     BarrierBatch, BufferBarrier, ColorAttachment, DepthAttachment, HeapKind, HeapPlan, ImageBarrier,
     MemoryBarrier, MemoryPlan, Placement, Plan, PlannedPass, PlannedResource, RenderingInfo,

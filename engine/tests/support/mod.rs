@@ -2,10 +2,11 @@
 //! shader writing a graph buffer, a transfer pass copying it into a host-visible readback (so
 //! the graph plans every barrier and validation sees them), and the run.
 #![allow(dead_code)]
+use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use rendergraph::executor::{Binding, Executor};
-use rendergraph::{Access, BufferDesc, BufferImport, Graph, PassKind, Stage};
+use rendergraph::{Access, BufferDesc, BufferImport, PassKind, Stage};
 use whiteout_engine::context::{Context, Pipeline};
 use whiteout_engine::frame::FrameParams;
 use whiteout_engine::memory::Buffer;
@@ -15,7 +16,7 @@ use whiteout_engine::renderer::compile;
 /// output (a graph buffer of `out_bytes`) at `out_binding`, `push` as push constants, `groups`
 /// workgroups. Returns the output's bytes.
 pub fn run_compute<T: Copy + Send + Sync + 'static>(ctx: &Context, pipeline: Pipeline, inputs: &[(u32, vk::Buffer)], out_binding: u32, out_bytes: u64, push: T, groups: [u32; 3]) -> Vec<u8> {
-    let mut g = Graph::new();
+    let mut g = FrameGraph::typed();
     let mut out = g.create_buffer("compute_output", BufferDesc { size: out_bytes, usage: vk::BufferUsageFlags::empty() });
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
     let mut host = g.import_buffer("compute_readback", BufferDesc { size: out_bytes, usage: vk::BufferUsageFlags::empty() }, import);
@@ -38,7 +39,7 @@ pub fn run_compute<T: Copy + Send + Sync + 'static>(ctx: &Context, pipeline: Pip
     exec.bind_buffer(host.id(), readback.buffer);
     let slot = ctx.frame_slot("compute-test").unwrap();
     ctx.begin_frame(&slot).unwrap();
-    exec.record(&gpu, slot.cmd, &FrameParams { width: 1, height: 1, ..Default::default() }).unwrap();
+    exec.record(&gpu, slot.cmd, &FrameParams { width: 1, height: 1, ..Default::default() }.into()).unwrap();
     ctx.submit_frame(&slot, None, None).unwrap();
     ctx.wait_frame(&slot).unwrap();
     let bytes = readback.read_bytes().unwrap();

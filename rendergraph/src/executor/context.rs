@@ -3,7 +3,6 @@
 use super::resources::Physical;
 use crate::{ImageDesc, ResourceId};
 use ash::vk;
-use std::any::Any;
 
 /// A pipeline and its layout, created by the engine (plain handles).
 #[derive(Clone, Copy, Debug)]
@@ -29,21 +28,21 @@ pub enum Binding {
 /// The most bindings one push may carry.
 pub const MAX_BINDINGS: usize = 16;
 
-pub struct PassContext<'a> {
+pub struct PassContext<'a, F = ()> {
     pub(crate) device: &'a ash::Device,
     pub(crate) push: &'a ash::khr::push_descriptor::Device,
     pub(crate) cmd: vk::CommandBuffer,
     pub(crate) phys: &'a Physical,
     pub(crate) descs: &'a [Option<ImageDesc>],
     pub(crate) buffer_sizes: &'a [u64],
-    pub(crate) frame: &'a dyn Any,
+    pub(crate) frame: &'a F,
     pub(crate) extent: Option<vk::Extent2D>,
 }
 
-impl<'a> PassContext<'a> {
-    /// Per-frame data handed to `Executor::record` (time, camera, exposure parameters ...).
-    pub fn frame<T: 'static>(&self) -> Option<&T> {
-        self.frame.downcast_ref::<T>()
+impl<'a, F> PassContext<'a, F> {
+    /// The frame's state handed to `Executor::record` (time, camera, exposure parameters ...).
+    pub fn frame(&self) -> &'a F {
+        self.frame
     }
 
     /// The render area of a raster pass.

@@ -18,7 +18,6 @@ use ash::vk;
 use barriers::BarrierScratch;
 use gpu_allocator::vulkan::Allocator;
 use resources::Physical;
-use std::any::Any;
 use std::ffi::CString;
 
 /// Why the executor could not set up or run.
@@ -49,10 +48,10 @@ pub struct Gpu<'a> {
 
 const MAX_COLOR: usize = 8;
 
-pub struct Executor {
+pub struct Executor<F = ()> {
     plan: Plan,
     phys: Physical,
-    records: Vec<Option<Box<RecordFn>>>,
+    records: Vec<Option<Box<RecordFn<F>>>>,
     labels: Vec<CString>,
     names: Vec<String>,
     descs: Vec<Option<ImageDesc>>,
@@ -65,11 +64,11 @@ pub struct Executor {
     period_ns: f64,
 }
 
-impl Executor {
+impl<F> Executor<F> {
     /// Creates the plan's resources and takes the pass closures out of `graph`.
-    pub fn new(gpu: &Gpu, allocator: &mut Allocator, graph: &mut Graph, plan: Plan) -> Result<Self, ExecError> {
+    pub fn new(gpu: &Gpu, allocator: &mut Allocator, graph: &mut Graph<F>, plan: Plan) -> Result<Self, ExecError> {
         let name_object = |raw: u64, ty: vk::ObjectType, name: &str| set_name(gpu, raw, ty, name);
-        let phys = Physical::new(gpu.device, allocator, graph, &plan, &name_object)?;
+        let phys = Physical::new(gpu.device, allocator, graph.declarations(), &plan, &name_object)?;
         let n = plan.resources.len();
         let ids = (0..n as u32).map(ResourceId);
         let descs = ids.clone().map(|id| graph.image_desc(id).cloned()).collect();
@@ -137,7 +136,7 @@ impl Executor {
 
     /// Records the whole frame into `cmd` (which must be recording). `frame` is handed to every
     /// pass closure through [`PassContext::frame`].
-    pub fn record(&mut self, gpu: &Gpu, cmd: vk::CommandBuffer, frame: &dyn Any) -> Result<(), ExecError> {
+    pub fn record(&mut self, gpu: &Gpu, cmd: vk::CommandBuffer, frame: &F) -> Result<(), ExecError> {
         self.check_bound()?;
         let device = gpu.device;
         // SAFETY: `cmd` is recording; the query pool is ours and sized for two queries per pass.
@@ -149,7 +148,7 @@ impl Executor {
         Ok(())
     }
 
-    fn record_pass(&mut self, gpu: &Gpu, cmd: vk::CommandBuffer, i: usize, frame: &dyn Any) {
+    fn record_pass(&mut self, gpu: &Gpu, cmd: vk::CommandBuffer, i: usize, frame: &F) {
         let device = gpu.device;
         if let Some(du) = gpu.debug_utils {
             let label = vk::DebugUtilsLabelEXT::default().label_name(&self.labels[i]);

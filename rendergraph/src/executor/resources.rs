@@ -1,7 +1,7 @@
 //! Creates the graph's transient images and buffers and binds them at their alias offsets.
 use super::requirements::{buffer_info, image_info};
 use super::ExecError;
-use crate::{Graph, HeapKind, ImageDesc, Plan, ResourceId};
+use crate::{Declarations, HeapKind, ImageDesc, Plan, ResourceId};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme, Allocator};
 use gpu_allocator::MemoryLocation;
@@ -48,7 +48,7 @@ pub(crate) fn full_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRa
 }
 
 impl Physical {
-    pub fn new(device: &ash::Device, allocator: &mut Allocator, graph: &Graph, plan: &Plan, names: &dyn Fn(u64, vk::ObjectType, &str)) -> Result<Self, ExecError> {
+    pub fn new(device: &ash::Device, allocator: &mut Allocator, graph: &Declarations, plan: &Plan, names: &dyn Fn(u64, vk::ObjectType, &str)) -> Result<Self, ExecError> {
         let n = plan.resources.len();
         let mut p = Physical {
             images: vec![vk::Image::null(); n],

@@ -9,7 +9,7 @@
 //! resources with different memory-type masks use separate heaps (so each heap can be
 //! allocated from one memory type every resource in it accepts).
 
-use crate::graph::{Graph, ResourceDesc};
+use crate::graph::{Declarations, ResourceDesc};
 use crate::plan::{HeapKind, HeapPlan, MemoryPlan, Placement, PlannedResource, TransientBytes};
 use crate::requirements::MemoryRequirements;
 
@@ -32,7 +32,7 @@ struct Placed {
     end: u64,
 }
 
-pub(crate) fn alias(graph: &Graph, resources: &[PlannedResource], reqs: &dyn MemoryRequirements) -> MemoryPlan {
+pub(crate) fn alias(graph: &Declarations, resources: &[PlannedResource], reqs: &dyn MemoryRequirements) -> MemoryPlan {
     let mut groups: Vec<((HeapKind, u32), Vec<Item>)> = Vec::new();
     for (i, r) in resources.iter().enumerate() {
         let (Some(first), Some(last)) = (r.first_use, r.last_use) else { continue };

@@ -15,7 +15,7 @@
 
 use super::Validated;
 use crate::access::{read_part, write_part};
-use crate::graph::Graph;
+use crate::graph::Declarations;
 use crate::plan::{BarrierBatch, BufferBarrier, ImageBarrier, MemoryBarrier, MemoryPlan, Placement};
 use crate::resource::{PassId, ResourceId};
 use ash::vk;
@@ -54,7 +54,7 @@ struct Want {
     writes: bool,
 }
 
-pub(crate) fn barriers(graph: &Graph, v: &Validated, order: &[PassId], memory: &MemoryPlan) -> Barriers {
+pub(crate) fn barriers(graph: &Declarations, v: &Validated, order: &[PassId], memory: &MemoryPlan) -> Barriers {
     let mut tracks: Vec<Track> = (0..graph.resources.len()).map(|r| initial_track(graph, r)).collect();
     let mut aliases = AliasTracker { heaps: vec![Vec::new(); memory.heaps.len()] };
     let per_pass = order
@@ -87,7 +87,7 @@ pub(crate) fn barriers(graph: &Graph, v: &Validated, order: &[PassId], memory: &
     Barriers { per_pass, final_batch }
 }
 
-fn initial_track(graph: &Graph, r: usize) -> Track {
+fn initial_track(graph: &Declarations, r: usize) -> Track {
     let decl = &graph.resources[r];
     let mut t = Track {
         layout: vk::ImageLayout::UNDEFINED,
@@ -113,16 +113,16 @@ fn initial_track(graph: &Graph, r: usize) -> Track {
     t
 }
 
-fn aspect(graph: &Graph, r: ResourceId) -> vk::ImageAspectFlags {
+fn aspect(graph: &Declarations, r: ResourceId) -> vk::ImageAspectFlags {
     graph.image_desc(r).map_or(vk::ImageAspectFlags::COLOR, |d| d.aspect())
 }
 
-fn is_image(graph: &Graph, r: ResourceId) -> bool {
+fn is_image(graph: &Declarations, r: ResourceId) -> bool {
     graph.image_desc(r).is_some()
 }
 
 /// Barrier before an access to a resource already in use (or imported).
-fn transition(graph: &Graph, t: &mut Track, r: ResourceId, want: Want, batch: &mut BarrierBatch) {
+fn transition(graph: &Declarations, t: &mut Track, r: ResourceId, want: Want, batch: &mut BarrierBatch) {
     let image = is_image(graph, r);
     if image && t.layout != want.layout {
         let mut src_stage = t.write_stage | t.read_stages;
@@ -214,7 +214,7 @@ fn apply(t: &mut Track, want: Want) {
 /// First use of a transient: UNDEFINED for images, and a wait on the memory's previous
 /// occupants for both images and buffers.
 fn first_use(
-    graph: &Graph,
+    graph: &Declarations,
     tracks: &mut [Track],
     aliases: &mut AliasTracker,
     r: ResourceId,

@@ -6,11 +6,11 @@
 //! an earlier pass necessary.
 
 use super::Validated;
-use crate::graph::Graph;
+use crate::graph::Declarations;
 use crate::resource::PassId;
 
 /// `live[pass]` for every declared pass.
-pub(crate) fn cull(graph: &Graph, v: &Validated) -> Vec<bool> {
+pub(crate) fn cull(graph: &Declarations, v: &Validated) -> Vec<bool> {
     let mut live = vec![false; graph.passes.len()];
     let mut stack: Vec<PassId> = Vec::new();
     let mark = |p: PassId, live: &mut Vec<bool>, stack: &mut Vec<PassId>| {

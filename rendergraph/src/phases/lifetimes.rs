@@ -3,12 +3,12 @@
 //! memory requirements before any resource exists).
 
 use super::Validated;
-use crate::graph::{Graph, ResourceDesc};
+use crate::graph::{Declarations, ResourceDesc};
 use crate::plan::PlannedResource;
 use crate::resource::PassId;
 use ash::vk;
 
-pub(crate) fn lifetimes(graph: &Graph, v: &Validated, order: &[PassId]) -> Vec<PlannedResource> {
+pub(crate) fn lifetimes(graph: &Declarations, v: &Validated, order: &[PassId]) -> Vec<PlannedResource> {
     let mut out: Vec<PlannedResource> = graph
         .resources
         .iter()

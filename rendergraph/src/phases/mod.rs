@@ -13,7 +13,7 @@ pub(crate) mod rendering;
 pub(crate) mod validate;
 
 use crate::error::GraphError;
-use crate::graph::Graph;
+use crate::graph::Declarations;
 use crate::plan::{Plan, PlannedPass};
 use crate::requirements::MemoryRequirements;
 use crate::resource::{PassId, ResourceId};
@@ -47,7 +47,7 @@ pub(crate) struct Validated {
     pub versions: Vec<Vec<VersionInfo>>,
 }
 
-pub(crate) fn compile(graph: &Graph, reqs: &dyn MemoryRequirements) -> Result<Plan, GraphError> {
+pub(crate) fn compile(graph: &Declarations, reqs: &dyn MemoryRequirements) -> Result<Plan, GraphError> {
     let validated = validate::validate(graph)?;
     let live = cull::cull(graph, &validated);
     let order = order::order(graph, &validated, &live)?;

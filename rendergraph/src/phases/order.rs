@@ -7,13 +7,13 @@
 
 use super::Validated;
 use crate::error::GraphError;
-use crate::graph::Graph;
+use crate::graph::Declarations;
 use crate::resource::PassId;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 /// Live passes in execution order.
-pub(crate) fn order(graph: &Graph, v: &Validated, live: &[bool]) -> Result<Vec<PassId>, GraphError> {
+pub(crate) fn order(graph: &Declarations, v: &Validated, live: &[bool]) -> Result<Vec<PassId>, GraphError> {
     let n = graph.passes.len();
     let mut successors: Vec<Vec<u32>> = vec![Vec::new(); n];
     let mut indegree = vec![0u32; n];

@@ -5,18 +5,18 @@
 //! whose resolve is its only consumer stay on-chip on tilers and skip the write-back elsewhere.
 
 use super::Validated;
-use crate::graph::{Graph, LoadOp, PassKind};
+use crate::graph::{Declarations, LoadOp, PassKind};
 use crate::plan::{ColorAttachment, DepthAttachment, RenderingInfo};
 use crate::resource::{PassId, ResourceId};
 use ash::vk;
 
 /// `RenderingInfo` per ordered pass; None for non-raster passes and raster passes without
 /// attachments (the render area would be unknown).
-pub(crate) fn rendering(graph: &Graph, v: &Validated, order: &[PassId], live: &[bool]) -> Vec<Option<RenderingInfo>> {
+pub(crate) fn rendering(graph: &Declarations, v: &Validated, order: &[PassId], live: &[bool]) -> Vec<Option<RenderingInfo>> {
     order.iter().map(|&p| pass_rendering(graph, v, p, live)).collect()
 }
 
-fn pass_rendering(graph: &Graph, v: &Validated, p: PassId, live: &[bool]) -> Option<RenderingInfo> {
+fn pass_rendering(graph: &Declarations, v: &Validated, p: PassId, live: &[bool]) -> Option<RenderingInfo> {
     let pass = &graph.passes[p.0 as usize];
     if pass.kind != PassKind::Raster {
         return None;
@@ -44,7 +44,7 @@ fn pass_rendering(graph: &Graph, v: &Validated, p: PassId, live: &[bool]) -> Opt
 }
 
 /// STORE if the resource is imported or a later live pass reads the version `p` writes.
-fn store_op(graph: &Graph, v: &Validated, p: PassId, r: ResourceId, live: &[bool]) -> vk::AttachmentStoreOp {
+fn store_op(graph: &Declarations, v: &Validated, p: PassId, r: ResourceId, live: &[bool]) -> vk::AttachmentStoreOp {
     if graph.is_imported(r) {
         return vk::AttachmentStoreOp::STORE;
     }

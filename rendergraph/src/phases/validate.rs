@@ -7,11 +7,11 @@
 use super::{PassUse, Validated, VersionInfo};
 use crate::access::{Access, Applies, Stage};
 use crate::error::GraphError;
-use crate::graph::{AccessDecl, Graph, HandleKind, LoadOp, PassDecl, PassKind, ResourceDecl};
+use crate::graph::{AccessDecl, Declarations, HandleKind, LoadOp, PassDecl, PassKind, ResourceDecl};
 use crate::resource::{ImageDesc, PassId, ResourceId};
 use ash::vk;
 
-pub(crate) fn validate(graph: &Graph) -> Result<Validated, GraphError> {
+pub(crate) fn validate(graph: &Declarations) -> Result<Validated, GraphError> {
     validate_resources(graph)?;
     let mut versions = Versions::new(graph);
     let mut uses = Vec::with_capacity(graph.passes.len());
@@ -45,7 +45,7 @@ fn unsupported(pass: &str, decl: &ResourceDecl, access: Access, reason: &str) ->
 }
 
 /// Exports must be imports; import states must suit the resource kind.
-fn validate_resources(graph: &Graph) -> Result<(), GraphError> {
+fn validate_resources(graph: &Declarations) -> Result<(), GraphError> {
     for r in &graph.resources {
         let Some(import) = r.import else {
             if r.exported {
@@ -62,7 +62,7 @@ fn validate_resources(graph: &Graph) -> Result<(), GraphError> {
     Ok(())
 }
 
-fn resource_of<'g>(graph: &'g Graph, pass: &PassDecl, a: &AccessDecl) -> Result<&'g ResourceDecl, GraphError> {
+fn resource_of<'g>(graph: &'g Declarations, pass: &PassDecl, a: &AccessDecl) -> Result<&'g ResourceDecl, GraphError> {
     graph.resources.get(a.resource.0 as usize).ok_or_else(|| GraphError::UnknownResource {
         pass: pass.name.clone(),
         resource: a.resource,
@@ -162,7 +162,7 @@ struct Versions {
 }
 
 impl Versions {
-    fn new(graph: &Graph) -> Self {
+    fn new(graph: &Declarations) -> Self {
         Versions {
             current: vec![0; graph.resources.len()],
             history: vec![vec![VersionInfo::default()]; graph.resources.len()],
@@ -170,7 +170,7 @@ impl Versions {
     }
 
     /// Records one access; returns (version read, version produced).
-    fn apply(&mut self, graph: &Graph, pass: PassId, a: &AccessDecl) -> Result<(Option<u32>, Option<u32>), GraphError> {
+    fn apply(&mut self, graph: &Declarations, pass: PassId, a: &AccessDecl) -> Result<(Option<u32>, Option<u32>), GraphError> {
         let r = a.resource.0 as usize;
         let current = self.current[r];
         let pass_name = || graph.passes[pass.0 as usize].name.clone();
@@ -200,7 +200,7 @@ impl Versions {
     }
 
     /// A write must build on the current version, and only once per version.
-    fn check_write_base(&self, graph: &Graph, pass: PassId, a: &AccessDecl, current: u32) -> Result<(), GraphError> {
+    fn check_write_base(&self, graph: &Declarations, pass: PassId, a: &AccessDecl, current: u32) -> Result<(), GraphError> {
         let r = a.resource.0 as usize;
         let pass_name = &graph.passes[pass.0 as usize].name;
         let decl = &graph.resources[r];
@@ -229,7 +229,7 @@ impl Versions {
     }
 
     /// Records a read of `version`, which must have contents and come from another pass.
-    fn read(&mut self, graph: &Graph, pass: PassId, resource: ResourceId, version: u32) -> Result<(), GraphError> {
+    fn read(&mut self, graph: &Declarations, pass: PassId, resource: ResourceId, version: u32) -> Result<(), GraphError> {
         let r = resource.0 as usize;
         let decl = &graph.resources[r];
         let pass_name = &graph.passes[pass.0 as usize].name;
@@ -312,13 +312,13 @@ fn merge(
     Ok(())
 }
 
-fn image_of(graph: &Graph, r: ResourceId) -> Option<(&str, &ImageDesc)> {
+fn image_of(graph: &Declarations, r: ResourceId) -> Option<(&str, &ImageDesc)> {
     let decl = graph.resources.get(r.0 as usize)?;
     Some((decl.name.as_str(), decl.image()?))
 }
 
 /// Load ops, depth count, resolves, extents and sample counts of a raster pass.
-fn check_attachments(graph: &Graph, pass: &PassDecl) -> Result<(), GraphError> {
+fn check_attachments(graph: &Declarations, pass: &PassDecl) -> Result<(), GraphError> {
     let named = |r: ResourceId| &graph.resources[r.0 as usize];
     for c in &pass.colors {
         if matches!(c.load, LoadOp::ClearDepth(_)) {
@@ -341,7 +341,7 @@ fn check_attachments(graph: &Graph, pass: &PassDecl) -> Result<(), GraphError> {
     check_extents_and_samples(graph, pass)
 }
 
-fn check_resolves(graph: &Graph, pass: &PassDecl) -> Result<(), GraphError> {
+fn check_resolves(graph: &Declarations, pass: &PassDecl) -> Result<(), GraphError> {
     for (i, r) in pass.resolves.iter().enumerate() {
         let is_attachment = pass.colors.iter().any(|c| c.resource == r.source);
         let source = image_of(graph, r.source).filter(|_| is_attachment);
@@ -385,7 +385,7 @@ fn check_resolves(graph: &Graph, pass: &PassDecl) -> Result<(), GraphError> {
     Ok(())
 }
 
-fn check_extents_and_samples(graph: &Graph, pass: &PassDecl) -> Result<(), GraphError> {
+fn check_extents_and_samples(graph: &Declarations, pass: &PassDecl) -> Result<(), GraphError> {
     let sampled = pass.colors.iter().map(|c| c.resource).chain(pass.depth.iter().map(|d| d.resource));
     let all = sampled.clone().chain(pass.resolves.iter().map(|r| r.target));
     let mut first: Option<&ImageDesc> = None;

@@ -1,6 +1,7 @@
 //! The `particles_keys` and `particles` passes: sort entries by camera distance, and the
 //! particles drawn back to front onto the scene colour (after `forward`), self-shadowed, lit
 //! by HG scattering of the shadow light and the frame's SH, soft where they meet the scene.
+use crate::frame_state::FrameGraph;
 use super::gpu::ParticleBuffers;
 use super::sort::{capacity_for, BitonicSort};
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
@@ -8,7 +9,7 @@ use crate::error::Result;
 use crate::scene::{Particles, ShadowLookup};
 use ash::vk;
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferDesc, BufferHandle, Graph, ImageHandle, LoadOp, PassKind, Stage};
+use rendergraph::{Access, BufferDesc, BufferHandle, ImageHandle, LoadOp, PassKind, Stage};
 
 /// Where the particles' SH ambient comes from.
 #[derive(Clone, Copy)]
@@ -117,7 +118,7 @@ impl ParticleDraw {
     }
 
     /// Adds `particles_keys`, `particles_sort` and `particles` (onto `hdr`, loaded).
-    pub fn add_passes(&self, g: &mut Graph, buffers: &ParticleBuffers, inputs: DrawInputs<'_>, hdr: &mut ImageHandle) {
+    pub fn add_passes(&self, g: &mut FrameGraph, buffers: &ParticleBuffers, inputs: DrawInputs<'_>, hdr: &mut ImageHandle) {
         let mut entries = g.create_buffer("particle_order", BufferDesc { size: self.capacity as u64 * 8, usage: vk::BufferUsageFlags::empty() });
         let (keys, frame, state, ent, capacity) = (self.keys, buffers.frame.buffer, inputs.state.id(), entries.id(), self.capacity);
         let mut pass = g.add_pass("particles_keys", PassKind::Compute);
@@ -133,7 +134,7 @@ impl ParticleDraw {
         self.add_draw(g, buffers, &inputs, &entries, hdr);
     }
 
-    fn add_draw(&self, g: &mut Graph, buffers: &ParticleBuffers, inputs: &DrawInputs<'_>, entries: &BufferHandle, hdr: &mut ImageHandle) {
+    fn add_draw(&self, g: &mut FrameGraph, buffers: &ParticleBuffers, inputs: &DrawInputs<'_>, entries: &BufferHandle, hdr: &mut ImageHandle) {
         let shadow_stage = if self.lookup == ShadowLookup::Pixel { Stage::Fragment } else { Stage::Vertex };
         let mut pass = g.add_pass("particles", PassKind::Raster);
         pass.color_attachment(hdr, LoadOp::Load);

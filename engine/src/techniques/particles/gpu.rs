@@ -4,7 +4,7 @@ use crate::context::Context;
 use crate::error::Result;
 use crate::memory::Buffer;
 use crate::scene::{Particles, Shadow, ShadowKind};
-use crate::scenes::forward::CameraState;
+use crate::view::CameraState;
 use ash::vk;
 use glam::{Mat4, UVec4, Vec3, Vec4};
 

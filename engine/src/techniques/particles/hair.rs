@@ -3,6 +3,7 @@
 //! `min_max_depth` like the particles — in the particles' own pass when the scene has them —
 //! and drawn after `forward` (`hair`). The roots are chosen on the CPU, deterministically from
 //! the seed ([`choose_roots`], which tests compare).
+use crate::frame_state::FrameGraph;
 use super::gpu::{particle_frame, ParticleFrame};
 use super::min_max::{min_max_blend, CardSource, MinMaxDepth, MIN_MAX_FORMAT};
 use super::sim::{hash_unit, pcg_hash};
@@ -10,12 +11,14 @@ use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::memory::Buffer;
 use crate::scene::{Hair, Particles, Scene, ShadowLookup};
-use crate::scenes::forward::{push_for, CameraState, Forward};
-use crate::scenes::skinning::SkinVertex;
+use crate::draw::push_for;
+use crate::geometry::SceneGeometry;
+use crate::view::CameraState;
+use crate::geometry::SkinVertex;
 use ash::vk;
 use glam::Vec4;
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferDesc, BufferHandle, Graph, ImageHandle, LoadOp, PassKind, Stage};
+use rendergraph::{Access, BufferDesc, BufferHandle, ImageHandle, LoadOp, PassKind, Stage};
 
 /// Bytes of one card vertex (`HairVertex`: two vec4), six per card.
 pub const VERTEX_BYTES: u64 = 32;
@@ -102,12 +105,12 @@ fn hair_only_particles() -> Particles {
 }
 
 impl HairCards {
-    pub fn new(ctx: &Context, scene: &Scene, hair: &Hair, forward: &Forward, own_min_max: bool) -> Result<Self> {
+    pub fn new(ctx: &Context, scene: &Scene, hair: &Hair, geometry: &SceneGeometry, hdr_format: vk::Format, own_min_max: bool) -> Result<Self> {
         // The scalp is found on the mesh as the skinning pass poses it at t = 0 (a glTF mesh's
         // own bind space need not have +y up), on the skinned part that reaches highest (the
         // head, when the character is split into parts).
-        let parts = forward.skinned_of_mesh(hair.mesh);
-        let posed: Vec<(usize, Vec<SkinVertex>)> = parts.iter().map(|&k| (k, pose(&forward.skinned[k].vertices, &forward.joint_matrices(k, 0.0)))).collect();
+        let parts = geometry.skinned_of_mesh(hair.mesh);
+        let posed: Vec<(usize, Vec<SkinVertex>)> = parts.iter().map(|&k| (k, pose(&geometry.skinned[k].vertices, &geometry.joint_matrices(k, 0.0)))).collect();
         let top = |v: &[SkinVertex]| v.iter().map(|x| x.position[1]).fold(f32::MIN, f32::max);
         let (part, posed) = posed
             .into_iter()
@@ -135,7 +138,7 @@ impl HairCards {
         let min_max_pipeline = ctx.graphics_pipeline("hair.min_max_depth", &mm)?;
         let draw_slots = [s(0, uniform, v | f), s(1, storage, v), s(4, storage, f), s(5, sampled, f), s(6, sampled, f), s(7, sampled, f)];
         let dd = GraphicsDesc {
-            color_formats: &[forward.hdr_format],
+            color_formats: &[hdr_format],
             slots: &draw_slots,
             push_constant_bytes: 16,
             ..GraphicsDesc::new(whiteout_spirv::get("hair/draw.vert")?, whiteout_spirv::get("hair/draw.frag")?)
@@ -185,7 +188,7 @@ impl HairCards {
     }
 
     /// Adds `hair_cards` over the skinning pass's output for the character.
-    pub fn add_cards_pass(&self, g: &mut Graph, scene: &Scene, skinned: &[BufferHandle]) -> BufferHandle {
+    pub fn add_cards_pass(&self, g: &mut FrameGraph, scene: &Scene, skinned: &[BufferHandle]) -> BufferHandle {
         let mut out = g.create_buffer("hair_vertices", BufferDesc { size: self.vertex_count() as u64 * VERTEX_BYTES, usage: vk::BufferUsageFlags::empty() });
         let src = &skinned[self.part];
         let (pipeline, src_id, roots, dst, count, instance) = (self.cards, src.id(), self.root_buffer.buffer, out.id(), self.roots.len() as u32, self.hair.instance);
@@ -194,7 +197,7 @@ impl HairCards {
         pass.read_buffer(src, Access::StorageRead(Stage::Compute));
         pass.write_buffer(&mut out, Access::StorageWrite(Stage::Compute));
         pass.record(move |ctx| {
-            let Some(f) = ctx.frame::<crate::frame::FrameParams>().copied() else { return };
+            let f = ctx.frame().params;
             let model = push_for(&scene, instance, f.time).model_rows;
             ctx.bind_pipeline(&pipeline);
             ctx.push_bindings(&pipeline, &[Binding::StorageBuffer { binding: 0, buffer: src_id }, Binding::ExternalStorage { binding: 1, buffer: roots }, Binding::StorageBuffer { binding: 2, buffer: dst }]);
@@ -212,7 +215,7 @@ impl HairCards {
 
     /// Adds `hair` onto `hdr` (after `forward`).
     #[allow(clippy::too_many_arguments)]
-    pub fn add_draw_pass(&self, g: &mut Graph, frame: vk::Buffer, vertices: &BufferHandle, min_max: &ImageHandle, shadow_map: &ImageHandle, scene_depth: &ImageHandle, sh: Binding, sh_graph: Option<&BufferHandle>, shadow_view: bool, hdr: &mut ImageHandle) {
+    pub fn add_draw_pass(&self, g: &mut FrameGraph, frame: vk::Buffer, vertices: &BufferHandle, min_max: &ImageHandle, shadow_map: &ImageHandle, scene_depth: &ImageHandle, sh: Binding, sh_graph: Option<&BufferHandle>, shadow_view: bool, hdr: &mut ImageHandle) {
         let mut pass = g.add_pass("hair", PassKind::Raster);
         pass.color_attachment(hdr, LoadOp::Load);
         pass.read_buffer(vertices, Access::StorageRead(Stage::Vertex));

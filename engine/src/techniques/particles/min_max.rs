@@ -5,11 +5,12 @@
 //!
 //! Twins: [`min_max_f64`] rasterizes the same sprites for an orthographic (directional) light,
 //! where the sprite's screen footprint is affine; [`blur_f64`] is the blur.
+use crate::frame_state::FrameGraph;
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::Result;
 use ash::vk;
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferHandle, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, Stage};
+use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, LoadOp, PassKind, Stage};
 
 pub const MIN_MAX_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 /// What an empty texel holds: nothing in front (R = 1), nothing behind (G = 1 − 0), no density.
@@ -100,12 +101,12 @@ impl MinMaxDepth {
 
     /// Adds the raster pass (and the blur when its radius is > 0) over the particles and/or the
     /// hair cards; `frame` and `emitters` are the host buffers of `gpu::ParticleBuffers`.
-    pub fn add_passes(&self, g: &mut Graph, state: &BufferHandle, count: u32, frame: vk::Buffer, emitters: vk::Buffer) -> ImageHandle {
+    pub fn add_passes(&self, g: &mut FrameGraph, state: &BufferHandle, count: u32, frame: vk::Buffer, emitters: vk::Buffer) -> ImageHandle {
         self.add_passes_with(g, Some(SpriteSource { state, count, frame, emitters }), None)
     }
 
     /// As [`MinMaxDepth::add_passes`], with sprites, hair cards, or both in the one pass.
-    pub fn add_passes_with(&self, g: &mut Graph, sprites: Option<SpriteSource<'_>>, cards: Option<CardSource<'_>>) -> ImageHandle {
+    pub fn add_passes_with(&self, g: &mut FrameGraph, sprites: Option<SpriteSource<'_>>, cards: Option<CardSource<'_>>) -> ImageHandle {
         let desc = ImageDesc::new_2d(MIN_MAX_FORMAT, self.size, self.size);
         let mut target = g.create_image("min_max", desc.clone());
         let mut pass = g.add_pass("min_max_depth", PassKind::Raster);
@@ -143,7 +144,7 @@ impl MinMaxDepth {
         y
     }
 
-    fn blur_pass(&self, g: &mut Graph, name: &str, src: &ImageHandle, dst: &mut ImageHandle, direction: [i32; 2]) {
+    fn blur_pass(&self, g: &mut FrameGraph, name: &str, src: &ImageHandle, dst: &mut ImageHandle, direction: [i32; 2]) {
         let (pipeline, sampler, s, d) = (self.blur, self.sampler, src.id(), dst.id());
         let push = BlurPush { direction, radius: self.blur_radius as i32, size: self.size as i32 };
         let groups = self.size.div_ceil(8);
@@ -231,7 +232,7 @@ impl DepthOnlyReference {
     pub fn new(ctx: &Context) -> Result<Self> {
         let slots = sprite_slots();
         let desc = GraphicsDesc {
-            depth_format: Some(crate::scenes::forward::DEPTH_FORMAT),
+            depth_format: Some(crate::draw::DEPTH_FORMAT),
             slots: &slots,
             depth_test: true,
             depth_write: true,
@@ -246,7 +247,7 @@ impl DepthOnlyReference {
 
     /// Adds `depth_only_reference` over the particles into `target` (a D32 image of the
     /// min/max target's size).
-    pub fn add_pass(&self, g: &mut Graph, state: &BufferHandle, count: u32, frame: vk::Buffer, emitters: vk::Buffer, target: &mut ImageHandle) {
+    pub fn add_pass(&self, g: &mut FrameGraph, state: &BufferHandle, count: u32, frame: vk::Buffer, emitters: vk::Buffer, target: &mut ImageHandle) {
         let (pipeline, state_id) = (self.pipeline, state.id());
         let mut pass = g.add_pass("depth_only_reference", PassKind::Raster);
         pass.depth_attachment(target, LoadOp::ClearDepth(1.0));

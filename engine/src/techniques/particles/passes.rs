@@ -1,5 +1,6 @@
 //! The particle technique's objects in a frame: `particles_sim` → `min_max_depth` (+ blur) →
 //! `particles_keys` → `particles_sort` → `particles` (after `forward`).
+use crate::frame_state::FrameGraph;
 use super::draw::{DrawInputs, ParticleDraw, ShSource};
 use super::gpu::{particle_frame, ParticleBuffers};
 use super::min_max::MinMaxDepth;
@@ -8,9 +9,9 @@ use crate::context::Context;
 use crate::error::{EngineError, Result};
 use crate::memory::Buffer;
 use crate::scene::{Particles, Scene};
-use crate::scenes::forward::CameraState;
+use crate::view::CameraState;
 use ash::vk;
-use rendergraph::{BufferHandle, Graph, ImageHandle};
+use rendergraph::{BufferHandle, ImageHandle};
 
 pub struct ParticlePasses {
     pub particles: Particles,
@@ -83,7 +84,7 @@ impl ParticlePasses {
 
     /// Adds the simulation and the min/max-depth passes (hair cards, when given, go through
     /// the same pass); returns the state and the target.
-    pub fn add_shadow_passes(&self, g: &mut Graph, cards: Option<super::min_max::CardSource<'_>>) -> (BufferHandle, ImageHandle) {
+    pub fn add_shadow_passes(&self, g: &mut FrameGraph, cards: Option<super::min_max::CardSource<'_>>) -> (BufferHandle, ImageHandle) {
         let state = self.sim.add_pass(g);
         let sprites = super::min_max::SpriteSource { state: &state, count: self.sim.count, frame: self.buffers.frame.buffer, emitters: self.buffers.emitters.buffer };
         let min_max = self.min_max.add_passes_with(g, Some(sprites), cards);
@@ -91,7 +92,7 @@ impl ParticlePasses {
     }
 
     /// Adds the sort and the draw onto `hdr`.
-    pub fn add_draw_passes(&self, g: &mut Graph, state: &BufferHandle, min_max: &ImageHandle, inputs: FrameInputs<'_>, hdr: &mut ImageHandle) {
+    pub fn add_draw_passes(&self, g: &mut FrameGraph, state: &BufferHandle, min_max: &ImageHandle, inputs: FrameInputs<'_>, hdr: &mut ImageHandle) {
         let sh = match inputs.sh {
             Some((b, n)) => ShSource::Graph(b, n),
             None => ShSource::External(self.ambient.buffer, 1),

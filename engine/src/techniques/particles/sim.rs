@@ -1,14 +1,14 @@
 //! `particles_sim`: every emitter's particles in one persistent state buffer, stepped in
 //! compute once per frame (`glsl/particles/sim.comp`), and its f64 twin.
+use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::Result;
-use crate::frame::FrameParams;
 use crate::memory::Buffer;
 use crate::scene::{Emitter, EmitterKind, Particles};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, Graph, PassKind, Stage};
+use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, PassKind, Stage};
 
 /// Bytes of one particle (`Particle` in particle_sim.glsl: two vec4).
 pub const PARTICLE_BYTES: u64 = 32;
@@ -148,14 +148,14 @@ impl ParticleSim {
 
     /// Imports the persistent state (bound once by the renderer) and adds `particles_sim`.
     /// The state carries over from the last frame; a cut (`FrameParams::reset`) respawns all.
-    pub fn add_pass(&self, g: &mut Graph) -> BufferHandle {
+    pub fn add_pass(&self, g: &mut FrameGraph) -> BufferHandle {
         let import = BufferImport { initial: Some(Access::StorageRead(Stage::Vertex)), final_access: Access::StorageRead(Stage::Vertex), read_only: false };
         let mut state = g.import_buffer("particle_state", BufferDesc::new(self.state.size), import);
         let (pipeline, id, ps) = (self.pipeline, state.id(), self.particles.clone());
         let mut pass = g.add_pass("particles_sim", PassKind::Compute);
         pass.write_buffer(&mut state, Access::StorageReadWrite(Stage::Compute));
         pass.record(move |ctx| {
-            let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
+            let f = ctx.frame().params;
             ctx.bind_pipeline(&pipeline);
             ctx.push_bindings(&pipeline, &[Binding::StorageBuffer { binding: 0, buffer: id }]);
             let mut first = 0;

@@ -16,11 +16,12 @@
 //!
 //! The CPU twins: [`sort_f64`] defines the expected order (keys descending, ties stable);
 //! [`bitonic_cpu`] runs this module's exact network on the CPU, ties included.
+use crate::frame_state::FrameGraph;
 use crate::context::{Context, SlotDesc};
 use crate::error::Result;
 use ash::vk;
 use rendergraph::executor::{Binding, PassContext, Pipeline};
-use rendergraph::{Access, BufferHandle, Graph, PassKind, ResourceId, Stage};
+use rendergraph::{Access, BufferHandle, PassKind, ResourceId, Stage};
 
 /// Invocations per workgroup of both shaders.
 pub const GROUP: u32 = 256;
@@ -209,7 +210,7 @@ impl BitonicSort {
 
     /// Adds one compute pass that sorts `entries` (at least `capacity` entries; `capacity` a
     /// power of two) descending by key, in place. Capacity 1 records no dispatch.
-    pub fn add_pass(&self, g: &mut Graph, name: &str, entries: &mut BufferHandle, capacity: u32) {
+    pub fn add_pass(&self, g: &mut FrameGraph, name: &str, entries: &mut BufferHandle, capacity: u32) {
         check_capacity(capacity);
         if let Some(desc) = g.buffer_desc(entries.id()) {
             assert!(desc.size >= capacity as u64 * ENTRY_BYTES, "{name}: buffer of {} bytes is smaller than {capacity} entries", desc.size);
@@ -265,7 +266,7 @@ fn commands(capacity: u32, local: bool) -> Vec<Command> {
     out
 }
 
-fn record(ctx: &mut PassContext, commands: &[Command], pipelines: &[Pipeline; 2], buffer: ResourceId) {
+fn record<F>(ctx: &mut PassContext<F>, commands: &[Command], pipelines: &[Pipeline; 2], buffer: ResourceId) {
     let mut current = &pipelines[0];
     for c in commands {
         match *c {

@@ -7,6 +7,7 @@
 //! One raster pass: each face is a viewport of the atlas with its own world → clip matrix
 //! ([`face_view_proj`]), whose rows are Vulkan's cube face selection (sc, tc, ma), so texel
 //! (i, j) of face f looks along `sh::cube::texel_direction(f, i, j, N)`.
+use crate::frame_state::FrameGraph;
 use super::sh_project::{atlas_desc, ATLAS_FORMAT};
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::Result;
@@ -14,11 +15,11 @@ use crate::frame::FrameParams;
 use crate::memory::Buffer;
 use crate::mesh::VERTEX_STRIDE;
 use crate::scene::{LightCard, Prt, Scene};
-use crate::scenes::forward::{push_for, Draw, VertexSource, DEPTH_FORMAT};
+use crate::draw::{push_for, Draw, VertexSource, DEPTH_FORMAT};
 use ash::vk;
 use glam::{Mat4, Vec3, Vec4};
 use rendergraph::executor::Binding;
-use rendergraph::{Access, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId, Stage};
+use rendergraph::{Access, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId, Stage};
 
 /// The `Capture` block (`glsl/include/capture.glsl`).
 #[repr(C)]
@@ -120,7 +121,7 @@ impl CubeCapture {
             vertex_stride: VERTEX_STRIDE,
             attributes: &crate::mesh::VERTEX_ATTRIBUTES,
             slots: &mesh_slots,
-            push_constant_bytes: std::mem::size_of::<crate::scenes::forward::ForwardPush>() as u32,
+            push_constant_bytes: std::mem::size_of::<crate::draw::ForwardPush>() as u32,
             depth_test: true,
             depth_write: true,
             cull: vk::CullModeFlags::NONE,
@@ -167,7 +168,7 @@ impl CubeCapture {
     }
 
     /// Adds the `cube_capture` pass and returns the atlas it fills.
-    pub fn add_pass(&self, g: &mut Graph, scene: &Scene, inputs: CaptureInputs<'_>) -> ImageHandle {
+    pub fn add_pass(&self, g: &mut FrameGraph, scene: &Scene, inputs: CaptureInputs<'_>) -> ImageHandle {
         let n = self.face;
         let mut atlas = g.create_image("cube_atlas", atlas_desc(n));
         let mut depth = g.create_image("cube_depth", ImageDesc::new_2d(DEPTH_FORMAT, 6 * n, n));
@@ -189,7 +190,7 @@ impl CubeCapture {
         let (scene, cards) = (scene.clone(), self.cards.clone());
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         pass.record(move |ctx| {
-            let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
+            let f = ctx.frame().params;
             for face in 0..6u32 {
                 ctx.set_viewport(face * n, 0, n, n);
                 if let Some((tex, intensity)) = sky {

@@ -1,5 +1,6 @@
 //! The PRT technique's objects in a frame: `cube_capture` → `sh_project` (with the sun added
 //! as a cone) → `prt_transfer`, whose outputs the hero's forward draws read.
+use crate::frame_state::FrameGraph;
 use super::cube_capture::{CaptureInputs, CubeCapture};
 use super::sh_project::{ShProject, SunCone};
 use super::transfer::PrtHero;
@@ -8,8 +9,9 @@ use crate::error::Result;
 use crate::frame::FrameParams;
 use crate::lighting::sun::SunExtraction;
 use crate::scene::{Prt, Scene};
-use crate::scenes::forward::Forward;
-use rendergraph::{BufferHandle, Graph, ImageHandle};
+use crate::geometry::SceneGeometry;
+use ash::vk;
+use rendergraph::{BufferHandle, ImageHandle};
 
 pub struct PrtPasses {
     pub capture: CubeCapture,
@@ -38,8 +40,8 @@ pub fn sun_cone(sun: &SunExtraction, intensity: f32) -> SunCone {
 impl PrtPasses {
     /// `sun`: the sky's extracted sun and the sky's intensity; `sun_light`: its index among
     /// the forward pass's lights.
-    pub fn new(ctx: &Context, scene: &Scene, prt: &Prt, forward: &Forward, sun: Option<(&SunExtraction, f32)>, sun_light: Option<usize>) -> Result<Self> {
-        let hero = PrtHero::new(ctx, scene, prt, forward, sun_light)?;
+    pub fn new(ctx: &Context, scene: &Scene, prt: &Prt, geometry: &SceneGeometry, hdr_format: vk::Format, sun: Option<(&SunExtraction, f32)>, sun_light: Option<usize>) -> Result<Self> {
+        let hero = PrtHero::new(ctx, scene, prt, geometry, hdr_format, sun_light)?;
         let capture = match CubeCapture::new(ctx, scene, prt) {
             Ok(c) => c,
             Err(e) => {
@@ -62,7 +64,7 @@ impl PrtPasses {
         self.capture.prepare_frame(scene, params)
     }
 
-    pub fn add_passes(&self, g: &mut Graph, scene: &Scene, inputs: CaptureInputs<'_>) -> PrtOutputs {
+    pub fn add_passes(&self, g: &mut FrameGraph, scene: &Scene, inputs: CaptureInputs<'_>) -> PrtOutputs {
         let atlas = self.capture.add_pass(g, scene, inputs);
         let coeffs = self.project.add_passes(g, &atlas, self.sun);
         let world = self.hero.add_transfer_pass(g, scene);

@@ -1,6 +1,7 @@
 //! Runs `sh_project` on an uploaded cube atlas outside any scene: `whiteout sh`, the GPU tests
 //! and the bench. The graph is the frame's levels plus a readback of the coefficients, and
 //! optionally a same-run copy of the atlas's bytes (`copy_reference`), the bench's yardstick.
+use crate::frame_state::FrameGraph;
 use super::sh_project::{atlas_desc, ShProject, SunCone};
 use crate::context::{Context, FrameSlot};
 use crate::display::add_buffer_readback;
@@ -12,7 +13,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 use half::f16;
 use rendergraph::executor::{DeviceRequirements, Executor};
-use rendergraph::{Access, BufferDesc, Graph, ImageImport, PassKind, ResourceId, Stage};
+use rendergraph::{Access, BufferDesc, ImageImport, PassKind, ResourceId, Stage};
 
 /// What one run read back.
 #[derive(Clone, Debug)]
@@ -26,7 +27,7 @@ pub struct ShRun {
 /// A compiled `sh_project` graph for one (order, face size).
 pub struct ShRunner {
     project: ShProject,
-    executor: Executor,
+    executor: Executor<crate::frame_state::FrameState>,
     slot: FrameSlot,
     readback: Buffer,
     copy_target: Option<Image>,
@@ -36,7 +37,7 @@ pub struct ShRunner {
 impl ShRunner {
     pub fn new(ctx: &Context, order: usize, face: u32, sun: Option<SunCone>, copy_reference: bool) -> Result<Self> {
         let project = ShProject::new(ctx, order, face)?;
-        let mut g = Graph::new();
+        let mut g = FrameGraph::typed();
         let import = ImageImport { initial: Some(Access::SampledRead(Stage::Compute)), final_access: Access::SampledRead(Stage::Compute), read_only: true };
         let atlas = g.import_image("cube_atlas", atlas_desc(face), import);
         let copy_target = if copy_reference {
@@ -85,7 +86,7 @@ impl ShRunner {
         self.executor.bind_image(self.atlas_id, atlas.image, atlas.view);
         let params = FrameParams { reset: true, ..Default::default() };
         ctx.begin_frame(&self.slot)?;
-        self.executor.record(&ctx.gpu(), self.slot.cmd, &params).map_err(exec_err)?;
+        self.executor.record(&ctx.gpu(), self.slot.cmd, &params.into()).map_err(exec_err)?;
         ctx.submit_frame(&self.slot, None, None)?;
         ctx.wait_frame(&self.slot)?;
         let pass_ms = self.executor.read_pass_ms(&ctx.gpu()).map_err(exec_err)?.to_vec();

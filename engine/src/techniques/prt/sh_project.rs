@@ -5,6 +5,7 @@
 //!
 //! The f64 twin is [`sh_project_f64`]: the same atlas projected with the f64 table, plus the
 //! same cone in f64. [`tree_error_bound`] is what the GPU's fp32 may differ by.
+use crate::frame_state::FrameGraph;
 use crate::context::{Context, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::memory::Buffer;
@@ -14,7 +15,7 @@ use crate::sh::light::cone_light;
 use crate::sh::{ShRgb, MAX_ORDER};
 use ash::vk;
 use rendergraph::executor::{Binding, Pipeline};
-use rendergraph::{Access, BufferDesc, BufferHandle, Graph, ImageDesc, ImageHandle, PassKind, Stage};
+use rendergraph::{Access, BufferDesc, BufferHandle, ImageDesc, ImageHandle, PassKind, Stage};
 
 /// The capture's pixel format: float16, as every HDR target (conventions.md).
 pub const ATLAS_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -127,7 +128,7 @@ impl ShProject {
     }
 
     /// Adds the levels over `atlas` (an [`atlas_desc`] image) and returns the coefficients.
-    pub fn add_passes(&self, g: &mut Graph, atlas: &ImageHandle, sun: Option<SunCone>) -> BufferHandle {
+    pub fn add_passes(&self, g: &mut FrameGraph, atlas: &ImageHandle, sun: Option<SunCone>) -> BufferHandle {
         let k = self.coefficient_count() as u32;
         let counts = level_counts(self.face);
         let mut current = g.create_buffer("sh_partials_0", BufferDesc { size: counts[0] as u64 * k as u64 * 16, usage: vk::BufferUsageFlags::empty() });

@@ -5,18 +5,19 @@
 //!
 //! f64 twins: [`world_transfer_f64`] (the compute pass) and [`exit_radiance_f64`] (the dot
 //! product and clamp of the shaders).
+use crate::frame_state::FrameGraph;
 use super::bake::{load_or_bake, BakeSettings, PrtBake, PrtMesh, PrtSource};
 use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::memory::Buffer;
 use crate::scene::{Prt, Scene};
-use crate::scenes::forward::Forward;
+use crate::geometry::SceneGeometry;
 use crate::sh::rotate::{orthonormalize, sh_rotation, Mat3};
 use crate::sh::window::RingingWindow;
 use ash::vk;
 use glam::{Mat3 as GMat3, Vec4};
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferDesc, BufferHandle, Graph, PassKind, Stage};
+use rendergraph::{Access, BufferDesc, BufferHandle, PassKind, Stage};
 use std::path::PathBuf;
 
 /// Floats per vertex of the world-transfer buffer: 16 transfer (zero-padded) + 4 visibility.
@@ -66,18 +67,18 @@ pub fn cache_path(scene: &Scene, prt: &Prt) -> PathBuf {
 }
 
 /// The hero's vertices as drawn: its skinned meshes in bind pose, or else its static mesh.
-fn hero_mesh(forward: &Forward, prt: &Prt) -> Result<(PrtMesh, Vec<(Option<usize>, u32)>)> {
+fn hero_mesh(geometry: &SceneGeometry, prt: &Prt) -> Result<(PrtMesh, Vec<(Option<usize>, u32)>)> {
     let (mut positions, mut normals, mut indices, mut parts) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let skinned = forward.skinned_of_mesh(prt.hero_mesh);
+    let skinned = geometry.skinned_of_mesh(prt.hero_mesh);
     if skinned.is_empty() {
-        let data = forward.hero_static.as_ref().ok_or_else(|| EngineError::Memory("the PRT hero has no vertices".into()))?;
+        let data = geometry.hero_static.as_ref().ok_or_else(|| EngineError::Memory("the PRT hero has no vertices".into()))?;
         positions.extend(data.vertices.iter().map(|v| v.position));
         normals.extend(data.vertices.iter().map(|v| v.normal));
         indices.extend_from_slice(&data.indices);
         parts.push((None, data.vertices.len() as u32));
     }
     for &k in skinned {
-        let m = &forward.skinned[k];
+        let m = &geometry.skinned[k];
         let base = positions.len() as u32;
         positions.extend(m.vertices.iter().map(|v| [v.position[0], v.position[1], v.position[2]]));
         normals.extend(m.vertices.iter().map(|v| [v.normal[0], v.normal[1], v.normal[2]]));
@@ -99,8 +100,8 @@ fn packed(bake: &PrtBake, first: usize, count: usize) -> Vec<f32> {
 }
 
 impl PrtHero {
-    pub fn new(ctx: &Context, scene: &Scene, prt: &Prt, forward: &Forward, sun_light: Option<usize>) -> Result<Self> {
-        let (mesh, part_sizes) = hero_mesh(forward, prt)?;
+    pub fn new(ctx: &Context, scene: &Scene, prt: &Prt, geometry: &SceneGeometry, hdr_format: vk::Format, sun_light: Option<usize>) -> Result<Self> {
+        let (mesh, part_sizes) = hero_mesh(geometry, prt)?;
         let path = cache_path(scene, prt);
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| EngineError::Io { path: dir.display().to_string(), reason: format!("cannot create the PRT cache: {e}") })?;
@@ -115,14 +116,14 @@ impl PrtHero {
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let slots: Vec<SlotDesc> = (0..4).map(|b| SlotDesc { binding: b, ty: storage, stages: c }).collect();
         let transfer = ctx.compute_pipeline("prt.prt_transfer", whiteout_spirv::get("prt/prt_transfer.comp")?, &slots, std::mem::size_of::<TransferPush>() as u32)?;
-        let lit = lit_pipeline(ctx, scene, prt, forward.hdr_format)?;
+        let lit = lit_pipeline(ctx, scene, prt, hdr_format)?;
         let mut parts = Vec::new();
         let mut first = 0usize;
         for (skinned, count) in part_sizes {
             let data = packed(&bake, first, count as usize);
             first += count as usize;
             let baked = Buffer::with_data(ctx, "prt.baked", vk::BufferUsageFlags::STORAGE_BUFFER, &data)?;
-            let (source, joints) = skinned.map(|k| (forward.skinned[k].source_buffer(), forward.skinned[k].joints_buffer())).unwrap_or((baked.buffer, baked.buffer));
+            let (source, joints) = skinned.map(|k| (geometry.skinned[k].source_buffer(), geometry.skinned[k].joints_buffer())).unwrap_or((baked.buffer, baked.buffer));
             parts.push(HeroPart { skinned, vertex_count: count, baked, source, joints });
         }
         Ok(PrtHero { prt: prt.clone(), parts, transfer, lit, atlas_sampler: ctx.sampler(true)?, sun_light, baked_because })
@@ -138,7 +139,7 @@ impl PrtHero {
     }
 
     /// Adds `prt_transfer` and returns each part's world-transfer buffer, in `parts` order.
-    pub fn add_transfer_pass(&self, g: &mut Graph, scene: &Scene) -> Vec<BufferHandle> {
+    pub fn add_transfer_pass(&self, g: &mut FrameGraph, scene: &Scene) -> Vec<BufferHandle> {
         let mut outs: Vec<BufferHandle> = self
             .parts
             .iter()
@@ -153,7 +154,7 @@ impl PrtHero {
             pass.write_buffer(o, Access::StorageWrite(Stage::Compute));
         }
         pass.record(move |ctx| {
-            let Some(f) = ctx.frame::<crate::frame::FrameParams>().copied() else { return };
+            let f = ctx.frame().params;
             let r = instance_rotation(&scene, instance, f.time);
             let rows = [0, 1, 2].map(|i| glam::Vec3::from(r.row(i)).extend(0.0));
             let window = window_push(window, order as usize);
@@ -177,6 +178,22 @@ impl PrtHero {
     /// The part a forward draw of the hero uses: skinned mesh `k`, or the static part.
     pub fn part_of(&self, skinned: Option<usize>) -> Option<usize> {
         self.parts.iter().position(|p| p.skinned == skinned)
+    }
+
+    /// What `forward` needs to draw the hero through the PRT pipeline: each part's world
+    /// transfer (`world`, in `parts` order), the frame's coefficients and the capture atlas.
+    pub fn hero_draw<'a>(&self, coeffs: &'a BufferHandle, world: &'a [BufferHandle], atlas: &'a rendergraph::ImageHandle) -> crate::draw::HeroDraw<'a> {
+        let skip = self.sun_light.map_or(-1.0, |i| i as f32);
+        crate::draw::HeroDraw {
+            instance: self.prt.hero_instance,
+            pipeline: self.lit,
+            parts: self.parts.iter().zip(world).map(|(p, w)| (p.skinned, w)).collect(),
+            coeffs,
+            atlas,
+            atlas_sampler: self.atlas_sampler,
+            knobs: Vec4::new(0.0, self.prt.l1_per_pixel as u32 as f32, skip, self.prt.bump),
+            face: self.prt.face_size as f32,
+        }
     }
 }
 
@@ -213,7 +230,7 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format)
         slots.push(SlotDesc { binding: 1, ty: sampled, stages: f });
     }
     let formats = [hdr_format];
-    let desc = crate::scenes::forward::lit_desc(&vert, &frag, &formats, &slots);
+    let desc = crate::draw::lit_desc(&vert, &frag, &formats, &slots);
     ctx.graphics_pipeline("prt.prt_lit", &desc)
 }
 

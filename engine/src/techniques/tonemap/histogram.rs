@@ -12,12 +12,13 @@
 //!
 //! Both bin through `glsl/include/histogram.glsl` against the same f32 edge table, so they
 //! agree exactly; the f64 twin agrees except for pixels within a few f32 ulps of an edge.
+use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::memory::Buffer;
 use ash::vk;
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferDesc, BufferHandle, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, Stage};
+use rendergraph::{Access, BufferDesc, BufferHandle, ImageDesc, ImageHandle, LoadOp, PassKind, Stage};
 
 /// The most regular bins the GPU passes support (shared memory of `histogram_compute`).
 pub const MAX_BINS: u32 = 2048;
@@ -296,13 +297,13 @@ impl Histogram {
 
     /// Adds the histogram passes of the path in use over `hdr` (a single-sample float image of
     /// `width` × `height`) and returns the counts buffer.
-    pub fn add_passes(&self, g: &mut Graph, hdr: &ImageHandle, width: u32, height: u32) -> BufferHandle {
+    pub fn add_passes(&self, g: &mut FrameGraph, hdr: &ImageHandle, width: u32, height: u32) -> BufferHandle {
         self.add_path(g, self.path, hdr, width, height)
     }
 
     /// As `add_passes`, with the path chosen by the caller (tests, bench). A scatter request
     /// on a device without R32_SFLOAT blending gets the compute path.
-    pub fn add_path(&self, g: &mut Graph, path: HistogramPath, hdr: &ImageHandle, width: u32, height: u32) -> BufferHandle {
+    pub fn add_path(&self, g: &mut FrameGraph, path: HistogramPath, hdr: &ImageHandle, width: u32, height: u32) -> BufferHandle {
         match (path, &self.scatter) {
             (HistogramPath::Scatter, Some(p)) => self.add_scatter(g, *p, hdr, width, height, scatter_rows(width as u64 * height as u64)),
             _ => self.add_compute(g, hdr, width, height),
@@ -310,11 +311,11 @@ impl Histogram {
     }
 
     /// The scatter pass with an explicit row count (a test forces one row to show what 2^24 does).
-    pub fn add_scatter_rows(&self, g: &mut Graph, hdr: &ImageHandle, width: u32, height: u32, rows: u32) -> Option<BufferHandle> {
+    pub fn add_scatter_rows(&self, g: &mut FrameGraph, hdr: &ImageHandle, width: u32, height: u32, rows: u32) -> Option<BufferHandle> {
         self.scatter.map(|p| self.add_scatter(g, p, hdr, width, height, rows))
     }
 
-    fn add_scatter(&self, g: &mut Graph, pipeline: Pipeline, hdr: &ImageHandle, width: u32, height: u32, rows: u32) -> BufferHandle {
+    fn add_scatter(&self, g: &mut FrameGraph, pipeline: Pipeline, hdr: &ImageHandle, width: u32, height: u32, rows: u32) -> BufferHandle {
         let l = self.layout;
         let mut target = g.create_image("histogram_rows", ImageDesc::new_2d(COUNTER_FORMAT, l.bins + 1, rows));
         let (hdr_id, edges, sampler) = (hdr.id(), self.edges.buffer, self.sampler);
@@ -343,7 +344,7 @@ impl Histogram {
         counts
     }
 
-    fn add_compute(&self, g: &mut Graph, hdr: &ImageHandle, width: u32, height: u32) -> BufferHandle {
+    fn add_compute(&self, g: &mut FrameGraph, hdr: &ImageHandle, width: u32, height: u32) -> BufferHandle {
         let l = self.layout;
         let mut counts = g.create_buffer("histogram_counts", self.counts_desc());
         let counts_id = counts.id();

@@ -16,6 +16,7 @@ pub mod run;
 pub mod s_curve;
 pub mod ward;
 
+use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::Result;
 use crate::frame::FrameParams;
@@ -25,7 +26,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 use histogram::{BinLayout, Histogram, HistogramPath};
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, Graph, ImageDesc, ImageHandle, PassKind, Stage};
+use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, ImageDesc, ImageHandle, PassKind, Stage};
 use s_curve::CurveControls;
 
 /// The largest curve LUT (`lut_size`).
@@ -256,12 +257,12 @@ impl Tonemap {
     }
 
     /// Adds the tone map over the resolved `hdr` image (`width` × `height`).
-    pub fn add_passes(&self, g: &mut Graph, hdr: &ImageHandle, width: u32, height: u32, overlay: bool) -> TonePasses {
+    pub fn add_passes(&self, g: &mut FrameGraph, hdr: &ImageHandle, width: u32, height: u32, overlay: bool) -> TonePasses {
         self.add_passes_with(g, hdr, width, height, ToneGraph { overlay, ..Default::default() })
     }
 
     /// As `add_passes`, with the caller's choices (the `tonemap` command, tests, bench).
-    pub fn add_passes_with(&self, g: &mut Graph, hdr: &ImageHandle, width: u32, height: u32, opts: ToneGraph) -> TonePasses {
+    pub fn add_passes_with(&self, g: &mut FrameGraph, hdr: &ImageHandle, width: u32, height: u32, opts: ToneGraph) -> TonePasses {
         let (overlay, path) = (opts.overlay, opts.path);
         let desc = BufferDesc { size: self.state.size, usage: vk::BufferUsageFlags::empty() };
         let import = BufferImport { initial: Some(Access::StorageReadWrite(Stage::Compute)), final_access: Access::StorageReadWrite(Stage::Compute), read_only: false };
@@ -281,12 +282,12 @@ impl Tonemap {
         TonePasses { display, counts, state }
     }
 
-    fn shot_of<'a>(shots: &'a [ShotTone], ctx: &rendergraph::executor::PassContext) -> (&'a ShotTone, FrameParams) {
-        let f = ctx.frame::<FrameParams>().copied().unwrap_or_default();
+    fn shot_of<'a>(shots: &'a [ShotTone], ctx: &rendergraph::executor::PassContext<crate::frame_state::FrameState>) -> (&'a ShotTone, FrameParams) {
+        let f = ctx.frame().params;
         (&shots[f.shot.min(shots.len() - 1)], f)
     }
 
-    fn add_ward(&self, g: &mut Graph, counts: &BufferHandle, state: &mut BufferHandle) {
+    fn add_ward(&self, g: &mut FrameGraph, counts: &BufferHandle, state: &mut BufferHandle) {
         let (pipeline, counts_id, state_id, shots, layout) = (self.ward, counts.id(), state.id(), self.shots.clone(), self.histogram.layout);
         let mut pass = g.add_pass("ward_adjust", PassKind::Compute);
         pass.read_buffer(counts, Access::StorageRead(Stage::Compute));
@@ -317,7 +318,7 @@ impl Tonemap {
         });
     }
 
-    fn add_curve_lut(&self, g: &mut Graph) -> Option<BufferHandle> {
+    fn add_curve_lut(&self, g: &mut FrameGraph) -> Option<BufferHandle> {
         let size = self.shots.iter().map(|s| s.lut_size).max().unwrap_or(0);
         if size == 0 {
             return None;
@@ -337,7 +338,7 @@ impl Tonemap {
         Some(lut)
     }
 
-    fn add_apply(&self, g: &mut Graph, hdr: &ImageHandle, state: &BufferHandle, lut: Option<&BufferHandle>, display: &mut ImageHandle, size: (u32, u32)) {
+    fn add_apply(&self, g: &mut FrameGraph, hdr: &ImageHandle, state: &BufferHandle, lut: Option<&BufferHandle>, display: &mut ImageHandle, size: (u32, u32)) {
         let (pipeline, sampler, shots, layout) = (self.apply, self.sampler, self.shots.clone(), self.histogram.layout);
         let (hdr_id, state_id, display_id) = (hdr.id(), state.id(), display.id());
         let lut_binding = match lut {
@@ -380,7 +381,7 @@ impl Tonemap {
         });
     }
 
-    fn add_overlay(&self, g: &mut Graph, counts: Option<&BufferHandle>, state: &BufferHandle, display: &mut ImageHandle, size: (u32, u32)) {
+    fn add_overlay(&self, g: &mut FrameGraph, counts: Option<&BufferHandle>, state: &BufferHandle, display: &mut ImageHandle, size: (u32, u32)) {
         let (pipeline, shots, layout, state_id, display_id) = (self.overlay, self.shots.clone(), self.histogram.layout, state.id(), display.id());
         let panel = overlay_panel(size.0, size.1);
         let counts_binding = match counts {

@@ -2,6 +2,7 @@
 //! command, the GPU tests and the bench. The graph is the one frames use (histogram,
 //! `ward_adjust`, `tonemap`, optional `overlay`, the sRGB encode) plus readbacks of the counts,
 //! the state and both images.
+use crate::frame_state::FrameGraph;
 use super::histogram::HistogramPath;
 use super::{ToneState, Tonemap};
 use crate::context::{Context, FrameSlot};
@@ -14,7 +15,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 use half::f16;
 use rendergraph::executor::{DeviceRequirements, Executor};
-use rendergraph::{Access, BufferDesc, Graph, ImageDesc, ImageImport, PassKind, ResourceId, Stage};
+use rendergraph::{Access, BufferDesc, ImageDesc, ImageImport, PassKind, ResourceId, Stage};
 
 /// What one run read back.
 #[derive(Clone, Debug)]
@@ -54,7 +55,7 @@ struct Ids {
 
 /// A compiled tone-map graph over images of one size and format.
 pub struct ToneRunner {
-    executor: Executor,
+    executor: Executor<crate::frame_state::FrameState>,
     slot: FrameSlot,
     display: Display,
     buffers: Vec<Buffer>,
@@ -77,7 +78,7 @@ impl ToneRunner {
     /// A runner for `width` × `height` images of `format` (float RGBA).
     pub fn new(ctx: &Context, tone: &Tonemap, width: u32, height: u32, format: vk::Format, opts: RunnerOptions) -> Result<Self> {
         let display = Display::new(ctx)?;
-        let mut g = Graph::new();
+        let mut g = FrameGraph::typed();
         let desc = ImageDesc::new_2d(format, width, height);
         let import = ImageImport { initial: Some(Access::SampledRead(Stage::Fragment)), final_access: Access::SampledRead(Stage::Fragment), read_only: true };
         let input = g.import_image("hdr_input", desc.clone(), import);
@@ -101,7 +102,7 @@ impl ToneRunner {
         // The host buffers first: the graph imports them at their sizes.
         let sizes = [tone.state.size, (bins as u64 + 1) * 4, pixels * 8, pixels * 4];
         let buffers = READBACKS.iter().zip(sizes).map(|(name, size)| host(ctx, name, size)).collect::<Result<Vec<_>>>()?;
-        let import = |g: &mut Graph, i: usize| g.import_buffer(READBACKS[i], BufferDesc::new(buffers[i].size), readback_import());
+        let import = |g: &mut FrameGraph, i: usize| g.import_buffer(READBACKS[i], BufferDesc::new(buffers[i].size), readback_import());
         let mut state_rb = import(&mut g, 0);
         add_buffer_readback(&mut g, "readback_tone_state", &passes.state, &mut state_rb);
         g.export_buffer(&state_rb);
@@ -160,7 +161,7 @@ impl ToneRunner {
         }
         self.executor.bind_image(self.ids.input, input.image, input.view);
         ctx.begin_frame(&self.slot)?;
-        self.executor.record(&ctx.gpu(), self.slot.cmd, params).map_err(exec_err)?;
+        self.executor.record(&ctx.gpu(), self.slot.cmd, &(*params).into()).map_err(exec_err)?;
         ctx.submit_frame(&self.slot, None, None)?;
         ctx.wait_frame(&self.slot)?;
         let pass_ms = self.executor.read_pass_ms(&ctx.gpu()).map_err(exec_err)?.to_vec();

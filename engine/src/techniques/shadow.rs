@@ -1,16 +1,16 @@
 //! The `shadow_map` pass: the shadow light's depth map, drawn from its (keyframed) placement
 //! with slope-scaled depth bias, and read by `forward` with PCF. A scene without a shadow
 //! light has no shadow pass.
+use crate::frame_state::FrameGraph;
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::Result;
-use crate::frame::FrameParams;
 use crate::mesh::VERTEX_STRIDE;
 use crate::scene::{Scene, Shadow};
-use crate::scenes::forward::{push_for, Draw};
+use crate::draw::{push_for, Draw};
 use ash::vk;
 use glam::{DMat4, DVec3, DVec4};
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferHandle, Graph, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId};
+use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId};
 
 pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
@@ -69,7 +69,7 @@ impl ShadowPass {
             vertex_stride: VERTEX_STRIDE,
             attributes: &[(0, vk::Format::R32G32B32_SFLOAT, 0)],
             slots: &slots,
-            push_constant_bytes: std::mem::size_of::<crate::scenes::forward::ForwardPush>() as u32,
+            push_constant_bytes: std::mem::size_of::<crate::draw::ForwardPush>() as u32,
             depth_test: true,
             depth_write: true,
             // Both faces: closed meshes then shadow themselves without light leaking at
@@ -82,7 +82,7 @@ impl ShadowPass {
     }
 
     /// Adds `shadow_map`; returns the depth map, for `forward` to sample.
-    pub fn add_pass(&self, g: &mut Graph, frame: vk::Buffer, draws: Vec<Draw>, skinned: &[BufferHandle], scene: &Scene) -> ImageHandle {
+    pub fn add_pass(&self, g: &mut FrameGraph, frame: vk::Buffer, draws: Vec<Draw>, skinned: &[BufferHandle], scene: &Scene) -> ImageHandle {
         let mut map = g.create_image("shadow_depth", ImageDesc::new_2d(SHADOW_FORMAT, self.size, self.size));
         let (pipeline, scene) = (self.pipeline, scene.clone());
         let mut pass = g.add_pass("shadow_map", PassKind::Raster);
@@ -92,7 +92,7 @@ impl ShadowPass {
         }
         let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
         pass.record(move |ctx| {
-            let Some(f) = ctx.frame::<FrameParams>().copied() else { return };
+            let f = ctx.frame().params;
             ctx.bind_pipeline(&pipeline);
             ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }]);
             for d in &draws {

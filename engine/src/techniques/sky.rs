@@ -2,17 +2,18 @@
 //! before `forward`. As in the seed, the sun is found in the sky, painted down to the
 //! surrounding level in the texture that is drawn, and added back as a directional light
 //! (`crate::lighting::extract_sun`). A scene without a sky has no sky pass.
+use crate::frame_state::FrameGraph;
 use crate::assets::load_exr_rgb;
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::lighting::{extract_sun, EquirectImage, SunExtraction, SunSettings};
 use crate::memory::Image;
 use crate::scene::{Light, LightKind, Sky};
-use crate::scenes::forward::SAMPLES;
+use crate::draw::SAMPLES;
 use ash::vk;
 use glam::Vec4;
 use rendergraph::executor::Binding;
-use rendergraph::{Access, Graph, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, ResourceId, Stage};
+use rendergraph::{Access, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, ResourceId, Stage};
 
 /// Float16: linear filtering of it is required of every device (R32G32B32A32 filtering is
 /// optional), and the sky fits once its sun is painted out; larger values are clamped.
@@ -129,7 +130,7 @@ impl SkyPass {
 
     /// Adds the sky texture (imported, read-only) and the `sky` pass clearing and filling
     /// `msaa`. Returns the texture's id, which the renderer binds once.
-    pub fn add_pass(&self, g: &mut Graph, msaa: &mut ImageHandle, frame: vk::Buffer) -> ResourceId {
+    pub fn add_pass(&self, g: &mut FrameGraph, msaa: &mut ImageHandle, frame: vk::Buffer) -> ResourceId {
         let texture = self.import(g);
         self.add_pass_with(g, &texture, msaa, frame);
         texture.id()
@@ -137,7 +138,7 @@ impl SkyPass {
 
     /// Imports the sky texture (read-only), for passes that read it besides `sky` (the cube
     /// capture). The renderer binds it once.
-    pub fn import(&self, g: &mut Graph) -> ImageHandle {
+    pub fn import(&self, g: &mut FrameGraph) -> ImageHandle {
         let import = ImageImport { initial: Some(Access::SampledRead(Stage::Fragment)), final_access: Access::SampledRead(Stage::Fragment), read_only: true };
         g.import_image("sky_texture", self.texture.desc.clone(), import)
     }
@@ -148,7 +149,7 @@ impl SkyPass {
     }
 
     /// Adds the `sky` pass over an imported texture (see [`SkyPass::import`]).
-    pub fn add_pass_with(&self, g: &mut Graph, texture: &ImageHandle, msaa: &mut ImageHandle, frame: vk::Buffer) {
+    pub fn add_pass_with(&self, g: &mut FrameGraph, texture: &ImageHandle, msaa: &mut ImageHandle, frame: vk::Buffer) {
         let (pipeline, sampler, tex, scale) = (self.pipeline, self.sampler, texture.id(), Vec4::splat(self.intensity));
         let mut pass = g.add_pass("sky", PassKind::Raster);
         pass.read_image(texture, Access::SampledRead(Stage::Fragment));

@@ -1,11 +1,12 @@
 //! The `shadow_frustum` debug view: the shadow light's frustum drawn as lines over the resolved
 //! HDR image, so an artist placing the shadow light sees what its depth map covers. It is in the
 //! graph only while it is on (key F in `run`, `--view shadow_frustum` in `capture`).
+use crate::frame_state::FrameGraph;
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::Result;
 use ash::vk;
 use rendergraph::executor::Binding;
-use rendergraph::{Graph, ImageHandle, LoadOp, PassKind};
+use rendergraph::{ImageHandle, LoadOp, PassKind};
 
 pub struct FrustumView {
     pipeline: Pipeline,
@@ -22,7 +23,7 @@ impl FrustumView {
         let desc = GraphicsDesc {
             color_formats: &[hdr_format],
             slots: &slots,
-            push_constant_bytes: std::mem::size_of::<crate::scenes::forward::ForwardPush>() as u32,
+            push_constant_bytes: std::mem::size_of::<crate::draw::ForwardPush>() as u32,
             topology: vk::PrimitiveTopology::LINE_LIST,
             ..GraphicsDesc::new(whiteout_spirv::get("debug/frustum.vert")?, whiteout_spirv::get("debug/frustum.frag")?)
         };
@@ -30,7 +31,7 @@ impl FrustumView {
     }
 
     /// Adds `shadow_frustum`, drawing onto `hdr` (loaded, so the frame stays underneath).
-    pub fn add_pass(&self, g: &mut Graph, hdr: &mut ImageHandle, frame: vk::Buffer) {
+    pub fn add_pass(&self, g: &mut FrameGraph, hdr: &mut ImageHandle, frame: vk::Buffer) {
         let pipeline = self.pipeline;
         let mut pass = g.add_pass("shadow_frustum", PassKind::Raster);
         pass.color_attachment(hdr, LoadOp::Load);

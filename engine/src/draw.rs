@@ -1,0 +1,104 @@
+//! What the passes that draw scene meshes share: the scene-colour and depth formats, the lit
+//! mesh pipeline state and push block, and one draw of an instance's mesh. Forward, shadow,
+//! cube capture, hair and the PRT hero all draw through these; none owns them.
+use crate::context::{GraphicsDesc, SlotDesc};
+use crate::mesh::VERTEX_STRIDE;
+use crate::scene::Scene;
+use ash::vk;
+use glam::{Vec3, Vec4};
+
+pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+pub const SAMPLES: vk::SampleCountFlags = vk::SampleCountFlags::TYPE_4;
+
+/// Push constants of `forward/lit.*`: the model matrix's three affine rows.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct ForwardPush {
+    pub model_rows: [Vec4; 3],
+    /// x: 1 when the draw samples its light map (binding 2).
+    pub lightmap: Vec4,
+    /// rgb: albedo; a: roughness.
+    pub material: Vec4,
+    /// rgb: emitted radiance (scene units), added before fog.
+    pub emission: Vec4,
+}
+
+/// The push constants for drawing instance `i` of `scene` at time `t`.
+pub fn push_for(scene: &Scene, instance: usize, t: f64) -> ForwardPush {
+    let inst = &scene.instances[instance];
+    let m = inst.model(t).transpose();
+    let mat = &scene.meshes[inst.mesh];
+    ForwardPush { model_rows: [m.x_axis, m.y_axis, m.z_axis], lightmap: Vec4::ZERO, material: Vec3::from(mat.albedo).extend(mat.roughness), emission: Vec3::from(mat.emission).extend(0.0) }
+}
+
+/// Where a draw's vertices come from.
+#[derive(Clone, Copy, Debug)]
+pub enum VertexSource {
+    /// A static vertex buffer.
+    Buffer(vk::Buffer),
+    /// Output `k` of the `skinning` pass (a graph buffer).
+    Skinned(usize),
+}
+
+/// One draw of the forward pass (part of an instance's mesh), shared with the shadow pass.
+#[derive(Clone, Copy, Debug)]
+pub struct Draw {
+    pub vertices: VertexSource,
+    pub indices: vk::Buffer,
+    pub count: u32,
+    /// The scene instance whose model matrix it uses.
+    pub instance: usize,
+    /// Index into the forward pass's light maps (0: none; a black texture is bound).
+    pub lightmap: usize,
+}
+
+impl Draw {
+    /// Binds the draw's buffers (`skinned`: the skinning pass's outputs) and draws it.
+    pub fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_, crate::frame_state::FrameState>, skinned: &[rendergraph::ResourceId]) {
+        match self.vertices {
+            VertexSource::Buffer(b) => ctx.bind_vertex_buffer(b),
+            VertexSource::Skinned(k) => ctx.bind_graph_vertex_buffer(skinned[k]),
+        }
+        ctx.bind_index_buffer(self.indices, vk::IndexType::UINT32);
+        ctx.draw_indexed(self.count, 1);
+    }
+}
+
+/// The forward pass's pipeline state for lit meshes (4× MSAA into the scene colour, depth
+/// tested and written, back faces culled, the forward push block); the PRT hero's pipeline
+/// differs only in its shaders and descriptors.
+pub fn lit_desc<'a>(vert: &'a [u32], frag: &'a [u32], hdr_format: &'a [vk::Format; 1], slots: &'a [SlotDesc]) -> GraphicsDesc<'a> {
+    GraphicsDesc {
+        color_formats: hdr_format,
+        depth_format: Some(DEPTH_FORMAT),
+        samples: SAMPLES,
+        vertex_stride: VERTEX_STRIDE,
+        attributes: &crate::mesh::VERTEX_ATTRIBUTES,
+        slots,
+        push_constant_bytes: std::mem::size_of::<ForwardPush>() as u32,
+        depth_test: true,
+        depth_write: true,
+        cull: vk::CullModeFlags::BACK,
+        ..GraphicsDesc::new(vert, frag)
+    }
+}
+
+/// A hero that `forward` draws through its own pipeline (the PRT hero): plain data its
+/// technique hands over, so `forward` knows nothing of PRT.
+pub struct HeroDraw<'a> {
+    pub instance: usize,
+    pub pipeline: crate::context::Pipeline,
+    /// Per part: the skinned mesh it draws (`None`: the static part) and the graph buffer of
+    /// its per-vertex data (PRT: the world transfer).
+    pub parts: Vec<(Option<usize>, &'a rendergraph::BufferHandle)>,
+    /// The frame's SH coefficients.
+    pub coeffs: &'a rendergraph::BufferHandle,
+    /// The capture atlas (reflections).
+    pub atlas: &'a rendergraph::ImageHandle,
+    pub atlas_sampler: vk::Sampler,
+    /// pc.lightmap: y band 1 per pixel, z the light to skip, w the bump.
+    pub knobs: Vec4,
+    /// pc.emission.a: the capture's face size.
+    pub face: f32,
+}

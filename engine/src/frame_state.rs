@@ -1,0 +1,105 @@
+//! One frame's state, computed once from `(Scene, FrameParams)` before any pass is recorded:
+//! the shot script's overrides, the camera, the lights and the `Frame` uniform block. Every
+//! technique reads it (`PassContext::frame` hands it to each pass), so none depends on another
+//! having prepared its camera first.
+use crate::context::Context;
+use crate::error::{EngineError, Result};
+use crate::frame::FrameParams;
+use crate::memory::Buffer;
+use crate::scene::{Light, Scene, ShotOverrides, ShotScript};
+use crate::view::{camera_state, frame_uniforms, CameraState, FrameUniforms, MAX_LIGHTS};
+use ash::vk;
+
+/// What every pass of one frame reads.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameState {
+    pub params: FrameParams,
+    /// The shot script's values (only the usable ones are applied).
+    pub overrides: ShotOverrides,
+    pub camera: CameraState,
+    pub uniforms: FrameUniforms,
+}
+
+impl FrameState {
+    /// Simulated seconds since the shot started.
+    pub fn time(&self) -> f64 {
+        self.params.time
+    }
+}
+
+/// The frame constants: the lights of the `Frame` block, the shot scripts, and the uniform
+/// buffer the block is written into (one frame in flight, so one buffer).
+pub struct FrameConstants {
+    buffer: Buffer,
+    lights: Vec<Light>,
+    /// Per shot, its Lua script if it has one, and the last error reported from it.
+    scripts: Vec<Option<ShotScript>>,
+    last_script_error: Option<String>,
+}
+
+impl FrameConstants {
+    /// `extra_lights`: lights the scene implies, such as the sun extracted from its sky.
+    pub fn new(ctx: &Context, scene: &Scene, extra_lights: &[Light]) -> Result<Self> {
+        let lights: Vec<Light> = scene.lights.iter().chain(extra_lights).copied().collect();
+        let shadow_slots = scene.shadow.is_some() as usize;
+        if lights.len() + shadow_slots > MAX_LIGHTS {
+            return Err(EngineError::Io {
+                path: scene.path.clone(),
+                reason: format!("{} lights (counting the sky's sun and the shadow light); the forward pass takes {MAX_LIGHTS}", lights.len() + shadow_slots),
+            });
+        }
+        // Scripts load before anything is made, so a bad one leaks nothing.
+        let scripts = scene.shots.iter().map(|s| s.script.as_deref().map(ShotScript::load).transpose()).collect::<std::result::Result<Vec<_>, _>>().map_err(EngineError::Script)?;
+        let buffer = Buffer::with_data(ctx, "frame.constants", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
+        Ok(FrameConstants { buffer, lights, scripts, last_script_error: None })
+    }
+
+    /// Runs the shot's script, if any (an error is reported once and its last good values
+    /// stay), and computes the frame's camera and uniform block.
+    pub fn state(&mut self, scene: &Scene, params: &FrameParams) -> FrameState {
+        let (shot, local) = scene.shot_at(params.time);
+        let overrides = match self.scripts.get_mut(shot).and_then(Option::as_mut) {
+            None => ShotOverrides::default(),
+            Some(script) => {
+                let (o, err) = script.update(local);
+                if err.is_some() && err != self.last_script_error {
+                    eprintln!("shot script error, keeping its last good values: {}", err.as_deref().unwrap_or_default());
+                }
+                self.last_script_error = err;
+                o
+            }
+        };
+        let uniforms = frame_uniforms(scene, &self.lights, &overrides, params.time, params.width, params.height);
+        let camera = camera_state(scene, &overrides, params.time, params.width, params.height);
+        FrameState { params: *params, overrides, camera, uniforms }
+    }
+
+    /// Writes the frame's uniform block. Call after the previous frame's fence was waited on.
+    pub fn write(&mut self, state: &FrameState) -> Result<()> {
+        self.buffer.write(&[state.uniforms])
+    }
+
+    /// The `Frame` uniform buffer (forward, shadow, sky, cube capture and the frustum view read it).
+    pub fn buffer(&self) -> vk::Buffer {
+        self.buffer.buffer
+    }
+
+    /// The lights of the `Frame` block, in order (the scene's, then the sky's sun).
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        self.buffer.destroy(ctx);
+    }
+}
+
+/// Every engine frame graph: its passes read the frame's [`FrameState`].
+pub type FrameGraph = rendergraph::Graph<FrameState>;
+
+impl From<FrameParams> for FrameState {
+    /// A frame state with only its parameters (runners and tests without a scene camera).
+    fn from(params: FrameParams) -> Self {
+        FrameState { params, ..Default::default() }
+    }
+}

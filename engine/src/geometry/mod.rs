@@ -1,0 +1,186 @@
+//! A scene's meshes on the GPU, shared by every technique that draws them: static parts,
+//! skinned meshes (with the glTF scene whose animation moves each) and light maps. Forward,
+//! shadow, cube capture, the PRT hero and hair read this; none of them owns it.
+mod skinned;
+
+pub use skinned::{joint_matrices, skinned_meshes, SkinVertex, SkinnedMesh};
+
+use crate::frame_state::FrameGraph;
+use crate::assets::{load_exr_rgb, GltfScene, RgbImage};
+use crate::context::Context;
+use crate::draw::{Draw, VertexSource};
+use crate::error::Result;
+use crate::memory::Image;
+use crate::mesh::{torus, GpuMesh, MeshData};
+use crate::scene::{MeshSource, Scene};
+use ash::vk;
+use glam::Mat4;
+use rendergraph::{Access, ImageDesc, ImageHandle, ImageImport, Stage};
+
+/// Light maps are float16 (filterable on every device); the room's procedural map is this size.
+pub const LIGHTMAP_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+pub const LIGHTMAP_SIZE: (usize, usize) = (192, 128);
+
+/// A scene mesh on the GPU: its static part and the skinned meshes it holds.
+struct MeshParts {
+    static_mesh: Option<GpuMesh>,
+    /// Index into `SceneGeometry::lightmaps` (0: none).
+    lightmap: usize,
+    /// Indices into `SceneGeometry::skinned`.
+    skinned: Vec<usize>,
+}
+
+pub struct SceneGeometry {
+    meshes: Vec<MeshParts>,
+    /// Skinned meshes, and the glTF scene (index into `gltf`) whose animation moves each.
+    pub skinned: Vec<SkinnedMesh>,
+    skinned_scene: Vec<usize>,
+    gltf: Vec<GltfScene>,
+    /// Index 0: a black texture for draws without a light map; then the scene's, in mesh order.
+    lightmaps: Vec<Image>,
+    /// The instances, as (mesh index) per instance, for `draws`.
+    instance_meshes: Vec<usize>,
+    /// The PRT hero mesh's static vertices as uploaded (for its bake), when the scene has one.
+    pub hero_static: Option<MeshData>,
+}
+
+impl SceneGeometry {
+    /// Loads every mesh and light map of `scene` and uploads them. Every file is read before
+    /// anything is uploaded, so a bad asset leaks nothing; an upload error frees what was made.
+    pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
+        let lightmap_data = scene.meshes.iter().filter_map(|m| m.lightmap.as_ref()).map(|p| load_exr_rgb(p)).collect::<std::result::Result<Vec<_>, _>>()?;
+        let mut gltf = Vec::new();
+        let mut cpu = Vec::new();
+        for m in &scene.meshes {
+            cpu.push(match &m.source {
+                MeshSource::Torus(t) => (torus(t.major, t.minor, t.rings, t.sides), None),
+                MeshSource::Plane(p) => (crate::mesh::plane(p.size), None),
+                MeshSource::Room(r) => (crate::lighting::lightmap::room(r.size, LIGHTMAP_SIZE.0, LIGHTMAP_SIZE.1), None),
+                MeshSource::Gltf(p) => {
+                    let options = crate::assets::LoadOptions { skip_images: true, ..Default::default() };
+                    let g = crate::assets::load_gltf_with(p, &options)?;
+                    let data = crate::mesh::from_gltf(&g);
+                    gltf.push(g);
+                    (data, Some(gltf.len() - 1))
+                }
+            });
+        }
+        let hero_static = scene.prt.as_ref().map(|p| cpu[p.hero_mesh].0.clone());
+        let instance_meshes = scene.instances.iter().map(|i| i.mesh).collect();
+        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), gltf, lightmaps: Vec::new(), instance_meshes, hero_static };
+        match geo.upload_lightmaps(ctx, lightmap_data).and_then(|_| geo.upload(ctx, scene, cpu)) {
+            Ok(()) => Ok(geo),
+            Err(e) => {
+                geo.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    /// Uploads a black 1×1 texture (index 0, bound for draws without a light map) and the
+    /// scene's light maps, in mesh order.
+    fn upload_lightmaps(&mut self, ctx: &Context, maps: Vec<RgbImage>) -> Result<()> {
+        let texel = |p: [f32; 3]| p.map(|c| half::f16::from_f32(if c.is_finite() { c.clamp(0.0, 65504.0) } else { 0.0 }));
+        let black = ImageDesc::new_2d(LIGHTMAP_FORMAT, 1, 1);
+        // Named as the graph imports them (`lightmap_<index>`), so captures show one name.
+        self.lightmaps.push(Image::upload(ctx, "lightmap_0", &black, &[[half::f16::ZERO; 4]])?);
+        for map in &maps {
+            let texels: Vec<[half::f16; 4]> = map.data.iter().map(|p| { let [r, g, b] = texel(*p); [r, g, b, half::f16::ONE] }).collect();
+            let desc = ImageDesc::new_2d(LIGHTMAP_FORMAT, map.width as u32, map.height as u32);
+            let name = format!("lightmap_{}", self.lightmaps.len());
+            self.lightmaps.push(Image::upload(ctx, &name, &desc, &texels)?);
+        }
+        Ok(())
+    }
+
+    fn upload(&mut self, ctx: &Context, scene: &Scene, cpu: Vec<(MeshData, Option<usize>)>) -> Result<()> {
+        let mut next_lightmap = 1;
+        for ((data, g), m) in cpu.into_iter().zip(&scene.meshes) {
+            let lightmap = if m.lightmap.is_some() { next_lightmap += 1; next_lightmap - 1 } else { 0 };
+            let mut parts = MeshParts { static_mesh: None, lightmap, skinned: Vec::new() };
+            if let Some(g) = g {
+                for mut sk in skinned_meshes(&self.gltf[g]) {
+                    let joints = self.gltf[g].skins[sk.skin].joints.len();
+                    let uploaded = sk.upload(ctx, joints);
+                    parts.skinned.push(self.skinned.len());
+                    self.skinned.push(sk);
+                    self.skinned_scene.push(g);
+                    uploaded?;
+                }
+            }
+            if !data.indices.is_empty() {
+                match GpuMesh::upload(ctx, &format!("{}.{}", scene.name, m.name), &data) {
+                    Ok(mesh) => parts.static_mesh = Some(mesh),
+                    Err(e) => {
+                        self.meshes.push(parts);
+                        return Err(e);
+                    }
+                }
+            }
+            self.meshes.push(parts);
+        }
+        Ok(())
+    }
+
+    /// Writes every skinned mesh's joint matrices at time `t`. Call after the previous frame's
+    /// fence was waited on.
+    pub fn write_joints(&mut self, t: f64) -> Result<()> {
+        for (m, &g) in self.skinned.iter_mut().zip(&self.skinned_scene) {
+            m.write_joints(&joint_matrices(&self.gltf[g], m.skin, t))?;
+        }
+        Ok(())
+    }
+
+    /// The light maps, for binding as imported images (index 0 is the black one).
+    pub fn lightmaps(&self) -> &[Image] {
+        &self.lightmaps
+    }
+
+    /// Imports the light maps (read-only; index 0 is the black one), to bind once in
+    /// `lightmaps()` order.
+    pub fn import_lightmaps(&self, g: &mut FrameGraph) -> Vec<ImageHandle> {
+        let import = ImageImport { initial: Some(Access::SampledRead(Stage::Fragment)), final_access: Access::SampledRead(Stage::Fragment), read_only: true };
+        self.lightmaps.iter().enumerate().map(|(k, img)| g.import_image(&format!("lightmap_{k}"), img.desc.clone(), import)).collect()
+    }
+
+    /// What the scene draws: each instance's static part and skinned meshes.
+    pub fn draws(&self) -> Vec<Draw> {
+        let mut out = Vec::new();
+        for (instance, &mesh) in self.instance_meshes.iter().enumerate() {
+            let parts = &self.meshes[mesh];
+            if let Some(m) = &parts.static_mesh {
+                out.push(Draw { vertices: VertexSource::Buffer(m.vertices.buffer), indices: m.indices.buffer, count: m.index_count, instance, lightmap: parts.lightmap });
+            }
+            for &k in &parts.skinned {
+                let s = &self.skinned[k];
+                out.push(Draw { vertices: VertexSource::Skinned(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0 });
+            }
+        }
+        out
+    }
+
+    /// Skinned mesh `k`'s joint matrices at time `t` (its animation, as the skinning pass uses).
+    pub fn joint_matrices(&self, k: usize, t: f64) -> Vec<Mat4> {
+        joint_matrices(&self.gltf[self.skinned_scene[k]], self.skinned[k].skin, t)
+    }
+
+    /// The skinned meshes (indices into `skinned`) of scene mesh `mesh`.
+    pub fn skinned_of_mesh(&self, mesh: usize) -> &[usize] {
+        &self.meshes[mesh].skinned
+    }
+
+    /// Frees the meshes and light maps. The GPU must be done with them.
+    pub fn destroy(&mut self, ctx: &Context) {
+        for m in self.meshes.drain(..) {
+            if let Some(s) = m.static_mesh {
+                s.destroy(ctx);
+            }
+        }
+        for mut s in self.skinned.drain(..) {
+            s.destroy(ctx);
+        }
+        for l in self.lightmaps.drain(..) {
+            l.destroy(ctx);
+        }
+    }
+}

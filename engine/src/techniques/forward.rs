@@ -1,0 +1,220 @@
+//! The `forward` pass: every instance of a scene, lit by its directional lights, drawn into a
+//! float16 4× MSAA target with a D32 depth buffer and resolved through a dynamic-rendering
+//! resolve attachment.
+use crate::frame_state::FrameGraph;
+use crate::context::{Context, Pipeline, SlotDesc};
+use crate::draw::{lit_desc, push_for, Draw, HeroDraw, VertexSource, SAMPLES};
+pub use crate::draw::{DEPTH_FORMAT, HDR_FORMAT};
+use crate::error::Result;
+pub use crate::geometry::{LIGHTMAP_FORMAT, LIGHTMAP_SIZE};
+pub use crate::view::{view_proj, MAX_LIGHTS};
+use crate::scene::Scene;
+use ash::vk;
+use glam::Vec4;
+use rendergraph::executor::Binding;
+use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId, Stage};
+
+/// The f64 CPU twin of `brdf_cos` in `forward/lit.frag`: Lambert diffuse plus GGX specular with
+/// Smith-Schlick visibility and Schlick's Fresnel (F0 = 0.04), times cos θ_l, for unit vectors
+/// `n`, `l`, `v`. Radiance out = this × the light's irradiance at normal incidence.
+pub fn brdf_cos_f64(n: glam::DVec3, l: glam::DVec3, v: glam::DVec3, albedo: [f64; 3], roughness: f64) -> [f64; 3] {
+    let ndl = n.dot(l).max(0.0);
+    let ndv = n.dot(v).max(1e-4);
+    if ndl <= 0.0 {
+        return [0.0; 3];
+    }
+    let lv = l + v;
+    let h = if lv.length_squared() > 1e-12 { lv.normalize() } else { n };
+    let a = (roughness * roughness).max(1e-3);
+    let a2 = a * a;
+    let ndh = n.dot(h).max(0.0);
+    let denom = ndh * ndh * (a2 - 1.0) + 1.0;
+    let d = a2 / (std::f64::consts::PI * denom * denom);
+    let k = 0.5 * a;
+    let g = (ndl / (ndl * (1.0 - k) + k)) * (ndv / (ndv * (1.0 - k) + k));
+    let fresnel = 0.04 + 0.96 * (1.0 - v.dot(h).max(0.0)).powi(5);
+    let specular = d * g * fresnel / (4.0 * ndl * ndv);
+    albedo.map(|c| (c / std::f64::consts::PI * (1.0 - fresnel) + specular) * ndl)
+}
+
+/// What the `forward` pass draws on and reads.
+pub struct ForwardInputs<'a> {
+    /// The MSAA colour target, cleared to the background unless `load` (a sky was drawn first).
+    pub msaa: ImageHandle,
+    pub load: bool,
+    /// The shadow light's depth map, when the scene has one.
+    pub shadow: Option<&'a ImageHandle>,
+    /// The skinning pass's vertex buffers.
+    pub skinned: &'a [BufferHandle],
+    /// The light maps, imported by `SceneGeometry::import_lightmaps`.
+    pub lightmaps: &'a [ImageHandle],
+    /// The scene's draws (`SceneGeometry::draws`).
+    pub draws: Vec<Draw>,
+    /// The frame constants' uniform buffer.
+    pub frame: vk::Buffer,
+    /// A hero drawn through its own pipeline (the PRT hero), when the scene has one.
+    pub hero: Option<HeroDraw<'a>>,
+    pub width: u32,
+    pub height: u32,
+}
+
+pub struct Forward {
+    pipeline: Pipeline,
+    /// The scene colour's format (`techniques::hdr::format`).
+    pub hdr_format: vk::Format,
+    scene: Scene,
+    shadow_sampler: vk::Sampler,
+    lightmap_sampler: vk::Sampler,
+}
+
+impl Forward {
+    pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
+        let hdr_format = crate::techniques::hdr::format(scene.scene_colour);
+        let shadowed = scene.shadow.is_some();
+        let slots = [
+            SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT },
+            SlotDesc { binding: 2, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
+            SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
+        ];
+        // The shadowed permutation samples the shadow map; the other has no binding 1.
+        let frag = if shadowed { whiteout_spirv::compile("forward/lit.frag", &[("SHADOW", "1")])? } else { whiteout_spirv::get("forward/lit.frag")?.to_vec() };
+        let formats = [hdr_format];
+        let desc = lit_desc(whiteout_spirv::get("forward/lit.vert")?, &frag, &formats, &slots[..if shadowed { 3 } else { 2 }]);
+        let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;
+        let samplers = ctx.shadow_sampler().and_then(|s| match ctx.sampler(true) {
+            Ok(l) => Ok((s, l)),
+            Err(e) => {
+                ctx.release_sampler(s);
+                Err(e)
+            }
+        });
+        match samplers {
+            Ok((shadow_sampler, lightmap_sampler)) => Ok(Forward { pipeline, hdr_format, scene: scene.clone(), shadow_sampler, lightmap_sampler }),
+            Err(e) => {
+                ctx.release_pipeline(&pipeline);
+                Err(e)
+            }
+        }
+    }
+
+    /// Creates the 4× MSAA scene-colour target the sky (if any) and `forward` draw into.
+    pub fn create_target(&self, g: &mut FrameGraph, width: u32, height: u32) -> ImageHandle {
+        g.create_image("hdr_msaa", ImageDesc::new_2d(self.hdr_format, width, height).samples(SAMPLES))
+    }
+
+    /// Adds the `forward` pass (see [`ForwardInputs`]); returns the resolved single-sample HDR
+    /// image, the light maps' ids and the MSAA depth (soft particles read it).
+    pub fn add_passes(&self, g: &mut FrameGraph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>, ImageHandle) {
+        let ForwardInputs { mut msaa, load, shadow, skinned, lightmaps, draws, frame, hero, width, height } = inputs;
+        let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
+        let mut hdr = g.create_image("hdr", ImageDesc::new_2d(self.hdr_format, width, height));
+        let pipeline = self.pipeline;
+        let shadow_binding = shadow.map(|h| Binding::Sampled { binding: 1, image: h.id(), sampler: self.shadow_sampler });
+        let lightmap_sampler = self.lightmap_sampler;
+        let scene = self.scene.clone();
+        let [r, gr, b] = scene.background;
+        let mut pass = g.add_pass("forward", PassKind::Raster);
+        pass.color_attachment(&mut msaa, if load { LoadOp::Load } else { LoadOp::Clear([r, gr, b, 1.0]) });
+        pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
+        pass.resolve_into(&msaa, &mut hdr);
+        if let Some(h) = shadow {
+            pass.read_image(h, Access::SampledRead(Stage::Fragment));
+        }
+        for b in skinned {
+            pass.read_buffer(b, Access::VertexBuffer);
+        }
+        for l in lightmaps {
+            pass.read_image(l, Access::SampledRead(Stage::Fragment));
+        }
+        let hero = hero.as_ref().map(|h| hero_draws(&mut pass, h, &draws));
+        let draws: Vec<Draw> = draws.into_iter().filter(|d| hero.as_ref().is_none_or(|h| d.instance != h.instance)).collect();
+        let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
+        let lightmap_ids: Vec<ResourceId> = lightmaps.iter().map(ImageHandle::id).collect();
+        let imported = lightmap_ids.clone();
+        pass.record(move |ctx| {
+            let f = ctx.frame().params;
+            ctx.bind_pipeline(&pipeline);
+            let uniforms = Binding::ExternalUniform { binding: 0, buffer: frame };
+            if let Some(h) = &hero {
+                h.record(ctx, &scene, f.time, [uniforms, Binding::Sampled { binding: 2, image: lightmap_ids[0], sampler: lightmap_sampler }], shadow_binding, &skinned);
+                ctx.bind_pipeline(&pipeline);
+            }
+            for d in &draws {
+                let lightmap = Binding::Sampled { binding: 2, image: lightmap_ids[d.lightmap], sampler: lightmap_sampler };
+                match shadow_binding {
+                    Some(s) => ctx.push_bindings(&pipeline, &[uniforms, lightmap, s]),
+                    None => ctx.push_bindings(&pipeline, &[uniforms, lightmap]),
+                }
+                let mut push = push_for(&scene, d.instance, f.time);
+                push.lightmap.x = (d.lightmap > 0) as u32 as f32;
+                ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
+                d.record(ctx, &skinned);
+            }
+        });
+        (hdr, imported, depth)
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.release_pipeline(&self.pipeline);
+        ctx.release_sampler(self.shadow_sampler);
+        ctx.release_sampler(self.lightmap_sampler);
+    }
+}
+
+/// The hero's draws through the PRT pipeline, with what each reads.
+struct HeroDraws {
+    instance: usize,
+    pipeline: Pipeline,
+    /// Per draw: the draw and its part's world-transfer buffer.
+    draws: Vec<(Draw, ResourceId)>,
+    coeffs: ResourceId,
+    atlas: ResourceId,
+    atlas_sampler: vk::Sampler,
+    /// pc.lightmap: y band 1 per pixel, z the light to skip, w the bump; pc.emission.a the face.
+    knobs: Vec4,
+    face: f32,
+}
+
+/// Declares the hero's reads on the forward pass and picks its draws.
+fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameState>, h: &HeroDraw<'_>, draws: &[Draw]) -> HeroDraws {
+    pass.read_buffer(h.coeffs, Access::StorageRead(Stage::Vertex));
+    for (_, w) in &h.parts {
+        pass.read_buffer(w, Access::StorageRead(Stage::Vertex));
+    }
+    pass.read_image(h.atlas, Access::SampledRead(Stage::Fragment));
+    let mine = draws
+        .iter()
+        .filter(|d| d.instance == h.instance)
+        .filter_map(|d| {
+            let skinned = match d.vertices {
+                VertexSource::Skinned(k) => Some(k),
+                VertexSource::Buffer(_) => None,
+            };
+            h.parts.iter().find(|(s, _)| *s == skinned).map(|(_, w)| (*d, w.id()))
+        })
+        .collect();
+    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: h.coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face }
+}
+
+impl HeroDraws {
+    fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_, crate::frame_state::FrameState>, scene: &Scene, t: f64, base: [Binding; 2], shadow: Option<Binding>, skinned: &[ResourceId]) {
+        ctx.bind_pipeline(&self.pipeline);
+        for (d, world) in &self.draws {
+            // The shadow map goes last when the scene has one; no allocation per draw.
+            let b = [
+                base[0],
+                base[1],
+                Binding::StorageBuffer { binding: 4, buffer: self.coeffs },
+                Binding::StorageBuffer { binding: 5, buffer: *world },
+                Binding::Sampled { binding: 6, image: self.atlas, sampler: self.atlas_sampler },
+                shadow.unwrap_or(base[0]),
+            ];
+            ctx.push_bindings(&self.pipeline, &b[..if shadow.is_some() { 6 } else { 5 }]);
+            let mut push = push_for(scene, d.instance, t);
+            push.lightmap = self.knobs;
+            push.emission.w = self.face;
+            ctx.push_constants(&self.pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
+            d.record(ctx, skinned);
+        }
+    }
+}
