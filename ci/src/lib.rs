@@ -8,6 +8,7 @@
 //! local change covering more than 1 % of the pixels even when the mean stays low. These are
 //! tighter than wgpu's (mean 0.02–0.065, p99 ≤ 0.37) because our reference device is
 //! deterministic.
+#![deny(unsafe_code)]
 use std::path::{Path, PathBuf};
 
 pub const MEAN_LIMIT: f32 = 0.01;

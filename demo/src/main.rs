@@ -1,4 +1,5 @@
 //! `whiteout`: the demo binary. Logs and progress go to stderr; JSON goes to stdout.
+#![deny(unsafe_code)]
 mod cli;
 mod bake_prt;
 mod bench;

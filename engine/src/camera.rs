@@ -1,5 +1,6 @@
 //! Camera matrices (right-handed, camera looking down −Z, Vulkan clip space: depth 0..1, +y
 //! down). The glam build on these machines lacks the projection helpers, so they live here.
+#![deny(unsafe_code)]
 use glam::{Mat4, Vec3, Vec4};
 
 /// Perspective projection for Vulkan: vertical field of view `fovy` (radians), depth in

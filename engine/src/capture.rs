@@ -3,6 +3,7 @@
 //!
 //! Files are written under temporary names and renamed at the end, so a failed capture leaves
 //! no partly written output behind.
+#![deny(unsafe_code)]
 use crate::context::Context;
 use crate::error::{EngineError, Result};
 use crate::frame::{FrameParams, Outputs, Target, LDR_BYTES};
@@ -198,7 +199,7 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &m
             rd.end();
             log::info!("RenderDoc captures: {:?}", rd.captures());
         }
-        let ms = r.executor.read_pass_ms(&ctx.gpu()).map_err(crate::renderer::exec_err)?;
+        let ms = r.executor.read_pass_ms(&ctx.gpu()).map_err(crate::error::exec_err)?;
         for (t, m) in times.iter_mut().zip(ms) {
             t.push(*m);
         }

@@ -2,6 +2,7 @@
 //! frame off the GPU: readback for captures, blit for the swapchain.
 //!
 //! `encode_srgb_f64` is the CPU twin of `glsl/display/encode_srgb.comp`.
+#![deny(unsafe_code)]
 use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::Result;
@@ -115,3 +116,10 @@ mod tests {
         assert_eq!(encode_pixel_f64([f64::NAN, f64::INFINITY, f64::NEG_INFINITY]), [0, 255, 0, 255]);
     }
 }
+
+/// How a host readback buffer is imported: written by the frame, read by the host after it.
+pub fn readback_import() -> rendergraph::BufferImport {
+    rendergraph::BufferImport { initial: None, final_access: rendergraph::Access::HostRead, read_only: false }
+}
+
+

@@ -1,6 +1,7 @@
 //! What the passes that draw scene meshes share: the scene-colour and depth formats, the lit
 //! mesh pipeline state and push block, and one draw of an instance's mesh. Forward, shadow,
 //! cube capture, hair and the PRT hero all draw through these; none owns them.
+#![deny(unsafe_code)]
 use crate::context::{GraphicsDesc, SlotDesc};
 use crate::mesh::VERTEX_STRIDE;
 use crate::scene::Scene;

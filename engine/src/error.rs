@@ -1,4 +1,5 @@
 //! One error type for the engine. Every variant's `Display` is a single line a user can act on.
+#![deny(unsafe_code)]
 use ash::vk;
 
 #[derive(Debug, thiserror::Error)]
@@ -25,15 +26,26 @@ pub enum EngineError {
     Io { path: String, reason: String },
     #[error("{0}")]
     Window(String),
+    /// A scene file's error (`scene::SceneError`, converted there: the error module sits
+    /// below every other, so it names none of them).
     #[error("{0}")]
-    Scene(#[from] crate::scene::SceneError),
+    Scene(Box<dyn std::error::Error + Send + Sync>),
+    /// A glTF or EXR asset's error (`assets::AssetError`, converted there).
     #[error("{0}")]
-    Asset(#[from] crate::assets::AssetError),
+    Asset(Box<dyn std::error::Error + Send + Sync>),
     #[error("{0}")]
     Script(String),
 }
 
 pub type Result<T, E = EngineError> = std::result::Result<T, E>;
+
+/// Maps a render-graph executor error into an [`EngineError`].
+pub(crate) fn exec_err(e: rendergraph::executor::ExecError) -> EngineError {
+    match e {
+        rendergraph::executor::ExecError::Vk { call, result } => vk_err(call)(result),
+        other => EngineError::Memory(other.to_string()),
+    }
+}
 
 /// Maps a `vk::Result` into an [`EngineError`], turning `ERROR_DEVICE_LOST` into the clear variant.
 pub(crate) fn vk_err(call: &'static str) -> impl Fn(vk::Result) -> EngineError {

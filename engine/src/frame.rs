@@ -1,37 +1,13 @@
 //! Builds one frame's render graph for a scene and a target, and what the passes read per frame.
+#![deny(unsafe_code)]
 use crate::frame_state::FrameGraph;
+pub use crate::display::readback_import;
 use crate::display::{add_present_blit, add_readback};
-use crate::renderer::SceneObjects;
+pub use crate::frame_state::FrameParams;
+use crate::objects::SceneObjects;
 use crate::techniques::forward::ForwardInputs;
 use ash::vk;
-use rendergraph::{Access, BufferDesc, BufferImport, ImageDesc, ImageImport, ResourceId};
-
-/// Per-frame values every pass closure can read through `PassContext::frame`.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct FrameParams {
-    /// Simulated seconds since the shot started (frame / fps).
-    pub time: f64,
-    pub width: u32,
-    pub height: u32,
-    /// The shot playing (index into `Scene::shots`).
-    pub shot: usize,
-    /// A cut: the first frame, a new shot, or a jump in time. Temporal state (exposure
-    /// adaptation) starts over instead of blending from the previous frame.
-    pub reset: bool,
-    /// Simulated seconds since the previous frame.
-    pub dt: f32,
-}
-
-impl FrameParams {
-    /// Frame parameters at simulated time `time` of `scene`, following `prev` (None: the first
-    /// frame). A change of shot, or time not moving forward, is a cut.
-    pub fn at(scene: &crate::scene::Scene, time: f64, width: u32, height: u32, prev: Option<&FrameParams>) -> Self {
-        let (shot, _) = scene.shot_at(time);
-        let dt = prev.map_or(0.0, |p| time - p.time);
-        let reset = prev.is_none_or(|p| p.shot != shot || !(dt > 0.0));
-        FrameParams { time, width, height, shot, reset, dt: dt.max(0.0) as f32 }
-    }
-}
+use rendergraph::{Access, BufferDesc, ImageDesc, ImageImport, ResourceId};
 
 /// Where a frame goes.
 #[derive(Clone, Copy, Debug)]
@@ -93,9 +69,27 @@ pub struct Outputs {
 pub const LDR_BYTES: u64 = 4;
 pub const HDR_BYTES: u64 = 8;
 
-/// How a host readback buffer is imported: written by the frame, read by the host after it.
-pub fn readback_import() -> BufferImport {
-    BufferImport { initial: None, final_access: Access::HostRead, read_only: false }
+impl SceneObjects {
+    /// The scene's frame graph for `target` (see [`build`]).
+    pub fn build(&self, target: Target, views: Views, width: u32, height: u32) -> (FrameGraph, Outputs) {
+        build(self, target, views, width, height)
+    }
+
+    /// Binds the imported resources that do not change per frame (the sky texture).
+    pub fn bind_static(&self, executor: &mut rendergraph::executor::Executor<crate::frame_state::FrameState>, outputs: &Outputs) {
+        if let (Some(id), Some(sky)) = (outputs.sky_texture, self.sky.as_ref()) {
+            executor.bind_image(id, sky.texture.image, sky.texture.view);
+        }
+        for (&id, img) in outputs.lightmaps.iter().zip(self.geometry.lightmaps()) {
+            executor.bind_image(id, img.image, img.view);
+        }
+        if let Some(id) = outputs.tone_state {
+            executor.bind_buffer(id, self.tonemap.state_buffer());
+        }
+        if let (Some(id), Some(p)) = (outputs.particle_state, &self.particles) {
+            executor.bind_buffer(id, p.sim.state.buffer);
+        }
+    }
 }
 
 /// A scene's frame graph: its passes, the display encode, and the target's output passes.
@@ -198,28 +192,4 @@ fn add_ldr_readback(g: &mut FrameGraph, ldr: &rendergraph::ImageHandle, pixels: 
     add_readback(g, "readback_ldr", ldr, &mut buf);
     g.export_buffer(&buf);
     buf.id()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn scene() -> crate::scene::Scene {
-        let text = "[scene]\nname = \"t\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
-                    [[shot]]\nname = \"a\"\ncamera = \"c\"\nduration = 1.0\n[[shot]]\nname = \"b\"\ncamera = \"c\"\nduration = 1.0\n";
-        crate::scene::Scene::parse("t.toml", text, std::path::Path::new(".")).unwrap()
-    }
-
-    #[test]
-    fn the_first_frame_a_new_shot_and_a_jump_back_are_cuts() {
-        let s = scene();
-        let first = FrameParams::at(&s, 0.0, 8, 8, None);
-        assert!(first.reset && first.shot == 0 && first.dt == 0.0);
-        let next = FrameParams::at(&s, 0.5, 8, 8, Some(&first));
-        assert!(!next.reset && next.shot == 0 && (next.dt - 0.5).abs() < 1e-6);
-        let cut = FrameParams::at(&s, 1.2, 8, 8, Some(&next));
-        assert!(cut.reset && cut.shot == 1, "a new shot is a cut");
-        let back = FrameParams::at(&s, 1.1, 8, 8, Some(&cut));
-        assert!(back.reset && back.dt == 0.0, "time going back is a cut");
-    }
 }

@@ -2,13 +2,40 @@
 //! the shot script's overrides, the camera, the lights and the `Frame` uniform block. Every
 //! technique reads it (`PassContext::frame` hands it to each pass), so none depends on another
 //! having prepared its camera first.
+#![deny(unsafe_code)]
 use crate::context::Context;
 use crate::error::{EngineError, Result};
-use crate::frame::FrameParams;
 use crate::memory::Buffer;
 use crate::scene::{Light, Scene, ShotOverrides, ShotScript};
 use crate::view::{camera_state, frame_uniforms, CameraState, FrameUniforms, MAX_LIGHTS};
 use ash::vk;
+
+/// Per-frame values every pass closure can read through `PassContext::frame`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameParams {
+    /// Simulated seconds since the shot started (frame / fps).
+    pub time: f64,
+    pub width: u32,
+    pub height: u32,
+    /// The shot playing (index into `Scene::shots`).
+    pub shot: usize,
+    /// A cut: the first frame, a new shot, or a jump in time. Temporal state (exposure
+    /// adaptation) starts over instead of blending from the previous frame.
+    pub reset: bool,
+    /// Simulated seconds since the previous frame.
+    pub dt: f32,
+}
+
+impl FrameParams {
+    /// Frame parameters at simulated time `time` of `scene`, following `prev` (None: the first
+    /// frame). A change of shot, or time not moving forward, is a cut.
+    pub fn at(scene: &crate::scene::Scene, time: f64, width: u32, height: u32, prev: Option<&FrameParams>) -> Self {
+        let (shot, _) = scene.shot_at(time);
+        let dt = prev.map_or(0.0, |p| time - p.time);
+        let reset = prev.is_none_or(|p| p.shot != shot || !(dt > 0.0));
+        FrameParams { time, width, height, shot, reset, dt: dt.max(0.0) as f32 }
+    }
+}
 
 /// What every pass of one frame reads.
 #[derive(Clone, Copy, Debug, Default)]
@@ -101,5 +128,29 @@ impl From<FrameParams> for FrameState {
     /// A frame state with only its parameters (runners and tests without a scene camera).
     fn from(params: FrameParams) -> Self {
         FrameState { params, ..Default::default() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene() -> crate::scene::Scene {
+        let text = "[scene]\nname = \"t\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\n\
+                    [[shot]]\nname = \"a\"\ncamera = \"c\"\nduration = 1.0\n[[shot]]\nname = \"b\"\ncamera = \"c\"\nduration = 1.0\n";
+        crate::scene::Scene::parse("t.toml", text, std::path::Path::new(".")).unwrap()
+    }
+
+    #[test]
+    fn the_first_frame_a_new_shot_and_a_jump_back_are_cuts() {
+        let s = scene();
+        let first = FrameParams::at(&s, 0.0, 8, 8, None);
+        assert!(first.reset && first.shot == 0 && first.dt == 0.0);
+        let next = FrameParams::at(&s, 0.5, 8, 8, Some(&first));
+        assert!(!next.reset && next.shot == 0 && (next.dt - 0.5).abs() < 1e-6);
+        let cut = FrameParams::at(&s, 1.2, 8, 8, Some(&next));
+        assert!(cut.reset && cut.shot == 1, "a new shot is a cut");
+        let back = FrameParams::at(&s, 1.1, 8, 8, Some(&cut));
+        assert!(back.reset && back.dt == 0.0, "time going back is a cut");
     }
 }

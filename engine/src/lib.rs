@@ -2,6 +2,7 @@
 //! passes of a render graph (`rendergraph`).
 pub mod assets;
 pub mod camera;
+pub mod color;
 pub mod capture;
 pub mod context;
 pub mod display;
@@ -13,6 +14,7 @@ pub mod geometry;
 pub mod lighting;
 pub mod memory;
 pub mod mesh;
+pub mod objects;
 pub mod renderdoc;
 pub mod scene;
 pub mod sh;

@@ -1,4 +1,5 @@
 //! Procedural meshes (no package ships what the smoke scene needs) and their GPU buffers.
+#![deny(unsafe_code)]
 use crate::context::Context;
 use crate::error::Result;
 use crate::memory::Buffer;

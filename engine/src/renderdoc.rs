@@ -2,6 +2,7 @@
 //! with StartFrameCapture/EndFrameCapture. The API is only there when RenderDoc injected
 //! itself (`renderdoccmd capture -c PREFIX whiteout capture ... --renderdoc`); the crate
 //! never loads the library on its own.
+#![deny(unsafe_code)]
 use crate::error::{EngineError, Result};
 
 pub struct FrameCapture(renderdoc::RenderDoc<renderdoc::V110>);

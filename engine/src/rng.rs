@@ -1,6 +1,7 @@
 //! The deterministic generator of the tests' and benches' random inputs: Marsaglia's
 //! xorshift64 (13, 7, 17). Not for anything statistical (the baker has its own seeded
 //! SplitMix64 per vertex); a fixed seed gives the same data on every machine.
+#![deny(unsafe_code)]
 
 /// The state is the last output; seed with any non-zero value.
 #[derive(Clone, Debug)]

@@ -1,4 +1,5 @@
 //! `stats.json`: what a capture measured. Keys follow conventions.md.
+#![deny(unsafe_code)]
 use serde::Serialize;
 use std::collections::BTreeMap;
 

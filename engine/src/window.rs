@@ -1,6 +1,7 @@
 //! `whiteout run`: a winit window with a FIFO swapchain. Survives resize, minimize and
 //! out-of-date/suboptimal swapchains; quits on Esc or close. `--frames N --screenshot FILE`
 //! makes it unattended.
+#![deny(unsafe_code)]
 use crate::capture::{write_png, CapturedFrame};
 use crate::context::{Acquired, Context, ContextDesc, Surface, Swapchain};
 use crate::error::{EngineError, Result};

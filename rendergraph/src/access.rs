@@ -4,6 +4,7 @@
 //! the synchronization2 stage mask, access mask, image layout, whether it writes, and which
 //! usage flags the resource must be created with. Barrier generation, usage inference and
 //! validation all read [`Access::info`]; nothing else in the crate hard-codes a stage or layout.
+#![deny(unsafe_code)]
 
 use ash::vk;
 

@@ -4,6 +4,7 @@
 //! shape rarely changes, so compiling is skipped whenever the shape hash matches. A hit
 //! costs one allocation-free walk of the declaration and a linear search of a few entries.
 //! The cache belongs to one device: memory requirements are not part of the key.
+#![deny(unsafe_code)]
 
 use crate::error::GraphError;
 use crate::graph::Graph;

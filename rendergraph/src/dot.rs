@@ -5,6 +5,7 @@
 //! pass transitions the image's layout is labelled `OLD->NEW`. Transient resources that share
 //! memory in one heap are drawn inside `cluster_heapN_slotM`. Everything is emitted from
 //! vectors in index order; no hash map is iterated and no pointer is printed.
+#![deny(unsafe_code)]
 
 use crate::graph::{AccessDecl, Declarations};
 use crate::plan::Plan;

@@ -1,5 +1,6 @@
 //! Compile errors. Every message names the pass and resource, because the graph is built by
 //! engine code far from where the mistake shows up; ids alone would send the reader hunting.
+#![deny(unsafe_code)]
 
 use crate::access::Access;
 use crate::resource::ResourceId;

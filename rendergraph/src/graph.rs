@@ -2,6 +2,7 @@
 //!
 //! Declaring records data only; every check happens in [`Graph::compile`], so that a mistake
 //! becomes a named [`GraphError`] instead of a panic deep inside engine code.
+#![deny(unsafe_code)]
 
 use crate::access::Access;
 use crate::error::GraphError;

@@ -6,6 +6,7 @@
 //! each and byte strings go eight bytes at a time, which makes a cache hit several times
 //! cheaper. Each step `h = (h ^ w) * PRIME` is a bijection of the state for a fixed word, so
 //! two inputs that differ in a single word always hash differently.
+#![deny(unsafe_code)]
 
 use std::hash::Hasher;
 

@@ -1,4 +1,5 @@
 //! The compiled plan: everything the executor needs, as plain data.
+#![deny(unsafe_code)]
 
 use crate::graph::{LoadOp, PassKind};
 use crate::resource::{PassId, ResourceId};

@@ -3,6 +3,7 @@
 //! The executor implements [`MemoryRequirements`] with `vkGetDeviceImageMemoryRequirements`
 //! (or a throwaway image); [`NullDevice`] is a deterministic model so that tests, benches and
 //! `whiteout graph` compile plans without a GPU (AMD RPS's "null runtime device").
+#![deny(unsafe_code)]
 
 use crate::resource::{BufferDesc, ImageDesc};
 use ash::vk;

@@ -1,4 +1,5 @@
 //! Resource identities, versioned handles and descriptions.
+#![deny(unsafe_code)]
 
 use crate::access::Access;
 use ash::vk;

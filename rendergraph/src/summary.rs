@@ -2,6 +2,7 @@
 //!
 //! Written by hand so the crate needs no serde; keys and their order are fixed by
 //! conventions.md, and the output is byte-for-byte deterministic.
+#![deny(unsafe_code)]
 
 use crate::plan::TransientBytes;
 use std::fmt::Write;

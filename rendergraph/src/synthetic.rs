@@ -1,5 +1,6 @@
 //! Synthetic graphs for benches, tests and `whiteout graph` smoke runs. They declare passes
 //! only (no recording closures) and compile with [`crate::NullDevice`].
+#![deny(unsafe_code)]
 
 use crate::access::{Access, Stage};
 use crate::graph::{Graph, LoadOp, PassKind};

@@ -4,6 +4,7 @@
 //! * [`compile`] compiles a shader at run time with extra `#define`s, from the embedded sources:
 //!   this is how knobs such as SH order or histogram bin counts pick a permutation.
 //! * [`SourceTree::read_dir`] reads a tree from disk, for hot reload and for tests.
+#![deny(unsafe_code)]
 
 mod compile;
 

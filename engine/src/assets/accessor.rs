@@ -7,7 +7,7 @@
 use gltf::accessor::{DataType, Dimensions};
 
 use super::gltf_file::GltfFile;
-use super::{AssetError, ErrorKind};
+use super::error::{AssetError, ErrorKind};
 
 /// Most elements an accessor without a buffer view (all zeros, possibly sparse) may declare;
 /// guards against a tiny file asking for gigabytes.

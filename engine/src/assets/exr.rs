@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use exr::prelude::{ReadChannels, ReadLayers};
 
-use super::{guard, AssetError, ErrorKind};
+use super::error::{guard, AssetError, ErrorKind};
 
 const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
 

@@ -9,7 +9,7 @@ use glam::{Quat, Vec3};
 use super::accessor;
 use super::gltf_file::GltfFile;
 use super::gltf_scene::Trs;
-use super::{AssetError, ErrorKind};
+use super::error::{AssetError, ErrorKind};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Property {

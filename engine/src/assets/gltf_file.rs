@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{io_message, AssetError, ErrorKind};
+use super::error::{io_message, AssetError, ErrorKind};
 
 /// Extensions that may appear in `extensionsRequired`: their data is read correctly here
 /// (quantized attributes go through the same checked accessor reader).

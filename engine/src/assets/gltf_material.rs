@@ -5,7 +5,7 @@
 //! formats (KTX2, WebP) fail with a clear "cannot decode" error naming the image.
 
 use super::gltf_file::{resolve_uri, GltfFile};
-use super::{AssetError, ErrorKind};
+use super::error::{AssetError, ErrorKind};
 
 /// A texture slot: which image it samples and with which UV set (0 = `uv0`, 1 = `uv1`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -125,7 +125,7 @@ fn load_image(file: &GltfFile, img: &gltf::Image) -> Result<Image, AssetError> {
             (bytes.to_vec(), format!("bufferView {}", view.index()))
         }
     };
-    let decoded = super::guard(&file.path, "image decoder", || {
+    let decoded = super::error::guard(&file.path, "image decoder", || {
         image::load_from_memory(&bytes)
             .map_err(|e| file.err(ErrorKind::Decode, format!("cannot decode {source}: {e}")))
     })?;

@@ -5,7 +5,7 @@ use gltf::Semantic;
 
 use super::accessor;
 use super::gltf_file::GltfFile;
-use super::{AssetError, ErrorKind};
+use super::error::{AssetError, ErrorKind};
 
 /// What to do when a primitive has no NORMAL attribute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

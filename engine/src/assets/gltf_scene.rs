@@ -9,7 +9,8 @@ use super::gltf_anim::{self, Animation, Pose};
 use super::gltf_file::{self, GltfFile};
 use super::gltf_material::{self, Image, Material};
 use super::gltf_mesh::{self, Mesh, MissingNormals};
-use super::{accessor, guard, AssetError, ErrorKind};
+use super::accessor;
+use super::error::{guard, AssetError, ErrorKind};
 
 /// Options for [`load_gltf_with`].
 #[derive(Clone, Copy, Debug, Default)]

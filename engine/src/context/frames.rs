@@ -1,6 +1,6 @@
 //! Command buffers for frames: record, submit (optionally waiting on / signalling swapchain
 //! semaphores), wait.
-use super::Context;
+use super::device::Context;
 use crate::error::{vk_err, Result};
 use ash::vk;
 

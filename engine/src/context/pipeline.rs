@@ -1,7 +1,7 @@
 //! Pipeline creation. Every pipeline uses push descriptors (set 0) and push constants, and
 //! dynamic viewport/scissor, so passes need no descriptor pools. The context owns what it
 //! creates and destroys it when it is dropped.
-use super::Context;
+use super::device::Context;
 use crate::error::{vk_err, Result};
 use ash::vk;
 pub use rendergraph::executor::Pipeline;

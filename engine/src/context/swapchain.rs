@@ -1,6 +1,6 @@
 //! Window surface and swapchain (FIFO). Out-of-date and suboptimal swapchains are reported to
 //! the caller, which recreates them.
-use super::{Context, ContextDesc};
+use super::device::{Context, ContextDesc};
 use crate::error::{vk_err, EngineError, Result};
 use ash::vk;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};

@@ -1,6 +1,7 @@
 //! A scene's meshes on the GPU, shared by every technique that draws them: static parts,
 //! skinned meshes (with the glTF scene whose animation moves each) and light maps. Forward,
 //! shadow, cube capture, the PRT hero and hair read this; none of them owns it.
+#![deny(unsafe_code)]
 mod skinned;
 
 pub use skinned::{joint_matrices, skinned_meshes, SkinVertex, SkinnedMesh};

@@ -2,6 +2,7 @@
 //!
 //! - [`equirect`]: direction ↔ pixel, exact texel solid angle, sky energy.
 //! - [`sun`]: find the sun, paint it down, return it as a directional light.
+#![deny(unsafe_code)]
 
 pub mod equirect;
 pub mod sun;

@@ -54,3 +54,9 @@ mod tests {
         assert_eq!(super::line_col(t, 999), (3, 1));
     }
 }
+
+impl From<SceneError> for crate::error::EngineError {
+    fn from(e: SceneError) -> Self {
+        crate::error::EngineError::Scene(Box::new(e))
+    }
+}

@@ -1,12 +1,14 @@
 //! Scenes from files: `demo/scenes/<name>.toml` (or any path). [`Scene::load`] parses with
 //! serde, rejects unknown keys, checks every cross-reference and value range, and reports each
 //! mistake as one `PATH:LINE:COL: message` line.
+#![deny(unsafe_code)]
 mod error;
 mod file;
 mod hair;
 mod particles;
 mod prt;
 mod script;
+pub mod tone;
 mod validate;
 mod watch;
 

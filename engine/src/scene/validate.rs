@@ -268,8 +268,8 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         None => Default::default(),
         Some(h) => {
             let def = h.get_ref().clone();
-            let layout = crate::techniques::tonemap::histogram::BinLayout { bins: def.bins, log2_min: def.log2_min, log2_max: def.log2_max };
-            if let Err(e) = layout.validate().and_then(|_| crate::techniques::tonemap::histogram::HistogramPath::parse(&def.path).map(|_| ())) {
+            let layout = super::tone::BinLayout { bins: def.bins, log2_min: def.log2_min, log2_max: def.log2_max };
+            if let Err(e) = layout.validate().and_then(|_| super::tone::HistogramPath::parse(&def.path).map(|_| ())) {
                 return c.err(h.span(), format!("histogram: {e}"));
             }
             def
@@ -321,9 +321,9 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
 /// A shot's tone settings: the curve must be a monotonic function, the LUT size usable and the
 /// adaptation speeds finite and non-negative.
 fn tone(t: &super::Tone) -> Result<(), String> {
-    crate::techniques::tonemap::curve_controls(&t.curve).validate()?;
-    if t.lut_size == 1 || t.lut_size > crate::techniques::tonemap::MAX_CURVE_LUT {
-        return Err(format!("lut_size must be 0 (analytic) or 2..={}, got {}", crate::techniques::tonemap::MAX_CURVE_LUT, t.lut_size));
+    super::tone::curve_controls(&t.curve).validate()?;
+    if t.lut_size == 1 || t.lut_size > super::tone::MAX_CURVE_LUT {
+        return Err(format!("lut_size must be 0 (analytic) or 2..={}, got {}", super::tone::MAX_CURVE_LUT, t.lut_size));
     }
     if !(t.adapt_up >= 0.0 && t.adapt_up.is_finite() && t.adapt_down >= 0.0 && t.adapt_down.is_finite()) {
         return Err("adapt_up and adapt_down must be finite and >= 0 (per second)".into());

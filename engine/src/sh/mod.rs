@@ -2,6 +2,7 @@
 //! that read it (particles' ambient). Everything here is the f64 reference: the GPU passes'
 //! twins call it. Conventions (shared/conventions.md): real basis with the Condon–Shortley phase
 //! as in DirectXMath SHMath, index i = l(l+1)+m, "order" = number of bands, polar axis z.
+#![deny(unsafe_code)]
 pub mod aperture;
 pub mod basis;
 pub mod cube;

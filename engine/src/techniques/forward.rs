@@ -69,7 +69,7 @@ pub struct Forward {
 
 impl Forward {
     pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
-        let hdr_format = crate::techniques::hdr::format(scene.scene_colour);
+        let hdr_format = crate::color::format(scene.scene_colour);
         let shadowed = scene.shadow.is_some();
         let slots = [
             SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT },

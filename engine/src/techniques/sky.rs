@@ -63,7 +63,7 @@ impl SkyPass {
             SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
         ];
         let gd = GraphicsDesc {
-            color_formats: &[crate::techniques::hdr::format(scene_colour)],
+            color_formats: &[crate::color::format(scene_colour)],
             samples: SAMPLES,
             slots: &slots,
             push_constant_bytes: std::mem::size_of::<SkyPush>() as u32,
@@ -106,7 +106,7 @@ impl SkyPass {
             let top = a[k] + (b[k] - a[k]) * fx;
             let bottom = c[k] + (e[k] - c[k]) * fx;
             // The pass stores through hdr_store (color.glsl).
-            out[k] = crate::techniques::hdr::hdr_store_f64((top + (bottom - top) * fy) * self.intensity as f64);
+            out[k] = crate::color::hdr_store_f64((top + (bottom - top) * fy) * self.intensity as f64);
             let vals = [a[k], b[k], c[k], e[k]];
             let (lo, hi) = vals.iter().fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
             spread = spread.max((hi - lo) * self.intensity as f64);

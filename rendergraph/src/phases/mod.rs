@@ -3,6 +3,7 @@
 //!
 //! Each phase reads the declaration plus the previous phases' results and returns plain data;
 //! only this file knows the sequence.
+#![deny(unsafe_code)]
 
 pub(crate) mod alias;
 pub(crate) mod barriers;

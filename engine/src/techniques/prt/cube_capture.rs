@@ -11,7 +11,7 @@ use crate::frame_state::FrameGraph;
 use super::sh_project::{atlas_desc, ATLAS_FORMAT};
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::Result;
-use crate::frame::FrameParams;
+use crate::frame_state::FrameParams;
 use crate::memory::Buffer;
 use crate::mesh::VERTEX_STRIDE;
 use crate::scene::{LightCard, Prt, Scene};

@@ -6,7 +6,7 @@ use super::sh_project::{ShProject, SunCone};
 use super::transfer::PrtHero;
 use crate::context::Context;
 use crate::error::Result;
-use crate::frame::FrameParams;
+use crate::frame_state::FrameParams;
 use crate::lighting::sun::SunExtraction;
 use crate::scene::{Prt, Scene};
 use crate::geometry::SceneGeometry;

@@ -16,33 +16,15 @@ use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::memory::Buffer;
+pub use crate::scene::tone::{BinLayout, HistogramPath, MAX_BINS};
 use ash::vk;
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferDesc, BufferHandle, ImageDesc, ImageHandle, LoadOp, PassKind, Stage};
 
-/// The most regular bins the GPU passes support (shared memory of `histogram_compute`).
-pub const MAX_BINS: u32 = 2048;
 /// Largest integer an f32 counter holds exactly.
 pub const F32_EXACT: u64 = 1 << 24;
 /// The scatter target's format.
 pub const COUNTER_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
-
-/// Where the bins lie: `bins` regular bins over log2 scene luminance [log2_min, log2_max),
-/// plus the underflow bin 0.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BinLayout {
-    pub bins: u32,
-    pub log2_min: f32,
-    pub log2_max: f32,
-}
-
-impl Default for BinLayout {
-    /// 128 bins over 32 stops (2^−12 … 2^20): a quarter stop per bin, from deep shadow to a
-    /// painted-down sun.
-    fn default() -> Self {
-        BinLayout { bins: 128, log2_min: -12.0, log2_max: 20.0 }
-    }
-}
 
 /// How many f32 ulps the GPU's luminance may differ from the f64 one: the three products
 /// round (½ ulp each, at most ½ ulp of the result since all terms are ≥ 0), the two sums round
@@ -51,19 +33,6 @@ impl Default for BinLayout {
 pub const EDGE_ULPS: f64 = 3.0;
 
 impl BinLayout {
-    pub fn validate(&self) -> std::result::Result<(), String> {
-        if !(1..=MAX_BINS).contains(&self.bins) {
-            return Err(format!("bins must be in 1..={MAX_BINS}, got {}", self.bins));
-        }
-        if !(self.log2_min.is_finite() && self.log2_max.is_finite() && self.log2_min < self.log2_max) {
-            return Err(format!("the histogram range needs finite log2_min < log2_max, got [{}, {})", self.log2_min, self.log2_max));
-        }
-        if self.log2_min < -120.0 || self.log2_max > 120.0 {
-            return Err("the histogram range must lie within 2^±120 (f32 luminance)".into());
-        }
-        Ok(())
-    }
-
     /// Stops per bin.
     pub fn width(&self) -> f64 {
         (self.log2_max as f64 - self.log2_min as f64) / self.bins as f64
@@ -147,33 +116,6 @@ pub fn compare_with_twin(gpu: &[u64], cpu: &CpuHistogram) -> std::result::Result
         }
     }
     Ok(())
-}
-
-/// Which GPU pass builds the histogram.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum HistogramPath {
-    /// The seed's point scatter with additive blending.
-    #[default]
-    Scatter,
-    /// Shared-memory and R32_UINT atomics.
-    Compute,
-}
-
-impl HistogramPath {
-    pub fn parse(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "scatter" => Ok(HistogramPath::Scatter),
-            "compute" => Ok(HistogramPath::Compute),
-            other => Err(format!("unknown histogram path {other:?}; expected scatter or compute")),
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            HistogramPath::Scatter => "scatter",
-            HistogramPath::Compute => "compute",
-        }
-    }
 }
 
 /// Sub-histogram rows for the scatter pass: the fewest that keep every row ≤ 2^24 counts.

@@ -19,28 +19,21 @@ pub mod ward;
 use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::Result;
-use crate::frame::FrameParams;
+use crate::frame_state::FrameParams;
 use crate::memory::Buffer;
-use crate::scene::{CeilingKind, Curve, Scene, Shot, ToneOperator};
+use crate::scene::{CeilingKind, Scene, Shot, ToneOperator};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use histogram::{BinLayout, Histogram, HistogramPath};
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, ImageDesc, ImageHandle, PassKind, Stage};
 use s_curve::CurveControls;
+pub use crate::scene::tone::{curve_controls, MAX_CURVE_LUT};
 
-/// The largest curve LUT (`lut_size`).
-pub const MAX_CURVE_LUT: u32 = 4096;
 /// The display image the tone map writes (display-linear, [0, 1]).
 pub const DISPLAY_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 /// Words before the state buffer's `data[]` (see `glsl/tonemap/ward_adjust.comp`).
 pub const STATE_HEADER_WORDS: usize = 8;
-
-/// The scene file's curve as the technique's controls.
-pub fn curve_controls(c: &Curve) -> CurveControls {
-    let d = |p: [f32; 2]| [p[0] as f64, p[1] as f64];
-    CurveControls { p0: d(c.p0), p1: d(c.p1), p4: d(c.p4), p5: d(c.p5), s2: c.s2 as f64, s3: c.s3 as f64 }
-}
 
 /// What the `tonemap` pass does for one shot, as the shader's push constants hold it.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -12,27 +12,10 @@
 //! a t² + b t + c = 0 is solved with the cancellation-free root t = −2c / (b + √(b² − 4ac))
 //! (the textbook (−b + √…)/2a loses t when a → 0, the straight-line case).
 //!
-//! `CurveControls::eval` is the f64 CPU twin of `glsl/include/s_curve.glsl`.
+//! `CurveControls::eval` is the f64 CPU twin of `glsl/include/s_curve.glsl`. The controls
+//! and their validation are the scene's tone block (`scene::tone`).
 
-/// The artist's controls. See the module documentation.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CurveControls {
-    pub p0: [f64; 2],
-    pub p1: [f64; 2],
-    pub p4: [f64; 2],
-    pub p5: [f64; 2],
-    /// Where P2 lies on P1P4, in [0, 1].
-    pub s2: f64,
-    /// Where P3 lies on P1P4, in [s2, 1].
-    pub s3: f64,
-}
-
-impl Default for CurveControls {
-    /// A gentle film-like S: toe and shoulder slopes 0.5, mid-tone slope 4/3.
-    fn default() -> Self {
-        CurveControls { p0: [0.0, 0.0], p1: [0.2, 0.1], p4: [0.8, 0.9], p5: [1.0, 1.0], s2: 0.25, s3: 0.75 }
-    }
-}
+pub use crate::scene::tone::CurveControls;
 
 impl CurveControls {
     /// The identity curve (every point on the diagonal).
@@ -44,32 +27,6 @@ impl CurveControls {
     pub fn points(&self) -> [[f64; 2]; 6] {
         let on = |s: f64| [self.p1[0] + s * (self.p4[0] - self.p1[0]), self.p1[1] + s * (self.p4[1] - self.p1[1])];
         [self.p0, self.p1, on(self.s2), on(self.s3), self.p4, self.p5]
-    }
-
-    /// Checks what makes the curve a monotonic function on [0, 1]; the message names the
-    /// broken rule.
-    pub fn validate(&self) -> Result<(), String> {
-        let all = [self.p0, self.p1, self.p4, self.p5];
-        if all.iter().flatten().chain([&self.s2, &self.s3]).any(|v| !v.is_finite()) {
-            return Err("curve control values must be finite".into());
-        }
-        if all.iter().flatten().any(|v| !(0.0..=1.0).contains(v)) {
-            return Err("curve points must lie in [0, 1] × [0, 1]".into());
-        }
-        if !(0.0 <= self.s2 && self.s2 <= self.s3 && self.s3 <= 1.0) {
-            return Err(format!("curve needs 0 ≤ s2 ≤ s3 ≤ 1, got s2 = {}, s3 = {}", self.s2, self.s3));
-        }
-        for axis in 0..2 {
-            let v: Vec<f64> = all.iter().map(|p| p[axis]).collect();
-            if v.windows(2).any(|w| w[1] < w[0]) {
-                let name = if axis == 0 { "x" } else { "y" };
-                return Err(format!("curve points p0, p1, p4, p5 must have non-decreasing {name}"));
-            }
-        }
-        if self.p0[0] >= self.p5[0] {
-            return Err("curve needs p0.x < p5.x".into());
-        }
-        Ok(())
     }
 
     /// y(x). Below P0.x the curve holds P0.y, above P5.x it holds P5.y.

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::PrtError;
+use super::error::PrtError;
 use crate::assets::{load_gltf_with, GltfScene, LoadOptions};
 use crate::mesh::MeshData;
 

@@ -1,0 +1,272 @@
+//! The device: instance, physical device, queue, allocator, command pool and validation
+//! counters, brought up and torn down in order.
+use super::debug::{ValidationCounters, ValidationCounts};
+use super::{instance, pipeline, select};
+use crate::error::{vk_err, EngineError, Result};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use std::ffi::{c_char, CString};
+use std::mem::ManuallyDrop;
+use std::sync::Mutex;
+
+/// How to bring the context up.
+#[derive(Clone, Debug, Default)]
+pub struct ContextDesc {
+    /// Khronos validation with synchronization validation. Tests always set it.
+    pub validation: bool,
+    /// `--device NAME`: a substring of the device name, or its index.
+    pub device: Option<String>,
+}
+
+impl ContextDesc {
+    /// Validation from `WHITEOUT_VALIDATION=1`, the device from `--device`.
+    pub fn from_env(device: Option<String>) -> Self {
+        let validation = std::env::var("WHITEOUT_VALIDATION").is_ok_and(|v| v == "1");
+        ContextDesc { validation, device }
+    }
+}
+
+pub struct Context {
+    pub entry: ash::Entry,
+    pub instance: ash::Instance,
+    pub physical: vk::PhysicalDevice,
+    pub device: ash::Device,
+    pub queue: vk::Queue,
+    pub queue_family: u32,
+    pub properties: vk::PhysicalDeviceProperties,
+    pub device_name: String,
+    pub validation: bool,
+    pub push_descriptor: ash::khr::push_descriptor::Device,
+    debug_instance: Option<ash::ext::debug_utils::Instance>,
+    debug_device: Option<ash::ext::debug_utils::Device>,
+    messenger: vk::DebugUtilsMessengerEXT,
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+    counters: Box<ValidationCounters>,
+    pub(super) pool: vk::CommandPool,
+    pub(super) owned: Mutex<pipeline::Owned>,
+}
+
+/// Device features we turn on where the device has them (lavapipe has all of these).
+fn optional_features(have: &vk::PhysicalDeviceFeatures) -> vk::PhysicalDeviceFeatures {
+    vk::PhysicalDeviceFeatures::default()
+        .independent_blend(have.independent_blend == vk::TRUE)
+        .geometry_shader(have.geometry_shader == vk::TRUE)
+        .sample_rate_shading(have.sample_rate_shading == vk::TRUE)
+        .shader_storage_image_multisample(have.shader_storage_image_multisample == vk::TRUE)
+        .fill_mode_non_solid(have.fill_mode_non_solid == vk::TRUE)
+}
+
+impl Context {
+    /// A headless context.
+    pub fn new(desc: &ContextDesc) -> Result<Self> {
+        Self::new_with_instance_extensions(desc, &[])
+    }
+
+    /// A context with extra instance extensions (a window system's surface extensions, which
+    /// also turn on the swapchain device extension).
+    pub(crate) fn new_with_instance_extensions(desc: &ContextDesc, exts: &[*const c_char]) -> Result<Self> {
+        let counters = Box::<ValidationCounters>::default();
+        let parts = instance::create(desc.validation, exts, &counters)?;
+        let sel = select::pick(&parts.instance, desc.device.as_deref())?;
+        let windowed = !exts.is_empty();
+        let device = create_device(&parts.instance, &sel, windowed)?;
+        // SAFETY: family index was validated during selection; queue 0 exists.
+        let queue = unsafe { device.get_device_queue(sel.queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: parts.instance.clone(),
+            device: device.clone(),
+            physical_device: sel.physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })
+        .map_err(|e| EngineError::Memory(e.to_string()))?;
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(sel.queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid device and create info.
+        let pool = unsafe { device.create_command_pool(&pool_info, None) }.map_err(vk_err("vkCreateCommandPool"))?;
+        let debug_device = parts.debug_utils.as_ref().map(|_| ash::ext::debug_utils::Device::new(&parts.instance, &device));
+        let push_descriptor = ash::khr::push_descriptor::Device::new(&parts.instance, &device);
+        log::info!("device: {} (validation {})", sel.name, if desc.validation { "on" } else { "off" });
+        Ok(Context {
+            entry: parts.entry,
+            instance: parts.instance,
+            physical: sel.physical,
+            device,
+            queue,
+            queue_family: sel.queue_family,
+            properties: sel.properties,
+            device_name: sel.name,
+            validation: desc.validation,
+            push_descriptor,
+            debug_instance: parts.debug_utils,
+            debug_device,
+            messenger: parts.messenger,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            counters,
+            pool,
+            owned: Mutex::new(Default::default()),
+        })
+    }
+
+    /// Validation messages counted so far.
+    pub fn validation_counts(&self) -> ValidationCounts {
+        self.counters.counts()
+    }
+
+    /// The text of every counted validation message.
+    pub fn validation_messages(&self) -> Vec<String> {
+        self.counters.messages()
+    }
+
+    /// The allocator, shared by memory helpers and the render graph's executor.
+    pub fn allocator(&self) -> std::sync::MutexGuard<'_, Allocator> {
+        self.allocator.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The debug-utils device functions, when the extension is there (for the executor's labels).
+    pub fn debug_utils(&self) -> Option<&ash::ext::debug_utils::Device> {
+        self.debug_device.as_ref()
+    }
+
+    /// Whether colour attachments of `format` can blend (`COLOR_ATTACHMENT_BLEND`): not
+    /// mandatory for R32_SFLOAT, so the histogram scatter asks. `WHITEOUT_NO_FLOAT32_BLEND=1`
+    /// answers no, so that the fallback can be exercised on a device that has it.
+    pub fn can_blend(&self, format: vk::Format) -> bool {
+        if std::env::var("WHITEOUT_NO_FLOAT32_BLEND").is_ok_and(|v| v == "1") && format == vk::Format::R32_SFLOAT {
+            return false;
+        }
+        // SAFETY: plain query on this instance's physical device.
+        let props = unsafe { self.instance.get_physical_device_format_properties(self.physical, format) };
+        props.optimal_tiling_features.contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND)
+    }
+
+    /// Nanoseconds per timestamp tick.
+    pub fn timestamp_period_ns(&self) -> f64 {
+        self.properties.limits.timestamp_period as f64
+    }
+
+    /// Gives a Vulkan object a name that RenderDoc and validation messages show.
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        let Some(du) = &self.debug_device else { return };
+        let Ok(name) = CString::new(name) else { return };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
+        // SAFETY: the handle belongs to this device; naming is advisory and its failure harmless.
+        let _ = unsafe { du.set_debug_utils_object_name(&info) };
+    }
+
+    /// Records `f` into a fresh command buffer, submits it, and waits for it to finish.
+    pub fn submit_and_wait(&self, label: &str, f: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
+        let alloc = vk::CommandBufferAllocateInfo::default().command_pool(self.pool).command_buffer_count(1);
+        // SAFETY: pool belongs to this device; every object is waited on before it is freed.
+        unsafe {
+            let cmd = self.device.allocate_command_buffers(&alloc).map_err(vk_err("vkAllocateCommandBuffers"))?[0];
+            self.set_name(cmd, label);
+            let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            self.device.begin_command_buffer(cmd, &begin).map_err(vk_err("vkBeginCommandBuffer"))?;
+            f(cmd);
+            self.device.end_command_buffer(cmd).map_err(vk_err("vkEndCommandBuffer"))?;
+            let result = self.submit_wait_raw(cmd);
+            self.device.free_command_buffers(self.pool, &[cmd]);
+            result
+        }
+    }
+
+    fn submit_wait_raw(&self, cmd: vk::CommandBuffer) -> Result<()> {
+        // SAFETY: `cmd` is a fully recorded primary command buffer of this device.
+        unsafe {
+            let fence = self.device.create_fence(&vk::FenceCreateInfo::default(), None).map_err(vk_err("vkCreateFence"))?;
+            let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+            let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
+            let r = self
+                .device
+                .queue_submit2(self.queue, &submit, fence)
+                .map_err(vk_err("vkQueueSubmit2"))
+                .and_then(|_| self.device.wait_for_fences(&[fence], true, u64::MAX).map_err(vk_err("vkWaitForFences")));
+            self.device.destroy_fence(fence, None);
+            r
+        }
+    }
+
+    /// Waits for the device to go idle.
+    pub fn wait_idle(&self) -> Result<()> {
+        // SAFETY: plain wait on a live device.
+        unsafe { self.device.device_wait_idle() }.map_err(vk_err("vkDeviceWaitIdle"))
+    }
+}
+
+fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: bool) -> Result<ash::Device> {
+    // SAFETY: `sel.physical` came from this instance.
+    let have = unsafe { instance.get_physical_device_features(sel.physical) };
+    let features = optional_features(&have);
+    let mut f11 = vk::PhysicalDeviceVulkan11Features::default();
+    // The 1.3 features by their extension structs, which are valid on 1.3 (as aliases) and on
+    // 1.2 with the extensions. maintenance4: glslang may emit LocalSizeId (toolchain notes).
+    let mut dynamic_rendering = vk::PhysicalDeviceDynamicRenderingFeatures::default().dynamic_rendering(true);
+    let mut sync2 = vk::PhysicalDeviceSynchronization2Features::default().synchronization2(true);
+    let mut maintenance4 = vk::PhysicalDeviceMaintenance4Features::default().maintenance4(true);
+    let mut extensions = vec![ash::khr::push_descriptor::NAME.as_ptr()];
+    let core13 = sel.api >= vk::API_VERSION_1_3;
+    if !core13 {
+        extensions.extend(select::VK12_EXTENSIONS.iter().map(|e| e.as_ptr()));
+    }
+    if windowed {
+        extensions.push(ash::khr::swapchain::NAME.as_ptr());
+    }
+    let priorities = [1.0];
+    let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(sel.queue_family).queue_priorities(&priorities)];
+    let info = vk::DeviceCreateInfo::default()
+        .queue_create_infos(&queues)
+        .enabled_extension_names(&extensions)
+        .enabled_features(&features)
+        .push_next(&mut f11)
+        .push_next(&mut dynamic_rendering)
+        .push_next(&mut sync2)
+        .push_next(&mut maintenance4);
+    // SAFETY: every pointer in `info` outlives this call.
+    let device = unsafe { instance.create_device(sel.physical, &info, None) }.map_err(|e| match e {
+        vk::Result::ERROR_EXTENSION_NOT_PRESENT | vk::Result::ERROR_FEATURE_NOT_PRESENT => {
+            EngineError::NoDevice(format!(" ({} lacks push descriptors, dynamic rendering or synchronization2)", sel.name))
+        }
+        e => vk_err("vkCreateDevice")(e),
+    })?;
+    if core13 {
+        return Ok(device);
+    }
+    // On a 1.2 device the 1.3 entry points exist only under their KHR names; load those into
+    // the 1.3 slots so the rest of the engine calls one API.
+    let raw = device.handle();
+    // SAFETY: the names are valid C strings; each KHR function has the core signature.
+    Ok(unsafe {
+        ash::Device::load_with(
+            |name| {
+                let f = instance.get_device_proc_addr(raw, name.as_ptr());
+                let f = f.or_else(|| {
+                    let khr = CString::new([name.to_bytes(), b"KHR"].concat()).ok()?;
+                    instance.get_device_proc_addr(raw, khr.as_ptr())
+                });
+                f.map_or(std::ptr::null(), |f| f as *const std::ffi::c_void)
+            },
+            raw,
+        )
+    })
+}
+
+impl Drop for Context {
+    fn drop(&mut self) {
+        // SAFETY: destruction in reverse order of creation after the device is idle; the
+        // allocator is dropped before the device it references.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            self.device.destroy_command_pool(self.pool, None);
+            self.owned.get_mut().unwrap_or_else(|p| p.into_inner()).destroy(&self.device);
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_device(None);
+            if let Some(du) = &self.debug_instance {
+                du.destroy_debug_utils_messenger(self.messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}
