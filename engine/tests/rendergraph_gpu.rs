@@ -215,3 +215,67 @@ fn imported_image_is_left_in_its_requested_layout() {
     rb.destroy(&gpu.ctx);
     history.destroy(&gpu.ctx);
 }
+
+/// Records one frame of `graph` (never submitted) and returns what recording said.
+fn record_only(gpu: &Gpu, mut graph: Graph, bind: impl FnOnce(&mut Executor)) -> Result<(), rendergraph::executor::ExecError> {
+    let plan = compile(&gpu.ctx, &graph).unwrap();
+    let g = gpu.ctx.gpu();
+    let mut exec = Executor::new(&g, &mut gpu.ctx.allocator(), &mut graph, plan).unwrap();
+    bind(&mut exec);
+    let slot = gpu.ctx.frame_slot("test").unwrap();
+    gpu.ctx.begin_frame(&slot).unwrap();
+    let result = exec.record(&g, slot.cmd, &());
+    gpu.ctx.destroy_frame_slot(slot);
+    exec.destroy(&g, &mut gpu.ctx.allocator());
+    result
+}
+
+/// A pattern image and a copy pass built to be wrong: it declares the image with `declared`
+/// (or not at all) and copies it out anyway.
+fn wrong_copy_graph(gpu: &Gpu, declared: Option<Access>) -> (Graph, ResourceId) {
+    let mut g = Graph::new();
+    let mut img = g.create_image("pattern_img", ImageDesc::new_2d(RGBA32F, W, H));
+    add_pattern(&mut g, gpu.pattern_pipeline(), &mut img, false);
+    let mut buf = g.import_buffer("out", BufferDesc { size: (W * H * 16) as u64, usage: vk::BufferUsageFlags::empty() }, readback_import());
+    let (i, b) = (img.id(), buf.id());
+    let mut pass = g.add_pass("wrong_copy", PassKind::Compute);
+    if let Some(a) = declared {
+        pass.read_image(&img, a);
+    }
+    pass.write_buffer(&mut buf, Access::TransferDst);
+    pass.record(move |ctx| ctx.copy_image_to_buffer(i, b));
+    g.export_buffer(&buf);
+    // Keep the pattern pass live when the copy does not declare its image.
+    add_copy_out(&mut g, "kept", &img);
+    (g, b)
+}
+
+#[test]
+fn a_binding_that_was_not_declared_fails_the_frame_with_the_pass_and_resource_names() {
+    let gpu = Gpu::new();
+    let out = gpu.readback("out");
+    let kept = gpu.readback("kept");
+    let check = |declared: Option<Access>, why: &str| {
+        let (g, b) = wrong_copy_graph(&gpu, declared);
+        let kept_id = ResourceId(b.0 + 1);
+        let err = record_only(&gpu, g, |e| {
+            e.bind_buffer(b, out.buffer);
+            e.bind_buffer(kept_id, kept.buffer);
+        })
+        .expect_err("the wrong copy must fail the frame");
+        let msg = err.to_string();
+        assert!(msg.contains("\"wrong_copy\"") && msg.contains("\"pattern_img\"") && msg.contains("transfer source image") && msg.contains(why), "{msg}");
+    };
+    check(None, "did not declare it");
+    check(Some(Access::StorageRead(Stage::Compute)), "another access");
+    // The same pass declared correctly records.
+    let (g, b) = wrong_copy_graph(&gpu, Some(Access::TransferSrc));
+    record_only(&gpu, g, |e| {
+        e.bind_buffer(b, out.buffer);
+        e.bind_buffer(ResourceId(b.0 + 1), kept.buffer);
+    })
+    .expect("a declared copy records");
+    out.destroy(&gpu.ctx);
+    kept.destroy(&gpu.ctx);
+    gpu.assert_clean();
+}

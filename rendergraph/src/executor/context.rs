@@ -1,7 +1,7 @@
 //! The safe recording API that pass closures see. Every handle it hands to Vulkan comes from the
 //! executor's own tables, so technique modules never call `unsafe` Vulkan functions themselves.
 use super::resources::Physical;
-use crate::{ImageDesc, ResourceId};
+use crate::{ImageDesc, ResourceId, ResourceUse};
 use ash::vk;
 
 /// A pipeline and its layout, created by the engine (plain handles).
@@ -37,12 +37,69 @@ pub struct PassContext<'a, F = ()> {
     pub(crate) buffer_sizes: &'a [u64],
     pub(crate) frame: &'a F,
     pub(crate) extent: Option<vk::Extent2D>,
+    /// What the pass declared (one merged use per resource), for [`Self::check`].
+    pub(crate) uses: &'a [ResourceUse],
+    /// The first binding that does not match a declaration (debug builds).
+    pub(crate) violation: Option<Violation>,
 }
+
+/// A binding that its pass did not declare, or declared with another access.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Violation {
+    pub resource: ResourceId,
+    /// How it was bound ("a sampled image", …).
+    pub bound_as: &'static str,
+    /// Whether the pass declared the resource at all.
+    pub declared: bool,
+}
+
+/// What a binding needs of the pass's declared use: access bits (any of them) and, for images,
+/// the layout the descriptor or command names.
+#[derive(Clone, Copy)]
+struct Need {
+    what: &'static str,
+    access: vk::AccessFlags2,
+    layout: Option<vk::ImageLayout>,
+}
+
+const SAMPLED: Need = Need { what: "a sampled image", access: vk::AccessFlags2::SHADER_SAMPLED_READ, layout: Some(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL) };
+const STORAGE_IMAGE: Need = Need {
+    what: "a storage image",
+    access: vk::AccessFlags2::from_raw(vk::AccessFlags2::SHADER_STORAGE_READ.as_raw() | vk::AccessFlags2::SHADER_STORAGE_WRITE.as_raw()),
+    layout: Some(vk::ImageLayout::GENERAL),
+};
+const STORAGE_BUFFER: Need = Need { what: "a storage buffer", layout: None, ..STORAGE_IMAGE };
+const UNIFORM: Need = Need { what: "a uniform buffer", access: vk::AccessFlags2::UNIFORM_READ, layout: None };
+const VERTEX: Need = Need { what: "a vertex buffer", access: vk::AccessFlags2::VERTEX_ATTRIBUTE_READ, layout: None };
+const COPY_SRC_IMAGE: Need = Need { what: "a transfer source image", access: vk::AccessFlags2::TRANSFER_READ, layout: Some(vk::ImageLayout::TRANSFER_SRC_OPTIMAL) };
+const COPY_DST_IMAGE: Need = Need { what: "a transfer destination image", access: vk::AccessFlags2::TRANSFER_WRITE, layout: Some(vk::ImageLayout::TRANSFER_DST_OPTIMAL) };
+const COPY_SRC_BUFFER: Need = Need { what: "a transfer source buffer", access: vk::AccessFlags2::TRANSFER_READ, layout: None };
+const COPY_DST_BUFFER: Need = Need { what: "a transfer destination buffer", access: vk::AccessFlags2::TRANSFER_WRITE, layout: None };
 
 impl<'a, F> PassContext<'a, F> {
     /// The frame's state handed to `Executor::record` (time, camera, exposure parameters ...).
     pub fn frame(&self) -> &'a F {
         self.frame
+    }
+
+    /// In debug builds, notes the first graph resource bound without a matching declaration
+    /// (the executor then fails the frame, naming the pass and the resource). Release builds
+    /// trust the declarations.
+    fn check(&mut self, id: ResourceId, need: Need) {
+        if !cfg!(debug_assertions) || self.violation.is_some() {
+            return;
+        }
+        let found = self.uses.iter().find(|u| u.resource == id);
+        let ok = found.is_some_and(|u| u.access.intersects(need.access) && need.layout.is_none_or(|l| l == u.layout));
+        if !ok {
+            self.violation = Some(Violation { resource: id, bound_as: need.what, declared: found.is_some() });
+        }
+    }
+
+    /// Whether the pass stopped recording at a binding it did not declare: what follows is not
+    /// recorded, so the wrong access never reaches the device (the frame fails instead).
+    fn stopped(&self) -> bool {
+        self.violation.is_some()
     }
 
     /// The render area of a raster pass.
@@ -60,11 +117,17 @@ impl<'a, F> PassContext<'a, F> {
     }
 
     pub fn bind_pipeline(&mut self, p: &Pipeline) {
+        if self.stopped() {
+            return;
+        }
         // SAFETY: the engine created `p` on this device; `cmd` is recording.
         unsafe { self.device.cmd_bind_pipeline(self.cmd, p.bind_point, p.pipeline) };
     }
 
     pub fn push_constants<T: Copy>(&mut self, p: &Pipeline, stages: vk::ShaderStageFlags, data: &T) {
+        if self.stopped() {
+            return;
+        }
         // SAFETY: `T` is plain Copy data; the layout declares a push range covering it.
         let bytes = unsafe { std::slice::from_raw_parts(data as *const T as *const u8, std::mem::size_of::<T>()) };
         unsafe { self.device.cmd_push_constants(self.cmd, p.layout, stages, 0, bytes) };
@@ -73,6 +136,18 @@ impl<'a, F> PassContext<'a, F> {
     /// Pushes descriptors for set 0 of `p`'s layout (created with the push-descriptor flag).
     pub fn push_bindings(&mut self, p: &Pipeline, bindings: &[Binding]) {
         let n = bindings.len().min(MAX_BINDINGS);
+        for b in &bindings[..n] {
+            match *b {
+                Binding::Sampled { image, .. } => self.check(image, SAMPLED),
+                Binding::StorageImage { image, .. } => self.check(image, STORAGE_IMAGE),
+                Binding::StorageBuffer { buffer, .. } => self.check(buffer, STORAGE_BUFFER),
+                Binding::UniformBuffer { buffer, .. } => self.check(buffer, UNIFORM),
+                Binding::ExternalUniform { .. } | Binding::ExternalStorage { .. } => {}
+            }
+        }
+        if self.stopped() {
+            return;
+        }
         let mut images = [vk::DescriptorImageInfo::default(); MAX_BINDINGS];
         let mut buffers = [vk::DescriptorBufferInfo::default(); MAX_BINDINGS];
         for (i, b) in bindings[..n].iter().enumerate() {
@@ -110,16 +185,26 @@ impl<'a, F> PassContext<'a, F> {
     }
 
     pub fn bind_vertex_buffer(&mut self, buffer: vk::Buffer) {
+        if self.stopped() {
+            return;
+        }
         // SAFETY: a live buffer with vertex usage, owned by the engine.
         unsafe { self.device.cmd_bind_vertex_buffers(self.cmd, 0, &[buffer], &[0]) };
     }
 
     /// Binds a graph buffer (declared `VertexBuffer` by this pass) as vertex buffer 0.
     pub fn bind_graph_vertex_buffer(&mut self, buffer: ResourceId) {
+        self.check(buffer, VERTEX);
+        if self.stopped() {
+            return;
+        }
         self.bind_vertex_buffer(self.phys.buffers[buffer.0 as usize]);
     }
 
     pub fn bind_index_buffer(&mut self, buffer: vk::Buffer, index_type: vk::IndexType) {
+        if self.stopped() {
+            return;
+        }
         // SAFETY: a live buffer with index usage, owned by the engine.
         unsafe { self.device.cmd_bind_index_buffer(self.cmd, buffer, 0, index_type) };
     }
@@ -128,6 +213,9 @@ impl<'a, F> PassContext<'a, F> {
     /// viewport and scissor both, depth range [0, 1]. A cube capture draws its six faces side
     /// by side this way.
     pub fn set_viewport(&mut self, x: u32, y: u32, width: u32, height: u32) {
+        if self.stopped() {
+            return;
+        }
         let viewport = vk::Viewport { x: x as f32, y: y as f32, width: width as f32, height: height as f32, min_depth: 0.0, max_depth: 1.0 };
         let scissor = vk::Rect2D { offset: vk::Offset2D { x: x as i32, y: y as i32 }, extent: vk::Extent2D { width, height } };
         // SAFETY: viewport and scissor are dynamic state of every pipeline the engine makes.
@@ -138,17 +226,26 @@ impl<'a, F> PassContext<'a, F> {
     }
 
     pub fn draw(&mut self, vertices: u32, instances: u32) {
+        if self.stopped() {
+            return;
+        }
         // SAFETY: inside the dynamic-rendering scope the executor opened.
         unsafe { self.device.cmd_draw(self.cmd, vertices, instances, 0, 0) };
     }
 
     /// `instances` instances from `first_instance` (gl_InstanceIndex counts from it).
     pub fn draw_instances(&mut self, vertices: u32, instances: u32, first_instance: u32) {
+        if self.stopped() {
+            return;
+        }
         // SAFETY: as for `draw`.
         unsafe { self.device.cmd_draw(self.cmd, vertices, instances, 0, first_instance) };
     }
 
     pub fn draw_indexed(&mut self, indices: u32, instances: u32) {
+        if self.stopped() {
+            return;
+        }
         // SAFETY: as for `draw`.
         unsafe { self.device.cmd_draw_indexed(self.cmd, indices, instances, 0, 0, 0) };
     }
@@ -157,6 +254,9 @@ impl<'a, F> PassContext<'a, F> {
     /// reads and writes that follow: for passes that dispatch several times over their own
     /// storage (a bitonic sort's stages). Between passes the planner places barriers itself.
     pub fn compute_barrier(&mut self) {
+        if self.stopped() {
+            return;
+        }
         let barrier = vk::MemoryBarrier2::default()
             .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
             .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
@@ -168,6 +268,9 @@ impl<'a, F> PassContext<'a, F> {
     }
 
     pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
+        if self.stopped() {
+            return;
+        }
         // SAFETY: a compute pipeline was bound by the caller.
         unsafe { self.device.cmd_dispatch(self.cmd, x, y, z) };
     }
@@ -188,6 +291,11 @@ impl<'a, F> PassContext<'a, F> {
     /// Copies mip 0 of an image (declared `TransferSrc`) into a buffer (declared `TransferDst`),
     /// tightly packed.
     pub fn copy_image_to_buffer(&mut self, image: ResourceId, buffer: ResourceId) {
+        self.check(image, COPY_SRC_IMAGE);
+        self.check(buffer, COPY_DST_BUFFER);
+        if self.stopped() {
+            return;
+        }
         let region = vk::BufferImageCopy::default().image_subresource(self.color_layers(image)).image_extent(self.image_extent(image));
         // SAFETY: both resources are bound and in the layouts the planner transitioned to.
         unsafe {
@@ -204,6 +312,11 @@ impl<'a, F> PassContext<'a, F> {
     /// Copies mip 0 of an image (declared `TransferSrc`) into another of the same size and
     /// format (declared `TransferDst`): `vkCmdCopyImage`, the bench's yardstick.
     pub fn copy_image(&mut self, src: ResourceId, dst: ResourceId) {
+        self.check(src, COPY_SRC_IMAGE);
+        self.check(dst, COPY_DST_IMAGE);
+        if self.stopped() {
+            return;
+        }
         let region = vk::ImageCopy::default()
             .src_subresource(self.color_layers(src))
             .dst_subresource(self.color_layers(dst))
@@ -223,6 +336,11 @@ impl<'a, F> PassContext<'a, F> {
 
     /// Copies a whole buffer (declared `TransferSrc`) into another (declared `TransferDst`).
     pub fn copy_buffer(&mut self, src: ResourceId, dst: ResourceId) {
+        self.check(src, COPY_SRC_BUFFER);
+        self.check(dst, COPY_DST_BUFFER);
+        if self.stopped() {
+            return;
+        }
         let size = self.buffer_sizes[src.0 as usize].min(self.buffer_sizes[dst.0 as usize]);
         let region = vk::BufferCopy::default().size(size);
         // SAFETY: both buffers are bound for this frame.
@@ -231,6 +349,10 @@ impl<'a, F> PassContext<'a, F> {
 
     /// Fills a buffer (declared `ClearDst`) with a repeated 32-bit word.
     pub fn fill_buffer(&mut self, buffer: ResourceId, word: u32) {
+        self.check(buffer, COPY_DST_BUFFER);
+        if self.stopped() {
+            return;
+        }
         // SAFETY: the buffer is bound for this frame.
         unsafe { self.device.cmd_fill_buffer(self.cmd, self.phys.buffers[buffer.0 as usize], 0, vk::WHOLE_SIZE, word) };
     }
@@ -238,6 +360,11 @@ impl<'a, F> PassContext<'a, F> {
     /// Blits mip 0 of `src` (declared `BlitSrc`) onto `dst` (declared `BlitDst`), scaling
     /// and converting formats (for example RGBA8 onto a BGRA8 swapchain image).
     pub fn blit(&mut self, src: ResourceId, dst: ResourceId) {
+        self.check(src, COPY_SRC_IMAGE);
+        self.check(dst, COPY_DST_IMAGE);
+        if self.stopped() {
+            return;
+        }
         let corner = |e: vk::Extent3D| vk::Offset3D { x: e.width as i32, y: e.height as i32, z: 1 };
         let region = vk::ImageBlit::default()
             .src_subresource(self.color_layers(src))

@@ -29,6 +29,10 @@ pub enum ExecError {
     Memory(String),
     #[error("imported resource {0:?} was not bound before recording")]
     Unbound(String),
+    /// A pass bound a graph resource it did not declare, or declared with another access
+    /// (checked in debug builds).
+    #[error("pass {pass:?} binds {resource:?} as {bound_as}, but {declared}")]
+    Undeclared { pass: String, resource: String, bound_as: &'static str, declared: &'static str },
 }
 
 impl ExecError {
@@ -54,6 +58,8 @@ pub struct Executor<F = ()> {
     records: Vec<Option<Box<RecordFn<F>>>>,
     labels: Vec<CString>,
     names: Vec<String>,
+    /// Resource names, for reporting a binding that does not match its declaration.
+    resource_names: Vec<String>,
     descs: Vec<Option<ImageDesc>>,
     buffer_sizes: Vec<u64>,
     imported: Vec<ResourceId>,
@@ -76,6 +82,7 @@ impl<F> Executor<F> {
         let imported = ids.filter(|id| graph.is_imported(*id) && plan.resources[id.0 as usize].live).collect();
         let records = plan.passes.iter().map(|p| graph.take_record(p.id)).collect();
         let names: Vec<String> = plan.passes.iter().map(|p| p.name.clone()).collect();
+        let resource_names = (0..n as u32).map(|i| graph.resource_name(ResourceId(i)).to_string()).collect();
         let labels = names.iter().map(|n| CString::new(n.replace('\0', " ")).unwrap_or_default()).collect();
         let queries = (2 * plan.passes.len()).max(2) as u32;
         let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(queries);
@@ -89,6 +96,7 @@ impl<F> Executor<F> {
             records,
             labels,
             names,
+            resource_names,
             descs,
             buffer_sizes,
             imported,
@@ -141,14 +149,26 @@ impl<F> Executor<F> {
         let device = gpu.device;
         // SAFETY: `cmd` is recording; the query pool is ours and sized for two queries per pass.
         unsafe { device.cmd_reset_query_pool(cmd, self.query_pool, 0, self.ticks.len() as u32) };
+        let mut first_violation = None;
         for i in 0..self.plan.passes.len() {
-            self.record_pass(gpu, cmd, i, frame);
+            if let Some(v) = self.record_pass(gpu, cmd, i, frame) {
+                first_violation.get_or_insert((i, v));
+            }
         }
         self.scratch.record(device, cmd, &self.plan.final_barriers, &self.phys);
-        Ok(())
+        match first_violation {
+            None => Ok(()),
+            Some((i, v)) => Err(ExecError::Undeclared {
+                pass: self.names[i].clone(),
+                resource: self.resource_names[v.resource.0 as usize].clone(),
+                bound_as: v.bound_as,
+                declared: if v.declared { "the pass declared it with another access" } else { "the pass did not declare it" },
+            }),
+        }
     }
 
-    fn record_pass(&mut self, gpu: &Gpu, cmd: vk::CommandBuffer, i: usize, frame: &F) {
+    /// Records pass `i`; returns the first binding that did not match its declarations.
+    fn record_pass(&mut self, gpu: &Gpu, cmd: vk::CommandBuffer, i: usize, frame: &F) -> Option<context::Violation> {
         let device = gpu.device;
         if let Some(du) = gpu.debug_utils {
             let label = vk::DebugUtilsLabelEXT::default().label_name(&self.labels[i]);
@@ -163,6 +183,7 @@ impl<F> Executor<F> {
         if let Some(r) = &pass.rendering {
             begin_rendering(device, cmd, r, &self.phys, &self.descs);
         }
+        let mut violation = None;
         if let Some(f) = self.records[i].as_mut() {
             let mut ctx = PassContext {
                 device,
@@ -173,8 +194,11 @@ impl<F> Executor<F> {
                 buffer_sizes: &self.buffer_sizes,
                 frame,
                 extent,
+                uses: &pass.uses,
+                violation: None,
             };
             f(&mut ctx);
+            violation = ctx.violation;
         }
         // SAFETY: matching end for the rendering begun above; timestamp as for the first one.
         unsafe {
@@ -187,6 +211,7 @@ impl<F> Executor<F> {
             // SAFETY: closes the label opened above.
             unsafe { du.cmd_end_debug_utils_label(cmd) };
         }
+        violation
     }
 
     /// After the frame's submission has completed: the GPU time of each live pass, in ms, in
