@@ -131,7 +131,12 @@ fn run_cmd(a: RunArgs) -> Result<()> {
 fn graph_cmd(a: GraphArgs) -> Result<()> {
     let (name, scene) = load_scene(&a.common)?;
     let views = Views { overlay: a.overlay, ..Views::parse(&a.views).map_err(anyhow::Error::msg)? };
-    let ctx = context(&a.common)?;
+    // Without --device the plan comes from the null device (lavapipe's model): no driver is
+    // opened, nothing is baked or uploaded. With --device NAME, that device is asked.
+    let ctx = match &a.common.device {
+        None => Context::null(whiteout_engine::context::null::LAVAPIPE),
+        Some(_) => context(&a.common)?,
+    };
     let objects = SceneObjects::new(&ctx, &scene)?;
     let (graph, _) = objects.build(Target::Capture, views, a.width, a.height);
     let plan = compile(&ctx, &graph);

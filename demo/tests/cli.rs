@@ -13,6 +13,13 @@ fn run(args: &[&str]) -> Output {
     whiteout().args(args).output().expect("spawn whiteout")
 }
 
+/// Runs `whiteout` on a machine with no Vulkan driver: the loader is pointed at a driver file
+/// that does not exist (both the current and the older variable).
+fn run_without_driver(args: &[&str]) -> Output {
+    let missing = std::env::temp_dir().join("whiteout-no-such-driver.json");
+    whiteout().args(args).env("VK_DRIVER_FILES", &missing).env("VK_ICD_FILENAMES", &missing).output().expect("spawn whiteout")
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -139,11 +146,25 @@ fn capture_matches_golden_with(scene: &str, extra: &[&str]) {
     for p in passes {
         assert!(stats["pass_gpu_ms"][p.as_str().unwrap()].is_number(), "no GPU time for {p}");
     }
+    assert_graph_plans_the_capture(scene, extra, &stats);
     let report = repo().join("target/flip-report");
     let outcome = whiteout_ci::check(scene, &dir.join(format!("{scene}.png")), &repo().join("ci/golden"), &report).unwrap();
     match outcome {
         whiteout_ci::Outcome::Pass(_) => {}
         other => panic!("{scene} does not match its golden: {other:?}"),
+    }
+}
+
+/// `whiteout graph --json` without a Vulkan driver plans what the capture planned: the same
+/// live and culled passes, barrier batches and transient bytes (stats.json).
+fn assert_graph_plans_the_capture(scene: &str, extra: &[&str], stats: &serde_json::Value) {
+    let mut args = vec!["graph", "--scene", scene, "--json", "--width", "640", "--height", "360"];
+    args.extend(extra.iter().filter(|a| **a == "--overlay"));
+    let o = run_without_driver(&args);
+    assert!(o.status.success(), "graph without a driver failed: {}", stderr(&o));
+    let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in ["passes", "culled_passes", "barriers", "transient_bytes"] {
+        assert_eq!(plan[key], stats[key], "{scene}: {key} of `graph` without a driver differs from the capture's");
     }
 }
 
@@ -271,23 +292,27 @@ fn built_in_scenes() -> Vec<String> {
     v
 }
 
-/// `whiteout graph` DOT for every built-in scene: byte-identical across processes (each has its
-/// own HashMap seeds), equal to `ci/golden/<scene>.dot`, and accepted by graphviz. The alias
-/// clusters depend on the device's memory requirements; the goldens are lavapipe's.
+/// `whiteout graph` DOT for every built-in scene, planned without a Vulkan driver (the null
+/// device's lavapipe model): byte-identical across processes (each has its own HashMap seeds),
+/// equal to what `--device llvmpipe` plans on the real device, equal to
+/// `ci/golden/<scene>.dot`, and accepted by graphviz.
 #[test]
 fn graph_dot_is_deterministic_matches_golden_and_renders() {
     let dir = scratch("dot");
     std::fs::create_dir_all(&dir).unwrap();
     let mut missing = Vec::new();
     for scene in built_in_scenes() {
-        let dot = |name: &str| {
+        let dot = |name: &str, device: &[&str]| {
             let path = dir.join(name);
-            let o = run(&["graph", "--scene", &scene, "-o", path.to_str().unwrap()]);
+            let mut args = vec!["graph", "--scene", &scene, "-o", path.to_str().unwrap()];
+            args.extend_from_slice(device);
+            let o = if device.is_empty() { run_without_driver(&args) } else { run(&args) };
             assert!(o.status.success(), "{}", stderr(&o));
             std::fs::read_to_string(path).unwrap()
         };
-        let (a, b) = (dot(&format!("{scene}-a.dot")), dot(&format!("{scene}-b.dot")));
+        let (a, b) = (dot(&format!("{scene}-a.dot"), &[]), dot(&format!("{scene}-b.dot"), &[]));
         assert_eq!(a, b, "{scene}: DOT differs between runs");
+        assert_eq!(a, dot(&format!("{scene}-real.dot"), &["--device", "llvmpipe"]), "{scene}: the null device's plan differs from lavapipe's");
         assert!(a.contains("UNDEFINED->COLOR_ATTACHMENT_OPTIMAL") && a.contains("cluster_heap0"), "{a}");
         let golden = repo().join(format!("ci/golden/{scene}.dot"));
         if !golden.exists() {

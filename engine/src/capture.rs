@@ -155,6 +155,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         nonfinite_pixels: frame.nonfinite_pixels(),
         passes: summary.passes.clone(),
         culled_passes: summary.culled_passes.clone(),
+        barriers: summary.barriers,
         pass_gpu_ms: names.iter().cloned().zip(times.iter().map(|t| median(t))).collect(),
         transient_bytes: TransientBytesJson {
             unaliased: summary.transient_bytes.unaliased,

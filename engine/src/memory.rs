@@ -1,7 +1,8 @@
 //! Buffers and images in gpu-allocator memory, with upload and readback helpers.
 //!
 //! Objects are freed explicitly with `destroy(ctx)`: they do not hold the context, so tests and
-//! the demo can keep them in plain structs.
+//! the demo can keep them in plain structs. On the null device (`context::null`) they are null
+//! handles without memory: writes are checked for size and dropped, reads return zeros.
 use crate::context::Context;
 use crate::error::{vk_err, EngineError, Result};
 use ash::vk;
@@ -18,18 +19,28 @@ pub struct Buffer {
 impl Buffer {
     /// Creates a named buffer in `location` (GpuOnly, CpuToGpu for uploads, GpuToCpu for readback).
     pub fn new(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags, location: MemoryLocation) -> Result<Self> {
+        if ctx.is_null() {
+            return Ok(Buffer { buffer: vk::Buffer::null(), size, allocation: None });
+        }
         let info = vk::BufferCreateInfo::default().size(size.max(4)).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
-        // SAFETY: valid create info; the buffer is bound before use and destroyed in `destroy`.
+        // SAFETY: valid create info; the buffer is bound before use and destroyed in `destroy`;
+        // on a failure part-way, what was made is freed.
         unsafe {
             let buffer = ctx.device.create_buffer(&info, None).map_err(vk_err("vkCreateBuffer"))?;
             let requirements = ctx.device.get_buffer_memory_requirements(buffer);
-            let allocation = ctx
-                .allocator()
-                .allocate(&AllocationCreateDesc { name, requirements, location, linear: true, allocation_scheme: AllocationScheme::GpuAllocatorManaged })
-                .map_err(|e| EngineError::Memory(format!("{name}: {e}")))?;
-            ctx.device
-                .bind_buffer_memory(buffer, allocation.memory(), allocation.offset())
-                .map_err(vk_err("vkBindBufferMemory"))?;
+            let desc = AllocationCreateDesc { name, requirements, location, linear: true, allocation_scheme: AllocationScheme::GpuAllocatorManaged };
+            let allocation = match ctx.allocator().allocate(&desc) {
+                Ok(a) => a,
+                Err(e) => {
+                    ctx.device.destroy_buffer(buffer, None);
+                    return Err(EngineError::Memory(format!("{name}: {e}")));
+                }
+            };
+            if let Err(e) = ctx.device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) {
+                let _ = ctx.allocator().free(allocation);
+                ctx.device.destroy_buffer(buffer, None);
+                return Err(vk_err("vkBindBufferMemory")(e));
+            }
             ctx.set_name(buffer, name);
             Ok(Buffer { buffer, size, allocation: Some(allocation) })
         }
@@ -43,15 +54,16 @@ impl Buffer {
         Ok(b)
     }
 
-    fn mapped(&self) -> Result<&[u8]> {
-        let a = self.allocation.as_ref().ok_or_else(|| EngineError::Memory("buffer was destroyed".into()))?;
-        a.mapped_slice().ok_or_else(|| EngineError::Memory(format!("{:?} is not host visible", self.buffer)))
-    }
-
     /// Copies `data` into a host-visible buffer.
     pub fn write<T: Copy>(&mut self, data: &[T]) -> Result<()> {
         let bytes = std::mem::size_of_val(data);
-        let a = self.allocation.as_mut().ok_or_else(|| EngineError::Memory("buffer was destroyed".into()))?;
+        let Some(a) = self.allocation.as_mut() else {
+            // The null device: nothing to write into, but the size still has to fit.
+            return match bytes as u64 > self.size {
+                true => Err(EngineError::Memory(format!("write of {bytes} bytes into a {}-byte buffer", self.size))),
+                false => Ok(()),
+            };
+        };
         let dst = a.mapped_slice_mut().ok_or_else(|| EngineError::Memory("buffer is not host visible".into()))?;
         if bytes > dst.len() {
             return Err(EngineError::Memory(format!("write of {bytes} bytes into a {}-byte buffer", dst.len())));
@@ -64,10 +76,15 @@ impl Buffer {
 
     /// The first `size` bytes of a host-visible (readback) buffer, after the GPU finished.
     pub fn read_bytes(&self) -> Result<Vec<u8>> {
-        Ok(self.mapped()?[..self.size as usize].to_vec())
+        let Some(a) = self.allocation.as_ref() else { return Ok(vec![0; self.size as usize]) };
+        let mapped = a.mapped_slice().ok_or_else(|| EngineError::Memory(format!("{:?} is not host visible", self.buffer)))?;
+        Ok(mapped[..self.size as usize].to_vec())
     }
 
     pub fn destroy(mut self, ctx: &Context) {
+        if ctx.is_null() {
+            return;
+        }
         if let Some(a) = self.allocation.take() {
             let _ = ctx.allocator().free(a);
         }
@@ -87,17 +104,33 @@ pub struct Image {
 impl Image {
     /// Creates a device-local image for `desc` with `usage` (the graph's imports declare the rest).
     pub fn new(ctx: &Context, name: &str, desc: &rendergraph::ImageDesc, usage: vk::ImageUsageFlags) -> Result<Self> {
+        if ctx.is_null() {
+            return Ok(Image { image: vk::Image::null(), view: vk::ImageView::null(), desc: desc.clone(), allocation: None });
+        }
         let info = rendergraph::executor::image_info(desc, usage | desc.usage);
-        // SAFETY: valid create info; bound once and destroyed in `destroy`.
+        // SAFETY: valid create info; bound once and destroyed in `destroy`; on a failure
+        // part-way, what was made is freed.
         unsafe {
             let image = ctx.device.create_image(&info, None).map_err(vk_err("vkCreateImage"))?;
             let requirements = ctx.device.get_image_memory_requirements(image);
-            let allocation = ctx
-                .allocator()
-                .allocate(&AllocationCreateDesc { name, requirements, location: MemoryLocation::GpuOnly, linear: false, allocation_scheme: AllocationScheme::GpuAllocatorManaged })
-                .map_err(|e| EngineError::Memory(format!("{name}: {e}")))?;
-            ctx.device.bind_image_memory(image, allocation.memory(), allocation.offset()).map_err(vk_err("vkBindImageMemory"))?;
-            let view = rendergraph::executor::create_view(&ctx.device, image, desc).map_err(|e| EngineError::Memory(format!("{name}: {e}")))?;
+            let alloc_desc = AllocationCreateDesc { name, requirements, location: MemoryLocation::GpuOnly, linear: false, allocation_scheme: AllocationScheme::GpuAllocatorManaged };
+            let allocation = match ctx.allocator().allocate(&alloc_desc) {
+                Ok(a) => a,
+                Err(e) => {
+                    ctx.device.destroy_image(image, None);
+                    return Err(EngineError::Memory(format!("{name}: {e}")));
+                }
+            };
+            let bound = ctx.device.bind_image_memory(image, allocation.memory(), allocation.offset()).map_err(vk_err("vkBindImageMemory"));
+            let view = bound.and_then(|_| rendergraph::executor::create_view(&ctx.device, image, desc).map_err(|e| EngineError::Memory(format!("{name}: {e}"))));
+            let view = match view {
+                Ok(v) => v,
+                Err(e) => {
+                    let _ = ctx.allocator().free(allocation);
+                    ctx.device.destroy_image(image, None);
+                    return Err(e);
+                }
+            };
             ctx.set_name(image, name);
             ctx.set_name(view, name);
             Ok(Image { image, view, desc: desc.clone(), allocation: Some(allocation) })
@@ -105,6 +138,9 @@ impl Image {
     }
 
     pub fn destroy(mut self, ctx: &Context) {
+        if ctx.is_null() {
+            return;
+        }
         // SAFETY: the caller guarantees the GPU no longer uses the image.
         unsafe {
             ctx.device.destroy_image_view(self.view, None);

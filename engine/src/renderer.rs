@@ -5,7 +5,7 @@ use crate::error::{exec_err, Result};
 use crate::frame::{Outputs, Target, Views};
 use crate::frame_state::FrameState;
 pub use crate::objects::SceneObjects;
-use rendergraph::executor::{DeviceRequirements, Executor};
+use rendergraph::executor::Executor;
 use rendergraph::{Plan, PlanCache, PlanSummary};
 
 /// A frame graph made ready to execute.
@@ -19,7 +19,7 @@ pub struct Renderer {
 
 /// Compiles a graph against the real device's memory requirements.
 pub fn compile<F>(ctx: &Context, graph: &rendergraph::Graph<F>) -> Result<Plan> {
-    Ok(graph.compile(&DeviceRequirements(&ctx.device))?)
+    Ok(graph.compile(ctx.requirements().as_ref())?)
 }
 
 impl Renderer {
@@ -27,7 +27,7 @@ impl Renderer {
     /// when a graph of the same shape was compiled before (a window resized back, say).
     pub fn new(ctx: &Context, objects: &SceneObjects, target: Target, views: Views, size: (u32, u32), cache: &mut PlanCache) -> Result<Self> {
         let (mut graph, outputs) = crate::frame::build(objects, target, views, size.0, size.1);
-        let plan = cache.get_or_compile(&graph, &DeviceRequirements(&ctx.device))?.clone();
+        let plan = cache.get_or_compile(&graph, ctx.requirements().as_ref())?.clone();
         let summary = plan.summary();
         let dot = graph.to_dot(&plan);
         let mut executor = Executor::new(&ctx.gpu(), &mut ctx.allocator(), &mut graph, plan).map_err(exec_err)?;

@@ -21,6 +21,9 @@ pub struct Stats {
     /// Median GPU time per live pass over the captured frames, from timestamp queries.
     pub pass_gpu_ms: BTreeMap<String, f64>,
     pub transient_bytes: TransientBytesJson,
+    /// Barrier batches of the plan (`vkCmdPipelineBarrier2` calls per frame), as `whiteout
+    /// graph --json` reports them.
+    pub barriers: usize,
     pub frames: u32,
     pub width: u32,
     pub height: u32,

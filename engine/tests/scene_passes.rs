@@ -1,6 +1,8 @@
 //! Effects come from the scene: each built-in scene's frame graph holds exactly the passes its
-//! content calls for (a scene without a sky has no sky pass), on the GPU under validation.
+//! content calls for (a scene without a sky has no sky pass). The pass lists are planned on the
+//! null device (no driver); what frees GPU objects runs on the GPU under validation.
 use std::path::Path;
+use whiteout_engine::context::null::LAVAPIPE;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::Target;
 use whiteout_engine::renderer::{compile, SceneObjects};
@@ -29,7 +31,7 @@ fn each_built_in_scene_has_exactly_its_passes() {
         .collect();
     scenes.sort();
     assert_eq!(scenes, EXPECTED.iter().map(|(n, _)| n.to_string()).collect::<Vec<_>>(), "every built-in scene needs a row here");
-    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let ctx = Context::null(LAVAPIPE);
     for (name, passes) in EXPECTED {
         let scene = Scene::load(&dir.join(format!("{name}.toml"))).unwrap();
         let objects = SceneObjects::new(&ctx, &scene).unwrap();
@@ -51,7 +53,6 @@ fn each_built_in_scene_has_exactly_its_passes() {
         }
         objects.destroy(&ctx);
     }
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
 }
 
 /// Swapping scenes (what hot reload does) frees every pipeline, layout and sampler a scene made.
@@ -110,7 +111,7 @@ fn tone_passes_follow_the_shots_operators_and_the_overlay() {
              [[shot]]\nname = \"a\"\ncamera = \"c\"\nduration = 1.0\n[shot.tone]\noperator = \"{op}\"\n"
         )
     };
-    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let ctx = Context::null(LAVAPIPE);
     let live = |op: &str, path: &str, overlay: bool| {
         let scene = Scene::parse("t.toml", &text(op, path), Path::new(".")).unwrap();
         let objects = SceneObjects::new(&ctx, &scene).unwrap();
@@ -126,5 +127,4 @@ fn tone_passes_follow_the_shots_operators_and_the_overlay() {
     assert!(shown.iter().any(|p| p == "histogram_scatter") && shown.iter().any(|p| p == "overlay"), "{shown:?}");
     let compute = live("ward", "compute", false);
     assert!(compute.iter().any(|p| p == "histogram_compute") && !compute.iter().any(|p| p == "histogram_scatter"), "{compute:?}");
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
 }

@@ -40,7 +40,10 @@ pub struct Context {
     debug_instance: Option<ash::ext::debug_utils::Instance>,
     debug_device: Option<ash::ext::debug_utils::Device>,
     messenger: vk::DebugUtilsMessengerEXT,
-    allocator: ManuallyDrop<Mutex<Allocator>>,
+    /// `None` on the null device.
+    allocator: ManuallyDrop<Mutex<Option<Allocator>>>,
+    /// The null device's model (`None`: a real device).
+    model: Option<super::null::DeviceModel>,
     counters: Box<ValidationCounters>,
     pub(super) pool: vk::CommandPool,
     pub(super) owned: Mutex<pipeline::Owned>,
@@ -103,11 +106,53 @@ impl Context {
             debug_instance: parts.debug_utils,
             debug_device,
             messenger: parts.messenger,
-            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            allocator: ManuallyDrop::new(Mutex::new(Some(allocator))),
+            model: None,
             counters,
             pool,
             owned: Mutex::new(Default::default()),
         })
+    }
+
+    /// A context on the null device (`context::null`): set-up code runs, objects come back as
+    /// null handles, features and memory requirements come from `model`. Needs no driver.
+    pub fn null(model: super::null::DeviceModel) -> Self {
+        let t = super::null::tables();
+        let mut properties = vk::PhysicalDeviceProperties::default();
+        properties.limits.timestamp_period = model.timestamp_period_ns;
+        Context {
+            entry: t.entry,
+            instance: t.instance,
+            physical: vk::PhysicalDevice::null(),
+            device: t.device,
+            queue: vk::Queue::null(),
+            queue_family: 0,
+            properties,
+            device_name: model.name.to_string(),
+            validation: false,
+            push_descriptor: t.push_descriptor,
+            debug_instance: None,
+            debug_device: None,
+            messenger: vk::DebugUtilsMessengerEXT::null(),
+            allocator: ManuallyDrop::new(Mutex::new(None)),
+            model: Some(model),
+            counters: Box::default(),
+            pool: vk::CommandPool::null(),
+            owned: Mutex::new(Default::default()),
+        }
+    }
+
+    /// Whether this is the null device: nothing can be recorded or submitted.
+    pub fn is_null(&self) -> bool {
+        self.model.is_some()
+    }
+
+    /// Memory requirements for the aliasing planner: the device's own, or the null model's.
+    pub fn requirements(&self) -> Box<dyn rendergraph::MemoryRequirements + '_> {
+        match &self.model {
+            Some(m) => Box::new(*m),
+            None => Box::new(rendergraph::executor::DeviceRequirements(&self.device)),
+        }
     }
 
     /// Validation messages counted so far.
@@ -120,9 +165,10 @@ impl Context {
         self.counters.messages()
     }
 
-    /// The allocator, shared by memory helpers and the render graph's executor.
-    pub fn allocator(&self) -> std::sync::MutexGuard<'_, Allocator> {
-        self.allocator.lock().unwrap_or_else(|p| p.into_inner())
+    /// The allocator, shared by memory helpers and the render graph's executor. The null
+    /// device has none: memory helpers do not ask it there, and nothing else runs on it.
+    pub fn allocator(&self) -> AllocatorGuard<'_> {
+        AllocatorGuard(self.allocator.lock().unwrap_or_else(|p| p.into_inner()))
     }
 
     /// The debug-utils device functions, when the extension is there (for the executor's labels).
@@ -136,6 +182,9 @@ impl Context {
     pub fn can_blend(&self, format: vk::Format) -> bool {
         if std::env::var("WHITEOUT_NO_FLOAT32_BLEND").is_ok_and(|v| v == "1") && format == vk::Format::R32_SFLOAT {
             return false;
+        }
+        if let Some(m) = &self.model {
+            return m.can_blend(format);
         }
         // SAFETY: plain query on this instance's physical device.
         let props = unsafe { self.instance.get_physical_device_format_properties(self.physical, format) };
@@ -158,6 +207,9 @@ impl Context {
 
     /// Records `f` into a fresh command buffer, submits it, and waits for it to finish.
     pub fn submit_and_wait(&self, label: &str, f: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
+        if self.is_null() {
+            return Ok(());
+        }
         let alloc = vk::CommandBufferAllocateInfo::default().command_pool(self.pool).command_buffer_count(1);
         // SAFETY: pool belongs to this device; every object is waited on before it is freed.
         unsafe {
@@ -191,6 +243,9 @@ impl Context {
 
     /// Waits for the device to go idle.
     pub fn wait_idle(&self) -> Result<()> {
+        if self.is_null() {
+            return Ok(());
+        }
         // SAFETY: plain wait on a live device.
         unsafe { self.device.device_wait_idle() }.map_err(vk_err("vkDeviceWaitIdle"))
     }
@@ -253,8 +308,27 @@ fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: boo
     })
 }
 
+/// The allocator behind the context's lock (see [`Context::allocator`]).
+pub struct AllocatorGuard<'a>(std::sync::MutexGuard<'a, Option<Allocator>>);
+
+impl std::ops::Deref for AllocatorGuard<'_> {
+    type Target = Allocator;
+    fn deref(&self) -> &Allocator {
+        self.0.as_ref().expect("the null device has no allocator")
+    }
+}
+
+impl std::ops::DerefMut for AllocatorGuard<'_> {
+    fn deref_mut(&mut self) -> &mut Allocator {
+        self.0.as_mut().expect("the null device has no allocator")
+    }
+}
+
 impl Drop for Context {
     fn drop(&mut self) {
+        if self.is_null() {
+            return;
+        }
         // SAFETY: destruction in reverse order of creation after the device is idle; the
         // allocator is dropped before the device it references.
         unsafe {

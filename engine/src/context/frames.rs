@@ -22,6 +22,9 @@ impl Context {
     }
 
     pub fn frame_slot(&self, name: &str) -> Result<FrameSlot> {
+        if self.is_null() {
+            return Err(crate::error::EngineError::NoDevice(" (the null device plans frames but records none; drop --null or name a real --device)".into()));
+        }
         let alloc = vk::CommandBufferAllocateInfo::default().command_pool(self.pool).command_buffer_count(1);
         // SAFETY: the pool belongs to this device; the slot is destroyed with `destroy_frame_slot`.
         unsafe {

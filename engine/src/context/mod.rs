@@ -5,6 +5,7 @@
 mod debug;
 mod device;
 mod instance;
+pub mod null;
 mod frames;
 mod pipeline;
 mod select;
@@ -14,4 +15,4 @@ pub use debug::{ValidationCounters, ValidationCounts};
 pub use frames::FrameSlot;
 pub use swapchain::{Acquired, Surface, Swapchain};
 pub use pipeline::{Attribute, GraphicsDesc, Pipeline, SlotDesc};
-pub use device::{Context, ContextDesc};
+pub use device::{AllocatorGuard, Context, ContextDesc};

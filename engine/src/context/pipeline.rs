@@ -136,6 +136,9 @@ impl Context {
 
     /// Destroys a pipeline made by this context, with its layouts. The GPU must be done with it.
     pub fn release_pipeline(&self, p: &Pipeline) {
+        if self.is_null() {
+            return;
+        }
         let mut owned = self.owned();
         if let Some(i) = owned.pipelines.iter().position(|x| *x == p.pipeline) {
             owned.pipelines.swap_remove(i);
@@ -154,6 +157,9 @@ impl Context {
 
     /// Destroys a sampler made by this context. The GPU must be done with it.
     pub fn release_sampler(&self, s: vk::Sampler) {
+        if self.is_null() {
+            return;
+        }
         let mut owned = self.owned();
         if let Some(i) = owned.samplers.iter().position(|x| *x == s) {
             owned.samplers.swap_remove(i);
@@ -169,6 +175,9 @@ impl Context {
 
     /// A compute pipeline from SPIR-V, with push descriptors `slots` and `push_bytes` of constants.
     pub fn compute_pipeline(&self, name: &str, words: &[u32], slots: &[SlotDesc], push_bytes: u32) -> Result<Pipeline> {
+        if self.is_null() {
+            return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::COMPUTE });
+        }
         let layout = self.layout(name, slots, push_bytes, vk::ShaderStageFlags::COMPUTE)?;
         let module = self.module(words)?;
         let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(module).name(c"main");
@@ -184,6 +193,9 @@ impl Context {
 
     /// A graphics pipeline for dynamic rendering.
     pub fn graphics_pipeline(&self, name: &str, d: &GraphicsDesc) -> Result<Pipeline> {
+        if self.is_null() {
+            return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::GRAPHICS });
+        }
         let stages_all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let layout = self.layout(name, d.slots, d.push_constant_bytes, stages_all)?;
         let vert = self.module(d.vert)?;
@@ -263,6 +275,9 @@ impl Context {
 
     /// A depth-comparison sampler for shadow maps (LESS_OR_EQUAL, linear: 2×2 PCF per tap).
     pub fn shadow_sampler(&self) -> Result<vk::Sampler> {
+        if self.is_null() {
+            return Ok(vk::Sampler::null());
+        }
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)
@@ -283,6 +298,9 @@ impl Context {
     }
 
     fn sampler_with(&self, linear: bool, address_u: vk::SamplerAddressMode) -> Result<vk::Sampler> {
+        if self.is_null() {
+            return Ok(vk::Sampler::null());
+        }
         let filter = if linear { vk::Filter::LINEAR } else { vk::Filter::NEAREST };
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(filter)

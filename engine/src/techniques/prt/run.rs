@@ -13,7 +13,7 @@ use crate::error::exec_err;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use half::f16;
-use rendergraph::executor::{DeviceRequirements, Executor};
+use rendergraph::executor::Executor;
 use rendergraph::{Access, BufferDesc, ImageImport, PassKind, ResourceId, Stage};
 
 /// What one run read back.
@@ -64,7 +64,7 @@ impl ShRunner {
         let mut rb = g.import_buffer("sh_readback", BufferDesc::new(size), readback_import());
         add_buffer_readback(&mut g, "readback_sh", &coeffs, &mut rb);
         g.export_buffer(&rb);
-        let plan = g.compile(&DeviceRequirements(&ctx.device))?;
+        let plan = g.compile(ctx.requirements().as_ref())?;
         let mut executor = Executor::new(&ctx.gpu(), &mut ctx.allocator(), &mut g, plan).map_err(exec_err)?;
         executor.bind_buffer(rb.id(), readback.buffer);
         if let (Some(id), Some(t)) = (copy_id, &copy_target) {

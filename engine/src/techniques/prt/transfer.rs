@@ -102,16 +102,8 @@ fn packed(bake: &PrtBake, first: usize, count: usize) -> Vec<f32> {
 impl PrtHero {
     pub fn new(ctx: &Context, scene: &Scene, prt: &Prt, geometry: &SceneGeometry, hdr_format: vk::Format, sun_light: Option<usize>) -> Result<Self> {
         let (mesh, part_sizes) = hero_mesh(geometry, prt)?;
-        let path = cache_path(scene, prt);
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| EngineError::Io { path: dir.display().to_string(), reason: format!("cannot create the PRT cache: {e}") })?;
-        }
-        let settings = BakeSettings { order: prt.order, bounces: prt.bounces, samples: prt.samples, seed: prt.seed, quiet: true, ..Default::default() };
-        let (bake, source) = load_or_bake(&path, &mesh, &settings).map_err(|e| EngineError::Io { path: path.display().to_string(), reason: e.to_string() })?;
-        let baked_because = match source {
-            PrtSource::Loaded => None,
-            PrtSource::Baked { reason } => Some(reason),
-        };
+        // The null device plans the frame only: the graph needs the parts' sizes, not the bake.
+        let (bake, baked_because) = if ctx.is_null() { (None, None) } else { Self::bake(scene, prt, &mesh).map(|(b, r)| (Some(b), r))? };
         let c = vk::ShaderStageFlags::COMPUTE;
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let slots: Vec<SlotDesc> = (0..4).map(|b| SlotDesc { binding: b, ty: storage, stages: c }).collect();
@@ -120,13 +112,28 @@ impl PrtHero {
         let mut parts = Vec::new();
         let mut first = 0usize;
         for (skinned, count) in part_sizes {
-            let data = packed(&bake, first, count as usize);
+            let data = bake.as_ref().map_or_else(Vec::new, |b| packed(b, first, count as usize));
             first += count as usize;
             let baked = Buffer::with_data(ctx, "prt.baked", vk::BufferUsageFlags::STORAGE_BUFFER, &data)?;
             let (source, joints) = skinned.map(|k| (geometry.skinned[k].source_buffer(), geometry.skinned[k].joints_buffer())).unwrap_or((baked.buffer, baked.buffer));
             parts.push(HeroPart { skinned, vertex_count: count, baked, source, joints });
         }
         Ok(PrtHero { prt: prt.clone(), parts, transfer, lit, atlas_sampler: ctx.sampler(true)?, sun_light, baked_because })
+    }
+
+    /// The hero's bake, from the cache or made now; with why it was (re)made.
+    fn bake(scene: &Scene, prt: &Prt, mesh: &PrtMesh) -> Result<(PrtBake, Option<String>)> {
+        let path = cache_path(scene, prt);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| EngineError::Io { path: dir.display().to_string(), reason: format!("cannot create the PRT cache: {e}") })?;
+        }
+        let settings = BakeSettings { order: prt.order, bounces: prt.bounces, samples: prt.samples, seed: prt.seed, quiet: true, ..Default::default() };
+        let (bake, source) = load_or_bake(&path, mesh, &settings).map_err(|e| EngineError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        let because = match source {
+            PrtSource::Loaded => None,
+            PrtSource::Baked { reason } => Some(reason),
+        };
+        Ok((bake, because))
     }
 
     pub fn destroy(self, ctx: &Context) {

@@ -15,7 +15,7 @@ use crate::error::exec_err;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use half::f16;
-use rendergraph::executor::{DeviceRequirements, Executor};
+use rendergraph::executor::Executor;
 use rendergraph::{Access, BufferDesc, ImageDesc, ImageImport, PassKind, ResourceId, Stage};
 
 /// What one run read back.
@@ -129,7 +129,7 @@ impl ToneRunner {
             display_readback: display_rb.id(),
             ldr_readback: ldr_rb.id(),
         };
-        let plan = g.compile(&DeviceRequirements(&ctx.device))?;
+        let plan = g.compile(ctx.requirements().as_ref())?;
         let mut executor = Executor::new(&ctx.gpu(), &mut ctx.allocator(), &mut g, plan).map_err(exec_err)?;
         executor.bind_buffer(ids.state, tone.state_buffer());
         executor.bind_buffer(ids.state_readback, buffers[0].buffer);
