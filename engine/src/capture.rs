@@ -109,8 +109,8 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
             return Err(e);
         }
     };
-    let sh_buf = match &objects.prt {
-        Some(p) => match Buffer::new(ctx, "sh_readback", p.project.coeffs_desc().size, usage, MemoryLocation::GpuToCpu) {
+    let sh_buf = match r.outputs.sh_readback {
+        Some((_, size)) => match Buffer::new(ctx, "sh_readback", size, usage, MemoryLocation::GpuToCpu) {
             Ok(b) => Some(b),
             Err(e) => {
                 ldr_buf.destroy(ctx);
@@ -122,7 +122,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         },
         None => None,
     };
-    if let (Some(id), Some(b)) = (r.outputs.sh_readback, &sh_buf) {
+    if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &sh_buf) {
         r.executor.bind_buffer(id, b.buffer);
     }
     let result = run_frames(ctx, req, &mut r, &mut objects, &ldr_buf, &hdr_buf);

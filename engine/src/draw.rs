@@ -86,17 +86,16 @@ pub fn lit_desc<'a>(vert: &'a [u32], frag: &'a [u32], hdr_format: &'a [vk::Forma
 }
 
 /// A hero that `forward` draws through its own pipeline (the PRT hero): plain data its
-/// technique hands over, so `forward` knows nothing of PRT.
-pub struct HeroDraw<'a> {
+/// technique hands over on the blackboard, so `forward` knows nothing of PRT. It reads the
+/// frame's SH coefficients (`Blackboard::sh`) besides these.
+pub struct HeroDraw {
     pub instance: usize,
     pub pipeline: crate::context::Pipeline,
     /// Per part: the skinned mesh it draws (`None`: the static part) and the graph buffer of
     /// its per-vertex data (PRT: the world transfer).
-    pub parts: Vec<(Option<usize>, &'a rendergraph::BufferHandle)>,
-    /// The frame's SH coefficients.
-    pub coeffs: &'a rendergraph::BufferHandle,
+    pub parts: Vec<(Option<usize>, rendergraph::BufferHandle)>,
     /// The capture atlas (reflections).
-    pub atlas: &'a rendergraph::ImageHandle,
+    pub atlas: rendergraph::ImageHandle,
     pub atlas_sampler: vk::Sampler,
     /// pc.lightmap: y band 1 per pixel, z the light to skip, w the bump.
     pub knobs: Vec4,

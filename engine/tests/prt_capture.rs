@@ -181,12 +181,12 @@ fn a_corrupt_prt_cache_is_reported_and_rebaked() {
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
     std::fs::write(&path, b"WPRT but not really a PRT file").unwrap();
     let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &s).unwrap();
-    let why = objects.prt.as_ref().unwrap().hero.baked_because.clone();
+    let why = objects.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.baked_because.clone();
     objects.destroy(&ctx);
     let why = why.expect("a corrupt cache must be re-baked, not used");
     assert!(why.contains(&path.display().to_string()), "the reason names the file: {why}");
     // The re-bake replaced it with a good file, which the next load uses as it is.
     let again = whiteout_engine::renderer::SceneObjects::new(&ctx, &s).unwrap();
-    assert_eq!(again.prt.as_ref().unwrap().hero.baked_because, None);
+    assert_eq!(again.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.baked_because, None);
     again.destroy(&ctx);
 }

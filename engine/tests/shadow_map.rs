@@ -67,7 +67,7 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
     let mut g = FrameGraph::typed();
-    let shadow = objects.shadow.as_ref().unwrap();
+    let shadow = objects.technique::<whiteout_engine::techniques::shadow::ShadowPass>().unwrap();
     let map = shadow.add_pass(&mut g, objects.constants.buffer(), objects.geometry.draws(), &[], &scene);
     let bytes = (SIZE * SIZE * 4) as u64;
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };

@@ -28,7 +28,7 @@ fov_deg = 70.0
     let req = CaptureRequest::new(scene.clone(), w, h);
     let (frame, _) = render_frames(&ctx, &req).unwrap();
     let objects = SceneObjects::new(&ctx, &scene).unwrap();
-    let sky = objects.sky.as_ref().unwrap();
+    let sky = objects.technique::<whiteout_engine::techniques::sky::SkyPass>().unwrap();
     let inv = view_proj(&scene.cameras[0], w as f32 / h as f32).as_dmat4().inverse();
     // Bilinear weights are quantised to subTexelPrecisionBits. Vulkan allows atan and acos an
     // error of 4096 ulp (spec, "Precision of SPIR-V instructions"): at most 4096 · ulp_f32(π)

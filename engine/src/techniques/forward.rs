@@ -11,6 +11,7 @@ pub use crate::view::{view_proj, MAX_LIGHTS};
 use crate::scene::Scene;
 use ash::vk;
 use glam::Vec4;
+use crate::seam::{self, Blackboard, Shared, Technique};
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId, Stage};
 
@@ -52,8 +53,9 @@ pub struct ForwardInputs<'a> {
     pub draws: Vec<Draw>,
     /// The frame constants' uniform buffer.
     pub frame: vk::Buffer,
-    /// A hero drawn through its own pipeline (the PRT hero), when the scene has one.
-    pub hero: Option<HeroDraw<'a>>,
+    /// A hero drawn through its own pipeline (the PRT hero), with the frame's SH coefficients
+    /// it reads, when the scene has one.
+    pub hero: Option<(&'a HeroDraw, &'a BufferHandle)>,
     pub width: u32,
     pub height: u32,
 }
@@ -126,7 +128,7 @@ impl Forward {
         for l in lightmaps {
             pass.read_image(l, Access::SampledRead(Stage::Fragment));
         }
-        let hero = hero.as_ref().map(|h| hero_draws(&mut pass, h, &draws));
+        let hero = hero.map(|(h, coeffs)| hero_draws(&mut pass, h, coeffs, &draws));
         let draws: Vec<Draw> = draws.into_iter().filter(|d| hero.as_ref().is_none_or(|h| d.instance != h.instance)).collect();
         let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
         let lightmap_ids: Vec<ResourceId> = lightmaps.iter().map(ImageHandle::id).collect();
@@ -176,12 +178,12 @@ struct HeroDraws {
 }
 
 /// Declares the hero's reads on the forward pass and picks its draws.
-fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameState>, h: &HeroDraw<'_>, draws: &[Draw]) -> HeroDraws {
-    pass.read_buffer(h.coeffs, Access::StorageRead(Stage::Vertex));
+fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameState>, h: &HeroDraw, coeffs: &BufferHandle, draws: &[Draw]) -> HeroDraws {
+    pass.read_buffer(coeffs, Access::StorageRead(Stage::Vertex));
     for (_, w) in &h.parts {
         pass.read_buffer(w, Access::StorageRead(Stage::Vertex));
     }
-    pass.read_image(h.atlas, Access::SampledRead(Stage::Fragment));
+    pass.read_image(&h.atlas, Access::SampledRead(Stage::Fragment));
     let mine = draws
         .iter()
         .filter(|d| d.instance == h.instance)
@@ -193,7 +195,7 @@ fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameS
             h.parts.iter().find(|(s, _)| *s == skinned).map(|(_, w)| (*d, w.id()))
         })
         .collect();
-    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: h.coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face }
+    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face }
 }
 
 impl HeroDraws {
@@ -217,4 +219,35 @@ impl HeroDraws {
             d.record(ctx, skinned);
         }
     }
+}
+
+/// Forward as a technique: at [`seam::Stage::SceneColour`] it draws every instance into
+/// `scene_colour_msaa` (onto what an earlier pass drew there, or cleared) and resolves it into
+/// `hdr`; it leaves `hdr` and `scene_depth`.
+impl Technique for Forward {
+    fn name(&self) -> &'static str {
+        "forward"
+    }
+
+    fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
+        if stage != seam::Stage::SceneColour {
+            return;
+        }
+        let Some(msaa) = bb.scene_colour_msaa.take() else { return };
+        let hero = bb.hero.as_ref().zip(bb.sh.as_ref().map(|s| &s.buffer));
+        let (width, height) = (bb.width, bb.height);
+        let inputs = ForwardInputs { msaa, load: bb.scene_colour_drawn, shadow: bb.shadow_map.as_ref(), skinned: &bb.skinned, lightmaps: &bb.lightmaps, draws: bb.geometry.draws(), frame: bb.frame_constants, hero, width, height };
+        let (hdr, _, depth) = Forward::add_passes(self, g, inputs);
+        bb.hdr = Some(hdr);
+        bb.scene_depth = Some(depth);
+    }
+
+    fn destroy(self: Box<Self>, ctx: &Context) {
+        Forward::destroy(*self, ctx)
+    }
+}
+
+/// Registered in `techniques::REGISTRY`: every scene is drawn.
+pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    Ok(Some(Box::new(Forward::new(ctx, s.scene)?)))
 }

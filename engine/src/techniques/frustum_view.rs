@@ -5,6 +5,7 @@ use crate::frame_state::FrameGraph;
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::Result;
 use ash::vk;
+use crate::seam::{self, Blackboard, Shared, Technique};
 use rendergraph::executor::Binding;
 use rendergraph::{ImageHandle, LoadOp, PassKind};
 
@@ -41,4 +42,29 @@ impl FrustumView {
             ctx.draw(24, 1);
         });
     }
+}
+
+/// The frustum view as a technique: at [`seam::Stage::AfterScene`], while the view is on.
+impl Technique for FrustumView {
+    fn name(&self) -> &'static str {
+        "shadow_frustum"
+    }
+
+    fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
+        if let (seam::Stage::AfterScene, true, Some(hdr)) = (stage, bb.views.shadow_frustum, bb.hdr.as_mut()) {
+            self.add_pass(g, hdr, bb.frame_constants);
+        }
+    }
+
+    fn destroy(self: Box<Self>, ctx: &Context) {
+        FrustumView::destroy(*self, ctx)
+    }
+}
+
+/// Registered in `techniques::REGISTRY`: when the scene has a shadow light to show.
+pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    if s.scene.shadow.is_none() {
+        return Ok(None);
+    }
+    Ok(Some(Box::new(FrustumView::new(ctx, s.hdr_format)?)))
 }

@@ -10,3 +10,18 @@ pub mod shadow;
 pub mod skinning;
 pub mod sky;
 pub mod tonemap;
+
+/// Every technique the frame can have, in the order their passes are declared at each stage
+/// (`seam::STAGES`). Adding a technique is one line here; its module says when the scene calls
+/// for it (`make` returns `None` otherwise).
+pub const REGISTRY: &[(&str, crate::seam::Make)] = &[
+    ("skinning", skinning::make),
+    ("shadow", shadow::make),
+    ("sky", sky::make),
+    ("prt", prt::passes::make),
+    ("hair", particles::hair::make),
+    ("particles", particles::passes::make),
+    ("forward", forward::make),
+    ("shadow_frustum", frustum_view::make),
+    ("tonemap", tonemap::make),
+];

@@ -9,6 +9,7 @@ use crate::scene::{Scene, Shadow};
 use crate::draw::{push_for, Draw};
 use ash::vk;
 use glam::{DMat4, DVec3, DVec4};
+use crate::seam::{self, Blackboard, Shared, Technique};
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId};
 
@@ -102,4 +103,27 @@ impl ShadowPass {
         });
         map
     }
+}
+
+/// The shadow light as a technique: at [`seam::Stage::LightViews`] it leaves `shadow_map`.
+impl Technique for ShadowPass {
+    fn name(&self) -> &'static str {
+        "shadow"
+    }
+
+    fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
+        if stage == seam::Stage::LightViews {
+            bb.shadow_map = Some(self.add_pass(g, bb.frame_constants, bb.geometry.draws(), &bb.skinned, bb.scene));
+        }
+    }
+
+    fn destroy(self: Box<Self>, ctx: &Context) {
+        ShadowPass::destroy(*self, ctx)
+    }
+}
+
+/// Registered in `techniques::REGISTRY`: when the scene has a `[shadow]` light.
+pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    let Some(shadow) = &s.scene.shadow else { return Ok(None) };
+    Ok(Some(Box::new(ShadowPass::new(ctx, shadow)?)))
 }

@@ -6,6 +6,7 @@ use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::Result;
 pub use crate::geometry::{SkinVertex, SkinnedMesh};
 use ash::vk;
+use crate::seam::{self, Blackboard, Shared, Technique};
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferDesc, BufferHandle, PassKind, Stage};
 
@@ -64,4 +65,30 @@ impl Skinning {
         });
         outputs
     }
+}
+
+/// Skinning as a technique: at [`seam::Stage::Simulate`] it moves every skinned mesh and leaves the
+/// vertices in `skinned`.
+impl Technique for Skinning {
+    fn name(&self) -> &'static str {
+        "skinning"
+    }
+
+    fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
+        if stage == seam::Stage::Simulate {
+            bb.skinned = self.add_pass(g, &bb.geometry.skinned);
+        }
+    }
+
+    fn destroy(self: Box<Self>, ctx: &Context) {
+        Skinning::destroy(*self, ctx)
+    }
+}
+
+/// Registered in `techniques::REGISTRY`: when the scene has skinned meshes.
+pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    if s.geometry.skinned.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(Box::new(Skinning::new(ctx)?)))
 }

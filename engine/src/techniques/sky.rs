@@ -3,13 +3,13 @@
 //! surrounding level in the texture that is drawn, and added back as a directional light
 //! (`crate::lighting::extract_sun`). A scene without a sky has no sky pass.
 use crate::frame_state::FrameGraph;
-use crate::assets::load_exr_rgb;
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
-use crate::error::{EngineError, Result};
-use crate::lighting::{extract_sun, EquirectImage, SunExtraction, SunSettings};
+use crate::error::Result;
+use crate::lighting::SunExtraction;
+use crate::sky_light::SkyLight;
 use crate::memory::Image;
-use crate::scene::{Light, LightKind, Sky};
 use crate::draw::SAMPLES;
+use crate::seam::{self, Blackboard, Bound, Shared, SkyTexture, Technique};
 use ash::vk;
 use glam::Vec4;
 use rendergraph::executor::Binding;
@@ -40,17 +40,8 @@ pub struct SkyPass {
 
 impl SkyPass {
     /// The sky for a scene whose colour target has the format of `scene_colour`.
-    pub fn new(ctx: &Context, sky: &Sky, scene_colour: crate::scene::SceneColour) -> Result<Self> {
-        let rgb = load_exr_rgb(&sky.exr).map_err(|e| EngineError::Io { path: sky.exr.display().to_string(), reason: e.to_string() })?;
-        let mut img = EquirectImage { width: rgb.width, height: rgb.height, data: rgb.data };
-        let mut sun = None;
-        if sky.extract_sun {
-            let settings = SunSettings { threshold_k: sky.sun_threshold, ..SunSettings::default() };
-            if let Some((painted, s)) = extract_sun(&img, &settings) {
-                img = painted;
-                sun = Some(s);
-            }
-        }
+    pub fn new(ctx: &Context, light: &SkyLight, scene_colour: crate::scene::SceneColour) -> Result<Self> {
+        let (img, sun) = (&light.image, light.sun.clone());
         // NaN never reaches the screen: the texture holds only finite float16 values.
         let clean = |x: f32| half::f16::from_f32(if x.is_finite() { x.clamp(0.0, 65504.0) } else { 0.0 });
         let texels: Vec<[half::f16; 4]> = img.data.iter().map(|p| [clean(p[0]), clean(p[1]), clean(p[2]), half::f16::ONE]).collect();
@@ -70,7 +61,7 @@ impl SkyPass {
             ..GraphicsDesc::new(whiteout_spirv::get("sky/sky.vert")?, whiteout_spirv::get("sky/sky.frag")?)
         };
         let pipeline = ctx.graphics_pipeline("sky", &gd)?;
-        Ok(SkyPass { pipeline, sampler: ctx.equirect_sampler()?, texture, sun, intensity: sky.intensity, texels, width, height })
+        Ok(SkyPass { pipeline, sampler: ctx.equirect_sampler()?, texture, sun, intensity: light.intensity, texels, width, height })
     }
 
     /// The sky texture's size in texels.
@@ -116,20 +107,6 @@ impl SkyPass {
 
     /// The extracted sun as a directional light: its irradiance at normal incidence, towards
     /// the sun, scaled like the sky.
-    pub fn sun_light(&self) -> Option<Light> {
-        self.sun.as_ref().map(|s| Light {
-            kind: LightKind::Directional,
-            color: s.irradiance.map(|e| e as f32 * self.intensity),
-            intensity: 1.0,
-            direction: Some(s.direction.map(|d| d as f32)),
-            position: None,
-            spot_inner_deg: 0.0,
-            spot_outer_deg: 0.0,
-        })
-    }
-
-    /// Adds the sky texture (imported, read-only) and the `sky` pass clearing and filling
-    /// `msaa`. Returns the texture's id, which the renderer binds once.
     pub fn add_pass(&self, g: &mut FrameGraph, msaa: &mut ImageHandle, frame: vk::Buffer) -> ResourceId {
         let texture = self.import(g);
         self.add_pass_with(g, &texture, msaa, frame);
@@ -168,4 +145,39 @@ impl SkyPass {
         ctx.release_pipeline(&self.pipeline);
         ctx.release_sampler(self.sampler);
     }
+}
+
+/// The sky as a technique: its texture is imported for the passes that see the sky
+/// ([`seam::Stage::LightViews`]), and drawn first into the scene colour ([`seam::Stage::SceneColour`]).
+impl Technique for SkyPass {
+    fn name(&self) -> &'static str {
+        "sky"
+    }
+
+    fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
+        match stage {
+            seam::Stage::LightViews => {
+                let image = self.import(g);
+                bb.binds.push((image.id(), Bound::Image { image: self.texture.image, view: self.texture.view }));
+                bb.sky = Some(SkyTexture { image, intensity: self.intensity });
+            }
+            seam::Stage::SceneColour => {
+                if let (Some(sky), Some(msaa)) = (&bb.sky, bb.scene_colour_msaa.as_mut()) {
+                    self.add_pass_with(g, &sky.image, msaa, bb.frame_constants);
+                    bb.scene_colour_drawn = true;
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn destroy(self: Box<Self>, ctx: &Context) {
+        SkyPass::destroy(*self, ctx)
+    }
+}
+
+/// Registered in `techniques::REGISTRY`: a sky exactly when the scene has one.
+pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    let Some(light) = s.sky else { return Ok(None) };
+    Ok(Some(Box::new(SkyPass::new(ctx, light, s.scene.scene_colour)?)))
 }

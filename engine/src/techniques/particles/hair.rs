@@ -5,7 +5,9 @@
 //! the seed ([`choose_roots`], which tests compare).
 use crate::frame_state::FrameGraph;
 use super::gpu::{particle_frame, ParticleFrame};
-use super::min_max::{min_max_blend, CardSource, MinMaxDepth, MIN_MAX_FORMAT};
+use super::min_max::{min_max_blend, MinMaxDepth, MIN_MAX_FORMAT};
+use crate::frame_state::FrameState;
+use crate::seam::{self, Blackboard, Cards, Shared, Technique};
 use super::sim::{hash_unit, pcg_hash};
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
@@ -181,10 +183,13 @@ impl HairCards {
         self.roots.len() as u32 * 6
     }
 
-    /// Writes this frame's block (used when the hair has its own min/max target).
+    /// Writes this frame's block: the shadow light's and the camera's view, with the scene's
+    /// particle settings when it has particles (their min/max target is the one the cards are
+    /// drawn into, so both blocks must agree), else the hair-only defaults.
     pub fn prepare_frame(&mut self, scene: &Scene, camera: &CameraState, t: f64) -> Result<()> {
         let Some(shadow) = &scene.shadow else { return Ok(()) };
-        self.frame.write(&[particle_frame(shadow, camera, &hair_only_particles(), 1, t)])
+        let settings = scene.particles.clone().unwrap_or_else(hair_only_particles);
+        self.frame.write(&[particle_frame(shadow, camera, &settings, super::passes::sh_count(scene), t)])
     }
 
     /// Adds `hair_cards` over the skinning pass's output for the character.
@@ -207,10 +212,9 @@ impl HairCards {
         out
     }
 
-    /// The cards as a `min_max_depth` source, seen through `frame` (the particles' block, or
-    /// the hair's own).
-    pub fn min_max_source<'a>(&self, vertices: &'a BufferHandle, frame: vk::Buffer) -> CardSource<'a> {
-        CardSource { vertices, vertex_count: self.vertex_count(), frame, pipeline: self.min_max_pipeline, optical_depth: self.hair.density * self.hair.card_thickness }
+    /// The cards as `min_max_depth` draws them, seen through the hair's frame block.
+    pub fn cards(&self, vertices: BufferHandle) -> Cards {
+        Cards { vertices, vertex_count: self.vertex_count(), frame: self.frame.buffer, pipeline: self.min_max_pipeline, optical_depth: self.hair.density * self.hair.card_thickness }
     }
 
     /// Adds `hair` onto `hdr` (after `forward`).
@@ -242,6 +246,52 @@ impl HairCards {
             ctx.draw(n, 1);
         });
     }
+}
+
+/// Hair as a technique: at [`seam::Stage::LightViews`] the cards (left in `cards` for the
+/// particles' min/max pass, or drawn into its own min/max target when the scene has no
+/// particles); at [`seam::Stage::AfterScene`] the cards onto `hdr`.
+impl Technique for HairCards {
+    fn name(&self) -> &'static str {
+        "hair"
+    }
+
+    fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
+        match stage {
+            seam::Stage::LightViews => {
+                let vertices = self.add_cards_pass(g, bb.scene, &bb.skinned);
+                let cards = bb.cards.insert(self.cards(vertices));
+                if let Some(own) = &self.min_max {
+                    bb.min_max = Some(own.add_passes_with(g, None, Some(cards)));
+                }
+            }
+            seam::Stage::AfterScene => {
+                let (Some(cards), Some(min_max), Some(shadow_map), Some(depth), Some(hdr)) = (&bb.cards, &bb.min_max, &bb.shadow_map, &bb.scene_depth, bb.hdr.as_mut()) else { return };
+                let coeffs = bb.sh.as_ref().map(|s| &s.buffer);
+                let sh = match coeffs {
+                    Some(c) => Binding::StorageBuffer { binding: 4, buffer: c.id() },
+                    None => Binding::ExternalStorage { binding: 4, buffer: self.ambient.buffer },
+                };
+                self.add_draw_pass(g, self.frame.buffer, &cards.vertices, min_max, shadow_map, depth, sh, coeffs, bb.views.hair_shadow, hdr);
+            }
+            _ => {}
+        }
+    }
+
+    fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {
+        HairCards::prepare_frame(self, scene, &state.camera, state.params.time)
+    }
+
+    fn destroy(self: Box<Self>, ctx: &Context) {
+        HairCards::destroy(*self, ctx)
+    }
+}
+
+/// Registered in `techniques::REGISTRY`: when the scene has `[hair]`; with its own min/max
+/// target when the scene has no particles to share theirs.
+pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    let Some(h) = &s.scene.hair else { return Ok(None) };
+    Ok(Some(Box::new(HairCards::new(ctx, s.scene, h, s.geometry, s.hdr_format, s.scene.particles.is_none())?)))
 }
 
 /// The f64 twin of one `hair_cards` invocation: the card's six vertices (position, v) from its

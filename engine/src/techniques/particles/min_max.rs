@@ -32,16 +32,6 @@ pub struct SpriteSource<'a> {
     pub emitters: vk::Buffer,
 }
 
-/// The hair cards a `min_max_depth` pass draws (`hair::HairCards::min_max_source`).
-pub struct CardSource<'a> {
-    pub vertices: &'a BufferHandle,
-    pub vertex_count: u32,
-    pub frame: vk::Buffer,
-    pub pipeline: Pipeline,
-    /// Each card's optical depth: density × card thickness.
-    pub optical_depth: f32,
-}
-
 pub struct MinMaxDepth {
     pub size: u32,
     pub blur_radius: u32,
@@ -106,7 +96,7 @@ impl MinMaxDepth {
     }
 
     /// As [`MinMaxDepth::add_passes`], with sprites, hair cards, or both in the one pass.
-    pub fn add_passes_with(&self, g: &mut FrameGraph, sprites: Option<SpriteSource<'_>>, cards: Option<CardSource<'_>>) -> ImageHandle {
+    pub fn add_passes_with(&self, g: &mut FrameGraph, sprites: Option<SpriteSource<'_>>, cards: Option<&crate::seam::Cards>) -> ImageHandle {
         let desc = ImageDesc::new_2d(MIN_MAX_FORMAT, self.size, self.size);
         let mut target = g.create_image("min_max", desc.clone());
         let mut pass = g.add_pass("min_max_depth", PassKind::Raster);
@@ -116,7 +106,7 @@ impl MinMaxDepth {
             (s.state.id(), s.count, s.frame, s.emitters)
         });
         let card_job = cards.map(|c| {
-            pass.read_buffer(c.vertices, Access::StorageRead(Stage::Vertex));
+            pass.read_buffer(&c.vertices, Access::StorageRead(Stage::Vertex));
             (c.vertices.id(), c.vertex_count, c.frame, c.pipeline, c.optical_depth)
         });
         let pipeline = self.raster;

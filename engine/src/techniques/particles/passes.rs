@@ -9,6 +9,8 @@ use crate::context::Context;
 use crate::error::{EngineError, Result};
 use crate::memory::Buffer;
 use crate::scene::{Particles, Scene};
+use crate::frame_state::FrameState;
+use crate::seam::{self, Blackboard, Bound, Cards, Shared, Technique};
 use crate::view::CameraState;
 use ash::vk;
 use rendergraph::{BufferHandle, ImageHandle};
@@ -76,15 +78,15 @@ impl ParticlePasses {
         self.ambient.destroy(ctx);
     }
 
-    /// Writes this frame's block; call after the forward pass prepared its camera.
-    pub fn prepare_frame(&mut self, scene: &Scene, camera: &CameraState, sh_coeffs: u32, t: f64) -> Result<()> {
+    /// Writes this frame's block (the shadow light's and the camera's view).
+    pub fn prepare_frame(&mut self, scene: &Scene, camera: &CameraState, t: f64) -> Result<()> {
         let Some(shadow) = &scene.shadow else { return Ok(()) };
-        self.buffers.frame.write(&[particle_frame(shadow, camera, &self.particles, sh_coeffs, t)])
+        self.buffers.frame.write(&[particle_frame(shadow, camera, &self.particles, sh_count(scene), t)])
     }
 
     /// Adds the simulation and the min/max-depth passes (hair cards, when given, go through
     /// the same pass); returns the state and the target.
-    pub fn add_shadow_passes(&self, g: &mut FrameGraph, cards: Option<super::min_max::CardSource<'_>>) -> (BufferHandle, ImageHandle) {
+    pub fn add_shadow_passes(&self, g: &mut FrameGraph, cards: Option<&Cards>) -> (BufferHandle, ImageHandle) {
         let state = self.sim.add_pass(g);
         let sprites = super::min_max::SpriteSource { state: &state, count: self.sim.count, frame: self.buffers.frame.buffer, emitters: self.buffers.emitters.buffer };
         let min_max = self.min_max.add_passes_with(g, Some(sprites), cards);
@@ -100,4 +102,51 @@ impl ParticlePasses {
         let d = DrawInputs { state, min_max, shadow_map: inputs.shadow_map, scene_depth: inputs.scene_depth, sh, shadow_view: inputs.shadow_view };
         self.draw.add_passes(g, &self.buffers, d, hdr);
     }
+}
+
+/// How many SH coefficients the frame's lighting has: the PRT hero's order², else the scene's
+/// constant ambient as c0 alone.
+pub fn sh_count(scene: &Scene) -> u32 {
+    scene.prt.as_ref().map_or(1, |p| (p.order * p.order) as u32)
+}
+
+/// Particles as a technique: at [`seam::Stage::LightViews`] the simulation and the min/max
+/// target (with the `cards`, when a technique left some); at [`seam::Stage::AfterScene`] the
+/// sort and the draw onto `hdr`.
+impl Technique for ParticlePasses {
+    fn name(&self) -> &'static str {
+        "particles"
+    }
+
+    fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
+        match stage {
+            seam::Stage::LightViews => {
+                let (state, min_max) = self.add_shadow_passes(g, bb.cards.as_ref());
+                bb.binds.push((state.id(), Bound::Buffer(self.sim.state.buffer)));
+                bb.particle_state = Some(state);
+                bb.min_max = Some(min_max);
+            }
+            seam::Stage::AfterScene => {
+                let (Some(state), Some(min_max), Some(shadow_map), Some(depth), Some(hdr)) = (&bb.particle_state, &bb.min_max, &bb.shadow_map, &bb.scene_depth, bb.hdr.as_mut()) else { return };
+                let sh = bb.sh.as_ref().map(|s| (&s.buffer, s.count));
+                let inputs = FrameInputs { shadow_map, scene_depth: depth, sh, shadow_view: bb.views.hair_shadow };
+                self.add_draw_passes(g, state, min_max, inputs, hdr);
+            }
+            _ => {}
+        }
+    }
+
+    fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {
+        ParticlePasses::prepare_frame(self, scene, &state.camera, state.params.time)
+    }
+
+    fn destroy(self: Box<Self>, ctx: &Context) {
+        ParticlePasses::destroy(*self, ctx)
+    }
+}
+
+/// Registered in `techniques::REGISTRY`: when the scene has `[particles]`.
+pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    let Some(p) = &s.scene.particles else { return Ok(None) };
+    Ok(Some(Box::new(ParticlePasses::new(ctx, s.scene, p, s.hdr_format)?)))
 }

@@ -6,7 +6,8 @@ use super::sh_project::{ShProject, SunCone};
 use super::transfer::PrtHero;
 use crate::context::Context;
 use crate::error::Result;
-use crate::frame_state::FrameParams;
+use crate::frame_state::{FrameParams, FrameState};
+use crate::seam::{self, Blackboard, ShCoefficients, Shared, Technique};
 use crate::lighting::sun::SunExtraction;
 use crate::scene::{Prt, Scene};
 use crate::geometry::SceneGeometry;
@@ -76,4 +77,37 @@ impl PrtPasses {
         self.project.destroy(ctx);
         self.hero.destroy(ctx);
     }
+}
+
+/// PRT as a technique: at [`seam::Stage::LightViews`] the cube capture, its SH projection and
+/// the hero's transfer rotation; it leaves `sh` and the `hero` that `forward` draws.
+impl Technique for PrtPasses {
+    fn name(&self) -> &'static str {
+        "prt"
+    }
+
+    fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
+        if stage != seam::Stage::LightViews {
+            return;
+        }
+        let inputs = CaptureInputs { sky: bb.sky.as_ref().map(|s| (&s.image, s.intensity)), lightmaps: &bb.lightmaps, frame: bb.frame_constants, draws: bb.geometry.draws() };
+        let out = PrtPasses::add_passes(self, g, bb.scene, inputs);
+        bb.sh = Some(ShCoefficients { buffer: out.coeffs, count: self.project.coefficient_count() as u32 });
+        bb.hero = Some(self.hero.hero_draw(out.world, out.atlas));
+    }
+
+    fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {
+        PrtPasses::prepare_frame(self, scene, &state.params)
+    }
+
+    fn destroy(self: Box<Self>, ctx: &Context) {
+        PrtPasses::destroy(*self, ctx)
+    }
+}
+
+/// Registered in `techniques::REGISTRY`: when the scene has a `[prt]` hero.
+pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    let Some(p) = &s.scene.prt else { return Ok(None) };
+    let sun = s.sky.and_then(|k| k.sun.as_ref().map(|x| (x, k.intensity)));
+    Ok(Some(Box::new(PrtPasses::new(ctx, s.scene, p, s.geometry, s.hdr_format, sun, s.sun_light)?)))
 }

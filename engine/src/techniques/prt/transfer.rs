@@ -188,14 +188,13 @@ impl PrtHero {
     }
 
     /// What `forward` needs to draw the hero through the PRT pipeline: each part's world
-    /// transfer (`world`, in `parts` order), the frame's coefficients and the capture atlas.
-    pub fn hero_draw<'a>(&self, coeffs: &'a BufferHandle, world: &'a [BufferHandle], atlas: &'a rendergraph::ImageHandle) -> crate::draw::HeroDraw<'a> {
+    /// transfer (`world`, in `parts` order) and the capture atlas.
+    pub fn hero_draw(&self, world: Vec<BufferHandle>, atlas: rendergraph::ImageHandle) -> crate::draw::HeroDraw {
         let skip = self.sun_light.map_or(-1.0, |i| i as f32);
         crate::draw::HeroDraw {
             instance: self.prt.hero_instance,
             pipeline: self.lit,
             parts: self.parts.iter().zip(world).map(|(p, w)| (p.skinned, w)).collect(),
-            coeffs,
             atlas,
             atlas_sampler: self.atlas_sampler,
             knobs: Vec4::new(0.0, self.prt.l1_per_pixel as u32 as f32, skip, self.prt.bump),

@@ -21,6 +21,7 @@ use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::Result;
 use crate::frame_state::FrameParams;
 use crate::memory::Buffer;
+use crate::seam::{self, Blackboard, Bound, Shared, Technique};
 use crate::scene::{CeilingKind, Scene, Shot, ToneOperator};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -497,4 +498,27 @@ pub fn ward_map_f64(lum: f64, layout: &BinLayout, lut: &[f64]) -> f64 {
     }
     let i = u as usize;
     lut[i] + (u - i as f64) * (lut[i + 1] - lut[i])
+}
+
+/// The tone map as a technique: at [`seam::Stage::Post`] it turns `hdr` into `display`.
+impl Technique for Tonemap {
+    fn name(&self) -> &'static str {
+        "tonemap"
+    }
+
+    fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
+        let (seam::Stage::Post, Some(hdr)) = (stage, bb.hdr.as_ref()) else { return };
+        let tone = self.add_passes(g, hdr, bb.width, bb.height, bb.views.overlay);
+        bb.binds.push((tone.state.id(), Bound::Buffer(self.state_buffer())));
+        bb.display = Some(tone.display);
+    }
+
+    fn destroy(self: Box<Self>, ctx: &Context) {
+        Tonemap::destroy(*self, ctx)
+    }
+}
+
+/// Registered in `techniques::REGISTRY`: every scene is tone-mapped.
+pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    Ok(Some(Box::new(Tonemap::new(ctx, s.scene)?)))
 }

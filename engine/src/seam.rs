@@ -1,0 +1,196 @@
+//! The seam every technique plugs into: one trait with named stages, and a typed blackboard of
+//! the graph resources techniques hand each other.
+//!
+//! A frame is built in [`STAGES`] order. At each stage `frame::build` asks every technique of
+//! the scene, in registration order (`techniques::REGISTRY`), to add its passes for that stage;
+//! a technique reads what earlier ones left on the [`Blackboard`] and leaves its own results
+//! there. No technique names another's fields, and `frame::build` names none of theirs.
+#![deny(unsafe_code)]
+use crate::context::{Context, Pipeline};
+use crate::draw::HeroDraw;
+use crate::frame_state::{FrameGraph, FrameState};
+use crate::geometry::SceneGeometry;
+use crate::sky_light::SkyLight;
+use crate::scene::Scene;
+use ash::vk;
+use rendergraph::{BufferHandle, ImageHandle, ResourceId};
+
+/// The named stages of a frame, in the order they run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// Geometry that moves before anything is seen: skinning.
+    Simulate,
+    /// What the lights see, before the scene colour: the shadow map, the cube capture and its
+    /// SH lighting, hair cards, particle simulation and min/max self-shadowing depth.
+    LightViews,
+    /// Into the MSAA scene colour (`scene_colour_msaa`), which `forward` resolves into `hdr`.
+    SceneColour,
+    /// Onto the resolved HDR colour: hair, particles, debug views.
+    AfterScene,
+    /// HDR to display: the tone map (`display`).
+    Post,
+}
+
+/// Every stage, in order.
+pub const STAGES: [Stage; 5] = [Stage::Simulate, Stage::LightViews, Stage::SceneColour, Stage::AfterScene, Stage::Post];
+
+/// Debug views an artist can turn on; each is a pass that exists only while it is on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Views {
+    /// The shadow light's frustum as lines (key F in `run`, `--view shadow_frustum`).
+    pub shadow_frustum: bool,
+    /// The tone-map overlay: histogram, ceilings, map, curve, exposure (key H, `--overlay`).
+    pub overlay: bool,
+    /// Particles and hair cards show their self-shadowing term alone (key T in `run`,
+    /// `--view hair-shadow`).
+    pub hair_shadow: bool,
+}
+
+impl Views {
+    /// Parses `--view NAME`.
+    pub fn parse(names: &[String]) -> Result<Views, String> {
+        let mut v = Views::default();
+        for n in names {
+            match n.as_str() {
+                "shadow_frustum" => v.shadow_frustum = true,
+                "hair-shadow" => v.hair_shadow = true,
+                other => return Err(format!("unknown view {other:?}; expected one of: shadow_frustum, hair-shadow")),
+            }
+        }
+        Ok(v)
+    }
+}
+
+/// The frame's SH lighting (`sh_project`): order² RGB coefficients in a graph buffer.
+pub struct ShCoefficients {
+    pub buffer: BufferHandle,
+    pub count: u32,
+}
+
+/// The sky as the passes after it sample it: the imported texture and its intensity.
+pub struct SkyTexture {
+    pub image: ImageHandle,
+    pub intensity: f32,
+}
+
+/// Cards drawn into the min/max self-shadowing target besides the particles (hair): their
+/// vertices, the frame block they are seen through, and their pipeline.
+pub struct Cards {
+    pub vertices: BufferHandle,
+    pub vertex_count: u32,
+    pub frame: vk::Buffer,
+    pub pipeline: Pipeline,
+    /// Each card's optical depth: density × card thickness.
+    pub optical_depth: f32,
+}
+
+/// An imported resource and the object it is bound to once the executor exists.
+#[derive(Clone, Copy, Debug)]
+pub enum Bound {
+    Image { image: vk::Image, view: vk::ImageView },
+    Buffer(vk::Buffer),
+}
+
+/// The frame's shared graph resources, by name. Each slot says who fills it; a technique that
+/// needs a slot that is empty in this scene simply does not add the passes that read it.
+pub struct Blackboard<'a> {
+    pub scene: &'a Scene,
+    pub geometry: &'a SceneGeometry,
+    pub width: u32,
+    pub height: u32,
+    pub views: Views,
+    /// Frame constants: the `Frame` uniform block (camera, lights, fog, shadow transform).
+    pub frame_constants: vk::Buffer,
+    /// Skinned vertices (`skinning`), one buffer per `SceneGeometry::skinned` mesh.
+    pub skinned: Vec<BufferHandle>,
+    /// The scene's light maps (index 0 is black), imported by the frame.
+    pub lightmaps: Vec<ImageHandle>,
+    /// The shadow light's depth map (`shadow`).
+    pub shadow_map: Option<ImageHandle>,
+    /// The sky texture (`sky`), for passes that see the sky (the cube capture).
+    pub sky: Option<SkyTexture>,
+    /// SH coefficients of the frame's lighting (`prt`).
+    pub sh: Option<ShCoefficients>,
+    /// A hero `forward` draws through its own pipeline (the PRT hero).
+    pub hero: Option<HeroDraw>,
+    /// Cards for the min/max target (`hair`).
+    pub cards: Option<Cards>,
+    /// The min/max self-shadowing target (`particles`, or `hair` on its own).
+    pub min_max: Option<ImageHandle>,
+    /// The particles' persistent state (`particles`).
+    pub particle_state: Option<BufferHandle>,
+    /// The 4× MSAA scene colour, made by the frame at [`Stage::SceneColour`]; `forward`
+    /// resolves it.
+    pub scene_colour_msaa: Option<ImageHandle>,
+    /// Whether a pass drew into `scene_colour_msaa` before `forward` (then forward loads it).
+    pub scene_colour_drawn: bool,
+    /// The resolved HDR scene colour (`forward`), which later passes blend onto.
+    pub hdr: Option<ImageHandle>,
+    /// The MSAA scene depth (`forward`).
+    pub scene_depth: Option<ImageHandle>,
+    /// Display-linear colour in [0, 1] (`tonemap`).
+    pub display: Option<ImageHandle>,
+    /// Imported resources to bind once the executor exists.
+    pub binds: Vec<(ResourceId, Bound)>,
+}
+
+impl<'a> Blackboard<'a> {
+    pub fn new(scene: &'a Scene, geometry: &'a SceneGeometry, frame_constants: vk::Buffer, width: u32, height: u32, views: Views) -> Self {
+        Blackboard {
+            scene,
+            geometry,
+            width,
+            height,
+            views,
+            frame_constants,
+            skinned: Vec::new(),
+            lightmaps: Vec::new(),
+            shadow_map: None,
+            sky: None,
+            sh: None,
+            hero: None,
+            cards: None,
+            min_max: None,
+            particle_state: None,
+            scene_colour_msaa: None,
+            scene_colour_drawn: false,
+            hdr: None,
+            scene_depth: None,
+            display: None,
+            binds: Vec::new(),
+        }
+    }
+}
+
+/// What technique constructors share: the scene, its geometry and its sky's light.
+pub struct Shared<'a> {
+    pub scene: &'a Scene,
+    pub geometry: &'a SceneGeometry,
+    /// The sky's texture and extracted sun, when the scene has a sky.
+    pub sky: Option<&'a SkyLight>,
+    /// The scene colour's format.
+    pub hdr_format: vk::Format,
+    /// The index of the sky's sun among the `Frame` block's lights.
+    pub sun_light: Option<usize>,
+}
+
+/// One technique of the frame: its passes per stage, its per-frame data, its GPU objects.
+pub trait Technique: std::any::Any {
+    /// The seed's name for it.
+    fn name(&self) -> &'static str;
+
+    /// Adds this technique's passes of `stage`, reading and filling the blackboard.
+    fn add_passes(&self, stage: Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>);
+
+    /// Writes per-frame data (uniform blocks) from the frame's state. Called after the previous
+    /// frame's fence was waited on.
+    fn prepare_frame(&mut self, _scene: &Scene, _state: &FrameState) -> crate::error::Result<()> {
+        Ok(())
+    }
+
+    /// Frees its GPU objects. The GPU must be done with them.
+    fn destroy(self: Box<Self>, ctx: &Context);
+}
+
+/// Makes a technique for a scene: `Ok(None)` when the scene does not call for it.
+pub type Make = fn(&Context, &Shared<'_>) -> crate::error::Result<Option<Box<dyn Technique>>>;
