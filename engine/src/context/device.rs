@@ -47,6 +47,27 @@ pub struct Context {
     counters: Box<ValidationCounters>,
     pub(super) pool: vk::CommandPool,
     pub(super) owned: Mutex<pipeline::Owned>,
+    /// Shader sources that replace the embedded ones for run-time permutations (hot reload,
+    /// tests of a broken tree); `None`: the sources embedded at build time.
+    shaders: Mutex<Option<whiteout_spirv::SourceTree>>,
+    /// Set once the device and instance are destroyed (`finish` or drop).
+    torn_down: bool,
+}
+
+/// The validation layer's final word on a context: every message counted up to and including
+/// those raised while the device and instance were destroyed (leaked objects are reported
+/// there).
+#[derive(Clone, Debug)]
+pub struct ValidationReport {
+    pub counts: ValidationCounts,
+    pub messages: Vec<String>,
+}
+
+impl ValidationReport {
+    /// No error and no warning.
+    pub fn is_clean(&self) -> bool {
+        self.counts.errors == 0 && self.counts.warnings == 0
+    }
 }
 
 /// Device features we turn on where the device has them (lavapipe has all of these).
@@ -111,6 +132,8 @@ impl Context {
             counters,
             pool,
             owned: Mutex::new(Default::default()),
+            shaders: Mutex::new(None),
+            torn_down: false,
         })
     }
 
@@ -139,7 +162,32 @@ impl Context {
             counters: Box::default(),
             pool: vk::CommandPool::null(),
             owned: Mutex::new(Default::default()),
+            shaders: Mutex::new(None),
+            torn_down: false,
         }
+    }
+
+    /// Destroys the device and the instance and returns the final validation report, which
+    /// includes what the layer said during destruction (objects that were never destroyed).
+    pub fn finish(mut self) -> ValidationReport {
+        self.teardown();
+        ValidationReport { counts: self.counters.counts(), messages: self.counters.messages() }
+    }
+
+    /// Compiles `name` (a path under `glsl/`) with extra `#define`s, from the shader sources in
+    /// force: the embedded ones, or those given to [`Self::set_shader_sources`].
+    pub fn compile_shader(&self, name: &str, defines: &[(&str, &str)]) -> Result<Vec<u32>> {
+        let tree = self.shaders.lock().unwrap_or_else(|p| p.into_inner());
+        Ok(match tree.as_ref() {
+            Some(t) => t.compile(name, defines)?,
+            None => whiteout_spirv::compile(name, defines)?,
+        })
+    }
+
+    /// Replaces the shader sources run-time permutations are compiled from (`None`: back to the
+    /// embedded ones).
+    pub fn set_shader_sources(&self, tree: Option<whiteout_spirv::SourceTree>) {
+        *self.shaders.lock().unwrap_or_else(|p| p.into_inner()) = tree;
     }
 
     /// Whether this is the null device: nothing can be recorded or submitted.
@@ -326,9 +374,16 @@ impl std::ops::DerefMut for AllocatorGuard<'_> {
 
 impl Drop for Context {
     fn drop(&mut self) {
-        if self.is_null() {
+        self.teardown();
+    }
+}
+
+impl Context {
+    fn teardown(&mut self) {
+        if self.is_null() || self.torn_down {
             return;
         }
+        self.torn_down = true;
         // SAFETY: destruction in reverse order of creation after the device is idle; the
         // allocator is dropped before the device it references.
         unsafe {

@@ -79,7 +79,7 @@ impl Forward {
             SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
         ];
         // The shadowed permutation samples the shadow map; the other has no binding 1.
-        let frag = if shadowed { whiteout_spirv::compile("forward/lit.frag", &[("SHADOW", "1")])? } else { whiteout_spirv::get("forward/lit.frag")?.to_vec() };
+        let frag = if shadowed { ctx.compile_shader("forward/lit.frag", &[("SHADOW", "1")])? } else { whiteout_spirv::get("forward/lit.frag")?.to_vec() };
         let formats = [hdr_format];
         let desc = lit_desc(whiteout_spirv::get("forward/lit.vert")?, &frag, &formats, &slots[..if shadowed { 3 } else { 2 }]);
         let pipeline = ctx.graphics_pipeline("forward.lit", &desc)?;

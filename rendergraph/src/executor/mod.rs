@@ -73,8 +73,15 @@ pub struct Executor<F = ()> {
 impl<F> Executor<F> {
     /// Creates the plan's resources and takes the pass closures out of `graph`.
     pub fn new(gpu: &Gpu, allocator: &mut Allocator, graph: &mut Graph<F>, plan: Plan) -> Result<Self, ExecError> {
+        Self::within_budget(gpu, allocator, graph, plan, None)
+    }
+
+    /// As [`Self::new`], refusing to allocate more than `budget` bytes of transient heaps (an
+    /// out-of-memory stand-in for tests and for devices with a memory budget). A failure
+    /// part-way frees everything made so far.
+    pub fn within_budget(gpu: &Gpu, allocator: &mut Allocator, graph: &mut Graph<F>, plan: Plan, budget: Option<u64>) -> Result<Self, ExecError> {
         let name_object = |raw: u64, ty: vk::ObjectType, name: &str| set_name(gpu, raw, ty, name);
-        let phys = Physical::new(gpu.device, allocator, graph.declarations(), &plan, &name_object)?;
+        let mut phys = Physical::new(gpu.device, allocator, graph.declarations(), &plan, budget, &name_object)?;
         let n = plan.resources.len();
         let ids = (0..n as u32).map(ResourceId);
         let descs = ids.clone().map(|id| graph.image_desc(id).cloned()).collect();
@@ -87,7 +94,13 @@ impl<F> Executor<F> {
         let queries = (2 * plan.passes.len()).max(2) as u32;
         let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(queries);
         // SAFETY: valid create info; destroyed in `destroy`.
-        let query_pool = unsafe { gpu.device.create_query_pool(&info, None) }.map_err(ExecError::vk("vkCreateQueryPool"))?;
+        let query_pool = match unsafe { gpu.device.create_query_pool(&info, None) } {
+            Ok(q) => q,
+            Err(e) => {
+                phys.destroy(gpu.device, allocator);
+                return Err(ExecError::vk("vkCreateQueryPool")(e));
+            }
+        };
         Ok(Executor {
             ticks: vec![0; queries as usize],
             pass_ms: vec![0.0; plan.passes.len()],

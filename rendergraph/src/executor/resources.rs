@@ -48,7 +48,9 @@ pub(crate) fn full_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRa
 }
 
 impl Physical {
-    pub fn new(device: &ash::Device, allocator: &mut Allocator, graph: &Declarations, plan: &Plan, names: &dyn Fn(u64, vk::ObjectType, &str)) -> Result<Self, ExecError> {
+    /// Allocates the plan's heaps (at most `budget` bytes of them, when given) and creates its
+    /// transients in them. On a failure part-way, everything made so far is freed.
+    pub fn new(device: &ash::Device, allocator: &mut Allocator, graph: &Declarations, plan: &Plan, budget: Option<u64>, names: &dyn Fn(u64, vk::ObjectType, &str)) -> Result<Self, ExecError> {
         let n = plan.resources.len();
         let mut p = Physical {
             images: vec![vk::Image::null(); n],
@@ -57,7 +59,23 @@ impl Physical {
             owned: vec![false; n],
             heaps: Vec::new(),
         };
+        match p.make(device, allocator, graph, plan, budget, names) {
+            Ok(()) => Ok(p),
+            Err(e) => {
+                p.destroy(device, allocator);
+                Err(e)
+            }
+        }
+    }
+
+    fn make(&mut self, device: &ash::Device, allocator: &mut Allocator, graph: &Declarations, plan: &Plan, budget: Option<u64>, names: &dyn Fn(u64, vk::ObjectType, &str)) -> Result<(), ExecError> {
+        let p = self;
+        let mut total = 0u64;
         for (i, heap) in plan.memory.heaps.iter().enumerate() {
+            total += heap.size;
+            if let Some(b) = budget.filter(|b| total > *b) {
+                return Err(ExecError::Memory(format!("heap {i} ({} bytes) exceeds the transient budget of {b} bytes", heap.size)));
+            }
             let requirements = vk::MemoryRequirements { size: heap.size.max(1), alignment: heap.alignment.max(1), memory_type_bits: heap.memory_type_bits };
             let desc = AllocationCreateDesc {
                 name: &format!("rendergraph heap {i}"),
@@ -97,7 +115,7 @@ impl Physical {
                 names(vk::Handle::as_raw(buffer), vk::ObjectType::BUFFER, graph.resource_name(id));
             }
         }
-        Ok(p)
+        Ok(())
     }
 
     /// Every transient image and its byte range in one heap: for tests that poke aliased memory.

@@ -84,8 +84,8 @@ impl ParticleDraw {
             s(7, sampled, f),
         ];
         let defines: &[(&str, &str)] = if per_pixel { &[("SHADOW_PER_PIXEL", "1")] } else { &[] };
-        let vert = whiteout_spirv::compile("particles/draw.vert", defines)?;
-        let frag = whiteout_spirv::compile("particles/draw.frag", defines)?;
+        let vert = ctx.compile_shader("particles/draw.vert", defines)?;
+        let frag = ctx.compile_shader("particles/draw.frag", defines)?;
         let desc = GraphicsDesc {
             color_formats: &[hdr_format],
             slots: &slots,

@@ -221,8 +221,8 @@ pub fn instance_rotation(scene: &Scene, instance: usize, t: f64) -> GMat3 {
 fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format) -> Result<Pipeline> {
     let shadowed = scene.shadow.is_some();
     let order = prt.order.to_string();
-    let vert = whiteout_spirv::compile("prt/prt_lit.vert", &[("SH_ORDER", &order)])?;
-    let frag = if shadowed { whiteout_spirv::compile("prt/prt_lit.frag", &[("SHADOW", "1")])? } else { whiteout_spirv::get("prt/prt_lit.frag")?.to_vec() };
+    let vert = ctx.compile_shader("prt/prt_lit.vert", &[("SH_ORDER", &order)])?;
+    let frag = if shadowed { ctx.compile_shader("prt/prt_lit.frag", &[("SHADOW", "1")])? } else { whiteout_spirv::get("prt/prt_lit.frag")?.to_vec() };
     let (vf, f, v) = (vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, vk::ShaderStageFlags::FRAGMENT, vk::ShaderStageFlags::VERTEX);
     let (uniform, sampled, storage) = (vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::DescriptorType::STORAGE_BUFFER);
     let mut slots = vec![
