@@ -87,10 +87,10 @@ fn min_max_against_depth_only(ctx: &Context) -> Result<String> {
     let depth = Image::new(ctx, "depth_only_target", &desc, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT)?;
     let mut g = FrameGraph::typed();
     let state = sim.add_pass(&mut g);
-    let target = mm.add_passes(&mut g, &state, sim.count, buffers.frame.buffer, buffers.emitters.buffer);
+    let target = mm.add_passes(&mut g, &state, sim.count, buffers.frame.buffer(0), buffers.emitters.buffer);
     let import = ImageImport { initial: None, final_access: Access::DepthAttachmentWrite, read_only: false };
     let mut d = g.import_image("depth_only_target", desc, import);
-    reference.add_pass(&mut g, &state, sim.count, buffers.frame.buffer, buffers.emitters.buffer, &mut d);
+    reference.add_pass(&mut g, &state, sim.count, buffers.frame.buffer(0), buffers.emitters.buffer, &mut d);
     g.export_image(&d);
     let mut sink = g.import_image("min_max_sink", rendergraph::ImageDesc::new_2d(vk::Format::R16G16B16A16_SFLOAT, p.min_max_size, p.min_max_size), ImageImport { initial: None, final_access: Access::TransferDst, read_only: false });
     let sink_img = Image::new(ctx, "min_max_sink", &rendergraph::ImageDesc::new_2d(vk::Format::R16G16B16A16_SFLOAT, p.min_max_size, p.min_max_size), vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED)?;
@@ -111,7 +111,7 @@ fn min_max_against_depth_only(ctx: &Context) -> Result<String> {
     let (mut mm_ms, mut ref_ms) = (Vec::new(), Vec::new());
     for k in 0..6u32 {
         let f = FrameParams { time: k as f64 / 30.0, dt: if k == 0 { 0.0 } else { 1.0 / 30.0 }, reset: k == 0, width: 1, height: 1, ..Default::default() };
-        buffers.frame.write(&[particle_frame(&shadow, &Default::default(), &p, 1, f.time)])?;
+        buffers.frame.write(0, &[particle_frame(&shadow, &Default::default(), &p, 1, f.time)])?;
         ctx.begin_frame(&slot)?;
         exec.record(&gpu, slot.cmd, &f.into()).map_err(|e| anyhow::anyhow!("{e}"))?;
         ctx.submit_frame(&slot, None, None)?;

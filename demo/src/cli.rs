@@ -174,6 +174,10 @@ pub struct RunArgs {
     /// Write a JSON report (frames, validation counts, device) here on exit.
     #[arg(long)]
     pub stats: Option<PathBuf>,
+    /// Frames recorded ahead of the GPU (each in-flight frame has its own transients, command
+    /// buffer and per-frame uniform copies).
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=2))]
+    pub frames_in_flight: u32,
     #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub width: u32,
     #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]

@@ -106,6 +106,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         resize_every: a.resize_every,
         scene_path: Some(path),
         views: Default::default(),
+        frames_in_flight: a.frames_in_flight as usize,
     };
     let report = run(opts)?;
     eprintln!(
@@ -121,6 +122,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             "scene_reload_errors": report.scene_reload_errors,
             "validation_errors": report.validation_errors,
             "validation_warnings": report.validation_warnings,
+            "frames_in_flight": a.frames_in_flight,
             "device": report.device,
         });
         std::fs::write(&path, serde_json::to_string_pretty(&json)? + "\n").with_context(|| format!("{}", path.display()))?;

@@ -273,6 +273,58 @@ fn window_runs_under_xvfb_with_zero_validation_messages() {
     assert!(img.width > 0 && img.data.iter().any(|&b| b > 150), "screenshot is blank");
 }
 
+/// Runs `scene` in a window under Xvfb with validation for `frames` frames at 640×360 with `n`
+/// frames in flight; returns the stats and the last frame's PNG.
+fn run_in_flight(scene: &str, frames: u32, n: u32, name: &str) -> (serde_json::Value, Vec<u8>) {
+    let dir = scratch(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (shot, stats) = (dir.join("last.png"), dir.join("run.json"));
+    let o = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1024x768x24", env!("CARGO_BIN_EXE_whiteout"), "run", "--scene", scene, "--width", "640", "--height", "360"])
+        .args(["--frames", &frames.to_string(), "--frames-in-flight", &n.to_string()])
+        .arg("--screenshot")
+        .arg(&shot)
+        .arg("--stats")
+        .arg(&stats)
+        .env("WHITEOUT_VALIDATION", "1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "run failed: {}", stderr(&o));
+    (read_json(&stats), std::fs::read(&shot).unwrap())
+}
+
+/// The showcase with two frames in flight (the default) for 300 frames: synchronization
+/// validation sees every frame, the swapchain and the per-frame buffers, and reports nothing.
+#[test]
+fn whiteout_runs_300_frames_with_two_in_flight_under_sync_validation() {
+    if !have("xvfb-run") {
+        assert!(std::env::var_os("CI").is_none(), "xvfb-run is missing in CI");
+        return;
+    }
+    let _turn = xvfb_turn();
+    let (s, png) = run_in_flight("whiteout", 300, 2, "inflight300");
+    assert_eq!((s["frames"].as_u64(), s["frames_in_flight"].as_u64()), (Some(300), Some(2)), "{s}");
+    assert_eq!((s["validation_errors"].as_u64(), s["validation_warnings"].as_u64()), (Some(0), Some(0)), "{s}");
+    assert!(!png.is_empty());
+}
+
+/// Frames are deterministic (simulated time), so the last frame is byte-identical with one or
+/// two frames in flight: the per-frame copies hold the same data.
+#[test]
+fn two_frames_in_flight_show_what_one_shows() {
+    if !have("xvfb-run") {
+        assert!(std::env::var_os("CI").is_none(), "xvfb-run is missing in CI");
+        return;
+    }
+    let _turn = xvfb_turn();
+    let (s1, one) = run_in_flight("whiteout", 13, 1, "inflight1");
+    let (s2, two) = run_in_flight("whiteout", 13, 2, "inflight2");
+    for s in [&s1, &s2] {
+        assert_eq!((s["validation_errors"].as_u64(), s["validation_warnings"].as_u64()), (Some(0), Some(0)), "{s}");
+    }
+    assert!(one == two, "the last frame differs between one and two frames in flight");
+}
+
 #[test]
 fn missing_vulkan_driver_says_what_to_install() {
     let o = whiteout().args(["capture", "--out", "/tmp/whiteout-no-driver"]).env("VK_ICD_FILENAMES", "/nonexistent/icd.json").env("VK_DRIVER_FILES", "/nonexistent/icd.json").output().unwrap();

@@ -42,9 +42,9 @@ pub const LDR_BYTES: u64 = 4;
 pub const HDR_BYTES: u64 = 8;
 
 impl SceneObjects {
-    /// The scene's frame graph for `target` (see [`build`]).
+    /// The scene's frame graph for `target` (see [`build`]), recording in-flight slot 0.
     pub fn build(&self, target: Target, views: Views, width: u32, height: u32) -> (FrameGraph, Outputs) {
-        build(self, target, views, width, height)
+        build(self, target, views, width, height, 0)
     }
 
     /// Binds the imported resources that do not change per frame (`Outputs::binds`).
@@ -61,10 +61,11 @@ impl SceneObjects {
 /// A scene's frame graph: every technique's passes, stage by stage (`seam::STAGES`), then the
 /// display encode and the target's output passes. Names no technique and none of their fields:
 /// they meet on the blackboard.
-pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, height: u32) -> (FrameGraph, Outputs) {
+/// `slot` is the in-flight slot the graph records: its per-frame buffers are that slot's.
+pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, height: u32, slot: usize) -> (FrameGraph, Outputs) {
     let scene = &objects.scene;
     let mut g = FrameGraph::typed();
-    let mut bb = Blackboard::new(scene, &objects.geometry, objects.constants.buffer(), width, height, views);
+    let mut bb = Blackboard::new(scene, &objects.geometry, objects.constants.buffer(slot), width, height, views, slot);
     bb.lightmaps = objects.geometry.import_lightmaps(&mut g);
     for (handle, img) in bb.lightmaps.iter().zip(objects.geometry.lightmaps()) {
         bb.binds.push((handle.id(), Bound::Image { image: img.image, view: img.view }));

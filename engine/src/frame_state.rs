@@ -5,7 +5,7 @@
 #![deny(unsafe_code)]
 use crate::context::Context;
 use crate::error::{EngineError, Result};
-use crate::memory::Buffer;
+use crate::memory::Ring;
 use crate::scene::{Light, Scene, ShotOverrides, ShotScript};
 use crate::view::{camera_state, frame_uniforms, CameraState, FrameUniforms, MAX_LIGHTS};
 use ash::vk;
@@ -45,6 +45,9 @@ pub struct FrameState {
     pub overrides: ShotOverrides,
     pub camera: CameraState,
     pub uniforms: FrameUniforms,
+    /// The in-flight slot this frame is recorded into: per-frame buffers (`memory::Ring`) are
+    /// written and read at this index.
+    pub slot: usize,
 }
 
 impl FrameState {
@@ -55,9 +58,9 @@ impl FrameState {
 }
 
 /// The frame constants: the lights of the `Frame` block, the shot scripts, and the uniform
-/// buffer the block is written into (one frame in flight, so one buffer).
+/// buffers the block is written into (one per frame in flight).
 pub struct FrameConstants {
-    buffer: Buffer,
+    buffer: Ring,
     lights: Vec<Light>,
     /// Per shot, its Lua script if it has one, and the last error reported from it.
     scripts: Vec<Option<ShotScript>>,
@@ -77,13 +80,13 @@ impl FrameConstants {
         }
         // Scripts load before anything is made, so a bad one leaks nothing.
         let scripts = scene.shots.iter().map(|s| s.script.as_deref().map(ShotScript::load).transpose()).collect::<std::result::Result<Vec<_>, _>>().map_err(EngineError::Script)?;
-        let buffer = Buffer::with_data(ctx, "frame.constants", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
+        let buffer = Ring::with_data(ctx, "frame.constants", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
         Ok(FrameConstants { buffer, lights, scripts, last_script_error: None })
     }
 
     /// Runs the shot's script, if any (an error is reported once and its last good values
     /// stay), and computes the frame's camera and uniform block.
-    pub fn state(&mut self, scene: &Scene, params: &FrameParams) -> FrameState {
+    pub fn state(&mut self, scene: &Scene, params: &FrameParams, slot: usize) -> FrameState {
         let (shot, local) = scene.shot_at(params.time);
         let overrides = match self.scripts.get_mut(shot).and_then(Option::as_mut) {
             None => ShotOverrides::default(),
@@ -98,17 +101,18 @@ impl FrameConstants {
         };
         let uniforms = frame_uniforms(scene, &self.lights, &overrides, params.time, params.width, params.height);
         let camera = camera_state(scene, &overrides, params.time, params.width, params.height);
-        FrameState { params: *params, overrides, camera, uniforms }
+        FrameState { params: *params, overrides, camera, uniforms, slot }
     }
 
     /// Writes the frame's uniform block. Call after the previous frame's fence was waited on.
     pub fn write(&mut self, state: &FrameState) -> Result<()> {
-        self.buffer.write(&[state.uniforms])
+        self.buffer.write(state.slot, &[state.uniforms])
     }
 
-    /// The `Frame` uniform buffer (forward, shadow, sky, cube capture and the frustum view read it).
-    pub fn buffer(&self) -> vk::Buffer {
-        self.buffer.buffer
+    /// The `Frame` uniform buffer of in-flight slot `slot` (forward, shadow, sky, cube capture
+    /// and the frustum view read it).
+    pub fn buffer(&self, slot: usize) -> vk::Buffer {
+        self.buffer.buffer(slot)
     }
 
     /// The lights of the `Frame` block, in order (the scene's, then the sky's sun).

@@ -197,3 +197,45 @@ impl Image {
         }
     }
 }
+
+/// The most frames `run` keeps in flight (`--frames-in-flight`).
+pub const MAX_FRAMES_IN_FLIGHT: usize = 2;
+
+/// Host-written per-frame data (uniform blocks, joint matrices): one buffer per frame in
+/// flight, so the host writes frame k+1's copy while the GPU may still read frame k's. The
+/// frame graph of in-flight slot `s` binds copy `s`.
+pub struct Ring {
+    buffers: Vec<Buffer>,
+}
+
+impl Ring {
+    /// [`MAX_FRAMES_IN_FLIGHT`] host-visible buffers, each filled with `data`.
+    pub fn with_data<T: Copy>(ctx: &Context, name: &str, usage: vk::BufferUsageFlags, data: &[T]) -> Result<Self> {
+        let mut buffers = Vec::with_capacity(MAX_FRAMES_IN_FLIGHT);
+        for k in 0..MAX_FRAMES_IN_FLIGHT {
+            match Buffer::with_data(ctx, &format!("{name}[{k}]"), usage, data) {
+                Ok(b) => buffers.push(b),
+                Err(e) => {
+                    buffers.into_iter().for_each(|b: Buffer| b.destroy(ctx));
+                    return Err(e);
+                }
+            }
+        }
+        Ok(Ring { buffers })
+    }
+
+    /// The copy in-flight slot `slot` reads.
+    pub fn buffer(&self, slot: usize) -> vk::Buffer {
+        self.buffers[slot % self.buffers.len()].buffer
+    }
+
+    /// Writes slot `slot`'s copy. Call after that slot's previous frame finished.
+    pub fn write<T: Copy>(&mut self, slot: usize, data: &[T]) -> Result<()> {
+        let n = self.buffers.len();
+        self.buffers[slot % n].write(data)
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        self.buffers.into_iter().for_each(|b| b.destroy(ctx));
+    }
+}

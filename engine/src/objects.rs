@@ -85,9 +85,14 @@ impl SceneObjects {
     /// technique write its per-frame data from it. Call after the previous frame's fence was
     /// waited on.
     pub fn prepare_frame(&mut self, params: &FrameParams) -> Result<FrameState> {
-        let state = self.constants.state(&self.scene, params);
+        self.prepare_frame_in(params, 0)
+    }
+
+    /// As [`Self::prepare_frame`], for in-flight slot `slot` (`memory::Ring` copy `slot`).
+    pub fn prepare_frame_in(&mut self, params: &FrameParams, slot: usize) -> Result<FrameState> {
+        let state = self.constants.state(&self.scene, params, slot);
         self.constants.write(&state)?;
-        self.geometry.write_joints(params.time)?;
+        self.geometry.write_joints(slot, params.time)?;
         for t in &mut self.techniques {
             t.prepare_frame(&self.scene, &state)?;
         }

@@ -26,14 +26,26 @@ impl Renderer {
     /// Builds the scene's graph for `target` and makes it executable. `cache` skips compiling
     /// when a graph of the same shape was compiled before (a window resized back, say).
     pub fn new(ctx: &Context, objects: &SceneObjects, target: Target, views: Views, size: (u32, u32), cache: &mut PlanCache) -> Result<Self> {
-        let (mut graph, outputs) = crate::frame::build(objects, target, views, size.0, size.1);
+        Self::in_slot(ctx, objects, target, views, size, cache, 0)
+    }
+
+    /// As [`Self::new`], for in-flight slot `slot`: the graph reads that slot's per-frame
+    /// buffers, and the renderer has its own transients, command buffer and fence, so it can
+    /// record while another slot's frame still runs.
+    pub fn in_slot(ctx: &Context, objects: &SceneObjects, target: Target, views: Views, size: (u32, u32), cache: &mut PlanCache, slot: usize) -> Result<Self> {
+        let (mut graph, outputs) = crate::frame::build(objects, target, views, size.0, size.1, slot);
         let plan = cache.get_or_compile(&graph, ctx.requirements().as_ref())?.clone();
         let summary = plan.summary();
         let dot = graph.to_dot(&plan);
         let mut executor = Executor::new(&ctx.gpu(), &mut ctx.allocator(), &mut graph, plan).map_err(exec_err)?;
         objects.bind_static(&mut executor, &outputs);
-        let slot = ctx.frame_slot("frame")?;
-        Ok(Renderer { executor, outputs, summary, dot, slot })
+        match ctx.frame_slot(&format!("frame[{slot}]")) {
+            Ok(fs) => Ok(Renderer { executor, outputs, summary, dot, slot: fs }),
+            Err(e) => {
+                executor.destroy(&ctx.gpu(), &mut ctx.allocator());
+                Err(e)
+            }
+        }
     }
 
     /// Records the frame into the slot's command buffer (already begun).

@@ -99,6 +99,9 @@ pub struct Blackboard<'a> {
     pub width: u32,
     pub height: u32,
     pub views: Views,
+    /// The in-flight slot this graph records: per-frame buffers (`memory::Ring`) are read at
+    /// this index.
+    pub slot: usize,
     /// Frame constants: the `Frame` uniform block (camera, lights, fog, shadow transform).
     pub frame_constants: vk::Buffer,
     /// Skinned vertices (`skinning`), one buffer per `SceneGeometry::skinned` mesh.
@@ -135,13 +138,14 @@ pub struct Blackboard<'a> {
 }
 
 impl<'a> Blackboard<'a> {
-    pub fn new(scene: &'a Scene, geometry: &'a SceneGeometry, frame_constants: vk::Buffer, width: u32, height: u32, views: Views) -> Self {
+    pub fn new(scene: &'a Scene, geometry: &'a SceneGeometry, frame_constants: vk::Buffer, width: u32, height: u32, views: Views, slot: usize) -> Self {
         Blackboard {
             scene,
             geometry,
             width,
             height,
             views,
+            slot,
             frame_constants,
             skinned: Vec::new(),
             lightmaps: Vec::new(),

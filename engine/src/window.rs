@@ -39,6 +39,9 @@ pub struct RunOptions {
     /// Debug views; F toggles the shadow frustum, H the tone-map overlay, T the particles'
     /// self-shadowing term alone.
     pub views: crate::frame::Views,
+    /// Frames recorded ahead of the GPU: 1, or 2 (each slot has its own graph executor,
+    /// transients, command buffer, fence, acquire semaphore and per-frame buffers).
+    pub frames_in_flight: usize,
 }
 
 /// Frames between two looks at the scene file (a stat call each).
@@ -64,9 +67,13 @@ struct Live {
     surface: Option<Surface>,
     swapchain: Option<Swapchain>,
     objects: Option<SceneObjects>,
-    renderer: Option<Renderer>,
-    acquire: vk::Semaphore,
-    readback: Option<Buffer>,
+    /// One per frame in flight; frame n records into `renderers[n % len]`.
+    renderers: Vec<Renderer>,
+    acquire: Vec<vk::Semaphore>,
+    /// The screenshot's readback, one per frame in flight.
+    readback: Vec<Buffer>,
+    /// The slot of the last submitted frame.
+    last_slot: Option<usize>,
     plans: PlanCache,
     watcher: Option<SceneWatcher>,
     stale: bool,
@@ -104,12 +111,8 @@ pub fn run(opts: RunOptions) -> Result<RunReport> {
 fn shutdown(mut live: Live) {
     let ctx = &live.ctx;
     let _ = ctx.wait_idle();
-    if let Some(r) = live.renderer.take() {
-        r.destroy(ctx);
-    }
-    if let Some(b) = live.readback.take() {
-        b.destroy(ctx);
-    }
+    live.renderers.drain(..).for_each(|r| r.destroy(ctx));
+    live.readback.drain(..).for_each(|b| b.destroy(ctx));
     if let Some(o) = live.objects.take() {
         o.destroy(ctx);
     }
@@ -119,7 +122,7 @@ fn shutdown(mut live: Live) {
     if let Some(s) = live.surface.take() {
         ctx.destroy_surface(s);
     }
-    ctx.destroy_semaphore(live.acquire);
+    live.acquire.drain(..).for_each(|s| ctx.destroy_semaphore(s));
 }
 
 impl App {
@@ -130,9 +133,20 @@ impl App {
         let window = el.create_window(attrs).map_err(|e| EngineError::Window(e.to_string()))?;
         let (ctx, surface) = Context::with_window(&self.opts.context, &window)?;
         let objects = SceneObjects::new(&ctx, &self.opts.scene)?;
-        let acquire = ctx.semaphore()?;
+        let n = self.opts.frames_in_flight.clamp(1, crate::memory::MAX_FRAMES_IN_FLIGHT);
+        let mut acquire = Vec::with_capacity(n);
+        for _ in 0..n {
+            match ctx.semaphore() {
+                Ok(s) => acquire.push(s),
+                Err(e) => {
+                    acquire.into_iter().for_each(|s| ctx.destroy_semaphore(s));
+                    objects.destroy(&ctx);
+                    return Err(e);
+                }
+            }
+        }
         self.report.device = ctx.device_name.clone();
-        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderer: None, acquire, readback: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), stale: true, window });
+        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), stale: true, window });
         Ok(())
     }
 
@@ -141,24 +155,23 @@ impl App {
         let size = live.window.inner_size();
         let ctx = &live.ctx;
         ctx.wait_idle()?;
-        if let Some(r) = live.renderer.take() {
-            r.destroy(ctx);
-        }
-        if let Some(b) = live.readback.take() {
-            b.destroy(ctx);
-        }
+        live.renderers.drain(..).for_each(|r| r.destroy(ctx));
+        live.readback.drain(..).for_each(|b| b.destroy(ctx));
+        live.last_slot = None;
         let surface = live.surface.as_ref().ok_or_else(|| EngineError::Window("surface lost".into()))?;
         let sc = ctx.swapchain(surface, size.width, size.height, live.swapchain.take())?;
         let (w, h) = (sc.extent.width, sc.extent.height);
         let objects = live.objects.as_ref().ok_or_else(|| EngineError::Window("scene lost".into()))?;
         let target = Target::Window { format: sc.format, screenshot: opts.screenshot.is_some() };
-        let renderer = Renderer::new(ctx, objects, target, opts.views, (w, h), &mut live.plans)?;
-        if opts.screenshot.is_some() {
-            let bytes = w as u64 * h as u64 * LDR_BYTES;
-            live.readback = Some(Buffer::new(ctx, "ldr_readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?);
-        }
         live.swapchain = Some(sc);
-        live.renderer = Some(renderer);
+        // Made one by one into `live`, so that a failure part-way leaves them to be freed.
+        for slot in 0..live.acquire.len() {
+            live.renderers.push(Renderer::in_slot(ctx, objects, target, opts.views, (w, h), &mut live.plans, slot)?);
+            if opts.screenshot.is_some() {
+                let bytes = w as u64 * h as u64 * LDR_BYTES;
+                live.readback.push(Buffer::new(ctx, &format!("ldr_readback[{slot}]"), bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?);
+            }
+        }
         live.stale = false;
         report.swapchain_recreations += 1;
         Ok(())
@@ -180,9 +193,8 @@ impl App {
             Some(Reload::Changed(scene)) => match SceneObjects::new(&live.ctx, &scene) {
                 Ok(objects) => {
                     live.ctx.wait_idle()?;
-                    if let Some(r) = live.renderer.take() {
-                        r.destroy(&live.ctx);
-                    }
+                    live.renderers.drain(..).for_each(|r| r.destroy(&live.ctx));
+                    live.last_slot = None;
                     if let Some(old) = live.objects.replace(objects) {
                         old.destroy(&live.ctx);
                     }
@@ -210,10 +222,12 @@ impl App {
         if live.stale || live.swapchain.as_ref().is_some_and(|s| s.extent.width != size.width || s.extent.height != size.height) {
             Self::recreate(live, &self.opts, &mut self.report)?;
         }
-        let (Some(sc), Some(r)) = (live.swapchain.as_ref(), live.renderer.as_mut()) else { return Ok(false) };
+        let k = self.report.frames as usize % live.acquire.len();
+        let (Some(sc), Some(r)) = (live.swapchain.as_ref(), live.renderers.get_mut(k)) else { return Ok(false) };
         let ctx = &live.ctx;
+        // Slot k's previous frame must be done before its buffers and semaphore are reused.
         ctx.wait_frame(&r.slot)?;
-        let index = match ctx.acquire(sc, live.acquire)? {
+        let index = match ctx.acquire(sc, live.acquire[k])? {
             Acquired::OutOfDate => {
                 live.stale = true;
                 return Ok(false);
@@ -226,7 +240,7 @@ impl App {
         if let Some(id) = r.outputs.swapchain {
             r.executor.bind_image(id, sc.images[index as usize], vk::ImageView::null());
         }
-        if let (Some(id), Some(b)) = (r.outputs.ldr_readback, live.readback.as_ref()) {
+        if let (Some(id), Some(b)) = (r.outputs.ldr_readback, live.readback.get(k)) {
             r.executor.bind_buffer(id, b.buffer);
         }
         ctx.begin_frame(&r.slot)?;
@@ -234,14 +248,15 @@ impl App {
         let params = FrameParams::at(&self.opts.scene, time, sc.extent.width, sc.extent.height, self.last.as_ref());
         self.last = Some(params);
         let state = match live.objects.as_mut() {
-            Some(o) => o.prepare_frame(&params)?,
+            Some(o) => o.prepare_frame_in(&params, k)?,
             None => params.into(),
         };
         r.record(ctx, &state)?;
         // Wait on the acquire at the stage of the swapchain image's first use, which is also the
         // source stage of its UNDEFINED transition, so the two chain.
         let wait_stage = r.outputs.swapchain.map_or(vk::PipelineStageFlags2::ALL_COMMANDS, |id| r.executor.plan().wait_stage(id));
-        ctx.submit_frame(&r.slot, Some((live.acquire, wait_stage)), Some(sc.render_done[index as usize]))?;
+        ctx.submit_frame(&r.slot, Some((live.acquire[k], wait_stage)), Some(sc.render_done[index as usize]))?;
+        live.last_slot = Some(k);
         live.stale |= ctx.present(sc, index)?;
         self.report.frames += 1;
         if self.report.frames == 1 {
@@ -263,7 +278,8 @@ impl App {
             return Ok(());
         }
         if let (Some(path), Some(live)) = (self.opts.screenshot.clone(), self.live.as_ref()) {
-            if let (Some(r), Some(b), Some(sc)) = (live.renderer.as_ref(), live.readback.as_ref(), live.swapchain.as_ref()) {
+            let k = live.last_slot.unwrap_or(0);
+            if let (Some(r), Some(b), Some(sc)) = (live.renderers.get(k), live.readback.get(k), live.swapchain.as_ref()) {
                 live.ctx.wait_frame(&r.slot)?;
                 let frame = CapturedFrame { width: sc.extent.width, height: sc.extent.height, ldr: b.read_bytes()?, hdr: Vec::new() };
                 write_png(&path, &frame)?;

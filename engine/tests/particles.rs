@@ -50,7 +50,7 @@ fn run(ctx: &Context, s: &Scene, frames: &[FrameParams]) -> Run {
     let mm = MinMaxDepth::new(ctx, p.min_max_size, p.blur_radius).unwrap();
     let mut g = FrameGraph::typed();
     let state = sim.add_pass(&mut g);
-    let target = mm.add_passes(&mut g, &state, sim.count, buffers.frame.buffer, buffers.emitters.buffer);
+    let target = mm.add_passes(&mut g, &state, sim.count, buffers.frame.buffer(0), buffers.emitters.buffer);
     let state_bytes = sim.count as u64 * 32;
     let image_bytes = (SIZE * SIZE) as u64 * 8;
     let mut state_rb = g.import_buffer("state_rb", BufferDesc::new(state_bytes), readback_import());
@@ -69,7 +69,7 @@ fn run(ctx: &Context, s: &Scene, frames: &[FrameParams]) -> Run {
     exec.bind_buffer(image_rb.id(), irb.buffer);
     let slot = ctx.frame_slot("particles-test").unwrap();
     for f in frames {
-        buffers.frame.write(&[particle_frame(s.shadow.as_ref().unwrap(), &CameraState::default(), p, 1, f.time)]).unwrap();
+        buffers.frame.write(0, &[particle_frame(s.shadow.as_ref().unwrap(), &CameraState::default(), p, 1, f.time)]).unwrap();
         ctx.begin_frame(&slot).unwrap();
         exec.record(&gpu, slot.cmd, &(*f).into()).unwrap();
         ctx.submit_frame(&slot, None, None).unwrap();

@@ -29,7 +29,7 @@ fn gpu_positions(ctx: &Context, t: f64) -> Vec<[f32; 3]> {
     assert_eq!(objects.geometry.skinned.len(), 1, "simple_skin has one skinned node");
     let n = objects.geometry.skinned[0].vertices.len() as u64;
     let mut g = FrameGraph::typed();
-    let outs = objects.technique::<whiteout_engine::techniques::skinning::Skinning>().unwrap().add_pass(&mut g, &objects.geometry.skinned);
+    let outs = objects.technique::<whiteout_engine::techniques::skinning::Skinning>().unwrap().add_pass(&mut g, &objects.geometry.skinned, 0);
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
     let mut rb = g.import_buffer("skinned_out", BufferDesc { size: n * SKINNED_STRIDE, usage: vk::BufferUsageFlags::empty() }, import);
     let (src, dst) = (outs[0].id(), rb.id());

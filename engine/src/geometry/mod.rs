@@ -123,11 +123,11 @@ impl SceneGeometry {
         Ok(())
     }
 
-    /// Writes every skinned mesh's joint matrices at time `t`. Call after the previous frame's
-    /// fence was waited on.
-    pub fn write_joints(&mut self, t: f64) -> Result<()> {
+    /// Writes every skinned mesh's joint matrices at time `t` into in-flight slot `slot`.
+    /// Call after that slot's previous frame finished.
+    pub fn write_joints(&mut self, slot: usize, t: f64) -> Result<()> {
         for (m, &g) in self.skinned.iter_mut().zip(&self.skinned_scene) {
-            m.write_joints(&joint_matrices(&self.gltf[g], m.skin, t))?;
+            m.write_joints(slot, &joint_matrices(&self.gltf[g], m.skin, t))?;
         }
         Ok(())
     }

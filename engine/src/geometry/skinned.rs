@@ -4,7 +4,7 @@
 use crate::assets::{joint_matrices_f64, GltfScene};
 use crate::context::Context;
 use crate::error::{EngineError, Result};
-use crate::memory::Buffer;
+use crate::memory::{Buffer, Ring};
 use ash::vk;
 use glam::Mat4;
 
@@ -25,7 +25,8 @@ pub struct SkinnedMesh {
     pub indices: Vec<u32>,
     pub skin: usize,
     source: Option<Buffer>,
-    joints: Option<Buffer>,
+    /// One copy per frame in flight.
+    joints: Option<Ring>,
     index_buffer: Option<Buffer>,
 }
 
@@ -68,14 +69,15 @@ impl SkinnedMesh {
     pub fn upload(&mut self, ctx: &Context, joints: usize) -> Result<()> {
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         self.source = Some(Buffer::with_data(ctx, &format!("{}.skin_source", self.name), storage, &self.vertices)?);
-        self.joints = Some(Buffer::with_data(ctx, &format!("{}.joints", self.name), storage, &vec![Mat4::IDENTITY; joints.max(1)])?);
+        self.joints = Some(Ring::with_data(ctx, &format!("{}.joints", self.name), storage, &vec![Mat4::IDENTITY; joints.max(1)])?);
         self.index_buffer = Some(Buffer::with_data(ctx, &format!("{}.indices", self.name), vk::BufferUsageFlags::INDEX_BUFFER, &self.indices)?);
         Ok(())
     }
 
-    /// Writes this frame's joint matrices. Call after the previous frame's fence was waited on.
-    pub fn write_joints(&mut self, matrices: &[Mat4]) -> Result<()> {
-        self.joints.as_mut().ok_or_else(|| EngineError::Memory("skinned mesh not uploaded".into()))?.write(matrices)
+    /// Writes in-flight slot `slot`'s joint matrices. Call after that slot's previous frame
+    /// finished.
+    pub fn write_joints(&mut self, slot: usize, matrices: &[Mat4]) -> Result<()> {
+        self.joints.as_mut().ok_or_else(|| EngineError::Memory("skinned mesh not uploaded".into()))?.write(slot, matrices)
     }
 
     /// The source vertices (positions, normals, joints, weights) and this frame's joint
@@ -84,8 +86,9 @@ impl SkinnedMesh {
         self.source.as_ref().map_or(vk::Buffer::null(), |b| b.buffer)
     }
 
-    pub fn joints_buffer(&self) -> vk::Buffer {
-        self.joints.as_ref().map_or(vk::Buffer::null(), |b| b.buffer)
+    /// The joint matrices in-flight slot `slot` reads.
+    pub fn joints_buffer(&self, slot: usize) -> vk::Buffer {
+        self.joints.as_ref().map_or(vk::Buffer::null(), |b| b.buffer(slot))
     }
 
     pub fn index_buffer(&self) -> vk::Buffer {
@@ -93,8 +96,11 @@ impl SkinnedMesh {
     }
 
     pub fn destroy(&mut self, ctx: &Context) {
-        for b in [self.source.take(), self.joints.take(), self.index_buffer.take()].into_iter().flatten() {
+        for b in [self.source.take(), self.index_buffer.take()].into_iter().flatten() {
             b.destroy(ctx);
+        }
+        if let Some(r) = self.joints.take() {
+            r.destroy(ctx);
         }
     }
 }

@@ -32,8 +32,9 @@ impl Skinning {
         Ok(Skinning { pipeline })
     }
 
-    /// Adds the `skinning` pass; returns one vertex buffer per mesh, in order.
-    pub fn add_pass(&self, g: &mut FrameGraph, meshes: &[SkinnedMesh]) -> Vec<BufferHandle> {
+    /// Adds the `skinning` pass for in-flight slot `slot` (the joint matrices it reads);
+    /// returns one vertex buffer per mesh, in order.
+    pub fn add_pass(&self, g: &mut FrameGraph, meshes: &[SkinnedMesh], slot: usize) -> Vec<BufferHandle> {
         let mut outputs: Vec<BufferHandle> = meshes
             .iter()
             .map(|m| g.create_buffer(&format!("skinned_{}", m.name), BufferDesc { size: m.vertices.len() as u64 * SKINNED_STRIDE, usage: vk::BufferUsageFlags::empty() }))
@@ -41,7 +42,7 @@ impl Skinning {
         let jobs: Vec<(vk::Buffer, vk::Buffer, rendergraph::ResourceId, u32)> = meshes
             .iter()
             .zip(&outputs)
-            .map(|(m, o)| (m.source_buffer(), m.joints_buffer(), o.id(), m.vertices.len() as u32))
+            .map(|(m, o)| (m.source_buffer(), m.joints_buffer(slot), o.id(), m.vertices.len() as u32))
             .collect();
         let pipeline = self.pipeline;
         let mut pass = g.add_pass("skinning", PassKind::Compute);
@@ -76,7 +77,7 @@ impl Technique for Skinning {
 
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::Simulate {
-            bb.skinned = self.add_pass(g, &bb.geometry.skinned);
+            bb.skinned = self.add_pass(g, &bb.geometry.skinned, bb.slot);
         }
     }
 

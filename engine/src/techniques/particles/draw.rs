@@ -30,6 +30,8 @@ pub struct DrawInputs<'a> {
     pub sh: ShSource<'a>,
     /// Draw the shadow term alone (the hair-shadow debug view).
     pub shadow_view: bool,
+    /// The in-flight slot (which copy of the frame block it reads).
+    pub slot: usize,
 }
 
 pub struct ParticleDraw {
@@ -120,7 +122,7 @@ impl ParticleDraw {
     /// Adds `particles_keys`, `particles_sort` and `particles` (onto `hdr`, loaded).
     pub fn add_passes(&self, g: &mut FrameGraph, buffers: &ParticleBuffers, inputs: DrawInputs<'_>, hdr: &mut ImageHandle) {
         let mut entries = g.create_buffer("particle_order", BufferDesc { size: self.capacity as u64 * 8, usage: vk::BufferUsageFlags::empty() });
-        let (keys, frame, state, ent, capacity) = (self.keys, buffers.frame.buffer, inputs.state.id(), entries.id(), self.capacity);
+        let (keys, frame, state, ent, capacity) = (self.keys, buffers.frame.buffer(inputs.slot), inputs.state.id(), entries.id(), self.capacity);
         let mut pass = g.add_pass("particles_keys", PassKind::Compute);
         pass.read_buffer(inputs.state, Access::StorageRead(Stage::Compute));
         pass.write_buffer(&mut entries, Access::StorageWrite(Stage::Compute));
@@ -151,7 +153,7 @@ impl ParticleDraw {
             ShSource::External(b, _) => Binding::ExternalStorage { binding: 4, buffer: b },
         };
         let bindings = [
-            Binding::ExternalUniform { binding: 0, buffer: buffers.frame.buffer },
+            Binding::ExternalUniform { binding: 0, buffer: buffers.frame.buffer(inputs.slot) },
             Binding::StorageBuffer { binding: 1, buffer: inputs.state.id() },
             Binding::StorageBuffer { binding: 2, buffer: entries.id() },
             Binding::ExternalStorage { binding: 3, buffer: buffers.emitters.buffer },

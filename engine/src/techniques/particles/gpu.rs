@@ -2,7 +2,7 @@
 //! light's and the camera's frames) and the static emitter table (`glsl/include/particles.glsl`).
 use crate::context::Context;
 use crate::error::Result;
-use crate::memory::Buffer;
+use crate::memory::{Buffer, Ring};
 use crate::scene::{Particles, Shadow, ShadowKind};
 use crate::view::CameraState;
 use ash::vk;
@@ -87,15 +87,15 @@ pub fn ambient_sh(ctx: &Context, scene: &crate::scene::Scene, name: &str) -> Res
     Buffer::with_data(ctx, name, vk::BufferUsageFlags::STORAGE_BUFFER, &[[c0[0], c0[1], c0[2], 0.0]])
 }
 
-/// The host-written buffers: the frame block (one frame in flight) and the emitter table.
+/// The host-written buffers: the frame block (one per frame in flight) and the emitter table.
 pub struct ParticleBuffers {
-    pub frame: Buffer,
+    pub frame: Ring,
     pub emitters: Buffer,
 }
 
 impl ParticleBuffers {
     pub fn new(ctx: &Context, p: &Particles) -> Result<Self> {
-        let frame = Buffer::with_data(ctx, "particles.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[ParticleFrame::default()])?;
+        let frame = Ring::with_data(ctx, "particles.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[ParticleFrame::default()])?;
         match Buffer::with_data(ctx, "particles.emitters", vk::BufferUsageFlags::STORAGE_BUFFER, &emitter_table(p)) {
             Ok(emitters) => Ok(ParticleBuffers { frame, emitters }),
             Err(e) => {

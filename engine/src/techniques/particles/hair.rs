@@ -11,7 +11,7 @@ use crate::seam::{self, Blackboard, Cards, Shared, Technique};
 use super::sim::{hash_unit, pcg_hash};
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
-use crate::memory::Buffer;
+use crate::memory::{Buffer, Ring};
 use crate::scene::{Hair, Particles, Scene, ShadowLookup};
 use crate::draw::push_for;
 use crate::geometry::SceneGeometry;
@@ -91,7 +91,7 @@ pub struct HairCards {
     pub min_max_pipeline: Pipeline,
     draw: Pipeline,
     /// The frame block (light and camera) when the scene has no particles to share theirs.
-    pub frame: Buffer,
+    pub frame: Ring,
     /// Its own min/max target when the scene has no particles.
     pub min_max: Option<MinMaxDepth>,
     /// The scene's ambient as one SH coefficient, for scenes without PRT.
@@ -155,7 +155,7 @@ impl HairCards {
             cards,
             min_max_pipeline,
             draw,
-            frame: Buffer::with_data(ctx, "hair.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[ParticleFrame::default()])?,
+            frame: Ring::with_data(ctx, "hair.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[ParticleFrame::default()])?,
             ambient: super::gpu::ambient_sh(ctx, scene, "hair.ambient_sh")?,
             min_max: if own_min_max { Some(MinMaxDepth::new(ctx, defaults.min_max_size, defaults.blur_radius)?) } else { None },
             shadow_sampler: ctx.shadow_sampler()?,
@@ -186,10 +186,17 @@ impl HairCards {
     /// Writes this frame's block: the shadow light's and the camera's view, with the scene's
     /// particle settings when it has particles (their min/max target is the one the cards are
     /// drawn into, so both blocks must agree), else the hair-only defaults.
-    pub fn prepare_frame(&mut self, scene: &Scene, camera: &CameraState, t: f64) -> Result<()> {
+    pub fn prepare_frame(&mut self, scene: &Scene, camera: &CameraState, t: f64, slot: usize) -> Result<()> {
         let Some(shadow) = &scene.shadow else { return Ok(()) };
-        let settings = scene.particles.clone().unwrap_or_else(hair_only_particles);
-        self.frame.write(&[particle_frame(shadow, camera, &settings, super::passes::sh_count(scene), t)])
+        let defaults;
+        let settings = match &scene.particles {
+            Some(p) => p,
+            None => {
+                defaults = hair_only_particles();
+                &defaults
+            }
+        };
+        self.frame.write(slot, &[particle_frame(shadow, camera, settings, super::passes::sh_count(scene), t)])
     }
 
     /// Adds `hair_cards` over the skinning pass's output for the character.
@@ -213,8 +220,8 @@ impl HairCards {
     }
 
     /// The cards as `min_max_depth` draws them, seen through the hair's frame block.
-    pub fn cards(&self, vertices: BufferHandle) -> Cards {
-        Cards { vertices, vertex_count: self.vertex_count(), frame: self.frame.buffer, pipeline: self.min_max_pipeline, optical_depth: self.hair.density * self.hair.card_thickness }
+    pub fn cards(&self, vertices: BufferHandle, slot: usize) -> Cards {
+        Cards { vertices, vertex_count: self.vertex_count(), frame: self.frame.buffer(slot), pipeline: self.min_max_pipeline, optical_depth: self.hair.density * self.hair.card_thickness }
     }
 
     /// Adds `hair` onto `hdr` (after `forward`).
@@ -260,7 +267,7 @@ impl Technique for HairCards {
         match stage {
             seam::Stage::LightViews => {
                 let vertices = self.add_cards_pass(g, bb.scene, &bb.skinned);
-                let cards = bb.cards.insert(self.cards(vertices));
+                let cards = bb.cards.insert(self.cards(vertices, bb.slot));
                 if let Some(own) = &self.min_max {
                     bb.min_max = Some(own.add_passes_with(g, None, Some(cards)));
                 }
@@ -272,14 +279,14 @@ impl Technique for HairCards {
                     Some(c) => Binding::StorageBuffer { binding: 4, buffer: c.id() },
                     None => Binding::ExternalStorage { binding: 4, buffer: self.ambient.buffer },
                 };
-                self.add_draw_pass(g, self.frame.buffer, &cards.vertices, min_max, shadow_map, depth, sh, coeffs, bb.views.hair_shadow, hdr);
+                self.add_draw_pass(g, self.frame.buffer(bb.slot), &cards.vertices, min_max, shadow_map, depth, sh, coeffs, bb.views.hair_shadow, hdr);
             }
             _ => {}
         }
     }
 
     fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {
-        HairCards::prepare_frame(self, scene, &state.camera, state.params.time)
+        HairCards::prepare_frame(self, scene, &state.camera, state.params.time, state.slot)
     }
 
     fn destroy(self: Box<Self>, ctx: &Context) {

@@ -32,6 +32,8 @@ pub struct FrameInputs<'a> {
     /// The frame's SH coefficients and their count, in a PRT scene.
     pub sh: Option<(&'a BufferHandle, u32)>,
     pub shadow_view: bool,
+    /// The in-flight slot.
+    pub slot: usize,
 }
 
 impl ParticlePasses {
@@ -79,16 +81,16 @@ impl ParticlePasses {
     }
 
     /// Writes this frame's block (the shadow light's and the camera's view).
-    pub fn prepare_frame(&mut self, scene: &Scene, camera: &CameraState, t: f64) -> Result<()> {
+    pub fn prepare_frame(&mut self, scene: &Scene, camera: &CameraState, t: f64, slot: usize) -> Result<()> {
         let Some(shadow) = &scene.shadow else { return Ok(()) };
-        self.buffers.frame.write(&[particle_frame(shadow, camera, &self.particles, sh_count(scene), t)])
+        self.buffers.frame.write(slot, &[particle_frame(shadow, camera, &self.particles, sh_count(scene), t)])
     }
 
     /// Adds the simulation and the min/max-depth passes (hair cards, when given, go through
     /// the same pass); returns the state and the target.
-    pub fn add_shadow_passes(&self, g: &mut FrameGraph, cards: Option<&Cards>) -> (BufferHandle, ImageHandle) {
+    pub fn add_shadow_passes(&self, g: &mut FrameGraph, cards: Option<&Cards>, slot: usize) -> (BufferHandle, ImageHandle) {
         let state = self.sim.add_pass(g);
-        let sprites = super::min_max::SpriteSource { state: &state, count: self.sim.count, frame: self.buffers.frame.buffer, emitters: self.buffers.emitters.buffer };
+        let sprites = super::min_max::SpriteSource { state: &state, count: self.sim.count, frame: self.buffers.frame.buffer(slot), emitters: self.buffers.emitters.buffer };
         let min_max = self.min_max.add_passes_with(g, Some(sprites), cards);
         (state, min_max)
     }
@@ -99,7 +101,7 @@ impl ParticlePasses {
             Some((b, n)) => ShSource::Graph(b, n),
             None => ShSource::External(self.ambient.buffer, 1),
         };
-        let d = DrawInputs { state, min_max, shadow_map: inputs.shadow_map, scene_depth: inputs.scene_depth, sh, shadow_view: inputs.shadow_view };
+        let d = DrawInputs { state, min_max, shadow_map: inputs.shadow_map, scene_depth: inputs.scene_depth, sh, shadow_view: inputs.shadow_view, slot: inputs.slot };
         self.draw.add_passes(g, &self.buffers, d, hdr);
     }
 }
@@ -121,7 +123,7 @@ impl Technique for ParticlePasses {
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         match stage {
             seam::Stage::LightViews => {
-                let (state, min_max) = self.add_shadow_passes(g, bb.cards.as_ref());
+                let (state, min_max) = self.add_shadow_passes(g, bb.cards.as_ref(), bb.slot);
                 bb.binds.push((state.id(), Bound::Buffer(self.sim.state.buffer)));
                 bb.particle_state = Some(state);
                 bb.min_max = Some(min_max);
@@ -129,7 +131,7 @@ impl Technique for ParticlePasses {
             seam::Stage::AfterScene => {
                 let (Some(state), Some(min_max), Some(shadow_map), Some(depth), Some(hdr)) = (&bb.particle_state, &bb.min_max, &bb.shadow_map, &bb.scene_depth, bb.hdr.as_mut()) else { return };
                 let sh = bb.sh.as_ref().map(|s| (&s.buffer, s.count));
-                let inputs = FrameInputs { shadow_map, scene_depth: depth, sh, shadow_view: bb.views.hair_shadow };
+                let inputs = FrameInputs { shadow_map, scene_depth: depth, sh, shadow_view: bb.views.hair_shadow, slot: bb.slot };
                 self.add_draw_passes(g, state, min_max, inputs, hdr);
             }
             _ => {}
@@ -137,7 +139,7 @@ impl Technique for ParticlePasses {
     }
 
     fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {
-        ParticlePasses::prepare_frame(self, scene, &state.camera, state.params.time)
+        ParticlePasses::prepare_frame(self, scene, &state.camera, state.params.time, state.slot)
     }
 
     fn destroy(self: Box<Self>, ctx: &Context) {

@@ -12,7 +12,7 @@ use super::sh_project::{atlas_desc, ATLAS_FORMAT};
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::Result;
 use crate::frame_state::FrameParams;
-use crate::memory::Buffer;
+use crate::memory::Ring;
 use crate::mesh::VERTEX_STRIDE;
 use crate::scene::{LightCard, Prt, Scene};
 use crate::draw::{push_for, Draw, VertexSource, DEPTH_FORMAT};
@@ -82,7 +82,7 @@ pub struct CubeCapture {
     sky_pipeline: Pipeline,
     mesh_pipeline: Pipeline,
     card_pipeline: Pipeline,
-    uniforms: Buffer,
+    uniforms: Ring,
     sky_sampler: vk::Sampler,
     lightmap_sampler: vk::Sampler,
 }
@@ -96,6 +96,8 @@ pub struct CaptureInputs<'a> {
     pub frame: vk::Buffer,
     /// Every draw of the scene; the capture keeps the static ones not of the hero.
     pub draws: Vec<Draw>,
+    /// The in-flight slot (which copy of the capture's uniforms it reads).
+    pub slot: usize,
 }
 
 fn slot(binding: u32, ty: vk::DescriptorType) -> SlotDesc {
@@ -145,7 +147,7 @@ impl CubeCapture {
             sky_pipeline: ctx.graphics_pipeline("prt.capture_sky", &sky)?,
             mesh_pipeline: ctx.graphics_pipeline("prt.capture_mesh", &mesh)?,
             card_pipeline: ctx.graphics_pipeline("prt.light_card", &card)?,
-            uniforms: Buffer::with_data(ctx, "prt.capture", vk::BufferUsageFlags::UNIFORM_BUFFER, &[CaptureUniforms::default()])?,
+            uniforms: Ring::with_data(ctx, "prt.capture", vk::BufferUsageFlags::UNIFORM_BUFFER, &[CaptureUniforms::default()])?,
             sky_sampler: ctx.equirect_sampler()?,
             lightmap_sampler: ctx.sampler(true)?,
         })
@@ -161,10 +163,10 @@ impl CubeCapture {
     }
 
     /// Writes this frame's face matrices. Call after the previous frame's fence was waited on.
-    pub fn prepare_frame(&mut self, scene: &Scene, params: &FrameParams) -> Result<()> {
+    pub fn prepare_frame(&mut self, scene: &Scene, params: &FrameParams, slot: usize) -> Result<()> {
         let eye = capture_point(scene, &self.prt, params.time);
         let u = CaptureUniforms { face_view_proj: std::array::from_fn(|f| face_view_proj(f, eye, self.prt.near, self.prt.far)), eye: eye.extend(1.0) };
-        self.uniforms.write(&[u])
+        self.uniforms.write(slot, &[u])
     }
 
     /// Adds the `cube_capture` pass and returns the atlas it fills.
@@ -186,7 +188,7 @@ impl CubeCapture {
         }
         let lightmaps: Vec<ResourceId> = inputs.lightmaps.iter().map(ImageHandle::id).collect();
         let (sky_p, mesh_p, card_p) = (self.sky_pipeline, self.mesh_pipeline, self.card_pipeline);
-        let (capture, frame, sky_sampler, lm_sampler) = (self.uniforms.buffer, inputs.frame, self.sky_sampler, self.lightmap_sampler);
+        let (capture, frame, sky_sampler, lm_sampler) = (self.uniforms.buffer(inputs.slot), inputs.frame, self.sky_sampler, self.lightmap_sampler);
         let (scene, cards) = (scene.clone(), self.cards.clone());
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         pass.record(move |ctx| {

@@ -62,13 +62,14 @@ impl PrtPasses {
     }
 
     pub fn prepare_frame(&mut self, scene: &Scene, params: &FrameParams) -> Result<()> {
-        self.capture.prepare_frame(scene, params)
+        self.capture.prepare_frame(scene, params, 0)
     }
 
-    pub fn add_passes(&self, g: &mut FrameGraph, scene: &Scene, inputs: CaptureInputs<'_>) -> PrtOutputs {
+    pub fn add_passes(&self, g: &mut FrameGraph, scene: &Scene, geometry: &SceneGeometry, inputs: CaptureInputs<'_>) -> PrtOutputs {
+        let slot = inputs.slot;
         let atlas = self.capture.add_pass(g, scene, inputs);
         let coeffs = self.project.add_passes(g, &atlas, self.sun);
-        let world = self.hero.add_transfer_pass(g, scene);
+        let world = self.hero.add_transfer_pass(g, scene, geometry, slot);
         PrtOutputs { atlas, coeffs, world }
     }
 
@@ -90,14 +91,14 @@ impl Technique for PrtPasses {
         if stage != seam::Stage::LightViews {
             return;
         }
-        let inputs = CaptureInputs { sky: bb.sky.as_ref().map(|s| (&s.image, s.intensity)), lightmaps: &bb.lightmaps, frame: bb.frame_constants, draws: bb.geometry.draws() };
-        let out = PrtPasses::add_passes(self, g, bb.scene, inputs);
+        let inputs = CaptureInputs { sky: bb.sky.as_ref().map(|s| (&s.image, s.intensity)), lightmaps: &bb.lightmaps, frame: bb.frame_constants, draws: bb.geometry.draws(), slot: bb.slot };
+        let out = PrtPasses::add_passes(self, g, bb.scene, bb.geometry, inputs);
         bb.sh = Some(ShCoefficients { buffer: out.coeffs, count: self.project.coefficient_count() as u32 });
         bb.hero = Some(self.hero.hero_draw(out.world, out.atlas));
     }
 
     fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {
-        PrtPasses::prepare_frame(self, scene, &state.params)
+        self.capture.prepare_frame(scene, &state.params, state.slot)
     }
 
     fn destroy(self: Box<Self>, ctx: &Context) {

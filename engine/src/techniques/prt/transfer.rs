@@ -39,8 +39,6 @@ pub struct HeroPart {
     pub skinned: Option<usize>,
     pub vertex_count: u32,
     baked: Buffer,
-    source: vk::Buffer,
-    joints: vk::Buffer,
 }
 
 pub struct PrtHero {
@@ -115,8 +113,7 @@ impl PrtHero {
             let data = bake.as_ref().map_or_else(Vec::new, |b| packed(b, first, count as usize));
             first += count as usize;
             let baked = Buffer::with_data(ctx, "prt.baked", vk::BufferUsageFlags::STORAGE_BUFFER, &data)?;
-            let (source, joints) = skinned.map(|k| (geometry.skinned[k].source_buffer(), geometry.skinned[k].joints_buffer())).unwrap_or((baked.buffer, baked.buffer));
-            parts.push(HeroPart { skinned, vertex_count: count, baked, source, joints });
+            parts.push(HeroPart { skinned, vertex_count: count, baked });
         }
         Ok(PrtHero { prt: prt.clone(), parts, transfer, lit, atlas_sampler: ctx.sampler(true)?, sun_light, baked_because })
     }
@@ -145,15 +142,18 @@ impl PrtHero {
         }
     }
 
-    /// Adds `prt_transfer` and returns each part's world-transfer buffer, in `parts` order.
-    pub fn add_transfer_pass(&self, g: &mut FrameGraph, scene: &Scene) -> Vec<BufferHandle> {
+    /// Adds `prt_transfer` for in-flight slot `slot` (the joint matrices it reads) and returns
+    /// each part's world-transfer buffer, in `parts` order.
+    pub fn add_transfer_pass(&self, g: &mut FrameGraph, scene: &Scene, geometry: &SceneGeometry, slot: usize) -> Vec<BufferHandle> {
         let mut outs: Vec<BufferHandle> = self
             .parts
             .iter()
             .enumerate()
             .map(|(k, p)| g.create_buffer(&format!("prt_world_{k}"), BufferDesc { size: p.vertex_count as u64 * WORLD_FLOATS as u64 * 4, usage: vk::BufferUsageFlags::empty() }))
             .collect();
-        let jobs: Vec<_> = self.parts.iter().zip(&outs).map(|(p, o)| (p.source, p.joints, p.baked.buffer, o.id(), p.vertex_count, p.skinned.is_some() as u32)).collect();
+        // A static part has no bones: its source and joints slots take the bake (unread).
+        let bones = |p: &HeroPart| p.skinned.map(|k| (geometry.skinned[k].source_buffer(), geometry.skinned[k].joints_buffer(slot))).unwrap_or((p.baked.buffer, p.baked.buffer));
+        let jobs: Vec<_> = self.parts.iter().zip(&outs).map(|(p, o)| (bones(p).0, bones(p).1, p.baked.buffer, o.id(), p.vertex_count, p.skinned.is_some() as u32)).collect();
         let (pipeline, order, window, instance) = (self.transfer, self.prt.order as u32, self.prt.window, self.prt.hero_instance);
         let scene = scene.clone();
         let mut pass = g.add_pass("prt_transfer", PassKind::Compute);
