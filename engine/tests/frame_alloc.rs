@@ -30,8 +30,12 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// The counter is process-wide: the tests here take turns.
+static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
 fn frames_after_warm_up_allocate_nothing() {
+    let _turn = TURN.lock().unwrap_or_else(|p| p.into_inner());
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let mut objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
     let (w, h) = (160u32, 90u32);
@@ -69,6 +73,66 @@ fn frames_after_warm_up_allocate_nothing() {
     hdr.destroy(&ctx);
     r.destroy(&ctx);
     objects.destroy(&ctx);
+}
+
+/// Heap allocations per frame after warm-up, for every built-in scene at 160×90 (capture
+/// target): printed as a table (README "Host allocations per frame"), and zero everywhere.
+#[test]
+fn every_built_in_scene_allocates_nothing_per_frame_after_warm_up() {
+    let _turn = TURN.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes");
+    let mut names: Vec<String> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()?.path().file_stem()?.to_str().map(str::to_string)).filter(|n| dir.join(format!("{n}.toml")).exists()).collect();
+    names.sort();
+    names.dedup();
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let (w, h) = (160u32, 90u32);
+    let mut table = Vec::new();
+    for name in &names {
+        let scene = whiteout_engine::scene::Scene::load(&dir.join(format!("{name}.toml"))).unwrap();
+        let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
+        let mut r = Renderer::new(&ctx, &objects, Target::Capture, Default::default(), (w, h), &mut rendergraph::PlanCache::new()).unwrap();
+        let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
+        let loc = gpu_allocator::MemoryLocation::GpuToCpu;
+        let bytes = whiteout_engine::color::bytes(scene.scene_colour);
+        let ldr = Buffer::new(&ctx, "ldr", (w * h) as u64 * LDR_BYTES, usage, loc).unwrap();
+        let hdr = Buffer::new(&ctx, "hdr", (w * h) as u64 * bytes, usage, loc).unwrap();
+        let sh = r.outputs.sh_readback.map(|(_, size)| Buffer::new(&ctx, "sh", size, usage, loc).unwrap());
+        r.executor.bind_buffer(r.outputs.ldr_readback.unwrap(), ldr.buffer);
+        r.executor.bind_buffer(r.outputs.hdr_readback.unwrap(), hdr.buffer);
+        if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &sh) {
+            r.executor.bind_buffer(id, b.buffer);
+        }
+        let mut prev: Option<FrameParams> = None;
+        let mut frame = |k: u32| {
+            let params = FrameParams::at(&scene, k as f64 / 30.0, w, h, prev.as_ref());
+            prev = Some(params);
+            ctx.begin_frame(&r.slot).unwrap();
+            let state = objects.prepare_frame(&params).unwrap();
+            r.record(&ctx, &state).unwrap();
+            ctx.submit_frame(&r.slot, None, None).unwrap();
+            ctx.wait_frame(&r.slot).unwrap();
+            r.executor.read_pass_ms(&ctx.gpu()).unwrap().len()
+        };
+        for k in 0..3 {
+            frame(k);
+        }
+        let before = ALLOCS.load(Ordering::SeqCst);
+        for k in 3..13 {
+            frame(k);
+        }
+        let per_frame = (ALLOCS.load(Ordering::SeqCst) - before) as f64 / 10.0;
+        table.push(format!("{name}: {per_frame} allocations per frame"));
+        ldr.destroy(&ctx);
+        hdr.destroy(&ctx);
+        if let Some(b) = sh {
+            b.destroy(&ctx);
+        }
+        r.destroy(&ctx);
+        objects.destroy(&ctx);
+    }
+    println!("{}", table.join("\n"));
+    assert!(table.iter().all(|l| l.ends_with(": 0 allocations per frame")), "{table:#?}");
+    assert_eq!(ctx.validation_counts().errors + ctx.validation_counts().warnings, 0, "{:?}", ctx.validation_messages());
 }
 
 fn smoke_scene() -> whiteout_engine::scene::Scene {

@@ -82,31 +82,49 @@ impl Channel {
 
     /// The channel's value at time `t` (`width` floats).
     pub fn sample(&self, t: f32) -> Vec<f32> {
+        let mut out = vec![0.0; self.width];
+        let mut scratch = vec![0.0; 3 * self.width];
+        self.sample_into(t, &mut out, &mut scratch);
+        out
+    }
+
+    /// A translation, rotation or scale channel's value at time `t`, without allocating (the
+    /// per-frame skinning path): the same arithmetic as [`Self::sample`] on stack arrays.
+    pub fn sample_trs(&self, t: f32) -> [f32; 4] {
+        let mut out = [0.0f32; 4];
+        let mut scratch = [0.0f64; 12];
+        let w = self.width.min(4);
+        self.sample_into(t, &mut out[..w], &mut scratch[..3 * w]);
+        out
+    }
+
+    /// Writes the value at `t` into `out` (`width` floats); `scratch` holds `3 × width` f64s.
+    fn sample_into(&self, t: f32, out: &mut [f32], scratch: &mut [f64]) {
         let n = self.times.len();
         let last = n - 1;
+        let copy = |out: &mut [f32], k: usize| out.copy_from_slice(&self.key_value(k)[..out.len()]);
         if n == 1 || t.is_nan() || t <= self.times[0] {
-            return self.key_value(0).to_vec();
+            return copy(out, 0);
         }
         if t >= self.times[last] {
-            return self.key_value(last).to_vec();
+            return copy(out, last);
         }
         // times[k] <= t < times[k + 1]
         let k = self.times.partition_point(|&x| x <= t) - 1;
         if t == self.times[k] || self.interpolation == Interpolation::Step {
-            return self.key_value(k).to_vec();
+            return copy(out, k);
         }
         let (t0, t1) = (self.times[k] as f64, self.times[k + 1] as f64);
         let td = t1 - t0;
         let s = (t as f64 - t0) / td;
-        let a: Vec<f64> = self.key_value(k).iter().map(|&v| v as f64).collect();
-        let b: Vec<f64> = self.key_value(k + 1).iter().map(|&v| v as f64).collect();
-        let out: Vec<f64> = match self.interpolation {
-            Interpolation::Linear if self.property == Property::Rotation => slerp(&a, &b, s),
-            Interpolation::Linear => a
-                .iter()
-                .zip(&b)
-                .map(|(a, b)| (1.0 - s) * a + s * b)
-                .collect(),
+        let w = out.len();
+        let (a, rest) = scratch.split_at_mut(w);
+        let (b, v) = rest.split_at_mut(w);
+        a.iter_mut().zip(self.key_value(k)).for_each(|(d, &x)| *d = x as f64);
+        b.iter_mut().zip(self.key_value(k + 1)).for_each(|(d, &x)| *d = x as f64);
+        match self.interpolation {
+            Interpolation::Linear if self.property == Property::Rotation => slerp_into(a, b, s, v),
+            Interpolation::Linear => v.iter_mut().zip(a.iter().zip(b.iter())).for_each(|(o, (a, b))| *o = (1.0 - s) * a + s * b),
             Interpolation::CubicSpline => {
                 let (s2, s3) = (s * s, s * s * s);
                 let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
@@ -115,19 +133,16 @@ impl Channel {
                 let h11 = s3 - s2;
                 let bk = self.out_tangent(k);
                 let ak1 = self.in_tangent(k + 1);
-                let mut v: Vec<f64> = (0..self.width)
-                    .map(|i| {
-                        h00 * a[i] + h10 * td * bk[i] as f64 + h01 * b[i] + h11 * td * ak1[i] as f64
-                    })
-                    .collect();
-                if self.property == Property::Rotation {
-                    normalize(&mut v);
+                for i in 0..w {
+                    v[i] = h00 * a[i] + h10 * td * bk[i] as f64 + h01 * b[i] + h11 * td * ak1[i] as f64;
                 }
-                v
+                if self.property == Property::Rotation {
+                    normalize(v);
+                }
             }
             Interpolation::Step => unreachable!("handled above"),
-        };
-        out.into_iter().map(|v| v as f32).collect()
+        }
+        out.iter_mut().zip(v.iter()).for_each(|(o, &x)| *o = x as f32);
     }
 }
 
@@ -139,7 +154,15 @@ fn normalize(v: &mut [f64]) {
 }
 
 /// Spherical linear interpolation along the shorter arc (f64, quaternions as x, y, z, w).
+#[cfg(test)]
 pub(crate) fn slerp(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
+    let mut out = vec![0.0; a.len()];
+    slerp_into(a, b, s, &mut out);
+    out
+}
+
+/// [`slerp`] into `out` (no allocation).
+fn slerp_into(a: &[f64], b: &[f64], s: f64, out: &mut [f64]) {
     let mut d: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
     let sign = if d < 0.0 {
         d = -d;
@@ -149,20 +172,13 @@ pub(crate) fn slerp(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
     };
     if d > 0.9999 {
         // Nearly parallel: sin θ → 0; normalised lerp is accurate to well below f32 precision.
-        let mut v: Vec<f64> = a
-            .iter()
-            .zip(b)
-            .map(|(x, y)| (1.0 - s) * x + s * sign * y)
-            .collect();
-        normalize(&mut v);
-        return v;
+        out.iter_mut().zip(a.iter().zip(b)).for_each(|(o, (x, y))| *o = (1.0 - s) * x + s * sign * y);
+        normalize(out);
+        return;
     }
     let theta = d.min(1.0).acos();
-    let (wa, wb) = (
-        ((1.0 - s) * theta).sin() / theta.sin(),
-        (s * theta).sin() / theta.sin() * sign,
-    );
-    a.iter().zip(b).map(|(x, y)| wa * x + wb * y).collect()
+    let (wa, wb) = (((1.0 - s) * theta).sin() / theta.sin(), (s * theta).sin() / theta.sin() * sign);
+    out.iter_mut().zip(a.iter().zip(b)).for_each(|(o, (x, y))| *o = wa * x + wb * y);
 }
 
 /// Samples every channel of `anim` at time `t`, over `rest` (properties no channel animates

@@ -140,9 +140,16 @@ impl GltfScene {
     /// uses its file `matrix` when it had one.
     pub fn world_matrices_f64(&self, pose: &Pose) -> Vec<DMat4> {
         let mut world = vec![DMat4::IDENTITY; self.nodes.len()];
+        self.world_matrices_f64_into(&pose.trs, &mut world);
+        world
+    }
+
+    /// [`Self::world_matrices_f64`] for per-node TRS values, into `world` (one per node; no
+    /// allocation).
+    pub fn world_matrices_f64_into(&self, pose_trs: &[Trs], world: &mut [DMat4]) {
         for &i in &self.order {
             let n = &self.nodes[i];
-            let trs = pose.trs[i];
+            let trs = pose_trs[i];
             let local = match n.matrix {
                 Some(m) if trs == n.local => m.as_dmat4(),
                 _ => trs.matrix_f64(),
@@ -152,7 +159,6 @@ impl GltfScene {
                 None => local,
             };
         }
-        world
     }
 
     /// World matrices of a skin's joints (in `skin.joints` order) for a pose.

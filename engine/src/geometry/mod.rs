@@ -4,7 +4,7 @@
 #![deny(unsafe_code)]
 mod skinned;
 
-pub use skinned::{joint_matrices, skinned_meshes, SkinVertex, SkinnedMesh};
+pub use skinned::{joint_matrices, skinned_meshes, JointPoser, SkinVertex, SkinnedMesh};
 
 use crate::frame_state::FrameGraph;
 use crate::assets::{load_exr_rgb, GltfScene, RgbImage};
@@ -43,6 +43,8 @@ pub struct SceneGeometry {
     instance_meshes: Vec<usize>,
     /// The PRT hero mesh's static vertices as uploaded (for its bake), when the scene has one.
     pub hero_static: Option<MeshData>,
+    /// Keeps the per-frame joint sampling free of allocations.
+    poser: JointPoser,
 }
 
 impl SceneGeometry {
@@ -68,7 +70,7 @@ impl SceneGeometry {
         }
         let hero_static = scene.prt.as_ref().map(|p| cpu[p.hero_mesh].0.clone());
         let instance_meshes = scene.instances.iter().map(|i| i.mesh).collect();
-        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), gltf, lightmaps: Vec::new(), instance_meshes, hero_static };
+        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
         match geo.upload_lightmaps(ctx, lightmap_data).and_then(|_| geo.upload(ctx, scene, cpu)) {
             Ok(()) => Ok(geo),
             Err(e) => {
@@ -127,7 +129,7 @@ impl SceneGeometry {
     /// Call after that slot's previous frame finished.
     pub fn write_joints(&mut self, slot: usize, t: f64) -> Result<()> {
         for (m, &g) in self.skinned.iter_mut().zip(&self.skinned_scene) {
-            m.write_joints(slot, &joint_matrices(&self.gltf[g], m.skin, t))?;
+            m.write_joints(slot, self.poser.pose(&self.gltf[g], m.skin, t))?;
         }
         Ok(())
     }
@@ -183,5 +185,36 @@ impl SceneGeometry {
         for l in self.lightmaps.drain(..) {
             l.destroy(ctx);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{joint_matrices, JointPoser};
+
+    /// The allocation-free poser gives exactly what the allocating reference path gives, on
+    /// the skinned glTF files the scenes use, over loops of their animations.
+    #[test]
+    fn the_joint_poser_matches_joint_matrices_bit_for_bit() {
+        let files = ["/usr/share/assimp/models/glTF2/simple_skin/simple_skin.gltf", "/root/.cache/whiteout/assets/epileptic.glb"];
+        let mut checked = 0;
+        for f in files {
+            let path = std::path::Path::new(f);
+            if !path.exists() {
+                assert!(std::env::var_os("CI").is_none(), "{f} is missing in CI (ci/setup.sh installs it)");
+                continue;
+            }
+            let opts = crate::assets::LoadOptions { skip_images: true, ..Default::default() };
+            let scene = crate::assets::load_gltf_with(path, &opts).unwrap();
+            let mut poser = JointPoser::default();
+            for skin in 0..scene.skins.len() {
+                for k in 0..97 {
+                    let t = k as f64 * 0.071 - 0.5;
+                    assert_eq!(poser.pose(&scene, skin, t), &joint_matrices(&scene, skin, t)[..], "{f} skin {skin} at t = {t}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 0, "no skinned file to check");
     }
 }

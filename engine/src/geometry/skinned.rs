@@ -64,6 +64,43 @@ pub fn joint_matrices(scene: &GltfScene, skin: usize, t: f64) -> Vec<Mat4> {
     joint_matrices_f64(&scene.skins[skin], &worlds).iter().map(|m| m.as_mat4()).collect()
 }
 
+/// [`joint_matrices`] without allocating once warm: the per-frame skinning path keeps the
+/// pose, world and joint arrays between frames.
+#[derive(Default)]
+pub struct JointPoser {
+    trs: Vec<crate::assets::Trs>,
+    world: Vec<glam::DMat4>,
+    joints: Vec<Mat4>,
+}
+
+impl JointPoser {
+    /// The joint matrices of `skin` at time `t` (as [`joint_matrices`] computes them).
+    pub fn pose(&mut self, scene: &GltfScene, skin: usize, t: f64) -> &[Mat4] {
+        self.trs.clear();
+        self.trs.extend(scene.nodes.iter().map(|n| n.local));
+        if let Some(a) = scene.animations.first().filter(|a| a.duration > 0.0) {
+            let t = t.rem_euclid(a.duration as f64) as f32;
+            for ch in &a.channels {
+                let v = ch.sample_trs(t);
+                let trs = &mut self.trs[ch.node];
+                match ch.property {
+                    crate::assets::Property::Translation => trs.translation = glam::Vec3::new(v[0], v[1], v[2]),
+                    crate::assets::Property::Rotation => trs.rotation = glam::Quat::from_xyzw(v[0], v[1], v[2], v[3]),
+                    crate::assets::Property::Scale => trs.scale = glam::Vec3::new(v[0], v[1], v[2]),
+                    // Morph weights do not move joints.
+                    crate::assets::Property::Weights => {}
+                }
+            }
+        }
+        self.world.resize(scene.nodes.len(), glam::DMat4::IDENTITY);
+        scene.world_matrices_f64_into(&self.trs, &mut self.world);
+        let s = &scene.skins[skin];
+        self.joints.clear();
+        self.joints.extend(s.joints.iter().zip(&s.inverse_bind_matrices).map(|(&j, ibm)| (self.world[j] * ibm.as_dmat4()).as_mat4()));
+        &self.joints
+    }
+}
+
 impl SkinnedMesh {
     /// Uploads the source vertices and indices, and makes the per-frame joint buffer.
     pub fn upload(&mut self, ctx: &Context, joints: usize) -> Result<()> {

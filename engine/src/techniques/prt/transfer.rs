@@ -154,7 +154,9 @@ impl PrtHero {
         // A static part has no bones: its source and joints slots take the bake (unread).
         let bones = |p: &HeroPart| p.skinned.map(|k| (geometry.skinned[k].source_buffer(), geometry.skinned[k].joints_buffer(slot))).unwrap_or((p.baked.buffer, p.baked.buffer));
         let jobs: Vec<_> = self.parts.iter().zip(&outs).map(|(p, o)| (bones(p).0, bones(p).1, p.baked.buffer, o.id(), p.vertex_count, p.skinned.is_some() as u32)).collect();
-        let (pipeline, order, window, instance) = (self.transfer, self.prt.order as u32, self.prt.window, self.prt.hero_instance);
+        let (pipeline, order, instance) = (self.transfer, self.prt.order as u32, self.prt.hero_instance);
+        // The window's factors do not change per frame: computed once, here.
+        let window = window_push(self.prt.window, order as usize);
         let scene = scene.clone();
         let mut pass = g.add_pass("prt_transfer", PassKind::Compute);
         for o in &mut outs {
@@ -164,7 +166,6 @@ impl PrtHero {
             let f = ctx.frame().params;
             let r = instance_rotation(&scene, instance, f.time);
             let rows = [0, 1, 2].map(|i| glam::Vec3::from(r.row(i)).extend(0.0));
-            let window = window_push(window, order as usize);
             ctx.bind_pipeline(&pipeline);
             for &(source, joints, baked, out, count, skinned) in &jobs {
                 let b = [
