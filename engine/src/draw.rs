@@ -14,7 +14,7 @@ pub const SAMPLES: vk::SampleCountFlags = vk::SampleCountFlags::TYPE_4;
 
 /// Push constants of `forward/lit.*`: the model matrix's three affine rows.
 #[repr(C)]
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct ForwardPush {
     pub model_rows: [Vec4; 3],
     /// x: 1 when the draw samples its light map (binding 2).
@@ -56,7 +56,7 @@ pub struct Draw {
 
 impl Draw {
     /// Binds the draw's buffers (`skinned`: the skinning pass's outputs) and draws it.
-    pub fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_, crate::frame_state::FrameState>, skinned: &[rendergraph::ResourceId]) {
+    pub fn record<F>(&self, ctx: &mut rendergraph::executor::PassContext<'_, F>, skinned: &[rendergraph::ResourceId]) {
         match self.vertices {
             VertexSource::Buffer(b) => ctx.bind_vertex_buffer(b),
             VertexSource::Skinned(k) => ctx.bind_graph_vertex_buffer(skinned[k]),

@@ -38,7 +38,7 @@ impl FrameParams {
 }
 
 /// What every pass of one frame reads.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub struct FrameState {
     pub params: FrameParams,
     /// The shot script's values (only the usable ones are applied).
@@ -48,12 +48,54 @@ pub struct FrameState {
     /// The in-flight slot this frame is recorded into: per-frame buffers (`memory::Ring`) are
     /// written and read at this index.
     pub slot: usize,
+    /// Each instance's transform and material at this frame's time, as the lit-mesh push block
+    /// holds them (`draw::push_for`); `instance_count` are valid.
+    pub instances: [crate::draw::ForwardPush; crate::scene::MAX_INSTANCES],
+    /// Each instance's model matrix (object → world) at this frame's time.
+    pub models: [glam::Mat4; crate::scene::MAX_INSTANCES],
+    pub instance_count: usize,
+}
+
+impl Default for FrameState {
+    fn default() -> Self {
+        FrameState {
+            params: FrameParams::default(),
+            overrides: ShotOverrides::default(),
+            camera: CameraState::default(),
+            uniforms: FrameUniforms::default(),
+            slot: 0,
+            instances: [crate::draw::ForwardPush::default(); crate::scene::MAX_INSTANCES],
+            models: [glam::Mat4::IDENTITY; crate::scene::MAX_INSTANCES],
+            instance_count: 0,
+        }
+    }
 }
 
 impl FrameState {
     /// Simulated seconds since the shot started.
     pub fn time(&self) -> f64 {
         self.params.time
+    }
+
+    /// Instance `i`'s push block at this frame's time (transform, material).
+    pub fn push(&self, i: usize) -> crate::draw::ForwardPush {
+        self.instances[i]
+    }
+
+    /// Instance `i`'s model matrix at this frame's time.
+    pub fn model(&self, i: usize) -> glam::Mat4 {
+        self.models[i]
+    }
+
+    /// Fills the instances' transforms of `scene` at this frame's time.
+    pub fn with_instances(mut self, scene: &Scene) -> Self {
+        let n = scene.instances.len().min(crate::scene::MAX_INSTANCES);
+        for i in 0..n {
+            self.instances[i] = crate::draw::push_for(scene, i, self.params.time);
+            self.models[i] = scene.instances[i].model(self.params.time);
+        }
+        self.instance_count = n;
+        self
     }
 }
 
@@ -101,7 +143,7 @@ impl FrameConstants {
         };
         let uniforms = frame_uniforms(scene, &self.lights, &overrides, params.time, params.width, params.height);
         let camera = camera_state(scene, &overrides, params.time, params.width, params.height);
-        FrameState { params: *params, overrides, camera, uniforms, slot }
+        FrameState { params: *params, overrides, camera, uniforms, slot, ..FrameState::default() }.with_instances(scene)
     }
 
     /// Writes the frame's uniform block. Call after the previous frame's fence was waited on.

@@ -68,7 +68,7 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
     let mut g = FrameGraph::typed();
     let shadow = objects.technique::<whiteout_engine::techniques::shadow::ShadowPass>().unwrap();
-    let map = shadow.add_pass(&mut g, objects.constants.buffer(0), objects.geometry.draws(), &[], &scene);
+    let map = shadow.add_pass(&mut g, objects.constants.buffer(0), objects.geometry.draws(), &[]);
     let bytes = (SIZE * SIZE * 4) as u64;
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
     let mut out = g.import_buffer("depth_out", BufferDesc { size: bytes, usage: vk::BufferUsageFlags::empty() }, import);

@@ -13,6 +13,10 @@ mod validate;
 mod watch;
 
 pub use error::{line_col, SceneError};
+
+/// The most `[[instance]]`s a scene may have: every frame's state holds each one's transform
+/// (`frame_state::FrameState::instances`) in a fixed array, so frames allocate nothing.
+pub const MAX_INSTANCES: usize = 256;
 pub use file::{CeilingKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, ShadowKey, ShadowKind, Spin, Tone, ToneOperator, Torus};
 pub use hair::Hair;
 pub use particles::{Emitter, EmitterKind, Particles, ShadowLookup, MAX_PARTICLES};

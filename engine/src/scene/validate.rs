@@ -194,7 +194,10 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         return Err(SceneError::at(path, text, Some(0..0), "[scene] background and ambient must be finite"));
     }
     let mut instances = Vec::new();
-    for i in &f.instance {
+    for (k, i) in f.instance.iter().enumerate() {
+        if k >= super::MAX_INSTANCES {
+            return c.err(i.mesh.span(), format!("more than {} instances; the frame state holds at most that many", super::MAX_INSTANCES));
+        }
         let mesh = c.lookup("mesh", &i.mesh, &mesh_names)?;
         if !(i.scale.is_finite() && i.scale > 0.0) {
             return c.err(i.mesh.span(), "instance scale must be positive");

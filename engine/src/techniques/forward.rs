@@ -3,7 +3,7 @@
 //! resolve attachment.
 use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
-use crate::draw::{lit_desc, push_for, Draw, HeroDraw, VertexSource, SAMPLES};
+use crate::draw::{lit_desc, Draw, HeroDraw, VertexSource, SAMPLES};
 pub use crate::draw::{DEPTH_FORMAT, HDR_FORMAT};
 use crate::error::Result;
 pub use crate::geometry::{LIGHTMAP_FORMAT, LIGHTMAP_SIZE};
@@ -64,7 +64,8 @@ pub struct Forward {
     pipeline: Pipeline,
     /// The scene colour's format (`techniques::hdr::format`).
     pub hdr_format: vk::Format,
-    scene: Scene,
+    /// The clear colour where no sky is drawn first.
+    background: [f32; 3],
     shadow_sampler: vk::Sampler,
     lightmap_sampler: vk::Sampler,
 }
@@ -91,7 +92,7 @@ impl Forward {
             }
         });
         match samplers {
-            Ok((shadow_sampler, lightmap_sampler)) => Ok(Forward { pipeline, hdr_format, scene: scene.clone(), shadow_sampler, lightmap_sampler }),
+            Ok((shadow_sampler, lightmap_sampler)) => Ok(Forward { pipeline, hdr_format, background: scene.background, shadow_sampler, lightmap_sampler }),
             Err(e) => {
                 ctx.release_pipeline(&pipeline);
                 Err(e)
@@ -113,8 +114,7 @@ impl Forward {
         let pipeline = self.pipeline;
         let shadow_binding = shadow.map(|h| Binding::Sampled { binding: 1, image: h.id(), sampler: self.shadow_sampler });
         let lightmap_sampler = self.lightmap_sampler;
-        let scene = self.scene.clone();
-        let [r, gr, b] = scene.background;
+        let [r, gr, b] = self.background;
         let mut pass = g.add_pass("forward", PassKind::Raster);
         pass.color_attachment(&mut msaa, if load { LoadOp::Load } else { LoadOp::Clear([r, gr, b, 1.0]) });
         pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
@@ -134,11 +134,10 @@ impl Forward {
         let lightmap_ids: Vec<ResourceId> = lightmaps.iter().map(ImageHandle::id).collect();
         let imported = lightmap_ids.clone();
         pass.record(move |ctx| {
-            let f = ctx.frame().params;
             ctx.bind_pipeline(&pipeline);
             let uniforms = Binding::ExternalUniform { binding: 0, buffer: frame };
             if let Some(h) = &hero {
-                h.record(ctx, &scene, f.time, [uniforms, Binding::Sampled { binding: 2, image: lightmap_ids[0], sampler: lightmap_sampler }], shadow_binding, &skinned);
+                h.record(ctx, [uniforms, Binding::Sampled { binding: 2, image: lightmap_ids[0], sampler: lightmap_sampler }], shadow_binding, &skinned);
                 ctx.bind_pipeline(&pipeline);
             }
             for d in &draws {
@@ -147,7 +146,7 @@ impl Forward {
                     Some(s) => ctx.push_bindings(&pipeline, &[uniforms, lightmap, s]),
                     None => ctx.push_bindings(&pipeline, &[uniforms, lightmap]),
                 }
-                let mut push = push_for(&scene, d.instance, f.time);
+                let mut push = ctx.frame().push(d.instance);
                 push.lightmap.x = (d.lightmap > 0) as u32 as f32;
                 ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
                 d.record(ctx, &skinned);
@@ -199,7 +198,7 @@ fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameS
 }
 
 impl HeroDraws {
-    fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_, crate::frame_state::FrameState>, scene: &Scene, t: f64, base: [Binding; 2], shadow: Option<Binding>, skinned: &[ResourceId]) {
+    fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_, crate::frame_state::FrameState>, base: [Binding; 2], shadow: Option<Binding>, skinned: &[ResourceId]) {
         ctx.bind_pipeline(&self.pipeline);
         for (d, world) in &self.draws {
             // The shadow map goes last when the scene has one; no allocation per draw.
@@ -212,7 +211,7 @@ impl HeroDraws {
                 shadow.unwrap_or(base[0]),
             ];
             ctx.push_bindings(&self.pipeline, &b[..if shadow.is_some() { 6 } else { 5 }]);
-            let mut push = push_for(scene, d.instance, t);
+            let mut push = ctx.frame().push(d.instance);
             push.lightmap = self.knobs;
             push.emission.w = self.face;
             ctx.push_constants(&self.pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);

@@ -5,8 +5,8 @@ use crate::frame_state::FrameGraph;
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::Result;
 use crate::mesh::VERTEX_STRIDE;
-use crate::scene::{Scene, Shadow};
-use crate::draw::{push_for, Draw};
+use crate::scene::Shadow;
+use crate::draw::Draw;
 use ash::vk;
 use glam::{DMat4, DVec3, DVec4};
 use crate::seam::{self, Blackboard, Shared, Technique};
@@ -83,9 +83,9 @@ impl ShadowPass {
     }
 
     /// Adds `shadow_map`; returns the depth map, for `forward` to sample.
-    pub fn add_pass(&self, g: &mut FrameGraph, frame: vk::Buffer, draws: Vec<Draw>, skinned: &[BufferHandle], scene: &Scene) -> ImageHandle {
+    pub fn add_pass(&self, g: &mut FrameGraph, frame: vk::Buffer, draws: Vec<Draw>, skinned: &[BufferHandle]) -> ImageHandle {
         let mut map = g.create_image("shadow_depth", ImageDesc::new_2d(SHADOW_FORMAT, self.size, self.size));
-        let (pipeline, scene) = (self.pipeline, scene.clone());
+        let pipeline = self.pipeline;
         let mut pass = g.add_pass("shadow_map", PassKind::Raster);
         pass.depth_attachment(&mut map, LoadOp::ClearDepth(1.0));
         for b in skinned {
@@ -93,11 +93,10 @@ impl ShadowPass {
         }
         let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
         pass.record(move |ctx| {
-            let f = ctx.frame().params;
             ctx.bind_pipeline(&pipeline);
             ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }]);
             for d in &draws {
-                ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push_for(&scene, d.instance, f.time));
+                ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &ctx.frame().push(d.instance));
                 d.record(ctx, &skinned);
             }
         });
@@ -113,7 +112,7 @@ impl Technique for ShadowPass {
 
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::LightViews {
-            bb.shadow_map = Some(self.add_pass(g, bb.frame_constants, bb.geometry.draws(), &bb.skinned, bb.scene));
+            bb.shadow_map = Some(self.add_pass(g, bb.frame_constants, bb.geometry.draws(), &bb.skinned));
         }
     }
 

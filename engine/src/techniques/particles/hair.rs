@@ -13,7 +13,6 @@ use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::memory::{Buffer, Ring};
 use crate::scene::{Hair, Particles, Scene, ShadowLookup};
-use crate::draw::push_for;
 use crate::geometry::SceneGeometry;
 use crate::view::CameraState;
 use crate::geometry::SkinVertex;
@@ -200,17 +199,16 @@ impl HairCards {
     }
 
     /// Adds `hair_cards` over the skinning pass's output for the character.
-    pub fn add_cards_pass(&self, g: &mut FrameGraph, scene: &Scene, skinned: &[BufferHandle]) -> BufferHandle {
+    pub fn add_cards_pass(&self, g: &mut FrameGraph, skinned: &[BufferHandle]) -> BufferHandle {
         let mut out = g.create_buffer("hair_vertices", BufferDesc { size: self.vertex_count() as u64 * VERTEX_BYTES, usage: vk::BufferUsageFlags::empty() });
         let src = &skinned[self.part];
         let (pipeline, src_id, roots, dst, count, instance) = (self.cards, src.id(), self.root_buffer.buffer, out.id(), self.roots.len() as u32, self.hair.instance);
-        let (width, scene) = (self.hair.width, scene.clone());
+        let width = self.hair.width;
         let mut pass = g.add_pass("hair_cards", PassKind::Compute);
         pass.read_buffer(src, Access::StorageRead(Stage::Compute));
         pass.write_buffer(&mut out, Access::StorageWrite(Stage::Compute));
         pass.record(move |ctx| {
-            let f = ctx.frame().params;
-            let model = push_for(&scene, instance, f.time).model_rows;
+            let model = ctx.frame().push(instance).model_rows;
             ctx.bind_pipeline(&pipeline);
             ctx.push_bindings(&pipeline, &[Binding::StorageBuffer { binding: 0, buffer: src_id }, Binding::ExternalStorage { binding: 1, buffer: roots }, Binding::StorageBuffer { binding: 2, buffer: dst }]);
             ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &CardsPush { model_rows: model, width, droop: 0.6, count });
@@ -266,7 +264,7 @@ impl Technique for HairCards {
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         match stage {
             seam::Stage::LightViews => {
-                let vertices = self.add_cards_pass(g, bb.scene, &bb.skinned);
+                let vertices = self.add_cards_pass(g, &bb.skinned);
                 let cards = bb.cards.insert(self.cards(vertices, bb.slot));
                 if let Some(own) = &self.min_max {
                     bb.min_max = Some(own.add_passes_with(g, None, Some(cards)));

@@ -15,7 +15,7 @@ use crate::frame_state::FrameParams;
 use crate::memory::Ring;
 use crate::mesh::VERTEX_STRIDE;
 use crate::scene::{LightCard, Prt, Scene};
-use crate::draw::{push_for, Draw, VertexSource, DEPTH_FORMAT};
+use crate::draw::{Draw, VertexSource, DEPTH_FORMAT};
 use ash::vk;
 use glam::{Mat4, Vec3, Vec4};
 use rendergraph::executor::Binding;
@@ -170,7 +170,7 @@ impl CubeCapture {
     }
 
     /// Adds the `cube_capture` pass and returns the atlas it fills.
-    pub fn add_pass(&self, g: &mut FrameGraph, scene: &Scene, inputs: CaptureInputs<'_>) -> ImageHandle {
+    pub fn add_pass(&self, g: &mut FrameGraph, inputs: CaptureInputs<'_>) -> ImageHandle {
         let n = self.face;
         let mut atlas = g.create_image("cube_atlas", atlas_desc(n));
         let mut depth = g.create_image("cube_depth", ImageDesc::new_2d(DEPTH_FORMAT, 6 * n, n));
@@ -189,7 +189,7 @@ impl CubeCapture {
         let lightmaps: Vec<ResourceId> = inputs.lightmaps.iter().map(ImageHandle::id).collect();
         let (sky_p, mesh_p, card_p) = (self.sky_pipeline, self.mesh_pipeline, self.card_pipeline);
         let (capture, frame, sky_sampler, lm_sampler) = (self.uniforms.buffer(inputs.slot), inputs.frame, self.sky_sampler, self.lightmap_sampler);
-        let (scene, cards) = (scene.clone(), self.cards.clone());
+        let cards = self.cards.clone();
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         pass.record(move |ctx| {
             let f = ctx.frame().params;
@@ -205,7 +205,7 @@ impl CubeCapture {
                 for d in &draws {
                     let lightmap = Binding::Sampled { binding: 2, image: lightmaps[d.lightmap], sampler: lm_sampler };
                     ctx.push_bindings(&mesh_p, &[Binding::ExternalUniform { binding: 0, buffer: frame }, lightmap, Binding::ExternalUniform { binding: 3, buffer: capture }]);
-                    let mut push = push_for(&scene, d.instance, f.time);
+                    let mut push = ctx.frame().push(d.instance);
                     push.lightmap.x = (d.lightmap > 0) as u32 as f32;
                     push.lightmap.y = face as f32;
                     ctx.push_constants(&mesh_p, stages, &push);

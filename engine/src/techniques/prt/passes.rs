@@ -65,11 +65,11 @@ impl PrtPasses {
         self.capture.prepare_frame(scene, params, 0)
     }
 
-    pub fn add_passes(&self, g: &mut FrameGraph, scene: &Scene, geometry: &SceneGeometry, inputs: CaptureInputs<'_>) -> PrtOutputs {
+    pub fn add_passes(&self, g: &mut FrameGraph, geometry: &SceneGeometry, inputs: CaptureInputs<'_>) -> PrtOutputs {
         let slot = inputs.slot;
-        let atlas = self.capture.add_pass(g, scene, inputs);
+        let atlas = self.capture.add_pass(g, inputs);
         let coeffs = self.project.add_passes(g, &atlas, self.sun);
-        let world = self.hero.add_transfer_pass(g, scene, geometry, slot);
+        let world = self.hero.add_transfer_pass(g, geometry, slot);
         PrtOutputs { atlas, coeffs, world }
     }
 
@@ -92,7 +92,7 @@ impl Technique for PrtPasses {
             return;
         }
         let inputs = CaptureInputs { sky: bb.sky.as_ref().map(|s| (&s.image, s.intensity)), lightmaps: &bb.lightmaps, frame: bb.frame_constants, draws: bb.geometry.draws(), slot: bb.slot };
-        let out = PrtPasses::add_passes(self, g, bb.scene, bb.geometry, inputs);
+        let out = PrtPasses::add_passes(self, g, bb.geometry, inputs);
         bb.sh = Some(ShCoefficients { buffer: out.coeffs, count: self.project.coefficient_count() as u32 });
         bb.hero = Some(self.hero.hero_draw(out.world, out.atlas));
     }

@@ -144,7 +144,7 @@ impl PrtHero {
 
     /// Adds `prt_transfer` for in-flight slot `slot` (the joint matrices it reads) and returns
     /// each part's world-transfer buffer, in `parts` order.
-    pub fn add_transfer_pass(&self, g: &mut FrameGraph, scene: &Scene, geometry: &SceneGeometry, slot: usize) -> Vec<BufferHandle> {
+    pub fn add_transfer_pass(&self, g: &mut FrameGraph, geometry: &SceneGeometry, slot: usize) -> Vec<BufferHandle> {
         let mut outs: Vec<BufferHandle> = self
             .parts
             .iter()
@@ -157,14 +157,12 @@ impl PrtHero {
         let (pipeline, order, instance) = (self.transfer, self.prt.order as u32, self.prt.hero_instance);
         // The window's factors do not change per frame: computed once, here.
         let window = window_push(self.prt.window, order as usize);
-        let scene = scene.clone();
         let mut pass = g.add_pass("prt_transfer", PassKind::Compute);
         for o in &mut outs {
             pass.write_buffer(o, Access::StorageWrite(Stage::Compute));
         }
         pass.record(move |ctx| {
-            let f = ctx.frame().params;
-            let r = instance_rotation(&scene, instance, f.time);
+            let r = rotation_of(ctx.frame().model(instance));
             let rows = [0, 1, 2].map(|i| glam::Vec3::from(r.row(i)).extend(0.0));
             ctx.bind_pipeline(&pipeline);
             for &(source, joints, baked, out, count, skinned) in &jobs {
@@ -214,7 +212,12 @@ pub fn window_push(window: RingingWindow, order: usize) -> Vec4 {
 /// The instance's rotation at time `t`: its model matrix's linear part without its (uniform)
 /// scale, orthonormalised.
 pub fn instance_rotation(scene: &Scene, instance: usize, t: f64) -> GMat3 {
-    let m = GMat3::from_mat4(scene.instances[instance].model(t));
+    rotation_of(scene.instances[instance].model(t))
+}
+
+/// The rotation of a model matrix: its linear part without its (uniform) scale, orthonormalised.
+pub fn rotation_of(model: glam::Mat4) -> GMat3 {
+    let m = GMat3::from_mat4(model);
     let cols: Mat3 = m.to_cols_array_2d().map(|c| c.map(|v| v as f64));
     GMat3::from_cols_array_2d(&orthonormalize(cols).map(|c| c.map(|v| v as f32)))
 }
