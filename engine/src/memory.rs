@@ -1,9 +1,10 @@
 //! Buffers and images in gpu-allocator memory, with upload and readback helpers.
 //!
-//! Objects are freed explicitly with `destroy(ctx)`: they do not hold the context, so tests and
-//! the demo can keep them in plain structs. On the null device (`context::null`) they are null
+//! Buffers and images free themselves on `Drop` (through the context's `Releaser`; after the
+//! context is torn down they free nothing, and its final report has named them);
+//! `destroy(ctx)` is the same, spelled out. On the null device (`context::null`) they are null
 //! handles without memory: writes are checked for size and dropped, reads return zeros.
-use crate::context::Context;
+use crate::context::{Context, Releaser};
 use crate::error::{vk_err, EngineError, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -14,13 +15,27 @@ pub struct Buffer {
     pub buffer: vk::Buffer,
     pub size: u64,
     allocation: Option<Allocation>,
+    releaser: Option<Releaser>,
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        let (Some(r), buffer, allocation) = (self.releaser.take(), self.buffer, self.allocation.take()) else { return };
+        r.with(|device, allocator, _| {
+            if let Some(a) = allocation {
+                let _ = allocator.free(a);
+            }
+            // SAFETY: the owner guarantees the GPU no longer uses the buffer; it is forgotten here.
+            unsafe { device.destroy_buffer(buffer, None) };
+        });
+    }
 }
 
 impl Buffer {
     /// Creates a named buffer in `location` (GpuOnly, CpuToGpu for uploads, GpuToCpu for readback).
     pub fn new(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags, location: MemoryLocation) -> Result<Self> {
         if ctx.is_null() {
-            return Ok(Buffer { buffer: vk::Buffer::null(), size, allocation: None });
+            return Ok(Buffer { buffer: vk::Buffer::null(), size, allocation: None, releaser: None });
         }
         let info = vk::BufferCreateInfo::default().size(size.max(4)).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid create info; the buffer is bound before use and destroyed in `destroy`;
@@ -42,7 +57,7 @@ impl Buffer {
                 return Err(vk_err("vkBindBufferMemory")(e));
             }
             ctx.set_name(buffer, name);
-            Ok(Buffer { buffer, size, allocation: Some(allocation) })
+            Ok(Buffer { buffer, size, allocation: Some(allocation), releaser: ctx.releaser() })
         }
     }
 
@@ -81,15 +96,9 @@ impl Buffer {
         Ok(mapped[..self.size as usize].to_vec())
     }
 
-    pub fn destroy(mut self, ctx: &Context) {
-        if ctx.is_null() {
-            return;
-        }
-        if let Some(a) = self.allocation.take() {
-            let _ = ctx.allocator().free(a);
-        }
-        // SAFETY: the caller guarantees the GPU no longer uses the buffer.
-        unsafe { ctx.device.destroy_buffer(self.buffer, None) };
+    /// Frees the buffer now (what dropping it does). The GPU must be done with it.
+    pub fn destroy(self, _ctx: &Context) {
+        drop(self);
     }
 }
 
@@ -99,13 +108,30 @@ pub struct Image {
     pub view: vk::ImageView,
     pub desc: rendergraph::ImageDesc,
     allocation: Option<Allocation>,
+    releaser: Option<Releaser>,
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        let (Some(r), image, view, allocation) = (self.releaser.take(), self.image, self.view, self.allocation.take()) else { return };
+        r.with(|device, allocator, _| {
+            // SAFETY: the owner guarantees the GPU no longer uses the image; it is forgotten here.
+            unsafe {
+                device.destroy_image_view(view, None);
+                device.destroy_image(image, None);
+            }
+            if let Some(a) = allocation {
+                let _ = allocator.free(a);
+            }
+        });
+    }
 }
 
 impl Image {
     /// Creates a device-local image for `desc` with `usage` (the graph's imports declare the rest).
     pub fn new(ctx: &Context, name: &str, desc: &rendergraph::ImageDesc, usage: vk::ImageUsageFlags) -> Result<Self> {
         if ctx.is_null() {
-            return Ok(Image { image: vk::Image::null(), view: vk::ImageView::null(), desc: desc.clone(), allocation: None });
+            return Ok(Image { image: vk::Image::null(), view: vk::ImageView::null(), desc: desc.clone(), allocation: None, releaser: None });
         }
         let info = rendergraph::executor::image_info(desc, usage | desc.usage);
         // SAFETY: valid create info; bound once and destroyed in `destroy`; on a failure
@@ -133,22 +159,13 @@ impl Image {
             };
             ctx.set_name(image, name);
             ctx.set_name(view, name);
-            Ok(Image { image, view, desc: desc.clone(), allocation: Some(allocation) })
+            Ok(Image { image, view, desc: desc.clone(), allocation: Some(allocation), releaser: ctx.releaser() })
         }
     }
 
-    pub fn destroy(mut self, ctx: &Context) {
-        if ctx.is_null() {
-            return;
-        }
-        // SAFETY: the caller guarantees the GPU no longer uses the image.
-        unsafe {
-            ctx.device.destroy_image_view(self.view, None);
-            ctx.device.destroy_image(self.image, None);
-        }
-        if let Some(a) = self.allocation.take() {
-            let _ = ctx.allocator().free(a);
-        }
+    /// Frees the image now (what dropping it does). The GPU must be done with it.
+    pub fn destroy(self, _ctx: &Context) {
+        drop(self);
     }
 }
 

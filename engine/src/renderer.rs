@@ -8,13 +8,24 @@ pub use crate::objects::SceneObjects;
 use rendergraph::executor::Executor;
 use rendergraph::{Plan, PlanCache, PlanSummary};
 
-/// A frame graph made ready to execute.
+/// A frame graph made ready to execute. Frees its executor (transients, query pool) and its
+/// frame slot on `Drop`, after waiting for the slot's last frame.
 pub struct Renderer {
     pub executor: Executor<FrameState>,
     pub outputs: Outputs,
     pub summary: PlanSummary,
     pub dot: String,
     pub slot: FrameSlot,
+    releaser: Option<crate::context::Releaser>,
+}
+
+impl Drop for Renderer {
+    fn drop(&mut self) {
+        let Some(r) = self.releaser.take() else { return };
+        r.free_frame_slot(&self.slot);
+        let executor = &mut self.executor;
+        r.with(|device, allocator, _| executor.release(device, allocator));
+    }
 }
 
 /// Compiles a graph against the real device's memory requirements.
@@ -40,7 +51,7 @@ impl Renderer {
         let mut executor = Executor::new(&ctx.gpu(), &mut ctx.allocator(), &mut graph, plan).map_err(exec_err)?;
         objects.bind_static(&mut executor, &outputs);
         match ctx.frame_slot(&format!("frame[{slot}]")) {
-            Ok(fs) => Ok(Renderer { executor, outputs, summary, dot, slot: fs }),
+            Ok(fs) => Ok(Renderer { executor, outputs, summary, dot, slot: fs, releaser: ctx.releaser() }),
             Err(e) => {
                 executor.destroy(&ctx.gpu(), &mut ctx.allocator());
                 Err(e)
@@ -53,9 +64,8 @@ impl Renderer {
         self.executor.record(&ctx.gpu(), self.slot.cmd, state).map_err(exec_err)
     }
 
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_frame_slot(self.slot);
-        let _ = ctx.wait_idle();
-        self.executor.destroy(&ctx.gpu(), &mut ctx.allocator());
+    /// Frees it now (what dropping it does).
+    pub fn destroy(self, _ctx: &Context) {
+        drop(self);
     }
 }

@@ -119,3 +119,21 @@ fn the_final_report_shows_a_buffer_leaked_on_purpose() {
     assert!(report.counts.errors > 0, "a buffer never destroyed must be reported at vkDestroyDevice");
     assert!(report.messages.iter().any(|m| m.contains("VkBuffer") || m.contains("leaked_on_purpose")), "{:#?}", report.messages);
 }
+
+/// GPU objects free themselves: a scene's objects and a renderer dropped without `destroy`
+/// leave no allocation behind, and what the context owns (pipelines, samplers) it frees at
+/// teardown, so the final report is clean.
+#[test]
+fn dropped_scene_objects_and_renderers_free_their_memory() {
+    let ctx = gpu();
+    let allocations = ctx.allocator().generate_report().allocations.len();
+    {
+        let objects = SceneObjects::new(&ctx, &scene(SHADOWED)).unwrap();
+        let r = whiteout_engine::renderer::Renderer::new(&ctx, &objects, Target::Capture, Default::default(), (64, 36), &mut rendergraph::PlanCache::new()).unwrap();
+        assert!(ctx.allocator().generate_report().allocations.len() > allocations);
+        drop(r);
+        drop(objects);
+    }
+    assert_eq!(ctx.allocator().generate_report().allocations.len(), allocations, "dropping left allocations behind");
+    assert_final_report_clean(ctx);
+}

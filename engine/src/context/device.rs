@@ -6,8 +6,8 @@ use crate::error::{vk_err, EngineError, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use std::ffi::{c_char, CString};
-use std::mem::ManuallyDrop;
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// How to bring the context up.
 #[derive(Clone, Debug, Default)]
@@ -40,8 +40,12 @@ pub struct Context {
     debug_instance: Option<ash::ext::debug_utils::Instance>,
     debug_device: Option<ash::ext::debug_utils::Device>,
     messenger: vk::DebugUtilsMessengerEXT,
-    /// `None` on the null device.
-    allocator: ManuallyDrop<Mutex<Option<Allocator>>>,
+    /// `None` on the null device, and once the context is torn down. Shared with the objects
+    /// that free themselves on `Drop` (`Releaser`).
+    allocator: Arc<Mutex<Option<Allocator>>>,
+    /// False once the device is destroyed: objects dropped after that leak (and the final
+    /// report has named them) instead of calling into a dead device.
+    alive: Arc<AtomicBool>,
     /// The null device's model (`None`: a real device).
     model: Option<super::null::DeviceModel>,
     counters: Box<ValidationCounters>,
@@ -127,7 +131,8 @@ impl Context {
             debug_instance: parts.debug_utils,
             debug_device,
             messenger: parts.messenger,
-            allocator: ManuallyDrop::new(Mutex::new(Some(allocator))),
+            allocator: Arc::new(Mutex::new(Some(allocator))),
+            alive: Arc::new(AtomicBool::new(true)),
             model: None,
             counters,
             pool,
@@ -157,7 +162,8 @@ impl Context {
             debug_instance: None,
             debug_device: None,
             messenger: vk::DebugUtilsMessengerEXT::null(),
-            allocator: ManuallyDrop::new(Mutex::new(None)),
+            allocator: Arc::new(Mutex::new(None)),
+            alive: Arc::new(AtomicBool::new(false)),
             model: Some(model),
             counters: Box::default(),
             pool: vk::CommandPool::null(),
@@ -188,6 +194,17 @@ impl Context {
     /// embedded ones).
     pub fn set_shader_sources(&self, tree: Option<whiteout_spirv::SourceTree>) {
         *self.shaders.lock().unwrap_or_else(|p| p.into_inner()) = tree;
+    }
+
+    /// What an object needs to free itself when dropped; `None` on the null device (its
+    /// objects hold nothing).
+    pub fn releaser(&self) -> Option<Releaser> {
+        (!self.is_null()).then(|| Releaser {
+            device: self.device.clone(),
+            allocator: self.allocator.clone(),
+            alive: self.alive.clone(),
+            pool: self.pool,
+        })
     }
 
     /// Whether this is the null device: nothing can be recorded or submitted.
@@ -356,6 +373,43 @@ fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: boo
     })
 }
 
+/// How GPU objects free themselves on `Drop`: the device's functions, the allocator, and
+/// whether the device still lives. Dropped after the context's teardown, an object frees
+/// nothing (the final validation report already listed it as leaked).
+#[derive(Clone)]
+pub struct Releaser {
+    device: ash::Device,
+    allocator: Arc<Mutex<Option<Allocator>>>,
+    alive: Arc<AtomicBool>,
+    pool: vk::CommandPool,
+}
+
+impl Releaser {
+    /// Waits for a frame slot's last submission and frees its fence and command buffer.
+    pub fn free_frame_slot(&self, slot: &super::frames::FrameSlot) {
+        if !self.alive.load(Ordering::SeqCst) {
+            return;
+        }
+        // SAFETY: the wait guarantees the command buffer and fence are idle; both are forgotten.
+        unsafe {
+            let _ = self.device.wait_for_fences(&[slot.fence], true, u64::MAX);
+            self.device.destroy_fence(slot.fence, None);
+            self.device.free_command_buffers(self.pool, &[slot.cmd]);
+        }
+    }
+
+    /// Runs `f` with the device, the allocator and the command pool while the device lives.
+    pub fn with(&self, f: impl FnOnce(&ash::Device, &mut Allocator, vk::CommandPool)) {
+        if !self.alive.load(Ordering::SeqCst) {
+            return;
+        }
+        let mut guard = self.allocator.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(a) = guard.as_mut() {
+            f(&self.device, a, self.pool);
+        }
+    }
+}
+
 /// The allocator behind the context's lock (see [`Context::allocator`]).
 pub struct AllocatorGuard<'a>(std::sync::MutexGuard<'a, Option<Allocator>>);
 
@@ -385,12 +439,14 @@ impl Context {
         }
         self.torn_down = true;
         // SAFETY: destruction in reverse order of creation after the device is idle; the
-        // allocator is dropped before the device it references.
+        // allocator is dropped before the device it references, and objects still alive
+        // after this see `alive == false` and free nothing.
         unsafe {
             let _ = self.device.device_wait_idle();
+            self.alive.store(false, Ordering::SeqCst);
             self.device.destroy_command_pool(self.pool, None);
             self.owned.get_mut().unwrap_or_else(|p| p.into_inner()).destroy(&self.device);
-            ManuallyDrop::drop(&mut self.allocator);
+            *self.allocator.lock().unwrap_or_else(|p| p.into_inner()) = None;
             self.device.destroy_device(None);
             if let Some(du) = &self.debug_instance {
                 du.destroy_debug_utils_messenger(self.messenger, None);

@@ -15,4 +15,4 @@ pub use debug::{ValidationCounters, ValidationCounts};
 pub use frames::FrameSlot;
 pub use swapchain::{Acquired, Surface, Swapchain};
 pub use pipeline::{Attribute, GraphicsDesc, Pipeline, SlotDesc};
-pub use device::{AllocatorGuard, Context, ContextDesc, ValidationReport};
+pub use device::{AllocatorGuard, Context, ContextDesc, Releaser, ValidationReport};

@@ -248,9 +248,18 @@ impl<F> Executor<F> {
 
     /// Frees everything the executor created. The GPU must be idle.
     pub fn destroy(mut self, gpu: &Gpu, allocator: &mut Allocator) {
-        self.phys.destroy(gpu.device, allocator);
-        // SAFETY: the caller waited for the GPU.
-        unsafe { gpu.device.destroy_query_pool(self.query_pool, None) };
+        self.release(gpu.device, allocator);
+    }
+
+    /// Frees everything the executor created, in place (for owners that free it on `Drop`);
+    /// a second call frees nothing. The GPU must be done with the executor's frames.
+    pub fn release(&mut self, device: &ash::Device, allocator: &mut Allocator) {
+        self.phys.destroy(device, allocator);
+        if self.query_pool != vk::QueryPool::null() {
+            // SAFETY: the caller waited for the GPU; the pool is forgotten here.
+            unsafe { device.destroy_query_pool(self.query_pool, None) };
+            self.query_pool = vk::QueryPool::null();
+        }
     }
 }
 
