@@ -38,6 +38,12 @@ pub struct Display {
 
 impl Display {
     pub fn destroy(self, ctx: &Context) {
+        self.release(ctx);
+    }
+
+    /// Gives the pipeline and sampler back to the context (by reference, for owners that free
+    /// the rest on `Drop`).
+    pub fn release(&self, ctx: &Context) {
         ctx.release_pipeline(&self.encode);
         ctx.release_sampler(self.sampler);
     }

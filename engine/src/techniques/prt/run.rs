@@ -31,8 +31,20 @@ pub struct ShRunner {
     executor: Executor<crate::frame_state::FrameState>,
     slot: FrameSlot,
     readback: Buffer,
-    copy_target: Option<Image>,
+    /// The copy yardstick's target, bound into the executor; kept alive with it.
+    _copy_target: Option<Image>,
     atlas_id: ResourceId,
+    releaser: Option<crate::context::Releaser>,
+}
+
+/// The executor and the frame slot free themselves (the buffers and images do on their own).
+impl Drop for ShRunner {
+    fn drop(&mut self) {
+        let Some(r) = self.releaser.take() else { return };
+        r.free_frame_slot(&self.slot);
+        let executor = &mut self.executor;
+        r.with(|device, allocator, _| executor.release(device, allocator));
+    }
 }
 
 impl ShRunner {
@@ -70,8 +82,14 @@ impl ShRunner {
         if let (Some(id), Some(t)) = (copy_id, &copy_target) {
             executor.bind_image(id, t.image, t.view);
         }
-        let slot = ctx.frame_slot("sh_project")?;
-        Ok(ShRunner { project, executor, slot, readback, copy_target, atlas_id: atlas.id() })
+        let slot = match ctx.frame_slot("sh_project") {
+            Ok(s) => s,
+            Err(e) => {
+                executor.destroy(&ctx.gpu(), &mut ctx.allocator());
+                return Err(e);
+            }
+        };
+        Ok(ShRunner { project, executor, slot, readback, _copy_target: copy_target, atlas_id: atlas.id(), releaser: ctx.releaser() })
     }
 
     /// The live passes, in the order `ShRun::pass_ms` lists them.
@@ -97,15 +115,10 @@ impl ShRunner {
         Ok(ShRun { coeffs, pass_ms })
     }
 
+    /// Frees it now, and gives `sh_project`'s pipelines back to the context.
     pub fn destroy(self, ctx: &Context) {
-        let _ = ctx.wait_idle();
-        ctx.destroy_frame_slot(self.slot);
-        self.executor.destroy(&ctx.gpu(), &mut ctx.allocator());
-        self.readback.destroy(ctx);
-        if let Some(i) = self.copy_target {
-            i.destroy(ctx);
-        }
-        self.project.destroy(ctx);
+        self.project.release(ctx);
+        drop(self);
     }
 }
 

@@ -112,9 +112,13 @@ impl ShProject {
     }
 
     pub fn destroy(self, ctx: &Context) {
+        self.release(ctx);
+    }
+
+    /// Gives the pipelines and sampler back to the context (the LUT frees itself on `Drop`).
+    pub fn release(&self, ctx: &Context) {
         ctx.release_pipeline(&self.project);
         ctx.release_pipeline(&self.reduce);
-        self.lut.destroy(ctx);
         ctx.release_sampler(self.sampler);
     }
 

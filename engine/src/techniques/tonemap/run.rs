@@ -60,11 +60,23 @@ pub struct ToneRunner {
     slot: FrameSlot,
     display: Display,
     buffers: Vec<Buffer>,
-    copy_target: Option<Image>,
+    /// The copy yardstick's target, bound into the executor; kept alive with it.
+    _copy_target: Option<Image>,
     ids: Ids,
     width: u32,
     height: u32,
     bins: usize,
+    releaser: Option<crate::context::Releaser>,
+}
+
+/// The executor and the frame slot free themselves (the buffers and images do on their own).
+impl Drop for ToneRunner {
+    fn drop(&mut self) {
+        let Some(r) = self.releaser.take() else { return };
+        r.free_frame_slot(&self.slot);
+        let executor = &mut self.executor;
+        r.with(|device, allocator, _| executor.release(device, allocator));
+    }
 }
 
 /// The host buffers a run reads back, in `ToneRunner::buffers` order: the state, the counts,
@@ -141,8 +153,14 @@ impl ToneRunner {
         if let (Some(id), Some(t)) = (copy_id, &copy_target) {
             executor.bind_image(id, t.image, t.view);
         }
-        let slot = ctx.frame_slot("tonemap")?;
-        Ok(ToneRunner { executor, slot, display, buffers, copy_target, ids, width, height, bins })
+        let slot = match ctx.frame_slot("tonemap") {
+            Ok(s) => s,
+            Err(e) => {
+                executor.destroy(&ctx.gpu(), &mut ctx.allocator());
+                return Err(e);
+            }
+        };
+        Ok(ToneRunner { executor, slot, display, buffers, _copy_target: copy_target, ids, width, height, bins, releaser: ctx.releaser() })
     }
 
     /// The live passes, in the order `ToneRun::pass_ms` lists them.
@@ -180,17 +198,10 @@ impl ToneRunner {
         Ok(ToneRun { counts, state, display, ldr: self.buffers[3].read_bytes()?, pass_ms })
     }
 
+    /// Frees it now, and gives the display encode's pipeline back to the context.
     pub fn destroy(self, ctx: &Context) {
-        let _ = ctx.wait_idle();
-        ctx.destroy_frame_slot(self.slot);
-        self.executor.destroy(&ctx.gpu(), &mut ctx.allocator());
-        for b in self.buffers {
-            b.destroy(ctx);
-        }
-        if let Some(i) = self.copy_target {
-            i.destroy(ctx);
-        }
-        self.display.destroy(ctx);
+        self.display.release(ctx);
+        drop(self);
     }
 }
 
