@@ -166,6 +166,8 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     if want("particle") || want("min_max") {
         crate::bench_particles::particle_rows(&ctx, w, h, &mut rows, &mut notes)?;
     }
+    // Timings taken while validation complained are not results: fail, write nothing.
+    crate::commands::check_validation(&ctx)?;
     write_outputs(&a, &ctx.device_name, w, h, &rows, &notes)
 }
 

@@ -89,6 +89,11 @@ fn capture_cmd(a: CaptureArgs) -> Result<()> {
         stats.validation_warnings,
         stats.nonfinite_pixels
     );
+    // The frame and stats.json are written (stats.json holds the counts), but a capture that
+    // drew validation messages is a failure.
+    if stats.validation && stats.validation_errors + stats.validation_warnings > 0 {
+        bail!("validation reported {} errors and {} warnings (see {}/stats.json)", stats.validation_errors, stats.validation_warnings, a.out.display());
+    }
     Ok(())
 }
 
@@ -126,6 +131,9 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             "device": report.device,
         });
         std::fs::write(&path, serde_json::to_string_pretty(&json)? + "\n").with_context(|| format!("{}", path.display()))?;
+    }
+    if report.validation_errors + report.validation_warnings > 0 {
+        bail!("validation reported {} errors and {} warnings", report.validation_errors, report.validation_warnings);
     }
     Ok(())
 }

@@ -421,7 +421,9 @@ fn gfxreconstruct_capture_replays_to_the_same_frame() {
         .expect("no .gfxr file was written");
     let r = Command::new("xvfb-run")
         .args(xvfb)
-        .args(["gfxrecon-replay", "--screenshot-all", "--screenshot-dir"])
+        // The recording enabled the validation layer's own VK_EXT_validation_features; the
+        // replay runs without the layer, so it drops what its device lacks.
+        .args(["gfxrecon-replay", "--remove-unsupported", "--screenshot-all", "--screenshot-dir"])
         .arg(dir.join("replay"))
         .arg(&capture)
         .output()
@@ -617,8 +619,8 @@ fn tonemap_command_rejects_bad_input_with_one_line_and_writes_nothing() {
 #[test]
 fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     let dir = scratch("bench");
-    let o = run(&["bench", "--out", dir.to_str().unwrap(), "--runs", "1", "--width", "96", "--height", "54"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = whiteout().args(["bench", "--out", dir.to_str().unwrap(), "--runs", "1", "--width", "96", "--height", "54"]).env("WHITEOUT_VALIDATION", "1").output().unwrap();
+    assert!(o.status.success(), "bench failed (it fails on any validation message): {}", stderr(&o));
     let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
     for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3)] {
@@ -633,5 +635,5 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     assert_eq!((plot.width(), plot.height()), (13 * 420, 420), "one panel per knob");
     let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();
     assert!(md.contains("| knob |") && md.contains("histogram_scatter / copy_reference") && md.contains("sh_project (order 4, 64²) / copy_reference") && md.contains("min_max_depth / depth-only pass"), "{md}");
-    assert!(stderr(&o).lines().all(|l| !l.contains("Validation Error")), "{}", stderr(&o));
+    assert!(stderr(&o).lines().all(|l| !l.contains("Validation Error") && !l.contains("Validation Warning")), "{}", stderr(&o));
 }

@@ -1,6 +1,7 @@
 //! The forward pass's shading against its f64 CPU twin (`brdf_cos_f64`): a ground plane under
 //! one directional light, seen from above, so every pixel has the same normal and light but
 //! its own view vector (specular varies across the frame). Under validation.
+mod support;
 use glam::{DVec3, DVec4};
 use std::path::Path;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
@@ -82,5 +83,5 @@ color = [{}, {}, {}]
     }
     eprintln!("compared {compared} pixels; worst error / tolerance {worst:.3}");
     assert!(compared > 1000, "only {compared} pixels compared");
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }

@@ -2,6 +2,7 @@
 //! begin, write the frame uniforms, record (barriers, rendering, every pass closure), submit,
 //! wait, read timestamps.
 //! Measured with a counting global allocator, under validation.
+mod support;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use whiteout_engine::context::{Context, ContextDesc};
@@ -68,11 +69,11 @@ fn frames_after_warm_up_allocate_nothing() {
     assert!(live >= 8, "the smoke frame has its forward, tone-map and readback passes: {:?}", r.summary.passes);
     assert_eq!(passes, 20 * live, "every frame ran every live pass");
     assert_eq!(allocs, 0, "20 frames allocated {allocs} times");
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
     ldr.destroy(&ctx);
     hdr.destroy(&ctx);
     r.destroy(&ctx);
     objects.destroy(&ctx);
+    support::finish_clean(ctx);
 }
 
 /// Heap allocations per frame after warm-up, for every built-in scene at 160×90 (capture
@@ -132,7 +133,7 @@ fn every_built_in_scene_allocates_nothing_per_frame_after_warm_up() {
     }
     println!("{}", table.join("\n"));
     assert!(table.iter().all(|l| l.ends_with(": 0 allocations per frame")), "{table:#?}");
-    assert_eq!(ctx.validation_counts().errors + ctx.validation_counts().warnings, 0, "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }
 
 fn smoke_scene() -> whiteout_engine::scene::Scene {

@@ -1,6 +1,7 @@
 //! Light maps on the GPU: the procedural room drawn with a light map of one constant per face
 //! shows each face's own constant (times the albedo) and nothing else lights it; the built-in
 //! room's baked light map is reproducible from its f64 bake.
+mod support;
 use glam::DVec3;
 use std::path::Path;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
@@ -59,7 +60,7 @@ fov_deg = 60.0
             assert!((got[c] - want).abs() <= want * (2.0 * 2f64.powi(-11) + 8.0 * 2f64.powi(-24)) + 1e-7, "face {face} at ({x},{y}) channel {c}: {} vs {want}", got[c]);
         }
     }
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }
 
 /// The built-in lightmap scene's EXR is the f64 bake of its room and light; a missing one is

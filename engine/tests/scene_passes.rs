@@ -1,6 +1,7 @@
 //! Effects come from the scene: each built-in scene's frame graph holds exactly the passes its
 //! content calls for (a scene without a sky has no sky pass). The pass lists are planned on the
 //! null device (no driver); what frees GPU objects runs on the GPU under validation.
+mod support;
 use std::path::Path;
 use whiteout_engine::context::null::LAVAPIPE;
 use whiteout_engine::context::{Context, ContextDesc};
@@ -67,7 +68,7 @@ fn scene_objects_release_everything_they_made() {
         objects.destroy(&ctx);
         assert_eq!(ctx.owned_objects(), before, "a scene left objects behind");
     }
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }
 
 /// A scene whose glTF is corrupt fails with the asset's error and leaves nothing behind (the
@@ -98,7 +99,7 @@ target = [0.0, 0.0, 0.0]
     let err = SceneObjects::new(&ctx, &scene).err().expect("a corrupt glTF must fail").to_string();
     assert!(err.contains("bad.glb"), "{err}");
     assert_eq!(ctx.owned_objects(), before, "objects leaked: {err}");
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }
 
 /// A scene whose shots all use the artist curve alone pays for no histogram and no Ward pass,

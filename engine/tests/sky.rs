@@ -1,5 +1,6 @@
 //! The `sky` pass against its f64 CPU twin (`SkyPass::radiance_f64`): every pixel of a frame
 //! showing only the sky, under validation.
+mod support;
 use glam::{DVec3, DVec4};
 use std::path::Path;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
@@ -60,5 +61,5 @@ fov_deg = 70.0
     }
     eprintln!("worst error / tolerance: {worst:.3}");
     objects.destroy(&ctx);
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }

@@ -1,6 +1,7 @@
 //! The smoke scene through the render graph, on the GPU, under validation with
 //! synchronization validation: zero messages, no non-finite pixels, and the display encode
 //! matching its f64 CPU twin.
+mod support;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::display::encode_pixel_f64;
@@ -48,7 +49,7 @@ fn encode_srgb_matches_f64_twin_within_one_code_value() {
         }
     }
     assert!(worst <= 1, "encode_srgb differs from its f64 twin by {worst} code values");
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -59,6 +60,7 @@ fn simulated_time_makes_frames_deterministic() {
     let c = render_frames(&ctx, &CaptureRequest { time: Some(0.0), ..request(1) }).unwrap().0;
     assert_eq!(a.ldr, b.ldr, "the same simulated time must give the same frame");
     assert_ne!(a.ldr, c.ldr, "the torus rotates with time");
+    support::finish_clean(ctx);
 }
 
 /// The smoke scene with its tone map made the identity for display values: the `curve`
@@ -101,7 +103,7 @@ fn dense_fog_turns_geometry_into_fog_colour() {
         }
     }
     assert!(fogged > 1000, "only {fogged} fogged pixels");
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }
 
 /// A shot script drives the frame: a script that turns every light off and moves the camera
@@ -126,7 +128,7 @@ fn shot_script_sets_light_intensity_and_camera() {
     req.scene.shots[0].script = Some(broken);
     let kept = render_frames(&ctx, &req).unwrap().0;
     assert_eq!(kept.ldr, plain.ldr, "a failing script leaves the scene file's values");
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }
 
 /// A float32 scene colour (`[scene] scene_colour = "fp32"`) renders through the same graph

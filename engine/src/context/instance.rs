@@ -19,9 +19,9 @@ fn has_layer(entry: &ash::Entry, name: &CStr) -> Result<bool> {
     Ok(layers.iter().any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == name)))
 }
 
-fn has_extension(entry: &ash::Entry, name: &CStr) -> Result<bool> {
+fn has_extension(entry: &ash::Entry, layer: Option<&CStr>, name: &CStr) -> Result<bool> {
     // SAFETY: plain enumeration call on a loaded entry.
-    let exts = unsafe { entry.enumerate_instance_extension_properties(None) }
+    let exts = unsafe { entry.enumerate_instance_extension_properties(layer) }
         .map_err(vk_err("vkEnumerateInstanceExtensionProperties"))?;
     Ok(exts.iter().any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == name)))
 }
@@ -33,10 +33,18 @@ pub(crate) fn create(validation: bool, surface_exts: &[*const c_char], counters:
     if validation && !has_layer(&entry, VALIDATION_LAYER)? {
         return Err(EngineError::NoValidationLayer);
     }
-    let debug = has_extension(&entry, ash::ext::debug_utils::NAME)?;
+    let debug = has_extension(&entry, None, ash::ext::debug_utils::NAME)?;
     let mut extensions: Vec<*const c_char> = surface_exts.to_vec();
     if debug {
         extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+    }
+    // VkValidationFeaturesEXT (synchronization validation) belongs to the layer's own
+    // VK_EXT_validation_features, which must be enabled for the struct to be valid.
+    if validation {
+        if !has_extension(&entry, Some(VALIDATION_LAYER), ash::ext::validation_features::NAME)? {
+            return Err(EngineError::NoValidationLayer);
+        }
+        extensions.push(ash::ext::validation_features::NAME.as_ptr());
     }
     let layers: Vec<*const c_char> = if validation { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
     let app = vk::ApplicationInfo::default()

@@ -58,3 +58,10 @@ pub fn floats(bytes: &[u8]) -> Vec<f32> {
 pub fn storage<T: Copy>(ctx: &Context, name: &str, data: &[T]) -> Buffer {
     Buffer::with_data(ctx, name, vk::BufferUsageFlags::STORAGE_BUFFER, data).unwrap()
 }
+
+/// Tears the context down and asserts its final validation report is empty: no error and no
+/// warning, those raised while the device was destroyed (objects never freed) included.
+pub fn finish_clean(ctx: Context) {
+    let report = ctx.finish();
+    assert!(report.is_clean(), "validation: {} errors, {} warnings: {:#?}", report.counts.errors, report.counts.warnings, report.messages);
+}
