@@ -53,6 +53,5 @@ fn hair_cards_match_their_f64_twin() {
         b.destroy(&ctx);
     }
     ctx.release_pipeline(&pipeline);
-    let counts = ctx.validation_counts();
-    assert_eq!((counts.errors, counts.warnings), (0, 0), "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }

@@ -115,6 +115,5 @@ fn prt_transfer_matches_its_f64_twin() {
         }
     }
     eprintln!("prt_transfer: worst |Δ| = {worst:e}");
-    let c = ctx.validation_counts();
-    assert_eq!((c.errors, c.warnings), (0, 0), "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }

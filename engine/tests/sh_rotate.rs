@@ -278,8 +278,7 @@ fn gpu_sh_rotation_and_orthonormalization_match_the_f64_twin() {
     }
     eprintln!("sh_rotate: worst |ΔQ| {worst_q:e}, worst |Δc| {worst_c:e} over {} records", records.len());
     runner.destroy(&ctx);
-    let c = ctx.validation_counts();
-    assert_eq!((c.errors, c.warnings), (0, 0), "{:#?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -385,6 +384,5 @@ fn gpu_visibility_cone_and_specular_occlusion_match_the_f64_twin() {
     assert_eq!(deg[7].specular_occlusion, 1.0, "zero reflection vector");
     eprintln!("sh_aperture: worst |Δcone| {worst_cone:e}, |Δocclusion| {worst_so:e}, |Δoverlap| {worst_overlap:e} sr");
     runner.destroy(&ctx);
-    let c = ctx.validation_counts();
-    assert_eq!((c.errors, c.warnings), (0, 0), "{:#?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }

@@ -1,5 +1,6 @@
 //! The `skinning` compute pass on simple_skin (Debian's assimp-testmodels) against the f64
 //! linear-blend-skinning reference, at several animation times, under validation.
+mod support;
 use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -85,6 +86,5 @@ fn gpu_skinning_matches_the_f64_reference() {
         moved = moved.max(got.iter().zip(&rest).map(|(a, r)| (0..3).map(|c| (a[c] - r[c]).abs() as f64).fold(0.0, f64::max)).fold(0.0, f64::max));
     }
     assert!(moved > 0.1, "the animation must move the vertices (max {moved})");
-    let c = ctx.validation_counts();
-    assert_eq!((c.errors, c.warnings), (0, 0), "{:#?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }

@@ -1,6 +1,7 @@
 //! Where R32_SFLOAT cannot blend, the scatter histogram falls back to the compute path. This
 //! test pretends so with WHITEOUT_NO_FLOAT32_BLEND=1; it is a binary of its own because the
 //! variable is process-wide.
+mod support;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::rendergraph;
 use whiteout_engine::techniques::tonemap::histogram::{BinLayout, Histogram, HistogramPath};
@@ -20,6 +21,5 @@ fn without_float32_blending_the_histogram_uses_atomics() {
     assert!(h.add_scatter_rows(&mut g, &hdr, 8, 8, 1).is_none(), "no scatter pipeline was made");
     let _ = counts;
     h.destroy(&ctx);
-    let c = ctx.validation_counts();
-    assert_eq!((c.errors, c.warnings), (0, 0));
+    support::finish_clean(ctx);
 }
