@@ -21,10 +21,9 @@ pub struct Renderer {
 
 impl Drop for Renderer {
     fn drop(&mut self) {
-        let Some(r) = self.releaser.take() else { return };
-        r.free_frame_slot(&self.slot);
-        let executor = &mut self.executor;
-        r.with(|device, allocator, _| executor.release(device, allocator));
+        if let Some(r) = self.releaser.take() {
+            r.free_executor_and_slot(&mut self.executor, &self.slot);
+        }
     }
 }
 

@@ -385,6 +385,13 @@ pub struct Releaser {
 }
 
 impl Releaser {
+    /// What an owner of a graph executor and the frame slot it records into does when dropped:
+    /// waits for the slot's last frame, frees the slot, then the executor's transients.
+    pub fn free_executor_and_slot<F>(&self, executor: &mut rendergraph::executor::Executor<F>, slot: &super::frames::FrameSlot) {
+        self.free_frame_slot(slot);
+        self.with(|device, allocator, _| executor.release(device, allocator));
+    }
+
     /// Waits for a frame slot's last submission and frees its fence and command buffer.
     pub fn free_frame_slot(&self, slot: &super::frames::FrameSlot) {
         if !self.alive.load(Ordering::SeqCst) {

@@ -72,10 +72,9 @@ pub struct ToneRunner {
 /// The executor and the frame slot free themselves (the buffers and images do on their own).
 impl Drop for ToneRunner {
     fn drop(&mut self) {
-        let Some(r) = self.releaser.take() else { return };
-        r.free_frame_slot(&self.slot);
-        let executor = &mut self.executor;
-        r.with(|device, allocator, _| executor.release(device, allocator));
+        if let Some(r) = self.releaser.take() {
+            r.free_executor_and_slot(&mut self.executor, &self.slot);
+        }
     }
 }
 
