@@ -6,4 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash ci/setup.sh
 . ci/env.sh
+# setup.sh installed every tool and asset the tests use, so a missing one is a failure, not a
+# skip, on every machine that runs this command (the tests' "missing in CI" guards read CI).
+export CI="${CI:-1}"
 cargo test --workspace --no-fail-fast

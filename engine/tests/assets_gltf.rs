@@ -475,10 +475,9 @@ fn bcn_epileptic_converted_by_assimp_has_54_joints() {
     match ran {
         Ok(o) if o.status.success() && out.exists() => {}
         other => {
-            eprintln!(
-                "skipping: assimp export did not produce {} ({other:?})",
-                out.display()
-            );
+            // ci/setup.sh installs assimp-utils: under CI a failed export is a failure.
+            assert!(std::env::var_os("CI").is_none(), "assimp export did not produce {} ({other:?})", out.display());
+            eprintln!("skipping: assimp export did not produce {} ({other:?})", out.display());
             return;
         }
     }
