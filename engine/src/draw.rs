@@ -102,3 +102,29 @@ pub struct HeroDraw {
     /// pc.emission.a: the capture's face size.
     pub face: f32,
 }
+
+/// Where a pass's uniform block comes from: a graph import (frames: declared, bound by id) or
+/// a host buffer (standalone tests and benches that build one-pass graphs).
+#[derive(Clone, Copy)]
+pub enum Uniforms<'a> {
+    Graph(&'a rendergraph::BufferHandle),
+    Host(vk::Buffer),
+}
+
+impl Uniforms<'_> {
+    /// Declares the read (vertex and fragment stages) when it is a graph resource.
+    pub fn declare<F>(&self, pass: &mut rendergraph::PassBuilder<'_, F>) {
+        if let Uniforms::Graph(h) = self {
+            pass.read_buffer(h, rendergraph::Access::UniformRead(rendergraph::Stage::Vertex));
+            pass.read_buffer(h, rendergraph::Access::UniformRead(rendergraph::Stage::Fragment));
+        }
+    }
+
+    /// The push-descriptor binding at `binding`.
+    pub fn binding(&self, binding: u32) -> rendergraph::executor::Binding {
+        match *self {
+            Uniforms::Graph(h) => rendergraph::executor::Binding::UniformBuffer { binding, buffer: h.id() },
+            Uniforms::Host(buffer) => rendergraph::executor::Binding::ExternalUniform { binding, buffer },
+        }
+    }
+}

@@ -65,7 +65,11 @@ impl SceneObjects {
 pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, height: u32, slot: usize) -> (FrameGraph, Outputs) {
     let scene = &objects.scene;
     let mut g = FrameGraph::typed();
-    let mut bb = Blackboard::new(scene, &objects.geometry, objects.constants.buffer(slot), width, height, views, slot);
+    let mut binds = Vec::new();
+    let frame_size = std::mem::size_of::<crate::view::FrameUniforms>() as u64;
+    let frame_constants = crate::seam::import_uniforms(&mut g, &mut binds, "frame_constants", objects.constants.buffer(slot), frame_size);
+    let mut bb = Blackboard::new(scene, &objects.geometry, frame_constants, width, height, views, slot);
+    bb.binds = binds;
     bb.lightmaps = objects.geometry.import_lightmaps(&mut g);
     for (handle, img) in bb.lightmaps.iter().zip(objects.geometry.lightmaps()) {
         bb.binds.push((handle.id(), Bound::Image { image: img.image, view: img.view }));

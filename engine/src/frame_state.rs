@@ -122,7 +122,7 @@ impl FrameConstants {
         }
         // Scripts load before anything is made, so a bad one leaks nothing.
         let scripts = scene.shots.iter().map(|s| s.script.as_deref().map(ShotScript::load).transpose()).collect::<std::result::Result<Vec<_>, _>>().map_err(EngineError::Script)?;
-        let buffer = Ring::with_data(ctx, "frame.constants", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
+        let buffer = Ring::with_data(ctx, "frame_constants", vk::BufferUsageFlags::UNIFORM_BUFFER, &[FrameUniforms::default()])?;
         Ok(FrameConstants { buffer, lights, scripts, last_script_error: None })
     }
 

@@ -229,8 +229,9 @@ impl Ring {
     /// [`MAX_FRAMES_IN_FLIGHT`] host-visible buffers, each filled with `data`.
     pub fn with_data<T: Copy>(ctx: &Context, name: &str, usage: vk::BufferUsageFlags, data: &[T]) -> Result<Self> {
         let mut buffers = Vec::with_capacity(MAX_FRAMES_IN_FLIGHT);
-        for k in 0..MAX_FRAMES_IN_FLIGHT {
-            match Buffer::with_data(ctx, &format!("{name}[{k}]"), usage, data) {
+        // Every copy has the ring's name: it is what the graph imports it as.
+        for _ in 0..MAX_FRAMES_IN_FLIGHT {
+            match Buffer::with_data(ctx, name, usage, data) {
                 Ok(b) => buffers.push(b),
                 Err(e) => {
                     buffers.into_iter().for_each(|b: Buffer| b.destroy(ctx));

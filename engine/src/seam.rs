@@ -13,7 +13,7 @@ use crate::geometry::SceneGeometry;
 use crate::sky_light::SkyLight;
 use crate::scene::Scene;
 use ash::vk;
-use rendergraph::{BufferHandle, ImageHandle, ResourceId};
+use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, ImageHandle, ResourceId};
 
 /// The named stages of a frame, in the order they run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -78,7 +78,8 @@ pub struct SkyTexture {
 pub struct Cards {
     pub vertices: BufferHandle,
     pub vertex_count: u32,
-    pub frame: vk::Buffer,
+    /// The hair's frame block, imported.
+    pub frame: BufferHandle,
     pub pipeline: Pipeline,
     /// Each card's optical depth: density × card thickness.
     pub optical_depth: f32,
@@ -102,8 +103,12 @@ pub struct Blackboard<'a> {
     /// The in-flight slot this graph records: per-frame buffers (`memory::Ring`) are read at
     /// this index.
     pub slot: usize,
-    /// Frame constants: the `Frame` uniform block (camera, lights, fog, shadow transform).
-    pub frame_constants: vk::Buffer,
+    /// Frame constants: the `Frame` uniform block (camera, lights, fog, shadow transform), this
+    /// slot's copy of its ring imported read-only (passes declare `UniformRead` and bind it as
+    /// a graph uniform buffer).
+    pub frame_constants: BufferHandle,
+    /// The particles' frame block, imported (`particles`).
+    pub particle_frame: Option<BufferHandle>,
     /// Skinned vertices (`skinning`), one buffer per `SceneGeometry::skinned` mesh.
     pub skinned: Vec<BufferHandle>,
     /// The scene's light maps (index 0 is black), imported by the frame.
@@ -138,7 +143,7 @@ pub struct Blackboard<'a> {
 }
 
 impl<'a> Blackboard<'a> {
-    pub fn new(scene: &'a Scene, geometry: &'a SceneGeometry, frame_constants: vk::Buffer, width: u32, height: u32, views: Views, slot: usize) -> Self {
+    pub fn new(scene: &'a Scene, geometry: &'a SceneGeometry, frame_constants: BufferHandle, width: u32, height: u32, views: Views, slot: usize) -> Self {
         Blackboard {
             scene,
             geometry,
@@ -147,6 +152,7 @@ impl<'a> Blackboard<'a> {
             views,
             slot,
             frame_constants,
+            particle_frame: None,
             skinned: Vec::new(),
             lightmaps: Vec::new(),
             shadow_map: None,
@@ -164,6 +170,22 @@ impl<'a> Blackboard<'a> {
             binds: Vec::new(),
         }
     }
+}
+
+/// Imports `buffer` (this slot's copy of a per-frame uniform ring, written by the host before
+/// the frame is submitted) read-only into the graph as `name`, to be bound to `buffer`.
+pub fn import_uniforms(g: &mut FrameGraph, binds: &mut Vec<(ResourceId, Bound)>, name: &str, buffer: vk::Buffer, size: u64) -> BufferHandle {
+    let read = Access::UniformRead(rendergraph::Stage::Vertex);
+    let import = BufferImport { initial: Some(read), final_access: read, read_only: true };
+    let h = g.import_buffer(name, BufferDesc { size, usage: vk::BufferUsageFlags::UNIFORM_BUFFER }, import);
+    binds.push((h.id(), Bound::Buffer(buffer)));
+    h
+}
+
+/// Declares a read of a uniform block in the vertex and fragment stages.
+pub fn read_uniforms(pass: &mut rendergraph::PassBuilder<'_, FrameState>, h: &BufferHandle) {
+    pass.read_buffer(h, Access::UniformRead(rendergraph::Stage::Vertex));
+    pass.read_buffer(h, Access::UniformRead(rendergraph::Stage::Fragment));
 }
 
 /// What technique constructors share: the scene, its geometry and its sky's light.

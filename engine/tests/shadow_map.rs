@@ -68,7 +68,10 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
     let mut g = FrameGraph::typed();
     let shadow = objects.technique::<whiteout_engine::techniques::shadow::ShadowPass>().unwrap();
-    let map = shadow.add_pass(&mut g, objects.constants.buffer(0), objects.geometry.draws(), &[]);
+    let mut binds = Vec::new();
+    let frame_size = std::mem::size_of::<whiteout_engine::view::FrameUniforms>() as u64;
+    let frame = whiteout_engine::seam::import_uniforms(&mut g, &mut binds, "frame_constants", objects.constants.buffer(0), frame_size);
+    let map = shadow.add_pass(&mut g, &frame, objects.geometry.draws(), &[]);
     let bytes = (SIZE * SIZE * 4) as u64;
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
     let mut out = g.import_buffer("depth_out", BufferDesc { size: bytes, usage: vk::BufferUsageFlags::empty() }, import);
@@ -83,6 +86,7 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).unwrap();
     let readback = Buffer::new(&ctx, "depth_out", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu).unwrap();
     exec.bind_buffer(o, readback.buffer);
+    exec.bind_buffer(frame.id(), objects.constants.buffer(0));
     let params = FrameParams { time: 0.0, width: 64, height: 64, ..Default::default() };
     let slot = ctx.frame_slot("shadow-test").unwrap();
     ctx.begin_frame(&slot).unwrap();

@@ -51,8 +51,8 @@ pub struct ForwardInputs<'a> {
     pub lightmaps: &'a [ImageHandle],
     /// The scene's draws (`SceneGeometry::draws`).
     pub draws: Vec<Draw>,
-    /// The frame constants' uniform buffer.
-    pub frame: vk::Buffer,
+    /// The frame constants (an imported uniform block).
+    pub frame: &'a BufferHandle,
     /// A hero drawn through its own pipeline (the PRT hero), with the frame's SH coefficients
     /// it reads, when the scene has one.
     pub hero: Option<(&'a HeroDraw, &'a BufferHandle)>,
@@ -122,6 +122,8 @@ impl Forward {
         if let Some(h) = shadow {
             pass.read_image(h, Access::SampledRead(Stage::Fragment));
         }
+        crate::seam::read_uniforms(&mut pass, frame);
+        let frame = frame.id();
         for b in skinned {
             pass.read_buffer(b, Access::VertexBuffer);
         }
@@ -135,7 +137,7 @@ impl Forward {
         let imported = lightmap_ids.clone();
         pass.record(move |ctx| {
             ctx.bind_pipeline(&pipeline);
-            let uniforms = Binding::ExternalUniform { binding: 0, buffer: frame };
+            let uniforms = Binding::UniformBuffer { binding: 0, buffer: frame };
             if let Some(h) = &hero {
                 h.record(ctx, [uniforms, Binding::Sampled { binding: 2, image: lightmap_ids[0], sampler: lightmap_sampler }], shadow_binding, &skinned);
                 ctx.bind_pipeline(&pipeline);
@@ -235,7 +237,7 @@ impl Technique for Forward {
         let Some(msaa) = bb.scene_colour_msaa.take() else { return };
         let hero = bb.hero.as_ref().zip(bb.sh.as_ref().map(|s| &s.buffer));
         let (width, height) = (bb.width, bb.height);
-        let inputs = ForwardInputs { msaa, load: bb.scene_colour_drawn, shadow: bb.shadow_map.as_ref(), skinned: &bb.skinned, lightmaps: &bb.lightmaps, draws: bb.geometry.draws(), frame: bb.frame_constants, hero, width, height };
+        let inputs = ForwardInputs { msaa, load: bb.scene_colour_drawn, shadow: bb.shadow_map.as_ref(), skinned: &bb.skinned, lightmaps: &bb.lightmaps, draws: bb.geometry.draws(), frame: &bb.frame_constants, hero, width, height };
         let (hdr, _, depth) = Forward::add_passes(self, g, inputs);
         bb.hdr = Some(hdr);
         bb.scene_depth = Some(depth);

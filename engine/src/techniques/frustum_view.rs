@@ -7,7 +7,7 @@ use crate::error::Result;
 use ash::vk;
 use crate::seam::{self, Blackboard, Shared, Technique};
 use rendergraph::executor::Binding;
-use rendergraph::{ImageHandle, LoadOp, PassKind};
+use rendergraph::{Access, BufferHandle, ImageHandle, LoadOp, PassKind, Stage};
 
 pub struct FrustumView {
     pipeline: Pipeline,
@@ -32,13 +32,15 @@ impl FrustumView {
     }
 
     /// Adds `shadow_frustum`, drawing onto `hdr` (loaded, so the frame stays underneath).
-    pub fn add_pass(&self, g: &mut FrameGraph, hdr: &mut ImageHandle, frame: vk::Buffer) {
+    pub fn add_pass(&self, g: &mut FrameGraph, hdr: &mut ImageHandle, frame: &BufferHandle) {
         let pipeline = self.pipeline;
         let mut pass = g.add_pass("shadow_frustum", PassKind::Raster);
         pass.color_attachment(hdr, LoadOp::Load);
+        pass.read_buffer(frame, Access::UniformRead(Stage::Vertex));
+        let frame_id = frame.id();
         pass.record(move |ctx| {
             ctx.bind_pipeline(&pipeline);
-            ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }]);
+            ctx.push_bindings(&pipeline, &[Binding::UniformBuffer { binding: 0, buffer: frame_id }]);
             ctx.draw(24, 1);
         });
     }
@@ -52,7 +54,7 @@ impl Technique for FrustumView {
 
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if let (seam::Stage::AfterScene, true, Some(hdr)) = (stage, bb.views.shadow_frustum, bb.hdr.as_mut()) {
-            self.add_pass(g, hdr, bb.frame_constants);
+            self.add_pass(g, hdr, &bb.frame_constants);
         }
     }
 

@@ -83,18 +83,20 @@ impl ShadowPass {
     }
 
     /// Adds `shadow_map`; returns the depth map, for `forward` to sample.
-    pub fn add_pass(&self, g: &mut FrameGraph, frame: vk::Buffer, draws: Vec<Draw>, skinned: &[BufferHandle]) -> ImageHandle {
+    pub fn add_pass(&self, g: &mut FrameGraph, frame: &BufferHandle, draws: Vec<Draw>, skinned: &[BufferHandle]) -> ImageHandle {
         let mut map = g.create_image("shadow_depth", ImageDesc::new_2d(SHADOW_FORMAT, self.size, self.size));
         let pipeline = self.pipeline;
         let mut pass = g.add_pass("shadow_map", PassKind::Raster);
         pass.depth_attachment(&mut map, LoadOp::ClearDepth(1.0));
+        pass.read_buffer(frame, Access::UniformRead(rendergraph::Stage::Vertex));
+        let frame_id = frame.id();
         for b in skinned {
             pass.read_buffer(b, Access::VertexBuffer);
         }
         let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
         pass.record(move |ctx| {
             ctx.bind_pipeline(&pipeline);
-            ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }]);
+            ctx.push_bindings(&pipeline, &[Binding::UniformBuffer { binding: 0, buffer: frame_id }]);
             for d in &draws {
                 ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &ctx.frame().push(d.instance));
                 d.record(ctx, &skinned);
@@ -112,7 +114,7 @@ impl Technique for ShadowPass {
 
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::LightViews {
-            bb.shadow_map = Some(self.add_pass(g, bb.frame_constants, bb.geometry.draws(), &bb.skinned));
+            bb.shadow_map = Some(self.add_pass(g, &bb.frame_constants, bb.geometry.draws(), &bb.skinned));
         }
     }
 

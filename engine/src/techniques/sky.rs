@@ -13,7 +13,7 @@ use crate::seam::{self, Blackboard, Bound, Shared, SkyTexture, Technique};
 use ash::vk;
 use glam::Vec4;
 use rendergraph::executor::Binding;
-use rendergraph::{Access, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, ResourceId, Stage};
+use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, ResourceId, Stage};
 
 /// Float16: linear filtering of it is required of every device (R32G32B32A32 filtering is
 /// optional), and the sky fits once its sun is painted out; larger values are clamped.
@@ -107,7 +107,7 @@ impl SkyPass {
 
     /// The extracted sun as a directional light: its irradiance at normal incidence, towards
     /// the sun, scaled like the sky.
-    pub fn add_pass(&self, g: &mut FrameGraph, msaa: &mut ImageHandle, frame: vk::Buffer) -> ResourceId {
+    pub fn add_pass(&self, g: &mut FrameGraph, msaa: &mut ImageHandle, frame: &BufferHandle) -> ResourceId {
         let texture = self.import(g);
         self.add_pass_with(g, &texture, msaa, frame);
         texture.id()
@@ -126,15 +126,17 @@ impl SkyPass {
     }
 
     /// Adds the `sky` pass over an imported texture (see [`SkyPass::import`]).
-    pub fn add_pass_with(&self, g: &mut FrameGraph, texture: &ImageHandle, msaa: &mut ImageHandle, frame: vk::Buffer) {
+    pub fn add_pass_with(&self, g: &mut FrameGraph, texture: &ImageHandle, msaa: &mut ImageHandle, frame: &BufferHandle) {
         let (pipeline, sampler, tex, scale) = (self.pipeline, self.sampler, texture.id(), Vec4::splat(self.intensity));
         let mut pass = g.add_pass("sky", PassKind::Raster);
         pass.read_image(texture, Access::SampledRead(Stage::Fragment));
+        pass.read_buffer(frame, Access::UniformRead(Stage::Vertex));
+        let frame = frame.id();
         pass.color_attachment(msaa, LoadOp::Clear([0.0, 0.0, 0.0, 1.0]));
         pass.record(move |ctx| {
             let push = SkyPush { scale };
             ctx.bind_pipeline(&pipeline);
-            ctx.push_bindings(&pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }, Binding::Sampled { binding: 1, image: tex, sampler }]);
+            ctx.push_bindings(&pipeline, &[Binding::UniformBuffer { binding: 0, buffer: frame }, Binding::Sampled { binding: 1, image: tex, sampler }]);
             ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
             ctx.draw(3, 1);
         });
@@ -163,7 +165,7 @@ impl Technique for SkyPass {
             }
             seam::Stage::SceneColour => {
                 if let (Some(sky), Some(msaa)) = (&bb.sky, bb.scene_colour_msaa.as_mut()) {
-                    self.add_pass_with(g, &sky.image, msaa, bb.frame_constants);
+                    self.add_pass_with(g, &sky.image, msaa, &bb.frame_constants);
                     bb.scene_colour_drawn = true;
                 }
             }

@@ -30,8 +30,8 @@ pub struct DrawInputs<'a> {
     pub sh: ShSource<'a>,
     /// Draw the shadow term alone (the hair-shadow debug view).
     pub shadow_view: bool,
-    /// The in-flight slot (which copy of the frame block it reads).
-    pub slot: usize,
+    /// The frame block.
+    pub frame: crate::draw::Uniforms<'a>,
 }
 
 pub struct ParticleDraw {
@@ -122,13 +122,16 @@ impl ParticleDraw {
     /// Adds `particles_keys`, `particles_sort` and `particles` (onto `hdr`, loaded).
     pub fn add_passes(&self, g: &mut FrameGraph, buffers: &ParticleBuffers, inputs: DrawInputs<'_>, hdr: &mut ImageHandle) {
         let mut entries = g.create_buffer("particle_order", BufferDesc { size: self.capacity as u64 * 8, usage: vk::BufferUsageFlags::empty() });
-        let (keys, frame, state, ent, capacity) = (self.keys, buffers.frame.buffer(inputs.slot), inputs.state.id(), entries.id(), self.capacity);
+        let (keys, frame, state, ent, capacity) = (self.keys, inputs.frame.binding(0), inputs.state.id(), entries.id(), self.capacity);
         let mut pass = g.add_pass("particles_keys", PassKind::Compute);
         pass.read_buffer(inputs.state, Access::StorageRead(Stage::Compute));
+        if let crate::draw::Uniforms::Graph(h) = inputs.frame {
+            pass.read_buffer(h, Access::UniformRead(Stage::Compute));
+        }
         pass.write_buffer(&mut entries, Access::StorageWrite(Stage::Compute));
         pass.record(move |ctx| {
             ctx.bind_pipeline(&keys);
-            ctx.push_bindings(&keys, &[Binding::ExternalUniform { binding: 0, buffer: frame }, Binding::StorageBuffer { binding: 1, buffer: state }, Binding::StorageBuffer { binding: 2, buffer: ent }]);
+            ctx.push_bindings(&keys, &[frame, Binding::StorageBuffer { binding: 1, buffer: state }, Binding::StorageBuffer { binding: 2, buffer: ent }]);
             ctx.push_constants(&keys, vk::ShaderStageFlags::COMPUTE, &capacity);
             ctx.dispatch(capacity.div_ceil(64), 1, 1);
         });
@@ -145,6 +148,7 @@ impl ParticleDraw {
         pass.read_image(inputs.shadow_map, Access::SampledRead(shadow_stage));
         pass.read_image(inputs.min_max, Access::SampledRead(Stage::Fragment));
         pass.read_image(inputs.scene_depth, Access::SampledRead(Stage::Fragment));
+        inputs.frame.declare(&mut pass);
         let sh = match inputs.sh {
             ShSource::Graph(b, _) => {
                 pass.read_buffer(b, Access::StorageRead(Stage::Vertex));
@@ -153,7 +157,7 @@ impl ParticleDraw {
             ShSource::External(b, _) => Binding::ExternalStorage { binding: 4, buffer: b },
         };
         let bindings = [
-            Binding::ExternalUniform { binding: 0, buffer: buffers.frame.buffer(inputs.slot) },
+            inputs.frame.binding(0),
             Binding::StorageBuffer { binding: 1, buffer: inputs.state.id() },
             Binding::StorageBuffer { binding: 2, buffer: entries.id() },
             Binding::ExternalStorage { binding: 3, buffer: buffers.emitters.buffer },

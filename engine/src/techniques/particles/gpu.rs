@@ -95,7 +95,7 @@ pub struct ParticleBuffers {
 
 impl ParticleBuffers {
     pub fn new(ctx: &Context, p: &Particles) -> Result<Self> {
-        let frame = Ring::with_data(ctx, "particles.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[ParticleFrame::default()])?;
+        let frame = Ring::with_data(ctx, "particle_frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[ParticleFrame::default()])?;
         match Buffer::with_data(ctx, "particles.emitters", vk::BufferUsageFlags::STORAGE_BUFFER, &emitter_table(p)) {
             Ok(emitters) => Ok(ParticleBuffers { frame, emitters }),
             Err(e) => {

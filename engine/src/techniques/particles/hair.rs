@@ -154,7 +154,7 @@ impl HairCards {
             cards,
             min_max_pipeline,
             draw,
-            frame: Ring::with_data(ctx, "hair.frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[ParticleFrame::default()])?,
+            frame: Ring::with_data(ctx, "hair_frame", vk::BufferUsageFlags::UNIFORM_BUFFER, &[ParticleFrame::default()])?,
             ambient: super::gpu::ambient_sh(ctx, scene, "hair.ambient_sh")?,
             min_max: if own_min_max { Some(MinMaxDepth::new(ctx, defaults.min_max_size, defaults.blur_radius)?) } else { None },
             shadow_sampler: ctx.shadow_sampler()?,
@@ -218,24 +218,25 @@ impl HairCards {
     }
 
     /// The cards as `min_max_depth` draws them, seen through the hair's frame block.
-    pub fn cards(&self, vertices: BufferHandle, slot: usize) -> Cards {
-        Cards { vertices, vertex_count: self.vertex_count(), frame: self.frame.buffer(slot), pipeline: self.min_max_pipeline, optical_depth: self.hair.density * self.hair.card_thickness }
+    pub fn cards(&self, vertices: BufferHandle, frame: BufferHandle) -> Cards {
+        Cards { vertices, vertex_count: self.vertex_count(), frame, pipeline: self.min_max_pipeline, optical_depth: self.hair.density * self.hair.card_thickness }
     }
 
     /// Adds `hair` onto `hdr` (after `forward`).
     #[allow(clippy::too_many_arguments)]
-    pub fn add_draw_pass(&self, g: &mut FrameGraph, frame: vk::Buffer, vertices: &BufferHandle, min_max: &ImageHandle, shadow_map: &ImageHandle, scene_depth: &ImageHandle, sh: Binding, sh_graph: Option<&BufferHandle>, shadow_view: bool, hdr: &mut ImageHandle) {
+    pub fn add_draw_pass(&self, g: &mut FrameGraph, frame: &BufferHandle, vertices: &BufferHandle, min_max: &ImageHandle, shadow_map: &ImageHandle, scene_depth: &ImageHandle, sh: Binding, sh_graph: Option<&BufferHandle>, shadow_view: bool, hdr: &mut ImageHandle) {
         let mut pass = g.add_pass("hair", PassKind::Raster);
         pass.color_attachment(hdr, LoadOp::Load);
         pass.read_buffer(vertices, Access::StorageRead(Stage::Vertex));
         pass.read_image(min_max, Access::SampledRead(Stage::Fragment));
         pass.read_image(shadow_map, Access::SampledRead(Stage::Fragment));
         pass.read_image(scene_depth, Access::SampledRead(Stage::Fragment));
+        crate::draw::Uniforms::Graph(frame).declare(&mut pass);
         if let Some(b) = sh_graph {
             pass.read_buffer(b, Access::StorageRead(Stage::Fragment));
         }
         let bindings = [
-            Binding::ExternalUniform { binding: 0, buffer: frame },
+            Binding::UniformBuffer { binding: 0, buffer: frame.id() },
             Binding::StorageBuffer { binding: 1, buffer: vertices.id() },
             sh,
             Binding::Sampled { binding: 5, image: shadow_map.id(), sampler: self.shadow_sampler },
@@ -265,7 +266,9 @@ impl Technique for HairCards {
         match stage {
             seam::Stage::LightViews => {
                 let vertices = self.add_cards_pass(g, &bb.skinned);
-                let cards = bb.cards.insert(self.cards(vertices, bb.slot));
+                let size = std::mem::size_of::<ParticleFrame>() as u64;
+                let frame = seam::import_uniforms(g, &mut bb.binds, "hair_frame", self.frame.buffer(bb.slot), size);
+                let cards = bb.cards.insert(self.cards(vertices, frame));
                 if let Some(own) = &self.min_max {
                     bb.min_max = Some(own.add_passes_with(g, None, Some(cards)));
                 }
@@ -277,7 +280,7 @@ impl Technique for HairCards {
                     Some(c) => Binding::StorageBuffer { binding: 4, buffer: c.id() },
                     None => Binding::ExternalStorage { binding: 4, buffer: self.ambient.buffer },
                 };
-                self.add_draw_pass(g, self.frame.buffer(bb.slot), &cards.vertices, min_max, shadow_map, depth, sh, coeffs, bb.views.hair_shadow, hdr);
+                self.add_draw_pass(g, &cards.frame, &cards.vertices, min_max, shadow_map, depth, sh, coeffs, bb.views.hair_shadow, hdr);
             }
             _ => {}
         }

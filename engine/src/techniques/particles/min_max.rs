@@ -28,7 +28,7 @@ struct BlurPush {
 pub struct SpriteSource<'a> {
     pub state: &'a BufferHandle,
     pub count: u32,
-    pub frame: vk::Buffer,
+    pub frame: crate::draw::Uniforms<'a>,
     pub emitters: vk::Buffer,
 }
 
@@ -92,7 +92,7 @@ impl MinMaxDepth {
     /// Adds the raster pass (and the blur when its radius is > 0) over the particles and/or the
     /// hair cards; `frame` and `emitters` are the host buffers of `gpu::ParticleBuffers`.
     pub fn add_passes(&self, g: &mut FrameGraph, state: &BufferHandle, count: u32, frame: vk::Buffer, emitters: vk::Buffer) -> ImageHandle {
-        self.add_passes_with(g, Some(SpriteSource { state, count, frame, emitters }), None)
+        self.add_passes_with(g, Some(SpriteSource { state, count, frame: crate::draw::Uniforms::Host(frame), emitters }), None)
     }
 
     /// As [`MinMaxDepth::add_passes`], with sprites, hair cards, or both in the one pass.
@@ -103,23 +103,26 @@ impl MinMaxDepth {
         pass.color_attachment(&mut target, LoadOp::Clear(EMPTY));
         let sprite_job = sprites.map(|s| {
             pass.read_buffer(s.state, Access::StorageRead(Stage::Vertex));
-            (s.state.id(), s.count, s.frame, s.emitters)
+            s.frame.declare(&mut pass);
+            (s.state.id(), s.count, s.frame.binding(0), s.emitters)
         });
         let card_job = cards.map(|c| {
             pass.read_buffer(&c.vertices, Access::StorageRead(Stage::Vertex));
-            (c.vertices.id(), c.vertex_count, c.frame, c.pipeline, c.optical_depth)
+            let frame = crate::draw::Uniforms::Graph(&c.frame);
+            frame.declare(&mut pass);
+            (c.vertices.id(), c.vertex_count, frame.binding(0), c.pipeline, c.optical_depth)
         });
         let pipeline = self.raster;
         pass.record(move |ctx| {
             if let Some((state_id, count, frame, emitters)) = sprite_job {
                 ctx.bind_pipeline(&pipeline);
-                let b = [Binding::ExternalUniform { binding: 0, buffer: frame }, Binding::StorageBuffer { binding: 1, buffer: state_id }, Binding::ExternalStorage { binding: 3, buffer: emitters }];
+                let b = [frame, Binding::StorageBuffer { binding: 1, buffer: state_id }, Binding::ExternalStorage { binding: 3, buffer: emitters }];
                 ctx.push_bindings(&pipeline, &b);
                 ctx.draw_instances(6, count, 0);
             }
             if let Some((verts, n, frame, card_pipeline, optical)) = card_job {
                 ctx.bind_pipeline(&card_pipeline);
-                ctx.push_bindings(&card_pipeline, &[Binding::ExternalUniform { binding: 0, buffer: frame }, Binding::StorageBuffer { binding: 1, buffer: verts }]);
+                ctx.push_bindings(&card_pipeline, &[frame, Binding::StorageBuffer { binding: 1, buffer: verts }]);
                 ctx.push_constants(&card_pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &optical);
                 ctx.draw(n, 1);
             }

@@ -32,8 +32,8 @@ pub struct FrameInputs<'a> {
     /// The frame's SH coefficients and their count, in a PRT scene.
     pub sh: Option<(&'a BufferHandle, u32)>,
     pub shadow_view: bool,
-    /// The in-flight slot.
-    pub slot: usize,
+    /// The particles' frame block.
+    pub frame: crate::draw::Uniforms<'a>,
 }
 
 impl ParticlePasses {
@@ -88,9 +88,9 @@ impl ParticlePasses {
 
     /// Adds the simulation and the min/max-depth passes (hair cards, when given, go through
     /// the same pass); returns the state and the target.
-    pub fn add_shadow_passes(&self, g: &mut FrameGraph, cards: Option<&Cards>, slot: usize) -> (BufferHandle, ImageHandle) {
+    pub fn add_shadow_passes(&self, g: &mut FrameGraph, cards: Option<&Cards>, frame: crate::draw::Uniforms<'_>) -> (BufferHandle, ImageHandle) {
         let state = self.sim.add_pass(g);
-        let sprites = super::min_max::SpriteSource { state: &state, count: self.sim.count, frame: self.buffers.frame.buffer(slot), emitters: self.buffers.emitters.buffer };
+        let sprites = super::min_max::SpriteSource { state: &state, count: self.sim.count, frame, emitters: self.buffers.emitters.buffer };
         let min_max = self.min_max.add_passes_with(g, Some(sprites), cards);
         (state, min_max)
     }
@@ -101,7 +101,7 @@ impl ParticlePasses {
             Some((b, n)) => ShSource::Graph(b, n),
             None => ShSource::External(self.ambient.buffer, 1),
         };
-        let d = DrawInputs { state, min_max, shadow_map: inputs.shadow_map, scene_depth: inputs.scene_depth, sh, shadow_view: inputs.shadow_view, slot: inputs.slot };
+        let d = DrawInputs { state, min_max, shadow_map: inputs.shadow_map, scene_depth: inputs.scene_depth, sh, shadow_view: inputs.shadow_view, frame: inputs.frame };
         self.draw.add_passes(g, &self.buffers, d, hdr);
     }
 }
@@ -123,15 +123,18 @@ impl Technique for ParticlePasses {
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         match stage {
             seam::Stage::LightViews => {
-                let (state, min_max) = self.add_shadow_passes(g, bb.cards.as_ref(), bb.slot);
+                let size = std::mem::size_of::<super::gpu::ParticleFrame>() as u64;
+                let frame = seam::import_uniforms(g, &mut bb.binds, "particle_frame", self.buffers.frame.buffer(bb.slot), size);
+                let (state, min_max) = self.add_shadow_passes(g, bb.cards.as_ref(), crate::draw::Uniforms::Graph(&frame));
+                bb.particle_frame = Some(frame);
                 bb.binds.push((state.id(), Bound::Buffer(self.sim.state.buffer)));
                 bb.particle_state = Some(state);
                 bb.min_max = Some(min_max);
             }
             seam::Stage::AfterScene => {
-                let (Some(state), Some(min_max), Some(shadow_map), Some(depth), Some(hdr)) = (&bb.particle_state, &bb.min_max, &bb.shadow_map, &bb.scene_depth, bb.hdr.as_mut()) else { return };
+                let (Some(state), Some(min_max), Some(shadow_map), Some(depth), Some(frame), Some(hdr)) = (&bb.particle_state, &bb.min_max, &bb.shadow_map, &bb.scene_depth, &bb.particle_frame, bb.hdr.as_mut()) else { return };
                 let sh = bb.sh.as_ref().map(|s| (&s.buffer, s.count));
-                let inputs = FrameInputs { shadow_map, scene_depth: depth, sh, shadow_view: bb.views.hair_shadow, slot: bb.slot };
+                let inputs = FrameInputs { shadow_map, scene_depth: depth, sh, shadow_view: bb.views.hair_shadow, frame: crate::draw::Uniforms::Graph(frame) };
                 self.add_draw_passes(g, state, min_max, inputs, hdr);
             }
             _ => {}

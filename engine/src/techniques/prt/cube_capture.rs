@@ -93,7 +93,10 @@ pub struct CaptureInputs<'a> {
     pub sky: Option<(&'a ImageHandle, f32)>,
     /// The forward pass's light maps (index 0: black) and its `Frame` block (lights, ambient).
     pub lightmaps: &'a [ImageHandle],
-    pub frame: vk::Buffer,
+    /// The frame constants (an imported uniform block).
+    pub frame: &'a rendergraph::BufferHandle,
+    /// Where the capture's own uniforms are imported and bound.
+    pub binds: &'a mut Vec<(rendergraph::ResourceId, crate::seam::Bound)>,
     /// Every draw of the scene; the capture keeps the static ones not of the hero.
     pub draws: Vec<Draw>,
     /// The in-flight slot (which copy of the capture's uniforms it reads).
@@ -147,7 +150,7 @@ impl CubeCapture {
             sky_pipeline: ctx.graphics_pipeline("prt.capture_sky", &sky)?,
             mesh_pipeline: ctx.graphics_pipeline("prt.capture_mesh", &mesh)?,
             card_pipeline: ctx.graphics_pipeline("prt.light_card", &card)?,
-            uniforms: Ring::with_data(ctx, "prt.capture", vk::BufferUsageFlags::UNIFORM_BUFFER, &[CaptureUniforms::default()])?,
+            uniforms: Ring::with_data(ctx, "capture_uniforms", vk::BufferUsageFlags::UNIFORM_BUFFER, &[CaptureUniforms::default()])?,
             sky_sampler: ctx.equirect_sampler()?,
             lightmap_sampler: ctx.sampler(true)?,
         })
@@ -175,10 +178,15 @@ impl CubeCapture {
         let mut atlas = g.create_image("cube_atlas", atlas_desc(n));
         let mut depth = g.create_image("cube_depth", ImageDesc::new_2d(DEPTH_FORMAT, 6 * n, n));
         let hero = self.prt.hero_instance;
+        let size = std::mem::size_of::<CaptureUniforms>() as u64;
+        let capture = crate::seam::import_uniforms(g, inputs.binds, "capture_uniforms", self.uniforms.buffer(inputs.slot), size);
         let draws: Vec<Draw> = inputs.draws.into_iter().filter(|d| matches!(d.vertices, VertexSource::Buffer(_)) && d.instance != hero).collect();
         let mut pass = g.add_pass("cube_capture", PassKind::Raster);
         pass.color_attachment(&mut atlas, LoadOp::Clear([0.0, 0.0, 0.0, 1.0]));
         pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
+        crate::seam::read_uniforms(&mut pass, inputs.frame);
+        crate::seam::read_uniforms(&mut pass, &capture);
+        let (frame, capture) = (inputs.frame.id(), capture.id());
         let sky = inputs.sky.map(|(t, intensity)| {
             pass.read_image(t, Access::SampledRead(Stage::Fragment));
             (t.id(), intensity)
@@ -188,7 +196,7 @@ impl CubeCapture {
         }
         let lightmaps: Vec<ResourceId> = inputs.lightmaps.iter().map(ImageHandle::id).collect();
         let (sky_p, mesh_p, card_p) = (self.sky_pipeline, self.mesh_pipeline, self.card_pipeline);
-        let (capture, frame, sky_sampler, lm_sampler) = (self.uniforms.buffer(inputs.slot), inputs.frame, self.sky_sampler, self.lightmap_sampler);
+        let (sky_sampler, lm_sampler) = (self.sky_sampler, self.lightmap_sampler);
         let cards = self.cards.clone();
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         pass.record(move |ctx| {
@@ -204,7 +212,7 @@ impl CubeCapture {
                 ctx.bind_pipeline(&mesh_p);
                 for d in &draws {
                     let lightmap = Binding::Sampled { binding: 2, image: lightmaps[d.lightmap], sampler: lm_sampler };
-                    ctx.push_bindings(&mesh_p, &[Binding::ExternalUniform { binding: 0, buffer: frame }, lightmap, Binding::ExternalUniform { binding: 3, buffer: capture }]);
+                    ctx.push_bindings(&mesh_p, &[Binding::UniformBuffer { binding: 0, buffer: frame }, lightmap, Binding::UniformBuffer { binding: 3, buffer: capture }]);
                     let mut push = ctx.frame().push(d.instance);
                     push.lightmap.x = (d.lightmap > 0) as u32 as f32;
                     push.lightmap.y = face as f32;
@@ -213,7 +221,7 @@ impl CubeCapture {
                 }
                 if !cards.is_empty() {
                     ctx.bind_pipeline(&card_p);
-                    ctx.push_bindings(&card_p, &[Binding::ExternalUniform { binding: 3, buffer: capture }]);
+                    ctx.push_bindings(&card_p, &[Binding::UniformBuffer { binding: 3, buffer: capture }]);
                     for c in &cards {
                         let centre = Vec3::from(c.centre(f.time)).extend(0.5 * c.size);
                         ctx.push_constants(&card_p, stages, &CardPush { centre, radiance: Vec3::from(c.radiance).extend(0.0), face });

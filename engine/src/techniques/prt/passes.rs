@@ -91,7 +91,7 @@ impl Technique for PrtPasses {
         if stage != seam::Stage::LightViews {
             return;
         }
-        let inputs = CaptureInputs { sky: bb.sky.as_ref().map(|s| (&s.image, s.intensity)), lightmaps: &bb.lightmaps, frame: bb.frame_constants, draws: bb.geometry.draws(), slot: bb.slot };
+        let inputs = CaptureInputs { sky: bb.sky.as_ref().map(|s| (&s.image, s.intensity)), lightmaps: &bb.lightmaps, frame: &bb.frame_constants, binds: &mut bb.binds, draws: bb.geometry.draws(), slot: bb.slot };
         let out = PrtPasses::add_passes(self, g, bb.geometry, inputs);
         bb.sh = Some(ShCoefficients { buffer: out.coeffs, count: self.project.coefficient_count() as u32 });
         bb.hero = Some(self.hero.hero_draw(out.world, out.atlas));
