@@ -18,8 +18,8 @@ pub struct SceneFile {
     pub light: Vec<Spanned<LightDef>>,
     #[serde(default)]
     pub shot: Vec<ShotDef>,
-    pub sky: Option<SkyDef>,
-    pub shadow: Option<Spanned<ShadowDef>>,
+    pub sky: Option<super::sky::SkyDef>,
+    pub shadow: Option<Spanned<super::shadow::ShadowDef>>,
     pub histogram: Option<Spanned<HistogramDef>>,
     pub prt: Option<super::prt::PrtDef>,
     #[serde(default)]
@@ -28,103 +28,6 @@ pub struct SceneFile {
     #[serde(default)]
     pub emitter: Vec<super::particles::EmitterDef>,
     pub hair: Option<super::hair::HairDef>,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum ShadowKind {
-    /// A perspective depth map from a point (the seed's hand-placed shadow light).
-    Spot,
-    /// An orthographic depth map over a box the scene names (`extent`).
-    Directional,
-}
-
-/// The shadow light: a depth-mapped light placed (and animated) by hand for the best use of
-/// shadow-map resolution, as in the seed.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ShadowDef {
-    pub kind: ShadowKind,
-    pub position: [f32; 3],
-    pub target: [f32; 3],
-    /// Its light: irradiance at normal incidence (directional) or intensity (spot).
-    pub color: [f32; 3],
-    #[serde(default = "one")]
-    pub intensity: f32,
-    /// Spot: the full cone angle of the depth map.
-    #[serde(default = "default_shadow_fov")]
-    pub fov_deg: f32,
-    /// Directional: half the width and height of the box the depth map covers.
-    #[serde(default = "default_extent")]
-    pub extent: f32,
-    #[serde(default = "default_shadow_near")]
-    pub near: f32,
-    #[serde(default = "default_shadow_far")]
-    pub far: f32,
-    /// Depth map resolution (square).
-    #[serde(default = "default_shadow_size")]
-    pub size: u32,
-    /// PCF kernel radius in texels: (2r+1)² comparison taps.
-    #[serde(default = "default_pcf")]
-    pub pcf: u32,
-    /// Depth bias: constant (in units of the depth format's resolution) and slope-scaled.
-    #[serde(default)]
-    pub bias: f32,
-    #[serde(default)]
-    pub slope_bias: f32,
-    /// Keyframes of the placement; between keys position and target move linearly.
-    #[serde(default)]
-    pub key: Vec<ShadowKey>,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct ShadowKey {
-    pub time: f32,
-    pub position: [f32; 3],
-    pub target: [f32; 3],
-}
-
-fn default_shadow_fov() -> f32 {
-    50.0
-}
-fn default_extent() -> f32 {
-    2.0
-}
-fn default_shadow_near() -> f32 {
-    0.1
-}
-fn default_shadow_far() -> f32 {
-    20.0
-}
-fn default_shadow_size() -> u32 {
-    1024
-}
-fn default_pcf() -> u32 {
-    1
-}
-
-/// An HDR sky: an equirectangular EXR. Its sun is found, painted out of the texture and added
-/// back as a directional light (the seed's art pipeline).
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SkyDef {
-    pub exr: Spanned<String>,
-    #[serde(default = "one")]
-    pub intensity: f32,
-    #[serde(default = "yes")]
-    pub extract_sun: bool,
-    /// The sun is the region brighter than this many times the sky's median luminance.
-    #[serde(default = "default_threshold_k")]
-    pub sun_threshold: Spanned<f64>,
-}
-
-fn yes() -> bool {
-    true
-}
-
-fn default_threshold_k() -> Spanned<f64> {
-    Spanned::new(0..0, 50.0)
 }
 
 #[derive(Debug, Deserialize)]
@@ -229,16 +132,13 @@ pub struct InstanceDef {
     /// Euler angles in degrees, applied X, then Y, then Z.
     #[serde(default)]
     pub rotation_deg: [f32; 3],
-    #[serde(default = "one")]
+    #[serde(default = "super::check::one")]
     pub scale: f32,
     /// Rotation over simulated time: radians per second about X and Y, added to rotation_deg.
     #[serde(default)]
     pub spin: Option<Spin>,
 }
 
-fn one() -> f32 {
-    1.0
-}
 
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -287,7 +187,7 @@ pub struct LightDef {
     pub kind: LightKind,
     /// Linear radiance (directional: irradiance at normal incidence) per channel.
     pub color: [f32; 3],
-    #[serde(default = "one")]
+    #[serde(default = "super::check::one")]
     pub intensity: f32,
     /// Directional and spot: the direction the light travels *from* (towards the light).
     pub direction: Option<[f32; 3]>,
@@ -453,7 +353,7 @@ fn default_path() -> String {
 #[serde(deny_unknown_fields)]
 pub struct Post {
     /// 1 keeps the colours; 0 is grey.
-    #[serde(default = "one")]
+    #[serde(default = "super::check::one")]
     pub saturation: f32,
     /// Darkening towards the corners, 0 (none) to 1.
     #[serde(default)]

@@ -2,12 +2,15 @@
 //! serde, rejects unknown keys, checks every cross-reference and value range, and reports each
 //! mistake as one `PATH:LINE:COL: message` line.
 #![deny(unsafe_code)]
+mod check;
 mod error;
 mod file;
 mod hair;
 mod particles;
 mod prt;
 mod script;
+mod shadow;
+mod sky;
 pub mod tone;
 mod validate;
 mod watch;
@@ -17,7 +20,9 @@ pub use error::{line_col, SceneError};
 /// The most `[[instance]]`s a scene may have: every frame's state holds each one's transform
 /// (`frame_state::FrameState::instances`) in a fixed array, so frames allocate nothing.
 pub const MAX_INSTANCES: usize = 256;
-pub use file::{CeilingKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, ShadowKey, ShadowKind, Spin, Tone, ToneOperator, Torus};
+pub use file::{CeilingKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, Spin, Tone, ToneOperator, Torus};
+pub use shadow::{Shadow, ShadowKey, ShadowKind};
+pub use sky::Sky;
 pub use hair::Hair;
 pub use particles::{Emitter, EmitterKind, Particles, ShadowLookup, MAX_PARTICLES};
 pub use prt::{LightCard, Orbit, Prt};
@@ -108,66 +113,6 @@ pub struct Shot {
     /// Tone mapping and post-processing (engine::techniques::tonemap).
     pub tone: Tone,
     pub post: Post,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct Sky {
-    pub exr: PathBuf,
-    pub intensity: f32,
-    pub extract_sun: bool,
-    pub sun_threshold: f64,
-}
-
-/// The shadow light (see `file::ShadowDef` for the fields' meaning).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Shadow {
-    pub kind: ShadowKind,
-    pub position: [f32; 3],
-    pub target: [f32; 3],
-    pub color: [f32; 3],
-    pub intensity: f32,
-    pub fov_deg: f32,
-    pub extent: f32,
-    pub near: f32,
-    pub far: f32,
-    pub size: u32,
-    pub pcf: u32,
-    pub bias: f32,
-    pub slope_bias: f32,
-    /// Sorted by time.
-    pub keys: Vec<ShadowKey>,
-}
-
-impl Shadow {
-    /// Position and target at simulated time `t`: linear between keys, held outside them.
-    pub fn placement(&self, t: f64) -> (Vec3, Vec3) {
-        let t = t as f32;
-        let (Some(first), Some(last)) = (self.keys.first(), self.keys.last()) else {
-            return (Vec3::from(self.position), Vec3::from(self.target));
-        };
-        if t <= first.time {
-            return (Vec3::from(first.position), Vec3::from(first.target));
-        }
-        for w in self.keys.windows(2) {
-            if t < w[1].time {
-                let a = (t - w[0].time) / (w[1].time - w[0].time);
-                let lerp = |p: [f32; 3], q: [f32; 3]| Vec3::from(p).lerp(Vec3::from(q), a);
-                return (lerp(w[0].position, w[1].position), lerp(w[0].target, w[1].target));
-            }
-        }
-        (Vec3::from(last.position), Vec3::from(last.target))
-    }
-
-    /// World → the depth map's clip space at time `t`.
-    pub fn view_proj(&self, t: f64) -> Mat4 {
-        let (eye, target) = self.placement(t);
-        let view = crate::camera::look_at_rh(eye, target, Vec3::Y);
-        let proj = match self.kind {
-            ShadowKind::Spot => crate::camera::perspective_vk(self.fov_deg.to_radians(), 1.0, self.near, self.far),
-            ShadowKind::Directional => crate::camera::orthographic_vk(self.extent, self.extent, self.near, self.far),
-        };
-        proj * view
-    }
 }
 
 #[derive(Clone, Debug, PartialEq)]

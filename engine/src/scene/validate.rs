@@ -1,7 +1,7 @@
 //! From the parsed file to a [`Scene`]: references resolved to indices, ranges checked, each
 //! error placed at the value that caused it.
-use super::file::{LightDef, LightKind, MeshDef, SceneFile, ShadowDef, ShadowKind, SkyDef};
-use super::{Camera, Instance, Light, Mesh, MeshSource, Scene, SceneError, Shadow, Shot, Sky};
+use super::file::{LightDef, LightKind, MeshDef, SceneFile};
+use super::{Camera, Instance, Light, Mesh, MeshSource, Scene, SceneError, Shot};
 use std::path::Path;
 use toml::Spanned;
 
@@ -83,75 +83,7 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
     Ok(Mesh { name: m.name.get_ref().clone(), source, lightmap, albedo: m.albedo, roughness: m.roughness, emission: m.emission })
 }
 
-#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 1)` rejects NaN too.
-fn sky(c: &Ctx, s: &SkyDef, dir: &Path) -> Result<Sky, SceneError> {
-    let exr = dir.join(s.exr.get_ref());
-    if !exr.is_file() {
-        return c.err(s.exr.span(), format!("sky EXR {} not found (expected a path relative to the scene file, or absolute)", exr.display()));
-    }
-    let k = *s.sun_threshold.get_ref();
-    if !(k.is_finite() && k > 1.0) {
-        return c.err(s.sun_threshold.span(), "sun_threshold must be a factor above 1 (times the sky's median luminance)");
-    }
-    if !(s.intensity.is_finite() && s.intensity >= 0.0) {
-        return c.err(s.exr.span(), "sky intensity must be finite and non-negative");
-    }
-    Ok(Sky { exr, intensity: s.intensity, extract_sun: s.extract_sun, sun_threshold: k })
-}
-
-// Range checks are written `!(x > lo)` so that NaN fails them too.
-#[allow(clippy::neg_cmp_op_on_partial_ord)]
-fn shadow(c: &Ctx, s: &Spanned<ShadowDef>) -> Result<Shadow, SceneError> {
-    let d = s.get_ref();
-    let at = || s.span();
-    if d.position == d.target || d.key.iter().any(|k| k.position == k.target) {
-        return c.err(at(), "shadow light position and target must differ");
-    }
-    if !(d.near > 0.0 && d.far > d.near && d.far.is_finite()) {
-        return c.err(at(), "shadow light needs 0 < near < far < inf");
-    }
-    let keys: Vec<&[f32; 3]> = d.key.iter().flat_map(|k| [&k.position, &k.target]).collect();
-    let scalars_finite = [d.intensity, d.bias, d.slope_bias, d.extent, d.fov_deg].iter().all(|x| x.is_finite());
-    if !finite(&[&d.position, &d.target, &d.color]) || !finite(&keys) || !scalars_finite || d.intensity < 0.0 {
-        return c.err(at(), "shadow light values must be finite (and intensity >= 0)");
-    }
-    if d.kind == ShadowKind::Spot && !(d.fov_deg > 0.0 && d.fov_deg < 170.0) {
-        return c.err(at(), "a spot shadow light needs 0 < fov_deg < 170");
-    }
-    if d.kind == ShadowKind::Directional && !(d.extent > 0.0) {
-        return c.err(at(), "a directional shadow light needs extent > 0");
-    }
-    if !(16..=8192).contains(&d.size) {
-        return c.err(at(), format!("shadow map size must be 16..=8192 texels, got {}", d.size));
-    }
-    if d.pcf > 4 {
-        return c.err(at(), "pcf is a kernel radius of at most 4 texels");
-    }
-    if d.key.windows(2).any(|w| !(w[1].time > w[0].time)) {
-        return c.err(at(), "shadow keys must have strictly increasing times");
-    }
-    Ok(Shadow {
-        kind: d.kind,
-        position: d.position,
-        target: d.target,
-        color: d.color,
-        intensity: d.intensity,
-        fov_deg: d.fov_deg,
-        extent: d.extent,
-        near: d.near,
-        far: d.far,
-        size: d.size,
-        pcf: d.pcf,
-        bias: d.bias,
-        slope_bias: d.slope_bias,
-        keys: d.key.clone(),
-    })
-}
-
-/// Whether every component is finite (TOML accepts `nan` and `inf`).
-fn finite(vs: &[&[f32; 3]]) -> bool {
-    vs.iter().all(|v| v.iter().all(|x| x.is_finite()))
-}
+use super::check::finite;
 
 fn unit(v: [f32; 3]) -> Option<[f32; 3]> {
     let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
@@ -265,8 +197,12 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         shots.push(Shot { name: "default".into(), camera: 0, duration: f32::INFINITY, exposure: 0.0, luminance_scale: 100.0, fog: None, script: None, tone: Default::default(), post: Default::default() });
     }
     let lights = f.light.iter().map(|l| light(&c, l)).collect::<Result<Vec<_>, _>>()?;
-    let sky = f.sky.as_ref().map(|s| sky(&c, s, dir)).transpose()?;
-    let shadow = f.shadow.as_ref().map(|s| shadow(&c, s)).transpose()?;
+    let err: super::prt::Err = {
+        let (path, text) = (path.to_string(), text.to_string());
+        Box::new(move |span, message| SceneError::at(&path, &text, Some(span), message))
+    };
+    let sky = f.sky.as_ref().map(|s| super::sky::resolve(s, dir, &err)).transpose()?;
+    let shadow = f.shadow.as_ref().map(|s| super::shadow::resolve(s, &err)).transpose()?;
     let histogram = match &f.histogram {
         None => Default::default(),
         Some(h) => {
@@ -278,10 +214,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
             def
         }
     };
-    let err: super::prt::Err = {
-        let (path, text) = (path.to_string(), text.to_string());
-        Box::new(move |span, message| SceneError::at(&path, &text, Some(span), message))
-    };
+
     let instance_meshes: Vec<usize> = instances.iter().map(|i| i.mesh).collect();
     let prt = f.prt.as_ref().map(|p| super::prt::resolve(p, &mesh_names, &instance_meshes, &err)).transpose()?;
     let light_cards = f.light_card.iter().map(|l| super::prt::light_card(l, &err)).collect::<Result<Vec<_>, _>>()?;
