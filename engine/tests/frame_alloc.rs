@@ -6,7 +6,7 @@ mod support;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use whiteout_engine::context::{Context, ContextDesc};
-use whiteout_engine::frame::{FrameParams, Target, HDR_BYTES, LDR_BYTES};
+use whiteout_engine::frame::{FrameParams, Target, LDR_BYTES};
 use whiteout_engine::memory::Buffer;
 use whiteout_engine::renderer::{Renderer, SceneObjects};
 
@@ -34,45 +34,59 @@ static GLOBAL: Counting = Counting;
 /// The counter is process-wide: the tests here take turns.
 static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-#[test]
-fn frames_after_warm_up_allocate_nothing() {
-    let _turn = TURN.lock().unwrap_or_else(|p| p.into_inner());
-    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
-    let mut objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
+/// What `measured` frames of `scene` at 160×90 (capture target) did after `warm` frames of
+/// warm-up: heap allocations, pass closures run, and the live passes.
+struct Measured {
+    allocs: usize,
+    passes_run: usize,
+    live: Vec<String>,
+}
+
+fn run_frames(ctx: &Context, scene: &whiteout_engine::scene::Scene, warm: u32, measured: u32) -> Measured {
     let (w, h) = (160u32, 90u32);
-    let mut r = Renderer::new(&ctx, &objects, Target::Capture, Default::default(), (w, h), &mut rendergraph::PlanCache::new()).unwrap();
+    let mut objects = SceneObjects::new(ctx, scene).unwrap();
+    let mut r = Renderer::new(ctx, &objects, Target::Capture, Default::default(), (w, h), &mut rendergraph::PlanCache::new()).unwrap();
     let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
     let loc = gpu_allocator::MemoryLocation::GpuToCpu;
-    let ldr = Buffer::new(&ctx, "ldr", (w * h) as u64 * LDR_BYTES, usage, loc).unwrap();
-    let hdr = Buffer::new(&ctx, "hdr", (w * h) as u64 * HDR_BYTES, usage, loc).unwrap();
+    let ldr = Buffer::new(ctx, "ldr", (w * h) as u64 * LDR_BYTES, usage, loc).unwrap();
+    let hdr = Buffer::new(ctx, "hdr", (w * h) as u64 * whiteout_engine::color::bytes(scene.scene_colour), usage, loc).unwrap();
+    let sh = r.outputs.sh_readback.map(|(_, size)| Buffer::new(ctx, "sh", size, usage, loc).unwrap());
     r.executor.bind_buffer(r.outputs.ldr_readback.unwrap(), ldr.buffer);
     r.executor.bind_buffer(r.outputs.hdr_readback.unwrap(), hdr.buffer);
+    if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &sh) {
+        r.executor.bind_buffer(id, b.buffer);
+    }
+    let mut prev: Option<FrameParams> = None;
     let mut frame = |k: u32| {
-        let params = FrameParams { time: k as f64 / 30.0, width: w, height: h, ..Default::default() };
+        let params = FrameParams::at(scene, k as f64 / 30.0, w, h, prev.as_ref());
+        prev = Some(params);
         ctx.begin_frame(&r.slot).unwrap();
         let state = objects.prepare_frame(&params).unwrap();
-        r.record(&ctx, &state).unwrap();
+        r.record(ctx, &state).unwrap();
         ctx.submit_frame(&r.slot, None, None).unwrap();
         ctx.wait_frame(&r.slot).unwrap();
         r.executor.read_pass_ms(&ctx.gpu()).unwrap().len()
     };
-    for k in 0..3 {
+    for k in 0..warm {
         frame(k);
     }
     let before = ALLOCS.load(Ordering::SeqCst);
-    let mut passes = 0;
-    for k in 3..23 {
-        passes += frame(k);
-    }
+    let passes_run = (warm..warm + measured).map(&mut frame).sum();
     let allocs = ALLOCS.load(Ordering::SeqCst) - before;
-    let live = r.summary.passes.len();
-    assert!(live >= 8, "the smoke frame has its forward, tone-map and readback passes: {:?}", r.summary.passes);
-    assert_eq!(passes, 20 * live, "every frame ran every live pass");
-    assert_eq!(allocs, 0, "20 frames allocated {allocs} times");
-    ldr.destroy(&ctx);
-    hdr.destroy(&ctx);
-    r.destroy(&ctx);
-    objects.destroy(&ctx);
+    let live = r.summary.passes.clone();
+    drop((ldr, hdr, sh, r));
+    objects.destroy(ctx);
+    Measured { allocs, passes_run, live }
+}
+
+#[test]
+fn frames_after_warm_up_allocate_nothing() {
+    let _turn = TURN.lock().unwrap_or_else(|p| p.into_inner());
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let m = run_frames(&ctx, &smoke_scene(), 3, 20);
+    assert!(m.live.len() >= 8, "the smoke frame has its forward, tone-map and readback passes: {:?}", m.live);
+    assert_eq!(m.passes_run, 20 * m.live.len(), "every frame ran every live pass");
+    assert_eq!(m.allocs, 0, "20 frames allocated {} times", m.allocs);
     support::finish_clean(ctx);
 }
 
@@ -86,50 +100,11 @@ fn every_built_in_scene_allocates_nothing_per_frame_after_warm_up() {
     names.sort();
     names.dedup();
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
-    let (w, h) = (160u32, 90u32);
     let mut table = Vec::new();
     for name in &names {
         let scene = whiteout_engine::scene::Scene::load(&dir.join(format!("{name}.toml"))).unwrap();
-        let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
-        let mut r = Renderer::new(&ctx, &objects, Target::Capture, Default::default(), (w, h), &mut rendergraph::PlanCache::new()).unwrap();
-        let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
-        let loc = gpu_allocator::MemoryLocation::GpuToCpu;
-        let bytes = whiteout_engine::color::bytes(scene.scene_colour);
-        let ldr = Buffer::new(&ctx, "ldr", (w * h) as u64 * LDR_BYTES, usage, loc).unwrap();
-        let hdr = Buffer::new(&ctx, "hdr", (w * h) as u64 * bytes, usage, loc).unwrap();
-        let sh = r.outputs.sh_readback.map(|(_, size)| Buffer::new(&ctx, "sh", size, usage, loc).unwrap());
-        r.executor.bind_buffer(r.outputs.ldr_readback.unwrap(), ldr.buffer);
-        r.executor.bind_buffer(r.outputs.hdr_readback.unwrap(), hdr.buffer);
-        if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &sh) {
-            r.executor.bind_buffer(id, b.buffer);
-        }
-        let mut prev: Option<FrameParams> = None;
-        let mut frame = |k: u32| {
-            let params = FrameParams::at(&scene, k as f64 / 30.0, w, h, prev.as_ref());
-            prev = Some(params);
-            ctx.begin_frame(&r.slot).unwrap();
-            let state = objects.prepare_frame(&params).unwrap();
-            r.record(&ctx, &state).unwrap();
-            ctx.submit_frame(&r.slot, None, None).unwrap();
-            ctx.wait_frame(&r.slot).unwrap();
-            r.executor.read_pass_ms(&ctx.gpu()).unwrap().len()
-        };
-        for k in 0..3 {
-            frame(k);
-        }
-        let before = ALLOCS.load(Ordering::SeqCst);
-        for k in 3..13 {
-            frame(k);
-        }
-        let per_frame = (ALLOCS.load(Ordering::SeqCst) - before) as f64 / 10.0;
-        table.push(format!("{name}: {per_frame} allocations per frame"));
-        ldr.destroy(&ctx);
-        hdr.destroy(&ctx);
-        if let Some(b) = sh {
-            b.destroy(&ctx);
-        }
-        r.destroy(&ctx);
-        objects.destroy(&ctx);
+        let m = run_frames(&ctx, &scene, 3, 10);
+        table.push(format!("{name}: {} allocations per frame", m.allocs as f64 / 10.0));
     }
     println!("{}", table.join("\n"));
     assert!(table.iter().all(|l| l.ends_with(": 0 allocations per frame")), "{table:#?}");
