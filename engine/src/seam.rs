@@ -182,12 +182,6 @@ pub fn import_uniforms(g: &mut FrameGraph, binds: &mut Vec<(ResourceId, Bound)>,
     h
 }
 
-/// Declares a read of a uniform block in the vertex and fragment stages.
-pub fn read_uniforms(pass: &mut rendergraph::PassBuilder<'_, FrameState>, h: &BufferHandle) {
-    pass.read_buffer(h, Access::UniformRead(rendergraph::Stage::Vertex));
-    pass.read_buffer(h, Access::UniformRead(rendergraph::Stage::Fragment));
-}
-
 /// What technique constructors share: the scene, its geometry and its sky's light.
 pub struct Shared<'a> {
     pub scene: &'a Scene,

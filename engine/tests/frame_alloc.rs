@@ -95,10 +95,7 @@ fn frames_after_warm_up_allocate_nothing() {
 #[test]
 fn every_built_in_scene_allocates_nothing_per_frame_after_warm_up() {
     let _turn = TURN.lock().unwrap_or_else(|p| p.into_inner());
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes");
-    let mut names: Vec<String> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()?.path().file_stem()?.to_str().map(str::to_string)).filter(|n| dir.join(format!("{n}.toml")).exists()).collect();
-    names.sort();
-    names.dedup();
+    let (dir, names) = support::built_in_scenes();
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let mut table = Vec::new();
     for name in &names {

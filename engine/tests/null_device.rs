@@ -2,7 +2,7 @@
 //! scene, the graph its set-up builds without a driver is the graph it builds on lavapipe, and
 //! the lavapipe model's memory requirements place every transient where lavapipe's own do
 //! (same DOT, byte for byte: passes, culled passes, resources, edges, barriers, alias slots).
-use std::path::Path;
+mod support;
 use whiteout_engine::context::null::LAVAPIPE;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::Target;
@@ -10,14 +10,7 @@ use whiteout_engine::renderer::SceneObjects;
 use whiteout_engine::scene::Scene;
 
 fn scenes() -> Vec<(String, Scene)> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes");
-    let mut names: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .filter_map(|p| p.file_stem()?.to_str().map(str::to_string))
-        .collect();
-    names.sort();
+    let (dir, names) = support::built_in_scenes();
     names.into_iter().map(|n| (n.clone(), Scene::load(&dir.join(format!("{n}.toml"))).unwrap())).collect()
 }
 

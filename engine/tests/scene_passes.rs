@@ -23,14 +23,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
 
 #[test]
 fn each_built_in_scene_has_exactly_its_passes() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes");
-    let mut scenes: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .filter_map(|p| p.file_stem()?.to_str().map(str::to_string))
-        .collect();
-    scenes.sort();
+    let (dir, scenes) = support::built_in_scenes();
     assert_eq!(scenes, EXPECTED.iter().map(|(n, _)| n.to_string()).collect::<Vec<_>>(), "every built-in scene needs a row here");
     let ctx = Context::null(LAVAPIPE);
     for (name, passes) in EXPECTED {

@@ -122,7 +122,7 @@ impl Forward {
         if let Some(h) = shadow {
             pass.read_image(h, Access::SampledRead(Stage::Fragment));
         }
-        crate::seam::read_uniforms(&mut pass, frame);
+        crate::draw::Uniforms::Graph(frame).declare(&mut pass);
         let frame = frame.id();
         for b in skinned {
             pass.read_buffer(b, Access::VertexBuffer);

@@ -65,3 +65,16 @@ pub fn finish_clean(ctx: Context) {
     let report = ctx.finish();
     assert!(report.is_clean(), "validation: {} errors, {} warnings: {:#?}", report.counts.errors, report.counts.warnings, report.messages);
 }
+
+/// The built-in scenes (`demo/scenes/<name>.toml`), by name, sorted, with their directory.
+pub fn built_in_scenes() -> (std::path::PathBuf, Vec<String>) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .filter_map(|p| p.file_stem()?.to_str().map(str::to_string))
+        .collect();
+    names.sort();
+    (dir, names)
+}

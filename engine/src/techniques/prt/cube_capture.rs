@@ -184,8 +184,8 @@ impl CubeCapture {
         let mut pass = g.add_pass("cube_capture", PassKind::Raster);
         pass.color_attachment(&mut atlas, LoadOp::Clear([0.0, 0.0, 0.0, 1.0]));
         pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
-        crate::seam::read_uniforms(&mut pass, inputs.frame);
-        crate::seam::read_uniforms(&mut pass, &capture);
+        crate::draw::Uniforms::Graph(inputs.frame).declare(&mut pass);
+        crate::draw::Uniforms::Graph(&capture).declare(&mut pass);
         let (frame, capture) = (inputs.frame.id(), capture.id());
         let sky = inputs.sky.map(|(t, intensity)| {
             pass.read_image(t, Access::SampledRead(Stage::Fragment));
