@@ -128,7 +128,7 @@ pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t
         u.lights[n] = gpu_light(&Light { intensity: light.intensity * gain, ..light });
         u.ambient.w = (n + 1) as f32;
         u.shadow_view_proj = s.view_proj(t);
-        u.shadow = Vec4::new(1.0 / s.size as f32, s.pcf as f32, n as f32, 0.0);
+        u.shadow = Vec4::new(1.0 / s.size as f32, s.pcf as f32, n as f32, s.normal_offset * s.texel_at_unit_w());
     }
     u
 }

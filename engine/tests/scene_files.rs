@@ -231,3 +231,17 @@ fn particle_blocks_are_checked() {
     assert!(parse(&many).unwrap_err().contains("particles over all emitters"));
     assert!(parse(&format!("{GOOD}\n{shadow}\n[particles]\n{}", emitter("10"))).unwrap().particles.is_some());
 }
+
+#[test]
+fn shadow_normal_offset_defaults_to_the_least_offset_and_is_range_checked() {
+    let shadow = "[shadow]\nkind = \"spot\"\nposition = [0.0, 3.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\ncolor = [1.0, 1.0, 1.0]\n";
+    let s = parse(&format!("{GOOD}\n{shadow}")).unwrap().shadow.unwrap();
+    assert_eq!((s.normal_offset, s.bias, s.slope_bias), (1.0, 0.0, 0.0));
+    for (bad, says) in [("-0.5", "normal_offset is a multiple of the least self-shadowing offset"), ("17.0", "0..=16, got 17"), ("nan", "must be finite")] {
+        let text = format!("{GOOD}\n{shadow}normal_offset = {bad}\n");
+        let e = parse(&text).expect_err("must fail");
+        assert!(e.contains(says), "{bad}: {e}");
+        assert!(e.starts_with(&format!("test.toml:{}:", line_of(&text, "[shadow]"))), "{bad}: {e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+}

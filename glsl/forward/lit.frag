@@ -26,13 +26,16 @@ void main() {
         radiance += albedo / PI * texture(lightmap, uv1).rgb;
     }
     radiance += pc.emission.rgb;
+#ifdef SHADOW
+    vec3 facet = facet_normal(world_pos);
+#endif
     int count = min(int(frame.ambient.w), MAX_LIGHTS);
     for (int i = 0; i < count; ++i) {
         vec3 l;
         vec3 e = incoming(i, l);
 #ifdef SHADOW
         if (i == int(frame.shadow.z)) {
-            e *= visibility(world_pos);
+            e *= visibility(world_pos, facet, l);
         }
 #endif
         radiance += e * brdf_cos(n, l, v, albedo, pc.material.a);

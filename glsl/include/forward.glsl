@@ -31,7 +31,8 @@ layout(set = 0, binding = 0) uniform Frame {
     vec4 fog_color;  // rgb: in-scattered radiance; w: density (per metre)
     vec4 fog;        // x: start distance
     mat4 shadow_view_proj;  // world → the shadow light's depth-map clip space
-    vec4 shadow;     // x: 1 / map size; y: PCF radius in texels; z: index of the shadowed light, or -1
+    vec4 shadow;     // x: 1 / map size; y: PCF radius in texels; z: index of the shadowed light, or -1;
+                     // w: a texel's world width at clip w = 1, times the normal-offset scale
     Light lights[MAX_LIGHTS];
 } frame;
 

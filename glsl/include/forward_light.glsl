@@ -9,14 +9,38 @@ layout(set = 0, binding = 2) uniform sampler2D lightmap;
 #ifdef SHADOW
 layout(set = 0, binding = 1) uniform sampler2DShadow shadow_map;
 
+// The facet's unit normal from the screen-space derivatives of the world position: the depth
+// map holds facets, so the offset that keeps a receiver off its own depth follows the facet,
+// not the interpolated normal. Call in uniform control flow (derivatives); 0 where degenerate.
+vec3 facet_normal(vec3 world) {
+    vec3 n = cross(dFdx(world), dFdy(world));
+    float len2 = dot(n, n);
+    return len2 > 0.0 ? n * inversesqrt(len2) : vec3(0.0);
+}
+
 // Percentage-closer filtering over (2r+1)² taps of a linear comparison sampler: the fraction
 // of the neighbourhood the shadow light sees. Outside the map the light is unshadowed.
-float visibility(vec3 world) {
-    vec4 sc = shadow_coord(world);
+//
+// Normal-offset shadows: a flat receiver compared against its own depth map must stay lit.
+// A tap reads the map up to (r+1)·√2 texels (PCF radius plus the comparison's bilinear
+// footprint) from the receiver, across the receiver's plane; there the plane is nearer the
+// light by up to that distance times cot θ (θ: the light's elevation over the facet). Moving
+// the lookup point off the facet by δ along its normal n (towards the light l) moves it δ / sin θ
+// nearer the light along the ray, so δ = (r+1)·√2·T·cos θ suffices, T being one texel's world
+// width at the receiver; a quarter texel more covers rounding at normal incidence. The offset
+// does not move a receiver out of another object's shadow by more than δ, which is what keeps
+// peter-panning to a texel's order. `frame.shadow.w` is T at clip w = 1 times the scene's scale.
+float visibility(vec3 world, vec3 n, vec3 l) {
+    float cos_nl = dot(n, l);
+    n = cos_nl < 0.0 ? -n : n;
+    float cos_theta = sqrt(max(1.0 - cos_nl * cos_nl, 0.0));
+    vec4 clip = frame.shadow_view_proj * vec4(world, 1.0);
+    int r = int(frame.shadow.y);
+    float texel = frame.shadow.w * max(clip.w, 0.0);
+    vec4 sc = shadow_coord(world + n * texel * ((float(r) + 1.0) * 1.41421356 * cos_theta + 0.25));
     if (sc.w == 0.0) {
         return 1.0;
     }
-    int r = int(frame.shadow.y);
     float sum = 0.0;
     for (int y = -r; y <= r; ++y) {
         for (int x = -r; x <= r; ++x) {

@@ -36,6 +36,9 @@ void main() {
         prt += t1.x * sh_l1[0] + t1.y * sh_l1[1] + t1.z * sh_l1[2];
     }
     vec3 radiance = albedo * max(prt, vec3(0.0)) + pc.emission.rgb;
+#ifdef SHADOW
+    vec3 facet = facet_normal(world_pos);
+#endif
     int count = min(int(frame.ambient.w), MAX_LIGHTS);
     for (int i = 0; i < count; ++i) {
         if (i == int(pc.lightmap.z)) {
@@ -45,7 +48,7 @@ void main() {
         vec3 e = incoming(i, l);
 #ifdef SHADOW
         if (i == int(frame.shadow.z)) {
-            e *= visibility(world_pos);
+            e *= visibility(world_pos, facet, l);
         }
 #endif
         radiance += e * brdf_cos(n, l, v, albedo, pc.material.a);

@@ -48,6 +48,12 @@ pub struct ShadowDef {
     pub bias: f32,
     #[serde(default)]
     pub slope_bias: f32,
+    /// Normal-offset shadows: the receiver's lookup point moves off its facet, along the
+    /// facet's normal, by this multiple of the least offset that keeps a flat receiver from
+    /// shadowing itself under PCF ((pcf + 1)·√2 texels' footprint times sin θ, plus a quarter
+    /// texel for rounding; see `forward_light.glsl`). 1 is that least offset; 0 turns it off.
+    #[serde(default = "super::check::one")]
+    pub normal_offset: f32,
     /// Keyframes of the placement; between keys position and target move linearly.
     #[serde(default)]
     pub key: Vec<ShadowKey>,
@@ -93,7 +99,7 @@ pub(super) fn resolve(s: &Spanned<ShadowDef>, err: &Err) -> Result<Shadow, Scene
         return Err(err(at(), "shadow light needs 0 < near < far < inf".into()));
     }
     let keys: Vec<&[f32; 3]> = d.key.iter().flat_map(|k| [&k.position, &k.target]).collect();
-    let scalars_finite = [d.intensity, d.bias, d.slope_bias, d.extent, d.fov_deg].iter().all(|x| x.is_finite());
+    let scalars_finite = [d.intensity, d.bias, d.slope_bias, d.normal_offset, d.extent, d.fov_deg].iter().all(|x| x.is_finite());
     if !super::check::finite(&[&d.position, &d.target, &d.color]) || !super::check::finite(&keys) || !scalars_finite || d.intensity < 0.0 {
         return Err(err(at(), "shadow light values must be finite (and intensity >= 0)".into()));
     }
@@ -105,6 +111,9 @@ pub(super) fn resolve(s: &Spanned<ShadowDef>, err: &Err) -> Result<Shadow, Scene
     }
     if !(16..=8192).contains(&d.size) {
         return Err(err(at(), format!("shadow map size must be 16..=8192 texels, got {}", d.size).into()));
+    }
+    if !(d.normal_offset >= 0.0 && d.normal_offset <= 16.0) {
+        return Err(err(at(), format!("normal_offset is a multiple of the least self-shadowing offset, 0..=16, got {}", d.normal_offset).into()));
     }
     if d.pcf > 4 {
         return Err(err(at(), "pcf is a kernel radius of at most 4 texels".into()));
@@ -126,6 +135,7 @@ pub(super) fn resolve(s: &Spanned<ShadowDef>, err: &Err) -> Result<Shadow, Scene
         pcf: d.pcf,
         bias: d.bias,
         slope_bias: d.slope_bias,
+        normal_offset: d.normal_offset,
         keys: d.key.clone(),
     })
 }
@@ -146,6 +156,7 @@ pub struct Shadow {
     pub pcf: u32,
     pub bias: f32,
     pub slope_bias: f32,
+    pub normal_offset: f32,
     /// Sorted by time.
     pub keys: Vec<ShadowKey>,
 }
@@ -168,6 +179,16 @@ impl Shadow {
             }
         }
         (Vec3::from(last.position), Vec3::from(last.target))
+    }
+
+    /// The world-space width of one depth-map texel at clip w = 1: a spot light's texel grows
+    /// with the distance along its axis (clip w), a directional light's is constant (w = 1).
+    pub fn texel_at_unit_w(&self) -> f32 {
+        let half_width = match self.kind {
+            ShadowKind::Spot => (0.5 * self.fov_deg).to_radians().tan(),
+            ShadowKind::Directional => self.extent,
+        };
+        2.0 * half_width / self.size as f32
     }
 
     /// World → the depth map's clip space at time `t`.
