@@ -130,8 +130,28 @@ pub struct TonemapArgs {
     /// Print the histogram and the map as JSON on stdout (conventions.md).
     #[arg(long)]
     pub json: bool,
+    /// Ward's trimming loop: strict (the final map keeps its ceiling) or radiance (pcond3.c's).
+    #[arg(long, value_enum, default_value_t = WardLoopArg::Strict)]
+    pub ward_loop: WardLoopArg,
     #[arg(long)]
     pub device: Option<String>,
+}
+
+/// `--ward-loop` (engine::techniques::tonemap::ward::WardLoop).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum WardLoopArg {
+    Strict,
+    Radiance,
+}
+
+impl WardLoopArg {
+    pub fn engine(self) -> whiteout_engine::techniques::tonemap::ward::WardLoop {
+        use whiteout_engine::techniques::tonemap::ward::WardLoop;
+        match self {
+            WardLoopArg::Strict => WardLoop::Strict,
+            WardLoopArg::Radiance => WardLoop::Radiance,
+        }
+    }
 }
 
 fn positive_f32(s: &str) -> Result<f32, String> {

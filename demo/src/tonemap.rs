@@ -11,6 +11,7 @@ use whiteout_engine::frame::FrameParams;
 use whiteout_engine::scene::ToneOperator;
 use whiteout_engine::techniques::tonemap::histogram::{BinLayout, HistogramPath};
 use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun, ToneRunner};
+use whiteout_engine::techniques::tonemap::ward::ward_f64;
 use whiteout_engine::techniques::tonemap::{ward_map_f64, ShotTone, Tonemap};
 
 /// The largest image side the command takes (the device limit on lavapipe and most GPUs).
@@ -26,7 +27,9 @@ fn operator(name: &str) -> Result<ToneOperator> {
 }
 
 fn shot(a: &TonemapArgs) -> Result<ShotTone> {
-    Ok(ShotTone::for_image(operator(&a.operator)?, a.exposure, a.luminance_scale))
+    let mut s = ShotTone::for_image(operator(&a.operator)?, a.exposure, a.luminance_scale);
+    s.ward.ward_loop = a.ward_loop.engine();
+    Ok(s)
 }
 
 pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
@@ -68,6 +71,16 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     Ok(())
 }
 
+/// The largest ratio of the final Ward map's slope to its ceiling over occupied bins, by the
+/// f64 twin on the GPU's histogram with the same settings (the GPU's map agrees with the
+/// twin's within the tested tolerance); null for the linear map and for `curve`.
+fn ceiling_excess(layout: &BinLayout, s: &ShotTone, run: &ToneRun) -> Option<f64> {
+    if !s.uses_ward() || run.counts.is_empty() {
+        return None;
+    }
+    ward_f64(&run.counts, layout.log2_min as f64, layout.log2_max as f64, &s.ward).ceiling_excess
+}
+
 /// The JSON of conventions.md. `lut` and `exposure` describe the operator's whole map (Ward's
 /// LUT, then the curve where the operator has one), evaluated with the f64 twin from the
 /// GPU's Ward state.
@@ -93,6 +106,8 @@ fn json(a: &TonemapArgs, layout: &BinLayout, s: &ShotTone, run: &ToneRun, nonfin
         "nonfinite_input_pixels": nonfinite,
         "iterations": run.state.iterations,
         "fallback": if run.state.fallback == 0 { "none" } else { "linear" },
+        "ward_loop": format!("{:?}", s.ward.ward_loop).to_lowercase(),
+        "ceiling_excess": ceiling_excess(layout, s, run),
         "exposure": exposure,
         "lut": lut,
     })

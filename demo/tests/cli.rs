@@ -589,6 +589,39 @@ fn tonemap_command_writes_the_png_and_the_json_of_conventions() {
     }
 }
 
+/// `--ward-loop` on a peaky image (90 % of the pixels in two adjacent bins): the strict loop's
+/// final map stays within 1.05 of its ceiling, Radiance's does not, and `ceiling_excess` says
+/// so in the JSON (null for `curve`, which has no Ward map).
+#[test]
+fn tonemap_ward_loop_strict_keeps_the_ceiling_that_radiance_overshoots() {
+    use whiteout_engine::techniques::tonemap::histogram::BinLayout;
+    let dir = scratch("tonemap-ward-loop");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (w, h) = (256u32, 128u32);
+    let layout = BinLayout::default();
+    let lum = whiteout_engine::techniques::tonemap::ward::peaky_image((w * h) as usize, layout.centre_log2(64), layout.width(), 0.9, 16.0, 5);
+    let hdr = lum.iter().flat_map(|&l| [half::f16::from_f32(l); 3].into_iter().chain([half::f16::ONE])).collect();
+    let exr = dir.join("peaky.exr");
+    whiteout_engine::capture::write_exr(&exr, &whiteout_engine::capture::CapturedFrame { width: w, height: h, ldr: Vec::new(), hdr }).unwrap();
+    let png = dir.join("peaky.png");
+    let excess = |ward_loop: &str, op: &str| {
+        let o = run(&["tonemap", "--input", exr.to_str().unwrap(), "--output", png.to_str().unwrap(), "--operator", op, "--ward-loop", ward_loop, "--json"]);
+        assert!(o.status.success(), "{ward_loop}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["ward_loop"], ward_loop, "{v}");
+        if op == "ward" {
+            assert_eq!(v["fallback"], "none", "{ward_loop}: {v}");
+        }
+        v["ceiling_excess"].as_f64()
+    };
+    let strict = excess("strict", "ward").expect("ceiling_excess for ward");
+    let radiance = excess("radiance", "ward").expect("ceiling_excess for ward");
+    assert!(strict <= 1.05, "strict: final slope / ceiling {strict}");
+    assert!(radiance > 1.5, "radiance: final slope / ceiling {radiance}");
+    assert_eq!(excess("strict", "curve"), None, "curve has no Ward map");
+    assert_clean_failure(&run(&["tonemap", "--input", exr.to_str().unwrap(), "--output", png.to_str().unwrap(), "--ward-loop", "loose"]), "--ward-loop");
+}
+
 #[test]
 fn tonemap_command_rejects_bad_input_with_one_line_and_writes_nothing() {
     let dir = scratch("tonemap-bad");

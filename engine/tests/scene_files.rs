@@ -191,6 +191,10 @@ fn shot_tone_and_post_settings_parse_and_are_checked() {
     assert_eq!((s.shots[0].post.saturation, s.shots[0].post.vignette), (0.8, 0.3));
     assert_eq!(parse(GOOD).unwrap().shots[0].tone.operator, whiteout_engine::scene::ToneOperator::WardCurve);
     assert_error(&broken("duration = 2.0", "duration = 2.0\ntone = { operator = \"reinhard\" }"), "tone = {", "unknown variant `reinhard`");
+    assert_eq!(parse(GOOD).unwrap().shots[0].tone.ward_loop, whiteout_engine::scene::WardLoopKind::Strict);
+    let radiance = parse(&broken("duration = 2.0", "duration = 2.0\ntone = { ward_loop = \"radiance\" }")).unwrap();
+    assert_eq!(radiance.shots[0].tone.ward_loop, whiteout_engine::scene::WardLoopKind::Radiance);
+    assert_error(&broken("duration = 2.0", "duration = 2.0\ntone = { ward_loop = \"loose\" }"), "tone = {", "unknown variant `loose`, expected `strict` or `radiance`");
     assert_error(&broken("duration = 2.0", "duration = 2.0\npost = { vignette = 2.0 }"), "duration = 2.0", "post.vignette in [0, 1]");
 }
 

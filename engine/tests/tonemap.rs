@@ -8,7 +8,7 @@ use whiteout_engine::frame::FrameParams;
 use whiteout_engine::scene::ToneOperator;
 use whiteout_engine::techniques::tonemap::histogram::{histogram_f64, compare_with_twin, BinLayout, HistogramPath};
 use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun, ToneRunner};
-use whiteout_engine::techniques::tonemap::ward::{adapt_f64, ward_f64, AdaptState, Fallback};
+use whiteout_engine::techniques::tonemap::ward::{adapt_f64, peaky_image, ward_f64, AdaptState, Fallback, WardLoop};
 use whiteout_engine::techniques::tonemap::{tonemap_pixel_f64, ShotTone, Tonemap};
 
 const F16: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -237,6 +237,41 @@ fn hard_case_values_above_fp16_max() {
 fn hard_case_range_that_already_fits_the_display() {
     let ctx = ctx();
     hard_case(&ctx, "fits", random_image(13, 96 * 96, 0.0, 3.0), 96, 96, Fallback::Linear);
+    assert_clean(&ctx);
+}
+
+/// Ward's hard case: peaky images (most pixels in two adjacent bins, a thin tail), through
+/// both trimming loops on the GPU against the twin. The strict loop's final map keeps within
+/// 1.05 of its ceiling; Radiance's overshoots it (techniques.md §C).
+#[test]
+fn hard_case_peaky_histograms_under_both_ward_loops() {
+    let ctx = ctx();
+    let layout = BinLayout::default();
+    let (w, h) = (200u32, 100u32);
+    let mut radiance_worst: f64 = 0.0;
+    for (k, fraction, span) in [(64usize, 0.9, 16.0), (40, 0.75, 24.0), (70, 0.97, 30.0)] {
+        let lum = peaky_image((w * h) as usize, layout.centre_log2(k), layout.width(), fraction, span, 7 + k as u64);
+        let px: Vec<[f32; 4]> = lum.iter().map(|&l| [l, l, l, 1.0]).collect();
+        for ward_loop in [WardLoop::Strict, WardLoop::Radiance] {
+            let mut s = shot(ToneOperator::Ward);
+            s.ward.ward_loop = ward_loop;
+            let tone = tonemap(&ctx, layout, vec![s]);
+            let run = run_once(&ctx, &tone, w, h, F32, &px, RunnerOptions::default());
+            let label = format!("{ward_loop:?}, {fraction} in bins {k}-{}, {span} stops", k + 1);
+            assert!(run.state.iterations <= 40, "{label}: {} passes", run.state.iterations);
+            assert!(monotonic(&run.state.frame_lut) && run.state.frame_lut.iter().all(|v| v.is_finite()), "{label}: map");
+            check_ward_against_twin(&run, &layout, &s, &label);
+            let cpu = ward_f64(&run.counts, layout.log2_min as f64, layout.log2_max as f64, &s.ward);
+            let excess = cpu.ceiling_excess.unwrap_or_else(|| panic!("{label}: fell back to linear"));
+            eprintln!("{label}: {} passes, ceiling excess {excess:.4}", cpu.iterations);
+            match ward_loop {
+                WardLoop::Strict => assert!(excess <= 1.05, "{label}: final slope / ceiling {excess}"),
+                WardLoop::Radiance => radiance_worst = radiance_worst.max(excess),
+            }
+            tone.destroy(&ctx);
+        }
+    }
+    assert!(radiance_worst > 1.5, "Radiance's loop no longer overshoots on peaky images: {radiance_worst}");
     assert_clean(&ctx);
 }
 

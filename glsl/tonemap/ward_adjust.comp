@@ -30,7 +30,7 @@ layout(push_constant) uniform Push {
     uint bins; float log2_min; float log2_max; float luminance_scale;
     float ld_max; float ld_min; uint human; uint max_iterations;
     float tolerance; uint reset; float speed_up; float speed_down;   // temporal adaptation (below)
-    float dt; uint pad0; uint pad1; uint pad2;
+    float dt; uint strict; uint pad1; uint pad2;   // strict: ward::WardLoop::Strict (1) or Radiance (0)
 } pc;
 layout(std430, set = 0, binding = 0) readonly buffer Counts { uint counts[]; };          // bins+1, counts[0] underflow
 layout(std430, set = 0, binding = 1) buffer State {  // persistent across frames (temporal adaptation)
@@ -199,9 +199,12 @@ float trim_pass(float mhistot) {
     return trimmings;
 }
 
-// mkbrmap: trim to the ceilings until the trimmings are within tolerance·T. Fails (false) when
+// mkbrmap: trim to the ceilings until the trimmings are within tolerance. Fails (false) when
 // less than tolerance·T is left after a pass's mkcumf (pcond3.c's −1), or when the pass cap is
-// reached with trimmings still above tolerance.
+// reached with trimmings still above tolerance. Radiance's loop (strict = 0) stops when a pass
+// trims at most tolerance·T of the original total and maps with the CDF from before that trim;
+// the strict loop stops when a pass trims at most tolerance of the total left after it, and
+// rebuilds the CDF from the trimmed histogram (ward::WardLoop).
 bool mkbrmap(out uint iterations) {
     for (uint i = 0u; i < histres; i++) {
         modhist[i] = float(counts[kmin + i]);
@@ -214,7 +217,11 @@ bool mkbrmap(out uint iterations) {
         if (mhistot <= limit) {
             return false;
         }
-        if (trim_pass(mhistot) <= limit) {
+        float trimmings = trim_pass(mhistot);
+        if (pc.strict != 0u ? trimmings <= tolerance_s * (mhistot - trimmings) : trimmings <= limit) {
+            if (pc.strict != 0u) {
+                mkcumf();
+            }
             return true;
         }
         if (iterations >= max_iterations_s) {

@@ -265,6 +265,9 @@ pub struct Tone {
     /// Ward's histogram ceiling: "human" (Ferwerda's visibility thresholds) or "linear".
     #[serde(default)]
     pub ceiling: CeilingKind,
+    /// Ward's trimming loop: "strict" (the map keeps its ceiling) or "radiance" (pcond3.c's).
+    #[serde(default)]
+    pub ward_loop: WardLoopKind,
 }
 
 impl Default for Tone {
@@ -276,6 +279,7 @@ impl Default for Tone {
             adapt_up: default_adapt_up(),
             adapt_down: default_adapt_down(),
             ceiling: CeilingKind::default(),
+            ward_loop: WardLoopKind::default(),
         }
     }
 }
@@ -293,6 +297,15 @@ pub enum CeilingKind {
     #[default]
     Human,
     Linear,
+}
+
+/// Which trimming loop Ward's histogram adjustment runs (`tonemap::ward::WardLoop`).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum WardLoopKind {
+    #[default]
+    Strict,
+    Radiance,
 }
 
 /// The S-curve's artist controls: P0, P1, P4, P5, and where P2 and P3 sit on P1P4.

@@ -20,7 +20,7 @@ pub use error::{line_col, SceneError};
 /// The most `[[instance]]`s a scene may have: every frame's state holds each one's transform
 /// (`frame_state::FrameState::instances`) in a fixed array, so frames allocate nothing.
 pub const MAX_INSTANCES: usize = 256;
-pub use file::{CeilingKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, Spin, Tone, ToneOperator, Torus};
+pub use file::{CeilingKind, WardLoopKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, Spin, Tone, ToneOperator, Torus};
 pub use shadow::{Shadow, ShadowKey, ShadowKind};
 pub use sky::Sky;
 pub use hair::Hair;

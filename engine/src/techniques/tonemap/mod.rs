@@ -22,7 +22,7 @@ use crate::error::Result;
 use crate::frame_state::FrameParams;
 use crate::memory::Buffer;
 use crate::seam::{self, Blackboard, Bound, Shared, Technique};
-use crate::scene::{CeilingKind, Scene, Shot, ToneOperator};
+use crate::scene::{CeilingKind, Scene, Shot, ToneOperator, WardLoopKind};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use histogram::{BinLayout, Histogram, HistogramPath};
@@ -59,6 +59,10 @@ impl ShotTone {
             ceiling: match s.tone.ceiling {
                 CeilingKind::Human => ward::Ceiling::Human,
                 CeilingKind::Linear => ward::Ceiling::Linear,
+            },
+            ward_loop: match s.tone.ward_loop {
+                WardLoopKind::Strict => ward::WardLoop::Strict,
+                WardLoopKind::Radiance => ward::WardLoop::Radiance,
             },
             ..Default::default()
         };
@@ -126,7 +130,8 @@ struct WardPush {
     speed_up: f32,
     speed_down: f32,
     dt: f32,
-    pad: [u32; 3],
+    strict: u32,
+    pad: [u32; 2],
 }
 
 #[repr(C)]
@@ -303,7 +308,8 @@ impl Tonemap {
                 speed_up: s.adapt_up,
                 speed_down: s.adapt_down,
                 dt: f.dt,
-                pad: [0; 3],
+                strict: (w.ward_loop == ward::WardLoop::Strict) as u32,
+                pad: [0; 2],
             };
             ctx.bind_pipeline(&pipeline);
             ctx.push_bindings(&pipeline, &[Binding::StorageBuffer { binding: 0, buffer: counts_id }, Binding::StorageBuffer { binding: 1, buffer: state_id }]);

@@ -45,6 +45,23 @@ pub enum Ceiling {
     Human,
 }
 
+/// Which trimming loop [`ward_f64`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WardLoop {
+    /// A loop that keeps the ceiling's promise: after the last trim the CDF is rebuilt from the
+    /// trimmed histogram (the map is the trimmed histogram's), and a pass is final when it
+    /// trims at most `tolerance` of the histogram's current total (after that trim), not of
+    /// the original one. Each bin was clipped to a ceiling in proportion to the pre-trim total
+    /// T′, and the map normalises by T″ = T′ − trimmings ≥ T′/(1 + tolerance), so no slope
+    /// exceeds its ceiling by more than 1 + tolerance, up to the ceiling's own movement with
+    /// the re-synced CDF (human ceiling).
+    Strict,
+    /// `mkbrmap` as `pcond3.c` has it: final when a pass trims less than `tolerance` of the
+    /// *original* total, mapping with the CDF from *before* that trim. On peaky histograms the
+    /// final map's slope can far exceed its own ceiling (measured in `ceiling_excess`).
+    Radiance,
+}
+
 /// Knobs of [`ward_f64`]. Invalid values (non-finite, non-positive, `ld_min`
 /// not below `ld_max`) are replaced by their defaults; see [`sanitized`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,6 +82,8 @@ pub struct WardSettings {
     /// Pass limit of the trimming loop, clamped to 1..=[`MAX_ITERATIONS_CAP`]
     /// so CPU and GPU run the same loop. Default 40.
     pub max_iterations: u32,
+    /// The trimming loop. Default [`WardLoop::Strict`].
+    pub ward_loop: WardLoop,
 }
 
 impl Default for WardSettings {
@@ -76,6 +95,7 @@ impl Default for WardSettings {
             ceiling: Ceiling::Human,
             tolerance: 0.025,
             max_iterations: MAX_ITERATIONS_CAP,
+            ward_loop: WardLoop::Strict,
         }
     }
 }
@@ -105,6 +125,11 @@ pub struct WardResult {
     pub iterations: u32,
     /// Which map this is.
     pub fallback: Fallback,
+    /// The largest ratio, over occupied bins, of the final map's log-log slope
+    /// (d ln Ld / d ln Lw) to the slope its ceiling allows, evaluated on that final map
+    /// (human: ΔLt(Ld)/ΔLt(Lw)·Lw/Ld; linear: 1). 1 or less keeps Ward's promise. `None` for
+    /// the linear fallback, which has no ceiling.
+    pub ceiling_excess: Option<f64>,
 }
 
 /// Ferwerda et al. 1996 threshold `htcontrs` (`pcond3.c`): the just-visible
@@ -156,6 +181,7 @@ pub fn sanitized(s: &WardSettings) -> WardSettings {
         ceiling: s.ceiling,
         tolerance: if s.tolerance >= 0.0 && s.tolerance < f64::INFINITY { s.tolerance } else { d.tolerance },
         max_iterations: s.max_iterations.clamp(1, MAX_ITERATIONS_CAP),
+        ward_loop: s.ward_loop,
     }
 }
 
@@ -266,6 +292,7 @@ fn linear_result(layout: &Layout, exposure: f64, log2_average: f64, iterations: 
         log2_average,
         iterations,
         fallback: Fallback::Linear,
+        ceiling_excess: None,
     }
 }
 
@@ -278,6 +305,7 @@ fn degenerate_result(bins: usize) -> WardResult {
         log2_average: 0.0,
         iterations: 0,
         fallback: Fallback::Linear,
+        ceiling_excess: None,
     }
 }
 
@@ -291,7 +319,8 @@ fn ward_result(ward: &WardHistogram, layout: &Layout, map: &BrMap, log2_average:
     ceilings[ward.kmin - 1..ward.kmin - 1 + ward.histres()].copy_from_slice(&map.ceilings);
     let x_avg = (log2_average - layout.lower_log2(ward.kmin)) / layout.w;
     let exposure = positive_finite(ward.display(&map.cumf, x_avg) / log2_average.exp2());
-    WardResult { lut, ceilings, exposure, log2_average, iterations: map.iterations, fallback: Fallback::None }
+    let ceiling_excess = Some(ward.ceiling_excess(&map.cumf));
+    WardResult { lut, ceilings, exposure, log2_average, iterations: map.iterations, fallback: Fallback::None, ceiling_excess }
 }
 
 /// Safety net on a finished LUT: NaN → 0, clamp to [0, 1], then a running
@@ -336,6 +365,7 @@ struct WardHistogram {
     human: bool,
     tolerance: f64,
     max_iterations: u32,
+    strict: bool,
 }
 
 /// What `mkbrmap` left: the trimmed histogram, the CDF the final pass used
@@ -363,6 +393,7 @@ impl WardHistogram {
             human: s.ceiling == Ceiling::Human,
             tolerance: s.tolerance,
             max_iterations: s.max_iterations,
+            strict: s.ward_loop == WardLoop::Strict,
         }
     }
 
@@ -389,7 +420,8 @@ impl WardHistogram {
     /// `pcond3.c` returns −1), then clips every bin to its ceiling. The loop
     /// also fails if it reaches `max_iterations` with trimmings still above
     /// tolerance — a cap Radiance does not have, which techniques.md §C asks
-    /// for on the GPU and which the CPU shares for parity.
+    /// for on the GPU and which the CPU shares for parity. [`WardLoop`] says
+    /// what "within tolerance" means and which CDF the map keeps.
     fn mkbrmap(&self) -> BrMap {
         let n = self.histres();
         let mut map = BrMap {
@@ -407,7 +439,11 @@ impl WardHistogram {
                 return map;
             }
             let trimmings = self.trim(&mut map, mhistot);
-            if trimmings <= limit {
+            let done = if self.strict { trimmings <= self.tolerance * (mhistot - trimmings) } else { trimmings <= limit };
+            if done {
+                if self.strict {
+                    mkcumf(&map.modhist, &mut map.cumf);
+                }
                 map.converged = true;
                 return map;
             }
@@ -415,6 +451,21 @@ impl WardHistogram {
                 return map;
             }
         }
+    }
+
+    /// The largest ratio of the map's slope in an occupied Ward bin (the CDF `cumf`
+    /// rises linearly across it) to the slope its ceiling allows on that same map.
+    fn ceiling_excess(&self, cumf: &[f64]) -> f64 {
+        let n = self.histres();
+        let db = (self.bwmax - self.bwmin) / n as f64;
+        let range = self.bldmax - self.bldmin;
+        let mut worst: f64 = 0.0;
+        for i in (0..n).filter(|&i| self.hist[i] > 0.0) {
+            let slope = range * (cumf[i + 1] - cumf[i]) / db;
+            let allowed = if self.human { range * self.ln_clampf(cumf, self.centre_b(i), i as f64 + 0.5).exp() } else { 1.0 };
+            worst = worst.max(slope / allowed);
+        }
+        worst
     }
 
     /// One clipping pass of `mkbrmap`: Tr = mhistot·(bwmax−bwmin)/HISTRES,
@@ -811,6 +862,7 @@ mod tests {
             ceiling: Ceiling::Human,
             tolerance: f64::INFINITY,
             max_iterations: 0,
+            ward_loop: WardLoop::Strict,
         };
         check_contract(&ward_f64(&counts, LOG2_MIN, LOG2_MAX, &bad), "bad settings");
         for (lo, hi) in [(f64::NAN, 20.0), (5.0, 5.0), (20.0, -12.0), (-1e308, 1e308)] {
@@ -853,7 +905,77 @@ mod tests {
     }
 
     fn frame(lut: Vec<f64>, exposure: f64) -> WardResult {
-        WardResult { ceilings: vec![0.0; lut.len()], lut, exposure, log2_average: 0.0, iterations: 1, fallback: Fallback::None }
+        WardResult { ceilings: vec![0.0; lut.len()], lut, exposure, log2_average: 0.0, iterations: 1, fallback: Fallback::None, ceiling_excess: Some(1.0) }
+    }
+
+    /// A peaky image: `peak` pixels split between two adjacent bins (`at`, `at + 1`) and a
+    /// thin log-uniform tail of `tail` pixels over `span` stops around them, so the range
+    /// does not fit the display and the loop runs.
+    fn peaky(rng: &mut Rng, at: usize, peak: usize, tail: usize, span: f64) -> Vec<u64> {
+        let mut counts = histogram(log_uniform(rng, tail, -0.5 * span, 0.5 * span).into_iter().map(|l| l * LOG2_CENTRE.exp2()));
+        let (a, b) = (peak * 3 / 5, peak - peak * 3 / 5);
+        counts[at] += a as u64;
+        counts[at + 1] += b as u64;
+        counts
+    }
+
+    /// log2 luminance of bin 64's lower edge, the tails' centre.
+    const LOG2_CENTRE: f64 = LOG2_MIN + 63.0 * (LOG2_MAX - LOG2_MIN) / BINS as f64;
+
+    fn peaky_cases() -> Vec<(String, Vec<u64>)> {
+        let mut rng = Rng(17);
+        let mut cases = Vec::new();
+        for (at, peak, tail, span) in [(64, 900_000, 100_000, 16.0), (40, 750_000, 250_000, 24.0), (90, 600_000, 400_000, 12.0), (64, 970_000, 30_000, 30.0), (64, 998_000, 2_000, 16.0)] {
+            cases.push((format!("peak at bin {at}, {peak} + {tail} px over {span} stops"), peaky(&mut rng, at, peak, tail, span)));
+        }
+        cases
+    }
+
+    fn with_loop(counts: &[u64], ceiling: Ceiling, ward_loop: WardLoop) -> WardResult {
+        let s = WardSettings { ceiling, ward_loop, ..WardSettings::default() };
+        ward_f64(counts, LOG2_MIN, LOG2_MAX, &s)
+    }
+
+    /// Hard case (techniques.md §C, Ward): on peaky histograms the strict loop's final map
+    /// keeps within 1 + tolerance of its ceiling (2.5 % by default), up to the human
+    /// ceiling's own movement when the CDF is re-synced: no more than 1.05.
+    #[test]
+    fn strict_loop_keeps_its_ceiling_on_peaky_histograms() {
+        for (what, counts) in peaky_cases() {
+            for ceiling in [Ceiling::Human, Ceiling::Linear] {
+                let r = with_loop(&counts, ceiling, WardLoop::Strict);
+                check_contract(&r, &what);
+                assert!(r.iterations <= MAX_ITERATIONS_CAP);
+                // A histogram whose peak holds all but 0.2 % of the pixels is trimmed below
+                // tolerance·T (Ward's own failure test): linear, no ceiling to keep.
+                if counts.iter().sum::<u64>() - counts[64] - counts[65] < 5_000 {
+                    println!("strict {what} {ceiling:?}: {:?} after {} passes", r.fallback, r.iterations);
+                    assert!(r.fallback == Fallback::Linear || r.ceiling_excess.is_some_and(|e| e <= 1.05), "{what}: {r:?}");
+                    continue;
+                }
+                assert_eq!(r.fallback, Fallback::None, "{what} {ceiling:?}: the strict loop fell back to linear after {} passes", r.iterations);
+                let excess = r.ceiling_excess.unwrap();
+                println!("strict {what} {ceiling:?}: {} passes, ceiling excess {excess:.4}", r.iterations);
+                assert!(excess <= 1.05, "{what} {ceiling:?}: final slope / ceiling {excess}");
+            }
+        }
+    }
+
+    /// Radiance's loop reproduces the overshoot the strict loop removes: on the same peaky
+    /// histograms its final map's slope is well above its own ceiling.
+    #[test]
+    fn radiance_loop_overshoots_its_ceiling_on_peaky_histograms() {
+        let mut worst: f64 = 0.0;
+        for (what, counts) in peaky_cases() {
+            let r = with_loop(&counts, Ceiling::Human, WardLoop::Radiance);
+            check_contract(&r, &what);
+            assert!(r.iterations <= MAX_ITERATIONS_CAP);
+            if let Some(excess) = r.ceiling_excess {
+                println!("radiance {what}: {} passes, ceiling excess {excess:.4}", r.iterations);
+                worst = worst.max(excess);
+            }
+        }
+        assert!(worst > 1.5, "Radiance's loop no longer overshoots: worst ceiling excess {worst}");
     }
 
     #[test]
@@ -909,4 +1031,25 @@ mod tests {
         adapt_f64(&mut st, &frame(vec![0.0; 4], 1.0), false, f64::NAN, -5.0, 1.0);
         assert_eq!(st, frozen);
     }
+}
+
+/// A peaky test image's grey luminances (Ward's hard case, techniques.md §C): `peak_fraction`
+/// of `n` pixels at two adjacent histogram bin centres (`log2_peak` and `log2_peak + bin`,
+/// 3 : 2), the rest log-uniform over `span` stops centred on the peak. Deterministic per
+/// `seed`; the tests and `whiteout bench` share it so both measure the same image.
+pub fn peaky_image(n: usize, log2_peak: f64, bin: f64, peak_fraction: f64, span: f64, seed: u64) -> Vec<f32> {
+    let mut rng = crate::rng::XorShift64(seed.max(1));
+    let peak = (n as f64 * peak_fraction.clamp(0.0, 1.0)) as usize;
+    (0..n)
+        .map(|i| {
+            let log2 = if i < peak * 3 / 5 {
+                log2_peak
+            } else if i < peak {
+                log2_peak + bin
+            } else {
+                log2_peak + span * (rng.next_f64() - 0.5)
+            };
+            log2.exp2() as f32
+        })
+        .collect()
 }
