@@ -23,7 +23,7 @@ pub(crate) struct Row {
     pub knob: &'static str,
     pub value: String,
     pub error: f64,
-    pub metric: &'static str,
+    pub metric: String,
     pub ms: f64,
 }
 
@@ -39,7 +39,7 @@ fn image(w: u32, h: u32) -> Vec<[f32; 4]> {
         .collect()
 }
 
-fn default_shot(op: ToneOperator, lut: u32) -> ShotTone {
+pub(crate) fn default_shot(op: ToneOperator, lut: u32) -> ShotTone {
     ShotTone { lut_size: lut, ..ShotTone::for_image(op, 0.0, 100.0) }
 }
 
@@ -50,7 +50,7 @@ fn measure(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], w: u32, h: u32, opts:
 }
 
 /// As `measure`, with the HDR image stored in `format`.
-fn measure_format(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], (w, h, format): (u32, u32, vk::Format), opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, f64, f64)> {
+pub(crate) fn measure_format(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], (w, h, format): (u32, u32, vk::Format), opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, f64, f64)> {
     let image = upload_rgba(ctx, w, h, format, px)?;
     let mut runner = match ToneRunner::new(ctx, tone, w, h, format, RunnerOptions { copy_reference: true, ..opts }) {
         Ok(r) => r,
@@ -67,6 +67,8 @@ fn measure_format(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], (w, h, format)
 
 fn frames(ctx: &Context, runner: &mut ToneRunner, image: &whiteout_engine::memory::Image, w: u32, h: u32, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, f64, f64)> {
     let names = runner.pass_names().to_vec();
+    require_passes(&names, pick, "the tone map's graph")?;
+    require_passes(&names, &|n| n == "copy_reference", "the tone map's graph")?;
     let (mut picked, mut copy, mut last) = (Vec::new(), Vec::new(), None);
     for _ in 0..runs.max(1) {
         let run = runner.run(ctx, image, &FrameParams { width: w, height: h, reset: true, ..Default::default() })?;
@@ -76,6 +78,23 @@ fn frames(ctx: &Context, runner: &mut ToneRunner, image: &whiteout_engine::memor
     }
     let last = last.context("no frame ran")?;
     Ok((last, median(&picked), median(&copy)))
+}
+
+/// A bench row's time comes from passes that ran: none of `names` matching is an error (the
+/// graph culled or renamed the pass), not a 0 ms row.
+pub(crate) fn require_passes(names: &[String], pick: &dyn Fn(&str) -> bool, what: &str) -> Result<()> {
+    if names.iter().any(|n| pick(n)) {
+        return Ok(());
+    }
+    anyhow::bail!("bench: the pass this row times did not run in {what} (live passes: {})", names.join(", "))
+}
+
+/// The summed median GPU ms of a capture's passes named by `pick`; none ran: an error.
+pub(crate) fn pass_ms(times: &std::collections::BTreeMap<String, f64>, pick: &dyn Fn(&str) -> bool, what: &str) -> Result<f64> {
+    let names: Vec<String> = times.keys().cloned().collect();
+    require_passes(&names, pick, what)?;
+    // fold from +0.0: an empty f64 sum is −0.0.
+    Ok(times.iter().filter(|(k, _)| pick(k)).fold(0.0, |a, (_, v)| a + v))
 }
 
 pub fn bench_cmd(a: BenchArgs) -> Result<()> {
@@ -103,7 +122,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
                 .map(|c| whiteout_engine::techniques::tonemap::histogram::luminance_f64(*c))
                 .map(|l| (ward_map_f64(l, &layout, &gpu) - ward_map_f64(l, &fine, &ref_lut)).abs())
                 .fold(0.0, f64::max);
-            rows.push(Row { knob: "bins", value: bins.to_string(), error: err, metric: "map L∞ vs 2048-bin f64 Ward", ms });
+            rows.push(Row { knob: "bins", value: bins.to_string(), error: err, metric: "map L∞ vs 2048-bin f64 Ward".into(), ms });
             tone.destroy(&ctx);
         }
     }
@@ -115,7 +134,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             let (run, ms, copy) = measure(&ctx, &tone, &px, w, h, RunnerOptions { path: Some(path), ..Default::default() }, a.runs, &is_hist)?;
             let off: u64 = run.counts.iter().zip(&cpu.counts).map(|(g, c)| g.abs_diff(*c)).sum();
             let within = compare_with_twin(&run.counts, &cpu).is_ok();
-            rows.push(Row { knob: "histogram", value: path.name().into(), error: off as f64, metric: "pixels binned unlike the f64 twin", ms });
+            rows.push(Row { knob: "histogram", value: path.name().into(), error: off as f64, metric: "pixels binned unlike the f64 twin".into(), ms });
             let ratio = ms / copy.max(1e-9);
             notes.push(format!(
                 "histogram_{} / copy_reference = {ms:.3} ms / {copy:.3} ms = {ratio:.2}× on {} (target ≤ 3×: {}); twin agreement within near-edge pixels: {within}",
@@ -135,7 +154,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             let (run, ms, _) = measure(&ctx, &tone, &px, w, h, RunnerOptions::default(), a.runs, &|n| n == "tonemap" || n == "s_curve_lut")?;
             let err = display_error(&run, &stored, &analytic, &layout, w, h);
             let value = if lut == 0 { "analytic".to_string() } else { format!("lut {lut}") };
-            rows.push(Row { knob: "curve", value, error: err, metric: "display L∞ vs analytic f64 curve", ms });
+            rows.push(Row { knob: "curve", value, error: err, metric: "display L∞ vs analytic f64 curve".into(), ms });
             tone.destroy(&ctx);
         }
     }
@@ -150,21 +169,24 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             let pick = |n: &str| is_hist(n) || n == "tonemap";
             let (run, ms, _) = measure_format(&ctx, &tone, &px, (w, h, format), RunnerOptions { histogram: true, ..Default::default() }, a.runs, &pick)?;
             let err = display_error(&run, &exact, &s, &layout, w, h);
-            rows.push(Row { knob: "tone_input", value: name.into(), error: err, metric: "display L∞ vs f64 curve on the unrounded image", ms });
+            rows.push(Row { knob: "tone_input", value: name.into(), error: err, metric: "display L∞ vs f64 curve on the unrounded image".into(), ms });
             tone.destroy(&ctx);
         }
     }
+    if want("ward_loop") {
+        crate::bench_ward::ward_loop_rows(&ctx, a.runs, &mut rows)?;
+    }
     if want("scene_colour") {
-        scene_colour_rows(&ctx, w, h, &mut rows, &mut notes)?;
+        scene_colour_rows(&ctx, w, h, a.runs, &mut rows, &mut notes)?;
     }
     if want("sh_project") {
         crate::bench_sh::sh_project_rows(&ctx, a.runs, &mut rows, &mut notes)?;
     }
     if want("prt") {
-        crate::bench_sh::prt_rows(&ctx, w, h, &mut rows)?;
+        crate::bench_sh::prt_rows(&ctx, w, h, a.runs, &mut rows)?;
     }
     if want("particle") || want("min_max") {
-        crate::bench_particles::particle_rows(&ctx, w, h, &mut rows, &mut notes)?;
+        crate::bench_particles::particle_rows(&ctx, w, h, a.runs, &mut rows, &mut notes)?;
     }
     // Timings taken while validation complained are not results: fail, write nothing.
     crate::commands::check_validation(&ctx)?;
@@ -175,15 +197,15 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
 /// no f64 twin, so the float32 render is the reference: the error is the largest sRGB
 /// difference of the fp16 frame from it (code values / 255); the time is `forward` + `sky`,
 /// the passes that write the scene colour.
-fn scene_colour_rows(ctx: &Context, w: u32, h: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+fn scene_colour_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tonemap.toml");
     let mut frames = Vec::new();
     for colour in [SceneColour::Fp32, SceneColour::Fp16] {
         let mut scene = Scene::load(&path)?;
         scene.scene_colour = colour;
-        let req = CaptureRequest { frames: 3, ..CaptureRequest::new(scene, w, h) };
+        let req = CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(scene, w, h) };
         let (frame, stats) = render_frames(ctx, &req)?;
-        let ms: f64 = ["forward", "sky"].iter().filter_map(|p| stats.pass_gpu_ms.get(*p)).sum();
+        let ms = pass_ms(&stats.pass_gpu_ms, &|p| p == "forward" || p == "sky", "the tonemap scene")?;
         notes.push(format!("scene_colour {colour:?}: {} non-finite scene-colour pixels", frame.nonfinite_pixels()));
         frames.push((colour, frame, ms));
     }
@@ -191,7 +213,7 @@ fn scene_colour_rows(ctx: &Context, w: u32, h: u32, rows: &mut Vec<Row>, notes: 
     for (colour, frame, ms) in &frames {
         let err = frame.ldr.iter().zip(&reference).map(|(a, b)| a.abs_diff(*b)).max().unwrap_or(0) as f64 / 255.0;
         let value = if *colour == SceneColour::Fp16 { "fp16" } else { "fp32" };
-        rows.push(Row { knob: "scene_colour", value: value.into(), error: err, metric: "tonemap scene: sRGB L∞ vs the fp32 render", ms: *ms });
+        rows.push(Row { knob: "scene_colour", value: value.into(), error: err, metric: "tonemap scene: sRGB L∞ vs the fp32 render".into(), ms: *ms });
     }
     Ok(())
 }
@@ -213,11 +235,12 @@ fn display_error(run: &ToneRun, pixels: &[[f64; 3]], s: &ShotTone, layout: &BinL
 
 fn write_outputs(a: &BenchArgs, device: &str, w: u32, h: u32, rows: &[Row], notes: &[String]) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
-    let mut csv = String::from("knob,value,error,metric,gpu_ms_median,device\n");
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record(["knob", "value", "error", "metric", "gpu_ms_median", "device"])?;
     let mut md = format!("# whiteout bench ({w}x{h}, median of {} runs, {device})\n\n| knob | value | error | metric | GPU ms | device |\n|---|---|---|---|---|---|\n", a.runs);
     for r in rows {
-        writeln!(csv, "{},{},{:.6e},{},{:.4},{}", r.knob, r.value, r.error, r.metric, r.ms, device).unwrap();
-        writeln!(md, "| {} | {} | {:.3e} | {} | {:.3} | {} |", r.knob, r.value, r.error, r.metric, r.ms, device).unwrap();
+        csv.write_record([r.knob, &r.value, &format!("{:.6e}", r.error), &r.metric, &format!("{:.4}", r.ms), device])?;
+        writeln!(md, "| {} | {} | {:.3e} | {} | {:.3} | {} |", r.knob, r.value, r.error, r.metric.replace('|', "\\|"), r.ms, device).unwrap();
     }
     if !notes.is_empty() {
         md.push('\n');
@@ -225,13 +248,14 @@ fn write_outputs(a: &BenchArgs, device: &str, w: u32, h: u32, rows: &[Row], note
             writeln!(md, "- {n}").unwrap();
         }
     }
+    let csv = String::from_utf8(csv.into_inner()?)?;
     for (name, text) in [("bench.csv", &csv), ("bench.md", &md)] {
         let path = a.out.join(name);
         std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
     }
     let points: Vec<_> = rows
         .iter()
-        .map(|r| crate::bench_plot::Point { knob: r.knob, value: &r.value, error: r.error, metric: r.metric, ms: r.ms })
+        .map(|r| crate::bench_plot::Point { knob: r.knob, value: &r.value, error: r.error, metric: &r.metric, ms: r.ms })
         .collect();
     crate::bench_plot::plot(&a.out.join("bench.png"), &format!("whiteout bench, {w}x{h}, {device}"), &points)?;
     eprint!("{md}");

@@ -22,11 +22,12 @@ fn scene() -> Result<Scene> {
     Ok(Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/particles.toml"))?)
 }
 
-/// The scene with its `[particles]` changed, rendered (3 frames): sRGB pixels and pass times.
-fn frame(ctx: &Context, w: u32, h: u32, edit: impl Fn(&mut Particles)) -> Result<(Vec<u8>, std::collections::BTreeMap<String, f64>)> {
+/// The scene with its `[particles]` changed, rendered (`runs` frames, at least 3 so the
+/// particles have moved): sRGB pixels and pass times (medians over the frames).
+fn frame(ctx: &Context, w: u32, h: u32, runs: u32, edit: impl Fn(&mut Particles)) -> Result<(Vec<u8>, std::collections::BTreeMap<String, f64>)> {
     let mut s = scene()?;
     edit(s.particles.as_mut().expect("the particles scene has [particles]"));
-    let (f, stats) = render_frames(ctx, &CaptureRequest { frames: 3, ..CaptureRequest::new(s, w, h) })?;
+    let (f, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(3), ..CaptureRequest::new(s, w, h) })?;
     Ok((f.ldr, stats.pass_gpu_ms))
 }
 
@@ -35,31 +36,33 @@ fn mean_diff(a: &[u8], b: &[u8]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x.abs_diff(*y) as f64).sum::<f64>() / a.len().max(1) as f64 / 255.0
 }
 
-fn ms(t: &std::collections::BTreeMap<String, f64>, prefix: &str) -> f64 {
-    // fold from +0.0: an empty f64 sum is −0.0.
-    t.iter().filter(|(k, _)| k.starts_with(prefix)).fold(0.0, |a, (_, v)| a + v)
+/// The summed times of the passes whose names start with `prefix`; none: an error.
+fn ms(t: &std::collections::BTreeMap<String, f64>, prefix: &str) -> Result<f64> {
+    crate::bench::pass_ms(t, &|k| k.starts_with(prefix), "the particles scene")
 }
 
-pub(crate) fn particle_rows(ctx: &Context, w: u32, h: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
-    let (pixel, tp) = frame(ctx, w, h, |p| p.shadow_lookup = ShadowLookup::Pixel)?;
-    let (vertex, tv) = frame(ctx, w, h, |p| p.shadow_lookup = ShadowLookup::Vertex)?;
-    let metric = "particles scene: mean sRGB |Δ| vs per-pixel lookups";
-    rows.push(Row { knob: "particle_shadow", value: "per-vertex".into(), error: mean_diff(&vertex, &pixel), metric, ms: ms(&tv, "particles") - ms(&tv, "particles_") });
-    rows.push(Row { knob: "particle_shadow", value: "per-pixel".into(), error: 0.0, metric, ms: ms(&tp, "particles") - ms(&tp, "particles_") });
-    let (reference, _) = frame(ctx, w, h, |p| p.min_max_size = 1024)?;
+pub(crate) fn particle_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+    let (pixel, tp) = frame(ctx, w, h, runs, |p| p.shadow_lookup = ShadowLookup::Pixel)?;
+    let (vertex, tv) = frame(ctx, w, h, runs, |p| p.shadow_lookup = ShadowLookup::Vertex)?;
+    let metric = || "particles scene: mean sRGB |Δ| vs per-pixel lookups".to_string();
+    rows.push(Row { knob: "particle_shadow", value: "per-vertex".into(), error: mean_diff(&vertex, &pixel), metric: metric(), ms: ms(&tv, "particles")? - ms(&tv, "particles_")? });
+    rows.push(Row { knob: "particle_shadow", value: "per-pixel".into(), error: 0.0, metric: metric(), ms: ms(&tp, "particles")? - ms(&tp, "particles_")? });
+    let (reference, _) = frame(ctx, w, h, runs, |p| p.min_max_size = 1024)?;
     for size in [128u32, 256, 512, 1024] {
-        let (f, t) = frame(ctx, w, h, |p| p.min_max_size = size)?;
-        rows.push(Row { knob: "min_max_size", value: size.to_string(), error: mean_diff(&f, &reference), metric: "particles scene: mean sRGB |Δ| vs a 1024² target", ms: ms(&t, "min_max_depth") });
+        let (f, t) = frame(ctx, w, h, runs, |p| p.min_max_size = size)?;
+        rows.push(Row { knob: "min_max_size", value: size.to_string(), error: mean_diff(&f, &reference), metric: "particles scene: mean sRGB |Δ| vs a 1024² target".into(), ms: ms(&t, "min_max_depth")? });
     }
-    let (unblurred, _) = frame(ctx, w, h, |p| p.blur_radius = 0)?;
+    let (unblurred, _) = frame(ctx, w, h, runs, |p| p.blur_radius = 0)?;
     for radius in [0u32, 1, 2, 4] {
-        let (f, t) = frame(ctx, w, h, |p| p.blur_radius = radius)?;
-        rows.push(Row { knob: "min_max_blur", value: radius.to_string(), error: mean_diff(&f, &unblurred), metric: "particles scene: mean sRGB |Δ| vs no blur", ms: ms(&t, "min_max_blur") });
+        let (f, t) = frame(ctx, w, h, runs, |p| p.blur_radius = radius)?;
+        // Radius 0 has no blur pass (the graph leaves it out): its cost is none, not a miss.
+        let time = if radius == 0 { 0.0 } else { ms(&t, "min_max_blur")? };
+        rows.push(Row { knob: "min_max_blur", value: radius.to_string(), error: mean_diff(&f, &unblurred), metric: "particles scene: mean sRGB |Δ| vs no blur".into(), ms: time });
     }
     for count in [1_000u32, 10_000, 100_000] {
-        let (_, t) = frame(ctx, w, h, |p| scale_counts(p, count))?;
-        let total = ["particles", "min_max"].iter().map(|k| ms(&t, k)).sum::<f64>();
-        rows.push(Row { knob: "particle_count", value: count.to_string(), error: 0.0, metric: "time only: sim + min/max + keys + sort + draw", ms: total });
+        let (_, t) = frame(ctx, w, h, runs, |p| scale_counts(p, count))?;
+        let total = ms(&t, "particles")? + ms(&t, "min_max")?;
+        rows.push(Row { knob: "particle_count", value: count.to_string(), error: 0.0, metric: "time only: sim + min/max + keys + sort + draw".into(), ms: total });
     }
     notes.push(min_max_against_depth_only(ctx)?);
     Ok(())
@@ -108,6 +111,9 @@ fn min_max_against_depth_only(ctx: &Context) -> Result<String> {
     exec.bind_image(sink.id(), sink_img.image, sink_img.view);
     let slot = ctx.frame_slot("bench-min-max")?;
     let names = exec.pass_names().to_vec();
+    for pass in ["min_max_depth", "depth_only_reference"] {
+        crate::bench::require_passes(&names, &|n| n == pass, "the min/max comparison graph")?;
+    }
     let (mut mm_ms, mut ref_ms) = (Vec::new(), Vec::new());
     for k in 0..6u32 {
         let f = FrameParams { time: k as f64 / 30.0, dt: if k == 0 { 0.0 } else { 1.0 / 30.0 }, reset: k == 0, width: 1, height: 1, ..Default::default() };

@@ -62,6 +62,8 @@ pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>, not
         for order in 2..=4usize {
             let mut runner = ShRunner::new(ctx, order, face, Some(s), true)?;
             let (mut project_ms, mut copy_ms, mut last) = (Vec::new(), Vec::new(), None);
+            crate::bench::require_passes(runner.pass_names(), &|p| p.starts_with("sh_"), "the SH projection's graph")?;
+            crate::bench::require_passes(runner.pass_names(), &|p| p == "copy_reference", "the SH projection's graph")?;
             for _ in 0..runs {
                 let run = runner.run(ctx, &image)?;
                 let names = runner.pass_names();
@@ -76,8 +78,8 @@ pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>, not
             let irr_err = dirs.iter().zip(&ref_e).flat_map(|(d, r)| { let e = irradiance(&coeffs, *d); (0..3).map(move |ch| (e[ch] - r[ch]).abs()) }).fold(0.0, f64::max) / peak;
             let (ms, copy) = (median(&project_ms), median(&copy_ms));
             let value = format!("order {order} × {face}²");
-            rows.push(Row { knob: "sh_project_coeffs", value: value.clone(), error: coeff_err, metric: "max |c − c_ref| / c0 vs f64 order 4 at 1024²", ms });
-            rows.push(Row { knob: "sh_project_irradiance", value, error: irr_err, metric: "max |E − E_ref| / peak E over 256 normals", ms });
+            rows.push(Row { knob: "sh_project_coeffs", value: value.clone(), error: coeff_err, metric: "max |c − c_ref| / c0 vs f64 order 4 at 1024²".into(), ms });
+            rows.push(Row { knob: "sh_project_irradiance", value, error: irr_err, metric: "max |E − E_ref| / peak E over 256 normals".into(), ms });
             if order == 4 {
                 // What the face size alone costs: the f64 projection of the unrounded atlas.
                 let mut quad = project_fn(4, n, sky);
@@ -102,14 +104,15 @@ pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>, not
     Ok(())
 }
 
-/// The `prt` scene with its `[prt]` block changed by `edit`, rendered (3 frames at `w`×`h`).
-fn prt_frame(ctx: &Context, w: u32, h: u32, edit: impl Fn(&mut whiteout_engine::scene::Prt)) -> Result<(Vec<u8>, whiteout_engine::stats::Stats)> {
+/// The `prt` scene with its `[prt]` block changed by `edit`, rendered (`runs` frames at `w`×`h`;
+/// pass times are the median over them).
+fn prt_frame(ctx: &Context, w: u32, h: u32, runs: u32, edit: impl Fn(&mut whiteout_engine::scene::Prt)) -> Result<(Vec<u8>, whiteout_engine::stats::Stats)> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/prt.toml");
     let mut scene = whiteout_engine::scene::Scene::load(&path)?;
     if let Some(p) = scene.prt.as_mut() {
         edit(p);
     }
-    let req = whiteout_engine::capture::CaptureRequest { frames: 3, ..whiteout_engine::capture::CaptureRequest::new(scene, w, h) };
+    let req = whiteout_engine::capture::CaptureRequest { frames: runs.max(1), ..whiteout_engine::capture::CaptureRequest::new(scene, w, h) };
     let (frame, stats) = whiteout_engine::capture::render_frames(ctx, &req)?;
     Ok((frame.ldr, stats))
 }
@@ -126,20 +129,20 @@ fn negative_lobe(order: usize, window: RingingWindow) -> f64 {
 /// Per-vertex vs per-pixel band 1 (with the scene's bump; the per-pixel frame is the
 /// reference, its time the `forward` pass that shades the hero), and the ringing window
 /// (negative-lobe depth of the scene's order, its time `prt_transfer`, which applies it).
-pub(crate) fn prt_rows(ctx: &Context, w: u32, h: u32, rows: &mut Vec<Row>) -> Result<()> {
-    let (pixel, pixel_stats) = prt_frame(ctx, w, h, |p| p.l1_per_pixel = true)?;
-    let (vertex, vertex_stats) = prt_frame(ctx, w, h, |p| p.l1_per_pixel = false)?;
+pub(crate) fn prt_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
+    let (pixel, pixel_stats) = prt_frame(ctx, w, h, runs, |p| p.l1_per_pixel = true)?;
+    let (vertex, vertex_stats) = prt_frame(ctx, w, h, runs, |p| p.l1_per_pixel = false)?;
     let linf = |a: &[u8], b: &[u8]| a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0) as f64 / 255.0;
-    let forward = |s: &whiteout_engine::stats::Stats| s.pass_gpu_ms.get("forward").copied().unwrap_or(0.0);
-    let metric = "prt scene: sRGB L∞ vs band 1 per pixel";
-    rows.push(Row { knob: "prt_l1", value: "per-vertex".into(), error: linf(&vertex, &pixel), metric, ms: forward(&vertex_stats) });
-    rows.push(Row { knob: "prt_l1", value: "per-pixel".into(), error: 0.0, metric, ms: forward(&pixel_stats) });
+    let forward = |s: &whiteout_engine::stats::Stats| crate::bench::pass_ms(&s.pass_gpu_ms, &|p| p == "forward", "the prt scene");
+    let metric = || "prt scene: sRGB L∞ vs band 1 per pixel".to_string();
+    rows.push(Row { knob: "prt_l1", value: "per-vertex".into(), error: linf(&vertex, &pixel), metric: metric(), ms: forward(&vertex_stats)? });
+    rows.push(Row { knob: "prt_l1", value: "per-pixel".into(), error: 0.0, metric: metric(), ms: forward(&pixel_stats)? });
     for window in [RingingWindow::None, RingingWindow::Hann, RingingWindow::Lanczos] {
-        let (_, stats) = prt_frame(ctx, w, h, |p| p.window = window)?;
+        let (_, stats) = prt_frame(ctx, w, h, runs, |p| p.window = window)?;
         let order = stats.sh_coefficients.as_ref().map_or(3, |c| (c.len() as f64).sqrt() as usize);
-        let ms = stats.pass_gpu_ms.get("prt_transfer").copied().unwrap_or(0.0);
+        let ms = crate::bench::pass_ms(&stats.pass_gpu_ms, &|p| p == "prt_transfer", "the prt scene")?;
         let value = format!("{window:?} (order {order})").to_lowercase();
-        rows.push(Row { knob: "prt_window", value, error: negative_lobe(order, window), metric: "delta light: negative lobe / peak (f64)", ms });
+        rows.push(Row { knob: "prt_window", value, error: negative_lobe(order, window), metric: "delta light: negative lobe / peak (f64; a property of the window, not a measurement)".into(), ms });
     }
     Ok(())
 }

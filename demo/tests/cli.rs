@@ -647,26 +647,66 @@ fn tonemap_command_rejects_bad_input_with_one_line_and_writes_nothing() {
     }
 }
 
-/// `whiteout bench` writes a CSV and a markdown table with a row per knob value (error against
-/// the f64 twin beside the median GPU time, and the device) and a PNG plot of them.
+/// `whiteout bench` at the configuration of the README's accuracy bands: the CSV and markdown
+/// table with a row per knob value (error against its reference beside the median GPU time,
+/// and the device), the PNG plot, and every README band held.
+fn bench_once() -> &'static (String, String) {
+    static RUN: std::sync::OnceLock<(String, String)> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = scratch("bench");
+        let o = whiteout().args(["bench", "--out", dir.to_str().unwrap(), "--runs", "1", "--width", "96", "--height", "54"]).env("WHITEOUT_VALIDATION", "1").output().unwrap();
+        assert!(o.status.success(), "bench failed (it fails on any validation message): {}", stderr(&o));
+        let plot = image::open(dir.join("bench.png")).unwrap();
+        assert_eq!((plot.width(), plot.height()), (14 * 420, 420), "one panel per knob");
+        let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
+        let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();
+        (csv, md)
+    })
+}
+
+/// bench.csv's records after the header (RFC 4180: the device name holds a comma).
+fn csv_rows(csv: &str) -> Vec<Vec<String>> {
+    let mut r = csv::Reader::from_reader(csv.as_bytes());
+    assert_eq!(r.headers().unwrap().iter().collect::<Vec<_>>(), ["knob", "value", "error", "metric", "gpu_ms_median", "device"]);
+    r.records().map(|rec| rec.unwrap().iter().map(str::to_string).collect()).collect()
+}
+
 #[test]
 fn bench_writes_csv_and_markdown_rows_for_each_knob() {
-    let dir = scratch("bench");
-    let o = whiteout().args(["bench", "--out", dir.to_str().unwrap(), "--runs", "1", "--width", "96", "--height", "54"]).env("WHITEOUT_VALIDATION", "1").output().unwrap();
-    assert!(o.status.success(), "bench failed (it fails on any validation message): {}", stderr(&o));
-    let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
-    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
-    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3)] {
+    let (csv, md) = bench_once();
+    let rows = csv_rows(csv);
+    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("ward_loop", 6), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3)] {
         assert_eq!(rows.iter().filter(|r| r[0] == knob).count(), n, "{knob} rows in {csv}");
     }
     for r in &rows {
+        assert_eq!(r.len(), 6, "{r:?}");
         let (err, ms): (f64, f64) = (r[2].parse().unwrap(), r[4].parse().unwrap());
         assert!(err.is_finite() && err >= 0.0 && ms.is_finite() && ms >= 0.0, "{r:?}");
         assert!(!r[5].is_empty(), "no device in {r:?}");
     }
-    let plot = image::open(dir.join("bench.png")).unwrap();
-    assert_eq!((plot.width(), plot.height()), (13 * 420, 420), "one panel per knob");
-    let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();
     assert!(md.contains("| knob |") && md.contains("histogram_scatter / copy_reference") && md.contains("sh_project (order 4, 64²) / copy_reference") && md.contains("min_max_depth / depth-only pass"), "{md}");
-    assert!(stderr(&o).lines().all(|l| !l.contains("Validation Error") && !l.contains("Validation Warning")), "{}", stderr(&o));
+    assert!(md.contains("max \\|c − c_ref\\| / c0"), "a | inside a metric must be escaped in the markdown table: {md}");
+}
+
+/// The README's "Accuracy bands that CI holds": each row's error in bench.csv (same
+/// configuration) lies within its band, and each stated figure within its own band.
+#[test]
+fn bench_accuracy_stays_within_the_readme_bands() {
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    let table = readme.split("<!-- bench-bands:begin -->").nth(1).and_then(|t| t.split("<!-- bench-bands:end -->").next()).expect("the README's band table");
+    let bands: Vec<Vec<String>> = table
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| knob"))
+        .map(|l| l.trim_matches('|').split('|').map(|c| c.trim().to_string()).collect())
+        .collect();
+    assert!(bands.len() >= 20, "{table}");
+    let (csv, _) = bench_once();
+    for b in &bands {
+        let [knob, value, figure, low, high] = &b[..] else { panic!("band row {b:?}") };
+        let (figure, low, high): (f64, f64, f64) = (figure.parse().unwrap(), low.parse().unwrap(), high.parse().unwrap());
+        assert!(low <= figure && figure <= high, "README figure {figure} of {knob} {value} outside its own band [{low}, {high}]");
+        let row = csv_rows(csv).into_iter().find(|r| r[0] == *knob && r[1] == *value).unwrap_or_else(|| panic!("no bench row {knob} {value} in {csv}"));
+        let err: f64 = row[2].parse().unwrap();
+        assert!(low <= err && err <= high, "{knob} {value}: error {err} outside the README's band [{low}, {high}] (figure {figure})");
+    }
 }
