@@ -6,6 +6,8 @@ use std::process::{Command, Output};
 fn whiteout() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_whiteout"));
     c.env("WHITEOUT_VALIDATION", "1");
+    // The tests' PRT bakes stay apart from the user's cache.
+    c.env("WHITEOUT_CACHE", std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-cache"));
     c
 }
 

@@ -1,8 +1,9 @@
 //! `cube_capture` → `sh_project` in a real frame graph, under validation: a light card's
 //! coefficients against an f64 twin that rasterizes the same card into the same atlas texels
 //! (so face orientation, the face matrices and the card's placement are all checked), and the
-//! coefficients following the card as it orbits. The hero is a torus whose bake is cached in a
-//! scratch directory.
+//! coefficients following the card as it orbits. The hero is a torus whose bake is cached in
+//! the tests' own directory (`support::test_cache`).
+mod support;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::scene::Scene;
@@ -15,8 +16,7 @@ const RADIANCE: f64 = 8.0; // exact in float16
 
 fn ctx() -> Context {
     let _ = env_logger::builder().is_test(true).try_init();
-    let dir = std::env::temp_dir().join(format!("whiteout-prt-capture-{}", std::process::id()));
-    std::env::set_var("WHITEOUT_CACHE", &dir);
+    support::test_cache();
     Context::new(&ContextDesc { validation: true, device: None }).unwrap()
 }
 

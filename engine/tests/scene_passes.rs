@@ -53,6 +53,7 @@ fn each_built_in_scene_has_exactly_its_passes() {
 #[test]
 fn scene_objects_release_everything_they_made() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes");
+    support::test_cache();
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let before = ctx.owned_objects();
     for _ in 0..3 {

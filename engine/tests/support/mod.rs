@@ -66,8 +66,17 @@ pub fn finish_clean(ctx: Context) {
     assert!(report.is_clean(), "validation: {} errors, {} warnings: {:#?}", report.counts.errors, report.counts.warnings, report.messages);
 }
 
+/// Keeps this test binary's PRT bakes in its own cache directory (under cargo's target
+/// tmpdir), apart from the user's `~/.cache/whiteout`.
+pub fn test_cache() {
+    let root = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("prt-cache");
+    assert!(whiteout_engine::techniques::prt::transfer::set_cache_root(root.clone()), "another PRT cache root was set before {}", root.display());
+}
+
 /// The built-in scenes (`demo/scenes/<name>.toml`), by name, sorted, with their directory.
+/// Their PRT bakes go to the tests' own cache ([`test_cache`]).
 pub fn built_in_scenes() -> (std::path::PathBuf, Vec<String>) {
+    test_cache();
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes");
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()

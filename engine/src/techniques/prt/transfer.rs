@@ -54,9 +54,21 @@ pub struct PrtHero {
     pub baked_because: Option<String>,
 }
 
-/// Where a scene's bake is cached: `$WHITEOUT_CACHE/prt/` (default `~/.cache/whiteout/prt/`).
+/// The process's own cache root, set once by [`set_cache_root`].
+static CACHE_ROOT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+
+/// Puts this process's PRT cache under `root` instead of `$WHITEOUT_CACHE` (tests keep their
+/// bakes apart from a user's cache this way, without touching the environment of threads
+/// that may be reading it). The first call wins; returns whether `root` is the one in use.
+pub fn set_cache_root(root: PathBuf) -> bool {
+    CACHE_ROOT.get_or_init(|| root.clone()) == &root
+}
+
+/// Where a scene's bake is cached: `$WHITEOUT_CACHE/prt/` (default `~/.cache/whiteout/prt/`),
+/// or under [`set_cache_root`]'s root. The file's header names the baker version, so a cache
+/// from another baker is re-baked (`bake::load_or_bake`).
 pub fn cache_path(scene: &Scene, prt: &Prt) -> PathBuf {
-    let root = std::env::var_os("WHITEOUT_CACHE").map(PathBuf::from).unwrap_or_else(|| {
+    let root = CACHE_ROOT.get().cloned().or_else(|| std::env::var_os("WHITEOUT_CACHE").map(PathBuf::from)).unwrap_or_else(|| {
         let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("."));
         home.join(".cache").join("whiteout")
     });

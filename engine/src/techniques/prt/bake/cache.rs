@@ -7,7 +7,7 @@ use std::path::Path;
 use super::error::{FileError, PrtError};
 use super::mesh::PrtMesh;
 use super::prt_file::{read_prt_for, write_prt};
-use super::{bake, BakeSettings, PrtBake, PrtHeader};
+use super::{bake, BakeSettings, PrtBake, PrtHeader, BAKER_VERSION};
 
 /// Where [`load_or_bake`]'s result came from.
 #[derive(Clone, Debug, PartialEq)]
@@ -18,8 +18,12 @@ pub enum PrtSource {
     Baked { reason: String },
 }
 
-/// Why a good file's bake differs from what `settings` ask for, if it does.
+/// Why a good file's bake differs from what `settings` ask for, if it does: another baker
+/// (`BAKER_VERSION`), or other settings.
 fn settings_differ(h: &PrtHeader, s: &BakeSettings) -> Option<String> {
+    if h.baker != BAKER_VERSION {
+        return Some(format!("baked by baker version {}; this build's baker is version {BAKER_VERSION}", h.baker));
+    }
     let file = (h.order, h.bounces, h.samples, h.seed, h.albedo.to_bits());
     let asked = (s.order as u32, s.bounces, s.samples, s.seed, s.albedo.to_bits());
     (file != asked).then(|| {

@@ -94,10 +94,10 @@ fn not_a_prt_file_and_unknown_versions_are_named() {
     }
     assert_eq!(decode(b"\x89PNG").unwrap_err().to_string(), "not a PRT file (expected the magic bytes \"WPRT\", found 89 50 4e 47)");
     let mut b = small_file();
-    b[4..8].copy_from_slice(&2u32.to_le_bytes());
+    b[4..8].copy_from_slice(&1u32.to_le_bytes());
     let e = decode(&b).unwrap_err();
-    assert_eq!(e, FileError::UnsupportedVersion { found: 2, supported: 1 });
-    assert!(e.to_string().starts_with("PRT format version 2 is not supported (this build reads version 1)"));
+    assert_eq!(e, FileError::UnsupportedVersion { found: 1, supported: 2 });
+    assert!(e.to_string().starts_with("PRT format version 1 is not supported (this build reads version 2)"));
 }
 
 /// Rewrites the checksum so that only the edit under test is wrong.
@@ -159,6 +159,16 @@ fn load_or_bake_reuses_a_good_file_and_rebakes_a_missing_stale_corrupt_or_differ
     let (fixed, why) = load_or_bake(&path, &mesh, &s).unwrap();
     assert!(matches!(&why, PrtSource::Baked { reason } if reason.contains("checksum mismatch")), "{why:?}");
     assert_eq!(fixed, first);
+
+    // A bake by another baker version is stale, whatever its settings.
+    let mut other_baker = std::fs::read(&path).unwrap();
+    other_baker[44..48].copy_from_slice(&(BAKER_VERSION + 1).to_le_bytes());
+    reseal(&mut other_baker);
+    std::fs::write(&path, &other_baker).unwrap();
+    let (rebaked, why) = load_or_bake(&path, &mesh, &s).unwrap();
+    let want = format!("baked by baker version {}; this build's baker is version {BAKER_VERSION}", BAKER_VERSION + 1);
+    assert!(matches!(&why, PrtSource::Baked { reason } if *reason == want), "{why:?}");
+    assert_eq!((rebaked, load_or_bake(&path, &mesh, &s).unwrap().1), (first.clone(), PrtSource::Loaded));
 
     let (_, why) = load_or_bake(&path, &mesh, &BakeSettings { samples: 8, ..s.clone() }).unwrap();
     assert!(matches!(&why, PrtSource::Baked { reason } if reason.contains("8 samples")), "{why:?}");

@@ -54,6 +54,11 @@ pub const MAX_ORDER: usize = crate::sh::MAX_ORDER;
 pub const MAX_BOUNCES: u32 = 64;
 /// Samples per vertex above this are a typo (2^20 rays per vertex per pass).
 pub const MAX_SAMPLES: u32 = 1 << 20;
+/// The baker's version, written into every `.prt`: bump it in the same commit as any change
+/// to what the baker computes (sampling, the transfer's integrand, visibility bands, the
+/// BVH's hit rules), so that caches and the `prt` golden are never rendered from a bake by
+/// another baker. `load_or_bake` re-bakes a file whose baker differs.
+pub const BAKER_VERSION: u32 = 1;
 
 /// The baker's knobs.
 #[derive(Clone, Debug, PartialEq)]
@@ -110,6 +115,8 @@ pub struct PrtHeader {
     pub seed: u64,
     /// [`PrtMesh::hash`] of the mesh it was baked for.
     pub mesh_hash: u64,
+    /// [`BAKER_VERSION`] of the build that baked it: a cache from another baker is stale.
+    pub baker: u32,
 }
 
 /// A bake: per vertex, order² transfer coefficients and 4 visibility coefficients (f32).
@@ -184,6 +191,7 @@ pub fn bake(mesh: &PrtMesh, settings: &BakeSettings) -> Result<PrtBake, PrtError
         albedo: s.albedo,
         seed: s.seed,
         mesh_hash: mesh.hash(),
+        baker: BAKER_VERSION,
     };
     Ok(PrtBake { header, transfer: total.iter().map(|&t| t as f32).collect(), visibility })
 }

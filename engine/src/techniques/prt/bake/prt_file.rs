@@ -3,7 +3,7 @@
 //! ```text
 //! offset  size       field
 //!      0     4       magic "WPRT"
-//!      4     4       format version, u32 (this build: 1)
+//!      4     4       format version, u32 (this build: 2)
 //!      8     4       order (SH bands, 2..=4), u32
 //!     12     4       vertex count V, u32
 //!     16     4       bounces, u32
@@ -11,7 +11,8 @@
 //!     24     4       albedo of the bounces, f32
 //!     28     8       seed, u64
 //!     36     8       mesh hash, u64 (FNV-1a 64, `PrtMesh::hash`)
-//!     44  4·V·n²     transfer: vertex-major, n² = order² f32 per vertex (index l(l+1)+m)
+//!     44     4       baker version, u32 (`bake::BAKER_VERSION` of the build that baked it)
+//!     48  4·V·n²     transfer: vertex-major, n² = order² f32 per vertex (index l(l+1)+m)
 //!      …  4·V·4      visibility bands 0–1: 4 f32 per vertex
 //!      …     4       CRC32 (IEEE, crc32fast) of every byte before it
 //! ```
@@ -28,9 +29,9 @@ use super::mesh::PrtMesh;
 use super::{PrtBake, PrtHeader, MAX_ORDER, MIN_ORDER};
 
 pub const MAGIC: [u8; 4] = *b"WPRT";
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 /// Bytes before the transfer vectors.
-pub const HEADER_BYTES: usize = 44;
+pub const HEADER_BYTES: usize = 48;
 const CRC_BYTES: usize = 4;
 
 /// Total file size for `order` and `vertex_count`, or `None` if it does not fit a u64.
@@ -50,6 +51,7 @@ pub fn encode(bake: &PrtBake) -> Vec<u8> {
     }
     out.extend_from_slice(&h.seed.to_le_bytes());
     out.extend_from_slice(&h.mesh_hash.to_le_bytes());
+    out.extend_from_slice(&h.baker.to_le_bytes());
     bake.transfer.iter().chain(bake.visibility.iter().flatten()).for_each(|f| out.extend_from_slice(&f.to_le_bytes()));
     let crc = crc32fast::hash(&out);
     out.extend_from_slice(&crc.to_le_bytes());
@@ -110,6 +112,7 @@ fn header(b: &[u8]) -> PrtHeader {
         albedo: f32::from_bits(u32_at(b, 24)),
         seed: u64_at(b, 28),
         mesh_hash: u64_at(b, 36),
+        baker: u32_at(b, 44),
     }
 }
 
