@@ -189,8 +189,9 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         crate::bench_particles::particle_rows(&ctx, w, h, a.runs, &mut rows, &mut notes)?;
     }
     // Timings taken while validation complained are not results: fail, write nothing.
-    crate::commands::check_validation(&ctx)?;
-    write_outputs(&a, &ctx.device_name, w, h, &rows, &notes)
+    let device = ctx.device_name.clone();
+    crate::commands::finish_validated(ctx)?;
+    write_outputs(&a, &device, w, h, &rows, &notes)
 }
 
 /// The `tonemap` scene rendered with a float16 and a float32 scene colour. A whole frame has

@@ -77,7 +77,7 @@ fn capture_cmd(a: CaptureArgs) -> Result<()> {
     }
     let ctx = context(&a.common)?;
     let req = CaptureRequest { name: name.clone(), scene, out_dir: a.out.clone(), frames: a.frames, width: a.width, height: a.height, fps: a.common.fps, time: a.time, shot: a.common.shot, renderdoc: a.renderdoc, views };
-    let stats = capture(&ctx, &req)?;
+    let stats = capture(ctx, &req)?;
     eprintln!(
         "captured {name} ({}x{}, {} frames) on {} into {}: {} validation errors, {} warnings, {} non-finite pixels",
         stats.width,
@@ -164,10 +164,14 @@ fn graph_cmd(a: GraphArgs) -> Result<()> {
     Ok(())
 }
 
-/// Fails a command whose GPU work drew validation messages (when validation is on).
-pub fn check_validation(ctx: &whiteout_engine::context::Context) -> anyhow::Result<()> {
-    let counts = ctx.validation_counts();
-    if ctx.validation && counts.errors + counts.warnings > 0 {
+/// Tears the context down and fails a command whose GPU work drew validation messages (when
+/// validation is on), those raised at teardown (objects never freed) included. Call it before
+/// writing any output: a failing command writes nothing.
+pub fn finish_validated(ctx: whiteout_engine::context::Context) -> anyhow::Result<()> {
+    let validation = ctx.validation;
+    let report = ctx.finish();
+    let counts = report.counts;
+    if validation && counts.errors + counts.warnings > 0 {
         anyhow::bail!("validation reported {} errors and {} warnings", counts.errors, counts.warnings);
     }
     Ok(())

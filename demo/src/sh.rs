@@ -48,9 +48,10 @@ fn gpu(a: &ShArgs, atlas: &[[f64; 3]]) -> Result<(Vec<[f64; 3]>, String)> {
     })();
     image.destroy(&ctx);
     let run = run?;
-    crate::commands::check_validation(&ctx)?;
+    let device = ctx.device_name.clone();
+    crate::commands::finish_validated(ctx)?;
     let coeffs = run.coeffs.iter().map(|c| c.map(|v| v as f64)).collect();
-    Ok((coeffs, ctx.device_name.clone()))
+    Ok((coeffs, device))
 }
 
 /// conventions.md: `{"order", "convention": "real-cs-dxsh", "coefficients": [[r, g, b], …]}`.

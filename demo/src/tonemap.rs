@@ -61,13 +61,14 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     })();
     tone.destroy(&ctx);
     let run = run?;
-    crate::commands::check_validation(&ctx)?;
+    let device = ctx.device_name.clone();
+    crate::commands::finish_validated(ctx)?;
     let report = a.json.then(|| json(&a, &layout, &s, &run, img.nonfinite));
     write_png_atomically(&a.output, &CapturedFrame { width: w, height: h, ldr: run.ldr, hdr: Vec::new() })?;
     if let Some(report) = report {
         println!("{report}");
     }
-    eprintln!("tone-mapped {} ({w}x{h}, {}) into {} on {}", a.input.display(), a.operator, a.output.display(), ctx.device_name);
+    eprintln!("tone-mapped {} ({w}x{h}, {}) into {} on {}", a.input.display(), a.operator, a.output.display(), device);
     Ok(())
 }
 

@@ -274,15 +274,28 @@ pub fn write_exr(path: &Path, frame: &CapturedFrame) -> Result<()> {
     .map_err(|e| io_err(path)(e.to_string()))
 }
 
-/// The whole capture: render, then write the three files atomically.
-pub fn capture(ctx: &Context, req: &CaptureRequest) -> Result<Stats> {
-    let (frame, stats) = render_frames(ctx, req)?;
+/// The whole capture: render, tear the context down, then write the three files atomically.
+/// The context is consumed so that `stats.json`'s validation counts are the final report's,
+/// after `vkDestroyDevice`: messages raised at teardown (objects never freed) count too.
+pub fn capture(ctx: Context, req: &CaptureRequest) -> Result<Stats> {
+    let rendered = render_frames(&ctx, req);
+    let report = ctx.finish();
+    let (frame, mut stats) = rendered?;
+    stats.validation_errors = report.counts.errors;
+    stats.validation_warnings = report.counts.warnings;
+    write_capture(req, &frame, &stats)?;
+    Ok(stats)
+}
+
+/// Writes `<name>.png`, `<name>.exr` and `stats.json` into the request's directory, each under
+/// a temporary name first, so that a failure leaves no partial file behind.
+pub fn write_capture(req: &CaptureRequest, frame: &CapturedFrame, stats: &Stats) -> Result<()> {
     std::fs::create_dir_all(&req.out_dir).map_err(|e| io_err(&req.out_dir)(e.to_string()))?;
     let paths = CapturePaths::new(&req.out_dir, &req.name);
     let json = serde_json::to_string_pretty(&stats).map_err(|e| io_err(&paths.stats)(e.to_string()))?;
     let written = (|| {
-        write_png(&tmp(&paths.png), &frame)?;
-        write_exr(&tmp(&paths.exr), &frame)?;
+        write_png(&tmp(&paths.png), frame)?;
+        write_exr(&tmp(&paths.exr), frame)?;
         std::fs::write(tmp(&paths.stats), json + "\n").map_err(|e| io_err(&paths.stats)(e.to_string()))?;
         for p in [&paths.png, &paths.exr, &paths.stats] {
             std::fs::rename(tmp(p), p).map_err(|e| io_err(p)(e.to_string()))?;
@@ -294,5 +307,5 @@ pub fn capture(ctx: &Context, req: &CaptureRequest) -> Result<Stats> {
             let _ = std::fs::remove_file(tmp(p));
         }
     }
-    written.map(|_| stats)
+    written
 }

@@ -96,11 +96,11 @@ pub fn run(opts: RunOptions) -> Result<RunReport> {
     let mut app = App { opts, live: None, error: None, report: RunReport::default(), last: None };
     event_loop.run_app(&mut app).map_err(|e| EngineError::Window(e.to_string()))?;
     if let Some(live) = app.live.take() {
-        app.report.validation_errors = live.ctx.validation_counts().errors;
-        app.report.validation_warnings = live.ctx.validation_counts().warnings;
         app.report.device = live.ctx.device_name.clone();
         app.report.graph_compiles = live.plans.compiles() as u32;
-        shutdown(live);
+        let report = shutdown(live);
+        app.report.validation_errors = report.counts.errors;
+        app.report.validation_warnings = report.counts.warnings;
     }
     match app.error {
         Some(e) => Err(e),
@@ -108,7 +108,9 @@ pub fn run(opts: RunOptions) -> Result<RunReport> {
     }
 }
 
-fn shutdown(mut live: Live) {
+/// Frees everything the window made, then the context: the final validation report, with the
+/// messages raised while the device was destroyed.
+fn shutdown(mut live: Live) -> crate::context::ValidationReport {
     let ctx = &live.ctx;
     let _ = ctx.wait_idle();
     live.renderers.drain(..).for_each(|r| r.destroy(ctx));
@@ -123,6 +125,11 @@ fn shutdown(mut live: Live) {
         ctx.destroy_surface(s);
     }
     live.acquire.drain(..).for_each(|s| ctx.destroy_semaphore(s));
+    // The window outlives the context (its surface is gone already).
+    let Live { ctx, window, .. } = live;
+    let report = ctx.finish();
+    drop(window);
+    report
 }
 
 impl App {

@@ -1,4 +1,5 @@
 //! The Vulkan context on lavapipe (or whatever device CI has), always under validation.
+mod support;
 use ash::vk;
 use whiteout_engine::context::{Context, ContextDesc};
 
@@ -14,6 +15,7 @@ fn context_comes_up_with_validation_and_no_messages() {
     assert!(ctx.timestamp_period_ns() > 0.0);
     let counts = ctx.validation_counts();
     assert_eq!((counts.errors, counts.warnings), (0, 0), "{:?}", ctx.validation_messages());
+    support::finish_clean(ctx);
 }
 
 #[test]

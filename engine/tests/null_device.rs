@@ -41,6 +41,7 @@ fn the_null_device_plans_every_built_in_scene_as_lavapipe_does() {
     }
     let c = real.validation_counts();
     assert_eq!((c.errors, c.warnings), (0, 0), "{:#?}", real.validation_messages());
+    support::finish_clean(real);
 }
 
 /// The model is a model: a device whose rows pad differently plans different memory, so the

@@ -2,6 +2,7 @@
 //! (spawn on a cut, then steps) and its determinism, and `min_max_depth` (the MIN/MIN/ADD
 //! blend of the sprites' depth offset maps, then the blur) against a CPU rasterization of the
 //! same sprites from a directional light.
+mod support;
 use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -133,6 +134,7 @@ fn particle_simulation_matches_its_f64_twin() {
     assert!(checked > 400, "only {checked} particles were compared");
     // Some snow has settled on the ground and no particle is below it.
     assert!(stepped.iter().all(|q| q.pos_age[1] >= p.ground));
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -145,6 +147,7 @@ fn particle_simulation_is_deterministic() {
     assert_eq!(bits(&a), bits(&b), "two runs differ");
     assert!(a.state.iter().any(|q| q.vel_gen[3] >= 1.0), "40 frames should respawn some particles");
     assert_eq!(a.min_max.iter().map(|t| t.map(f64::to_bits)).collect::<Vec<_>>(), b.min_max.iter().map(|t| t.map(f64::to_bits)).collect::<Vec<_>>());
+    support::finish_clean(ctx);
 }
 
 /// The sprites the twin rasterizes, from the GPU's own particle positions.
@@ -257,6 +260,7 @@ fn min_max_blend_state_reproduces_the_cpu_reference() {
             compare(&r.min_max, &cpu, &skip, &tol, blur);
         }
     }
+    support::finish_clean(ctx);
 }
 
 fn compare(gpu: &[[f64; 4]], cpu: &[[f64; 4]], skip: &[bool], tol: &[[f64; 3]], blur: u32) {
@@ -326,4 +330,5 @@ fn a_single_sprite_gives_the_thickness_of_its_depth_offset_map() {
     assert!((middle - (-optical / 2.0).exp()).abs() <= tol, "middle {middle} vs {} (tol {tol})", (-optical / 2.0).exp());
     // An empty texel (a corner) attenuates nothing.
     assert_eq!(attenuation_f64(r.min_max[0], 0.5), 1.0);
+    support::finish_clean(ctx);
 }

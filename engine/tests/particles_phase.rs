@@ -145,8 +145,7 @@ fn run_checked(records: &[Record]) -> Vec<Output> {
     let runner = CheckRunner::new(&ctx);
     let got = runner.run(&ctx, records);
     runner.destroy(&ctx);
-    let c = ctx.validation_counts();
-    assert_eq!((c.errors, c.warnings), (0, 0), "{:#?}", ctx.validation_messages());
+    support::finish_clean(ctx);
     assert_eq!(got.len(), records.len());
     got
 }

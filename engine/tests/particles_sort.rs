@@ -7,6 +7,7 @@
 //! Each run is one graph: a transfer pass copies the entries from an imported host-visible
 //! upload buffer into a graph buffer, the sort pass sorts it in place, and a readback copies
 //! it into a host-visible buffer, so the graph plans every barrier around the sort.
+mod support;
 use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -132,6 +133,7 @@ fn bitonic_sort_matches_the_cpu_sort() {
     let _ = ctx.wait_idle();
     sort.destroy(&ctx);
     assert_no_validation_messages(&ctx);
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -148,6 +150,7 @@ fn sort_is_deterministic() {
     let _ = ctx.wait_idle();
     sort.destroy(&ctx);
     assert_no_validation_messages(&ctx);
+    support::finish_clean(ctx);
 }
 
 /// Positive f32s across the whole range: zero, subnormals, normals of every exponent, the
@@ -184,4 +187,5 @@ fn f32_distance_keys_sort_in_descending_float_order() {
     let _ = ctx.wait_idle();
     sort.destroy(&ctx);
     assert_no_validation_messages(&ctx);
+    support::finish_clean(ctx);
 }

@@ -113,6 +113,7 @@ fn cube_capture_of_a_light_card_matches_its_f64_twin() {
     }
     // The card is at +x: Y11 = −K·x, so c3 is negative, as large as band 1 gets.
     assert!(gpu[3][0] < 0.0 && gpu[3][0].abs() > gpu[1][0].abs() && gpu[3][0].abs() > gpu[2][0].abs(), "{:?}", &gpu[..4]);
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -131,6 +132,7 @@ fn sh_lighting_follows_an_orbiting_light_card() {
     // The same card at the same distance: c0 is unchanged to within the capture's texel
     // coverage (a few per cent at 32²).
     assert!((a[0][0] - b[0][0]).abs() < 0.1 * a[0][0], "c0 {} vs {}", a[0][0], b[0][0]);
+    support::finish_clean(ctx);
 }
 
 /// The torus hero under the sunrise sky (sun extracted and added back as a cone), seen close.
@@ -170,6 +172,7 @@ fn band_one_per_pixel_without_a_bump_equals_the_per_vertex_dot_product() {
     // So does the ringing window on the transfer.
     let hann = frame(&ctx, lit_scene("window = \"hann\""));
     assert!(max_code_difference(&vertex, &hann) > 2, "the window does not change the shading");
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -189,4 +192,5 @@ fn a_corrupt_prt_cache_is_reported_and_rebaked() {
     let again = whiteout_engine::renderer::SceneObjects::new(&ctx, &s).unwrap();
     assert_eq!(again.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.baked_because, None);
     again.destroy(&ctx);
+    support::finish_clean(ctx);
 }

@@ -1,6 +1,7 @@
 //! The render graph's executor on the GPU, under validation with synchronization validation:
 //! every test fails on any validation message. The graphs here use test-only shaders from
 //! `engine/tests/glsl`, compiled at run time.
+mod support;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use rendergraph::executor::{Binding, Executor};
@@ -63,9 +64,9 @@ impl Gpu {
         kept
     }
 
-    fn assert_clean(&self) {
-        let c = self.ctx.validation_counts();
-        assert_eq!((c.errors, c.warnings), (0, 0), "{:#?}", self.ctx.validation_messages());
+    /// Tears down and asserts the final validation report (teardown messages included).
+    fn finish_clean(self) {
+        support::finish_clean(self.ctx);
     }
 }
 
@@ -126,7 +127,6 @@ fn compute_then_fragment_sampling_then_transfer_is_hazard_free() {
     let rb_id = add_copy_out(&mut g, "out", &b);
     let rb = gpu.readback("out");
     let plan = gpu.execute(g, |e| e.bind_buffer(rb_id, rb.buffer));
-    gpu.assert_clean();
     assert_eq!(plan.passes.len(), 3);
     let got = floats(&rb);
     for y in 0..H {
@@ -138,6 +138,7 @@ fn compute_then_fragment_sampling_then_transfer_is_hazard_free() {
         }
     }
     rb.destroy(&gpu.ctx);
+    gpu.finish_clean();
 }
 
 #[test]
@@ -165,7 +166,6 @@ fn aliased_image_pair_with_nan_canary_shows_no_nan() {
         e.bind_buffer(rb_x_id, rb_x.buffer);
         e.bind_buffer(rb_y_id, rb_y.buffer);
     });
-    gpu.assert_clean();
     let (px, py) = (plan.memory.placements[x.id().0 as usize].unwrap(), plan.memory.placements[y.id().0 as usize].unwrap());
     assert_eq!(px.heap, py.heap, "the pair must share a heap");
     assert!(px.offset < py.offset + py.size && py.offset < px.offset + px.size, "the pair must overlap in memory: {px:?} {py:?}");
@@ -180,6 +180,7 @@ fn aliased_image_pair_with_nan_canary_shows_no_nan() {
     }
     rb_x.destroy(&gpu.ctx);
     rb_y.destroy(&gpu.ctx);
+    gpu.finish_clean();
 }
 
 #[test]
@@ -209,11 +210,11 @@ fn imported_image_is_left_in_its_requested_layout() {
         e.bind_image(h2.id(), history.image, history.view);
         e.bind_buffer(rb_id, rb.buffer);
     });
-    gpu.assert_clean();
     let got = floats(&rb);
     assert_eq!(got[((3 * W + 5) * 4) as usize..][..4].iter().map(|&v| v as f64).collect::<Vec<_>>(), pattern_f64(5, 3));
     rb.destroy(&gpu.ctx);
     history.destroy(&gpu.ctx);
+    gpu.finish_clean();
 }
 
 /// Records one frame of `graph` (never submitted) and returns what recording said.
@@ -277,5 +278,5 @@ fn a_binding_that_was_not_declared_fails_the_frame_with_the_pass_and_resource_na
     .expect("a declared copy records");
     out.destroy(&gpu.ctx);
     kept.destroy(&gpu.ctx);
-    gpu.assert_clean();
+    gpu.finish_clean();
 }

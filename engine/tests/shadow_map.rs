@@ -1,5 +1,6 @@
 //! The shadow light's depth map on the GPU against its f64 CPU twin (`scenes::shadow::depth_f64`,
 //! a ray cast through each sampled texel's centre), for a torus over a ground plane, under validation.
+mod support;
 use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
 use glam::DVec3;
@@ -127,4 +128,5 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     ctx.destroy_frame_slot(slot);
     exec.destroy(&gpu, &mut ctx.allocator());
     objects.destroy(&ctx);
+    support::finish_clean(ctx);
 }

@@ -2,6 +2,7 @@
 //! validation (synchronization validation included): the histogram (scatter = compute exactly;
 //! both against the twin), Ward's LUT, the per-pixel tone map, temporal adaptation, and the
 //! hard cases of reference/techniques.md §C, each end to end on the GPU.
+mod support;
 use ash::vk;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
@@ -80,11 +81,6 @@ fn run_once(ctx: &Context, tone: &Tonemap, w: u32, h: u32, format: vk::Format, p
     run
 }
 
-fn assert_clean(ctx: &Context) {
-    let c = ctx.validation_counts();
-    assert_eq!((c.errors, c.warnings), (0, 0), "validation messages");
-}
-
 #[test]
 fn scatter_and_compute_histograms_are_identical_and_match_the_f64_twin() {
     let ctx = ctx();
@@ -103,7 +99,7 @@ fn scatter_and_compute_histograms_are_identical_and_match_the_f64_twin() {
         assert!(scatter.counts[0] > 0, "NaN, Inf, negative and black pixels go to underflow");
     }
     tone.destroy(&ctx);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -121,7 +117,7 @@ fn the_histogram_counts_every_pixel_of_an_8k_frame_in_one_bin() {
         assert_eq!(run.counts.iter().sum::<u64>(), (w * h) as u64, "{path:?}");
     }
     tone.destroy(&ctx);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 /// Ward's GPU map in f32 against the f64 twin. Per trimming pass the CDF is an f32 sum of at
@@ -162,7 +158,7 @@ fn ward_on_the_gpu_matches_the_f64_twin() {
         check_ward_against_twin(&run, &layout, &s, &format!("seed {seed}"));
     }
     tone.destroy(&ctx);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 fn monotonic(v: &[f32]) -> bool {
@@ -192,14 +188,14 @@ fn hard_case(ctx: &Context, name: &str, px: Vec<[f32; 4]>, w: u32, h: u32, expec
 fn hard_case_all_black() {
     let ctx = ctx();
     hard_case(&ctx, "all black", vec![[0.0, 0.0, 0.0, 1.0]; 64 * 64], 64, 64, Fallback::Linear);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 #[test]
 fn hard_case_all_one_value() {
     let ctx = ctx();
     hard_case(&ctx, "one value", vec![[0.7, 0.7, 0.7, 1.0]; 64 * 64], 64, 64, Fallback::Linear);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -209,7 +205,7 @@ fn hard_case_one_sun_pixel_over_200000_at_one() {
     let mut px = vec![[1.0f32, 1.0, 1.0, 1.0]; (w * h) as usize];
     px[12345] = [1e9, 1e9, 1e9, 1.0];
     hard_case(&ctx, "sun outlier", px, w, h, Fallback::Linear);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -220,7 +216,7 @@ fn hard_case_nan_and_inf_pixels() {
         *p = if i % 2 == 0 { [f32::NAN; 4] } else { [f32::INFINITY, f32::NEG_INFINITY, f32::NAN, 1.0] };
     }
     hard_case(&ctx, "NaN and Inf", px, 96, 96, Fallback::None);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -230,14 +226,14 @@ fn hard_case_values_above_fp16_max() {
     assert!(px.iter().filter(|p| p[0] > 65504.0).count() > 1000);
     // About 7 stops (5.5 of luminance, 1.6 of tint) against the display's 5: compressed.
     hard_case(&ctx, "above 65504", px, 96, 96, Fallback::None);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 #[test]
 fn hard_case_range_that_already_fits_the_display() {
     let ctx = ctx();
     hard_case(&ctx, "fits", random_image(13, 96 * 96, 0.0, 3.0), 96, 96, Fallback::Linear);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 /// Ward's hard case: peaky images (most pixels in two adjacent bins, a thin tail), through
@@ -272,7 +268,7 @@ fn hard_case_peaky_histograms_under_both_ward_loops() {
         }
     }
     assert!(radiance_worst > 1.5, "Radiance's loop no longer overshoots on peaky images: {radiance_worst}");
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 /// The tone map writes float16: a full fp16 ulp at values in [0.5, 1] is 2^−11 (rounding mode
@@ -310,7 +306,7 @@ fn the_tonemap_pass_matches_its_f64_twin_in_every_mode() {
         assert!(worst <= DISPLAY_TOL, "{label}: worst difference {worst:.2e} > {DISPLAY_TOL:.2e}");
         tone.destroy(&ctx);
     }
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -351,7 +347,7 @@ fn adaptation_survives_a_nan_frame_and_resets_on_a_cut() {
         i.destroy(&ctx);
     }
     tone.destroy(&ctx);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
 
 #[test]
@@ -384,5 +380,5 @@ fn the_overlay_exists_only_when_on_and_draws_only_in_its_panel() {
     over.destroy(&ctx);
     image.destroy(&ctx);
     tone.destroy(&ctx);
-    assert_clean(&ctx);
+    support::finish_clean(ctx);
 }
