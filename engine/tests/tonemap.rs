@@ -102,6 +102,39 @@ fn scatter_and_compute_histograms_are_identical_and_match_the_f64_twin() {
     support::finish_clean(ctx);
 }
 
+/// Bin indices against an f64 `floor` of the log2 luminance, which shares nothing with the
+/// uploaded f32 edge table: random grey pixels placed inside their bins, at least 2 % of a bin
+/// from either edge (0.005 stops at 128 bins over 32; the f32 luminance and edge roundings
+/// move a value by under 1e-6 stops), on both GPU paths.
+#[test]
+fn histogram_bins_match_an_f64_floor_of_log2_luminance_away_from_edges() {
+    let ctx = ctx();
+    let layout = BinLayout::default();
+    let tone = tonemap(&ctx, layout, vec![shot(ToneOperator::Ward)]);
+    let (w, h) = (211u32, 97u32);
+    let mut rng = Rng(0xA5A5_1234);
+    let (lo, width) = (layout.log2_min as f64, layout.width());
+    let log2s: Vec<f64> = (0..w * h)
+        .map(|_| {
+            let bin = (rng.next_f64() * layout.bins as f64).floor();
+            lo + (bin + 0.02 + 0.96 * rng.next_f64()) * width
+        })
+        .collect();
+    let px: Vec<[f32; 4]> = log2s.iter().map(|&l| { let v = l.exp2() as f32; [v, v, v, 1.0] }).collect();
+    let mut want = vec![0u64; layout.bins as usize + 1];
+    for &l in &log2s {
+        // Regular bin k ≥ 1 covers [lo + (k−1)·w, lo + k·w).
+        want[((l - lo) / width).floor() as usize + 1] += 1;
+    }
+    for path in [HistogramPath::Scatter, HistogramPath::Compute] {
+        let run = run_once(&ctx, &tone, w, h, F32, &px, RunnerOptions { path: Some(path), ..Default::default() });
+        let off: Vec<(usize, u64, u64)> = run.counts.iter().zip(&want).enumerate().filter(|(_, (g, c))| g != c).map(|(k, (g, c))| (k, *g, *c)).collect();
+        assert!(off.is_empty(), "{path:?}: bins (k, GPU, f64 floor) differ: {off:?}");
+    }
+    tone.destroy(&ctx);
+    support::finish_clean(ctx);
+}
+
 #[test]
 fn the_histogram_counts_every_pixel_of_an_8k_frame_in_one_bin() {
     // 7680 × 4320 = 33,177,600 pixels in one bin: twice what an R32F counter holds exactly.
