@@ -1,12 +1,16 @@
-//! Mutation test of the barrier planner: for the smoke frame (MSAA raster + resolve, compute,
-//! transfers, host readback), delete each planned barrier in turn and run two frames under
-//! validation with synchronization validation. Every barrier must be caught by some message
-//! (a SYNC-HAZARD, or a layout error when it carried a transition) unless it is one the
-//! specification requires but sync validation does not track; those are listed with the
-//! reason. The report goes to stderr and to target/barrier-mutation.txt.
+//! Mutation test of the barrier planner, over every built-in scene's frame: delete each planned
+//! barrier in turn and run two frames under validation with synchronization validation, on a
+//! fresh context (so no message of one mutation, and no duplicate-message limit, leaks into
+//! the next). A barrier is caught only by a synchronization message (SYNC-HAZARD-*) that names
+//! the deleted barrier's resource by its debug name, or by a layout message that names the
+//! resource or one of the barrier's image layouts; any other message does not count. A barrier
+//! no message catches must be one the specification requires but validation does not track;
+//! those are kept with the reason, counted, and listed. Reports go to stderr and to
+//! target/barrier-mutation/<scene>.txt.
+mod support;
 use rendergraph::{Access, Plan};
 use whiteout_engine::context::{Context, ContextDesc};
-use whiteout_engine::frame::{FrameParams, Target, HDR_BYTES, LDR_BYTES};
+use whiteout_engine::frame::{FrameParams, Target, LDR_BYTES};
 use whiteout_engine::memory::Buffer;
 use whiteout_engine::renderer::{compile, SceneObjects};
 
@@ -60,54 +64,91 @@ fn describe(plan: &Plan, at: Where, kind: Kind) -> String {
             let x = &b.buffers[k];
             format!("buffer {} {:?}/{:?} -> {:?}/{:?}", plan.resources[x.buffer.0 as usize].name, x.src_stage, x.src_access, x.dst_stage, x.dst_access)
         }
-        Kind::Memory(k) => format!("memory barrier {k}"),
+        Kind::Memory(k) => {
+            let x = &b.memory[k];
+            format!("memory barrier (aliasing) for {} {:?}/{:?} -> {:?}/{:?}", plan.resources[x.resource.0 as usize].name, x.src_stage, x.src_access, x.dst_stage, x.dst_access)
+        }
     };
     format!("{place}: {what}")
 }
 
+/// Why validation 1.3.239 cannot catch a deleted barrier that the specification requires.
+const HOST_READBACK: &str = "host visibility of a readback (HOST/HOST_READ): the spec requires it before the host reads, but sync validation does not track host accesses";
+const CROSS_FRAME: &str = "orders a persistent import (state a previous or next frame also reads or writes) against that other frame's use, another queue submission: sync validation 1.3.239 finds hazards within a submission only";
+const DYNAMIC_RENDERING: &str = "orders an access as a dynamic-rendering attachment (vkCmdBeginRendering's load, the draws' attachment writes, its store) with no layout change to check: synchronization validation 1.3.239 does not track dynamic-rendering attachments (Vulkan-ValidationLayers added that in PR #6860, late 2023), and core validation does not check an attachment's current layout against VkRenderingAttachmentInfo::imageLayout";
+const COVERED: &str = "a global memory barrier in the same batch (another buffer's first use in aliased memory) orders the same stages and makes the same writes available, but makes them visible only to its own destination accesses, not to this read: the spec still requires this barrier, and sync validation 1.3.239 accepts a read ordered that way";
+const SORT: &str = "orders particle_keys' writes of particle_order before the bitonic sort's dispatches: validation 1.3.239 reports no hazard on the sort shaders' storage-buffer accesses (deleting the sort's own barriers between its dispatches is not reported either; `particles::sort` checks those on the command list)";
+
 /// Why a barrier that no message catches is still required, or None if it must be caught.
 fn untracked_reason(plan: &Plan, at: Where, kind: Kind) -> Option<&'static str> {
-    let mut p = plan.clone();
-    let b = batch_mut(&mut p, at);
+    let b = match at {
+        Where::Pass(i) => &plan.passes[i].barriers,
+        Where::Final => &plan.final_barriers,
+    };
+    let attachment = ash::vk::AccessFlags2::COLOR_ATTACHMENT_READ
+        | ash::vk::AccessFlags2::COLOR_ATTACHMENT_WRITE
+        | ash::vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
+        | ash::vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE;
     match kind {
-        Kind::Buffer(k) if b.buffers[k].dst_access.contains(Access::HostRead.info().access) => {
-            Some("host visibility of a readback (HOST/HOST_READ): the spec requires it before the host reads, but sync validation does not track host accesses")
-        }
-        Kind::Buffer(k) if crosses_frames(plan, at, b.buffers[k].buffer) => {
-            Some("orders a persistent import (the tone map's adaptation state) against its use by the previous or next frame, which is another queue submission: sync validation 1.3.239 finds hazards within a submission only")
-        }
-        Kind::Image(k) if b.images[k].old_layout == ash::vk::ImageLayout::UNDEFINED && discarded_clear(plan, at, b.images[k].image) => {
-            Some("layout transition of a cleared, discarded (store DONT_CARE) attachment out of UNDEFINED: the spec requires the attachment to be in VkRenderingAttachmentInfo::imageLayout, but validation 1.3.239 does not report such an attachment left in UNDEFINED")
+        Kind::Buffer(k) if b.buffers[k].dst_access.contains(Access::HostRead.info().access) => Some(HOST_READBACK),
+        Kind::Buffer(k) if crosses_frames(plan, at, b.buffers[k].buffer) => Some(CROSS_FRAME),
+        Kind::Buffer(_) if matches!(at, Where::Pass(i) if plan.passes[i].name == "particles_sort") => Some(SORT),
+        Kind::Buffer(k) if covered_by_memory_barrier(b, &b.buffers[k]) => Some(COVERED),
+        Kind::Image(k) => {
+            let x = &b.images[k];
+            let same_layout = x.old_layout == x.new_layout;
+            let touches_attachment = (x.src_access | x.dst_access).intersects(attachment);
+            let from_undefined_into_attachment = x.old_layout == ash::vk::ImageLayout::UNDEFINED && attachment_of(plan, at, x.image);
+            let extends_an_attachment_write = same_layout && x.src_access.is_empty() && last_writer_drew_it(plan, at, x.image);
+            ((same_layout && touches_attachment) || from_undefined_into_attachment || extends_an_attachment_write).then_some(DYNAMIC_RENDERING)
         }
         _ => None,
     }
 }
 
-/// Whether a buffer barrier at `at` pairs this frame's access with another frame's: the
-/// end-of-frame transition of a buffer that frames read and write (not a host readback), or
-/// the first barrier of such a buffer in the frame.
+/// Whether a global memory barrier of the same batch orders `x`'s stages and makes its writes
+/// available (its destination accesses may differ).
+fn covered_by_memory_barrier(batch: &rendergraph::BarrierBatch, x: &rendergraph::BufferBarrier) -> bool {
+    batch.memory.iter().any(|m| m.src_stage.contains(x.src_stage) && m.src_access.contains(x.src_access) && m.dst_stage.contains(x.dst_stage))
+}
+
+/// Whether the barrier at `at` is the first of the frame (or the last) for an imported,
+/// written buffer: its other side is the previous (or next) frame.
 fn crosses_frames(plan: &Plan, at: Where, buffer: rendergraph::ResourceId) -> bool {
-    let persistent = plan.final_barriers.buffers.iter().any(|b| b.buffer == buffer && !b.dst_access.contains(Access::HostRead.info().access));
+    let r = &plan.resources[buffer.0 as usize];
+    let written = plan.passes.iter().any(|p| p.uses.iter().any(|u| u.resource == buffer && u.writes.is_some()));
+    if !(r.imported && written) {
+        return false;
+    }
     match at {
-        Where::Final => persistent,
-        Where::Pass(i) => persistent && !plan.passes[..i].iter().any(|p| p.barriers.buffers.iter().any(|b| b.buffer == buffer)),
+        Where::Final => true,
+        Where::Pass(i) => !plan.passes[..i].iter().any(|p| p.barriers.buffers.iter().any(|b| b.buffer == buffer)),
     }
 }
 
-/// Whether `image` is an attachment of the pass at `at` that is cleared and not stored.
-fn discarded_clear(plan: &Plan, at: Where, image: rendergraph::ResourceId) -> bool {
+/// Whether `image` is a colour, resolve or depth attachment of the pass at `at`.
+fn attachment_of(plan: &Plan, at: Where, image: rendergraph::ResourceId) -> bool {
     let Where::Pass(i) = at else { return false };
     let Some(r) = &plan.passes[i].rendering else { return false };
-    let dont_care = ash::vk::AttachmentStoreOp::DONT_CARE;
-    let clear = |l: &rendergraph::LoadOp| matches!(l, rendergraph::LoadOp::Clear(_) | rendergraph::LoadOp::ClearDepth(_));
-    r.color.iter().any(|c| c.image == image && c.store == dont_care && clear(&c.load))
-        || r.depth.as_ref().is_some_and(|d| d.image == image && d.store == dont_care && clear(&d.load))
+    r.color.iter().any(|c| c.image == image || c.resolve == Some(image)) || r.depth.as_ref().is_some_and(|d| d.image == image)
 }
 
-/// Runs two frames with `mutate` applied to the compiled plan; returns the validation messages.
-fn run(mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
+/// Whether the last pass before `at` that wrote `image` wrote it as an attachment (a write
+/// sync validation 1.3.239 does not see, so a later read without the barrier is no hazard to it).
+fn last_writer_drew_it(plan: &Plan, at: Where, image: rendergraph::ResourceId) -> bool {
+    let end = match at {
+        Where::Pass(i) => i,
+        Where::Final => plan.passes.len(),
+    };
+    let writer = (0..end).rev().find(|&j| plan.passes[j].uses.iter().any(|u| u.resource == image && u.writes.is_some()));
+    writer.is_some_and(|j| attachment_of(plan, Where::Pass(j), image))
+}
+
+/// Runs two frames of `scene` with `mutate` applied to the compiled plan, on a fresh context;
+/// returns the unmutated plan and every validation message, teardown's included.
+fn run(scene: &whiteout_engine::scene::Scene, mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
-    let mut objects = SceneObjects::new(&ctx, &smoke_scene()).unwrap();
+    let mut objects = SceneObjects::new(&ctx, scene).unwrap();
     let (mut graph, outputs) = objects.build(Target::Capture, Default::default(), W, H);
     let mut plan = compile(&ctx, &graph).unwrap();
     let original = plan.clone();
@@ -116,14 +157,20 @@ fn run(mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     let mut exec = rendergraph::executor::Executor::new(&gpu, &mut ctx.allocator(), &mut graph, plan).unwrap();
     let (usage, loc) = (ash::vk::BufferUsageFlags::TRANSFER_DST, gpu_allocator::MemoryLocation::GpuToCpu);
     let ldr = Buffer::new(&ctx, "ldr_readback", (W * H) as u64 * LDR_BYTES, usage, loc).unwrap();
-    let hdr = Buffer::new(&ctx, "hdr_readback", (W * H) as u64 * HDR_BYTES, usage, loc).unwrap();
+    let hdr = Buffer::new(&ctx, "hdr_readback", (W * H) as u64 * whiteout_engine::color::bytes(scene.scene_colour), usage, loc).unwrap();
+    let sh = outputs.sh_readback.map(|(_, size)| Buffer::new(&ctx, "sh_readback", size, usage, loc).unwrap());
     objects.bind_static(&mut exec, &outputs);
     exec.bind_buffer(outputs.ldr_readback.unwrap(), ldr.buffer);
     exec.bind_buffer(outputs.hdr_readback.unwrap(), hdr.buffer);
+    if let (Some((id, _)), Some(b)) = (outputs.sh_readback, &sh) {
+        exec.bind_buffer(id, b.buffer);
+    }
     let slot = ctx.frame_slot("mutation").unwrap();
+    let mut prev: Option<FrameParams> = None;
     for k in 0..2 {
         ctx.begin_frame(&slot).unwrap();
-        let params = FrameParams { time: k as f64 / 30.0, width: W, height: H, ..Default::default() };
+        let params = FrameParams::at(scene, k as f64 / 30.0, W, H, prev.as_ref());
+        prev = Some(params);
         let state = objects.prepare_frame(&params).unwrap();
         exec.record(&gpu, slot.cmd, &state).unwrap();
         ctx.submit_frame(&slot, None, None).unwrap();
@@ -133,24 +180,76 @@ fn run(mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     exec.destroy(&gpu, &mut ctx.allocator());
     ldr.destroy(&ctx);
     hdr.destroy(&ctx);
+    if let Some(b) = sh {
+        b.destroy(&ctx);
+    }
     objects.destroy(&ctx);
-    (original, ctx.validation_messages())
+    (original, ctx.finish().messages)
 }
 
 fn message_id(m: &str) -> String {
     m.split_whitespace().nth(1).unwrap_or(m).trim_end_matches(':').to_string()
 }
 
-#[test]
-fn every_planned_barrier_is_needed_and_caught_when_deleted() {
-    let (plan, clean) = run(|_| {});
-    assert!(clean.is_empty(), "the unmutated frame must be clean: {clean:#?}");
+/// What a deleted barrier's catching message must name: its resource's debug name and, for
+/// an image, its layouts.
+struct Named<'a> {
+    resource: &'a str,
+    layouts: Vec<String>,
+}
+
+fn named<'a>(plan: &'a Plan, at: Where, kind: Kind) -> Named<'a> {
+    let b = match at {
+        Where::Pass(i) => &plan.passes[i].barriers,
+        Where::Final => &plan.final_barriers,
+    };
+    match kind {
+        Kind::Image(k) => {
+            let x = &b.images[k];
+            let layouts = [x.old_layout, x.new_layout].iter().map(|l| layout_name(*l)).collect();
+            Named { resource: &plan.resources[x.image.0 as usize].name, layouts }
+        }
+        Kind::Buffer(k) => Named { resource: &plan.resources[b.buffers[k].buffer.0 as usize].name, layouts: Vec::new() },
+        Kind::Memory(k) => Named { resource: &plan.resources[b.memory[k].resource.0 as usize].name, layouts: Vec::new() },
+    }
+}
+
+/// `VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL` for COLOR_ATTACHMENT_OPTIMAL, as the layer
+/// writes layouts.
+fn layout_name(l: ash::vk::ImageLayout) -> String {
+    format!("VK_IMAGE_LAYOUT_{l:?}")
+}
+
+/// Whether `m` catches the deletion: a synchronization hazard on the resource (named in the
+/// layer's `[name]` form), or a layout message naming the resource or one of its layouts.
+fn catches(m: &str, t: &Named) -> bool {
+    let id = message_id(m);
+    let names_resource = !t.resource.is_empty() && m.contains(&format!("[{}]", t.resource));
+    let sync = id.starts_with("SYNC-HAZARD-");
+    let layout = id.contains("Layout") || id.contains("layout");
+    (sync && names_resource) || (layout && (names_resource || t.layouts.iter().any(|l| m.contains(l.as_str()))))
+}
+
+/// The mutation report of one scene.
+#[derive(Default)]
+struct Report {
+    text: String,
+    barriers: usize,
+    caught: usize,
+    exempt: Vec<&'static str>,
+    missed: Vec<String>,
+}
+
+fn mutate_every_barrier(name: &str) -> Report {
+    let (dir, _) = support::built_in_scenes();
+    let scene = whiteout_engine::scene::Scene::load(&dir.join(format!("{name}.toml"))).unwrap();
+    let (plan, clean) = run(&scene, |_| {});
+    assert!(clean.is_empty(), "{name}: the unmutated frame must be clean: {clean:#?}");
     let barriers = all_barriers(&plan);
-    assert!(barriers.len() >= 5, "the smoke frame plans {} barriers", barriers.len());
-    let mut report = String::from("barrier mutation report (smoke frame, 2 frames per mutation)\n");
-    let mut uncaught = Vec::new();
+    let mut r = Report { barriers: barriers.len(), ..Default::default() };
+    r.text = format!("barrier mutation report ({name} frame, {W}x{H}, 2 frames per mutation)\n");
     for &(at, kind) in &barriers {
-        let (_, messages) = run(|p| {
+        let (_, messages) = run(&scene, |p| {
             let b = batch_mut(p, at);
             match kind {
                 Kind::Image(k) => drop(b.images.remove(k)),
@@ -159,23 +258,69 @@ fn every_planned_barrier_is_needed_and_caught_when_deleted() {
             }
         });
         let what = describe(&plan, at, kind);
-        match (messages.first(), untracked_reason(&plan, at, kind)) {
-            (Some(m), _) => report += &format!("caught  {what}\n        by {}\n", message_id(m)),
-            (None, Some(why)) => report += &format!("kept    {what}\n        uncaught: {why}\n"),
+        let t = named(&plan, at, kind);
+        match (messages.iter().find(|m| catches(m, &t)), untracked_reason(&plan, at, kind)) {
+            (Some(m), _) => {
+                r.caught += 1;
+                r.text += &format!("caught  {what}\n        by {}\n", message_id(m));
+            }
+            (None, Some(why)) => {
+                r.text += &format!("kept    {what}\n        uncaught: {why}\n");
+                r.exempt.push(why);
+            }
             (None, None) => {
-                report += &format!("MISSED  {what}\n");
-                uncaught.push(what);
+                // MUTATION_VERBOSE=1 writes the messages whole.
+                let others: Vec<String> = messages.iter().map(|m| if std::env::var_os("MUTATION_VERBOSE").is_some() { m.clone() } else { message_id(m) }).collect();
+                r.text += &format!("MISSED  {what}\n        messages that do not name it: {others:?}\n");
+                r.missed.push(what);
             }
         }
     }
-    eprintln!("{report}");
-    let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/barrier-mutation.txt");
-    let _ = std::fs::create_dir_all(out.parent().unwrap());
-    let _ = std::fs::write(&out, &report);
-    assert!(uncaught.is_empty(), "barriers nobody catches (redundant, or a missing reason): {uncaught:#?}\n{report}");
+    r.text += &format!("{} barriers: {} caught, {} exempt, {} missed\n", r.barriers, r.caught, r.exempt.len(), r.missed.len());
+    for (why, label) in [(HOST_READBACK, "host readback"), (CROSS_FRAME, "across frames"), (DYNAMIC_RENDERING, "dynamic-rendering attachment"), (COVERED, "covered by an aliasing barrier"), (SORT, "bitonic sort")] {
+        r.text += &format!("  exempt, {label}: {}\n", r.exempt.iter().filter(|w| **w == why).count());
+    }
+    r
 }
 
-fn smoke_scene() -> whiteout_engine::scene::Scene {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes/smoke.toml");
-    whiteout_engine::scene::Scene::load(&p).unwrap()
+fn check_scene(name: &str) {
+    let r = mutate_every_barrier(name);
+    eprintln!("{}", r.text);
+    let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../target/barrier-mutation/{name}.txt"));
+    let _ = std::fs::create_dir_all(out.parent().unwrap());
+    let _ = std::fs::write(&out, &r.text);
+    assert!(r.barriers >= 5, "{name}: the frame plans only {} barriers", r.barriers);
+    assert!(r.missed.is_empty(), "{name}: barriers nobody catches (redundant, or a missing reason): {:#?}\n{}", r.missed, r.text);
+}
+
+macro_rules! scene_tests {
+    ($($test:ident => $scene:literal),* $(,)?) => {
+        $(
+            #[test]
+            fn $test() {
+                check_scene($scene);
+            }
+        )*
+
+        /// Every built-in scene has its mutation test above.
+        #[test]
+        fn every_built_in_scene_is_mutated() {
+            let (_, names) = support::built_in_scenes();
+            let tested = [$($scene),*];
+            for n in &names {
+                assert!(tested.contains(&n.as_str()), "no barrier mutation test for scene {n}");
+            }
+        }
+    };
+}
+
+scene_tests! {
+    smoke_barriers_are_each_caught_when_deleted => "smoke",
+    lighting_barriers_are_each_caught_when_deleted => "lighting",
+    lightmap_barriers_are_each_caught_when_deleted => "lightmap",
+    tonemap_barriers_are_each_caught_when_deleted => "tonemap",
+    prt_barriers_are_each_caught_when_deleted => "prt",
+    particles_barriers_are_each_caught_when_deleted => "particles",
+    hair_barriers_are_each_caught_when_deleted => "hair",
+    whiteout_barriers_are_each_caught_when_deleted => "whiteout",
 }

@@ -134,6 +134,9 @@ pub struct BufferBarrier {
 /// used earlier in the frame: the hazard is on the memory, not on either buffer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct MemoryBarrier {
+    /// The buffer whose first use in aliased memory this orders after the range's previous
+    /// occupants (the barrier itself is global: aliased buffers share no buffer handle).
+    pub resource: ResourceId,
     pub src_stage: vk::PipelineStageFlags2,
     pub src_access: vk::AccessFlags2,
     pub dst_stage: vk::PipelineStageFlags2,

@@ -241,7 +241,7 @@ fn first_use(
         });
         after_transition(t, want);
     } else if !src_stage.is_empty() {
-        batch.memory.push(MemoryBarrier { src_stage, src_access, dst_stage: want.stage, dst_access: want.access });
+        batch.memory.push(MemoryBarrier { resource: r, src_stage, src_access, dst_stage: want.stage, dst_access: want.access });
     }
 }
 
