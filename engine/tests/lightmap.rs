@@ -1,12 +1,15 @@
 //! Light maps on the GPU: the procedural room drawn with a light map of one constant per face
-//! shows each face's own constant (times the albedo) and nothing else lights it; the built-in
-//! room's baked light map is reproducible from its f64 bake.
+//! shows each face's own constant (times the albedo) and nothing else lights it; drawn with the
+//! f64 bake of a point light, every pixel shows the bake, bilinearly filtered at the light-map
+//! coordinate the pixel sees, over thousands of texels of all five tiles; the built-in room's
+//! baked light map is reproducible from its f64 bake.
 mod support;
 use glam::DVec3;
+use std::collections::HashSet;
 use std::path::Path;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
-use whiteout_engine::lighting::lightmap::{bake_point_light_f64, constant_tiles, write_exr};
+use whiteout_engine::lighting::lightmap::{bake_point_light_f64, constant_tiles, room, write_exr};
 use whiteout_engine::scene::Scene;
 use whiteout_engine::techniques::forward::LIGHTMAP_SIZE;
 
@@ -63,13 +66,201 @@ fov_deg = 60.0
     support::finish_clean(ctx);
 }
 
+/// The built-in room's light (`demo/scenes/lightmap_room.exr` is its bake): off-centre, near the
+/// ceiling, so each wall sees it at angles and distances that vary across the wall.
+const LIGHT: [f64; 3] = [0.3, 1.4, -0.4];
+const INTENSITY: [f64; 3] = [6.0, 5.4, 4.6];
+
+/// A face of the room as drawn: its first corner, its two edges (corner 1 − corner 0, corner 3 −
+/// corner 0), its inward normal, and the light-map uv at corner 0 and along each edge, all from
+/// the mesh the GPU draws (`room`), in f64.
+struct Quad {
+    origin: DVec3,
+    du: DVec3,
+    dv: DVec3,
+    normal: DVec3,
+    uv0: [f64; 2],
+    uv_du: [f64; 2],
+    uv_dv: [f64; 2],
+}
+
+/// The light map, drawn: the room lit only by the f64 bake of a point light (no light in the
+/// scene, no ambient, no fog). A pixel whose whole footprint sees one face shows albedo/π · E,
+/// with E the bilinear filter of the light map at the light-map coordinate of the pixel centre,
+/// which is found here by casting the pixel's ray at the mesh's faces and interpolating their
+/// uv. The check is against the f64 bake itself, at thousands of pixels over all five tiles: a
+/// light map uploaded transposed, flipped, shifted by a texel or read from another tile shows a
+/// different value (neighbouring texels differ by ~5–10% of E, far more than the tolerance).
+#[test]
+fn pixels_show_the_f64_bake_filtered_where_they_see_it() {
+    let dir = std::env::temp_dir().join(format!("whiteout-lightmap-bake-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (w, h) = LIGHTMAP_SIZE;
+    let bake = bake_point_light_f64(4.0, DVec3::from(LIGHT), INTENSITY, w, h);
+    write_exr(&dir.join("bake.exr"), &bake, w, h).unwrap();
+    // float16- and f32-exact albedo, so the shader's albedo/π·E has no rounding in the albedo.
+    let albedo = [0.75f64, 0.5, 0.25];
+    let text = r#"
+[scene]
+name = "room_bake"
+background = [0.0, 0.0, 0.0]
+ambient = [0.0, 0.0, 0.0]
+[[mesh]]
+name = "room"
+room = { size = 4.0 }
+lightmap = "bake.exr"
+albedo = [0.75, 0.5, 0.25]
+[[instance]]
+mesh = "room"
+[[camera]]
+name = "c"
+position = [0.0, 0.0, 5.0]
+target = [0.0, 0.0, 0.0]
+fov_deg = 60.0
+"#;
+    let scene = Scene::parse("room_bake.toml", text, &dir).unwrap();
+    let (width, height) = (320u32, 180u32);
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let limits = ctx.properties.limits;
+    let req = CaptureRequest::new(scene, width, height);
+    let (frame, _) = render_frames(&ctx, &req).unwrap();
+
+    // The faces as the GPU draws them: the room mesh the scene's `room` builds, 4 corners a face.
+    let mesh = room(4.0, w, h);
+    let d = |v: [f32; 3]| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64);
+    let quads: Vec<Quad> = mesh
+        .vertices
+        .chunks_exact(4)
+        .map(|q| {
+            let uv = |k: usize| [q[k].uv1[0] as f64, q[k].uv1[1] as f64];
+            let (uv0, uv1, uv3) = (uv(0), uv(1), uv(3));
+            Quad {
+                origin: d(q[0].position),
+                du: d(q[1].position) - d(q[0].position),
+                dv: d(q[3].position) - d(q[0].position),
+                normal: d(q[0].normal).normalize(),
+                uv0,
+                uv_du: [uv1[0] - uv0[0], uv1[1] - uv0[1]],
+                uv_dv: [uv3[0] - uv0[0], uv3[1] - uv0[1]],
+            }
+        })
+        .collect();
+    assert_eq!(quads.len(), 5);
+    // The camera (camera::look_at_rh and perspective_vk): eye (0, 0, 5) looking down −z with +y
+    // up, so view axes are world axes; pixel (x, y) at NDC (2x/W − 1, 2y/H − 1), y down.
+    let eye = DVec3::new(0.0, 0.0, 5.0);
+    let tan = (30.0f64).to_radians().tan();
+    let aspect = width as f64 / height as f64;
+    let ray = |x: f64, y: f64| DVec3::new((2.0 * x / width as f64 - 1.0) * aspect * tan, -(2.0 * y / height as f64 - 1.0) * tan, -1.0);
+    // The nearest face the ray meets from inside, and the light-map texel coordinate there
+    // (texel centres at integers: x = u·w − 0.5, y = v·h − 0.5).
+    let hit = |r: DVec3| -> Option<(usize, [f64; 2])> {
+        let mut best: Option<(f64, usize, [f64; 2])> = None;
+        for (k, q) in quads.iter().enumerate() {
+            let den = r.dot(q.normal);
+            if den >= 0.0 {
+                continue;
+            }
+            let s = (q.origin - eye).dot(q.normal) / den;
+            let p = eye + r * s - q.origin;
+            let (a, b) = (p.dot(q.du) / q.du.length_squared(), p.dot(q.dv) / q.dv.length_squared());
+            if s > 0.0 && (0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b) && best.is_none_or(|(t, _, _)| s < t) {
+                let uv = [0, 1].map(|c| q.uv0[c] + a * q.uv_du[c] + b * q.uv_dv[c]);
+                best = Some((s, k, [uv[0] * w as f64 - 0.5, uv[1] * h as f64 - 0.5]));
+            }
+        }
+        best.map(|(_, k, t)| (k, t))
+    };
+    let texel = |i: usize, j: usize, c: usize| bake[j * w + i][c];
+
+    // Tolerance, per pixel and channel, for E (the shader's radiance is albedo/π·E):
+    //  - storage: the bake is written as f32 and uploaded as float16 (round to nearest), each
+    //    texel within (2⁻²⁴ + 2⁻¹¹)·|T| of the bake, so the filter of the stored map is within
+    //    that times max|T| of the filter of the bake;
+    //  - filter weights: the sampler's fractional position has `subTexelPrecisionBits` b bits,
+    //    so each weight is off by ≤ 2⁻ᵇ; the bilinear interpolant is linear in each weight, off
+    //    by ≤ 2⁻ᵇ·(D_x + D_y), D the largest difference of neighbouring texels around;
+    //  - position: the rasterizer snaps vertices to 2^−`subPixelPrecisionBits` pixel, and the
+    //    f32 transforms and interpolation add ≲ 1e-5 pixel and ≲ 1e-4 texel: the light-map
+    //    coordinate is off by ≤ (2^−sp + 2⁻¹²) pixel × its pixel Jacobian + 1e-4 texel, which
+    //    moves the interpolant by ≤ that × D (per axis);
+    //  - the filter's and shader's f32 arithmetic: ≤ 8u·max|T| and 8u of the value (albedo/π,
+    //    exp(−0) of the fog, which GLSL allows a few ulps);
+    //  - the float16 colour target and the resolve: two roundings, ≤ 1 ulp (2⁻¹⁰ relative)
+    //    each, either rounding mode.
+    // No smoothness of E is assumed: the reference is the filter of the bake's own texels.
+    let (sub_texel, sub_pixel) = (2f64.powi(-(limits.sub_texel_precision_bits as i32)), 2f64.powi(-(limits.sub_pixel_precision_bits as i32)));
+    let u32_ = f64::from(f32::EPSILON) / 2.0;
+    let margin = 0.75;
+    let mut seen: Vec<HashSet<(usize, usize)>> = vec![HashSet::new(); 5];
+    let (mut checked, mut worst) = (0usize, (0.0f64, String::new()));
+    for py in 0..height as usize {
+        for px in 0..width as usize {
+            let (cx, cy) = (px as f64 + 0.5, py as f64 + 0.5);
+            let Some((k, [x, y])) = hit(ray(cx, cy)) else { continue };
+            // The whole pixel (and more) on face k: no MSAA sample sees another face.
+            let corners = [(-margin, -margin), (margin, -margin), (-margin, margin), (margin, margin)];
+            if !corners.iter().all(|&(ox, oy)| hit(ray(cx + ox, cy + oy)).is_some_and(|(f, _)| f == k)) {
+                continue;
+            }
+            let at = |ox: f64, oy: f64| hit(ray(cx + ox, cy + oy)).unwrap().1;
+            let (xr, xl, yd, yu) = (at(0.5, 0.0), at(-0.5, 0.0), at(0.0, 0.5), at(0.0, -0.5));
+            // Texel coordinates per pixel, per axis (|∂/∂px| + |∂/∂py|), with 10% over the secant.
+            let jac = [0, 1].map(|c| 1.1 * ((xr[c] - xl[c]).abs() + (yd[c] - yu[c]).abs()));
+            let shift = [0, 1].map(|c| (sub_pixel + 2f64.powi(-12)) * jac[c] + 1e-4);
+            let (i0, j0) = (x.floor() as usize, y.floor() as usize);
+            let (ax, ay) = (x - i0 as f64, y - j0 as f64);
+            seen[k].insert((i0, j0));
+            // The tile's block of the map (the uv rectangle is inset one texel in it): the
+            // neighbourhood for D stays in it, as the filter does.
+            let q = &quads[k];
+            let lo = [0, 1].map(|c| (q.uv0[c] + q.uv_du[c].min(0.0) + q.uv_dv[c].min(0.0)) * [w, h][c] as f64);
+            let hi = [0, 1].map(|c| (q.uv0[c] + q.uv_du[c].max(0.0) + q.uv_dv[c].max(0.0)) * [w, h][c] as f64);
+            let (bx0, bx1) = ((lo[0].round() as usize) - 1, (hi[0].round() as usize) + 1);
+            let (by0, by1) = ((lo[1].round() as usize) - 1, (hi[1].round() as usize) + 1);
+            assert!(i0 >= bx0 && i0 + 1 < bx1 && j0 >= by0 && j0 + 1 < by1, "face {k}: footprint ({i0}, {j0}) leaves its tile");
+            let got = &frame.hdr[(py * width as usize + px) * 4..][..3];
+            checked += 1;
+            for c in 0..3 {
+                let t = |i: usize, j: usize| texel(i, j, c);
+                let filtered = (1.0 - ay) * ((1.0 - ax) * t(i0, j0) + ax * t(i0 + 1, j0)) + ay * ((1.0 - ax) * t(i0, j0 + 1) + ax * t(i0 + 1, j0 + 1));
+                let (mut dx, mut dy, mut tmax) = (0.0f64, 0.0f64, 0.0f64);
+                for j in j0.saturating_sub(1).max(by0)..=(j0 + 2).min(by1 - 1) {
+                    for i in i0.saturating_sub(1).max(bx0)..=(i0 + 2).min(bx1 - 1) {
+                        tmax = tmax.max(t(i, j).abs());
+                        if i + 1 < bx1 && i < i0 + 2 {
+                            dx = dx.max((t(i + 1, j) - t(i, j)).abs());
+                        }
+                        if j + 1 < by1 && j < j0 + 2 {
+                            dy = dy.max((t(i, j + 1) - t(i, j)).abs());
+                        }
+                    }
+                }
+                let e_tol = (2f64.powi(-24) + 2f64.powi(-11)) * tmax + sub_texel * (dx + dy) + shift[0] * dx + shift[1] * dy + 8.0 * u32_ * tmax;
+                let want = albedo[c] / std::f64::consts::PI * filtered;
+                let tol = (albedo[c] / std::f64::consts::PI * e_tol + 8.0 * u32_ * want) * (1.0 + 2.0 * 2f64.powi(-10)) + 2.0 * 2f64.powi(-10) * want;
+                let err = (got[c].to_f64() - want).abs();
+                assert!(err <= tol, "pixel ({px}, {py}) on face {k}, light-map texel ({x:.3}, {y:.3}), channel {c}: {} vs the bake's {want} (error {err:e} > derived tolerance {tol:e})", got[c]);
+                if err / tol > worst.0 {
+                    worst = (err / tol, format!("pixel ({px}, {py}) face {k} channel {c}: error {err:e}, tolerance {tol:e}"));
+                }
+            }
+        }
+    }
+    let counts: Vec<usize> = seen.iter().map(HashSet::len).collect();
+    eprintln!("{checked} pixels checked; distinct texel footprints per face {counts:?}; worst error / tolerance {:.3} ({})", worst.0, worst.1);
+    // Every tile is sampled over hundreds of its texels (a tile is 62 × 62 of them).
+    assert!(counts.iter().all(|&n| n >= 300), "texels sampled per face: {counts:?}");
+    support::finish_clean(ctx);
+}
+
 /// The built-in lightmap scene's EXR is the f64 bake of its room and light; a missing one is
 /// written (and the test fails, so it is committed on purpose).
 #[test]
 fn built_in_room_light_map_is_its_f64_bake() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes/lightmap_room.exr");
     let (w, h) = LIGHTMAP_SIZE;
-    let baked = bake_point_light_f64(4.0, DVec3::new(0.3, 1.4, -0.4), [6.0, 5.4, 4.6], w, h);
+    let baked = bake_point_light_f64(4.0, DVec3::from(LIGHT), INTENSITY, w, h);
     if !path.exists() {
         write_exr(&path, &baked, w, h).unwrap();
         panic!("wrote missing {}; review and commit it", path.display());
