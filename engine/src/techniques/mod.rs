@@ -9,6 +9,7 @@ pub mod prt;
 pub mod shadow;
 pub mod skinning;
 pub mod sky;
+pub mod terrain;
 pub mod tonemap;
 
 /// Every technique the frame can have, in the order their passes are declared at each stage
