@@ -32,6 +32,9 @@ fn provoked_validation_error_is_counted_once() {
     let counts = ctx.validation_counts();
     assert_eq!(counts.errors, 1, "{:?}", ctx.validation_messages());
     assert!(ctx.validation_messages()[0].contains("VUID-VkBufferCreateInfo-size-00912"), "{:?}", ctx.validation_messages());
+    // Teardown adds nothing: the final report holds that one error and no other message.
+    let report = ctx.finish();
+    assert_eq!((report.counts.errors, report.counts.warnings, report.messages.len()), (1, 0, 1), "{:?}", report.messages);
 }
 
 #[test]

@@ -24,6 +24,7 @@ fn smoke_frames_run_with_zero_validation_messages() {
     // The torus is lit: some pixels are far brighter than the background clear colour.
     let bright = frame.ldr.chunks_exact(4).filter(|p| p[0] > 150).count();
     assert!(bright > 100, "only {bright} bright pixels: the mesh did not draw");
+    support::finish_clean(ctx);
 }
 
 /// The GPU computes in f32 and converts to UNORM8 with round-to-nearest (Vulkan allows the
@@ -146,4 +147,5 @@ fn a_float32_scene_colour_matches_the_float16_frame_within_one_code_value() {
     let worst = half.ldr.iter().zip(&full.ldr).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
     assert!(worst <= 1, "fp32 and fp16 frames differ by {worst} code values");
     assert!(full.ldr.chunks_exact(4).filter(|p| p[0] > 150).count() > 100, "the fp32 frame drew the torus");
+    support::finish_clean(ctx);
 }
