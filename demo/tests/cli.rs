@@ -192,6 +192,11 @@ fn whiteout_capture_matches_golden() {
 
 /// The tone-map scene is captured with its overlay on (histogram, ceilings, map, curve).
 #[test]
+fn terrain_capture_matches_golden() {
+    capture_matches_golden("terrain");
+}
+
+#[test]
 fn hair_capture_matches_golden() {
     capture_matches_golden("hair");
 }
@@ -213,7 +218,7 @@ fn tonemap_capture_matches_golden() {
 
 #[test]
 fn every_built_in_scene_has_a_golden_capture_test() {
-    let tested = ["hair", "lighting", "lightmap", "particles", "prt", "smoke", "tonemap", "whiteout"];
+    let tested = ["hair", "lighting", "lightmap", "particles", "prt", "smoke", "terrain", "tonemap", "whiteout"];
     assert_eq!(built_in_scenes(), tested, "add a *_capture_matches_golden test for each new scene");
 }
 

@@ -319,6 +319,7 @@ scene_tests! {
     lighting_barriers_are_each_caught_when_deleted => "lighting",
     lightmap_barriers_are_each_caught_when_deleted => "lightmap",
     tonemap_barriers_are_each_caught_when_deleted => "tonemap",
+    terrain_barriers_are_each_caught_when_deleted => "terrain",
     prt_barriers_are_each_caught_when_deleted => "prt",
     particles_barriers_are_each_caught_when_deleted => "particles",
     hair_barriers_are_each_caught_when_deleted => "hair",

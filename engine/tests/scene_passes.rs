@@ -17,6 +17,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("particles", &["shadow_map", "particles_sim", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "forward", "particles_keys", "particles_sort", "particles", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("prt", &["skinning", "shadow_map", "cube_capture", "sh_project", "sh_reduce_1", "prt_transfer", "sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr", "readback_sh"]),
     ("smoke", &["forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("terrain", &["shadow_map", "sky", "terrain", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("tonemap", &["sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "s_curve_lut", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("whiteout", &["skinning", "shadow_map", "cube_capture", "sh_project", "sh_reduce_1", "prt_transfer", "hair_cards", "particles_sim", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "forward", "hair", "particles_keys", "particles_sort", "particles", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr", "readback_sh"]),
 ];
@@ -42,6 +43,10 @@ fn each_built_in_scene_has_exactly_its_passes() {
             assert_eq!(scene.particles.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [particles]");
         }
         assert_eq!(scene.particles.is_some() || scene.hair.is_some(), live.contains(&"min_max_depth"), "{name}: min_max_depth exactly with particles or hair");
+        assert_eq!(scene.terrain.is_some(), live.contains(&"terrain"), "{name}: a terrain pass exactly when the scene has [terrain]");
+        for p in ["ice", "scene_copy"] {
+            assert!(!live.contains(&p), "{name}: no {p} pass without ice");
+        }
         for p in ["cube_capture", "sh_project", "prt_transfer"] {
             assert_eq!(scene.prt.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has a [prt] hero");
         }

@@ -35,7 +35,11 @@ float visibility(vec3 world, vec3 n, vec3 l) {
     n = cos_nl < 0.0 ? -n : n;
     float cos_theta = sqrt(max(1.0 - cos_nl * cos_nl, 0.0));
     vec4 clip = frame.shadow_view_proj * vec4(world, 1.0);
+#ifdef PCF_RADIUS
+    int r = PCF_RADIUS;  // a cheaper permutation's fixed kernel
+#else
     int r = int(frame.shadow.y);
+#endif
     float texel = frame.shadow.w * max(clip.w, 0.0);
     vec4 sc = shadow_coord(world + n * texel * ((float(r) + 1.0) * 1.41421356 * cos_theta + 0.25));
     if (sc.w == 0.0) {

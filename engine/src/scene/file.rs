@@ -28,6 +28,7 @@ pub struct SceneFile {
     #[serde(default)]
     pub emitter: Vec<super::particles::EmitterDef>,
     pub hair: Option<super::hair::HairDef>,
+    pub terrain: Option<Spanned<super::terrain::TerrainDef>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -10,6 +10,7 @@ mod particles;
 mod prt;
 mod script;
 mod shadow;
+mod terrain;
 mod sky;
 pub mod tone;
 mod validate;
@@ -22,6 +23,7 @@ pub use error::{line_col, SceneError};
 pub const MAX_INSTANCES: usize = 256;
 pub use file::{CeilingKind, WardLoopKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, Spin, Tone, ToneOperator, Torus};
 pub use shadow::{Shadow, ShadowKey, ShadowKind};
+pub use terrain::{valid_samples as terrain_samples_valid, Terrain};
 pub use sky::Sky;
 pub use hair::Hair;
 pub use particles::{Emitter, EmitterKind, Particles, ShadowLookup, MAX_PARTICLES};
@@ -142,6 +144,8 @@ pub struct Scene {
     pub particles: Option<Particles>,
     /// Hair cards on a skinned character (`[hair]`).
     pub hair: Option<Hair>,
+    /// Procedural mountains (`[terrain]`).
+    pub terrain: Option<Terrain>,
 }
 
 impl Scene {

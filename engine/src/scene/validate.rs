@@ -203,6 +203,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     };
     let sky = f.sky.as_ref().map(|s| super::sky::resolve(s, dir, &err)).transpose()?;
     let shadow = f.shadow.as_ref().map(|s| super::shadow::resolve(s, &err)).transpose()?;
+    let terrain = f.terrain.as_ref().map(|t| super::terrain::resolve(t, dir, &err)).transpose()?;
     let histogram = match &f.histogram {
         None => Default::default(),
         Some(h) => {
@@ -251,6 +252,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         shots,
         sky,
         shadow,
+        terrain,
     })
 }
 

@@ -43,6 +43,8 @@ pub struct ForwardInputs<'a> {
     /// The MSAA colour target, cleared to the background unless `load` (a sky was drawn first).
     pub msaa: ImageHandle,
     pub load: bool,
+    /// The MSAA depth a pass before (the terrain) drew, loaded; `None`: created and cleared.
+    pub depth: Option<ImageHandle>,
     /// The shadow light's depth map, when the scene has one.
     pub shadow: Option<&'a ImageHandle>,
     /// The skinning pass's vertex buffers.
@@ -108,8 +110,9 @@ impl Forward {
     /// Adds the `forward` pass (see [`ForwardInputs`]); returns the resolved single-sample HDR
     /// image, the light maps' ids and the MSAA depth (soft particles read it).
     pub fn add_passes(&self, g: &mut FrameGraph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>, ImageHandle) {
-        let ForwardInputs { mut msaa, load, shadow, skinned, lightmaps, draws, frame, hero, width, height } = inputs;
-        let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES));
+        let ForwardInputs { mut msaa, load, depth, shadow, skinned, lightmaps, draws, frame, hero, width, height } = inputs;
+        let depth_load = if depth.is_some() { LoadOp::Load } else { LoadOp::ClearDepth(1.0) };
+        let mut depth = depth.unwrap_or_else(|| g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES)));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(self.hdr_format, width, height));
         let pipeline = self.pipeline;
         let shadow_binding = shadow.map(|h| Binding::Sampled { binding: 1, image: h.id(), sampler: self.shadow_sampler });
@@ -117,7 +120,7 @@ impl Forward {
         let [r, gr, b] = self.background;
         let mut pass = g.add_pass("forward", PassKind::Raster);
         pass.color_attachment(&mut msaa, if load { LoadOp::Load } else { LoadOp::Clear([r, gr, b, 1.0]) });
-        pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
+        pass.depth_attachment(&mut depth, depth_load);
         pass.resolve_into(&msaa, &mut hdr);
         if let Some(h) = shadow {
             pass.read_image(h, Access::SampledRead(Stage::Fragment));
@@ -237,7 +240,7 @@ impl Technique for Forward {
         let Some(msaa) = bb.scene_colour_msaa.take() else { return };
         let hero = bb.hero.as_ref().zip(bb.sh.as_ref().map(|s| &s.buffer));
         let (width, height) = (bb.width, bb.height);
-        let inputs = ForwardInputs { msaa, load: bb.scene_colour_drawn, shadow: bb.shadow_map.as_ref(), skinned: &bb.skinned, lightmaps: &bb.lightmaps, draws: bb.geometry.draws(), frame: &bb.frame_constants, hero, width, height };
+        let inputs = ForwardInputs { msaa, load: bb.scene_colour_drawn, depth: bb.scene_depth.take(), shadow: bb.shadow_map.as_ref(), skinned: &bb.skinned, lightmaps: &bb.lightmaps, draws: bb.geometry.draws(), frame: &bb.frame_constants, hero, width, height };
         let (hdr, _, depth) = Forward::add_passes(self, g, inputs);
         bb.hdr = Some(hdr);
         bb.scene_depth = Some(depth);

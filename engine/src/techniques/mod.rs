@@ -19,6 +19,7 @@ pub const REGISTRY: &[(&str, crate::seam::Make)] = &[
     ("skinning", skinning::make),
     ("shadow", shadow::make),
     ("sky", sky::make),
+    ("terrain", terrain::make),
     ("prt", prt::passes::make),
     ("hair", particles::hair::make),
     ("particles", particles::passes::make),

@@ -44,10 +44,7 @@ impl HeightMap {
     }
 }
 
-/// Whether `samples` is 2^n + 1 with 2 ≤ 2^n ≤ 8192.
-pub fn valid_samples(samples: usize) -> bool {
-    samples >= 3 && samples <= 8193 && (samples - 1).is_power_of_two()
-}
+pub use crate::scene::terrain_samples_valid as valid_samples;
 
 /// The height map of `p`, `samples` per side: noise evaluated in f64 at each grid point's
 /// position in [0, 1]², then normalised. Same parameters, same bits, on every machine.

@@ -8,11 +8,12 @@
 use super::height::HeightMap;
 
 /// The world extent of a terrain: `size` metres on a side, centred on the origin, heights
-/// 0..=`height` metres.
+/// `base`..=`base` + `height` metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Extent {
     pub size: f64,
     pub height: f64,
+    pub base: f64,
 }
 
 /// One terrain vertex: position, normal and tangent from the height map's central differences
@@ -77,12 +78,12 @@ fn position(map: &HeightMap, e: Extent, i: usize, j: usize) -> [f32; 3] {
     let last = (map.samples - 1) as f64;
     let x = (i as f64 / last - 0.5) * e.size;
     let z = (j as f64 / last - 0.5) * e.size;
-    [x as f32, (map.at(i as isize, j as isize) as f64 * e.height) as f32, z as f32]
+    [x as f32, (e.base + map.at(i as isize, j as isize) as f64 * e.height) as f32, z as f32]
 }
 
 /// Normal and tangent (along +x, w = handedness +1) at grid point (i, j) from central
-/// differences of the height map, in f64.
-fn frame(map: &HeightMap, e: Extent, i: usize, j: usize) -> ([f32; 3], [f32; 4]) {
+/// differences of the height map, in f64 (the generated normal map holds these normals).
+pub fn frame(map: &HeightMap, e: Extent, i: usize, j: usize) -> ([f32; 3], [f32; 4]) {
     let (i, j) = (i as isize, j as isize);
     let cell = e.size / (map.samples - 1) as f64;
     let h = |a: isize, b: isize| map.at(a, b) as f64 * e.height;
@@ -183,7 +184,7 @@ mod tests {
     use super::*;
     use std::collections::HashMap;
 
-    const E: Extent = Extent { size: 400.0, height: 60.0 };
+    const E: Extent = Extent { size: 400.0, height: 60.0, base: 0.0 };
 
     fn map() -> HeightMap {
         generate(&NoiseParams { seed: 11, octaves: 5, frequency: 2.0, ridged: true }, 129)
