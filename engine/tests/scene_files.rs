@@ -249,3 +249,23 @@ fn shadow_normal_offset_defaults_to_the_least_offset_and_is_range_checked() {
         assert_eq!(e.lines().count(), 1, "{e}");
     }
 }
+
+#[test]
+fn terrain_blocks_are_checked_and_placed() {
+    let t = parse(&format!("{GOOD}\n[terrain]\nseed = 3\n")).unwrap().terrain.unwrap();
+    assert_eq!((t.seed, t.samples, t.chunk, t.ridged), (3, 257, 32, true));
+    for (bad, says) in [
+        ("samples = 256", "samples 256: expected 2^n + 1"),
+        ("chunk = 24", "chunk 24: expected a power of two"),
+        ("noise = \"perlin\"", "noise \"perlin\": expected \"ridged\" or \"fbm\""),
+        ("slope_rock = 0.9", "slope_rock < slope_snow"),
+        ("heightmap = \"no-such-map.png\"", "no-such-map.png: no such file"),
+        ("size = nan", "finite size > 0"),
+    ] {
+        let text = format!("{GOOD}\n[terrain]\n{bad}\n");
+        let e = parse(&text).expect_err(bad);
+        assert!(e.starts_with(&format!("test.toml:{}:", line_of(&text, "[terrain]"))), "{bad}: {e}");
+        assert!(e.contains(says), "{bad}: {e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+}
