@@ -117,6 +117,9 @@ pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t
         u.fog_color = Vec3::from(f.color).extend(density);
         u.fog = Vec4::new(f.start, 0.0, 0.0, 0.0);
     }
+    if let Some(s) = &scene.snow {
+        u.fog.y = crate::techniques::snow::amount_at(s, t, script.snow);
+    }
     let gain = script.light_intensity.filter(|g| g.is_finite() && *g >= 0.0).unwrap_or(1.0);
     for (slot, l) in u.lights.iter_mut().zip(lights) {
         *slot = gpu_light(&Light { intensity: l.intensity * gain, ..*l });

@@ -269,3 +269,18 @@ fn terrain_blocks_are_checked_and_placed() {
         assert_eq!(e.lines().count(), 1, "{e}");
     }
 }
+
+#[test]
+fn snow_blocks_are_checked_and_follow_the_snow_emitters() {
+    let s = parse(&format!("{GOOD}\n[snow]\nrate = 0.2\n")).unwrap().snow.unwrap();
+    assert_eq!((s.start, s.rate, s.max, s.from_emitters), (0.0, 0.2, 1.0, false));
+    for (bad, says) in [("start = 0.5\nmax = 0.2", "0 <= start <= max <= 1"), ("rate = -1.0", "rate must be finite and >= 0"), ("flakes_per_unit = 100.0", "needs a [particles] snow emitter")] {
+        let text = format!("{GOOD}\n[snow]\n{bad}\n");
+        let e = parse(&text).expect_err(bad);
+        assert!(e.starts_with(&format!("test.toml:{}:", line_of(&text, "[snow]"))) && e.contains(says), "{bad}: {e}");
+    }
+    let shadow = "[shadow]\nkind = \"spot\"\nposition = [0.0, 3.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\ncolor = [1.0, 1.0, 1.0]\n";
+    let emitter = "[[emitter]]\nname = \"e\"\nkind = \"snow\"\ncount = 400\nposition = [0.0, 1.0, 0.0]\nvelocity = [0.0, -1.0, 0.0]\nlifetime = 2.0\nsize = 0.01\n";
+    let s = parse(&format!("{GOOD}\n{shadow}\n[particles]\n{emitter}\n[snow]\nflakes_per_unit = 4000.0\n")).unwrap().snow.unwrap();
+    assert!(s.from_emitters && (s.rate - 0.05).abs() < 1e-7, "400 flakes / 2 s at 4000 per unit: {s:?}");
+}

@@ -6,6 +6,7 @@
 // with exponential distance fog beyond the shot's fog start.
 #include "forward.glsl"
 #include "color.glsl"
+#include "snow.glsl"
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -17,7 +18,10 @@ layout(location = 0) out vec4 out_color;
 void main() {
     vec3 n = normalize(world_normal);
     vec3 v = normalize(frame.eye.xyz - world_pos);
-    vec3 albedo = pc.material.rgb;
+    // Accumulated snow on what faces up (the tops of props, the hero's shoulders).
+    float snow = snow_cover(n.y, frame.fog.y);
+    vec3 albedo = mix(pc.material.rgb, SNOW_ALBEDO, snow);
+    float roughness = mix(pc.material.a, 0.8, snow);
     // Lambert under a uniform sky of radiance L gives albedo · L; the hemisphere weight fades
     // it towards the ground.
     vec3 radiance = albedo * frame.ambient.rgb * (0.5 + 0.5 * n.y);
@@ -38,7 +42,7 @@ void main() {
             e *= visibility(world_pos, facet, l);
         }
 #endif
-        radiance += e * brdf_cos(n, l, v, albedo, pc.material.a);
+        radiance += e * brdf_cos(n, l, v, albedo, roughness);
     }
     float dist = max(length(frame.eye.xyz - world_pos) - frame.fog.x, 0.0);
     float transmittance = exp(-frame.fog_color.w * dist);

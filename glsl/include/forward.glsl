@@ -29,7 +29,7 @@ layout(set = 0, binding = 0) uniform Frame {
     vec4 eye;        // xyz: camera position in world space
     vec4 ambient;    // rgb: sky radiance for the hemisphere term; w: light count
     vec4 fog_color;  // rgb: in-scattered radiance; w: density (per metre)
-    vec4 fog;        // x: start distance
+    vec4 fog;        // x: start distance; y: accumulated snow amount (techniques::snow), 0..1
     mat4 shadow_view_proj;  // world → the shadow light's depth-map clip space
     vec4 shadow;     // x: 1 / map size; y: PCF radius in texels; z: index of the shadowed light, or -1;
                      // w: a texel's world width at clip w = 1, times the normal-offset scale

@@ -7,6 +7,7 @@
 // from the visibility aperture of bands 0–1.
 #include "forward.glsl"
 #include "color.glsl"
+#include "snow.glsl"
 #include "sh_aperture.glsl"
 #include "prt_shading.glsl"
 
@@ -29,7 +30,10 @@ void main() {
     vec3 nv = normalize(world_normal);
     vec3 n = bumped_normal(nv, world_pos, pc.lightmap.w);
     vec3 v = normalize(frame.eye.xyz - world_pos);
-    vec3 albedo = pc.material.rgb;
+    // Accumulated snow on the hero's up-facing parts (shoulders, head).
+    float snow = snow_cover(n.y, frame.fog.y);
+    vec3 albedo = mix(pc.material.rgb, SNOW_ALBEDO, snow);
+    float roughness = mix(pc.material.a, 0.8, snow);
     vec3 prt = prt_rest;
     if (pc.lightmap.y > 0.5) {
         vec3 t1 = rotate_band1(rotation_between(nv, n), prt_l1);
@@ -51,7 +55,7 @@ void main() {
             e *= visibility(world_pos, facet, l);
         }
 #endif
-        radiance += e * brdf_cos(n, l, v, albedo, pc.material.a);
+        radiance += e * brdf_cos(n, l, v, albedo, roughness);
     }
     // The reflection of the capture, masked where the vertex's own geometry hides it. The
     // lobe's half-angle grows with roughness (a heuristic: π/2 at roughness 1).

@@ -7,6 +7,7 @@
 #include "forward.glsl"
 #include "color.glsl"
 #include "terrain_blend.glsl"
+#include "snow.glsl"
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -45,6 +46,9 @@ void main() {
     float near = 1.0 - smoothstep(20.0, 60.0, length(frame.eye.xyz - world_pos));
     n = normalize(n + near * m.y * detail(world_pos, n, world_tangent));
 #endif
+    // Accumulated snow lies over the material, smooth where it covers.
+    float fresh = snow_cover(n.y, frame.fog.y);
+    m.x = max(m.x, fresh);
     vec3 albedo = mix(ROCK, SNOW, m.x);
     float roughness = mix(pc.material.w, pc.material.z, m.x);
     vec3 v = normalize(frame.eye.xyz - world_pos);

@@ -29,6 +29,7 @@ pub struct SceneFile {
     pub emitter: Vec<super::particles::EmitterDef>,
     pub hair: Option<super::hair::HairDef>,
     pub terrain: Option<Spanned<super::terrain::TerrainDef>>,
+    pub snow: Option<Spanned<super::snow::SnowDef>>,
 }
 
 #[derive(Debug, Deserialize)]

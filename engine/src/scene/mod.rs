@@ -11,6 +11,7 @@ mod prt;
 mod script;
 mod shadow;
 mod terrain;
+mod snow;
 mod sky;
 pub mod tone;
 mod validate;
@@ -23,6 +24,7 @@ pub use error::{line_col, SceneError};
 pub const MAX_INSTANCES: usize = 256;
 pub use file::{CeilingKind, WardLoopKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, Spin, Tone, ToneOperator, Torus};
 pub use shadow::{Shadow, ShadowKey, ShadowKind};
+pub use snow::Snow;
 pub use terrain::{valid_samples as terrain_samples_valid, Terrain};
 pub use sky::Sky;
 pub use hair::Hair;
@@ -146,6 +148,8 @@ pub struct Scene {
     pub hair: Option<Hair>,
     /// Procedural mountains (`[terrain]`).
     pub terrain: Option<Terrain>,
+    /// Snow that accumulates over time (`[snow]`).
+    pub snow: Option<Snow>,
 }
 
 impl Scene {

@@ -4,7 +4,7 @@
 //! ```lua
 //! function update(t)
 //!   return { exposure = -1.0 + t, fog_density = 0.05, light_intensity = 1.5,
-//!            camera_position = { 0, 1, 3 + t }, camera_target = { 0, 0, 0 } }
+//!            camera_position = { 0, 1, 3 + t }, camera_target = { 0, 0, 0 }, snow = 0.1 * t }
 //! end
 //! ```
 //!
@@ -32,6 +32,8 @@ pub struct ShotOverrides {
     pub light_intensity: Option<f32>,
     pub camera_position: Option<[f32; 3]>,
     pub camera_target: Option<[f32; 3]>,
+    /// Replaces the snow amount (`[snow]`) for this time, in [0, 1].
+    pub snow: Option<f32>,
 }
 
 pub struct ShotScript {
@@ -111,6 +113,7 @@ impl ShotScript {
                 light_intensity: table.get("light_intensity")?,
                 camera_position: vec3(&table, "camera_position")?,
                 camera_target: vec3(&table, "camera_target")?,
+                snow: table.get("snow")?,
             })
         };
         read().map_err(|e| format!("{}: update() returned a bad table: {}", self.path, message(&e)))

@@ -223,6 +223,9 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         return c.err(card.size.span(), "light_card needs a [prt] block: cards are drawn only into its cube capture");
     }
     let particles = f.particles.as_ref().map(|p| super::particles::resolve(p, &f.emitter, &err)).transpose()?;
+    // Flakes per second of the snow emitters (count / lifetime each), for `[snow]`.
+    let snow_emission = particles.as_ref().map(|p| p.emitters.iter().filter(|e| e.kind == super::particles::EmitterKind::Snow).map(|e| e.count as f32 / e.lifetime).sum::<f32>()).filter(|r| *r > 0.0);
+    let snow = f.snow.as_ref().map(|s| super::snow::resolve(s, snow_emission, &err)).transpose()?;
     if let (Some(e), None) = (f.emitter.first(), &particles) {
         return c.err(e.count.span(), "emitter needs a [particles] block");
     }
@@ -253,6 +256,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         sky,
         shadow,
         terrain,
+        snow,
     })
 }
 

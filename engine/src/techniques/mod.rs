@@ -9,6 +9,7 @@ pub mod prt;
 pub mod shadow;
 pub mod skinning;
 pub mod sky;
+pub mod snow;
 pub mod terrain;
 pub mod tonemap;
 
