@@ -103,7 +103,7 @@ pub struct TerrainPass {
 impl TerrainPass {
     pub fn new(ctx: &Context, scene: &Scene, t: &Terrain) -> Result<Self> {
         let map = height_map(t)?;
-        let camera = scene.shots.first().and_then(|s| scene.cameras.get(s.camera)).map_or([0.0, 0.0], |c| [c.position[0] as f64, c.position[2] as f64]);
+        let camera = lod_eye(scene);
         let (mesh, chunking) = build_mesh(t, &map, camera);
         let (near, far) = split_by_distance(&mesh, chunking, extent(t), camera, t.background_distance as f64);
         let vertices = Buffer::with_data(ctx, "terrain_vertices", vk::BufferUsageFlags::VERTEX_BUFFER, &mesh.vertices)?;
@@ -171,6 +171,18 @@ impl TerrainPass {
         bb.scene_colour_drawn = true;
         bb.scene_depth = Some(depth);
     }
+}
+
+/// Triangles the terrain of `t` draws from a camera at `eye` (x, z): (main shader, background).
+pub fn triangle_counts(t: &Terrain, map: &height::HeightMap, eye: [f64; 2]) -> (usize, usize) {
+    let (mesh, c) = build_mesh(t, map, eye);
+    let (near, far) = split_by_distance(&mesh, c, extent(t), eye, t.background_distance as f64);
+    (near.len() / 3, far.len() / 3)
+}
+
+/// The eye (x, z) the levels of detail are chosen from: the first shot's camera.
+pub fn lod_eye(scene: &Scene) -> [f64; 2] {
+    scene.shots.first().and_then(|s| scene.cameras.get(s.camera)).map_or([0.0, 0.0], |c| [c.position[0] as f64, c.position[2] as f64])
 }
 
 /// The chunks' triangles split into near (main shader) and far (background shader) by the

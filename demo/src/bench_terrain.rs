@@ -1,0 +1,63 @@
+//! `whiteout bench`'s terrain and snow rows, on the `terrain` scene: the level-of-detail
+//! distance (error against a full-detail render, with the triangles drawn), the main against
+//! the background shader (error against all-main), and snow on and off (frame time only).
+//! On llvmpipe a draw pass's timestamp does not measure its rasterization (it bins draws and
+//! rasterizes later), so the `terrain` times there are indicative only; the README says so.
+use crate::bench::{pass_ms, Row};
+use anyhow::Result;
+use whiteout_engine::capture::{render_frames, CaptureRequest};
+use whiteout_engine::context::Context;
+use whiteout_engine::scene::{Scene, Terrain};
+use whiteout_engine::techniques::terrain;
+
+fn scene() -> Result<Scene> {
+    Ok(Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/terrain.toml"))?)
+}
+
+/// The scene with `edit` applied, rendered (`runs` frames): sRGB pixels and pass times.
+fn frame(ctx: &Context, w: u32, h: u32, runs: u32, edit: impl Fn(&mut Scene)) -> Result<(Vec<u8>, std::collections::BTreeMap<String, f64>)> {
+    let mut s = scene()?;
+    edit(&mut s);
+    let (f, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(s, w, h) })?;
+    Ok((f.ldr, stats.pass_gpu_ms))
+}
+
+fn mean_diff(a: &[u8], b: &[u8]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x.abs_diff(*y) as f64).sum::<f64>() / a.len().max(1) as f64 / 255.0
+}
+
+fn terrain_of(s: &mut Scene) -> &mut Terrain {
+    s.terrain.as_mut().expect("the terrain scene has [terrain]")
+}
+
+pub(crate) fn terrain_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
+    let base = scene()?;
+    let t = base.terrain.clone().expect("the terrain scene has [terrain]");
+    let map = terrain::height_map(&t)?;
+    let eye = terrain::lod_eye(&base);
+    let time = |m: &std::collections::BTreeMap<String, f64>| pass_ms(m, &|p| p == "terrain", "the terrain scene");
+    // Full detail everywhere: no chunk is farther than this.
+    let full = 1.0e6f32;
+    let (reference, _) = frame(ctx, w, h, runs, |s| terrain_of(s).lod_distance = full)?;
+    for d in [15.0f32, 30.0, 60.0, 120.0, full] {
+        let (px, ms) = frame(ctx, w, h, runs, |s| terrain_of(s).lod_distance = d)?;
+        let (near, far) = terrain::triangle_counts(&Terrain { lod_distance: d, ..t.clone() }, &map, eye);
+        let value = if d == full { "full".to_string() } else { format!("{d} m") };
+        let metric = format!("terrain scene: mean sRGB |Δ| vs full detail ({} triangles)", near + far);
+        rows.push(Row { knob: "terrain_lod_distance", value, error: mean_diff(&px, &reference), metric, ms: time(&ms)? });
+    }
+    let (all_main, _) = frame(ctx, w, h, runs, |s| terrain_of(s).background_distance = full)?;
+    for (value, d) in [("all main", full), ("default", t.background_distance), ("all background", 0.0)] {
+        let (px, ms) = frame(ctx, w, h, runs, |s| terrain_of(s).background_distance = d)?;
+        let (near, far) = terrain::triangle_counts(&Terrain { background_distance: d, ..t.clone() }, &map, eye);
+        let metric = format!("terrain scene: mean sRGB |Δ| vs the main shader everywhere ({near} main + {far} background triangles)");
+        rows.push(Row { knob: "terrain_shader", value: value.into(), error: mean_diff(&px, &all_main), metric, ms: time(&ms)? });
+    }
+    for (value, on) in [("off", false), ("on", true)] {
+        let (_, ms) = frame(ctx, w, h, runs, |s| if !on { s.snow = None })?;
+        let total = pass_ms(&ms, &|_| true, "the terrain scene")?;
+        let metric = "time only: the frame's passes with and without [snow] (snow changes the image by design, so no reference)".to_string();
+        rows.push(Row { knob: "snow", value: value.into(), error: 0.0, metric, ms: total });
+    }
+    Ok(())
+}
