@@ -3,6 +3,7 @@
 #![deny(unsafe_code)]
 pub mod forward;
 pub mod frustum_view;
+pub mod ice;
 pub mod hdr;
 pub mod particles;
 pub mod prt;
