@@ -261,6 +261,7 @@ fn terrain_blocks_are_checked_and_placed() {
         ("slope_rock = 0.9", "slope_rock < slope_snow"),
         ("heightmap = \"no-such-map.png\"", "no-such-map.png: no such file"),
         ("size = nan", "finite size > 0"),
+        ("valley = -1.0", "valley must be a finite radius >= 0"),
     ] {
         let text = format!("{GOOD}\n[terrain]\n{bad}\n");
         let e = parse(&text).expect_err(bad);

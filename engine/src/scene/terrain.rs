@@ -53,6 +53,10 @@ pub struct TerrainDef {
     pub slope_rock: f32,
     /// A height map instead of noise: a 16-bit greyscale PNG or a float EXR.
     pub heightmap: Option<PathBuf>,
+    /// A valley floor around the centre: heights fade to the base within this radius (metres)
+    /// and rise to full by twice it, so a scene's set can stand in the mountains. 0: none.
+    #[serde(default)]
+    pub valley: f32,
 }
 
 fn default_seed() -> u32 {
@@ -116,6 +120,7 @@ pub struct Terrain {
     pub snow_fade: f32,
     pub slope_snow: f32,
     pub slope_rock: f32,
+    pub valley: f32,
     /// Resolved against the scene file's directory.
     pub heightmap: Option<PathBuf>,
 }
@@ -155,6 +160,9 @@ pub(super) fn resolve(s: &Spanned<TerrainDef>, dir: &Path, err: &Err) -> Result<
     if !(unit(d.snow_line) && unit(d.snow_fade) && unit(d.slope_snow) && unit(d.slope_rock) && d.slope_rock < d.slope_snow) {
         return fail("[terrain] needs snow_line, snow_fade, slope_snow and slope_rock in 0..=1 with slope_rock < slope_snow".into());
     }
+    if !(d.valley >= 0.0 && d.valley.is_finite()) {
+        return fail("[terrain] valley must be a finite radius >= 0 (metres)".into());
+    }
     let heightmap = d.heightmap.as_ref().map(|p| dir.join(p));
     if let Some(p) = &heightmap {
         if !p.is_file() {
@@ -177,6 +185,7 @@ pub(super) fn resolve(s: &Spanned<TerrainDef>, dir: &Path, err: &Err) -> Result<
         snow_fade: d.snow_fade,
         slope_snow: d.slope_snow,
         slope_rock: d.slope_rock,
+        valley: d.valley,
         heightmap,
     })
 }

@@ -60,6 +60,17 @@ pub fn generate(p: &NoiseParams, samples: usize) -> HeightMap {
     HeightMap::normalised(samples, raw)
 }
 
+/// Flattens a valley at the centre: heights × smoothstep(r, 2r, distance from the centre), the
+/// map spanning `size` metres. Deterministic like the map itself.
+pub fn carve_valley(map: &mut HeightMap, size: f64, r: f64) {
+    let last = (map.samples - 1) as f64;
+    for k in 0..map.data.len() {
+        let (x, z) = (((k % map.samples) as f64 / last - 0.5) * size, ((k / map.samples) as f64 / last - 0.5) * size);
+        let t = (((x * x + z * z).sqrt() - r) / r).clamp(0.0, 1.0);
+        map.data[k] = (map.data[k] as f64 * t * t * (3.0 - 2.0 * t)) as f32;
+    }
+}
+
 fn sample_grid(n: &impl NoiseFn<f64, 2>, samples: usize) -> Vec<f64> {
     let last = (samples - 1) as f64;
     (0..samples * samples).map(|k| n.get([(k % samples) as f64 / last, (k / samples) as f64 / last])).collect()
@@ -132,6 +143,18 @@ mod tests {
         assert!(m.data.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
         assert_eq!(m.data.iter().cloned().fold(f32::INFINITY, f32::min), 0.0);
         assert_eq!(m.data.iter().cloned().fold(0.0, f32::max), 1.0);
+    }
+
+    #[test]
+    fn a_carved_valley_is_flat_inside_its_radius_and_untouched_beyond_twice_it() {
+        let mut m = generate(&params(5, true), 129);
+        let before = m.clone();
+        carve_valley(&mut m, 400.0, 50.0);
+        let at = |i: usize, j: usize| j * 129 + i;
+        assert_eq!(m.data[at(64, 64)], 0.0, "the centre is the valley floor");
+        assert_eq!(m.data[at(64, 64 + 10)], 0.0, "31 m from the centre");
+        assert_eq!(m.data[at(0, 0)], before.data[at(0, 0)], "a corner, 283 m out");
+        assert!(m.data.iter().zip(&before.data).all(|(a, b)| a <= b));
     }
 
     #[test]

@@ -35,12 +35,16 @@ const ATTRIBUTES: [crate::context::Attribute; 5] = [
     (4, vk::Format::R32G32B32A32_SFLOAT, 48),
 ];
 
-/// The height map a `[terrain]` block asks for.
+/// The height map a `[terrain]` block asks for, with its valley carved.
 pub fn height_map(t: &Terrain) -> Result<height::HeightMap> {
-    match &t.heightmap {
-        Some(path) => height::load(path),
-        None => Ok(height::generate(&height::NoiseParams { seed: t.seed, octaves: t.octaves as usize, frequency: t.frequency as f64, ridged: t.ridged }, t.samples as usize)),
+    let mut map = match &t.heightmap {
+        Some(path) => height::load(path)?,
+        None => height::generate(&height::NoiseParams { seed: t.seed, octaves: t.octaves as usize, frequency: t.frequency as f64, ridged: t.ridged }, t.samples as usize),
+    };
+    if t.valley > 0.0 {
+        height::carve_valley(&mut map, t.size as f64, t.valley as f64);
     }
+    Ok(map)
 }
 
 pub fn extent(t: &Terrain) -> Extent {
