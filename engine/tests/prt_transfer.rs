@@ -1,14 +1,14 @@
 //! `prt_transfer.comp` on the GPU against its f64 twin (`transfer::world_transfer_f64`), under
 //! validation: skinned vertices blending two to four bones (two 90° apart among them, whose
 //! linear blend is not a rotation), a scaled and rotated instance, every ringing window, and
-//! static vertices. Tolerance 1e-5 on coefficients of magnitude ≤ 1, the bound for
-//! fp32 SH rotation.
+//! static vertices. Each output is held to a tolerance derived for it from the shader's f32
+//! arithmetic (`transfer_bounds`).
 use ash::vk;
 mod support;
 use glam::{Mat4, Quat, Vec3, Vec4};
 use whiteout_engine::context::{Context, ContextDesc, SlotDesc};
 use whiteout_engine::techniques::skinning::SkinVertex;
-use whiteout_engine::sh::rotate::Mat3;
+use whiteout_engine::sh::rotate::{det, orthonormalize, Mat3, DEGENERATE_DET};
 use whiteout_engine::sh::window::RingingWindow;
 use whiteout_engine::techniques::prt::transfer::{window_push, world_transfer_f64, WORLD_FLOATS};
 
@@ -23,6 +23,12 @@ struct Push {
 }
 
 use whiteout_engine::rng::XorShift64 as Rng;
+
+#[path = "support/running_error.rs"]
+mod running_error;
+use running_error::*;
+
+
 
 fn joints() -> Vec<Mat4> {
     let r = |axis: Vec3, deg: f32| Quat::from_axis_angle(axis.normalize(), deg.to_radians());
@@ -61,6 +67,62 @@ fn blend_f64(v: &SkinVertex, joints: &[Mat4]) -> Mat3 {
     m
 }
 
+/// The rotation the shader builds for a skinned vertex, r = instance·orthonormalize(M) with
+/// M = Σ wᵢ·boneᵢ, as the twin has it, and the sources of the error of the shader's f32 r̂:
+/// - the blend: M̂ is four f32 products summed, each entry within γ₄·Σ|wᵢ||boneᵢ| (Higham
+///   (3.4)), which moves the polar factor along its derivative at M;
+/// - the polar iteration's own rounding (`polar_sources`);
+/// both carried through the instance (r = instance·Q), and
+/// - instance·skin: each entry's 3-term sum of products, γ₃·(|instance|·|skin|).
+fn skinned_rotation(v: &SkinVertex, joints: &[Mat4], blend: &Mat3, instance: &Mat3) -> (Mat3, Vec<Source>) {
+    let mut dm = [[0.0f64; 3]; 3];
+    for (k, &j) in v.joints.iter().enumerate() {
+        let cols = glam::Mat3::from_mat4(joints[j as usize]).to_cols_array_2d();
+        for c in 0..3 {
+            for r in 0..3 {
+                dm[c][r] += gamma(4) * (v.weights[k] as f64 * cols[c][r] as f64).abs();
+            }
+        }
+    }
+    assert!(takes_polar(blend), "a degenerate blend: {blend:?}");
+    let ratio = det(blend) / (frobenius2(blend) / 3.0).sqrt().powi(3);
+    assert!(ratio > 2.0 * DEGENERATE_DET, "det ratio {ratio:e} near the guard: the f32 branch may differ");
+    let skin = orthonormalize(*blend);
+    let mut sources: Vec<Source> = (0..9).map(|k| Source { dir: polar_derivative(&skin, blend, &unit(k / 3, k % 3)), bound: dm[k / 3][k % 3] }).collect();
+    sources.extend(polar_sources(blend));
+    for s in &mut sources {
+        s.dir = mat_mul(instance, &s.dir);
+    }
+    let abs = |m: &Mat3| m.map(|c| c.map(f64::abs));
+    let product = mat_mul(&abs(instance), &abs(&skin));
+    sources.extend((0..9).map(|k| Source { dir: unit(k / 3, k % 3), bound: gamma(3) * product[k / 3][k % 3] }));
+    (mat_mul(instance, &skin), sources)
+}
+
+/// Per output of one vertex (16 transfer, 4 visibility): the derived bound on |GPU − twin|.
+/// Coefficient i of D(r)·t: the running bound of the f32 recursion and products at r, plus the
+/// worst case of r̂'s error sources through the coefficient's gradient (first order: with
+/// ‖r̂ − r‖ ≲ 1e-5 the second-order term, of order l²·‖t‖·‖r̂ − r‖² ≈ 2e-9, is a small fraction
+/// of the bounds it would add to). The window then multiplies by
+/// its factor rounded to f32 (the push constant; the twin uses the f64 factor):
+/// |w|·(that) + |c′ᵢ|·|w_f32 − w| + u·|c′ᵢ·w|, the last only where w_f32 is not a power of two.
+/// Coefficients past order² are written as exact zeros.
+fn transfer_bounds(order: usize, r: &Mat3, sources: &[Source], t: &[f64], vis: &[f64; 4], window: &[f64], window_f32: Vec4) -> [f64; 20] {
+    let rot = rotation_bounds(order, r, t);
+    let vis_rot = rotation_bounds(2, r, vis);
+    let mut out = [0.0; 20];
+    for (i, c) in rot.iter().enumerate() {
+        let l = whiteout_engine::sh::basis::band_of(i);
+        let (w, w32) = (window[l], window_f32[l] as f64);
+        let product = if Track::exact(w32).exact_power_of_two() { 0.0 } else { U * (c.v * w32).abs() };
+        out[i] = w32.abs() * (c.e + worst_case(sources, &c.gradient())) + c.v.abs() * (w32 - w).abs() + product;
+    }
+    for (i, c) in vis_rot.iter().enumerate() {
+        out[16 + i] = c.e + worst_case(sources, &c.gradient());
+    }
+    out
+}
+
 /// Runs the pass over `verts` with baked data `baked` (order² + 4 floats per vertex).
 fn run(ctx: &Context, verts: &[SkinVertex], joints: &[Mat4], baked: &[f32], push: Push) -> Vec<f32> {
     let slot = |binding| SlotDesc { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::COMPUTE };
@@ -87,7 +149,7 @@ fn prt_transfer_matches_its_f64_twin() {
     let inst3 = glam::Mat3::from_quat(instance);
     let inst_f64: Mat3 = inst3.to_cols_array_2d().map(|c| c.map(|v| v as f64));
     let rows = [0, 1, 2].map(|i| inst3.row(i).extend(0.0));
-    let mut worst = 0.0f64;
+    let (mut worst, mut worst_ratio, mut largest_bound) = (0.0f64, 0.0f64, 0.0f64);
     for (order, window, skinned) in [(4, RingingWindow::None, true), (3, RingingWindow::Hann, true), (2, RingingWindow::Lanczos, true), (4, RingingWindow::Hann, false)] {
         let k = order * order;
         let n = 150;
@@ -101,19 +163,22 @@ fn prt_transfer_matches_its_f64_twin() {
             let vis: [f32; 4] = baked[i * (k + 4) + k..(i + 1) * (k + 4)].try_into().unwrap();
             let blend = skinned.then(|| blend_f64(v, &joints));
             let (wt, wvis) = world_transfer_f64(order, t, vis, blend, inst_f64, window);
+            // A static vertex's r is the instance itself: inst·mat3(1) multiplies by 1 and 0
+            // and adds zeros, exactly.
+            let (r, sources) = blend.map_or((inst_f64, Vec::new()), |b| skinned_rotation(v, &joints, &b, &inst_f64));
+            let t64: Vec<f64> = t.iter().map(|&x| x as f64).collect();
+            let bounds = transfer_bounds(order, &r, &sources, &t64, &vis.map(|x| x as f64), &window.factors(order), wv);
             let g = &gpu[i * WORLD_FLOATS..(i + 1) * WORLD_FLOATS];
-            for c in 0..16 {
-                let want = if c < k { wt[c] } else { 0.0 };
+            for c in 0..20 {
+                let want = if c < k { wt[c] } else if c >= 16 { wvis[c - 16] } else { 0.0 };
                 let e = (g[c] as f64 - want).abs();
                 worst = worst.max(e);
-                assert!(e < 1e-5, "order {order} {window:?} vertex {i} c{c}: gpu {} twin {want}", g[c]);
-            }
-            for c in 0..4 {
-                let e = (g[16 + c] as f64 - wvis[c]).abs();
-                assert!(e < 1e-5, "visibility {c}: gpu {} twin {}", g[16 + c], wvis[c]);
+                worst_ratio = worst_ratio.max(e / bounds[c].max(f64::MIN_POSITIVE));
+                largest_bound = largest_bound.max(bounds[c]);
+                assert!(e <= bounds[c], "order {order} {window:?} vertex {i} output {c}: gpu {} twin {want} (bound {:e})", g[c], bounds[c]);
             }
         }
     }
-    eprintln!("prt_transfer: worst |Δ| = {worst:e}");
+    eprintln!("prt_transfer: worst |Δ| = {worst:e}; derived bounds up to {largest_bound:e}; worst |Δ| / bound {worst_ratio:.3}");
     support::finish_clean(ctx);
 }

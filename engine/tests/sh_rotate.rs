@@ -8,8 +8,8 @@ use ash::vk;
 mod support;
 use std::f64::consts::PI;
 use whiteout_engine::context::{Context, ContextDesc, Pipeline, SlotDesc};
-use whiteout_engine::sh::aperture::{cap_intersection_half, specular_occlusion, visibility_cone, HalfAngle, VisibilityCone};
-use whiteout_engine::sh::rotate::{axis_angle, orthonormalize, sh_rotation, Mat3};
+use whiteout_engine::sh::aperture::{cap_intersection_half, cap_solid_angle, specular_occlusion, visibility_cone, HalfAngle, VisibilityCone, MIN_LOBE};
+use whiteout_engine::sh::rotate::{axis_angle, det, gram_schmidt, orthonormalize, sh_rotation, Mat3, DEGENERATE_DET};
 
 /// Floats per record, in and out: both structs are 400 bytes in std430 (every member is a
 /// vec4, a vec4 array or a float array with stride 4; see the shader).
@@ -105,14 +105,6 @@ impl CheckRunner {
 }
 
 use whiteout_engine::rng::XorShift64 as Rng;
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
 
 fn f32s<const N: usize>(v: [f64; N]) -> [f32; N] {
     v.map(|x| x as f32)
@@ -219,6 +211,41 @@ fn away_from_case_boundaries(alpha: f64, beta: f64, gamma: f64) -> bool {
     (gamma - (alpha + beta)).abs() > MARGIN && (gamma - (alpha - beta).abs()).abs() > MARGIN && (alpha + beta + gamma - 2.0 * PI).abs() > MARGIN
 }
 
+/// A bound on the error of a degenerate record's specular occlusion, none of which reaches an
+/// atan: each ends in an exact 0 or 1 (a zero reflection vector, a ray lobe, caps apart) or in
+/// one of `sh_cap_intersection`'s closed forms over the lobe's Ω_b: min(Ω_a, Ω_b) (one cap
+/// inside the other) or Ω_a + Ω_b − 4π (the caps cover the sphere between them). There
+/// Ω = 4π·h·h, h = sqrt(max(½(1 − c), 0)) of the cone's and the lobe's cosines (the twin's own
+/// inputs): 1 − c rounds (u), the sqrt adds SQRT and halves that u, and the f32 constant 4π and
+/// the two products add u each, so Ω's relative error is at most ω = 3u + 2(SQRT + u/2). The
+/// first form is a ratio of two Ω's (at most 1): 2ω plus the division's DIV. The second's
+/// numerator adds ω·(Ω_a + Ω_b), the two additions' rounding (u·(Ω_a + Ω_b) and u·4π) and the
+/// constant's own u·4π, over Ω_b, plus ω and DIV for the denominator and the division. min and
+/// clamp are 1-Lipschitz. The records sit `MARGIN` from every case boundary (asserted), so the
+/// GPU takes the twin's branch.
+fn degenerate_occlusion_bound(cone: &VisibilityCone, reflection: [f64; 3], lobe_cos: f64) -> f64 {
+    let len2 = dot(reflection, reflection);
+    let b = HalfAngle::of_cos(lobe_cos);
+    if !(len2 > 0.0) || !(2.0 * b.sin * b.sin > MIN_LOBE) {
+        return 0.0;
+    }
+    let a = HalfAngle::of_cos(cone.cos_alpha);
+    let g = HalfAngle::between(cone.bent_normal, reflection.map(|x| x / len2.sqrt()));
+    let (alpha, beta, gamma) = (a.angle(), b.angle(), g.angle());
+    assert!(away_from_case_boundaries(alpha, beta, gamma), "degenerate record near a case boundary: α {alpha}, β {beta}, γ {gamma}");
+    let omega = 3.0 * U + 2.0 * (SQRT + 0.5 * U);
+    let (oa, ob, four_pi) = (cap_solid_angle(a), cap_solid_angle(b), 4.0 * PI);
+    if gamma >= alpha + beta {
+        0.0
+    } else if gamma <= (alpha - beta).abs() {
+        2.0 * omega + DIV
+    } else if alpha + beta + gamma >= 2.0 * PI {
+        (omega * (oa + ob) + U * (oa + ob) + 2.0 * U * four_pi) / ob + omega + DIV
+    } else {
+        panic!("a degenerate record reaches the general cap–cap formula: α {alpha}, β {beta}, γ {gamma}")
+    }
+}
+
 fn ctx() -> Context {
     let _ = env_logger::builder().is_test(true).try_init();
     Context::new(&ContextDesc { validation: true, device: None }).unwrap()
@@ -229,6 +256,11 @@ fn ulp_f32(x: f64) -> f64 {
     2f64.powi(x.abs().log2().floor() as i32 - 23)
 }
 
+#[path = "support/running_error.rs"]
+mod running_error;
+use running_error::*;
+
+
 #[test]
 fn gpu_sh_rotation_and_orthonormalization_match_the_f64_twin() {
     let ctx = ctx();
@@ -237,22 +269,55 @@ fn gpu_sh_rotation_and_orthonormalization_match_the_f64_twin() {
     let blends = blends(&mut rng);
     let records: Vec<Record> = blends.iter().enumerate().map(|(k, (_, m))| record(&mut rng, m, [4, 4, 4, 3, 2, 1][k % 6])).collect();
     let got = runner.run(&ctx, &records);
+    // The linearisation the rotation's bounds rest on (`polar_derivative`), against a central
+    // difference of the twin's `orthonormalize`: to 1e-6, far above the difference's own
+    // truncation (h² ≈ 1e-12) and rounding (1e-16/h ≈ 1e-10).
+    for (name, m) in blends.iter().filter(|(_, m)| takes_polar(m)).take(20) {
+        let u = orthonormalize(*m);
+        for k in 0..9 {
+            let (e, h) = (unit(k / 3, k % 3), 1e-6);
+            let moved = |s: f64| orthonormalize(std::array::from_fn(|c| std::array::from_fn(|r| m[c][r] + s * h * e[c][r])));
+            let (plus, minus, d) = (moved(1.0), moved(-1.0), polar_derivative(&u, m, &e));
+            let err = (0..9).map(|j| ((plus[j / 3][j % 3] - minus[j / 3][j % 3]) / (2.0 * h) - d[j / 3][j % 3]).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-6, "{name}: the polar factor's derivative along entry {k} is off by {err:e}");
+        }
+    }
 
-    // The brief's bound for coefficients of magnitude ≤ 1. What it covers: the f32 recursion
-    // and products (1.9e-7 against f64 on the CPU, rotate.rs's tests) and the f32 polar factor,
-    // whose sensitivity 2/(σ₂ + σ₃)·ε stays ≤ 6e-7 for these blends (σ ≥ cos 75° ≈ 0.26).
-    const TOLERANCE: f64 = 1e-5;
-    let mut worst_q = 0.0f64;
-    let mut worst_c = 0.0f64;
+    // Tolerances derived per record, from the shader's f32 arithmetic (`Track`, `Source`):
+    // - each entry of the rotation Q̂ against the twin's Q: the worst case of the polar
+    //   iteration's rounding (`polar_sources`), or for the Gram–Schmidt fallback the running
+    //   bound of its f32 evaluation;
+    // - each rotated coefficient against D(Q̂)·c in f64, Q̂ the GPU's own rotation (what the
+    //   shader rotates by): the running bound of the f32 recursion and products;
+    // - and end to end against the twin's D(Q)·c: that plus the worst case of Q̂'s error
+    //   through the coefficient's gradient.
+    let (mut worst_q, mut worst_c) = (0.0f64, 0.0f64);
+    let (mut ratio_q, mut ratio_own, mut ratio_c) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut largest_q, mut largest_bound) = (0.0f64, 0.0f64);
     for ((name, _), (rec, out)) in blends.iter().zip(records.iter().zip(&got)) {
         // The twin works on exactly what the GPU read.
         let m: Mat3 = rec.blend.map(f64s);
         let q = orthonormalize(m);
+        let sources = if takes_polar(&m) {
+            // Well clear of the guard, so that the f32 test takes the same branch (the
+            // degenerate blends sit at det ≤ 0, exactly).
+            let ratio = det(&m) / (frobenius2(&m) / 3.0).sqrt().powi(3);
+            assert!(ratio > 2.0 * DEGENERATE_DET, "{name}: det ratio {ratio:e} near the guard");
+            polar_sources(&m)
+        } else {
+            assert!(det(&m) <= 0.0, "{name}: a degenerate blend that is not exactly degenerate");
+            let gs = gram_schmidt(m.map(|c| c.map(Track::exact)));
+            (0..9).map(|k| Source { dir: unit(k / 3, k % 3), bound: gs[k / 3][k % 3].e }).collect()
+        };
+        let q_gpu: Mat3 = out.rotation.map(f64s);
         for c in 0..3 {
             for r in 0..3 {
-                let e = (out.rotation[c][r] as f64 - q[c][r]).abs();
+                let bound: f64 = sources.iter().map(|s| s.dir[c][r].abs() * s.bound).sum();
+                let e = (q_gpu[c][r] - q[c][r]).abs();
                 worst_q = worst_q.max(e);
-                assert!(e <= TOLERANCE, "{name}: GPU rotation {:?}, twin {q:?}", out.rotation);
+                largest_q = largest_q.max(bound);
+                ratio_q = ratio_q.max(e / bound.max(f64::MIN_POSITIVE));
+                assert!(e <= bound, "{name}: GPU rotation {:?}, twin {q:?}: entry ({c}, {r}) off by {e:e} > {bound:e}", out.rotation);
             }
         }
         let order = rec.order as usize;
@@ -260,23 +325,32 @@ fn gpu_sh_rotation_and_orthonormalization_match_the_f64_twin() {
         let rot = sh_rotation(order, q);
         let input: Vec<[f64; 3]> = rec.rgb.iter().map(|v| f64s(*v)).collect();
         let want_rgb = rot.apply_rgb(&input[..n]);
+        let own: Vec<Vec<Track>> = (0..3).map(|ch| rotation_bounds(order, &q_gpu, &input[..n].iter().map(|v| v[ch]).collect::<Vec<_>>())).collect();
+        let end_to_end = |t: &Track| t.e + worst_case(&sources, &t.gradient());
         for k in 0..16 {
             for ch in 0..3 {
                 let (g, w) = (out.rgb[k][ch] as f64, if k < n { want_rgb[k][ch] } else { input[k][ch] });
                 if k >= n {
                     // Coefficients beyond the order are passed through untouched.
                     assert_eq!(g, w, "{name}, order {order}: coefficient {k} changed");
+                    continue;
                 }
-                let e = (g - w).abs();
+                let t = &own[ch][k];
+                let (e_own, e, bound) = ((g - t.v).abs(), (g - w).abs(), end_to_end(t));
                 worst_c = worst_c.max(e);
-                assert!(e <= TOLERANCE, "{name}, order {order}: rgb[{k}][{ch}] GPU {g}, twin {w}");
+                largest_bound = largest_bound.max(bound);
+                ratio_own = ratio_own.max(e_own / t.e.max(f64::MIN_POSITIVE));
+                ratio_c = ratio_c.max(e / bound.max(f64::MIN_POSITIVE));
+                assert!(e_own <= t.e, "{name}, order {order}: rgb[{k}][{ch}] GPU {g}, D(Q̂)·c {} (bound {:e})", t.v, t.e);
+                assert!(e <= bound, "{name}, order {order}: rgb[{k}][{ch}] GPU {g}, twin {w} (bound {bound:e})");
             }
-            // The single-channel path rotates channel 0 alike.
+            // The single-channel path rotates channel 0 alike, with the same arithmetic.
             let w = if k < n { want_rgb[k][0] } else { input[k][0] };
-            assert!((out.c[k] as f64 - w).abs() <= TOLERANCE, "{name}, order {order}: c[{k}] GPU {}, twin {w}", out.c[k]);
+            let bound = if k < n { end_to_end(&own[0][k]) } else { 0.0 };
+            assert!((out.c[k] as f64 - w).abs() <= bound, "{name}, order {order}: c[{k}] GPU {}, twin {w} (bound {bound:e})", out.c[k]);
         }
     }
-    eprintln!("sh_rotate: worst |ΔQ| {worst_q:e}, worst |Δc| {worst_c:e} over {} records", records.len());
+    eprintln!("sh_rotate: worst |ΔQ| {worst_q:e}, worst |Δc| {worst_c:e} over {} records; derived bounds up to {largest_q:e} (Q), {largest_bound:e} (c); worst error / bound: Q {ratio_q:.3}, c against D(Q̂)·c {ratio_own:.3}, c against the twin {ratio_c:.3}", records.len());
     runner.destroy(&ctx);
     support::finish_clean(ctx);
 }
@@ -363,7 +437,7 @@ fn gpu_visibility_cone_and_specular_occlusion_match_the_f64_twin() {
         let so = out.specular_occlusion as f64;
         assert!((0.0..=1.0).contains(&so), "record {k}: specular occlusion {so} outside [0, 1]");
         let lobe = 2.0 * PI * (1.0 - rec.lobe_cos as f64);
-        let so_tolerance = if k < ordinary { omega_tolerance(cone.cos_alpha, rec.lobe_cos as f64) / lobe } else { 1e-5 };
+        let so_tolerance = if k < ordinary { omega_tolerance(cone.cos_alpha, rec.lobe_cos as f64) / lobe } else { degenerate_occlusion_bound(&gpu_cone, f64s(rec.reflection), rec.lobe_cos as f64) };
         worst_so = worst_so.max((so - want).abs());
         assert!((so - want).abs() <= so_tolerance, "record {k}: specular occlusion GPU {so}, twin {want} (tolerance {so_tolerance:e})");
 

@@ -369,7 +369,35 @@ fn adaptation_survives_a_nan_frame_and_resets_on_a_cut() {
     twin(&mut cpu, &b, false);
     assert!(b.state.lut.iter().all(|v| v.is_finite()));
     assert_ne!(b.state.lut, b.state.frame_lut, "without a cut, the map adapts instead of jumping");
-    let tol = ward_tolerance(layout.bins, b.state.iterations) * 4.0;
+    // The adapted LUT is frame a's map (copied on the reset), stepped towards the poison frame's
+    // map (its histogram is all underflow: the linear map, exp2 of each bin centre, exact
+    // inputs, within the exp2 error below) and then towards frame b's. Ward's maps are within
+    // `ward_tolerance` (relative). One step, ŷ = ĉ + (t̂ − ĉ)·a in log2, then exp2, with
+    // c, t, y ∈ [−l, 0] (l: the largest |log2| of any LUT value in play): the inputs' relative
+    // errors ρ_c, ρ_t enter as (1 − a)ρ_c + aρ_t ≤ max(ρ_c, ρ_t) (which also covers the clamp
+    // to [min, max] of the inputs); log2 adds its error e_log to ĉ and t̂ (3 ULP, or 2^-21
+    // absolute on [0.5, 2]: Vulkan's table); the factor a = 1 − exp(−speed·dt) is off by Δa
+    // (dt rounded to f32 and the product: 2u·x in x = speed·dt; exp: 3 + 2x ULP of e^−x; the
+    // difference: u·a), times |t − c| ≤ l; the difference, the product and the sum round
+    // (u·l each); exp2 adds 3 + 2|y| ULP. In log2 units an error moves ln(out) by ln 2 times
+    // it. Where t̂ − ĉ and t − c differ in sign, the GPU steps by the other factor, which
+    // moves y by |up − down|·|t − c| ≤ |up − down|·(|Δt| + |Δc|). One ULP is at most 2u.
+    let tol = {
+        let (u, ln2) = (f32::EPSILON as f64 / 2.0, std::f64::consts::LN_2);
+        let luts = [&a.state.lut, &a.state.frame_lut, &p.state.frame_lut, &p.state.lut, &b.state.frame_lut, &b.state.lut];
+        let l = luts.iter().flat_map(|v| v.iter()).map(|&x| (x.max(1e-30) as f64).log2().abs()).fold(0.0, f64::max);
+        let e_log = 2f64.powi(-21) + 3.0 * 2.0 * u * l;
+        let exp2 = (3.0 + 2.0 * l) * 2.0 * u;
+        let factor = |speed: f32| 1.0 - (-(speed as f64 / 30.0)).exp();
+        let da = |speed: f32| {
+            let x = speed as f64 / 30.0;
+            (-x).exp() * (2.0 * u * x + (3.0 + 2.0 * x) * 2.0 * u) + u * factor(speed)
+        };
+        let (up, down) = (factor(s.adapt_up), factor(s.adapt_down));
+        let own = ln2 * (e_log + l * da(s.adapt_up).max(da(s.adapt_down)) + 3.0 * u * l) + exp2;
+        let step = |rc: f64, rt: f64| rc.max(rt) + (up - down).abs() * (rc + rt + 2.0 * ln2 * e_log) + own;
+        step(step(ward_tolerance(layout.bins, a.state.iterations), exp2), ward_tolerance(layout.bins, b.state.iterations))
+    };
     for (k, (&g, &c)) in b.state.lut.iter().zip(&cpu.lut).enumerate() {
         assert!((g as f64 - c).abs() <= tol * c.max(1e-3) + 1e-6, "bin {}: adapted GPU {g} vs twin {c}", k + 1);
     }
