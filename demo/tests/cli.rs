@@ -58,7 +58,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: hair, lighting, lightmap, particles, prt, smoke, tonemap, whiteout");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: hair, lighting, lightmap, particles, prt, smoke, terrain, tonemap, whiteout");
 }
 
 #[test]

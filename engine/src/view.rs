@@ -118,7 +118,7 @@ pub fn frame_uniforms(scene: &Scene, lights: &[Light], script: &ShotOverrides, t
         u.fog = Vec4::new(f.start, 0.0, 0.0, 0.0);
     }
     if let Some(s) = &scene.snow {
-        u.fog.y = crate::techniques::snow::amount_at(s, t, script.snow);
+        u.fog.y = s.amount_at(t, script.snow);
     }
     let gain = script.light_intensity.filter(|g| g.is_finite() && *g >= 0.0).unwrap_or(1.0);
     for (slot, l) in u.lights.iter_mut().zip(lights) {

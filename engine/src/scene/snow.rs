@@ -38,6 +38,19 @@ pub struct Snow {
     pub from_emitters: bool,
 }
 
+impl Snow {
+    /// The snow amount at simulated time `t` (seconds): start + rate·t, held in [0, max]; a
+    /// script's `snow` replaces it where it is finite (clamped to [0, 1]). A closed form of the
+    /// time, so frame k is the same from any start (`techniques::snow`).
+    pub fn amount_at(&self, t: f64, script: Option<f32>) -> f32 {
+        if let Some(a) = script.filter(|a| a.is_finite()) {
+            return a.clamp(0.0, 1.0);
+        }
+        let t = if t.is_finite() { t.max(0.0) } else { 0.0 };
+        ((self.start as f64 + self.rate as f64 * t).clamp(0.0, self.max as f64)) as f32
+    }
+}
+
 // Range checks are written `!(x > lo)` so that NaN fails them too.
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub(super) fn resolve(s: &Spanned<SnowDef>, snow_emission: Option<f32>, err: &Err) -> Result<Snow, SceneError> {

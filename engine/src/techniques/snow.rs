@@ -8,14 +8,10 @@
 #![deny(unsafe_code)]
 use crate::scene::Snow;
 
-/// The snow amount at simulated time `t` (seconds): start + rate·t, held in [0, max]; a
-/// script's `snow` replaces it where it is finite (clamped to [0, 1]).
+/// The snow amount at simulated time `t` (`Snow::amount_at`, kept with the scene block so the
+/// Frame block's builder reads it without depending on techniques).
 pub fn amount_at(s: &Snow, t: f64, script: Option<f32>) -> f32 {
-    if let Some(a) = script.filter(|a| a.is_finite()) {
-        return a.clamp(0.0, 1.0);
-    }
-    let t = if t.is_finite() { t.max(0.0) } else { 0.0 };
-    ((s.start as f64 + s.rate as f64 * t).clamp(0.0, s.max as f64)) as f32
+    s.amount_at(t, script)
 }
 
 /// n·up below which snow slides off (the angle of repose of fresh snow, about 50° from level)
