@@ -176,6 +176,9 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     if want("ward_loop") {
         crate::bench_ward::ward_loop_rows(&ctx, a.runs, &mut rows)?;
     }
+    if want("ice") {
+        crate::bench_ice::ice_rows(&ctx, w, h, a.runs, &mut rows)?;
+    }
     if want("terrain") || want("snow") {
         crate::bench_terrain::terrain_rows(&ctx, w, h, a.runs, &mut rows)?;
     }

@@ -5,6 +5,7 @@ mod bake_prt;
 mod bench;
 mod bench_particles;
 mod bench_plot;
+mod bench_ice;
 mod bench_sh;
 mod bench_terrain;
 mod bench_ward;

@@ -58,7 +58,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: hair, lighting, lightmap, particles, prt, smoke, terrain, tonemap, whiteout");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: hair, ice, lighting, lightmap, particles, prt, smoke, terrain, tonemap, whiteout");
 }
 
 #[test]
@@ -192,6 +192,11 @@ fn whiteout_capture_matches_golden() {
 
 /// The tone-map scene is captured with its overlay on (histogram, ceilings, map, curve).
 #[test]
+fn ice_capture_matches_golden() {
+    capture_matches_golden("ice");
+}
+
+#[test]
 fn terrain_capture_matches_golden() {
     capture_matches_golden("terrain");
 }
@@ -218,7 +223,7 @@ fn tonemap_capture_matches_golden() {
 
 #[test]
 fn every_built_in_scene_has_a_golden_capture_test() {
-    let tested = ["hair", "lighting", "lightmap", "particles", "prt", "smoke", "terrain", "tonemap", "whiteout"];
+    let tested = ["hair", "ice", "lighting", "lightmap", "particles", "prt", "smoke", "terrain", "tonemap", "whiteout"];
     assert_eq!(built_in_scenes(), tested, "add a *_capture_matches_golden test for each new scene");
 }
 
@@ -664,7 +669,7 @@ fn bench_once() -> &'static (String, String) {
         let o = whiteout().args(["bench", "--out", dir.to_str().unwrap(), "--runs", "1", "--width", "96", "--height", "54"]).env("WHITEOUT_VALIDATION", "1").output().unwrap();
         assert!(o.status.success(), "bench failed (it fails on any validation message): {}", stderr(&o));
         let plot = image::open(dir.join("bench.png")).unwrap();
-        assert_eq!((plot.width(), plot.height()), (17 * 420, 420), "one panel per knob");
+        assert_eq!((plot.width(), plot.height()), (18 * 420, 420), "one panel per knob");
         let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
         let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();
         (csv, md)
@@ -682,7 +687,7 @@ fn csv_rows(csv: &str) -> Vec<Vec<String>> {
 fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     let (csv, md) = bench_once();
     let rows = csv_rows(csv);
-    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("ward_loop", 6), ("terrain_lod_distance", 5), ("terrain_shader", 3), ("snow", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3)] {
+    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("ward_loop", 6), ("ice_rays", 5), ("terrain_lod_distance", 5), ("terrain_shader", 3), ("snow", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3)] {
         assert_eq!(rows.iter().filter(|r| r[0] == knob).count(), n, "{knob} rows in {csv}");
     }
     for r in &rows {

@@ -316,6 +316,7 @@ macro_rules! scene_tests {
 
 scene_tests! {
     smoke_barriers_are_each_caught_when_deleted => "smoke",
+    ice_barriers_are_each_caught_when_deleted => "ice",
     lighting_barriers_are_each_caught_when_deleted => "lighting",
     lightmap_barriers_are_each_caught_when_deleted => "lightmap",
     tonemap_barriers_are_each_caught_when_deleted => "tonemap",

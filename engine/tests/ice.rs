@@ -231,3 +231,38 @@ fn refraction_offsets_stay_bounded_at_grazing_angles() {
     ctx.release_pipeline(&pipeline);
     support::finish_clean(ctx);
 }
+
+/// The `ice` pass end to end on the `ice` scene: the hero's colour reaches the frame only
+/// through the sheet's reflection (an HDR pixel outside the sheet never changes with it; some
+/// on the sheet do), and the sheet never shows where the character stands in front of it.
+#[test]
+fn the_ice_sheet_reflects_the_hero_and_only_the_sheet_changes() {
+    use whiteout_engine::capture::{render_frames, CaptureRequest};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes/ice.toml");
+    let scene = whiteout_engine::scene::Scene::load(&path).unwrap();
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    let render = |color: [f32; 3], ice: bool| {
+        let mut s = scene.clone();
+        match s.ice.as_mut() {
+            Some(i) if ice => i.hero_color = Some(color),
+            _ => s.ice = None,
+        }
+        render_frames(&ctx, &CaptureRequest { frames: 1, ..CaptureRequest::new(s, 160, 90) }).unwrap().0.hdr
+    };
+    let (dark, bright, bare) = (render([0.0; 3], true), render([20.0; 3], true), render([0.0; 3], false));
+    let pixel = |img: &[half::f16], k: usize| [img[4 * k].to_f32(), img[4 * k + 1].to_f32(), img[4 * k + 2].to_f32()];
+    let (mut sheet, mut reflected) = (0, 0);
+    for k in 0..160 * 90 {
+        let on_sheet = pixel(&dark, k) != pixel(&bare, k);
+        if !on_sheet {
+            assert_eq!(pixel(&bright, k), pixel(&dark, k), "pixel {k} off the sheet changed with the hero's colour");
+            continue;
+        }
+        sheet += 1;
+        reflected += (pixel(&bright, k) != pixel(&dark, k)) as usize;
+    }
+    eprintln!("{sheet} sheet pixels, {reflected} reflecting the hero");
+    assert!(sheet > 2000, "the sheet covers only {sheet} pixels");
+    assert!(reflected > 50 && reflected < sheet / 2, "{reflected} of {sheet} sheet pixels reflect the hero");
+    support::finish_clean(ctx);
+}

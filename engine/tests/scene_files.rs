@@ -285,3 +285,20 @@ fn snow_blocks_are_checked_and_follow_the_snow_emitters() {
     let s = parse(&format!("{GOOD}\n{shadow}\n[particles]\n{emitter}\n[snow]\nflakes_per_unit = 4000.0\n")).unwrap().snow.unwrap();
     assert!(s.from_emitters && (s.rate - 0.05).abs() < 1e-7, "400 flakes / 2 s at 4000 per unit: {s:?}");
 }
+
+#[test]
+fn ice_blocks_are_checked_and_name_their_hero() {
+    let base = "[ice]\nposition = [0.0, 0.0, 0.0]\nsize = [2.0, 1.0]\n";
+    let ice = parse(&format!("{GOOD}\n{base}")).unwrap().ice.unwrap();
+    assert_eq!((ice.rays, ice.hero, ice.hero_box), (12, None, None));
+    for (bad, needle, says) in [
+        ("size = [0.0, 1.0]", "[ice]", "size > 0"),
+        ("rays = 0", "[ice]", "1..=1024 rays"),
+        ("hero_half = [0.1, 0.1, 0.1]", "[ice]", "hero_centre and hero_half go together"),
+        ("hero = \"nobody\"", "hero = ", "no mesh named \"nobody\""),
+    ] {
+        let text = format!("{GOOD}\n{}", base.replace("size = [2.0, 1.0]\n", &format!("size = [2.0, 1.0]\n{bad}\n")).replace("size = [2.0, 1.0]\nsize = [0.0, 1.0]", "size = [0.0, 1.0]"));
+        let e = parse(&text).expect_err(bad);
+        assert!(e.starts_with(&format!("test.toml:{}:", line_of(&text, needle))) && e.contains(says), "{bad}: {e}");
+    }
+}

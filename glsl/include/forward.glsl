@@ -4,13 +4,16 @@
 #define WHITEOUT_FORWARD_GLSL
 
 // Per draw: the model matrix as its three affine rows, whether it has a light map (x), and
-// its material (rgb: albedo, a: roughness).
+// its material (rgb: albedo, a: roughness). A shader with its own push block defines
+// NO_FORWARD_PUSH first.
+#ifndef NO_FORWARD_PUSH
 layout(push_constant) uniform Push {
     vec4 model_row[3];
     vec4 lightmap;
     vec4 material;
     vec4 emission;
 } pc;
+#endif
 
 const int MAX_LIGHTS = 8;
 const float LIGHT_DIRECTIONAL = 0.0;

@@ -30,6 +30,7 @@ pub struct SceneFile {
     pub hair: Option<super::hair::HairDef>,
     pub terrain: Option<Spanned<super::terrain::TerrainDef>>,
     pub snow: Option<Spanned<super::snow::SnowDef>>,
+    pub ice: Option<Spanned<super::ice::IceDef>>,
 }
 
 #[derive(Debug, Deserialize)]

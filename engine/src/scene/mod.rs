@@ -12,6 +12,7 @@ mod script;
 mod shadow;
 mod terrain;
 mod snow;
+mod ice;
 mod sky;
 pub mod tone;
 mod validate;
@@ -25,6 +26,7 @@ pub const MAX_INSTANCES: usize = 256;
 pub use file::{CeilingKind, WardLoopKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, Spin, Tone, ToneOperator, Torus};
 pub use shadow::{Shadow, ShadowKey, ShadowKind};
 pub use snow::Snow;
+pub use ice::Ice;
 pub use terrain::{valid_samples as terrain_samples_valid, Terrain};
 pub use sky::Sky;
 pub use hair::Hair;
@@ -150,6 +152,8 @@ pub struct Scene {
     pub terrain: Option<Terrain>,
     /// Snow that accumulates over time (`[snow]`).
     pub snow: Option<Snow>,
+    /// An ice sheet that reflects the hero and refracts the scene (`[ice]`).
+    pub ice: Option<Ice>,
 }
 
 impl Scene {

@@ -22,6 +22,7 @@ pub const REGISTRY: &[(&str, crate::seam::Make)] = &[
     ("shadow", shadow::make),
     ("sky", sky::make),
     ("terrain", terrain::make),
+    ("ice", ice::make),
     ("prt", prt::passes::make),
     ("hair", particles::hair::make),
     ("particles", particles::passes::make),

@@ -1,0 +1,115 @@
+//! The `[ice]` block: an ice sheet (the `ice` technique) that reflects the hero by rays against
+//! her bounding box, refracts the scene behind it, and shows depth through its thickness.
+use super::error::SceneError;
+use super::prt::Err;
+use serde::Deserialize;
+use toml::Spanned;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IceDef {
+    /// The sheet's top centre (world), its width (x) and depth (z), and its thickness (y).
+    pub position: [f32; 3],
+    pub size: [f32; 2],
+    #[serde(default = "default_thickness")]
+    pub thickness: f32,
+    /// Reflection rays per pixel (the seed's 12) and the cone's half-angle.
+    #[serde(default = "default_rays")]
+    pub rays: u32,
+    #[serde(default = "default_cone")]
+    pub cone_deg: f32,
+    /// The multi-layer depth: the refracted eye ray meets the layer below at this thickness.
+    #[serde(default = "default_depth")]
+    pub depth: f32,
+    /// The ice's colour (what it does not absorb) and its absorption per metre.
+    #[serde(default = "default_tint")]
+    pub tint: [f32; 3],
+    #[serde(default = "default_absorption")]
+    pub absorption: f32,
+    /// The mesh whose first instance is reflected (default: the `[prt]` hero), its bounding box
+    /// in the mesh's own space (default: its skinned bind pose's bounds, else a standing
+    /// figure's 0.56 × 1.8 × 0.36 box), and the flat colour the rays that hit it see.
+    pub hero: Option<Spanned<String>>,
+    pub hero_centre: Option<[f32; 3]>,
+    pub hero_half: Option<[f32; 3]>,
+    pub hero_color: Option<[f32; 3]>,
+}
+
+fn default_thickness() -> f32 {
+    0.08
+}
+fn default_rays() -> u32 {
+    12
+}
+fn default_cone() -> f32 {
+    6.0
+}
+fn default_depth() -> f32 {
+    0.06
+}
+fn default_tint() -> [f32; 3] {
+    [0.75, 0.9, 1.0]
+}
+fn default_absorption() -> f32 {
+    3.0
+}
+
+/// The ice sheet (see [`IceDef`]); `hero` is a mesh index, resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ice {
+    pub position: [f32; 3],
+    pub size: [f32; 2],
+    pub thickness: f32,
+    pub rays: u32,
+    pub cone_deg: f32,
+    pub depth: f32,
+    pub tint: [f32; 3],
+    pub absorption: f32,
+    pub hero: Option<usize>,
+    /// The box, when the block gives it (centre and half extents, mesh space).
+    pub hero_box: Option<([f32; 3], [f32; 3])>,
+    pub hero_color: Option<[f32; 3]>,
+}
+
+// Range checks are written `!(x > lo)` so that NaN fails them too.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+pub(super) fn resolve(s: &Spanned<IceDef>, mesh_names: &[String], prt_hero: Option<usize>, err: &Err) -> Result<Ice, SceneError> {
+    let d = s.get_ref();
+    let fail = |m: String| Err(err(s.span(), m));
+    let hero_box = match (d.hero_centre, d.hero_half) {
+        (Some(c), Some(h)) => Some((c, h)),
+        (None, None) => None,
+        _ => return fail("[ice] hero_centre and hero_half go together".into()),
+    };
+    let box_ok = hero_box.is_none_or(|(c, h)| super::check::finite(&[&c, &h]) && h.iter().all(|x| *x > 0.0));
+    let finite = super::check::finite(&[&d.position, &d.tint]) && d.size.iter().all(|x| x.is_finite()) && box_ok;
+    if !finite || !(d.size[0] > 0.0 && d.size[1] > 0.0 && d.thickness > 0.0 && d.thickness.is_finite()) {
+        return fail("[ice] needs a finite position, size > 0, thickness > 0 and a hero box with half extents > 0".into());
+    }
+    if !(1..=1024).contains(&d.rays) || !(d.cone_deg > 0.0 && d.cone_deg < 45.0) {
+        return fail(format!("[ice] needs 1..=1024 rays and 0 < cone_deg < 45 (got {} rays, {}°)", d.rays, d.cone_deg));
+    }
+    if !(d.depth >= 0.0 && d.depth.is_finite() && d.absorption >= 0.0 && d.absorption.is_finite()) {
+        return fail("[ice] needs depth >= 0 and absorption >= 0".into());
+    }
+    let hero = match &d.hero {
+        Some(name) => match mesh_names.iter().position(|m| m == name.get_ref()) {
+            Some(k) => Some(k),
+            None => return Err(err(name.span(), format!("[ice] hero: no mesh named {:?} (meshes: {})", name.get_ref(), mesh_names.join(", ")))),
+        },
+        None => prt_hero,
+    };
+    Ok(Ice {
+        position: d.position,
+        size: d.size,
+        thickness: d.thickness,
+        rays: d.rays,
+        cone_deg: d.cone_deg,
+        depth: d.depth,
+        tint: d.tint,
+        absorption: d.absorption,
+        hero,
+        hero_box,
+        hero_color: d.hero_color,
+    })
+}
