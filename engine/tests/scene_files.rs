@@ -302,3 +302,12 @@ fn ice_blocks_are_checked_and_name_their_hero() {
         assert!(e.starts_with(&format!("test.toml:{}:", line_of(&text, needle))) && e.contains(says), "{bad}: {e}");
     }
 }
+
+#[test]
+fn icicles_are_checked() {
+    let text = format!("{GOOD}\n[ice]\nposition = [0.0, 0.0, 0.0]\nsize = [2.0, 1.0]\nicicles = {{ from = [0.0, 1.0, 0.0], to = [1.0, 1.0, 0.0], count = 0 }}\n");
+    let e = parse(&text).expect_err("no icicles");
+    assert!(e.starts_with(&format!("test.toml:{}:", line_of(&text, "[ice]"))) && e.contains("1..=256 of them"), "{e}");
+    let ok = text.replace("count = 0", "count = 4");
+    assert_eq!(parse(&ok).unwrap().ice.unwrap().icicles.unwrap().count, 4);
+}

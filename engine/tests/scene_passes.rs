@@ -20,7 +20,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("smoke", &["forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("terrain", &["shadow_map", "sky", "terrain", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("tonemap", &["sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "s_curve_lut", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
-    ("whiteout", &["skinning", "shadow_map", "cube_capture", "sh_project", "sh_reduce_1", "prt_transfer", "hair_cards", "particles_sim", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "terrain", "forward", "hair", "particles_keys", "particles_sort", "particles", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr", "readback_sh"]),
+    ("whiteout", &["skinning", "shadow_map", "cube_capture", "sh_project", "sh_reduce_1", "prt_transfer", "hair_cards", "particles_sim", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "terrain", "forward", "scene_copy", "ice", "hair", "particles_keys", "particles_sort", "particles", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr", "readback_sh"]),
 ];
 
 #[test]

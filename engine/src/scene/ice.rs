@@ -33,6 +33,29 @@ pub struct IceDef {
     pub hero_centre: Option<[f32; 3]>,
     pub hero_half: Option<[f32; 3]>,
     pub hero_color: Option<[f32; 3]>,
+    /// Icicles hanging from a line (a ledge, an eave), drawn with the same ice.
+    pub icicles: Option<IciclesDef>,
+}
+
+/// `count` icicles hanging from points evenly spaced from `from` to `to`, up to `length` long
+/// and `radius` thick at the root (lengths vary deterministically along the line).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct IciclesDef {
+    pub from: [f32; 3],
+    pub to: [f32; 3],
+    pub count: u32,
+    #[serde(default = "default_icicle_length")]
+    pub length: f32,
+    #[serde(default = "default_icicle_radius")]
+    pub radius: f32,
+}
+
+fn default_icicle_length() -> f32 {
+    0.35
+}
+fn default_icicle_radius() -> f32 {
+    0.03
 }
 
 fn default_thickness() -> f32 {
@@ -69,6 +92,7 @@ pub struct Ice {
     /// The box, when the block gives it (centre and half extents, mesh space).
     pub hero_box: Option<([f32; 3], [f32; 3])>,
     pub hero_color: Option<[f32; 3]>,
+    pub icicles: Option<IciclesDef>,
 }
 
 // Range checks are written `!(x > lo)` so that NaN fails them too.
@@ -92,6 +116,11 @@ pub(super) fn resolve(s: &Spanned<IceDef>, mesh_names: &[String], prt_hero: Opti
     if !(d.depth >= 0.0 && d.depth.is_finite() && d.absorption >= 0.0 && d.absorption.is_finite()) {
         return fail("[ice] needs depth >= 0 and absorption >= 0".into());
     }
+    if let Some(i) = &d.icicles {
+        if !(super::check::finite(&[&i.from, &i.to]) && (1..=256).contains(&i.count) && i.length > 0.0 && i.length.is_finite() && i.radius > 0.0 && i.radius.is_finite()) {
+            return fail("[ice] icicles need finite from/to, 1..=256 of them, length > 0 and radius > 0".into());
+        }
+    }
     let hero = match &d.hero {
         Some(name) => match mesh_names.iter().position(|m| m == name.get_ref()) {
             Some(k) => Some(k),
@@ -111,5 +140,6 @@ pub(super) fn resolve(s: &Spanned<IceDef>, mesh_names: &[String], prt_hero: Opti
         hero,
         hero_box,
         hero_color: d.hero_color,
+        icicles: d.icicles,
     })
 }

@@ -26,7 +26,7 @@ pub const MAX_INSTANCES: usize = 256;
 pub use file::{CeilingKind, WardLoopKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, Spin, Tone, ToneOperator, Torus};
 pub use shadow::{Shadow, ShadowKey, ShadowKind};
 pub use snow::Snow;
-pub use ice::Ice;
+pub use ice::{Ice, IciclesDef};
 pub use terrain::{valid_samples as terrain_samples_valid, Terrain};
 pub use sky::Sky;
 pub use hair::Hair;

@@ -43,6 +43,38 @@ pub fn sheet_mesh(ice: &Ice) -> MeshData {
     m
 }
 
+/// Sides of an icicle's cone.
+const ICICLE_SIDES: u32 = 8;
+
+/// The icicles of `ice` appended to `m`: cones hanging from points evenly spaced along the
+/// line, root up, tip down, their lengths 55–100 % of `length` by a fixed pattern along the line
+/// (so the same block gives the same icicles), normals out of the cone's side.
+pub fn add_icicles(m: &mut MeshData, ice: &Ice) {
+    let Some(i) = ice.icicles else { return };
+    let (from, to) = (Vec3::from(i.from), Vec3::from(i.to));
+    for k in 0..i.count {
+        let t = if i.count == 1 { 0.5 } else { k as f32 / (i.count - 1) as f32 };
+        let root = from.lerp(to, t);
+        let length = i.length * (0.55 + 0.45 * (0.5 + 0.5 * (k as f32 * 2.39996).sin()));
+        let tip = root - Vec3::Y * length;
+        // The cone narrows downwards, so its side faces out and down by the half-angle.
+        let slope = i.radius / length;
+        for s in 0..ICICLE_SIDES {
+            let a0 = s as f32 / ICICLE_SIDES as f32 * std::f32::consts::TAU;
+            let a1 = (s + 1) as f32 / ICICLE_SIDES as f32 * std::f32::consts::TAU;
+            let ring = |a: f32| root + Vec3::new(a.cos(), 0.0, a.sin()) * i.radius;
+            let normal = |a: f32| Vec3::new(a.cos(), -slope, a.sin()).normalize();
+            let base = m.vertices.len() as u32;
+            let am = 0.5 * (a0 + a1);
+            for (p, n, uv) in [(ring(a0), normal(a0), [0.0, 0.0]), (ring(a1), normal(a1), [1.0, 0.0]), (tip, normal(am), [0.5, 1.0])] {
+                m.vertices.push(Vertex { position: p.to_array(), normal: n.to_array(), uv1: uv });
+            }
+            // Counter-clockwise seen from outside.
+            m.indices.extend([base, base + 1, base + 2]);
+        }
+    }
+}
+
 /// The `ice` pass's push block (`glsl/ice/ice.frag`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
@@ -89,7 +121,8 @@ fn hero_box(ice: &Ice, geometry: &crate::geometry::SceneGeometry) -> (Vec3, Vec3
 
 impl IcePass {
     pub fn new(ctx: &Context, scene: &Scene, geometry: &crate::geometry::SceneGeometry, ice: &Ice) -> Result<Self> {
-        let mesh = sheet_mesh(ice);
+        let mut mesh = sheet_mesh(ice);
+        add_icicles(&mut mesh, ice);
         let vertices = Buffer::with_data(ctx, "ice_vertices", vk::BufferUsageFlags::VERTEX_BUFFER, &mesh.vertices)?;
         let indices = Buffer::with_data(ctx, "ice_indices", vk::BufferUsageFlags::INDEX_BUFFER, &mesh.indices)?;
         let slots = [
@@ -198,4 +231,36 @@ impl Technique for IcePass {
 pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
     let Some(ice) = &s.scene.ice else { return Ok(None) };
     Ok(Some(Box::new(IcePass::new(ctx, s.scene, s.geometry, ice)?)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ice(icicles: Option<crate::scene::IciclesDef>) -> Ice {
+        Ice { position: [0.0, 0.0, 0.0], size: [2.0, 1.0], thickness: 0.1, rays: 12, cone_deg: 6.0, depth: 0.05, tint: [0.8; 3], absorption: 2.0, hero: None, hero_box: None, hero_color: None, icicles }
+    }
+
+    /// Every triangle faces out: its geometric normal agrees with its vertices' normals.
+    fn faces_out(m: &MeshData) {
+        for t in m.indices.chunks_exact(3) {
+            let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(m.vertices[t[k] as usize].position));
+            let n = (b - a).cross(c - a);
+            let vn: Vec3 = t.iter().map(|&k| Vec3::from(m.vertices[k as usize].normal)).sum();
+            assert!(n.dot(vn) > 0.0, "triangle {t:?} faces in");
+        }
+    }
+
+    #[test]
+    fn the_sheet_and_the_icicles_face_outwards_and_hang_down() {
+        let mut m = sheet_mesh(&ice(None));
+        faces_out(&m);
+        assert_eq!(m.indices.len(), 36);
+        let i = crate::scene::IciclesDef { from: [-1.0, 1.0, 0.0], to: [1.0, 1.0, 0.0], count: 5, length: 0.4, radius: 0.03 };
+        add_icicles(&mut m, &ice(Some(i)));
+        faces_out(&m);
+        assert_eq!(m.indices.len(), 36 + 5 * 8 * 3);
+        let lowest = m.vertices[24..].iter().map(|v| v.position[1]).fold(f32::INFINITY, f32::min);
+        assert!(lowest < 1.0 - 0.4 * 0.55 + 1e-6 && lowest >= 1.0 - 0.4 - 1e-6, "tips hang 55–100 % of the length: {lowest}");
+    }
 }
