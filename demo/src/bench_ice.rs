@@ -1,26 +1,82 @@
 //! `whiteout bench`'s ice rows, on the `ice` scene: reflection rays per pixel (4 … 32) against
-//! a 1024-ray render (mean sRGB |Δ| of the frame: the hit fraction's error as it shows), with
-//! the `ice` pass's time. On llvmpipe a draw pass's timestamp does not measure its
-//! rasterization, so the times there are indicative only.
+//! a 1024-ray reference. The error is the mean hit-fraction error of the N-ray cone against
+//! 1024 rays (the f64 twin, at the sheet points the camera sees, aimed as the shader aims
+//! them); the metric text adds the frame's FLIP mean against a 1024-ray render. The time is
+//! the `ice` pass. On llvmpipe a draw pass's timestamp does not measure its rasterization, so
+//! the times there are indicative only.
 use crate::bench::{pass_ms, Row};
 use anyhow::Result;
+use glam::{DMat3, DVec3, DVec4};
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
 use whiteout_engine::scene::Scene;
+use whiteout_engine::techniques::ice::reflection::{hit_fraction_f64, Obb};
+
+fn scene() -> Result<Scene> {
+    Ok(Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/ice.toml"))?)
+}
 
 fn frame(ctx: &Context, w: u32, h: u32, runs: u32, rays: u32) -> Result<(Vec<u8>, f64)> {
-    let mut s = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/ice.toml"))?;
+    let mut s = scene()?;
     s.ice.as_mut().expect("the ice scene has [ice]").rays = rays;
     let (f, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(s, w, h) })?;
     Ok((f.ldr, pass_ms(&stats.pass_gpu_ms, &|p| p == "ice", "the ice scene")?))
 }
 
+fn rgb(ldr: &[u8], w: u32, h: u32) -> whiteout_ci::Rgb {
+    whiteout_ci::Rgb { width: w, height: h, data: ldr.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() }
+}
+
+/// The sheet's top-face points seen through a 32 × 18 grid of pixels, with their reflection
+/// vectors, and the hero's box at time 0 (her instance's model on the block's or a standing
+/// figure's box; the scene names its box).
+fn reflection_queries(s: &Scene) -> (Obb, Vec<(DVec3, DVec3)>) {
+    let ice = s.ice.as_ref().expect("the ice scene has [ice]");
+    let cam = &s.cameras[s.shots[0].camera];
+    let inv = whiteout_engine::view::view_proj(cam, 16.0 / 9.0).as_dmat4().inverse();
+    let eye = DVec3::from(cam.position.map(f64::from));
+    let top = ice.position[1] as f64;
+    let (cx, cz, hx, hz) = (ice.position[0] as f64, ice.position[2] as f64, 0.5 * ice.size[0] as f64, 0.5 * ice.size[1] as f64);
+    let mut out = Vec::new();
+    for j in 0..18 {
+        for i in 0..32 {
+            let at = |z: f64| {
+                let p = inv * DVec4::new((i as f64 + 0.5) / 16.0 - 1.0, (j as f64 + 0.5) / 9.0 - 1.0, z, 1.0);
+                p.truncate() / p.w
+            };
+            let (near, far) = (at(0.0), at(1.0));
+            let d = far - near;
+            if d.y.abs() < 1e-9 {
+                continue;
+            }
+            let p = near + d * ((top - near.y) / d.y);
+            if (p.x - cx).abs() < hx && (p.z - cz).abs() < hz && (p - eye).dot(d) > 0.0 {
+                let v = (eye - p).normalize();
+                out.push((p, -v + 2.0 * v.y * DVec3::Y));
+            }
+        }
+    }
+    let hero = ice.hero.and_then(|m| s.instances.iter().position(|i| i.mesh == m)).expect("the ice scene names its hero");
+    let m = s.instances[hero].model(0.0).as_dmat4();
+    let (c, half) = ice.hero_box.map_or((DVec3::new(0.0, 0.9, 0.0), DVec3::new(0.28, 0.9, 0.18)), |(c, h)| (DVec3::from(c.map(f64::from)), DVec3::from(h.map(f64::from))));
+    let cols = [m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate()];
+    let obb = Obb { centre: m.transform_point3(c), axes: DMat3::from_cols(cols[0].normalize(), cols[1].normalize(), cols[2].normalize()), half: half * DVec3::new(cols[0].length(), cols[1].length(), cols[2].length()) };
+    (obb, out)
+}
+
 pub(crate) fn ice_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
-    let (reference, _) = frame(ctx, w, h, runs, 1024)?;
+    let s = scene()?;
+    let cos_half = (s.ice.as_ref().expect("the ice scene has [ice]").cone_deg as f64).to_radians().cos();
+    let (obb, queries) = reflection_queries(&s);
+    anyhow::ensure!(!queries.is_empty(), "bench: no sheet point in view of the ice scene's camera");
+    let reference: Vec<f64> = queries.iter().map(|(p, r)| hit_fraction_f64(&obb, *p, *r, cos_half, 1024)).collect();
+    let (ref_frame, _) = frame(ctx, w, h, runs, 1024)?;
     for rays in [4u32, 8, 12, 16, 32] {
+        let err = queries.iter().zip(&reference).map(|((p, r), f)| (hit_fraction_f64(&obb, *p, *r, cos_half, rays) - f).abs()).sum::<f64>() / queries.len() as f64;
         let (px, ms) = frame(ctx, w, h, runs, rays)?;
-        let err = px.iter().zip(&reference).map(|(a, b)| a.abs_diff(*b) as f64).sum::<f64>() / px.len().max(1) as f64 / 255.0;
-        rows.push(Row { knob: "ice_rays", value: rays.to_string(), error: err, metric: "ice scene: mean sRGB |Δ| vs a 1024-ray render".into(), ms });
+        let (flip, _) = whiteout_ci::flip(&rgb(&ref_frame, w, h), &rgb(&px, w, h)).map_err(anyhow::Error::msg)?;
+        let metric = format!("mean hit-fraction error vs 1024 rays at {} sheet points; frame FLIP mean {:.2e} vs a 1024-ray render", queries.len(), flip.mean);
+        rows.push(Row { knob: "ice_rays", value: rays.to_string(), error: err, metric, ms });
     }
     Ok(())
 }

@@ -284,6 +284,11 @@ fn snow_blocks_are_checked_and_follow_the_snow_emitters() {
     let emitter = "[[emitter]]\nname = \"e\"\nkind = \"snow\"\ncount = 400\nposition = [0.0, 1.0, 0.0]\nvelocity = [0.0, -1.0, 0.0]\nlifetime = 2.0\nsize = 0.01\n";
     let s = parse(&format!("{GOOD}\n{shadow}\n[particles]\n{emitter}\n[snow]\nflakes_per_unit = 4000.0\n")).unwrap().snow.unwrap();
     assert!(s.from_emitters && (s.rate - 0.05).abs() < 1e-7, "400 flakes / 2 s at 4000 per unit: {s:?}");
+    // With an emitter and no rate, the deposit follows the flakes by default.
+    let s = parse(&format!("{GOOD}\n{shadow}\n[particles]\n{emitter}\n[snow]\nstart = 0.1\n")).unwrap().snow.unwrap();
+    assert!(s.from_emitters && (s.rate - 200.0 / 20_000.0).abs() < 1e-7, "{s:?}");
+    assert!(parse(&format!("{GOOD}\n{shadow}\n[particles]\n{emitter}\n[snow]\nrate = 0.1\nflakes_per_unit = 10.0\n")).unwrap_err().contains("a rate or flakes_per_unit, not both"));
+    assert_eq!(parse(&format!("{GOOD}\n[snow]\n")).unwrap().snow.unwrap().rate, 0.05);
 }
 
 #[test]

@@ -12,20 +12,22 @@ pub struct SnowDef {
     /// Snow amount at time 0, in [0, 1].
     #[serde(default)]
     pub start: f32,
-    /// Amount deposited per second while it snows (without a snow emitter).
-    #[serde(default = "default_rate")]
-    pub rate: f32,
-    /// With a `[particles]` snow emitter: flakes emitted (count / lifetime, per second) per
-    /// unit of deposit rate; the emitters' rate then sets the deposit rate.
+    /// Amount deposited per second. Without it the deposit follows the scene's snow emitters
+    /// (their flakes per second over `flakes_per_unit`), or is 0.05 when there are none.
+    pub rate: Option<f32>,
+    /// Flakes emitted (count / lifetime, per second, over every snow emitter) per unit of
+    /// deposit rate; default 20 000.
     pub flakes_per_unit: Option<f32>,
     /// The most snow that lies, in [0, 1].
     #[serde(default = "super::check::one")]
     pub max: f32,
 }
 
-fn default_rate() -> f32 {
-    0.05
-}
+/// The deposit rate of a scene with neither a rate nor a snow emitter.
+const DEFAULT_RATE: f32 = 0.05;
+/// Flakes per second per unit of deposit rate, by default: 4 000 flakes living 10 s deposit
+/// 0.02 per second.
+const DEFAULT_FLAKES_PER_UNIT: f32 = 20_000.0;
 
 /// Snow accumulation (see [`SnowDef`]); `rate` is per second, already derived from the snow
 /// emitters when the block asks for that.
@@ -59,13 +61,17 @@ pub(super) fn resolve(s: &Spanned<SnowDef>, snow_emission: Option<f32>, err: &Er
     if !((0.0..=1.0).contains(&d.start) && (0.0..=1.0).contains(&d.max) && d.start <= d.max) {
         return fail("[snow] needs 0 <= start <= max <= 1");
     }
-    if !(d.rate >= 0.0 && d.rate.is_finite()) {
+    if d.rate.is_some_and(|r| !(r >= 0.0 && r.is_finite())) {
         return fail("[snow] rate must be finite and >= 0 (amount per second)");
     }
-    match (d.flakes_per_unit, snow_emission) {
-        (Some(f), _) if !(f > 0.0 && f.is_finite()) => fail("[snow] flakes_per_unit must be finite and > 0"),
-        (Some(_), None) => fail("[snow] flakes_per_unit needs a [particles] snow emitter"),
-        (Some(f), Some(flakes)) => Ok(Snow { start: d.start, rate: flakes / f, max: d.max, from_emitters: true }),
-        (None, _) => Ok(Snow { start: d.start, rate: d.rate, max: d.max, from_emitters: false }),
+    if d.flakes_per_unit.is_some_and(|f| !(f > 0.0 && f.is_finite())) {
+        return fail("[snow] flakes_per_unit must be finite and > 0");
+    }
+    match (d.rate, d.flakes_per_unit, snow_emission) {
+        (Some(_), Some(_), _) => fail("[snow] takes a rate or flakes_per_unit, not both"),
+        (None, Some(_), None) => fail("[snow] flakes_per_unit needs a [particles] snow emitter"),
+        (Some(rate), None, _) => Ok(Snow { start: d.start, rate, max: d.max, from_emitters: false }),
+        (None, f, Some(flakes)) => Ok(Snow { start: d.start, rate: flakes / f.unwrap_or(DEFAULT_FLAKES_PER_UNIT), max: d.max, from_emitters: true }),
+        (None, None, None) => Ok(Snow { start: d.start, rate: DEFAULT_RATE, max: d.max, from_emitters: false }),
     }
 }
