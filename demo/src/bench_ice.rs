@@ -28,9 +28,9 @@ fn rgb(ldr: &[u8], w: u32, h: u32) -> whiteout_ci::Rgb {
 }
 
 /// The sheet's top-face points seen through a 32 × 18 grid of pixels, with their reflection
-/// vectors, and the hero's box at time 0 (her instance's model on the block's or a standing
-/// figure's box; the scene names its box).
-fn reflection_queries(s: &Scene) -> (Obb, Vec<(DVec3, DVec3)>) {
+/// vectors, and the hero's box at time 0 (her instance's model on the box the scene names, the
+/// one the pass uses).
+fn reflection_queries(s: &Scene) -> Result<(Obb, Vec<(DVec3, DVec3)>)> {
     let ice = s.ice.as_ref().expect("the ice scene has [ice]");
     let cam = &s.cameras[s.shots[0].camera];
     let inv = whiteout_engine::view::view_proj(cam, 16.0 / 9.0).as_dmat4().inverse();
@@ -58,16 +58,17 @@ fn reflection_queries(s: &Scene) -> (Obb, Vec<(DVec3, DVec3)>) {
     }
     let hero = ice.hero.and_then(|m| s.instances.iter().position(|i| i.mesh == m)).expect("the ice scene names its hero");
     let m = s.instances[hero].model(0.0).as_dmat4();
-    let (c, half) = ice.hero_box.map_or((DVec3::new(0.0, 0.9, 0.0), DVec3::new(0.28, 0.9, 0.18)), |(c, h)| (DVec3::from(c.map(f64::from)), DVec3::from(h.map(f64::from))));
+    let (c, h) = ice.hero_box.ok_or_else(|| anyhow::anyhow!("bench: the ice scene must name its hero box (hero_centre, hero_half)"))?;
+    let (c, half) = (DVec3::from(c.map(f64::from)), DVec3::from(h.map(f64::from)));
     let cols = [m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate()];
     let obb = Obb { centre: m.transform_point3(c), axes: DMat3::from_cols(cols[0].normalize(), cols[1].normalize(), cols[2].normalize()), half: half * DVec3::new(cols[0].length(), cols[1].length(), cols[2].length()) };
-    (obb, out)
+    Ok((obb, out))
 }
 
 pub(crate) fn ice_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
     let s = scene()?;
     let cos_half = (s.ice.as_ref().expect("the ice scene has [ice]").cone_deg as f64).to_radians().cos();
-    let (obb, queries) = reflection_queries(&s);
+    let (obb, queries) = reflection_queries(&s)?;
     anyhow::ensure!(!queries.is_empty(), "bench: no sheet point in view of the ice scene's camera");
     let reference: Vec<f64> = queries.iter().map(|(p, r)| hit_fraction_f64(&obb, *p, *r, cos_half, 1024)).collect();
     let (ref_frame, _) = frame(ctx, w, h, runs, 1024)?;

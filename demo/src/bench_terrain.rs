@@ -36,22 +36,25 @@ pub(crate) fn terrain_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut 
     let map = terrain::height_map(&t)?;
     let eye = terrain::lod_eye(&base);
     let time = |m: &std::collections::BTreeMap<String, f64>| pass_ms(m, &|p| p == "terrain", "the terrain scene");
-    // Full detail everywhere: no chunk is farther than this.
+    // Full detail everywhere: no chunk is farther than this. Each variant renders once; the
+    // reference is the last of its list (full detail, the main shader everywhere).
     let full = 1.0e6f32;
-    let (reference, _) = frame(ctx, w, h, runs, |s| terrain_of(s).lod_distance = full)?;
-    for d in [15.0f32, 30.0, 60.0, 120.0, full] {
-        let (px, ms) = frame(ctx, w, h, runs, |s| terrain_of(s).lod_distance = d)?;
+    let lods = [15.0f32, 30.0, 60.0, 120.0, full];
+    let frames = lods.iter().map(|&d| frame(ctx, w, h, runs, |s| terrain_of(s).lod_distance = d)).collect::<Result<Vec<_>>>()?;
+    let reference = &frames[lods.len() - 1].0;
+    for (&d, (px, ms)) in lods.iter().zip(&frames) {
         let (near, far) = terrain::triangle_counts(&Terrain { lod_distance: d, ..t.clone() }, &map, eye);
         let value = if d == full { "full".to_string() } else { format!("{d} m") };
         let metric = format!("terrain scene: mean sRGB |Δ| vs full detail ({} triangles)", near + far);
-        rows.push(Row { knob: "terrain_lod_distance", value, error: mean_diff(&px, &reference), metric, ms: time(&ms)? });
+        rows.push(Row { knob: "terrain_lod_distance", value, error: mean_diff(px, reference), metric, ms: time(ms)? });
     }
-    let (all_main, _) = frame(ctx, w, h, runs, |s| terrain_of(s).background_distance = full)?;
-    for (value, d) in [("all main", full), ("default", t.background_distance), ("all background", 0.0)] {
-        let (px, ms) = frame(ctx, w, h, runs, |s| terrain_of(s).background_distance = d)?;
+    let shaders = [("all background", 0.0), ("default", t.background_distance), ("all main", full)];
+    let frames = shaders.iter().map(|&(_, d)| frame(ctx, w, h, runs, |s| terrain_of(s).background_distance = d)).collect::<Result<Vec<_>>>()?;
+    let all_main = &frames[shaders.len() - 1].0;
+    for (&(value, d), (px, ms)) in shaders.iter().zip(&frames).rev() {
         let (near, far) = terrain::triangle_counts(&Terrain { background_distance: d, ..t.clone() }, &map, eye);
         let metric = format!("terrain scene: mean sRGB |Δ| vs the main shader everywhere ({near} main + {far} background triangles)");
-        rows.push(Row { knob: "terrain_shader", value: value.into(), error: mean_diff(&px, &all_main), metric, ms: time(&ms)? });
+        rows.push(Row { knob: "terrain_shader", value: value.into(), error: mean_diff(px, all_main), metric, ms: time(ms)? });
     }
     for (value, on) in [("off", false), ("on", true)] {
         let (_, ms) = frame(ctx, w, h, runs, |s| if !on { s.snow = None })?;

@@ -159,8 +159,8 @@ impl IcePass {
         let cols = [m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate()];
         let half = box_half * Vec3::new(cols[0].length(), cols[1].length(), cols[2].length());
         let axis = |c: Vec3| c.normalize_or_zero();
-        // No hero: no ray hits (a box of no size far away).
-        let (rays, half) = if model.is_some() { (ice.rays as f32, half) } else { (ice.rays as f32, Vec3::ZERO) };
+        // No hero: no rays, so the hit fraction is 0 (the shader divides by max(n, 1)).
+        let rays = if model.is_some() { ice.rays as f32 } else { 0.0 };
         IcePush {
             centre: centre.extend(rays),
             axis_x: axis(cols[0]).extend(cos_half),
