@@ -38,8 +38,9 @@ pub fn push_for(scene: &Scene, instance: usize, t: f64) -> ForwardPush {
 pub enum VertexSource {
     /// A static vertex buffer.
     Buffer(vk::Buffer),
-    /// Output `k` of the `skinning` pass (a graph buffer).
-    Skinned(usize),
+    /// Graph buffer `k` of `Blackboard::deformed`: a `skinning` output, or after those a
+    /// `morph` output of a mesh that is not skinned.
+    Deformed(usize),
 }
 
 /// One draw of the forward pass (part of an instance's mesh), shared with the shadow pass.
@@ -55,11 +56,12 @@ pub struct Draw {
 }
 
 impl Draw {
-    /// Binds the draw's buffers (`skinned`: the skinning pass's outputs) and draws it.
-    pub fn record<F>(&self, ctx: &mut rendergraph::executor::PassContext<'_, F>, skinned: &[rendergraph::ResourceId]) {
+    /// Binds the draw's buffers (`deformed`: the skinning and morph passes' outputs) and
+    /// draws it.
+    pub fn record<F>(&self, ctx: &mut rendergraph::executor::PassContext<'_, F>, deformed: &[rendergraph::ResourceId]) {
         match self.vertices {
             VertexSource::Buffer(b) => ctx.bind_vertex_buffer(b),
-            VertexSource::Skinned(k) => ctx.bind_graph_vertex_buffer(skinned[k]),
+            VertexSource::Deformed(k) => ctx.bind_graph_vertex_buffer(deformed[k]),
         }
         ctx.bind_index_buffer(self.indices, vk::IndexType::UINT32);
         ctx.draw_indexed(self.count, 1);

@@ -253,6 +253,12 @@ impl Ring {
         self.buffers[slot % n].write(data)
     }
 
+    /// Slot `slot`'s copy as u32 words (a counter the GPU wrote), after its frame finished.
+    pub fn read_u32(&self, slot: usize) -> Result<Vec<u32>> {
+        let bytes = self.buffers[slot % self.buffers.len()].read_bytes()?;
+        Ok(bytes.chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
+    }
+
     pub fn destroy(self, ctx: &Context) {
         self.buffers.into_iter().for_each(|b| b.destroy(ctx));
     }

@@ -109,8 +109,10 @@ pub struct Blackboard<'a> {
     pub frame_constants: BufferHandle,
     /// The particles' frame block, imported (`particles`).
     pub particle_frame: Option<BufferHandle>,
-    /// Skinned vertices (`skinning`), one buffer per `SceneGeometry::skinned` mesh.
-    pub skinned: Vec<BufferHandle>,
+    /// Deformed vertices, indexed by `draw::VertexSource::Deformed`: `skinning`'s outputs (one
+    /// per `SceneGeometry::skinned` mesh, first) then `morph`'s outputs for meshes that are
+    /// not skinned (one per `SceneGeometry::morphs` mesh).
+    pub deformed: Vec<BufferHandle>,
     /// The scene's light maps (index 0 is black), imported by the frame.
     pub lightmaps: Vec<ImageHandle>,
     /// The shadow light's depth map (`shadow`).
@@ -153,7 +155,7 @@ impl<'a> Blackboard<'a> {
             slot,
             frame_constants,
             particle_frame: None,
-            skinned: Vec::new(),
+            deformed: Vec::new(),
             lightmaps: Vec::new(),
             shadow_map: None,
             sky: None,

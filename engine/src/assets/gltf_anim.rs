@@ -99,7 +99,7 @@ impl Channel {
     }
 
     /// Writes the value at `t` into `out` (`width` floats); `scratch` holds `3 × width` f64s.
-    fn sample_into(&self, t: f32, out: &mut [f32], scratch: &mut [f64]) {
+    pub fn sample_into(&self, t: f32, out: &mut [f32], scratch: &mut [f64]) {
         let n = self.times.len();
         let last = n - 1;
         let copy = |out: &mut [f32], k: usize| out.copy_from_slice(&self.key_value(k)[..out.len()]);

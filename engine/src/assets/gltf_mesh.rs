@@ -32,6 +32,8 @@ pub enum NormalSource {
 pub struct MorphTarget {
     pub positions: Vec<[f32; 3]>,
     pub normals: Option<Vec<[f32; 3]>>,
+    /// TANGENT deltas (xyz; the handedness w is not morphed, glTF 2.0 §3.7.2.2).
+    pub tangents: Option<Vec<[f32; 3]>>,
 }
 
 /// A triangle-list primitive. Every per-vertex vector has `positions.len()` entries.
@@ -40,6 +42,8 @@ pub struct Primitive {
     pub positions: Vec<[f32; 3]>,
     pub normals: Vec<[f32; 3]>,
     pub normal_source: NormalSource,
+    /// TANGENT (xyz, w = ±1 handedness), when the file has them.
+    pub tangents: Option<Vec<[f32; 4]>>,
     /// TEXCOORD_0.
     pub uv0: Option<Vec<[f32; 2]>>,
     /// TEXCOORD_1, the second UV set (light maps).
@@ -160,6 +164,14 @@ fn load_primitive(
         n,
         accessor::read_vec::<3>,
     )?;
+    let tangents = attribute(
+        file,
+        prim,
+        Semantic::Tangents,
+        "TANGENT",
+        n,
+        accessor::read_vec::<4>,
+    )?;
     let uv0 = attribute(
         file,
         prim,
@@ -242,7 +254,8 @@ fn load_primitive(
             };
         let positions = read3(target.positions(), "POSITION")?.unwrap_or_else(|| vec![[0.0; 3]; n]);
         let normals = read3(target.normals(), "NORMAL")?;
-        morph_targets.push(MorphTarget { positions, normals });
+        let tangents = read3(target.tangents(), "TANGENT")?;
+        morph_targets.push(MorphTarget { positions, normals, tangents });
     }
 
     let mut p = Primitive {
@@ -250,6 +263,7 @@ fn load_primitive(
         positions,
         normals: Vec::new(),
         normal_source: NormalSource::File,
+        tangents,
         uv0,
         uv1,
         joints,
@@ -346,9 +360,11 @@ fn flat_normals(p: &mut Primitive) {
     p.uv1 = p.uv1.as_deref().map(|v| unweld(v, &idx));
     p.joints = p.joints.as_deref().map(|v| unweld(v, &idx));
     p.weights = p.weights.as_deref().map(|v| unweld(v, &idx));
+    p.tangents = p.tangents.as_deref().map(|v| unweld(v, &idx));
     for t in &mut p.morph_targets {
         t.positions = unweld(&t.positions, &idx);
         t.normals = t.normals.as_deref().map(|v| unweld(v, &idx));
+        t.tangents = t.tangents.as_deref().map(|v| unweld(v, &idx));
     }
     p.normals = p
         .positions
@@ -407,6 +423,7 @@ mod tests {
             ],
             normals: vec![],
             normal_source: NormalSource::File,
+            tangents: None,
             uv0: Some(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]),
             uv1: None,
             joints: None,

@@ -2,6 +2,7 @@
 //! skinned meshes (with the glTF scene whose animation moves each) and light maps. Forward,
 //! shadow, cube capture, the PRT hero and hair read this; none of them owns it.
 #![deny(unsafe_code)]
+pub mod morph;
 mod skinned;
 
 pub use skinned::{joint_matrices, skinned_meshes, JointPoser, SkinVertex, SkinnedMesh};
@@ -29,6 +30,8 @@ struct MeshParts {
     lightmap: usize,
     /// Indices into `SceneGeometry::skinned`.
     skinned: Vec<usize>,
+    /// Indices into `SceneGeometry::morphs`.
+    morphs: Vec<usize>,
 }
 
 pub struct SceneGeometry {
@@ -36,6 +39,9 @@ pub struct SceneGeometry {
     /// Skinned meshes, and the glTF scene (index into `gltf`) whose animation moves each.
     pub skinned: Vec<SkinnedMesh>,
     skinned_scene: Vec<usize>,
+    /// Meshes with morph targets (unskinned glTF nodes, the face rig), which the `morph` pass
+    /// blends; their draws read its outputs.
+    pub morphs: Vec<morph::MorphMesh>,
     gltf: Vec<GltfScene>,
     /// Index 0: a black texture for draws without a light map; then the scene's, in mesh order.
     lightmaps: Vec<Image>,
@@ -54,6 +60,7 @@ impl SceneGeometry {
         let lightmap_data = scene.meshes.iter().filter_map(|m| m.lightmap.as_ref()).map(|p| load_exr_rgb(p)).collect::<std::result::Result<Vec<_>, _>>()?;
         let mut gltf = Vec::new();
         let mut cpu = Vec::new();
+        let mut morph_cpu = Vec::new();
         for m in &scene.meshes {
             cpu.push(match &m.source {
                 MeshSource::Torus(t) => (torus(t.major, t.minor, t.rings, t.sides), None),
@@ -66,12 +73,18 @@ impl SceneGeometry {
                     gltf.push(g);
                     (data, Some(gltf.len() - 1))
                 }
+                MeshSource::Face(_) => (MeshData::default(), None),
+            });
+            morph_cpu.push(match &m.source {
+                MeshSource::Face(f) => vec![crate::techniques::morph::face::face_rig(&format!("{}.{}", scene.name, m.name), f.resolution, f.targets)],
+                MeshSource::Gltf(_) => morph::gltf_morph_meshes(gltf.last().expect("just loaded"), &format!("{}.{}", scene.name, m.name)),
+                _ => Vec::new(),
             });
         }
         let hero_static = scene.prt.as_ref().map(|p| cpu[p.hero_mesh].0.clone());
         let instance_meshes = scene.instances.iter().map(|i| i.mesh).collect();
-        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
-        match geo.upload_lightmaps(ctx, lightmap_data).and_then(|_| geo.upload(ctx, scene, cpu)) {
+        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), morphs: Vec::new(), gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
+        match geo.upload_lightmaps(ctx, lightmap_data).and_then(|_| geo.upload(ctx, scene, cpu, morph_cpu)) {
             Ok(()) => Ok(geo),
             Err(e) => {
                 geo.destroy(ctx);
@@ -96,11 +109,20 @@ impl SceneGeometry {
         Ok(())
     }
 
-    fn upload(&mut self, ctx: &Context, scene: &Scene, cpu: Vec<(MeshData, Option<usize>)>) -> Result<()> {
+    fn upload(&mut self, ctx: &Context, scene: &Scene, cpu: Vec<(MeshData, Option<usize>)>, morphs: Vec<Vec<morph::MorphMesh>>) -> Result<()> {
         let mut next_lightmap = 1;
-        for ((data, g), m) in cpu.into_iter().zip(&scene.meshes) {
+        for (((data, g), m), morphs) in cpu.into_iter().zip(&scene.meshes).zip(morphs) {
             let lightmap = if m.lightmap.is_some() { next_lightmap += 1; next_lightmap - 1 } else { 0 };
-            let mut parts = MeshParts { static_mesh: None, lightmap, skinned: Vec::new() };
+            let mut parts = MeshParts { static_mesh: None, lightmap, skinned: Vec::new(), morphs: Vec::new() };
+            for mut mm in morphs {
+                let uploaded = mm.upload(ctx);
+                parts.morphs.push(self.morphs.len());
+                self.morphs.push(mm);
+                if let Err(e) = uploaded {
+                    self.meshes.push(parts);
+                    return Err(e);
+                }
+            }
             if let Some(g) = g {
                 for mut sk in skinned_meshes(&self.gltf[g]) {
                     let joints = self.gltf[g].skins[sk.skin].joints.len();
@@ -146,7 +168,8 @@ impl SceneGeometry {
         self.lightmaps.iter().enumerate().map(|(k, img)| g.import_image(&format!("lightmap_{k}"), img.desc.clone(), import)).collect()
     }
 
-    /// What the scene draws: each instance's static part and skinned meshes.
+    /// What the scene draws: each instance's static part, skinned meshes and morph meshes
+    /// (their vertices: `Blackboard::deformed`, skinning's outputs then the morph-only meshes').
     pub fn draws(&self) -> Vec<Draw> {
         let mut out = Vec::new();
         for (instance, &mesh) in self.instance_meshes.iter().enumerate() {
@@ -156,7 +179,11 @@ impl SceneGeometry {
             }
             for &k in &parts.skinned {
                 let s = &self.skinned[k];
-                out.push(Draw { vertices: VertexSource::Skinned(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0 });
+                out.push(Draw { vertices: VertexSource::Deformed(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0 });
+            }
+            for &k in &parts.morphs {
+                let m = &self.morphs[k];
+                out.push(Draw { vertices: VertexSource::Deformed(self.skinned.len() + k), indices: m.index_buffer(), count: m.indices.len() as u32, instance, lightmap: 0 });
             }
         }
         out
@@ -181,6 +208,9 @@ impl SceneGeometry {
         }
         for mut s in self.skinned.drain(..) {
             s.destroy(ctx);
+        }
+        for mut m in self.morphs.drain(..) {
+            m.destroy(ctx);
         }
         for l in self.lightmaps.drain(..) {
             l.destroy(ctx);

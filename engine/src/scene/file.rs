@@ -31,6 +31,7 @@ pub struct SceneFile {
     pub terrain: Option<Spanned<super::terrain::TerrainDef>>,
     pub snow: Option<Spanned<super::snow::SnowDef>>,
     pub ice: Option<Spanned<super::ice::IceDef>>,
+    pub morph: Option<Spanned<super::morph::MorphDef>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -83,6 +84,8 @@ pub struct MeshDef {
     /// The procedural light-map test room: a box open towards +z, `size` on a side, with a
     /// light-map UV set (`lighting::lightmap`).
     pub room: Option<Spanned<Plane>>,
+    /// The procedural face rig with many morph targets (`techniques::morph::face`).
+    pub face: Option<Spanned<super::morph::Face>>,
     /// An EXR light map (irradiance) sampled with the mesh's second UV set.
     pub lightmap: Option<Spanned<String>>,
     /// Diffuse albedo (linear) and GGX roughness of the mesh's one material.

@@ -13,6 +13,7 @@ mod shadow;
 mod terrain;
 mod snow;
 mod ice;
+mod morph;
 mod sky;
 pub mod tone;
 mod validate;
@@ -27,6 +28,7 @@ pub use file::{CeilingKind, WardLoopKind, Curve, Fog, SceneColour, HistogramDef,
 pub use shadow::{Shadow, ShadowKey, ShadowKind};
 pub use snow::Snow;
 pub use ice::{Ice, IciclesDef};
+pub use morph::{Face, Morph, StorageKind, MAX_FACE_RESOLUTION, MAX_FACE_TARGETS};
 pub use terrain::{valid_samples as terrain_samples_valid, Terrain};
 pub use sky::Sky;
 pub use hair::Hair;
@@ -45,6 +47,8 @@ pub enum MeshSource {
     /// The light-map test room (`size` on a side).
     Room(Plane),
     Gltf(PathBuf),
+    /// The procedural face rig (morph targets).
+    Face(Face),
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -154,6 +158,8 @@ pub struct Scene {
     pub snow: Option<Snow>,
     /// An ice sheet that reflects the hero and refracts the scene (`[ice]`).
     pub ice: Option<Ice>,
+    /// How morph targets are blended (`[morph]`; defaults when absent).
+    pub morph: Morph,
 }
 
 impl Scene {

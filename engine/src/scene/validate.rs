@@ -35,6 +35,17 @@ impl Ctx<'_> {
 
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 0)` rejects NaN too.
 fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
+    if let Some(f) = &m.face {
+        if m.gltf.is_some() || m.torus.is_some() || m.plane.is_some() || m.room.is_some() {
+            return c.err(m.name.span(), format!("mesh {:?} needs exactly one source; it has `face` and another", m.name.get_ref()));
+        }
+        let err: super::prt::Err = {
+            let (path, text) = (c.path.to_string(), c.text.to_string());
+            Box::new(move |span, message| SceneError::at(&path, &text, Some(span), message))
+        };
+        let face = super::morph::face(f, &err)?;
+        return finish_mesh(c, m, MeshSource::Face(face), None);
+    }
     let source = match (&m.gltf, &m.torus, &m.plane, &m.room) {
         (None, None, None, Some(r)) => {
             if !(r.get_ref().size > 0.0 && r.get_ref().size.is_finite()) {
@@ -62,7 +73,7 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
             }
             MeshSource::Torus(v)
         }
-        _ => return c.err(m.name.span(), format!("mesh {:?} needs exactly one source: `gltf = \"file.glb\"`, `torus = {{ major, minor }}` or `plane = {{ size }}` or `room = {{ size }}`", m.name.get_ref())),
+        _ => return c.err(m.name.span(), format!("mesh {:?} needs exactly one source: `gltf = \"file.glb\"`, `torus = {{ major, minor }}`, `plane = {{ size }}`, `room = {{ size }}` or `face = {{ targets }}`", m.name.get_ref())),
     };
     let lightmap = match &m.lightmap {
         None => None,
@@ -74,6 +85,11 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
             Some(p)
         }
     };
+    finish_mesh(c, m, source, lightmap)
+}
+
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 0)` rejects NaN too.
+fn finish_mesh(c: &Ctx, m: &MeshDef, source: MeshSource, lightmap: Option<std::path::PathBuf>) -> Result<Mesh, SceneError> {
     if !(m.albedo.iter().all(|a| (0.0..=1.0).contains(a)) && m.roughness > 0.0 && m.roughness <= 1.0) {
         return c.err(m.name.span(), "albedo must be in [0, 1] and roughness in (0, 1]");
     }
@@ -227,6 +243,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     // Flakes per second of the snow emitters (count / lifetime each), for `[snow]`.
     let snow_emission = particles.as_ref().map(|p| p.emitters.iter().filter(|e| e.kind == super::particles::EmitterKind::Snow).map(|e| e.count as f32 / e.lifetime).sum::<f32>()).filter(|r| *r > 0.0);
     let snow = f.snow.as_ref().map(|s| super::snow::resolve(s, snow_emission, &err)).transpose()?;
+    let morph = f.morph.as_ref().map(|m| super::morph::resolve(m, &err)).transpose()?.unwrap_or_default();
     if let (Some(e), None) = (f.emitter.first(), &particles) {
         return c.err(e.count.span(), "emitter needs a [particles] block");
     }
@@ -259,6 +276,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         terrain,
         snow,
         ice,
+        morph,
     })
 }
 

@@ -193,7 +193,7 @@ fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameS
         .filter(|d| d.instance == h.instance)
         .filter_map(|d| {
             let skinned = match d.vertices {
-                VertexSource::Skinned(k) => Some(k),
+                VertexSource::Deformed(k) => Some(k),
                 VertexSource::Buffer(_) => None,
             };
             h.parts.iter().find(|(s, _)| *s == skinned).map(|(_, w)| (*d, w.id()))
@@ -240,7 +240,7 @@ impl Technique for Forward {
         let Some(msaa) = bb.scene_colour_msaa.take() else { return };
         let hero = bb.hero.as_ref().zip(bb.sh.as_ref().map(|s| &s.buffer));
         let (width, height) = (bb.width, bb.height);
-        let inputs = ForwardInputs { msaa, load: bb.scene_colour_drawn, depth: bb.scene_depth.take(), shadow: bb.shadow_map.as_ref(), skinned: &bb.skinned, lightmaps: &bb.lightmaps, draws: bb.geometry.draws(), frame: &bb.frame_constants, hero, width, height };
+        let inputs = ForwardInputs { msaa, load: bb.scene_colour_drawn, depth: bb.scene_depth.take(), shadow: bb.shadow_map.as_ref(), skinned: &bb.deformed, lightmaps: &bb.lightmaps, draws: bb.geometry.draws(), frame: &bb.frame_constants, hero, width, height };
         let (hdr, _, depth) = Forward::add_passes(self, g, inputs);
         bb.hdr = Some(hdr);
         bb.scene_depth = Some(depth);

@@ -4,6 +4,7 @@
 pub mod forward;
 pub mod frustum_view;
 pub mod ice;
+pub mod morph;
 pub mod hdr;
 pub mod particles;
 pub mod prt;
@@ -18,6 +19,7 @@ pub mod tonemap;
 /// (`seam::STAGES`). Adding a technique is one line here; its module says when the scene calls
 /// for it (`make` returns `None` otherwise).
 pub const REGISTRY: &[(&str, crate::seam::Make)] = &[
+    ("morph", morph::make),
     ("skinning", skinning::make),
     ("shadow", shadow::make),
     ("sky", sky::make),

@@ -114,7 +114,7 @@ impl Technique for ShadowPass {
 
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::LightViews {
-            bb.shadow_map = Some(self.add_pass(g, &bb.frame_constants, bb.geometry.draws(), &bb.skinned));
+            bb.shadow_map = Some(self.add_pass(g, &bb.frame_constants, bb.geometry.draws(), &bb.deformed));
         }
     }
 

@@ -77,7 +77,9 @@ impl Technique for Skinning {
 
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::Simulate {
-            bb.skinned = self.add_pass(g, &bb.geometry.skinned, bb.slot);
+            // Before any morph outputs `morph` left (it runs first): skinned meshes come first.
+            let outputs = self.add_pass(g, &bb.geometry.skinned, bb.slot);
+            bb.deformed.splice(0..0, outputs);
         }
     }
 

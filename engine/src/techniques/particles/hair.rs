@@ -265,7 +265,7 @@ impl Technique for HairCards {
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         match stage {
             seam::Stage::LightViews => {
-                let vertices = self.add_cards_pass(g, &bb.skinned);
+                let vertices = self.add_cards_pass(g, &bb.deformed);
                 let size = std::mem::size_of::<ParticleFrame>() as u64;
                 let frame = seam::import_uniforms(g, &mut bb.binds, "hair_frame", self.frame.buffer(bb.slot), size);
                 let cards = bb.cards.insert(self.cards(vertices, frame));

@@ -1,0 +1,184 @@
+//! Meshes with morph targets as the `morph` pass blends them: the base vertices (position,
+//! normal, light-map uv; tangents beside), the targets stored sparsely (only the vertices each
+//! moves), the indices, and where the weights come from (a glTF weight channel, or a
+//! procedural rig's performance). The `morph` technique uploads and blends them; forward,
+//! shadow and the cube capture draw its output.
+#![deny(unsafe_code)]
+use crate::assets::{Channel, GltfScene, Property};
+use crate::context::Context;
+use crate::error::Result;
+use crate::memory::Buffer;
+use crate::mesh::Vertex;
+use ash::vk;
+use glam::{Mat3, Vec3};
+
+/// One morph target, sparse: the vertices it moves and its deltas at each (glTF 2.0 §3.7.2.2:
+/// positions and normals and tangents are displaced by weighted sums of these).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Target {
+    pub name: String,
+    /// Indices into the mesh's vertices, ascending.
+    pub vertices: Vec<u32>,
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Vec<[f32; 3]>,
+    pub tangents: Vec<[f32; 3]>,
+}
+
+impl Target {
+    /// A sparse target from dense per-vertex deltas: a vertex is kept when any delta is not 0.
+    pub fn from_dense(name: String, positions: &[[f32; 3]], normals: Option<&[[f32; 3]]>, tangents: Option<&[[f32; 3]]>) -> Target {
+        let mut t = Target { name, ..Default::default() };
+        let zero = [0.0f32; 3];
+        for (v, p) in positions.iter().enumerate() {
+            let n = normals.map_or(zero, |n| n[v]);
+            let tg = tangents.map_or(zero, |t| t[v]);
+            if [*p, n, tg].iter().flatten().any(|&x| x != 0.0) {
+                t.vertices.push(v as u32);
+                t.positions.push(*p);
+                t.normals.push(n);
+                t.tangents.push(tg);
+            }
+        }
+        t
+    }
+
+    pub fn len(&self) -> usize {
+        self.vertices.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.vertices.is_empty()
+    }
+}
+
+/// Where a morph mesh's weights come from each frame.
+#[derive(Clone, Debug)]
+pub enum WeightSource {
+    /// glTF: the node's weight channel in animation 0 (looped over `duration`), else `rest`
+    /// (the node's or mesh's default weights).
+    Gltf { channel: Option<Channel>, duration: f32, rest: Vec<f32> },
+    /// A procedural rig's performance: target k's weight is
+    /// `amplitude_k · (½ + ½ sin(2π t / period_k + phase_k))`.
+    Rig { amplitude: Vec<f32>, period: Vec<f32>, phase: Vec<f32> },
+}
+
+impl WeightSource {
+    /// The weights at simulated time `t` into `out` (one per target) without allocating once
+    /// `out` and `scratch` have grown.
+    pub fn weights_into(&self, t: f64, out: &mut Vec<f32>, scratch: &mut Vec<f64>) {
+        match self {
+            WeightSource::Gltf { channel: Some(ch), duration, rest } => {
+                out.resize(rest.len(), 0.0);
+                scratch.resize(3 * rest.len(), 0.0);
+                let local = if *duration > 0.0 { t.rem_euclid(*duration as f64) as f32 } else { 0.0 };
+                ch.sample_into(local, out, scratch);
+            }
+            WeightSource::Gltf { channel: None, rest, .. } => {
+                out.clear();
+                out.extend_from_slice(rest);
+            }
+            WeightSource::Rig { amplitude, period, phase } => {
+                out.clear();
+                out.extend(amplitude.iter().zip(period).zip(phase).map(|((&a, &p), &f)| {
+                    let s = (std::f64::consts::TAU * t / p as f64 + f as f64).sin();
+                    (a as f64 * (0.5 + 0.5 * s)) as f32
+                }));
+            }
+        }
+    }
+}
+
+/// A mesh the `morph` pass blends. Its base vertices are in the space the draws use (a glTF
+/// node's world transform is applied to them and to the deltas at load).
+pub struct MorphMesh {
+    pub name: String,
+    pub base: Vec<Vertex>,
+    /// Per-vertex tangents (xyz, w = handedness); (1, 0, 0, 1) where the source has none.
+    pub tangents: Vec<[f32; 4]>,
+    pub indices: Vec<u32>,
+    pub targets: Vec<Target>,
+    pub weights: WeightSource,
+    index_buffer: Option<Buffer>,
+}
+
+impl MorphMesh {
+    pub fn new(name: String, base: Vec<Vertex>, tangents: Vec<[f32; 4]>, indices: Vec<u32>, targets: Vec<Target>, weights: WeightSource) -> MorphMesh {
+        MorphMesh { name, base, tangents, indices, targets, weights, index_buffer: None }
+    }
+
+    pub fn upload(&mut self, ctx: &Context) -> Result<()> {
+        self.index_buffer = Some(Buffer::with_data(ctx, &format!("{}.indices", self.name), vk::BufferUsageFlags::INDEX_BUFFER, &self.indices)?);
+        Ok(())
+    }
+
+    pub fn index_buffer(&self) -> vk::Buffer {
+        self.index_buffer.as_ref().map_or(vk::Buffer::null(), |b| b.buffer)
+    }
+
+    pub fn destroy(&mut self, ctx: &Context) {
+        if let Some(b) = self.index_buffer.take() {
+            b.destroy(ctx);
+        }
+    }
+}
+
+/// Whether a glTF node's mesh has morph targets (then it is a [`MorphMesh`], not static).
+pub fn has_morph_targets(scene: &GltfScene, mesh: usize) -> bool {
+    scene.meshes[mesh].primitives.iter().any(|p| !p.morph_targets.is_empty())
+}
+
+/// The unskinned nodes of `scene` whose meshes have morph targets, with their node's world
+/// transform applied (positions and tangents by the matrix, normals by its inverse transpose).
+pub fn gltf_morph_meshes(scene: &GltfScene, file: &str) -> Vec<MorphMesh> {
+    let mut out = Vec::new();
+    for (n, node) in scene.nodes.iter().enumerate() {
+        let Some(mesh) = node.mesh.filter(|&m| node.skin.is_none() && has_morph_targets(scene, m)) else { continue };
+        let world = node.world;
+        let linear = Mat3::from_mat4(world);
+        let normal_matrix = linear.inverse().transpose();
+        let m = &scene.meshes[mesh];
+        let count = m.primitives.iter().map(|p| p.morph_targets.len()).max().unwrap_or(0);
+        let (mut base, mut tangents, mut indices) = (Vec::new(), Vec::new(), Vec::new());
+        let mut dense: Vec<[Vec<[f32; 3]>; 3]> = vec![Default::default(); count];
+        for p in &m.primitives {
+            let first = base.len() as u32;
+            for k in 0..p.positions.len() {
+                let position = world.transform_point3(Vec3::from(p.positions[k])).to_array();
+                let normal = (normal_matrix * Vec3::from(p.normals[k])).normalize_or_zero().to_array();
+                let uv1 = p.uv1.as_ref().map_or([0.0; 2], |u| u[k]);
+                base.push(Vertex { position, normal, uv1 });
+                tangents.push(p.tangents.as_ref().map_or([1.0, 0.0, 0.0, 1.0], |t| {
+                    let [x, y, z, w] = t[k];
+                    (linear * Vec3::new(x, y, z)).normalize_or_zero().extend(w).to_array()
+                }));
+            }
+            indices.extend(p.indices.iter().map(|i| first + i));
+            // The base normal and tangent are normalised after the transform, so their deltas
+            // are scaled by the same 1/|M·n|: normalize(M·n/|M·n| + Σ w·M·δ/|M·n|) is
+            // normalize(M·(n + Σ w·δ)), the blend of the file's vectors, transformed.
+            let inv_len = |m: Mat3, v: Vec3| {
+                let l = (m * v).length();
+                if l > 0.0 { 1.0 / l } else { 0.0 }
+            };
+            for (t, d) in dense.iter_mut().enumerate() {
+                let target = p.morph_targets.get(t);
+                for k in 0..p.positions.len() {
+                    let get = |v: Option<&Vec<[f32; 3]>>| v.map_or(Vec3::ZERO, |v| Vec3::from(v[k]));
+                    let sn = inv_len(normal_matrix, Vec3::from(p.normals[k]));
+                    let st = p.tangents.as_ref().map_or(0.0, |tg| inv_len(linear, Vec3::from_slice(&tg[k][..3])));
+                    d[0].push((linear * get(target.map(|t| &t.positions))).to_array());
+                    d[1].push((normal_matrix * get(target.and_then(|t| t.normals.as_ref())) * sn).to_array());
+                    d[2].push((linear * get(target.and_then(|t| t.tangents.as_ref())) * st).to_array());
+                }
+            }
+        }
+        let targets = dense.iter().enumerate().map(|(t, [p, nr, tg])| Target::from_dense(format!("target{t}"), p, Some(nr), Some(tg))).collect();
+        let rest = node.weights.clone().unwrap_or_else(|| m.weights.clone());
+        let anim = scene.animations.first();
+        let channel = anim.and_then(|a| a.channels.iter().find(|c| c.node == n && c.property == Property::Weights)).cloned();
+        let duration = anim.map_or(0.0, |a| a.duration);
+        let name = format!("{file}.{}", node.name.clone().unwrap_or(format!("node{n}")));
+        out.push(MorphMesh::new(name, base, tangents, indices, targets, WeightSource::Gltf { channel, duration, rest }));
+    }
+    out
+}
