@@ -140,6 +140,12 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         let hdr = decode_hdr(&raw, req.scene.scene_colour);
         Ok((CapturedFrame { width: req.width, height: req.height, ldr, hdr }, times))
     });
+    // What the last frame's `morph` pass blended (capture renders in slot 0).
+    let morph = objects.technique::<crate::techniques::morph::Morph>().map(|m| {
+        let active = m.counts().iter().map(|c| c.active_targets).sum::<u32>();
+        m.visited(0).map(|v| (active, v.iter().sum::<u32>()))
+    });
+    let morph = morph.transpose();
     let summary = r.summary.clone();
     let names = r.executor.pass_names().to_vec();
     ldr_buf.destroy(ctx);
@@ -147,6 +153,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
     r.destroy(ctx);
     objects.destroy(ctx);
     let (frame, times) = frame?;
+    let morph = morph?;
     let counts = ctx.validation_counts();
     let stats = Stats {
         scene: req.name.clone(),
@@ -168,6 +175,9 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         device: ctx.device_name.clone(),
         validation: ctx.validation,
         sh_coefficients,
+        morph_targets_active: morph.map(|m| m.0),
+        morph_chunks_visited: morph.map(|m| m.1),
+        wrinkle_path: None,
     };
     Ok((frame, stats))
 }

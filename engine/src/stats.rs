@@ -34,6 +34,17 @@ pub struct Stats {
     /// basis), when the scene has a `[prt]` hero.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sh_coefficients: Option<Vec<[f32; 3]>>,
+    /// Targets whose |weight| was above `[morph] skip_below` in the captured frame (the
+    /// targets actually blended), over every morph mesh; absent without morph targets.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub morph_targets_active: Option<u32>,
+    /// Chunks (one target's deltas in one 64-vertex block) the `morph` pass visited in the
+    /// captured frame, counted on the GPU: the blend's work.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub morph_chunks_visited: Option<u32>,
+    /// Which wrinkle-weight path ran (`gs` or `compute`), when the scene has cloth.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrinkle_path: Option<String>,
 }
 
 /// The median of a non-empty sample (the mean of the two middle values for even counts).

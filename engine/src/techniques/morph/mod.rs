@@ -43,7 +43,7 @@ struct MeshGpu {
     deltas: Buffer,
     /// The per-frame active list (host written), one copy per frame in flight.
     active: Ring,
-    /// Chunks visited (one u32), zeroed by the host, counted by the pass, read back.
+    /// Chunks visited (one u32), zeroed by `morph_clear`, counted by the pass, read back.
     visits: Ring,
     /// Reused every frame (no allocation once warm).
     scratch_weights: Vec<f32>,
@@ -97,8 +97,8 @@ impl Morph {
         }
     }
 
-    /// Evaluates every mesh's weights at time `t` and writes slot `slot`'s active lists (and
-    /// zeroes its visit counters). Call after that slot's previous frame finished.
+    /// Evaluates every mesh's weights at time `t` and writes slot `slot`'s active lists. Call
+    /// after that slot's previous frame finished.
     pub fn prepare(&mut self, t: f64, slot: usize) -> Result<()> {
         for k in 0..self.meshes.len() {
             let g = &mut self.meshes[k];
@@ -117,8 +117,7 @@ impl Morph {
         self.write_frame(k, slot)
     }
 
-    /// Writes mesh `k`'s active list for its current weights into slot `slot` and zeroes the
-    /// slot's visit counter.
+    /// Writes mesh `k`'s active list for its current weights into slot `slot`.
     fn write_frame(&mut self, k: usize, slot: usize) -> Result<()> {
         let g = &mut self.meshes[k];
         g.scratch_weights.resize(g.target_count, 0.0);
@@ -126,8 +125,7 @@ impl Morph {
             active_targets: g.scratch_weights.iter().filter(|&&w| is_active(w, self.skip)).count() as u32,
             active_chunks: g.packed.active_into(&g.scratch_weights, self.skip, &mut g.scratch_active),
         };
-        g.active.write(slot, &g.scratch_active)?;
-        g.visits.write(slot, &[0u32])
+        g.active.write(slot, &g.scratch_active)
     }
 
     /// Mesh `k`'s packed targets (what the pass reads).
@@ -181,6 +179,13 @@ impl Morph {
             .zip(&visits)
             .map(|((m, (v, t)), c)| ([m.base.buffer, m.base_tangents.buffer, m.chunks.buffer, m.deltas.buffer, m.active.buffer(slot)], [v.id(), t.id(), c.id()], m.vertex_count, m.packed.blocks() as u32))
             .collect();
+        // The counters start at 0 on the GPU (the graph orders the fill before the atomics).
+        let ids: Vec<rendergraph::ResourceId> = visits.iter().map(|c| c.id()).collect();
+        let mut clear = g.add_pass("morph_clear", PassKind::Transfer);
+        for c in &mut visits {
+            clear.write_buffer(c, Access::ClearDst);
+        }
+        clear.record(move |ctx| ids.iter().for_each(|&c| ctx.fill_buffer(c, 0)));
         let pipeline = self.pipeline;
         let mut pass = g.add_pass("morph", PassKind::Compute);
         for (v, t) in &mut outputs {
@@ -214,7 +219,7 @@ fn upload(ctx: &Context, mesh: &MorphMesh, storage: Storage) -> Result<MeshGpu> 
     let chunks = Buffer::with_data(ctx, &format!("{name}.morph_chunks"), storage_usage, &packed.chunks)?;
     let deltas = Buffer::with_data(ctx, &format!("{name}.morph_deltas"), storage_usage, &packed.deltas)?;
     let active = Ring::with_data(ctx, &format!("{name}.morph_active"), storage_usage, &vec![0u32; packed.active_words()])?;
-    let visits = Ring::with_data(ctx, &format!("{name}.morph_visits"), storage_usage, &[0u32])?;
+    let visits = Ring::with_data(ctx, &format!("{name}.morph_visits"), storage_usage | vk::BufferUsageFlags::TRANSFER_DST, &[0u32])?;
     Ok(MeshGpu {
         name: name.clone(),
         vertex_count: mesh.base.len() as u32,

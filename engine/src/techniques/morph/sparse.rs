@@ -125,9 +125,10 @@ impl Packed {
     }
 }
 
-/// Whether a weight is blended: |w| above the skip threshold (NaN never is).
+/// Whether a weight is blended: finite and |w| above the skip threshold (a NaN or infinite
+/// weight from a broken animation is skipped rather than blended into every vertex it moves).
 pub fn is_active(w: f32, skip: f32) -> bool {
-    w.abs() > skip
+    w.is_finite() && w.abs() > skip
 }
 
 fn w0([x, y, z]: [f32; 3]) -> [f32; 4] {
@@ -167,5 +168,6 @@ mod tests {
         assert_eq!(p.active_into(&[0.0, 0.5], 1e-3, &mut out), 1);
         assert_eq!(&out[2..4], &[out.len() as u32 - 2, 1]);
         assert_eq!(p.active_into(&[f32::NAN, 1.0], 1e-3, &mut out), 1, "a NaN weight is skipped");
+        assert_eq!(p.active_into(&[f32::INFINITY, f32::NEG_INFINITY], 1e-3, &mut out), 0, "infinite weights are skipped");
     }
 }

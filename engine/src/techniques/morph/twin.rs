@@ -15,8 +15,8 @@ pub struct Blended {
     pub tangent_sum: [f64; 3],
 }
 
-/// Every vertex blended: `base + Σ w_t·δ_t` over the targets whose |weight| is above `skip`
-/// (the pass's rule), normals and tangents normalised (kept as the base where the sum is 0).
+/// Every vertex blended: `base + Σ w_t·δ_t` over the targets whose weight is finite with
+/// |weight| above `skip` (the pass's rule), normals and tangents normalised (kept as the base where the sum is 0).
 /// `base` is (position, normal, tangent xyz) per vertex.
 pub fn blend_f64(base: &[([f32; 3], [f32; 3], [f32; 3])], targets: &[Target], weights: &[f32], skip: f32) -> Vec<Blended> {
     let mut out: Vec<Blended> = base
@@ -24,7 +24,7 @@ pub fn blend_f64(base: &[([f32; 3], [f32; 3], [f32; 3])], targets: &[Target], we
         .map(|(p, n, t)| Blended { position: p.map(f64::from), normal_sum: n.map(f64::from), tangent_sum: t.map(f64::from), ..Default::default() })
         .collect();
     for (target, &w) in targets.iter().zip(weights) {
-        if !(w.abs() > skip) {
+        if !(w.is_finite() && w.abs() > skip) {
             continue;
         }
         let w = w as f64;
