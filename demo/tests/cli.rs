@@ -58,7 +58,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: hair, ice, lighting, lightmap, particles, prt, smoke, terrain, tonemap, whiteout");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: face, hair, ice, lighting, lightmap, particles, prt, smoke, terrain, tonemap, whiteout");
 }
 
 #[test]
@@ -173,6 +173,18 @@ fn assert_graph_plans_the_capture(scene: &str, extra: &[&str], stats: &serde_jso
 #[test]
 fn smoke_capture_matches_golden() {
     capture_matches_golden("smoke");
+}
+
+/// The face rig blends more than 128 targets in the captured frame (stats.json says how many).
+#[test]
+fn face_capture_matches_golden() {
+    capture_matches_golden("face");
+    // capture_matches_golden's directory (scratch's name, without clearing it).
+    let dir = std::env::temp_dir().join(format!("whiteout-cli-face-{}", std::process::id()));
+    let stats = read_json(&dir.join("stats.json"));
+    let active = stats["morph_targets_active"].as_u64().expect("stats.json has morph_targets_active");
+    assert!(active > 128, "{active} targets active in the captured frame");
+    assert!(stats["morph_chunks_visited"].as_u64().is_some_and(|v| v > 0), "{stats}");
 }
 
 #[test]

@@ -112,8 +112,10 @@ fn covered_by_memory_barrier(batch: &rendergraph::BarrierBatch, x: &rendergraph:
     batch.memory.iter().any(|m| m.src_stage.contains(x.src_stage) && m.src_access.contains(x.src_access) && m.dst_stage.contains(x.dst_stage))
 }
 
-/// Whether the barrier at `at` is the first of the frame (or the last) for an imported,
-/// written buffer: its other side is the previous (or next) frame.
+/// Whether the barrier at `at` orders an imported, written buffer's first use in the frame
+/// (no earlier pass of the frame uses it) or is the frame's last: its other side is the
+/// previous (or next) frame. A barrier between two passes of the frame is not (a counter
+/// cleared and then accumulated into, say).
 fn crosses_frames(plan: &Plan, at: Where, buffer: rendergraph::ResourceId) -> bool {
     let r = &plan.resources[buffer.0 as usize];
     let written = plan.passes.iter().any(|p| p.uses.iter().any(|u| u.resource == buffer && u.writes.is_some()));
@@ -122,7 +124,7 @@ fn crosses_frames(plan: &Plan, at: Where, buffer: rendergraph::ResourceId) -> bo
     }
     match at {
         Where::Final => true,
-        Where::Pass(i) => !plan.passes[..i].iter().any(|p| p.barriers.buffers.iter().any(|b| b.buffer == buffer)),
+        Where::Pass(i) => !plan.passes[..i].iter().any(|p| p.uses.iter().any(|u| u.resource == buffer)),
     }
 }
 
@@ -316,6 +318,7 @@ macro_rules! scene_tests {
 
 scene_tests! {
     smoke_barriers_are_each_caught_when_deleted => "smoke",
+    face_barriers_are_each_caught_when_deleted => "face",
     ice_barriers_are_each_caught_when_deleted => "ice",
     lighting_barriers_are_each_caught_when_deleted => "lighting",
     lightmap_barriers_are_each_caught_when_deleted => "lightmap",

@@ -11,6 +11,7 @@ use whiteout_engine::scene::Scene;
 
 /// The live passes each built-in scene must have, in execution order (capture target).
 const EXPECTED: &[(&str, &[&str])] = &[
+    ("face", &["morph_clear", "morph", "shadow_map", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("hair", &["skinning", "shadow_map", "hair_cards", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "forward", "hair", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("ice", &["skinning", "sky", "forward", "scene_copy", "ice", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("lighting", &["skinning", "shadow_map", "sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
@@ -47,6 +48,10 @@ fn each_built_in_scene_has_exactly_its_passes() {
         assert_eq!(scene.terrain.is_some(), live.contains(&"terrain"), "{name}: a terrain pass exactly when the scene has [terrain]");
         for p in ["ice", "scene_copy"] {
             assert_eq!(scene.ice.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [ice]");
+        }
+        let morphs = objects.geometry.morphs.len();
+        for p in ["morph_clear", "morph"] {
+            assert_eq!(morphs > 0, live.contains(&p), "{name}: {p} exactly when the scene has meshes with morph targets");
         }
         for p in ["cube_capture", "sh_project", "prt_transfer"] {
             assert_eq!(scene.prt.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has a [prt] hero");

@@ -166,7 +166,8 @@ impl Morph {
             .meshes
             .iter()
             .map(|m| {
-                let h = g.import_buffer(&format!("morph_visits_{}", m.name), BufferDesc::new(4), import);
+                // Named as the ring's buffers are, so validation messages and the graph agree.
+                let h = g.import_buffer(&format!("{}.morph_visits", m.name), BufferDesc::new(4), import);
                 binds.push((h.id(), Bound::Buffer(m.visits.buffer(slot))));
                 h
             })
