@@ -202,6 +202,10 @@ pub struct RunArgs {
     pub width: u32,
     #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub height: u32,
+    /// Which path computes the cloth's wrinkle weights: gs (the geometry shader) or compute
+    /// (the fallback for devices without one). Default: the scene's `[cloth] path`.
+    #[arg(long, value_enum)]
+    pub wrinkle_path: Option<WrinklePathArg>,
 }
 
 #[derive(Args, Debug)]
@@ -231,6 +235,26 @@ pub struct CaptureArgs {
     /// `renderdoccmd capture -c PREFIX`.
     #[arg(long)]
     pub renderdoc: bool,
+    /// Which path computes the cloth's wrinkle weights: gs (the geometry shader) or compute
+    /// (the fallback for devices without one). Default: the scene's `[cloth] path`.
+    #[arg(long, value_enum)]
+    pub wrinkle_path: Option<WrinklePathArg>,
+}
+
+/// `--wrinkle-path` (engine::techniques::cloth).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WrinklePathArg {
+    Gs,
+    Compute,
+}
+
+impl WrinklePathArg {
+    pub fn engine(self) -> whiteout_engine::scene::WrinklePath {
+        match self {
+            WrinklePathArg::Gs => whiteout_engine::scene::WrinklePath::Gs,
+            WrinklePathArg::Compute => whiteout_engine::scene::WrinklePath::Compute,
+        }
+    }
 }
 
 #[derive(Args, Debug)]

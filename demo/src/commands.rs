@@ -1,5 +1,5 @@
 //! What each subcommand does.
-use crate::cli::{CaptureArgs, Cli, Command, Common, GraphArgs, RunArgs};
+use crate::cli::{CaptureArgs, Cli, Command, Common, GraphArgs, RunArgs, WrinklePathArg};
 use crate::tonemap::tonemap_cmd;
 use anyhow::{bail, Context as _, Result};
 use std::path::Path;
@@ -70,7 +70,8 @@ fn context(common: &Common) -> Result<Context> {
 }
 
 fn capture_cmd(a: CaptureArgs) -> Result<()> {
-    let (name, scene) = load_scene(&a.common)?;
+    let (name, mut scene) = load_scene(&a.common)?;
+    whiteout_engine::window::apply_wrinkle_path(&mut scene, a.wrinkle_path.map(WrinklePathArg::engine))?;
     let views = Views { overlay: a.overlay, ..Views::parse(&a.views).map_err(anyhow::Error::msg)? };
     if a.out.exists() && !a.out.is_dir() {
         bail!("{}: --out must be a directory", a.out.display());
@@ -112,6 +113,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         scene_path: Some(path),
         views: Default::default(),
         frames_in_flight: a.frames_in_flight as usize,
+        wrinkle_path: a.wrinkle_path.map(WrinklePathArg::engine),
     };
     let report = run(opts)?;
     eprintln!(
@@ -129,6 +131,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             "validation_warnings": report.validation_warnings,
             "frames_in_flight": a.frames_in_flight,
             "device": report.device,
+            "wrinkle_path": report.wrinkle_path,
         });
         std::fs::write(&path, serde_json::to_string_pretty(&json)? + "\n").with_context(|| format!("{}", path.display()))?;
     }

@@ -146,6 +146,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         m.visited(0).map(|v| (active, v.iter().sum::<u32>()))
     });
     let morph = morph.transpose();
+    let wrinkle_path = objects.technique::<crate::techniques::cloth::ClothPass>().map(|c| c.path().name().to_string());
     let summary = r.summary.clone();
     let names = r.executor.pass_names().to_vec();
     ldr_buf.destroy(ctx);
@@ -177,7 +178,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         sh_coefficients,
         morph_targets_active: morph.map(|m| m.0),
         morph_chunks_visited: morph.map(|m| m.1),
-        wrinkle_path: None,
+        wrinkle_path,
     };
     Ok((frame, stats))
 }

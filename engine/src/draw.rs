@@ -53,6 +53,9 @@ pub struct Draw {
     pub instance: usize,
     /// Index into the forward pass's light maps (0: none; a black texture is bound).
     pub lightmap: usize,
+    /// Drawn by its technique's own pass (the garment: `cloth`) rather than by `forward`; the
+    /// shadow light still sees it.
+    pub own_pass: bool,
 }
 
 impl Draw {

@@ -115,6 +115,8 @@ pub struct Blackboard<'a> {
     pub deformed: Vec<BufferHandle>,
     /// The scene's light maps (index 0 is black), imported by the frame.
     pub lightmaps: Vec<ImageHandle>,
+    /// The garment's wrinkle accumulation, (Σ A/A_bind, count) per vertex (`cloth`).
+    pub wrinkle: Option<ImageHandle>,
     /// The shadow light's depth map (`shadow`).
     pub shadow_map: Option<ImageHandle>,
     /// The sky texture (`sky`), for passes that see the sky (the cube capture).
@@ -157,6 +159,7 @@ impl<'a> Blackboard<'a> {
             particle_frame: None,
             deformed: Vec::new(),
             lightmaps: Vec::new(),
+            wrinkle: None,
             shadow_map: None,
             sky: None,
             sh: None,

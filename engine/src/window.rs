@@ -42,6 +42,8 @@ pub struct RunOptions {
     /// Frames recorded ahead of the GPU: 1, or 2 (each slot has its own graph executor,
     /// transients, command buffer, fence, acquire semaphore and per-frame buffers).
     pub frames_in_flight: usize,
+    /// `--wrinkle-path`: overrides the scene's `[cloth] path`, on reloaded scenes too.
+    pub wrinkle_path: Option<crate::scene::WrinklePath>,
 }
 
 /// Frames between two looks at the scene file (a stat call each).
@@ -60,6 +62,8 @@ pub struct RunReport {
     pub validation_errors: u32,
     pub validation_warnings: u32,
     pub device: String,
+    /// Which wrinkle-weight path ran (`gs`, `compute`), when the scene has cloth.
+    pub wrinkle_path: Option<String>,
 }
 
 struct Live {
@@ -90,8 +94,26 @@ struct App {
     last: Option<FrameParams>,
 }
 
+/// The wrinkle-weight path the scene's cloth runs, by name.
+fn wrinkle_path(objects: &SceneObjects) -> Option<String> {
+    objects.technique::<crate::techniques::cloth::ClothPass>().map(|c| c.path().name().to_string())
+}
+
+/// Sets a scene's `[cloth] path` to `--wrinkle-path`'s; an error when the scene has no cloth.
+pub fn apply_wrinkle_path(scene: &mut crate::scene::Scene, path: Option<crate::scene::WrinklePath>) -> Result<()> {
+    let Some(p) = path else { return Ok(()) };
+    match scene.cloth.as_mut() {
+        Some(c) => {
+            c.path = p;
+            Ok(())
+        }
+        None => Err(EngineError::Io { path: scene.path.clone(), reason: format!("--wrinkle-path {}: the scene has no [cloth]", p.name()) }),
+    }
+}
+
 /// Opens the window and runs until Esc, close, or `--frames`.
-pub fn run(opts: RunOptions) -> Result<RunReport> {
+pub fn run(mut opts: RunOptions) -> Result<RunReport> {
+    apply_wrinkle_path(&mut opts.scene, opts.wrinkle_path)?;
     let event_loop = EventLoop::new().map_err(|e| EngineError::Window(format!("cannot open a window ({e}); is DISPLAY set? Use `whiteout capture` when headless")))?;
     let mut app = App { opts, live: None, error: None, report: RunReport::default(), last: None };
     event_loop.run_app(&mut app).map_err(|e| EngineError::Window(e.to_string()))?;
@@ -153,6 +175,7 @@ impl App {
             }
         }
         self.report.device = ctx.device_name.clone();
+        self.report.wrinkle_path = wrinkle_path(&objects);
         self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), stale: true, window });
         Ok(())
     }
@@ -197,8 +220,9 @@ impl App {
                 eprintln!("scene reload failed, keeping the last good scene: {e}");
                 self.report.scene_reload_errors += 1;
             }
-            Some(Reload::Changed(scene)) => match SceneObjects::new(&live.ctx, &scene) {
+            Some(Reload::Changed(mut scene)) => match apply_wrinkle_path(&mut scene, self.opts.wrinkle_path).and_then(|_| SceneObjects::new(&live.ctx, &scene)) {
                 Ok(objects) => {
+                    self.report.wrinkle_path = wrinkle_path(&objects);
                     live.ctx.wait_idle()?;
                     live.renderers.drain(..).for_each(|r| r.destroy(&live.ctx));
                     live.last_slot = None;

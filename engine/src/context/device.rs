@@ -256,6 +256,21 @@ impl Context {
         props.optimal_tiling_features.contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND)
     }
 
+    /// Whether geometry shaders are available (and turned on: `optional_features` enables them
+    /// where the device has them). `WHITEOUT_NO_GEOMETRY_SHADER=1` answers no, so that the
+    /// compute fallbacks can be exercised on a device that has them.
+    pub fn has_geometry_shader(&self) -> bool {
+        if std::env::var("WHITEOUT_NO_GEOMETRY_SHADER").is_ok_and(|v| v == "1") {
+            return false;
+        }
+        if let Some(m) = &self.model {
+            return m.geometry_shader;
+        }
+        // SAFETY: plain query on this instance's physical device.
+        let have = unsafe { self.instance.get_physical_device_features(self.physical) };
+        have.geometry_shader == vk::TRUE
+    }
+
     /// Nanoseconds per timestamp tick.
     pub fn timestamp_period_ns(&self) -> f64 {
         self.properties.limits.timestamp_period as f64

@@ -32,6 +32,8 @@ pub struct DeviceModel {
     pub buffer_alignment: u64,
     /// Nanoseconds per timestamp tick.
     pub timestamp_period_ns: f32,
+    /// Whether the device has geometry shaders (the `wrinkle_weight` pass's path).
+    pub geometry_shader: bool,
 }
 
 /// lavapipe (Mesa 22.3.6, llvmpipe): every format the engine renders into blends; an image's
@@ -51,6 +53,7 @@ pub const LAVAPIPE: DeviceModel = DeviceModel {
     image_alignment: 16,
     buffer_alignment: 64,
     timestamp_period_ns: 1.0,
+    geometry_shader: true,
 };
 
 impl DeviceModel {

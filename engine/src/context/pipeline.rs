@@ -22,6 +22,8 @@ pub struct GraphicsDesc<'a> {
     pub vert: &'a [u32],
     /// Empty for a depth-only pipeline (no fragment stage).
     pub frag: &'a [u32],
+    /// A geometry shader between them; empty for none (the device must have the feature).
+    pub geom: &'a [u32],
     pub color_formats: &'a [vk::Format],
     pub depth_format: Option<vk::Format>,
     pub samples: vk::SampleCountFlags,
@@ -46,6 +48,7 @@ impl<'a> GraphicsDesc<'a> {
         GraphicsDesc {
             vert,
             frag,
+            geom: &[],
             color_formats: &[],
             depth_format: None,
             samples: vk::SampleCountFlags::TYPE_1,
@@ -196,15 +199,21 @@ impl Context {
         if self.is_null() {
             return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::GRAPHICS });
         }
-        let stages_all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let mut stages_all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        if !d.geom.is_empty() {
+            stages_all |= vk::ShaderStageFlags::GEOMETRY;
+        }
         let layout = self.layout(name, d.slots, d.push_constant_bytes, stages_all)?;
         let vert = self.module(d.vert)?;
         let frag = if d.frag.is_empty() { vk::ShaderModule::null() } else { self.module(d.frag)? };
-        let all_stages = [
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vert).name(c"main"),
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(frag).name(c"main"),
-        ];
-        let stages = &all_stages[..if d.frag.is_empty() { 1 } else { 2 }];
+        let geom = if d.geom.is_empty() { vk::ShaderModule::null() } else { self.module(d.geom)? };
+        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vert).name(c"main")];
+        if !d.geom.is_empty() {
+            stages.push(vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::GEOMETRY).module(geom).name(c"main"));
+        }
+        if !d.frag.is_empty() {
+            stages.push(vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(frag).name(c"main"));
+        }
         let vb = [vk::VertexInputBindingDescription { binding: 0, stride: d.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }];
         let attrs: Vec<_> = d
             .attributes
@@ -243,7 +252,7 @@ impl Context {
             .color_attachment_formats(d.color_formats)
             .depth_attachment_format(d.depth_format.unwrap_or(vk::Format::UNDEFINED));
         let info = [vk::GraphicsPipelineCreateInfo::default()
-            .stages(stages)
+            .stages(&stages)
             .vertex_input_state(&vertex)
             .input_assembly_state(&assembly)
             .viewport_state(&viewport)
@@ -258,8 +267,10 @@ impl Context {
         let result = unsafe { self.device.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
         unsafe {
             self.device.destroy_shader_module(vert, None);
-            if frag != vk::ShaderModule::null() {
-                self.device.destroy_shader_module(frag, None);
+            for m in [frag, geom] {
+                if m != vk::ShaderModule::null() {
+                    self.device.destroy_shader_module(m, None);
+                }
             }
         }
         let pipeline = result.map_err(|(_, e)| vk_err("vkCreateGraphicsPipelines")(e))?[0];
@@ -270,7 +281,12 @@ impl Context {
 
     /// A clamp-to-edge sampler (`linear` filtering or nearest).
     pub fn sampler(&self, linear: bool) -> Result<vk::Sampler> {
-        self.sampler_with(linear, vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        self.sampler_with(linear, vk::SamplerAddressMode::CLAMP_TO_EDGE, vk::SamplerAddressMode::CLAMP_TO_EDGE)
+    }
+
+    /// A linear sampler that repeats in u and v (tiling detail maps).
+    pub fn tiling_sampler(&self) -> Result<vk::Sampler> {
+        self.sampler_with(true, vk::SamplerAddressMode::REPEAT, vk::SamplerAddressMode::REPEAT)
     }
 
     /// A depth-comparison sampler for shadow maps (LESS_OR_EQUAL, linear: 2×2 PCF per tap).
@@ -294,10 +310,10 @@ impl Context {
 
     /// A linear sampler for equirectangular maps: u wraps around, v clamps at the poles.
     pub fn equirect_sampler(&self) -> Result<vk::Sampler> {
-        self.sampler_with(true, vk::SamplerAddressMode::REPEAT)
+        self.sampler_with(true, vk::SamplerAddressMode::REPEAT, vk::SamplerAddressMode::CLAMP_TO_EDGE)
     }
 
-    fn sampler_with(&self, linear: bool, address_u: vk::SamplerAddressMode) -> Result<vk::Sampler> {
+    fn sampler_with(&self, linear: bool, address_u: vk::SamplerAddressMode, address_v: vk::SamplerAddressMode) -> Result<vk::Sampler> {
         if self.is_null() {
             return Ok(vk::Sampler::null());
         }
@@ -306,7 +322,7 @@ impl Context {
             .mag_filter(filter)
             .min_filter(filter)
             .address_mode_u(address_u)
-            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(address_v)
             .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .max_lod(vk::LOD_CLAMP_NONE);
         // SAFETY: valid create info; destroyed on drop.

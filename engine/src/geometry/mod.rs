@@ -23,6 +23,13 @@ use rendergraph::{Access, ImageDesc, ImageHandle, ImageImport, Stage};
 pub const LIGHTMAP_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const LIGHTMAP_SIZE: (usize, usize) = (192, 128);
 
+/// The garment among the skinned meshes: which one, the scene mesh it is worn on, its UVs.
+pub struct GarmentPart {
+    pub skinned: usize,
+    pub mesh: usize,
+    pub uvs: Vec<[f32; 2]>,
+}
+
 /// A scene mesh on the GPU: its static part and the skinned meshes it holds.
 struct MeshParts {
     static_mesh: Option<GpuMesh>,
@@ -42,6 +49,9 @@ pub struct SceneGeometry {
     /// Meshes with morph targets (unskinned glTF nodes, the face rig), which the `morph` pass
     /// blends; their draws read its outputs.
     pub morphs: Vec<morph::MorphMesh>,
+    /// The garment cut from the `[cloth]` character (a skinned mesh of its own, not one of the
+    /// character's parts: PRT, hair and ice see the body only).
+    pub garment: Option<GarmentPart>,
     gltf: Vec<GltfScene>,
     /// Index 0: a black texture for draws without a light map; then the scene's, in mesh order.
     lightmaps: Vec<Image>,
@@ -61,6 +71,7 @@ impl SceneGeometry {
         let mut gltf = Vec::new();
         let mut cpu = Vec::new();
         let mut morph_cpu = Vec::new();
+        let mut garment = None;
         for m in &scene.meshes {
             cpu.push(match &m.source {
                 MeshSource::Torus(t) => (torus(t.major, t.minor, t.rings, t.sides), None),
@@ -80,11 +91,17 @@ impl SceneGeometry {
                 MeshSource::Gltf(_) => morph::gltf_morph_meshes(gltf.last().expect("just loaded"), &format!("{}.{}", scene.name, m.name)),
                 _ => Vec::new(),
             });
+            if let Some(c) = scene.cloth.as_ref().filter(|c| scene.meshes[c.mesh].name == m.name) {
+                let g = crate::techniques::cloth::garment::cut(gltf.last().expect("the cloth character is glTF"), c.thickness).ok_or_else(|| {
+                    crate::error::EngineError::Io { path: scene.path.clone(), reason: format!("[cloth] character {:?} has no skinned mesh with TEXCOORD_0 to cut a garment from", m.name) }
+                })?;
+                garment = Some((c.mesh, gltf.len() - 1, g));
+            }
         }
         let hero_static = scene.prt.as_ref().map(|p| cpu[p.hero_mesh].0.clone());
         let instance_meshes = scene.instances.iter().map(|i| i.mesh).collect();
-        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), morphs: Vec::new(), gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
-        match geo.upload_lightmaps(ctx, lightmap_data).and_then(|_| geo.upload(ctx, scene, cpu, morph_cpu)) {
+        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), morphs: Vec::new(), garment: None, gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
+        match geo.upload_lightmaps(ctx, lightmap_data).and_then(|_| geo.upload(ctx, scene, cpu, morph_cpu)).and_then(|_| garment.map_or(Ok(()), |(mesh, g, cut)| geo.upload_garment(ctx, mesh, g, cut))) {
             Ok(()) => Ok(geo),
             Err(e) => {
                 geo.destroy(ctx);
@@ -147,6 +164,17 @@ impl SceneGeometry {
         Ok(())
     }
 
+    /// Uploads the garment as one more skinned mesh, moved by the glTF scene `g`.
+    fn upload_garment(&mut self, ctx: &Context, mesh: usize, g: usize, cut: crate::techniques::cloth::garment::Garment) -> Result<()> {
+        let mut sk = cut.mesh;
+        let joints = self.gltf[g].skins[sk.skin].joints.len();
+        let uploaded = sk.upload(ctx, joints);
+        self.garment = Some(GarmentPart { skinned: self.skinned.len(), mesh, uvs: cut.uvs });
+        self.skinned.push(sk);
+        self.skinned_scene.push(g);
+        uploaded
+    }
+
     /// Writes every skinned mesh's joint matrices at time `t` into in-flight slot `slot`.
     /// Call after that slot's previous frame finished.
     pub fn write_joints(&mut self, slot: usize, t: f64) -> Result<()> {
@@ -175,15 +203,19 @@ impl SceneGeometry {
         for (instance, &mesh) in self.instance_meshes.iter().enumerate() {
             let parts = &self.meshes[mesh];
             if let Some(m) = &parts.static_mesh {
-                out.push(Draw { vertices: VertexSource::Buffer(m.vertices.buffer), indices: m.indices.buffer, count: m.index_count, instance, lightmap: parts.lightmap });
+                out.push(Draw { vertices: VertexSource::Buffer(m.vertices.buffer), indices: m.indices.buffer, count: m.index_count, instance, lightmap: parts.lightmap, own_pass: false });
             }
             for &k in &parts.skinned {
                 let s = &self.skinned[k];
-                out.push(Draw { vertices: VertexSource::Deformed(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0 });
+                out.push(Draw { vertices: VertexSource::Deformed(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0, own_pass: false });
             }
             for &k in &parts.morphs {
                 let m = &self.morphs[k];
-                out.push(Draw { vertices: VertexSource::Deformed(self.skinned.len() + k), indices: m.index_buffer(), count: m.indices.len() as u32, instance, lightmap: 0 });
+                out.push(Draw { vertices: VertexSource::Deformed(self.skinned.len() + k), indices: m.index_buffer(), count: m.indices.len() as u32, instance, lightmap: 0, own_pass: false });
+            }
+            if let Some(g) = self.garment.as_ref().filter(|g| g.mesh == mesh) {
+                let s = &self.skinned[g.skinned];
+                out.push(Draw { vertices: VertexSource::Deformed(g.skinned), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0, own_pass: true });
             }
         }
         out

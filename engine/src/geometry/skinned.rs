@@ -102,6 +102,11 @@ impl JointPoser {
 }
 
 impl SkinnedMesh {
+    /// An empty mesh on `skin`, to be filled (a garment cut from a character).
+    pub fn new(name: String, skin: usize) -> SkinnedMesh {
+        SkinnedMesh { name, vertices: Vec::new(), indices: Vec::new(), skin, source: None, joints: None, index_buffer: None }
+    }
+
     /// Uploads the source vertices and indices, and makes the per-frame joint buffer.
     pub fn upload(&mut self, ctx: &Context, joints: usize) -> Result<()> {
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;

@@ -32,6 +32,7 @@ pub struct SceneFile {
     pub snow: Option<Spanned<super::snow::SnowDef>>,
     pub ice: Option<Spanned<super::ice::IceDef>>,
     pub morph: Option<Spanned<super::morph::MorphDef>>,
+    pub cloth: Option<super::cloth::ClothDef>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -3,6 +3,7 @@
 //! mistake as one `PATH:LINE:COL: message` line.
 #![deny(unsafe_code)]
 mod check;
+mod cloth;
 mod error;
 mod file;
 mod hair;
@@ -28,6 +29,7 @@ pub use file::{CeilingKind, WardLoopKind, Curve, Fog, SceneColour, HistogramDef,
 pub use shadow::{Shadow, ShadowKey, ShadowKind};
 pub use snow::Snow;
 pub use ice::{Ice, IciclesDef};
+pub use cloth::{Cloth, WrinklePath};
 pub use morph::{Face, Morph, StorageKind, MAX_FACE_RESOLUTION, MAX_FACE_TARGETS};
 pub use terrain::{valid_samples as terrain_samples_valid, Terrain};
 pub use sky::Sky;
@@ -160,6 +162,8 @@ pub struct Scene {
     pub ice: Option<Ice>,
     /// How morph targets are blended (`[morph]`; defaults when absent).
     pub morph: Morph,
+    /// A garment on a skinned character, wrinkled where it compresses (`[cloth]`).
+    pub cloth: Option<Cloth>,
 }
 
 impl Scene {

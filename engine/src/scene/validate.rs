@@ -251,6 +251,12 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         return c.err(f.particles.as_ref().unwrap().min_max_size.span(), "[particles] needs a [shadow] light: their self-shadowing is seen from it");
     }
     let hair = f.hair.as_ref().map(|h| super::hair::resolve(h, &mesh_names, &instance_meshes, &err)).transpose()?;
+    let cloth = f.cloth.as_ref().map(|cl| super::cloth::resolve(cl, &mesh_names, &instance_meshes, &err)).transpose()?;
+    if let (Some(cl), Some(d)) = (&cloth, &f.cloth) {
+        if !matches!(meshes[cl.mesh].source, MeshSource::Gltf(_)) {
+            return c.err(d.character.span(), format!("cloth character {:?} must be a skinned glTF mesh", d.character.get_ref()));
+        }
+    }
     if let (Some(h), None) = (&f.hair, &shadow) {
         return c.err(h.character.span(), "[hair] needs a [shadow] light: its self-shadowing is seen from it");
     }
@@ -277,6 +283,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         snow,
         ice,
         morph,
+        cloth,
     })
 }
 

@@ -134,7 +134,7 @@ impl Forward {
             pass.read_image(l, Access::SampledRead(Stage::Fragment));
         }
         let hero = hero.map(|(h, coeffs)| hero_draws(&mut pass, h, coeffs, &draws));
-        let draws: Vec<Draw> = draws.into_iter().filter(|d| hero.as_ref().is_none_or(|h| d.instance != h.instance)).collect();
+        let draws: Vec<Draw> = draws.into_iter().filter(|d| !d.own_pass && hero.as_ref().is_none_or(|h| d.instance != h.instance)).collect();
         let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
         let lightmap_ids: Vec<ResourceId> = lightmaps.iter().map(ImageHandle::id).collect();
         let imported = lightmap_ids.clone();

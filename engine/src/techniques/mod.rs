@@ -1,6 +1,7 @@
 //! One module per technique (design.md): its knobs, the passes it adds to the frame graph, and
 //! the f64 CPU twin of what those passes compute.
 #![deny(unsafe_code)]
+pub mod cloth;
 pub mod forward;
 pub mod frustum_view;
 pub mod ice;
@@ -24,6 +25,7 @@ pub const REGISTRY: &[(&str, crate::seam::Make)] = &[
     ("shadow", shadow::make),
     ("sky", sky::make),
     ("terrain", terrain::make),
+    ("cloth", cloth::make),
     ("ice", ice::make),
     ("prt", prt::passes::make),
     ("hair", particles::hair::make),
