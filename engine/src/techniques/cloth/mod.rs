@@ -9,6 +9,7 @@
 //! interpolated per-vertex weight where the cloth compressed.
 #![deny(unsafe_code)]
 pub mod garment;
+pub mod weight_pass;
 pub mod wrinkle;
 pub mod wrinkle_map;
 
@@ -22,11 +23,9 @@ use crate::seam::{self, Blackboard, Bound, Shared, Technique};
 use ash::vk;
 use glam::Vec4;
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, Stage};
+use rendergraph::{Access, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, Stage};
 
-/// The accumulation image's format: (Σ r, count) in x, y. Float32 so that the sums of a few
-/// dozen ratios stay exact to f32 rounding; it must blend for the geometry-shader path.
-pub const ACCUM_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+pub use weight_pass::{WrinklePass, ACCUM_FORMAT};
 pub const MAP_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 
 /// The path a context and a scene's choice resolve to: the geometry shader where asked for
@@ -41,23 +40,15 @@ pub fn resolve_path(ctx: &Context, asked: WrinklePath) -> Result<WrinklePath> {
 }
 
 pub struct ClothPass {
-    path: WrinklePath,
+    wrinkle: WrinklePass,
     /// The garment among `SceneGeometry::skinned` (its `Blackboard::deformed` index).
     garment: usize,
     instances: Vec<usize>,
-    vertex_count: u32,
-    index_count: u32,
-    index_buffer: vk::Buffer,
-    inv_area: Buffer,
-    indices: Buffer,
-    offsets: Buffer,
-    triangles: Buffer,
     uvs: Buffer,
     map: Image,
     map_sampler: vk::Sampler,
     accum_sampler: vk::Sampler,
     shadow_sampler: vk::Sampler,
-    wrinkle: Pipeline,
     draw: Pipeline,
     knobs: ClothDef,
     background: [f32; 3],
@@ -68,35 +59,30 @@ impl ClothPass {
         let part = s.geometry.garment.as_ref().ok_or_else(|| EngineError::Io { path: s.scene.path.clone(), reason: "[cloth] has no garment".into() })?;
         let mesh = &s.geometry.skinned[part.skinned];
         let bind: Vec<[f32; 3]> = mesh.vertices.iter().map(|v| [v.position[0], v.position[1], v.position[2]]).collect();
-        let path = resolve_path(ctx, def.path)?;
-        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let (offsets, triangles) = wrinkle::adjacency(bind.len(), &mesh.indices);
-        let inv_area = Buffer::with_data(ctx, "garment.inv_bind_area", storage, &wrinkle::inverse_bind_areas(&bind, &mesh.indices))?;
-        let indices = Buffer::with_data(ctx, "garment.triangles", storage, &mesh.indices)?;
-        let offsets = Buffer::with_data(ctx, "garment.adjacency_offsets", storage, &offsets)?;
-        let triangles = Buffer::with_data(ctx, "garment.adjacency", storage, &triangles)?;
-        let uvs = Buffer::with_data(ctx, "garment.uvs", storage, &part.uvs)?;
-        let side = wrinkle_map::SIZE as u32;
-        let map = Image::upload(ctx, "wrinkle_map", &ImageDesc::new_2d(MAP_FORMAT, side, side), &wrinkle_map::texels(def.wrinkle_depth as f64))?;
-        let (wrinkle, draw) = pipelines(ctx, path, crate::color::format(s.scene.scene_colour), s.scene.shadow.is_some())?;
+        let wrinkle = WrinklePass::new(ctx, resolve_path(ctx, def.path)?, &bind, &mesh.indices)?;
+        let made = (|| -> Result<(Buffer, Image, Pipeline)> {
+            let uvs = Buffer::with_data(ctx, "garment.uvs", vk::BufferUsageFlags::STORAGE_BUFFER, &part.uvs)?;
+            let side = wrinkle_map::SIZE as u32;
+            let map = Image::upload(ctx, "wrinkle_map", &ImageDesc::new_2d(MAP_FORMAT, side, side), &wrinkle_map::texels(def.wrinkle_depth as f64))?;
+            Ok((uvs, map, draw_pipeline(ctx, crate::color::format(s.scene.scene_colour), s.scene.shadow.is_some())?))
+        })();
+        let (uvs, map, draw) = match made {
+            Ok(m) => m,
+            Err(e) => {
+                wrinkle.destroy(ctx);
+                return Err(e);
+            }
+        };
         let instances = s.scene.instances.iter().enumerate().filter(|(_, i)| i.mesh == def.mesh).map(|(k, _)| k).collect();
         Ok(ClothPass {
-            path,
+            wrinkle,
             garment: part.skinned,
             instances,
-            vertex_count: bind.len() as u32,
-            index_count: mesh.indices.len() as u32,
-            index_buffer: mesh.index_buffer(),
-            inv_area,
-            indices,
-            offsets,
-            triangles,
             uvs,
             map,
             map_sampler: ctx.tiling_sampler()?,
             accum_sampler: ctx.sampler(false)?,
             shadow_sampler: ctx.shadow_sampler()?,
-            wrinkle,
             draw,
             knobs: def.clone(),
             background: s.scene.background,
@@ -105,40 +91,17 @@ impl ClothPass {
 
     /// Which path computes the wrinkle weights (`gs` or `compute`).
     pub fn path(&self) -> WrinklePath {
-        self.path
+        self.wrinkle.path()
     }
 
-    /// Adds `wrinkle_weight` reading the skinned garment `garment`; returns the accumulation.
-    pub fn add_wrinkle_pass(&self, g: &mut FrameGraph, garment: &BufferHandle) -> ImageHandle {
-        let (w, h) = wrinkle::extent(self.vertex_count as usize);
-        let mut accum = g.create_image("wrinkle_accum", ImageDesc::new_2d(ACCUM_FORMAT, w, h));
-        let (pipeline, vertices, inv) = (self.wrinkle, garment.id(), self.inv_area.buffer);
-        let mut pass = g.add_pass("wrinkle_weight", if self.path == WrinklePath::Gs { PassKind::Raster } else { PassKind::Compute });
-        if self.path == WrinklePath::Gs {
-            pass.color_attachment(&mut accum, LoadOp::Clear([0.0; 4]));
-            pass.read_buffer(garment, Access::VertexBuffer);
-            let (index_buffer, count) = (self.index_buffer, self.index_count);
-            pass.record(move |ctx| {
-                ctx.bind_pipeline(&pipeline);
-                ctx.push_bindings(&pipeline, &[Binding::ExternalStorage { binding: 0, buffer: inv }]);
-                ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::GEOMETRY | vk::ShaderStageFlags::FRAGMENT, &[w, h]);
-                ctx.bind_graph_vertex_buffer(vertices);
-                ctx.bind_index_buffer(index_buffer, vk::IndexType::UINT32);
-                ctx.draw_indexed(count, 1);
-            });
-        } else {
-            pass.write_image(&mut accum, Access::StorageWrite(Stage::Compute));
-            pass.read_buffer(garment, Access::StorageRead(Stage::Compute));
-            let (indices, offsets, triangles, count, image) = (self.indices.buffer, self.offsets.buffer, self.triangles.buffer, self.vertex_count, accum.id());
-            pass.record(move |ctx| {
-                ctx.bind_pipeline(&pipeline);
-                let e = |binding, buffer| Binding::ExternalStorage { binding, buffer };
-                ctx.push_bindings(&pipeline, &[e(0, inv), Binding::StorageBuffer { binding: 1, buffer: vertices }, e(2, indices), e(3, offsets), e(4, triangles), Binding::StorageImage { binding: 5, image }]);
-                ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &count);
-                ctx.dispatch(count.div_ceil(64), 1, 1);
-            });
-        }
-        accum
+    /// The `wrinkle_weight` pass (tests and benches run it on its own).
+    pub fn wrinkle_pass(&self) -> &WrinklePass {
+        &self.wrinkle
+    }
+
+    /// The garment's index among the skinned meshes (and `Blackboard::deformed`).
+    pub fn garment(&self) -> usize {
+        self.garment
     }
 
     fn import_map(&self, g: &mut FrameGraph, binds: &mut Vec<(rendergraph::ResourceId, Bound)>) -> ImageHandle {
@@ -175,7 +138,8 @@ impl ClothPass {
             shadow.unwrap_or(Binding::Sampled { binding: 1, image: map.id(), sampler: self.map_sampler }),
         ];
         let n = if shadow.is_some() { 5 } else { 4 };
-        let (pipeline, vertices, index_buffer, count) = (self.draw, garment.id(), self.index_buffer, self.index_count);
+        let (index_buffer, count) = self.wrinkle.index_buffer();
+        let (pipeline, vertices) = (self.draw, garment.id());
         let instances = self.instances.clone();
         let k = &self.knobs;
         let (lightmap, material) = (Vec4::new(0.0, k.gain, k.wrinkle_repeat, 0.0), glam::Vec3::from(k.albedo).extend(k.roughness));
@@ -198,58 +162,24 @@ impl ClothPass {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        ctx.release_pipeline(&self.wrinkle);
+        self.wrinkle.destroy(ctx);
         ctx.release_pipeline(&self.draw);
         for s in [self.map_sampler, self.accum_sampler, self.shadow_sampler] {
             ctx.release_sampler(s);
         }
-        for b in [self.inv_area, self.indices, self.offsets, self.triangles, self.uvs] {
-            b.destroy(ctx);
-        }
+        self.uvs.destroy(ctx);
         self.map.destroy(ctx);
     }
 }
 
-/// The wrinkle pipeline of `path` and the garment's draw pipeline.
-fn pipelines(ctx: &Context, path: WrinklePath, format: vk::Format, shadowed: bool) -> Result<(Pipeline, Pipeline)> {
-    let storage = |binding, stages| SlotDesc { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages };
-    let wrinkle = if path == WrinklePath::Gs {
-        let formats = [ACCUM_FORMAT];
-        let add = vk::PipelineColorBlendAttachmentState::default()
-            .blend_enable(true)
-            .src_color_blend_factor(vk::BlendFactor::ONE)
-            .dst_color_blend_factor(vk::BlendFactor::ONE)
-            .color_blend_op(vk::BlendOp::ADD)
-            .src_alpha_blend_factor(vk::BlendFactor::ONE)
-            .dst_alpha_blend_factor(vk::BlendFactor::ONE)
-            .alpha_blend_op(vk::BlendOp::ADD)
-            .color_write_mask(vk::ColorComponentFlags::RGBA);
-        let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0)];
-        let slots = [storage(0, vk::ShaderStageFlags::GEOMETRY)];
-        let geom = whiteout_spirv::get("cloth/wrinkle.geom")?;
-        let desc = GraphicsDesc {
-            geom,
-            color_formats: &formats,
-            vertex_stride: crate::mesh::VERTEX_STRIDE,
-            attributes: &attributes,
-            slots: &slots,
-            push_constant_bytes: 8,
-            blend: Some(add),
-            ..GraphicsDesc::new(whiteout_spirv::get("cloth/wrinkle.vert")?, whiteout_spirv::get("cloth/wrinkle.frag")?)
-        };
-        ctx.graphics_pipeline("wrinkle_weight.gs", &desc)?
-    } else {
-        let c = vk::ShaderStageFlags::COMPUTE;
-        let mut slots: Vec<SlotDesc> = (0..5).map(|b| storage(b, c)).collect();
-        slots.push(SlotDesc { binding: 5, ty: vk::DescriptorType::STORAGE_IMAGE, stages: c });
-        ctx.compute_pipeline("wrinkle_weight.compute", whiteout_spirv::get("cloth/wrinkle.comp")?, &slots, 4)?
-    };
+/// The garment's draw pipeline (the forward lit state; the shadow map when there is a light).
+fn draw_pipeline(ctx: &Context, format: vk::Format, shadowed: bool) -> Result<Pipeline> {
     let vf = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
     let sampled = |binding, stages| SlotDesc { binding, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages };
     let mut slots = vec![
         SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vf },
         sampled(3, vk::ShaderStageFlags::VERTEX),
-        storage(4, vk::ShaderStageFlags::VERTEX),
+        weight_pass::storage_slot(4, vk::ShaderStageFlags::VERTEX),
         sampled(5, vk::ShaderStageFlags::FRAGMENT),
     ];
     let mut defines = Vec::new();
@@ -261,13 +191,7 @@ fn pipelines(ctx: &Context, path: WrinklePath, format: vk::Format, shadowed: boo
     let formats = [format];
     // The garment's UVs come from their own buffer: the vertex's light-map uv is not read.
     let lit = GraphicsDesc { attributes: &crate::mesh::VERTEX_ATTRIBUTES[..2], ..crate::draw::lit_desc(whiteout_spirv::get("cloth/cloth.vert")?, &frag, &formats, &slots) };
-    match ctx.graphics_pipeline("cloth", &lit) {
-        Ok(draw) => Ok((wrinkle, draw)),
-        Err(e) => {
-            ctx.release_pipeline(&wrinkle);
-            Err(e)
-        }
-    }
+    ctx.graphics_pipeline("cloth", &lit)
 }
 
 /// The cloth as a technique: `wrinkle_weight` at [`seam::Stage::LightViews`] (after skinning),
@@ -281,8 +205,7 @@ impl Technique for ClothPass {
         match stage {
             seam::Stage::LightViews => {
                 if let Some(garment) = bb.deformed.get(self.garment) {
-                    let accum = self.add_wrinkle_pass(g, garment);
-                    bb.wrinkle = Some(accum);
+                    bb.wrinkle = Some(self.wrinkle.add_pass(g, garment));
                 }
             }
             seam::Stage::SceneColour => self.add_draw_pass(g, bb),
