@@ -58,7 +58,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: face, hair, ice, lighting, lightmap, particles, prt, smoke, terrain, tonemap, whiteout");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: cloth, face, hair, ice, lighting, lightmap, particles, prt, smoke, terrain, tonemap, whiteout");
 }
 
 #[test]
@@ -173,6 +173,28 @@ fn assert_graph_plans_the_capture(scene: &str, extra: &[&str], stats: &serde_jso
 #[test]
 fn smoke_capture_matches_golden() {
     capture_matches_golden("smoke");
+}
+
+/// The garment's wrinkles on the default path (the geometry shader on lavapipe) and on the
+/// compute fallback: the same golden, and stats.json says which path ran.
+#[test]
+fn cloth_capture_matches_golden_on_both_wrinkle_paths() {
+    // At 1.4 s into her dance the elbows and shoulders are bent (the golden's frame).
+    for (extra, path) in [(&["--time", "1.4"][..], "gs"), (&["--time", "1.4", "--wrinkle-path", "compute"][..], "compute")] {
+        capture_matches_golden_with("cloth", extra);
+        let dir = std::env::temp_dir().join(format!("whiteout-cli-cloth-{}", std::process::id()));
+        let stats = read_json(&dir.join("stats.json"));
+        assert_eq!(stats["wrinkle_path"], path, "{stats}");
+    }
+}
+
+/// `--wrinkle-path` on a scene without cloth is one clear error.
+#[test]
+fn wrinkle_path_without_cloth_is_an_error() {
+    let dir = scratch("wrinkle-path-face");
+    let o = run(&["capture", "--scene", "face", "--out", dir.to_str().unwrap(), "--wrinkle-path", "gs"]);
+    assert_clean_failure(&o, "--wrinkle-path gs: the scene has no [cloth]");
+    assert!(!dir.exists(), "nothing written");
 }
 
 /// The face rig blends more than 128 targets in the captured frame (stats.json says how many).

@@ -8,7 +8,7 @@ mod support;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use rendergraph::executor::Executor;
-use rendergraph::{Access, BufferDesc, BufferImport, BufferHandle};
+use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport};
 use std::path::Path;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
@@ -47,19 +47,17 @@ type Binds = Vec<(rendergraph::ResourceId, Bound)>;
 
 /// Adds readbacks of every output of a graph holding `morph`'s pass (slot 0), runs `prepare`
 /// (which writes the weights), submits and reads back.
-fn run<P: FnOnce()>(ctx: &Context, mut g: FrameGraph, binds: Binds, outs: Vec<(BufferHandle, BufferHandle)>, prepare: P) -> Vec<Output> {
+fn run<P: FnOnce()>(ctx: &Context, mut g: FrameGraph, binds: Binds, outs: Vec<BufferHandle>, prepare: P) -> Vec<Output> {
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
     let mut hosts = Vec::new();
     let mut sizes = Vec::new();
-    for (k, (v, t)) in outs.iter().enumerate() {
-        for (name, h) in [("vertices", v), ("tangents", t)] {
-            let size = g.buffer_desc(h.id()).unwrap().size;
-            let mut host = g.import_buffer(&format!("{name}_{k}"), BufferDesc { size, usage: vk::BufferUsageFlags::empty() }, import);
-            whiteout_engine::display::add_buffer_readback(&mut g, &format!("copy_{name}_{k}"), h, &mut host);
-            g.export_buffer(&host);
-            hosts.push(host.id());
-            sizes.push(size);
-        }
+    for (k, v) in outs.iter().enumerate() {
+        let size = g.buffer_desc(v.id()).unwrap().size;
+        let mut host = g.import_buffer(&format!("morphed_{k}"), BufferDesc { size, usage: vk::BufferUsageFlags::empty() }, import);
+        whiteout_engine::display::add_buffer_readback(&mut g, &format!("copy_morphed_{k}"), v, &mut host);
+        g.export_buffer(&host);
+        hosts.push(host.id());
+        sizes.push(size);
     }
     let plan = compile(ctx, &g).unwrap();
     let gpu = ctx.gpu();
@@ -85,8 +83,13 @@ fn run<P: FnOnce()>(ctx: &Context, mut g: FrameGraph, binds: Binds, outs: Vec<(B
     exec.destroy(&gpu, &mut ctx.allocator());
     readbacks.into_iter().for_each(|rb| rb.destroy(ctx));
     floats
-        .chunks_exact(2)
-        .map(|p| Output { vertices: p[0].chunks_exact(8).map(|v| v.try_into().unwrap()).collect(), tangents: p[1].chunks_exact(4).map(|v| v.try_into().unwrap()).collect() })
+        .iter()
+        .map(|f| {
+            // n vertices of 8 floats, then n tangents of 4.
+            let n = f.len() / 12;
+            let (v, t) = f.split_at(8 * n);
+            Output { vertices: v.chunks_exact(8).map(|v| v.try_into().unwrap()).collect(), tangents: t.chunks_exact(4).map(|t| t.try_into().unwrap()).collect() }
+        })
         .collect()
 }
 

@@ -11,6 +11,7 @@ use whiteout_engine::scene::Scene;
 
 /// The live passes each built-in scene must have, in execution order (capture target).
 const EXPECTED: &[(&str, &[&str])] = &[
+    ("cloth", &["skinning", "shadow_map", "wrinkle_weight", "cloth", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("face", &["morph_clear", "morph", "shadow_map", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("hair", &["skinning", "shadow_map", "hair_cards", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "forward", "hair", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("ice", &["skinning", "sky", "forward", "scene_copy", "ice", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
@@ -21,7 +22,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("smoke", &["forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("terrain", &["shadow_map", "sky", "terrain", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("tonemap", &["sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "s_curve_lut", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
-    ("whiteout", &["skinning", "shadow_map", "cube_capture", "sh_project", "sh_reduce_1", "prt_transfer", "hair_cards", "particles_sim", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "terrain", "forward", "scene_copy", "ice", "hair", "particles_keys", "particles_sort", "particles", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr", "readback_sh"]),
+    ("whiteout", &["morph_clear", "morph", "skinning", "shadow_map", "wrinkle_weight", "cube_capture", "sh_project", "sh_reduce_1", "prt_transfer", "hair_cards", "particles_sim", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "terrain", "cloth", "forward", "scene_copy", "ice", "hair", "particles_keys", "particles_sort", "particles", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr", "readback_sh"]),
 ];
 
 #[test]
@@ -52,6 +53,9 @@ fn each_built_in_scene_has_exactly_its_passes() {
         let morphs = objects.geometry.morphs.len();
         for p in ["morph_clear", "morph"] {
             assert_eq!(morphs > 0, live.contains(&p), "{name}: {p} exactly when the scene has meshes with morph targets");
+        }
+        for p in ["wrinkle_weight", "cloth"] {
+            assert_eq!(scene.cloth.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [cloth]");
         }
         for p in ["cube_capture", "sh_project", "prt_transfer"] {
             assert_eq!(scene.prt.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has a [prt] hero");

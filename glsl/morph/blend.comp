@@ -4,7 +4,8 @@
 // renormalised. One workgroup per block of 64 vertices; the host lists, per block, the chunks
 // (one target's deltas in the block) whose |weight| is above the skip threshold, so a target
 // with weight 0 costs nothing. A lane finds its delta in a chunk from the chunk's lane mask.
-// Writes the forward pass's vertex layout (position, normal, light-map uv) and the tangents.
+// Writes the forward pass's vertex layout (position, normal, light-map uv) for every vertex,
+// then the tangents after them in the same buffer (the draws bind its first part).
 // CPU twin: engine::techniques::morph::twin::blend_f64.
 layout(local_size_x = 64) in;
 
@@ -27,9 +28,8 @@ layout(std430, set = 0, binding = 2) readonly buffer Chunks { Chunk c[]; } chunk
 layout(std430, set = 0, binding = 3) readonly buffer Deltas { Delta d[]; } deltas;
 layout(std430, set = 0, binding = 4) readonly buffer Active { uint w[]; } active_list;
 layout(std430, set = 0, binding = 5) writeonly buffer Out { float f[]; } dst;
-layout(std430, set = 0, binding = 6) writeonly buffer OutTangents { vec4 t[]; } dst_tangents;
 // [0]: chunks visited this frame (the work done), summed over blocks.
-layout(std430, set = 0, binding = 7) buffer Visits { uint chunks; } visits;
+layout(std430, set = 0, binding = 6) buffer Visits { uint chunks; } visits;
 layout(push_constant) uniform Push { uint vertex_count; } pc;
 
 vec3 unit_or(vec3 v, vec3 fallback) {
@@ -75,5 +75,6 @@ void main() {
     dst.f[o] = p.x; dst.f[o + 1u] = p.y; dst.f[o + 2u] = p.z;
     dst.f[o + 3u] = n.x; dst.f[o + 4u] = n.y; dst.f[o + 5u] = n.z;
     dst.f[o + 6u] = base.f[o + 6u]; dst.f[o + 7u] = base.f[o + 7u];
-    dst_tangents.t[v] = vec4(t, t0.w);
+    uint ot = 8u * pc.vertex_count + 4u * v;
+    dst.f[ot] = t.x; dst.f[ot + 1u] = t.y; dst.f[ot + 2u] = t.z; dst.f[ot + 3u] = t0.w;
 }

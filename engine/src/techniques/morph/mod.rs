@@ -26,7 +26,8 @@ use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, PassKind, Stage};
 pub use sparse::{is_active, Packed, Storage, BLOCK};
 
-/// Bytes of one output vertex (the forward pass's `Vertex`) and one tangent.
+/// Bytes of one output vertex (the forward pass's `Vertex`) and one tangent: an output buffer
+/// holds n vertices, then n tangents (xyz, w the handedness).
 pub const VERTEX_BYTES: u64 = crate::mesh::VERTEX_STRIDE as u64;
 pub const TANGENT_BYTES: u64 = 16;
 
@@ -71,7 +72,7 @@ impl Morph {
     /// Uploads every morph mesh's base vertices and packed targets.
     pub fn new(ctx: &Context, meshes: &[MorphMesh], skip: f32, storage: Storage) -> Result<Self> {
         let slot = |binding| SlotDesc { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::COMPUTE };
-        let slots: Vec<SlotDesc> = (0..8).map(slot).collect();
+        let slots: Vec<SlotDesc> = (0..7).map(slot).collect();
         let pipeline = ctx.compute_pipeline("morph", whiteout_spirv::get("morph/blend.comp")?, &slots, 4)?;
         let mut m = Morph { pipeline, meshes: Vec::new(), skip, counts: vec![FrameCounts::default(); meshes.len()] };
         for mesh in meshes {
@@ -148,18 +149,13 @@ impl Morph {
         self.meshes.iter().map(|g| g.visits.read_u32(slot).map(|v| v[0])).collect()
     }
 
-    /// Adds the `morph` pass for slot `slot`: one output vertex buffer and one tangent buffer
-    /// per mesh, in order; binds its imports through `binds`.
-    pub fn add_pass(&self, g: &mut FrameGraph, binds: &mut Vec<(rendergraph::ResourceId, Bound)>, slot: usize) -> Vec<(BufferHandle, BufferHandle)> {
-        let mut outputs: Vec<(BufferHandle, BufferHandle)> = self
+    /// Adds the `morph` pass for slot `slot`: one output buffer per mesh, in order (its
+    /// vertices, then its tangents); binds its imports through `binds`.
+    pub fn add_pass(&self, g: &mut FrameGraph, binds: &mut Vec<(rendergraph::ResourceId, Bound)>, slot: usize) -> Vec<BufferHandle> {
+        let mut outputs: Vec<BufferHandle> = self
             .meshes
             .iter()
-            .map(|m| {
-                let n = m.vertex_count as u64;
-                let v = g.create_buffer(&format!("morphed_{}", m.name), BufferDesc { size: n * VERTEX_BYTES, usage: vk::BufferUsageFlags::empty() });
-                let t = g.create_buffer(&format!("morphed_tangents_{}", m.name), BufferDesc { size: n * TANGENT_BYTES, usage: vk::BufferUsageFlags::empty() });
-                (v, t)
-            })
+            .map(|m| g.create_buffer(&format!("morphed_{}", m.name), BufferDesc { size: m.vertex_count as u64 * (VERTEX_BYTES + TANGENT_BYTES), usage: vk::BufferUsageFlags::empty() }))
             .collect();
         let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
         let mut visits: Vec<BufferHandle> = self
@@ -172,13 +168,13 @@ impl Morph {
                 h
             })
             .collect();
-        type Job = ([vk::Buffer; 5], [rendergraph::ResourceId; 3], u32, u32);
+        type Job = ([vk::Buffer; 5], [rendergraph::ResourceId; 2], u32, u32);
         let jobs: Vec<Job> = self
             .meshes
             .iter()
             .zip(&outputs)
             .zip(&visits)
-            .map(|((m, (v, t)), c)| ([m.base.buffer, m.base_tangents.buffer, m.chunks.buffer, m.deltas.buffer, m.active.buffer(slot)], [v.id(), t.id(), c.id()], m.vertex_count, m.packed.blocks() as u32))
+            .map(|((m, v), c)| ([m.base.buffer, m.base_tangents.buffer, m.chunks.buffer, m.deltas.buffer, m.active.buffer(slot)], [v.id(), c.id()], m.vertex_count, m.packed.blocks() as u32))
             .collect();
         // The counters start at 0 on the GPU (the graph orders the fill before the atomics).
         let ids: Vec<rendergraph::ResourceId> = visits.iter().map(|c| c.id()).collect();
@@ -189,18 +185,17 @@ impl Morph {
         clear.record(move |ctx| ids.iter().for_each(|&c| ctx.fill_buffer(c, 0)));
         let pipeline = self.pipeline;
         let mut pass = g.add_pass("morph", PassKind::Compute);
-        for (v, t) in &mut outputs {
+        for v in &mut outputs {
             pass.write_buffer(v, Access::StorageWrite(Stage::Compute));
-            pass.write_buffer(t, Access::StorageWrite(Stage::Compute));
         }
         for c in &mut visits {
             pass.write_buffer(c, Access::StorageReadWrite(Stage::Compute));
         }
         pass.record(move |ctx| {
             ctx.bind_pipeline(&pipeline);
-            for (ext, [v, t, c], count, blocks) in &jobs {
+            for (ext, [v, c], count, blocks) in &jobs {
                 let e = |binding: u32| Binding::ExternalStorage { binding, buffer: ext[binding as usize] };
-                let bindings = [e(0), e(1), e(2), e(3), e(4), Binding::StorageBuffer { binding: 5, buffer: *v }, Binding::StorageBuffer { binding: 6, buffer: *t }, Binding::StorageBuffer { binding: 7, buffer: *c }];
+                let bindings = [e(0), e(1), e(2), e(3), e(4), Binding::StorageBuffer { binding: 5, buffer: *v }, Binding::StorageBuffer { binding: 6, buffer: *c }];
                 ctx.push_bindings(&pipeline, &bindings);
                 ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, count);
                 ctx.dispatch(*blocks, 1, 1);
@@ -249,7 +244,7 @@ impl Technique for Morph {
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::Simulate {
             let outputs = self.add_pass(g, &mut bb.binds, bb.slot);
-            bb.deformed.extend(outputs.into_iter().map(|(v, _)| v));
+            bb.deformed.extend(outputs);
         }
     }
 
