@@ -179,6 +179,12 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     if want("ice") {
         crate::bench_ice::ice_rows(&ctx, w, h, a.runs, &mut rows)?;
     }
+    if want("morph") {
+        crate::bench_morph::morph_rows(&ctx, a.runs, &mut rows)?;
+    }
+    if want("cloth") || want("wrinkle") {
+        crate::bench_morph::cloth_rows(&ctx, a.runs, &mut rows)?;
+    }
     if want("terrain") || want("snow") {
         crate::bench_terrain::terrain_rows(&ctx, w, h, a.runs, &mut rows)?;
     }

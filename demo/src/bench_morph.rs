@@ -1,0 +1,152 @@
+//! `whiteout bench`'s morph and cloth rows.
+//!
+//! * `morph_targets`: the face rig (96², 256 targets) with 1, 16, 64, 128 or 256 targets at
+//!   weight ½: the `morph` pass's time (compute: llvmpipe's timestamps around dispatches hold)
+//!   and its largest position error against the f64 twin.
+//! * `morph_storage`: all 256 active, sparse against dense storage.
+//! * `wrinkle_path`: the cloth scene's garment skinned at 1.4 s, `wrinkle_weight` on the
+//!   geometry shader and on compute: the largest error of the per-vertex mean area ratio
+//!   against the f64 twin, and the pass's time. The geometry-shader path is a draw: on llvmpipe
+//!   its timestamps do not measure its rasterization (it bins draws and rasterizes later).
+use crate::bench::Row;
+use anyhow::Result;
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use whiteout_engine::rendergraph::executor::Executor;
+use whiteout_engine::rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, ResourceId};
+use whiteout_engine::context::Context;
+use whiteout_engine::frame::FrameParams;
+use whiteout_engine::frame_state::{FrameGraph, FrameState};
+use whiteout_engine::memory::Buffer;
+use whiteout_engine::renderer::{compile, SceneObjects};
+use whiteout_engine::scene::{Scene, WrinklePath};
+use whiteout_engine::seam::Bound;
+use whiteout_engine::stats::median;
+use whiteout_engine::techniques::cloth::{wrinkle, ClothPass};
+use whiteout_engine::techniques::morph::{face::face_rig, twin::blend_f64, Morph, Storage};
+use whiteout_engine::techniques::skinning::Skinning;
+
+/// Runs graph `g` `runs` times (each after `prepare`); returns the median ms of pass `name`
+/// and the bytes of the last run's readback of `outputs`.
+fn run_graph(ctx: &Context, mut g: FrameGraph, binds: Vec<(ResourceId, Bound)>, outputs: &[(&str, &BufferHandle)], runs: u32, name: &str, prepare: &mut dyn FnMut()) -> Result<(f64, Vec<Vec<u8>>)> {
+    let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
+    let mut hosts = Vec::new();
+    for (label, h) in outputs {
+        let size = g.buffer_desc(h.id()).map_or(4, |d| d.size);
+        let mut host = g.import_buffer(&format!("{label}_readback"), BufferDesc { size, usage: vk::BufferUsageFlags::empty() }, import);
+        whiteout_engine::display::add_buffer_readback(&mut g, &format!("readback_{label}"), h, &mut host);
+        g.export_buffer(&host);
+        hosts.push((host.id(), size));
+    }
+    let plan = compile(ctx, &g)?;
+    let gpu = ctx.gpu();
+    let mut exec: Executor<FrameState> = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan)?;
+    let buffers = hosts.iter().map(|&(_, size)| Buffer::new(ctx, "bench_readback", size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)).collect::<Result<Vec<_>, _>>();
+    let result = buffers.map_err(anyhow::Error::from).and_then(|buffers| {
+        for ((id, _), b) in hosts.iter().zip(&buffers) {
+            exec.bind_buffer(*id, b.buffer);
+        }
+        for (id, b) in &binds {
+            match *b {
+                Bound::Buffer(buffer) => exec.bind_buffer(*id, buffer),
+                Bound::Image { image, view } => exec.bind_image(*id, image, view),
+            }
+        }
+        let k = exec.pass_names().iter().position(|n| n == name).ok_or_else(|| anyhow::anyhow!("bench: pass {name} did not run"))?;
+        let slot = ctx.frame_slot("bench")?;
+        let mut ms = Vec::new();
+        let state: FrameState = FrameParams { width: 1, height: 1, ..Default::default() }.into();
+        for _ in 0..runs.max(1) {
+            ctx.begin_frame(&slot)?;
+            prepare();
+            exec.record(&gpu, slot.cmd, &state)?;
+            ctx.submit_frame(&slot, None, None)?;
+            ctx.wait_frame(&slot)?;
+            ms.push(exec.read_pass_ms(&gpu)?[k]);
+        }
+        ctx.destroy_frame_slot(slot);
+        let bytes = buffers.iter().map(|b| b.read_bytes()).collect::<Result<Vec<_>, _>>()?;
+        buffers.into_iter().for_each(|b| b.destroy(ctx));
+        Ok((median(&ms), bytes))
+    });
+    exec.destroy(&gpu, &mut ctx.allocator());
+    result
+}
+
+fn floats(bytes: &[u8]) -> Vec<f32> {
+    bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
+}
+
+/// The largest |GPU − twin| of the blended positions.
+fn morph_error(mesh: &whiteout_engine::geometry::morph::MorphMesh, weights: &[f32], skip: f32, out: &[f32]) -> f64 {
+    let base: Vec<_> = mesh.base.iter().zip(&mesh.tangents).map(|(v, t)| (v.position, v.normal, [t[0], t[1], t[2]])).collect();
+    let twin = blend_f64(&base, &mesh.targets, weights, skip);
+    twin.iter().enumerate().flat_map(|(v, r)| (0..3).map(move |c| (out[8 * v + c] as f64 - r.position[c]).abs())).fold(0.0, f64::max)
+}
+
+pub(crate) fn morph_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
+    let face = face_rig("bench_face", 96, 256);
+    let skip = 1e-3;
+    let one = |active: usize, storage: Storage| -> Result<(f64, f64, u32)> {
+        let mut morph = Morph::new(ctx, std::slice::from_ref(&face), skip, storage)?;
+        let weights: Vec<f32> = (0..256).map(|t| if t < active { 0.5 } else { 0.0 }).collect();
+        morph.set_weights(0, &weights, 0)?;
+        let (mut g, mut binds) = (FrameGraph::typed(), Vec::new());
+        let outs = morph.add_pass(&mut g, &mut binds, 0);
+        let run = run_graph(ctx, g, binds, &[("morphed", &outs[0])], runs, "morph", &mut || {});
+        let visited = morph.visited(0);
+        morph.destroy(ctx);
+        let (ms, bytes) = run?;
+        Ok((ms, morph_error(&face, &weights, skip, &floats(&bytes[0])), visited?[0]))
+    };
+    for active in [1usize, 16, 64, 128, 256] {
+        let (ms, err, visited) = one(active, Storage::Sparse)?;
+        let metric = format!("face rig 96², max position error vs the f64 twin (m); {visited} chunks visited");
+        rows.push(Row { knob: "morph_targets", value: format!("{active} active"), error: err, metric, ms });
+    }
+    for (value, storage) in [("sparse", Storage::Sparse), ("dense", Storage::Dense)] {
+        let (ms, err, visited) = one(256, storage)?;
+        let metric = format!("face rig 96², 256 active: max position error vs the f64 twin (m); {visited} chunks visited");
+        rows.push(Row { knob: "morph_storage", value: value.into(), error: err, metric, ms });
+    }
+    Ok(())
+}
+
+pub(crate) fn cloth_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cloth.toml");
+    let params = FrameParams { time: 1.4, width: 16, height: 16, ..Default::default() };
+    for (value, p) in [("gs", WrinklePath::Gs), ("compute", WrinklePath::Compute)] {
+        if p == WrinklePath::Gs && whiteout_engine::techniques::cloth::resolve_path(ctx, p).is_err() {
+            continue;
+        }
+        let mut scene = Scene::load(&path)?;
+        scene.cloth.as_mut().expect("the cloth scene has [cloth]").path = p;
+        let mut objects = SceneObjects::new(ctx, &scene)?;
+        let measured = (|| -> Result<(f64, f64)> {
+            let cloth = objects.technique::<ClothPass>().expect("cloth");
+            let k = cloth.garment();
+            let garment = &objects.geometry.skinned[k];
+            let bind: Vec<[f32; 3]> = garment.vertices.iter().map(|v| [v.position[0], v.position[1], v.position[2]]).collect();
+            let indices = garment.indices.clone();
+            let mut g = FrameGraph::typed();
+            let skinned = objects.technique::<Skinning>().expect("skinning").add_pass(&mut g, &objects.geometry.skinned, 0);
+            let accum = cloth.wrinkle_pass().add_pass(&mut g, &skinned[k]);
+            let (w, h) = wrinkle::extent(bind.len());
+            let mut accum_buffer = g.create_buffer("accum_copy", BufferDesc { size: w as u64 * h as u64 * 16, usage: vk::BufferUsageFlags::empty() });
+            whiteout_engine::display::add_readback(&mut g, "copy_accum", &accum, &mut accum_buffer);
+            let (ms, bytes) = run_graph(ctx, g, Vec::new(), &[("accum", &accum_buffer), ("garment", &skinned[k])], runs, "wrinkle_weight", &mut || {
+                let _ = objects.prepare_frame(&params);
+            })?;
+            let (acc, skin) = (floats(&bytes[0]), floats(&bytes[1]));
+            let deformed: Vec<[f32; 3]> = skin.chunks_exact(8).map(|v| [v[0], v[1], v[2]]).collect();
+            let twin = wrinkle::accumulate_f64(&bind, &deformed, &indices);
+            let err = twin.iter().enumerate().filter(|(_, t)| t.1 > 0).map(|(v, t)| (acc[4 * v] as f64 / acc[4 * v + 1] as f64 - t.0 / t.1 as f64).abs()).fold(0.0, f64::max);
+            Ok((ms, err))
+        })();
+        objects.destroy(ctx);
+        let (ms, err) = measured?;
+        let metric = "cloth garment at 1.4 s: max |mean A/A_bind − f64 twin| per vertex".to_string();
+        rows.push(Row { knob: "wrinkle_path", value: value.into(), error: err, metric, ms });
+    }
+    Ok(())
+}
