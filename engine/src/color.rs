@@ -57,3 +57,8 @@ mod tests {
         assert!(f16::from_f64(65520.0).is_infinite());
     }
 }
+
+/// The sRGB transfer function's inverse (IEC 61966-2-1): an encoded value in [0, 1] to linear.
+pub fn srgb_to_linear_f64(v: f64) -> f64 {
+    if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }
+}

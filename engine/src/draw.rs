@@ -56,6 +56,20 @@ pub struct Draw {
     /// Drawn by its technique's own pass (the garment: `cloth`) rather than by `forward`; the
     /// shadow light still sees it.
     pub own_pass: bool,
+    /// A part of a glTF mesh drawn with the file's material: `forward` draws these textured
+    /// vertices through its textured pipeline; the shadow map and cube capture draw `vertices`.
+    pub textured: Option<TexturedDraw>,
+}
+
+/// The textured side of a [`Draw`].
+#[derive(Clone, Copy, Debug)]
+pub struct TexturedDraw {
+    /// Vertices in `geometry::textured::TexturedVertex` layout.
+    pub vertices: vk::Buffer,
+    /// Index into `SceneGeometry::textured.materials`.
+    pub material: usize,
+    /// The linear albedo the cube capture shades the part with (it draws no textures).
+    pub albedo: [f32; 3],
 }
 
 impl Draw {

@@ -170,6 +170,87 @@ impl Image {
 }
 
 impl Image {
+    /// A sampled RGBA8 texture (`format`: R8G8B8A8_SRGB or _UNORM) with its full mip chain,
+    /// level 0 from `rgba8` (tightly packed rows) and every other level generated on the GPU
+    /// by halving blits with linear filtering (an sRGB format filters in linear, as the spec
+    /// requires), left in SHADER_READ_ONLY_OPTIMAL. Waits for the GPU: load time only.
+    pub fn upload_mipmapped(ctx: &Context, name: &str, format: vk::Format, width: u32, height: u32, rgba8: &[u8]) -> Result<Self> {
+        let levels = 32 - width.max(height).max(1).leading_zeros();
+        let desc = rendergraph::ImageDesc::new_2d(format, width, height).mips(levels);
+        if ctx.is_null() {
+            return Image::new(ctx, name, &desc, vk::ImageUsageFlags::SAMPLED);
+        }
+        if !ctx.can_blit_linear(format) {
+            return Err(EngineError::Memory(format!("{name}: {format:?} cannot be blitted with linear filtering on this device (mipmap generation)")));
+        }
+        let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
+        let image = Image::new(ctx, name, &desc, usage)?;
+        let staging = Buffer::with_data(ctx, &format!("{name}.staging"), vk::BufferUsageFlags::TRANSFER_SRC, rgba8)?;
+        let level = |l: u32| vk::ImageSubresourceRange::default().aspect_mask(vk::ImageAspectFlags::COLOR).base_mip_level(l).level_count(1).layer_count(1);
+        let barrier = |l: u32, (src_stage, src_access, old): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout), (dst_stage, dst_access, new): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout)| {
+            vk::ImageMemoryBarrier2::default()
+                .src_stage_mask(src_stage)
+                .src_access_mask(src_access)
+                .dst_stage_mask(dst_stage)
+                .dst_access_mask(dst_access)
+                .old_layout(old)
+                .new_layout(new)
+                .image(image.image)
+                .subresource_range(level(l))
+        };
+        let none = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED);
+        let copied = (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
+        let blitted = (vk::PipelineStageFlags2::BLIT, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
+        let dst = (vk::PipelineStageFlags2::COPY | vk::PipelineStageFlags2::BLIT, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
+        let src = (vk::PipelineStageFlags2::BLIT, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
+        let read = (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::SHADER_SAMPLED_READ, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).layer_count(1))
+            .image_extent(desc.extent);
+        let size = |l: u32| [(width >> l).max(1) as i32, (height >> l).max(1) as i32];
+        let result = ctx.submit_and_wait(name, |cmd| {
+            let at = |l: u32| vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).mip_level(l).layer_count(1);
+            // SAFETY: `cmd` is recording; the image and staging buffer live until the wait
+            // below completes; every level is transitioned before it is used.
+            unsafe {
+                let all: Vec<_> = (0..levels).map(|l| barrier(l, none, dst)).collect();
+                ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&all));
+                ctx.device.cmd_copy_buffer_to_image(cmd, staging.buffer, image.image, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &[region]);
+                for l in 1..levels {
+                    let written = if l == 1 { copied } else { blitted };
+                    ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&[barrier(l - 1, written, src)]));
+                    let ([sw, sh], [dw, dh]) = (size(l - 1), size(l));
+                    let blit = vk::ImageBlit2::default()
+                        .src_subresource(at(l - 1))
+                        .src_offsets([vk::Offset3D::default(), vk::Offset3D { x: sw, y: sh, z: 1 }])
+                        .dst_subresource(at(l))
+                        .dst_offsets([vk::Offset3D::default(), vk::Offset3D { x: dw, y: dh, z: 1 }]);
+                    let info = vk::BlitImageInfo2::default()
+                        .src_image(image.image)
+                        .src_image_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                        .dst_image(image.image)
+                        .dst_image_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+                        .regions(std::slice::from_ref(&blit))
+                        .filter(vk::Filter::LINEAR);
+                    ctx.device.cmd_blit_image2(cmd, &info);
+                    ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&[barrier(l - 1, src, read)]));
+                }
+                let last = if levels == 1 { copied } else { blitted };
+                ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&[barrier(levels - 1, last, read)]));
+            }
+        });
+        staging.destroy(ctx);
+        match result {
+            Ok(()) => Ok(image),
+            Err(e) => {
+                image.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+}
+
+impl Image {
     /// A sampled 2D texture filled from `texels` (tightly packed, in `desc.format`), left in
     /// SHADER_READ_ONLY_OPTIMAL. The upload waits for the GPU; it is for load time, not frames.
     pub fn upload<T: Copy>(ctx: &Context, name: &str, desc: &rendergraph::ImageDesc, texels: &[T]) -> Result<Self> {

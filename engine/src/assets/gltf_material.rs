@@ -12,9 +12,106 @@ use super::error::{AssetError, ErrorKind};
 pub struct TextureRef {
     /// Index into [`super::GltfScene::images`].
     pub image: usize,
+    /// The UV set, after `KHR_texture_transform`'s `texCoord` override.
     pub uv_set: u32,
     /// `normalTexture.scale`, or `occlusionTexture.strength`; 1 elsewhere.
     pub scale: f32,
+    /// `KHR_texture_transform` (identity without it).
+    pub transform: TexTransform,
+    /// The texture's sampler (glTF defaults where it names none).
+    pub sampler: SamplerDesc,
+}
+
+/// `KHR_texture_transform`: uv' = T(offset) · R(rotation) · S(scale) · uv, with R rotating
+/// counter-clockwise in UV space as the extension defines ([cos, sin; −sin, cos]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TexTransform {
+    pub offset: [f32; 2],
+    pub rotation: f32,
+    pub scale: [f32; 2],
+}
+
+impl Default for TexTransform {
+    fn default() -> Self {
+        TexTransform { offset: [0.0; 2], rotation: 0.0, scale: [1.0; 2] }
+    }
+}
+
+impl TexTransform {
+    /// The 2×3 matrix (rows) taking uv to uv'.
+    pub fn rows(&self) -> [[f32; 3]; 2] {
+        let (s, c) = self.rotation.sin_cos();
+        let [sx, sy] = self.scale;
+        [[c * sx, s * sy, self.offset[0]], [-s * sx, c * sy, self.offset[1]]]
+    }
+}
+
+/// Texture filtering as glTF names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Filter {
+    Nearest,
+    Linear,
+}
+
+/// Texture addressing as glTF names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wrap {
+    Repeat,
+    MirroredRepeat,
+    ClampToEdge,
+}
+
+/// A glTF sampler: magnification and minification filters, the filter between mip levels
+/// (`None`: no mipmapping, level 0 only) and the wrap modes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SamplerDesc {
+    pub mag: Filter,
+    pub min: Filter,
+    pub mipmap: Option<Filter>,
+    pub wrap_s: Wrap,
+    pub wrap_t: Wrap,
+}
+
+impl Default for SamplerDesc {
+    /// What glTF leaves to the implementation when a texture names no sampler: linear,
+    /// trilinear mipmaps, repeat.
+    fn default() -> Self {
+        SamplerDesc { mag: Filter::Linear, min: Filter::Linear, mipmap: Some(Filter::Linear), wrap_s: Wrap::Repeat, wrap_t: Wrap::Repeat }
+    }
+}
+
+fn sampler_of(t: &gltf::Texture) -> SamplerDesc {
+    use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+    let s = t.sampler();
+    let d = SamplerDesc::default();
+    let wrap = |w: WrappingMode| match w {
+        WrappingMode::Repeat => Wrap::Repeat,
+        WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+    };
+    let mag = match s.mag_filter() {
+        Some(MagFilter::Nearest) => Filter::Nearest,
+        Some(MagFilter::Linear) => Filter::Linear,
+        None => d.mag,
+    };
+    let (min, mipmap) = match s.min_filter() {
+        None => (d.min, d.mipmap),
+        Some(MinFilter::Nearest) => (Filter::Nearest, None),
+        Some(MinFilter::Linear) => (Filter::Linear, None),
+        Some(MinFilter::NearestMipmapNearest) => (Filter::Nearest, Some(Filter::Nearest)),
+        Some(MinFilter::LinearMipmapNearest) => (Filter::Linear, Some(Filter::Nearest)),
+        Some(MinFilter::NearestMipmapLinear) => (Filter::Nearest, Some(Filter::Linear)),
+        Some(MinFilter::LinearMipmapLinear) => (Filter::Linear, Some(Filter::Linear)),
+    };
+    SamplerDesc { mag, min, mipmap, wrap_s: wrap(s.wrap_s()), wrap_t: wrap(s.wrap_t()) }
+}
+
+fn reference(texture: gltf::Texture, tex_coord: u32, scale: f32, transform: Option<gltf::texture::TextureTransform>) -> TextureRef {
+    let (transform, uv_set) = match transform {
+        Some(t) => (TexTransform { offset: t.offset(), rotation: t.rotation(), scale: t.scale() }, t.tex_coord().unwrap_or(tex_coord)),
+        None => (TexTransform::default(), tex_coord),
+    };
+    TextureRef { image: texture.source().index(), uv_set, scale, transform, sampler: sampler_of(&texture) }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -48,13 +145,23 @@ pub struct Image {
     pub rgba8: Vec<u8>,
 }
 
+/// A normal or occlusion texture, whose `KHR_texture_transform` the `gltf` crate leaves as
+/// JSON: read here by the extension's schema (offset, rotation, scale, texCoord).
+fn reference_json(texture: gltf::Texture, tex_coord: u32, scale: f32, ext: Option<&gltf::json::Value>) -> TextureRef {
+    let mut r = reference(texture, tex_coord, scale, None);
+    if let Some(e) = ext {
+        let pair = |k: &str, d: [f32; 2]| e.get(k).and_then(|v| v.as_array()).filter(|a| a.len() == 2).map_or(d, |a| [a[0].as_f64().unwrap_or(d[0] as f64) as f32, a[1].as_f64().unwrap_or(d[1] as f64) as f32]);
+        r.transform = TexTransform { offset: pair("offset", [0.0; 2]), rotation: e.get("rotation").and_then(|v| v.as_f64()).unwrap_or(0.0) as f32, scale: pair("scale", [1.0; 2]) };
+        if let Some(t) = e.get("texCoord").and_then(|v| v.as_u64()) {
+            r.uv_set = t as u32;
+        }
+    }
+    r
+}
+
 fn tex(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
     let info = info?;
-    Some(TextureRef {
-        image: info.texture().source().index(),
-        uv_set: info.tex_coord(),
-        scale: 1.0,
-    })
+    Some(reference(info.texture(), info.tex_coord(), 1.0, info.texture_transform()))
 }
 
 pub(crate) fn load_materials(doc: &gltf::Document) -> Vec<Material> {
@@ -68,16 +175,8 @@ pub(crate) fn load_materials(doc: &gltf::Document) -> Vec<Material> {
                 metallic_factor: pbr.metallic_factor(),
                 roughness_factor: pbr.roughness_factor(),
                 metallic_roughness_texture: tex(pbr.metallic_roughness_texture()),
-                normal_texture: m.normal_texture().map(|n| TextureRef {
-                    image: n.texture().source().index(),
-                    uv_set: n.tex_coord(),
-                    scale: n.scale(),
-                }),
-                occlusion_texture: m.occlusion_texture().map(|o| TextureRef {
-                    image: o.texture().source().index(),
-                    uv_set: o.tex_coord(),
-                    scale: o.strength(),
-                }),
+                normal_texture: m.normal_texture().map(|n| reference_json(n.texture(), n.tex_coord(), n.scale(), n.extension_value("KHR_texture_transform"))),
+                occlusion_texture: m.occlusion_texture().map(|o| reference_json(o.texture(), o.tex_coord(), o.strength(), o.extension_value("KHR_texture_transform"))),
                 emissive_factor: m.emissive_factor(),
                 emissive_texture: tex(m.emissive_texture()),
                 double_sided: m.double_sided(),

@@ -33,7 +33,7 @@ pub use self::exr::{load_exr_rgb, RgbImage};
 pub use error::{AssetError, ErrorKind};
 pub(crate) use error::io_message;
 pub use gltf_anim::{sample, Animation, Channel, Interpolation, Pose, Property};
-pub use gltf_material::{Image, Material, TextureRef};
+pub use gltf_material::{Filter, Image, Material, SamplerDesc, TexTransform, TextureRef, Wrap};
 pub use gltf_mesh::{Mesh, MissingNormals, MorphTarget, NormalSource, Primitive};
 pub use gltf_scene::{load_gltf, load_gltf_with, GltfScene, LoadOptions, Node, Skin, Trs};
 pub use skinning::{joint_matrices_f64, skin_positions_f64};

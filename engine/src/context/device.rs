@@ -256,6 +256,18 @@ impl Context {
         props.optimal_tiling_features.contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND)
     }
 
+    /// Whether `format` (optimal tiling) can be the source and destination of a linearly
+    /// filtered blit (mip generation).
+    pub fn can_blit_linear(&self, format: vk::Format) -> bool {
+        if self.model.is_some() {
+            return true;
+        }
+        // SAFETY: plain query on this instance's physical device.
+        let props = unsafe { self.instance.get_physical_device_format_properties(self.physical, format) };
+        let need = vk::FormatFeatureFlags::BLIT_SRC | vk::FormatFeatureFlags::BLIT_DST | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR;
+        props.optimal_tiling_features.contains(need)
+    }
+
     /// Whether geometry shaders are available (and turned on: `optional_features` enables them
     /// where the device has them). `WHITEOUT_NO_GEOMETRY_SHADER=1` answers no, so that the
     /// compute fallbacks can be exercised on a device that has them.

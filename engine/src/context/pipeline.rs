@@ -284,6 +284,17 @@ impl Context {
         self.sampler_with(linear, vk::SamplerAddressMode::CLAMP_TO_EDGE, vk::SamplerAddressMode::CLAMP_TO_EDGE)
     }
 
+    /// A sampler from a full create info (glTF samplers), owned by the context like the others.
+    pub fn sampler_from(&self, info: &vk::SamplerCreateInfo) -> Result<vk::Sampler> {
+        if self.is_null() {
+            return Ok(vk::Sampler::null());
+        }
+        // SAFETY: valid create info; destroyed on drop.
+        let s = unsafe { self.device.create_sampler(info, None) }.map_err(vk_err("vkCreateSampler"))?;
+        self.owned().samplers.push(s);
+        Ok(s)
+    }
+
     /// A linear sampler that repeats in u and v (tiling detail maps).
     pub fn tiling_sampler(&self) -> Result<vk::Sampler> {
         self.sampler_with(true, vk::SamplerAddressMode::REPEAT, vk::SamplerAddressMode::REPEAT)

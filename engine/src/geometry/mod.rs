@@ -3,6 +3,7 @@
 //! shadow, cube capture, the PRT hero and hair read this; none of them owns it.
 #![deny(unsafe_code)]
 pub mod morph;
+pub mod textured;
 mod skinned;
 
 pub use skinned::{joint_matrices, skinned_meshes, JointPoser, SkinVertex, SkinnedMesh};
@@ -22,6 +23,14 @@ use rendergraph::{Access, ImageDesc, ImageHandle, ImageImport, Stage};
 /// Light maps are float16 (filterable on every device); the room's procedural map is this size.
 pub const LIGHTMAP_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const LIGHTMAP_SIZE: (usize, usize) = (192, 128);
+
+/// An error from a file's materials, placed in that file.
+fn in_file(e: crate::error::EngineError, path: &std::path::Path) -> crate::error::EngineError {
+    match e {
+        crate::error::EngineError::Io { path: at, reason } => crate::error::EngineError::Io { path: path.display().to_string(), reason: format!("{at}: {reason}") },
+        other => other,
+    }
+}
 
 /// The garment among the skinned meshes: which one, the scene mesh it is worn on, its UVs.
 pub struct GarmentPart {
@@ -49,6 +58,8 @@ pub struct SceneGeometry {
     /// Meshes with morph targets (unskinned glTF nodes, the face rig), which the `morph` pass
     /// blends; their draws read its outputs.
     pub morphs: Vec<morph::MorphMesh>,
+    /// Static glTF meshes drawn with their files' materials, per scene mesh.
+    pub textured: textured::TexturedMeshes,
     /// The garment cut from the `[cloth]` character (a skinned mesh of its own, not one of the
     /// character's parts: PRT, hair and ice see the body only).
     pub garment: Option<GarmentPart>,
@@ -72,15 +83,22 @@ impl SceneGeometry {
         let mut cpu = Vec::new();
         let mut morph_cpu = Vec::new();
         let mut garment = None;
-        for m in &scene.meshes {
+        let mut textured_cpu = Vec::new();
+        for (mesh_index, m) in scene.meshes.iter().enumerate() {
             cpu.push(match &m.source {
                 MeshSource::Torus(t) => (torus(t.major, t.minor, t.rings, t.sides), None),
                 MeshSource::Plane(p) => (crate::mesh::plane(p.size), None),
                 MeshSource::Room(r) => (crate::lighting::lightmap::room(r.size, LIGHTMAP_SIZE.0, LIGHTMAP_SIZE.1), None),
                 MeshSource::Gltf(p) => {
-                    let options = crate::assets::LoadOptions { skip_images: true, ..Default::default() };
+                    // Images are decoded only for a mesh drawn with the file's materials.
+                    let options = crate::assets::LoadOptions { skip_images: !m.gltf_materials, ..Default::default() };
                     let g = crate::assets::load_gltf_with(p, &options)?;
-                    let data = crate::mesh::from_gltf(&g);
+                    let data = if m.gltf_materials {
+                        textured_cpu.push((mesh_index, p.display().to_string(), gltf.len(), textured::textured_parts(&g).map_err(|e| in_file(e, p))?));
+                        MeshData::default()
+                    } else {
+                        crate::mesh::from_gltf(&g)
+                    };
                     gltf.push(g);
                     (data, Some(gltf.len() - 1))
                 }
@@ -100,8 +118,13 @@ impl SceneGeometry {
         }
         let hero_static = scene.prt.as_ref().map(|p| cpu[p.hero_mesh].0.clone());
         let instance_meshes = scene.instances.iter().map(|i| i.mesh).collect();
-        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), morphs: Vec::new(), garment: None, gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
-        match geo.upload_lightmaps(ctx, lightmap_data).and_then(|_| geo.upload(ctx, scene, cpu, morph_cpu)).and_then(|_| garment.map_or(Ok(()), |(mesh, g, cut)| geo.upload_garment(ctx, mesh, g, cut))) {
+        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), morphs: Vec::new(), textured: Default::default(), garment: None, gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
+        let uploaded = geo
+            .upload_lightmaps(ctx, lightmap_data)
+            .and_then(|_| geo.upload(ctx, scene, cpu, morph_cpu))
+            .and_then(|_| garment.map_or(Ok(()), |(mesh, g, cut)| geo.upload_garment(ctx, mesh, g, cut)))
+            .and_then(|_| textured_cpu.into_iter().try_for_each(|(mesh, file, g, parts)| geo.textured.add(ctx, mesh, &file, &geo.gltf[g], parts)));
+        match uploaded {
             Ok(()) => Ok(geo),
             Err(e) => {
                 geo.destroy(ctx);
@@ -203,19 +226,24 @@ impl SceneGeometry {
         for (instance, &mesh) in self.instance_meshes.iter().enumerate() {
             let parts = &self.meshes[mesh];
             if let Some(m) = &parts.static_mesh {
-                out.push(Draw { vertices: VertexSource::Buffer(m.vertices.buffer), indices: m.indices.buffer, count: m.index_count, instance, lightmap: parts.lightmap, own_pass: false });
+                out.push(Draw { vertices: VertexSource::Buffer(m.vertices.buffer), indices: m.indices.buffer, count: m.index_count, instance, lightmap: parts.lightmap, own_pass: false, textured: None });
             }
             for &k in &parts.skinned {
                 let s = &self.skinned[k];
-                out.push(Draw { vertices: VertexSource::Deformed(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0, own_pass: false });
+                out.push(Draw { vertices: VertexSource::Deformed(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
             }
             for &k in &parts.morphs {
                 let m = &self.morphs[k];
-                out.push(Draw { vertices: VertexSource::Deformed(self.skinned.len() + k), indices: m.index_buffer(), count: m.indices.len() as u32, instance, lightmap: 0, own_pass: false });
+                out.push(Draw { vertices: VertexSource::Deformed(self.skinned.len() + k), indices: m.index_buffer(), count: m.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
+            }
+            for p in self.textured.parts.get(mesh).into_iter().flatten() {
+                let m = &self.textured.materials[p.material];
+                let textured = Some(crate::draw::TexturedDraw { vertices: p.textured.buffer, material: p.material, albedo: m.mean_albedo });
+                out.push(Draw { vertices: VertexSource::Buffer(p.plain.buffer), indices: p.indices.buffer, count: p.index_count, instance, lightmap: 0, own_pass: false, textured });
             }
             if let Some(g) = self.garment.as_ref().filter(|g| g.mesh == mesh) {
                 let s = &self.skinned[g.skinned];
-                out.push(Draw { vertices: VertexSource::Deformed(g.skinned), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0, own_pass: true });
+                out.push(Draw { vertices: VertexSource::Deformed(g.skinned), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0, own_pass: true, textured: None });
             }
         }
         out
@@ -244,6 +272,7 @@ impl SceneGeometry {
         for mut m in self.morphs.drain(..) {
             m.destroy(ctx);
         }
+        self.textured.destroy(ctx);
         for l in self.lightmaps.drain(..) {
             l.destroy(ctx);
         }

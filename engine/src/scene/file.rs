@@ -89,22 +89,17 @@ pub struct MeshDef {
     pub face: Option<Spanned<super::morph::Face>>,
     /// An EXR light map (irradiance) sampled with the mesh's second UV set.
     pub lightmap: Option<Spanned<String>>,
-    /// Diffuse albedo (linear) and GGX roughness of the mesh's one material.
-    #[serde(default = "default_albedo")]
-    pub albedo: [f32; 3],
-    #[serde(default = "default_roughness")]
-    pub roughness: f32,
+    /// Diffuse albedo (linear) and GGX roughness of the mesh's one material. A glTF mesh
+    /// that sets neither is drawn with the file's own materials instead.
+    pub albedo: Option<[f32; 3]>,
+    pub roughness: Option<f32>,
     /// Emitted radiance in linear scene units (added to the shaded colour).
     #[serde(default)]
     pub emission: [f32; 3],
 }
 
-fn default_albedo() -> [f32; 3] {
-    [0.72, 0.18, 0.16]
-}
-fn default_roughness() -> f32 {
-    0.45
-}
+pub(super) const DEFAULT_ALBEDO: [f32; 3] = [0.72, 0.18, 0.16];
+pub(super) const DEFAULT_ROUGHNESS: f32 = 0.45;
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]

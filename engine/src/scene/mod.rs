@@ -64,6 +64,9 @@ pub struct Mesh {
     pub roughness: f32,
     /// Emitted radiance, linear scene units (a lamp, a glowing sign): 0 by default.
     pub emission: [f32; 3],
+    /// A static glTF mesh drawn with the file's metallic-roughness materials and textures
+    /// (the scene sets no `albedo` or `roughness` for it).
+    pub gltf_materials: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -90,13 +90,15 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
 
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 0)` rejects NaN too.
 fn finish_mesh(c: &Ctx, m: &MeshDef, source: MeshSource, lightmap: Option<std::path::PathBuf>) -> Result<Mesh, SceneError> {
-    if !(m.albedo.iter().all(|a| (0.0..=1.0).contains(a)) && m.roughness > 0.0 && m.roughness <= 1.0) {
+    let gltf_materials = matches!(source, MeshSource::Gltf(_)) && m.albedo.is_none() && m.roughness.is_none();
+    let (albedo, roughness) = (m.albedo.unwrap_or(super::file::DEFAULT_ALBEDO), m.roughness.unwrap_or(super::file::DEFAULT_ROUGHNESS));
+    if !(albedo.iter().all(|a| (0.0..=1.0).contains(a)) && roughness > 0.0 && roughness <= 1.0) {
         return c.err(m.name.span(), "albedo must be in [0, 1] and roughness in (0, 1]");
     }
     if !m.emission.iter().all(|e| e.is_finite() && *e >= 0.0) {
         return c.err(m.name.span(), format!("mesh {:?}: emission must be finite and >= 0", m.name.get_ref()));
     }
-    Ok(Mesh { name: m.name.get_ref().clone(), source, lightmap, albedo: m.albedo, roughness: m.roughness, emission: m.emission })
+    Ok(Mesh { name: m.name.get_ref().clone(), source, lightmap, albedo, roughness, emission: m.emission, gltf_materials })
 }
 
 use super::check::finite;

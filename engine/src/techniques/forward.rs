@@ -53,6 +53,9 @@ pub struct ForwardInputs<'a> {
     pub lightmaps: &'a [ImageHandle],
     /// The scene's draws (`SceneGeometry::draws`).
     pub draws: Vec<Draw>,
+    /// The materials' textures, imported (`techniques::materials::import`), and the frame's
+    /// view of them.
+    pub textures: (&'a [ImageHandle], crate::techniques::materials::Imported),
     /// The frame constants (an imported uniform block).
     pub frame: &'a BufferHandle,
     /// A hero drawn through its own pipeline (the PRT hero), with the frame's SH coefficients
@@ -64,6 +67,8 @@ pub struct ForwardInputs<'a> {
 
 pub struct Forward {
     pipeline: Pipeline,
+    /// glTF meshes with their materials (`techniques::materials`), when the scene has any.
+    textured: Option<Pipeline>,
     /// The scene colour's format (`techniques::hdr::format`).
     pub hdr_format: vk::Format,
     /// The clear colour where no sky is drawn first.
@@ -93,8 +98,17 @@ impl Forward {
                 Err(e)
             }
         });
+        let textured = if scene.meshes.iter().any(|m| m.gltf_materials) { crate::techniques::materials::pipeline(ctx, hdr_format, shadowed).map(Some) } else { Ok(None) };
+        let samplers = samplers.and_then(|s| match textured {
+            Ok(t) => Ok((s, t)),
+            Err(e) => {
+                ctx.release_sampler(s.0);
+                ctx.release_sampler(s.1);
+                Err(e)
+            }
+        });
         match samplers {
-            Ok((shadow_sampler, lightmap_sampler)) => Ok(Forward { pipeline, hdr_format, background: scene.background, shadow_sampler, lightmap_sampler }),
+            Ok(((shadow_sampler, lightmap_sampler), textured)) => Ok(Forward { pipeline, textured, hdr_format, background: scene.background, shadow_sampler, lightmap_sampler }),
             Err(e) => {
                 ctx.release_pipeline(&pipeline);
                 Err(e)
@@ -110,11 +124,11 @@ impl Forward {
     /// Adds the `forward` pass (see [`ForwardInputs`]); returns the resolved single-sample HDR
     /// image, the light maps' ids and the MSAA depth (soft particles read it).
     pub fn add_passes(&self, g: &mut FrameGraph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>, ImageHandle) {
-        let ForwardInputs { mut msaa, load, depth, shadow, skinned, lightmaps, draws, frame, hero, width, height } = inputs;
+        let ForwardInputs { mut msaa, load, depth, shadow, skinned, lightmaps, draws, textures: (texture_handles, materials), frame, hero, width, height } = inputs;
         let depth_load = if depth.is_some() { LoadOp::Load } else { LoadOp::ClearDepth(1.0) };
         let mut depth = depth.unwrap_or_else(|| g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES)));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(self.hdr_format, width, height));
-        let pipeline = self.pipeline;
+        let (pipeline, textured) = (self.pipeline, self.textured);
         let shadow_binding = shadow.map(|h| Binding::Sampled { binding: 1, image: h.id(), sampler: self.shadow_sampler });
         let lightmap_sampler = self.lightmap_sampler;
         let [r, gr, b] = self.background;
@@ -130,7 +144,7 @@ impl Forward {
         for b in skinned {
             pass.read_buffer(b, Access::VertexBuffer);
         }
-        for l in lightmaps {
+        for l in lightmaps.iter().chain(texture_handles) {
             pass.read_image(l, Access::SampledRead(Stage::Fragment));
         }
         let hero = hero.map(|(h, coeffs)| hero_draws(&mut pass, h, coeffs, &draws));
@@ -145,7 +159,7 @@ impl Forward {
                 h.record(ctx, [uniforms, Binding::Sampled { binding: 2, image: lightmap_ids[0], sampler: lightmap_sampler }], shadow_binding, &skinned);
                 ctx.bind_pipeline(&pipeline);
             }
-            for d in &draws {
+            for d in draws.iter().filter(|d| d.textured.is_none()) {
                 let lightmap = Binding::Sampled { binding: 2, image: lightmap_ids[d.lightmap], sampler: lightmap_sampler };
                 match shadow_binding {
                     Some(s) => ctx.push_bindings(&pipeline, &[uniforms, lightmap, s]),
@@ -156,12 +170,29 @@ impl Forward {
                 ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
                 d.record(ctx, &skinned);
             }
+            if let Some(tp) = &textured {
+                ctx.bind_pipeline(tp);
+                for d in &draws {
+                    let Some(t) = &d.textured else { continue };
+                    let lightmap = Binding::Sampled { binding: 2, image: lightmap_ids[0], sampler: lightmap_sampler };
+                    let (b, n) = materials.bindings(t, [uniforms, lightmap], shadow_binding);
+                    ctx.push_bindings(tp, &b[..n]);
+                    let push = ctx.frame().push(d.instance);
+                    ctx.push_constants(tp, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
+                    ctx.bind_vertex_buffer(t.vertices);
+                    ctx.bind_index_buffer(d.indices, vk::IndexType::UINT32);
+                    ctx.draw_indexed(d.count, 1);
+                }
+            }
         });
         (hdr, imported, depth)
     }
 
     pub fn destroy(self, ctx: &Context) {
         ctx.release_pipeline(&self.pipeline);
+        if let Some(t) = &self.textured {
+            ctx.release_pipeline(t);
+        }
         ctx.release_sampler(self.shadow_sampler);
         ctx.release_sampler(self.lightmap_sampler);
     }
@@ -240,7 +271,21 @@ impl Technique for Forward {
         let Some(msaa) = bb.scene_colour_msaa.take() else { return };
         let hero = bb.hero.as_ref().zip(bb.sh.as_ref().map(|s| &s.buffer));
         let (width, height) = (bb.width, bb.height);
-        let inputs = ForwardInputs { msaa, load: bb.scene_colour_drawn, depth: bb.scene_depth.take(), shadow: bb.shadow_map.as_ref(), skinned: &bb.deformed, lightmaps: &bb.lightmaps, draws: bb.geometry.draws(), frame: &bb.frame_constants, hero, width, height };
+        let (texture_handles, materials) = crate::techniques::materials::import(g, &mut bb.binds, bb.geometry);
+        let inputs = ForwardInputs {
+            msaa,
+            load: bb.scene_colour_drawn,
+            depth: bb.scene_depth.take(),
+            shadow: bb.shadow_map.as_ref(),
+            skinned: &bb.deformed,
+            lightmaps: &bb.lightmaps,
+            draws: bb.geometry.draws(),
+            textures: (&texture_handles, materials),
+            frame: &bb.frame_constants,
+            hero,
+            width,
+            height,
+        };
         let (hdr, _, depth) = Forward::add_passes(self, g, inputs);
         bb.hdr = Some(hdr);
         bb.scene_depth = Some(depth);

@@ -216,6 +216,10 @@ impl CubeCapture {
                     let mut push = ctx.frame().push(d.instance);
                     push.lightmap.x = (d.lightmap > 0) as u32 as f32;
                     push.lightmap.y = face as f32;
+                    // A glTF part with its material: its mean albedo (the capture draws no textures).
+                    if let Some(t) = &d.textured {
+                        push.material = glam::Vec3::from(t.albedo).extend(push.material.w);
+                    }
                     ctx.push_constants(&mesh_p, stages, &push);
                     d.record(ctx, &[]);
                 }

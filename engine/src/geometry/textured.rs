@@ -1,0 +1,347 @@
+//! glTF metallic-roughness materials as the lit passes draw them: a glTF file's static meshes
+//! split by material into parts with UVs and tangents (the file's TANGENT, or MikkTSpace
+//! tangents from the `mikktspace` crate where it has none), each material's uniform block,
+//! and its textures uploaded with GPU-generated mip chains and the samplers the file names.
+//! Base colour and emissive textures are sRGB (the hardware decodes them), the others linear.
+#![deny(unsafe_code)]
+use crate::assets::{Filter, GltfScene, Material, SamplerDesc, TextureRef, Wrap};
+use crate::context::Context;
+use crate::error::{EngineError, Result};
+use crate::memory::{Buffer, Image};
+use crate::mesh::Vertex;
+use ash::vk;
+use glam::{Mat3, Vec3};
+
+/// A textured mesh vertex (56 bytes): position, normal, tangent (w: handedness), the base UV
+/// set and the light-map UV set.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TexturedVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub tangent: [f32; 4],
+    pub uv0: [f32; 2],
+    pub uv1: [f32; 2],
+}
+
+pub const TEXTURED_STRIDE: u32 = std::mem::size_of::<TexturedVertex>() as u32;
+
+/// Locations 0 (position), 1 (normal), 2 (light-map uv: as the plain layout), 3 (tangent),
+/// 4 (base uv).
+pub const TEXTURED_ATTRIBUTES: [crate::context::Attribute; 5] = [
+    (0, vk::Format::R32G32B32_SFLOAT, 0),
+    (1, vk::Format::R32G32B32_SFLOAT, 12),
+    (2, vk::Format::R32G32_SFLOAT, 48),
+    (3, vk::Format::R32G32B32A32_SFLOAT, 24),
+    (4, vk::Format::R32G32_SFLOAT, 40),
+];
+
+/// The texture slots of a material, in binding order (bindings 7 to 11).
+pub const SLOTS: [&str; 5] = ["base_color", "metallic_roughness", "normal", "occlusion", "emissive"];
+
+/// A material's uniform block (std140, `glsl/include/material.glsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MaterialBlock {
+    pub base_color: [f32; 4],
+    /// metallic, roughness, normal scale, occlusion strength.
+    pub factors: [f32; 4],
+    /// rgb: emissive factor; w: alpha cutoff (0: opaque).
+    pub emissive: [f32; 4],
+    /// The UV set of each slot (base, metallic-roughness, normal, occlusion; emissive).
+    pub uv_set: [[f32; 4]; 2],
+    /// Each slot's `KHR_texture_transform` as two rows (a b tx _), (c d ty _).
+    pub transform: [[f32; 4]; 10],
+}
+
+/// One part of a textured mesh: the triangles of one material.
+pub struct TexturedPart {
+    /// Index into the file's materials (`None`: glTF's default material).
+    pub material: Option<usize>,
+    pub vertices: Vec<TexturedVertex>,
+    pub indices: Vec<u32>,
+}
+
+/// The static nodes of `scene` (no skin, no morph targets) split by material, each vertex in
+/// world space (normals by the inverse transpose, tangents by the matrix).
+pub fn textured_parts(scene: &GltfScene) -> Result<Vec<TexturedPart>> {
+    let mut parts: Vec<TexturedPart> = Vec::new();
+    for node in scene.nodes.iter().filter(|n| n.skin.is_none()) {
+        let Some(mesh) = node.mesh.filter(|&m| !super::morph::has_morph_targets(scene, m)) else { continue };
+        let world = node.world;
+        let linear = Mat3::from_mat4(world);
+        let normal_matrix = linear.inverse().transpose();
+        let flip = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
+        for p in &scene.meshes[mesh].primitives {
+            let (vertices, indices) = object_space(p);
+            let part = match parts.iter_mut().position(|q| q.material == p.material) {
+                Some(k) => &mut parts[k],
+                None => {
+                    parts.push(TexturedPart { material: p.material, vertices: Vec::new(), indices: Vec::new() });
+                    parts.last_mut().expect("just pushed")
+                }
+            };
+            let base = part.vertices.len() as u32;
+            part.vertices.extend(vertices.iter().map(|v| TexturedVertex {
+                position: world.transform_point3(Vec3::from(v.position)).to_array(),
+                normal: (normal_matrix * Vec3::from(v.normal)).normalize_or_zero().to_array(),
+                tangent: (linear * Vec3::new(v.tangent[0], v.tangent[1], v.tangent[2])).normalize_or_zero().extend(v.tangent[3] * flip).to_array(),
+                ..*v
+            }));
+            part.indices.extend(indices.iter().map(|i| base + i));
+        }
+    }
+    for p in &parts {
+        if let Some(m) = p.material {
+            check_uv_sets(&scene.materials[m], m)?;
+        }
+    }
+    Ok(parts)
+}
+
+fn check_uv_sets(m: &Material, k: usize) -> Result<()> {
+    let refs = [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture];
+    match refs.iter().zip(SLOTS).find(|(t, _)| t.is_some_and(|t| t.uv_set > 1)) {
+        Some((t, slot)) => Err(EngineError::Io { path: format!("material {k}"), reason: format!("{slot} texture uses TEXCOORD_{} (expected TEXCOORD_0 or TEXCOORD_1)", t.map_or(0, |t| t.uv_set)) }),
+        None => Ok(()),
+    }
+}
+
+/// A primitive's vertices in object space with tangents: the file's, or MikkTSpace's (then
+/// the triangles are unwelded, one vertex per corner, as the algorithm's output is per corner).
+fn object_space(p: &crate::assets::Primitive) -> (Vec<TexturedVertex>, Vec<u32>) {
+    let uv = |k: usize| p.uv0.as_ref().map_or([0.0; 2], |u| u[k]);
+    let uv1 = |k: usize| p.uv1.as_ref().map_or([0.0; 2], |u| u[k]);
+    let vertex = |k: usize, tangent: [f32; 4]| TexturedVertex { position: p.positions[k], normal: p.normals[k], tangent, uv0: uv(k), uv1: uv1(k) };
+    if let Some(t) = &p.tangents {
+        return ((0..p.positions.len()).map(|k| vertex(k, t[k])).collect(), p.indices.clone());
+    }
+    let mut corners = Corners { p, tangents: vec![[1.0, 0.0, 0.0, 1.0]; p.indices.len()] };
+    if p.uv0.is_some() {
+        mikktspace::generate_tangents(&mut corners);
+    }
+    let vertices = p.indices.iter().enumerate().map(|(c, &i)| vertex(i as usize, corners.tangents[c])).collect();
+    (vertices, (0..p.indices.len() as u32).collect())
+}
+
+/// A primitive's triangles as `mikktspace` reads them, collecting per-corner tangents.
+struct Corners<'a> {
+    p: &'a crate::assets::Primitive,
+    tangents: Vec<[f32; 4]>,
+}
+
+impl mikktspace::Geometry for Corners<'_> {
+    fn num_faces(&self) -> usize {
+        self.p.indices.len() / 3
+    }
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.p.positions[self.p.indices[3 * face + vert] as usize]
+    }
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.p.normals[self.p.indices[3 * face + vert] as usize]
+    }
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        self.p.uv0.as_ref().map_or([0.0; 2], |u| u[self.p.indices[3 * face + vert] as usize])
+    }
+    fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
+        self.tangents[3 * face + vert] = tangent;
+    }
+}
+
+/// The uniform block of material `m` (glTF's default material for `None`).
+pub fn block(m: Option<&Material>) -> MaterialBlock {
+    let Some(m) = m else {
+        // glTF 2.0 §3.9.6: the default material is white, fully metallic and fully rough.
+        return MaterialBlock { base_color: [1.0; 4], factors: [1.0, 1.0, 1.0, 1.0], transform: identity_transforms(), ..Default::default() };
+    };
+    let refs = [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture];
+    let mut b = MaterialBlock {
+        base_color: m.base_color_factor,
+        factors: [m.metallic_factor, m.roughness_factor, m.normal_texture.map_or(1.0, |t| t.scale), m.occlusion_texture.map_or(1.0, |t| t.scale)],
+        emissive: [m.emissive_factor[0], m.emissive_factor[1], m.emissive_factor[2], m.alpha_cutoff.unwrap_or(0.0)],
+        transform: identity_transforms(),
+        ..Default::default()
+    };
+    for (k, t) in refs.iter().enumerate() {
+        let Some(t) = t else { continue };
+        b.uv_set[k / 4][k % 4] = t.uv_set as f32;
+        let [r0, r1] = t.transform.rows();
+        b.transform[2 * k] = [r0[0], r0[1], r0[2], 0.0];
+        b.transform[2 * k + 1] = [r1[0], r1[1], r1[2], 0.0];
+    }
+    b
+}
+
+fn identity_transforms() -> [[f32; 4]; 10] {
+    let mut t = [[0.0; 4]; 10];
+    for k in 0..5 {
+        t[2 * k] = [1.0, 0.0, 0.0, 0.0];
+        t[2 * k + 1] = [0.0, 1.0, 0.0, 0.0];
+    }
+    t
+}
+
+/// A texture on the GPU: its image (with mips) and the sampler its glTF sampler asks for.
+pub struct Texture {
+    pub name: String,
+    pub image: Image,
+    pub sampler: vk::Sampler,
+}
+
+/// A material on the GPU: its block and, per slot, the index of its texture in
+/// `TexturedMeshes::textures` (the defaults where it has none).
+pub struct MaterialGpu {
+    pub block: Buffer,
+    pub textures: [usize; 5],
+    /// The linear base colour the cube capture shades with: the factor times the base colour
+    /// texture's mean (the capture draws no textures).
+    pub mean_albedo: [f32; 3],
+}
+
+/// One textured part on the GPU: its textured vertices (forward) and plain vertices (shadow
+/// map, cube capture), its indices and material.
+pub struct PartGpu {
+    pub textured: Buffer,
+    pub plain: Buffer,
+    pub indices: Buffer,
+    pub index_count: u32,
+    pub material: usize,
+}
+
+/// Every textured mesh of a scene on the GPU.
+#[derive(Default)]
+pub struct TexturedMeshes {
+    pub textures: Vec<Texture>,
+    pub materials: Vec<MaterialGpu>,
+    /// Per scene mesh, its parts (empty for meshes drawn with the scene's flat material).
+    pub parts: Vec<Vec<PartGpu>>,
+}
+
+/// Texture slots whose colour is sRGB-encoded (base colour, emissive).
+const SRGB_SLOT: [bool; 5] = [true, false, false, false, true];
+/// The value of a slot with no texture (white; a flat normal).
+const DEFAULT_TEXEL: [[u8; 4]; 5] = [[255; 4], [255; 4], [128, 128, 255, 255], [255; 4], [255; 4]];
+
+impl TexturedMeshes {
+    /// Uploads the parts of scene mesh `mesh` (file `file`, loaded with its images).
+    pub fn add(&mut self, ctx: &Context, mesh: usize, file: &str, scene: &GltfScene, parts: Vec<TexturedPart>) -> Result<()> {
+        self.parts.resize_with(self.parts.len().max(mesh + 1), Vec::new);
+        let mut made: Vec<(Option<usize>, usize)> = Vec::new();
+        for part in parts {
+            let material = match made.iter().find(|(m, _)| *m == part.material) {
+                Some(&(_, k)) => k,
+                None => {
+                    let k = self.material(ctx, file, scene, part.material)?;
+                    made.push((part.material, k));
+                    k
+                }
+            };
+            let name = format!("{file}.material{}", part.material.map_or("_default".into(), |m| m.to_string()));
+            let plain: Vec<Vertex> = part.vertices.iter().map(|v| Vertex { position: v.position, normal: v.normal, uv1: v.uv1 }).collect();
+            let textured = Buffer::with_data(ctx, &format!("{name}.textured_vertices"), vk::BufferUsageFlags::VERTEX_BUFFER, &part.vertices)?;
+            let plain = Buffer::with_data(ctx, &format!("{name}.vertices"), vk::BufferUsageFlags::VERTEX_BUFFER, &plain)?;
+            let indices = Buffer::with_data(ctx, &format!("{name}.indices"), vk::BufferUsageFlags::INDEX_BUFFER, &part.indices)?;
+            self.parts[mesh].push(PartGpu { textured, plain, indices, index_count: part.indices.len() as u32, material });
+        }
+        Ok(())
+    }
+
+    fn material(&mut self, ctx: &Context, file: &str, scene: &GltfScene, m: Option<usize>) -> Result<usize> {
+        let mat = m.map(|m| &scene.materials[m]);
+        let refs = mat.map_or([None; 5], |m| [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture]);
+        let mut textures = [0usize; 5];
+        for (slot, r) in refs.iter().enumerate() {
+            textures[slot] = match r {
+                Some(t) => self.texture(ctx, file, scene, t, SRGB_SLOT[slot])?,
+                None => self.default_texture(ctx, slot)?,
+            };
+        }
+        let b = block(mat);
+        let mean = refs[0].map_or([1.0; 3], |t| mean_linear(&scene.images[t.image]));
+        let mean_albedo = [0, 1, 2].map(|c| (b.base_color[c] * mean[c]).clamp(0.0, 1.0));
+        let name = format!("{file}.material{}", m.map_or("_default".into(), |m| m.to_string()));
+        let block = Buffer::with_data(ctx, &format!("{name}.block"), vk::BufferUsageFlags::UNIFORM_BUFFER, &[b])?;
+        self.materials.push(MaterialGpu { block, textures, mean_albedo });
+        Ok(self.materials.len() - 1)
+    }
+
+    fn texture(&mut self, ctx: &Context, file: &str, scene: &GltfScene, t: &TextureRef, srgb: bool) -> Result<usize> {
+        let img = scene.images.get(t.image).ok_or_else(|| EngineError::Io { path: file.into(), reason: format!("image {} was not loaded", t.image) })?;
+        let name = format!("texture {} ({})", img.source, if srgb { "sRGB" } else { "linear" });
+        if let Some(k) = self.textures.iter().position(|x| x.name == name) {
+            return Ok(k);
+        }
+        let format = if srgb { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
+        let image = Image::upload_mipmapped(ctx, &name, format, img.width, img.height, &img.rgba8)?;
+        let sampler = sampler(ctx, &t.sampler, image.desc.mip_levels)?;
+        self.textures.push(Texture { name, image, sampler });
+        Ok(self.textures.len() - 1)
+    }
+
+    fn default_texture(&mut self, ctx: &Context, slot: usize) -> Result<usize> {
+        let name = format!("texture default {}", SLOTS[slot]);
+        if let Some(k) = self.textures.iter().position(|x| x.name == name) {
+            return Ok(k);
+        }
+        let format = if SRGB_SLOT[slot] { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
+        let image = Image::upload_mipmapped(ctx, &name, format, 1, 1, &DEFAULT_TEXEL[slot])?;
+        let sampler = sampler(ctx, &SamplerDesc::default(), 1)?;
+        self.textures.push(Texture { name, image, sampler });
+        Ok(self.textures.len() - 1)
+    }
+
+    pub fn destroy(&mut self, ctx: &Context) {
+        for t in self.textures.drain(..) {
+            ctx.release_sampler(t.sampler);
+            t.image.destroy(ctx);
+        }
+        for m in self.materials.drain(..) {
+            m.block.destroy(ctx);
+        }
+        for p in self.parts.drain(..).flatten() {
+            for b in [p.textured, p.plain, p.indices] {
+                b.destroy(ctx);
+            }
+        }
+    }
+}
+
+/// The sampler a glTF sampler asks for, over `levels` mip levels.
+fn sampler(ctx: &Context, s: &SamplerDesc, levels: u32) -> Result<vk::Sampler> {
+    let filter = |f: Filter| if f == Filter::Linear { vk::Filter::LINEAR } else { vk::Filter::NEAREST };
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+        Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
+        Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+    };
+    let (mipmap, max_lod) = match s.mipmap {
+        Some(Filter::Linear) => (vk::SamplerMipmapMode::LINEAR, levels as f32),
+        Some(Filter::Nearest) => (vk::SamplerMipmapMode::NEAREST, levels as f32),
+        // No mipmapping: level 0 only (maxLod 0.25, the spec's idiom for GL's non-mipmapped filters).
+        None => (vk::SamplerMipmapMode::NEAREST, 0.25),
+    };
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(filter(s.mag))
+        .min_filter(filter(s.min))
+        .mipmap_mode(mipmap)
+        .address_mode_u(wrap(s.wrap_s))
+        .address_mode_v(wrap(s.wrap_t))
+        .address_mode_w(vk::SamplerAddressMode::REPEAT)
+        .max_lod(max_lod);
+    ctx.sampler_from(&info)
+}
+
+/// The mean of an sRGB image's colour, decoded to linear.
+fn mean_linear(img: &crate::assets::Image) -> [f32; 3] {
+    let n = (img.rgba8.len() / 4).max(1) as f64;
+    let mut sum = [0.0f64; 3];
+    for p in img.rgba8.chunks_exact(4) {
+        for c in 0..3 {
+            sum[c] += crate::color::srgb_to_linear_f64(p[c] as f64 / 255.0);
+        }
+    }
+    sum.map(|s| (s / n) as f32)
+}
