@@ -58,7 +58,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: cloth, face, hair, ice, lighting, lightmap, particles, prt, smoke, terrain, tonemap, whiteout");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: cloth, face, hair, ice, lighting, lightmap, materials, particles, prt, smoke, terrain, tonemap, whiteout");
 }
 
 #[test]
@@ -207,6 +207,13 @@ fn face_capture_matches_golden() {
     let active = stats["morph_targets_active"].as_u64().expect("stats.json has morph_targets_active");
     assert!(active > 128, "{active} targets active in the captured frame");
     assert!(stats["morph_chunks_visited"].as_u64().is_some_and(|v| v > 0), "{stats}");
+}
+
+/// Textured glTF models with their own materials (BoxTextured, TextureTransformTest,
+/// ClearCoatTest's normal maps) under the sky.
+#[test]
+fn materials_capture_matches_golden() {
+    capture_matches_golden("materials");
 }
 
 #[test]

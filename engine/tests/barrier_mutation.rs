@@ -320,6 +320,7 @@ scene_tests! {
     smoke_barriers_are_each_caught_when_deleted => "smoke",
     face_barriers_are_each_caught_when_deleted => "face",
     cloth_barriers_are_each_caught_when_deleted => "cloth",
+    materials_barriers_are_each_caught_when_deleted => "materials",
     ice_barriers_are_each_caught_when_deleted => "ice",
     lighting_barriers_are_each_caught_when_deleted => "lighting",
     lightmap_barriers_are_each_caught_when_deleted => "lightmap",

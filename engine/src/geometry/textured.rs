@@ -155,12 +155,14 @@ impl mikktspace::Geometry for Corners<'_> {
 pub fn block(m: Option<&Material>) -> MaterialBlock {
     let Some(m) = m else {
         // glTF 2.0 §3.9.6: the default material is white, fully metallic and fully rough.
-        return MaterialBlock { base_color: [1.0; 4], factors: [1.0, 1.0, 1.0, 1.0], transform: identity_transforms(), ..Default::default() };
+        return MaterialBlock { base_color: [1.0; 4], factors: [1.0, 1.0, 0.0, 1.0], transform: identity_transforms(), ..Default::default() };
     };
     let refs = [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture];
     let mut b = MaterialBlock {
         base_color: m.base_color_factor,
-        factors: [m.metallic_factor, m.roughness_factor, m.normal_texture.map_or(1.0, |t| t.scale), m.occlusion_texture.map_or(1.0, |t| t.scale)],
+        // Without a normal texture the normal scale is 0: the default texel (128, 128, 255)
+        // is not exactly flat (128/255 ≠ ½), so it must not tilt the normal.
+        factors: [m.metallic_factor, m.roughness_factor, m.normal_texture.map_or(0.0, |t| t.scale), m.occlusion_texture.map_or(1.0, |t| t.scale)],
         emissive: [m.emissive_factor[0], m.emissive_factor[1], m.emissive_factor[2], m.alpha_cutoff.unwrap_or(0.0)],
         transform: identity_transforms(),
         ..Default::default()
