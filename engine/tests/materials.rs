@@ -249,3 +249,134 @@ fn missing_or_corrupt_textures_are_one_clear_error_naming_the_file() {
         assert!(err.contains("BoxTextured.gltf"), "{name} texture: {err:?} does not name the glTF file");
     }
 }
+
+/// The normal map's tangent-space normal at texel (x, y) of a `n`² map: a gentle ripple.
+fn ripple(x: usize, y: usize, n: usize) -> [f64; 3] {
+    let (u, v) = ((x as f64 + 0.5) / n as f64, (y as f64 + 0.5) / n as f64);
+    let t = [0.45 * (std::f64::consts::TAU * 2.0 * u).sin(), 0.35 * (std::f64::consts::TAU * 3.0 * v).cos(), 1.0];
+    let l = (t[0] * t[0] + t[1] * t[1] + 1.0).sqrt();
+    t.map(|c| c / l)
+}
+
+/// A glTF plane (2 × 2, facing +z, UV (0, 0) at its top left) with a 64² normal map and no
+/// tangents (the engine generates MikkTSpace ones), written into a scratch directory.
+fn normal_mapped_plane() -> (PathBuf, Vec<[u8; 4]>, usize) {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("materials-normal-plane");
+    std::fs::create_dir_all(&dir).unwrap();
+    let n = 64;
+    let texels: Vec<[u8; 4]> = (0..n * n).map(|i| ripple(i % n, i / n, n)).map(|t| [t[0], t[1], t[2]].map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8)).map(|[r, g, b]| [r, g, b, 255]).collect();
+    image::save_buffer(dir.join("normal.png"), texels.as_flattened(), n as u32, n as u32, image::ExtendedColorType::Rgba8).unwrap();
+    let positions: [[f32; 3]; 4] = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
+    let normals = [[0.0f32, 0.0, 1.0]; 4];
+    let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+    let indices: [u16; 6] = [0, 1, 2, 0, 2, 3];
+    let mut bin: Vec<u8> = Vec::new();
+    bin.extend(positions.iter().flatten().flat_map(|f| f.to_le_bytes()));
+    bin.extend(normals.iter().flatten().flat_map(|f| f.to_le_bytes()));
+    bin.extend(uvs.iter().flatten().flat_map(|f| f.to_le_bytes()));
+    bin.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
+    std::fs::write(dir.join("plane.bin"), &bin).unwrap();
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}},"indices":3,"material":0}}]}}],
+"materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[0.8,0.8,0.8,1.0],"metallicFactor":0.0,"roughnessFactor":0.6}},"normalTexture":{{"index":0}}}}],
+"textures":[{{"source":0,"sampler":0}}],"samplers":[{{"magFilter":9729,"minFilter":9987,"wrapS":33071,"wrapT":33071}}],"images":[{{"uri":"normal.png"}}],
+"buffers":[{{"uri":"plane.bin","byteLength":{}}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":48}},{{"buffer":0,"byteOffset":96,"byteLength":32}},{{"buffer":0,"byteOffset":128,"byteLength":12}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[-1,-1,0],"max":[1,1,0]}},{{"bufferView":1,"componentType":5126,"count":4,"type":"VEC3"}},{{"bufferView":2,"componentType":5126,"count":4,"type":"VEC2"}},{{"bufferView":3,"componentType":5123,"count":6,"type":"SCALAR"}}]}}"#,
+        bin.len()
+    );
+    std::fs::write(dir.join("plane.gltf"), json).unwrap();
+    (dir.join("plane.gltf"), texels, n)
+}
+
+/// The plane's shading against the f64 twin: the normal map bilinearly filtered at the pixel's
+/// UV (magnified: level 0), turned into world space by the glTF tangent frame (T along +u,
+/// B = (N × T)·w along +v: here T = +x, B = −y), lit by one directional light through the
+/// forward BRDF's f64 twin. The range covers the GPU's bilinear weights, quantised to the
+/// device's sub-texel precision (the twin is evaluated a sub-texel step around the sample).
+#[test]
+fn a_normal_mapped_plane_is_shaded_as_the_twin_says() {
+    let ctx = Context::new(&ContextDesc::default()).unwrap();
+    let (gltf, texels, n) = normal_mapped_plane();
+    let light = DVec3::new(0.3, 0.5, 1.0).normalize();
+    let text = format!(
+        "[scene]\nname = \"plane\"\nbackground = [0.0, 0.0, 0.0]\nambient = [0.0, 0.0, 0.0]\n[[mesh]]\nname = \"plane\"\ngltf = \"{}\"\n[[instance]]\nmesh = \"plane\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\nfov_deg = 50.0\nnear = 0.1\nfar = 10.0\n[[light]]\nkind = \"directional\"\ndirection = [{}, {}, {}]\ncolor = [1.0, 1.0, 1.0]\nintensity = 2.0\n[[shot]]\nname = \"s\"\ncamera = \"c\"\nduration = 1.0\n",
+        gltf.display(),
+        light.x,
+        light.y,
+        light.z
+    );
+    let scene = Scene::parse("plane.toml", &text, Path::new(".")).unwrap();
+    // 64 texels over about 136 pixels: magnified everywhere (λ ≈ −1), so level 0 alone.
+    let (w, h) = (256u32, 192u32);
+    let (frame, _) = render_frames(&ctx, &CaptureRequest::new(scene, w, h)).unwrap();
+    let bits = ctx.properties.limits.sub_texel_precision_bits as i32;
+    let texel = |x: isize, y: isize| {
+        let t = texels[y.clamp(0, n as isize - 1) as usize * n + x.clamp(0, n as isize - 1) as usize];
+        [0, 1, 2].map(|c| t[c] as f64 / 255.0 * 2.0 - 1.0)
+    };
+    let sample = |u: f64, v: f64| {
+        let (fx, fy) = (u * n as f64 - 0.5, v * n as f64 - 0.5);
+        let (x0, y0) = (fx.floor(), fy.floor());
+        let (tx, ty) = (fx - x0, fy - y0);
+        let mut out = [0.0; 3];
+        for (dx, dy, wt) in [(0, 0, (1.0 - tx) * (1.0 - ty)), (1, 0, tx * (1.0 - ty)), (0, 1, (1.0 - tx) * ty), (1, 1, tx * ty)] {
+            let t = texel(x0 as isize + dx, y0 as isize + dy);
+            for c in 0..3 {
+                out[c] += wt * t[c];
+            }
+        }
+        out
+    };
+    let (t, b, nz) = (DVec3::X, -DVec3::Y, DVec3::Z);
+    let eye = DVec3::new(0.0, 0.0, 3.0);
+    let tan = 25f64.to_radians().tan();
+    let aspect = w as f64 / h as f64;
+    let step = 2f64.powi(-bits) / n as f64;
+    let mut checked = 0;
+    let mut spread_sum = 0.0;
+    let mut range = (f64::MAX, f64::MIN);
+    for py in (2..h - 2).step_by(4) {
+        for px in (2..w - 2).step_by(4) {
+            let d = DVec3::new(((px as f64 + 0.5) / w as f64 * 2.0 - 1.0) * tan * aspect, (1.0 - (py as f64 + 0.5) / h as f64 * 2.0) * tan, -1.0).normalize();
+            let p = eye + d * (-eye.z / d.z);
+            // Inside the plane with a texel to spare (the clamp-to-edge border is not checked).
+            if p.x.abs() > 0.95 || p.y.abs() > 0.95 {
+                continue;
+            }
+            let (u, v) = ((p.x + 1.0) * 0.5, (1.0 - p.y) * 0.5);
+            let view = (eye - p).normalize();
+            let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+            for (du, dv) in [(0.0, 0.0), (step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step)] {
+                let m = sample(u + du, v + dv);
+                // The filtered value carries the format's own precision at best: each UNORM
+                // channel within one unit in its last place, 1/255 (rounded or truncated:
+                // llvmpipe filters 8-bit texels in 8-bit fixed point), so 2/255 once decoded
+                // to [−1, 1].
+                for corner in 0..8 {
+                    let q = 2.0 / 255.0;
+                    let e = [corner & 1, corner >> 1 & 1, corner >> 2 & 1].map(|bit| if bit == 1 { q } else { -q });
+                    let nm = (t * (m[0] + e[0]) + b * (m[1] + e[1]) + nz * (m[2] + e[2])).normalize();
+                    let r = 2.0 * whiteout_engine::techniques::forward::brdf_cos_f64(nm, light, view, [0.8; 3], 0.6)[0];
+                    lo = lo.min(r);
+                    hi = hi.max(r);
+                }
+            }
+            let gpu = frame.hdr[((py * w + px) * 4) as usize].to_f64();
+            // float16 storage (2^-11 relative, half an ulp each way) and f32 shading (2^-16).
+            let slack = gpu.abs() * 2f64.powi(-11) + hi.abs() * 2f64.powi(-16);
+            assert!(gpu >= lo - slack && gpu <= hi + slack, "pixel ({px}, {py}) at uv ({u:.3}, {v:.3}): GPU {gpu} outside the twin's [{lo}, {hi}]");
+            spread_sum += hi - lo;
+            range = (range.0.min(gpu), range.1.max(gpu));
+            checked += 1;
+        }
+    }
+    assert!(checked > 400, "only {checked} pixels on the plane");
+    // The map matters: the ripple moves the radiance across the plane by far more than the
+    // width of the range the twin allows at a pixel.
+    let width = spread_sum / checked as f64;
+    assert!(range.1 - range.0 > 10.0 * width, "radiance spans only [{}, {}] against a window of {width:e}", range.0, range.1);
+    println!("{checked} pixels within the twin's range (mean width {width:.2e}); radiance spans [{:.3}, {:.3}]", range.0, range.1);
+    support::finish_clean(ctx);
+}
