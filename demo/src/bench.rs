@@ -182,6 +182,9 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     if want("morph") {
         crate::bench_morph::morph_rows(&ctx, a.runs, &mut rows)?;
     }
+    if want("materials") || want("texture_lod") {
+        crate::bench_materials::materials_rows(&ctx, w, h, a.runs, &mut rows)?;
+    }
     if want("cloth") || want("wrinkle") {
         crate::bench_morph::cloth_rows(&ctx, a.runs, &mut rows)?;
     }

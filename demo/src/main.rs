@@ -6,6 +6,7 @@ mod bench;
 mod bench_particles;
 mod bench_plot;
 mod bench_ice;
+mod bench_materials;
 mod bench_morph;
 mod bench_sh;
 mod bench_terrain;

@@ -710,7 +710,7 @@ fn bench_once() -> &'static (String, String) {
         let o = whiteout().args(["bench", "--out", dir.to_str().unwrap(), "--runs", "1", "--width", "96", "--height", "54"]).env("WHITEOUT_VALIDATION", "1").output().unwrap();
         assert!(o.status.success(), "bench failed (it fails on any validation message): {}", stderr(&o));
         let plot = image::open(dir.join("bench.png")).unwrap();
-        assert_eq!((plot.width(), plot.height()), (21 * 420, 420), "one panel per knob");
+        assert_eq!((plot.width(), plot.height()), (22 * 420, 420), "one panel per knob");
         let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
         let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();
         (csv, md)
@@ -728,7 +728,7 @@ fn csv_rows(csv: &str) -> Vec<Vec<String>> {
 fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     let (csv, md) = bench_once();
     let rows = csv_rows(csv);
-    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("ward_loop", 6), ("ice_rays", 5), ("terrain_lod_distance", 5), ("terrain_shader", 3), ("snow", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3), ("morph_targets", 5), ("morph_storage", 2), ("wrinkle_path", 2)] {
+    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("ward_loop", 6), ("ice_rays", 5), ("terrain_lod_distance", 5), ("terrain_shader", 3), ("snow", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3), ("morph_targets", 5), ("morph_storage", 2), ("wrinkle_path", 2), ("texture_lod", 5)] {
         assert_eq!(rows.iter().filter(|r| r[0] == knob).count(), n, "{knob} rows in {csv}");
     }
     for r in &rows {

@@ -123,7 +123,7 @@ impl SceneGeometry {
             .upload_lightmaps(ctx, lightmap_data)
             .and_then(|_| geo.upload(ctx, scene, cpu, morph_cpu))
             .and_then(|_| garment.map_or(Ok(()), |(mesh, g, cut)| geo.upload_garment(ctx, mesh, g, cut)))
-            .and_then(|_| textured_cpu.into_iter().try_for_each(|(mesh, file, g, parts)| geo.textured.add(ctx, mesh, &file, &geo.gltf[g], parts)));
+            .and_then(|_| textured_cpu.into_iter().try_for_each(|(mesh, file, g, parts)| geo.textured.add(ctx, mesh, &file, &geo.gltf[g], parts, scene.texture_filtering)));
         match uploaded {
             Ok(()) => Ok(geo),
             Err(e) => {

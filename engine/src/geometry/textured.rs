@@ -9,6 +9,7 @@ use crate::context::Context;
 use crate::error::{EngineError, Result};
 use crate::memory::{Buffer, Image};
 use crate::mesh::Vertex;
+use crate::scene::TextureFiltering;
 use ash::vk;
 use glam::{Mat3, Vec3};
 
@@ -220,6 +221,8 @@ pub struct TexturedMeshes {
     pub materials: Vec<MaterialGpu>,
     /// Per scene mesh, its parts (empty for meshes drawn with the scene's flat material).
     pub parts: Vec<Vec<PartGpu>>,
+    /// The scene's `[materials]` filtering, applied to every sampler.
+    filtering: TextureFiltering,
 }
 
 /// Texture slots whose colour is sRGB-encoded (base colour, emissive).
@@ -229,7 +232,8 @@ const DEFAULT_TEXEL: [[u8; 4]; 5] = [[255; 4], [255; 4], [128, 128, 255, 255], [
 
 impl TexturedMeshes {
     /// Uploads the parts of scene mesh `mesh` (file `file`, loaded with its images).
-    pub fn add(&mut self, ctx: &Context, mesh: usize, file: &str, scene: &GltfScene, parts: Vec<TexturedPart>) -> Result<()> {
+    pub fn add(&mut self, ctx: &Context, mesh: usize, file: &str, scene: &GltfScene, parts: Vec<TexturedPart>, filtering: TextureFiltering) -> Result<()> {
+        self.filtering = filtering;
         self.parts.resize_with(self.parts.len().max(mesh + 1), Vec::new);
         let mut made: Vec<(Option<usize>, usize)> = Vec::new();
         for part in parts {
@@ -278,7 +282,7 @@ impl TexturedMeshes {
         }
         let format = if srgb { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
         let image = Image::upload_mipmapped(ctx, &name, format, img.width, img.height, &img.rgba8)?;
-        let sampler = sampler(ctx, &t.sampler, image.desc.mip_levels)?;
+        let sampler = sampler(ctx, &t.sampler, image.desc.mip_levels, self.filtering)?;
         self.textures.push(Texture { name, image, sampler });
         Ok(self.textures.len() - 1)
     }
@@ -290,7 +294,7 @@ impl TexturedMeshes {
         }
         let format = if SRGB_SLOT[slot] { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
         let image = Image::upload_mipmapped(ctx, &name, format, 1, 1, &DEFAULT_TEXEL[slot])?;
-        let sampler = sampler(ctx, &SamplerDesc::default(), 1)?;
+        let sampler = sampler(ctx, &SamplerDesc::default(), 1, self.filtering)?;
         self.textures.push(Texture { name, image, sampler });
         Ok(self.textures.len() - 1)
     }
@@ -311,15 +315,16 @@ impl TexturedMeshes {
     }
 }
 
-/// The sampler a glTF sampler asks for, over `levels` mip levels.
-fn sampler(ctx: &Context, s: &SamplerDesc, levels: u32) -> Result<vk::Sampler> {
+/// The sampler a glTF sampler asks for, over `levels` mip levels, with the scene's filtering.
+fn sampler(ctx: &Context, s: &SamplerDesc, levels: u32, f: TextureFiltering) -> Result<vk::Sampler> {
     let filter = |f: Filter| if f == Filter::Linear { vk::Filter::LINEAR } else { vk::Filter::NEAREST };
     let wrap = |w: Wrap| match w {
         Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
         Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
         Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
     };
-    let (mipmap, max_lod) = match s.mipmap {
+    let mip = if f.mipmaps { s.mipmap } else { None };
+    let (mipmap, max_lod) = match mip {
         Some(Filter::Linear) => (vk::SamplerMipmapMode::LINEAR, levels as f32),
         Some(Filter::Nearest) => (vk::SamplerMipmapMode::NEAREST, levels as f32),
         // No mipmapping: level 0 only (maxLod 0.25, the spec's idiom for GL's non-mipmapped filters).
@@ -332,6 +337,7 @@ fn sampler(ctx: &Context, s: &SamplerDesc, levels: u32) -> Result<vk::Sampler> {
         .address_mode_u(wrap(s.wrap_s))
         .address_mode_v(wrap(s.wrap_t))
         .address_mode_w(vk::SamplerAddressMode::REPEAT)
+        .mip_lod_bias(f.lod_bias.clamp(-ctx.properties.limits.max_sampler_lod_bias, ctx.properties.limits.max_sampler_lod_bias))
         .max_lod(max_lod);
     ctx.sampler_from(&info)
 }

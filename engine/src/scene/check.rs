@@ -9,3 +9,8 @@ pub(super) fn finite(vs: &[&[f32; 3]]) -> bool {
 pub(super) fn one() -> f32 {
     1.0
 }
+
+/// `true`, for serde defaults.
+pub fn yes() -> bool {
+    true
+}

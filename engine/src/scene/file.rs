@@ -33,6 +33,7 @@ pub struct SceneFile {
     pub ice: Option<Spanned<super::ice::IceDef>>,
     pub morph: Option<Spanned<super::morph::MorphDef>>,
     pub cloth: Option<super::cloth::ClothDef>,
+    pub materials: Option<Spanned<super::materials::MaterialsDef>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -15,6 +15,7 @@ mod terrain;
 mod snow;
 mod ice;
 mod morph;
+mod materials;
 mod sky;
 pub mod tone;
 mod validate;
@@ -31,6 +32,7 @@ pub use snow::Snow;
 pub use ice::{Ice, IciclesDef};
 pub use cloth::{Cloth, WrinklePath};
 pub use morph::{Face, Morph, StorageKind, MAX_FACE_RESOLUTION, MAX_FACE_TARGETS};
+pub use materials::{TextureFiltering, MAX_LOD_BIAS};
 pub use terrain::{valid_samples as terrain_samples_valid, Terrain};
 pub use sky::Sky;
 pub use hair::Hair;
@@ -167,6 +169,8 @@ pub struct Scene {
     pub morph: Morph,
     /// A garment on a skinned character, wrinkled where it compresses (`[cloth]`).
     pub cloth: Option<Cloth>,
+    /// How glTF material textures are filtered (`[materials]`; defaults when absent).
+    pub texture_filtering: TextureFiltering,
 }
 
 impl Scene {

@@ -246,6 +246,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     let snow_emission = particles.as_ref().map(|p| p.emitters.iter().filter(|e| e.kind == super::particles::EmitterKind::Snow).map(|e| e.count as f32 / e.lifetime).sum::<f32>()).filter(|r| *r > 0.0);
     let snow = f.snow.as_ref().map(|s| super::snow::resolve(s, snow_emission, &err)).transpose()?;
     let morph = f.morph.as_ref().map(|m| super::morph::resolve(m, &err)).transpose()?.unwrap_or_default();
+    let texture_filtering = f.materials.as_ref().map(|m| super::materials::resolve(m, &err)).transpose()?.unwrap_or_default();
     if let (Some(e), None) = (f.emitter.first(), &particles) {
         return c.err(e.count.span(), "emitter needs a [particles] block");
     }
@@ -286,6 +287,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         ice,
         morph,
         cloth,
+        texture_filtering,
     })
 }
 
