@@ -113,6 +113,9 @@ pub struct Blackboard<'a> {
     /// per `SceneGeometry::skinned` mesh, first) then `morph`'s outputs for meshes that are
     /// not skinned (one per `SceneGeometry::morphs` mesh).
     pub deformed: Vec<BufferHandle>,
+    /// Morph outputs of skinned meshes (`morph`), with the `SceneGeometry::skinned` mesh each
+    /// belongs to: the skinning pass reads them instead of the bind-pose positions.
+    pub morphed_skins: Vec<(usize, BufferHandle)>,
     /// The scene's light maps (index 0 is black), imported by the frame.
     pub lightmaps: Vec<ImageHandle>,
     /// The garment's wrinkle accumulation, (Σ A/A_bind, count) per vertex (`cloth`).
@@ -158,6 +161,7 @@ impl<'a> Blackboard<'a> {
             frame_constants,
             particle_frame: None,
             deformed: Vec::new(),
+            morphed_skins: Vec::new(),
             lightmaps: Vec::new(),
             wrinkle: None,
             shadow_map: None,

@@ -9,7 +9,8 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 use rendergraph::executor::Executor;
 use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport};
-use std::path::Path;
+use glam::DVec3;
+use std::path::{Path, PathBuf};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
 use whiteout_engine::frame_state::FrameGraph;
@@ -41,6 +42,8 @@ fn context() -> Context {
 struct Output {
     vertices: Vec<[f32; 8]>,
     tangents: Vec<[f32; 4]>,
+    /// The buffer as read back.
+    raw: Vec<f32>,
 }
 
 type Binds = Vec<(rendergraph::ResourceId, Bound)>;
@@ -88,7 +91,7 @@ fn run<P: FnOnce()>(ctx: &Context, mut g: FrameGraph, binds: Binds, outs: Vec<Bu
             // n vertices of 8 floats, then n tangents of 4.
             let n = f.len() / 12;
             let (v, t) = f.split_at(8 * n);
-            Output { vertices: v.chunks_exact(8).map(|v| v.try_into().unwrap()).collect(), tangents: t.chunks_exact(4).map(|t| t.try_into().unwrap()).collect() }
+            Output { vertices: v.chunks_exact(8).map(|v| v.try_into().unwrap()).collect(), tangents: t.chunks_exact(4).map(|t| t.try_into().unwrap()).collect(), raw: f.clone() }
         })
         .collect()
 }
@@ -381,5 +384,90 @@ fn animated_morph_cube_follows_its_gltf_animation_at_three_times() {
         objects.destroy(&ctx);
     }
     assert!(moved > 0.1, "the animation moved the cube's vertices by only {moved}");
+    support::finish_clean(ctx);
+}
+
+#[path = "support/gltf_tree.rs"]
+#[allow(dead_code)]
+mod gltf_tree;
+
+/// simple_skin (assimp-testmodels) with one morph target added to its skinned mesh, at weight
+/// 0.8 (`mesh.weights`): each of its 10 vertices displaced by (0.1·k, 0.05, 0.02·k).
+fn skinned_with_target() -> (PathBuf, Vec<[f64; 3]>) {
+    let src = "/usr/share/assimp/models/glTF2/simple_skin/simple_skin.gltf";
+    let mut doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(src).unwrap()).unwrap();
+    let deltas: Vec<[f32; 3]> = (0..10).map(|k| [0.1 * k as f32, 0.05, 0.02 * k as f32]).collect();
+    let bytes: Vec<u8> = deltas.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("morph-skinned");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("deltas.bin"), &bytes).unwrap();
+    doc["buffers"].as_array_mut().unwrap().push(serde_json::json!({ "uri": "deltas.bin", "byteLength": bytes.len() }));
+    let b = doc["buffers"].as_array().unwrap().len() - 1;
+    doc["bufferViews"].as_array_mut().unwrap().push(serde_json::json!({ "buffer": b, "byteOffset": 0, "byteLength": bytes.len() }));
+    let v = doc["bufferViews"].as_array().unwrap().len() - 1;
+    doc["accessors"].as_array_mut().unwrap().push(serde_json::json!({ "bufferView": v, "componentType": 5126, "count": 10, "type": "VEC3", "min": [0.0, 0.05, 0.0], "max": [0.9, 0.05, 0.18] }));
+    let a = doc["accessors"].as_array().unwrap().len() - 1;
+    doc["meshes"][0]["primitives"][0]["targets"] = serde_json::json!([{ "POSITION": a }]);
+    doc["meshes"][0]["weights"] = serde_json::json!([0.8]);
+    let path = dir.join("simple_skin_morph.gltf");
+    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    (path, deltas.iter().map(|d| d.map(|c| c as f64)).collect())
+}
+
+/// A skinned mesh's morph targets are blended first (the morph pass, in bind space), and the
+/// skinning pass skins the result: the GPU against the f64 reference of skin(p + w·δ), from
+/// the raw file, at two key times of the animation.
+#[test]
+fn skinned_morph_targets_are_blended_before_skinning() {
+    let ctx = context();
+    let (path, deltas) = skinned_with_target();
+    let text = format!("[scene]\nname = \"skin\"\n[[mesh]]\nname = \"skin\"\ngltf = \"{}\"\nalbedo = [0.5, 0.5, 0.5]\n[[instance]]\nmesh = \"skin\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 1.0, 4.0]\ntarget = [0.0, 1.0, 0.0]\n", path.display());
+    let scene = Scene::parse("skin.toml", &text, Path::new(".")).unwrap();
+    let raw = gltf_tree::RawGltf::open(&path);
+    let node = raw.skinned_nodes().pop().unwrap();
+    // simple_skin has no normals: its vertices are the triangles' corners, in index order.
+    let (doc, buffers, _) = gltf::import(&path).unwrap();
+    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
+    let indices: Vec<u32> = prim.reader(|b| Some(&buffers[b.index()])).read_indices().unwrap().into_u32().collect();
+    assert_eq!(indices.len(), node.vertices.len());
+    for t in [1.0, 3.5] {
+        let pose = raw.pose(t);
+        assert!(pose.interpolated_depth.iter().all(|&d| d == 0), "t = {t} is a key time of every channel");
+        let jm = raw.joint_matrices(node.skin, &pose);
+        let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
+        assert_eq!(objects.geometry.morphs.len(), 1);
+        let k = objects.geometry.morphs[0].skinned.expect("the morph mesh is the skinned mesh's");
+        let (mut g, mut binds) = (FrameGraph::typed(), Vec::new());
+        let morph_out = objects.technique::<Morph>().unwrap().add_pass(&mut g, &mut binds, 0).remove(0);
+        let mut skinned = objects.technique::<whiteout_engine::techniques::skinning::Skinning>().unwrap().add_pass_morphed(&mut g, &objects.geometry.skinned, 0, &[(k, morph_out)]);
+        let params = FrameParams { time: t, width: 16, height: 16, ..Default::default() };
+        let out = run(&ctx, g, binds, vec![skinned.remove(k)], || {
+            objects.prepare_frame(&params).unwrap();
+        });
+        // A skinned buffer holds 8 floats per vertex (no tangents after them).
+        let gpu: Vec<&[f32]> = out[0].raw.chunks_exact(8).collect();
+        assert_eq!(gpu.len(), node.vertices.len());
+        let mut moved: f64 = 0.0;
+        for (c, v) in node.vertices.iter().enumerate() {
+            let d = DVec3::from(deltas[indices[c] as usize]) * 0.8;
+            let morphed = gltf_tree::Vertex { position: v.position + d, ..*v };
+            let want = gltf_tree::blend(&jm, &morphed);
+            moved = moved.max((want - gltf_tree::blend(&jm, v)).length());
+            // Bound: the morph's add (one rounding of p + w·δ, with w·δ one more) carried
+            // through the blended joint matrix, and the skinning's f32 blend as the skinning
+            // test derives it at a key time (no pose term): (U + γ_4 + γ_4(1 + γ_4)(1 + U))·M_i,
+            // M_i = Σ_k |w_k| Σ_j |J_k,ij| |p̃_j|.
+            let p = morphed.position.extend(1.0).to_array();
+            for i in 0..3 {
+                let m: f64 = (0..4).map(|k| v.weights[k].abs() * (0..4).map(|j| (jm[v.joints[k]].col(j)[i] * p[j]).abs()).sum::<f64>()).sum();
+                let jl: f64 = (0..4).map(|k| v.weights[k].abs() * (0..3).map(|j| jm[v.joints[k]].col(j)[i].abs() * (v.position[j].abs() + d[j].abs())).sum::<f64>()).sum();
+                let bound = (U + gamma(4.0) + gamma(4.0) * (1.0 + gamma(4.0)) * (1.0 + U)) * m + gamma(2.0) * jl;
+                let err = (gpu[c][i] as f64 - want[i]).abs();
+                assert!(err <= bound, "t = {t}, vertex {c}[{i}]: GPU {} vs reference {}: error {err:e} over {bound:e}", gpu[c][i], want[i]);
+            }
+        }
+        assert!(moved > 0.05, "the target moved the skinned vertices by only {moved}");
+        objects.destroy(&ctx);
+    }
     support::finish_clean(ctx);
 }

@@ -16,6 +16,11 @@ layout(std430, set = 0, binding = 0) readonly buffer Source { SkinVertex v[]; } 
 layout(std430, set = 0, binding = 1) readonly buffer Joints { mat4 m[]; } joints;
 layout(std430, set = 0, binding = 2) writeonly buffer Skinned { float f[]; } dst;
 layout(push_constant) uniform Push { uint count; } pc;
+#ifdef MORPHED
+// The morph pass's output for this mesh (forward layout): the bind pose with its morph
+// targets blended, which replaces the source's position and normal.
+layout(std430, set = 0, binding = 3) readonly buffer Morphed { float f[]; } morphed;
+#endif
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
@@ -23,6 +28,11 @@ void main() {
         return;
     }
     SkinVertex s = src.v[i];
+#ifdef MORPHED
+    uint mo = 8u * i;
+    s.position.xyz = vec3(morphed.f[mo], morphed.f[mo + 1u], morphed.f[mo + 2u]);
+    s.normal.xyz = vec3(morphed.f[mo + 3u], morphed.f[mo + 4u], morphed.f[mo + 5u]);
+#endif
     mat4 m = s.weights.x * joints.m[s.joints.x] + s.weights.y * joints.m[s.joints.y]
            + s.weights.z * joints.m[s.joints.z] + s.weights.w * joints.m[s.joints.w];
     vec3 p = (m * vec4(s.position.xyz, 1.0)).xyz;

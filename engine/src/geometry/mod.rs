@@ -106,7 +106,12 @@ impl SceneGeometry {
             });
             morph_cpu.push(match &m.source {
                 MeshSource::Face(f) => vec![crate::techniques::morph::face::face_rig(&format!("{}.{}", scene.name, m.name), f.resolution, f.targets)],
-                MeshSource::Gltf(_) => morph::gltf_morph_meshes(gltf.last().expect("just loaded"), &format!("{}.{}", scene.name, m.name)),
+                MeshSource::Gltf(_) => {
+                    let (g, file) = (gltf.last().expect("just loaded"), format!("{}.{}", scene.name, m.name));
+                    let mut all = morph::gltf_morph_meshes(g, &file);
+                    all.extend(morph::skinned_morph_meshes(g, &file));
+                    all
+                }
                 _ => Vec::new(),
             });
             if let Some(c) = scene.cloth.as_ref().filter(|c| scene.meshes[c.mesh].name == m.name) {
@@ -155,6 +160,13 @@ impl SceneGeometry {
             let lightmap = if m.lightmap.is_some() { next_lightmap += 1; next_lightmap - 1 } else { 0 };
             let mut parts = MeshParts { static_mesh: None, lightmap, skinned: Vec::new(), morphs: Vec::new() };
             for mut mm in morphs {
+                // A skinned mesh's morph targets: link them to its skinned mesh (uploaded below
+                // from the same file, in node order).
+                if let (Some(node), Some(g)) = (mm.skin_node, g) {
+                    let first = self.skinned.len();
+                    let k = skinned_meshes(&self.gltf[g]).iter().position(|s| s.node == Some(node));
+                    mm.skinned = k.map(|k| first + k);
+                }
                 let uploaded = mm.upload(ctx);
                 parts.morphs.push(self.morphs.len());
                 self.morphs.push(mm);
@@ -232,9 +244,11 @@ impl SceneGeometry {
                 let s = &self.skinned[k];
                 out.push(Draw { vertices: VertexSource::Deformed(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
             }
-            for &k in &parts.morphs {
+            for &k in parts.morphs.iter().filter(|&&k| self.morphs[k].skinned.is_none()) {
                 let m = &self.morphs[k];
-                out.push(Draw { vertices: VertexSource::Deformed(self.skinned.len() + k), indices: m.index_buffer(), count: m.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
+                // Morph-only meshes follow the skinned ones in `Blackboard::deformed`, in order.
+                let rank = self.morphs[..k].iter().filter(|m| m.skinned.is_none()).count();
+                out.push(Draw { vertices: VertexSource::Deformed(self.skinned.len() + rank), indices: m.index_buffer(), count: m.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
             }
             for p in self.textured.parts.get(mesh).into_iter().flatten() {
                 let m = &self.textured.materials[p.material];

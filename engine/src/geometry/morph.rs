@@ -98,15 +98,24 @@ pub struct MorphMesh {
     pub indices: Vec<u32>,
     pub targets: Vec<Target>,
     pub weights: WeightSource,
+    /// The glTF node of a skinned mesh with morph targets: blended in its bind space, and the
+    /// skinning pass reads the result (`None`: drawn straight from the morph pass's output).
+    pub skin_node: Option<usize>,
+    /// That skinned mesh's index in `SceneGeometry::skinned`, once uploaded.
+    pub skinned: Option<usize>,
     index_buffer: Option<Buffer>,
 }
 
 impl MorphMesh {
     pub fn new(name: String, base: Vec<Vertex>, tangents: Vec<[f32; 4]>, indices: Vec<u32>, targets: Vec<Target>, weights: WeightSource) -> MorphMesh {
-        MorphMesh { name, base, tangents, indices, targets, weights, index_buffer: None }
+        MorphMesh { name, base, tangents, indices, targets, weights, skin_node: None, skinned: None, index_buffer: None }
     }
 
     pub fn upload(&mut self, ctx: &Context) -> Result<()> {
+        if self.skin_node.is_some() {
+            // Drawn through the skinned mesh's own indices.
+            return Ok(());
+        }
         self.index_buffer = Some(Buffer::with_data(ctx, &format!("{}.indices", self.name), vk::BufferUsageFlags::INDEX_BUFFER, &self.indices)?);
         Ok(())
     }
@@ -179,6 +188,46 @@ pub fn gltf_morph_meshes(scene: &GltfScene, file: &str) -> Vec<MorphMesh> {
         let duration = anim.map_or(0.0, |a| a.duration);
         let name = format!("{file}.{}", node.name.clone().unwrap_or(format!("node{n}")));
         out.push(MorphMesh::new(name, base, tangents, indices, targets, WeightSource::Gltf { channel, duration, rest }));
+    }
+    out
+}
+
+/// The skinned nodes of `scene` whose meshes have morph targets, in their bind space (the
+/// skinning pass applies no node transform either), vertex for vertex as `skinned_meshes`
+/// lays them out (primitives with JOINTS_0 and WEIGHTS_0, in order).
+pub fn skinned_morph_meshes(scene: &GltfScene, file: &str) -> Vec<MorphMesh> {
+    let mut out = Vec::new();
+    for (n, node) in scene.nodes.iter().enumerate() {
+        let (Some(mesh), Some(_)) = (node.mesh, node.skin) else { continue };
+        if !has_morph_targets(scene, mesh) {
+            continue;
+        }
+        let m = &scene.meshes[mesh];
+        let count = m.primitives.iter().map(|p| p.morph_targets.len()).max().unwrap_or(0);
+        let (mut base, mut tangents) = (Vec::new(), Vec::new());
+        let mut dense: Vec<[Vec<[f32; 3]>; 3]> = vec![Default::default(); count];
+        for p in m.primitives.iter().filter(|p| p.joints.is_some() && p.weights.is_some()) {
+            for k in 0..p.positions.len() {
+                base.push(Vertex { position: p.positions[k], normal: p.normals[k], uv1: [0.0; 2] });
+                tangents.push(p.tangents.as_ref().map_or([1.0, 0.0, 0.0, 1.0], |t| t[k]));
+            }
+            for (t, d) in dense.iter_mut().enumerate() {
+                let target = p.morph_targets.get(t);
+                let zeros = vec![[0.0f32; 3]; p.positions.len()];
+                d[0].extend_from_slice(target.map_or(&zeros, |t| &t.positions));
+                d[1].extend_from_slice(target.and_then(|t| t.normals.as_ref()).unwrap_or(&zeros));
+                d[2].extend_from_slice(target.and_then(|t| t.tangents.as_ref()).unwrap_or(&zeros));
+            }
+        }
+        let targets = dense.iter().enumerate().map(|(t, [p, nr, tg])| Target::from_dense(format!("target{t}"), p, Some(nr), Some(tg))).collect();
+        let rest = node.weights.clone().unwrap_or_else(|| m.weights.clone());
+        let anim = scene.animations.first();
+        let channel = anim.and_then(|a| a.channels.iter().find(|c| c.node == n && c.property == Property::Weights)).cloned();
+        let duration = anim.map_or(0.0, |a| a.duration);
+        let name = format!("{file}.{}", node.name.clone().unwrap_or(format!("node{n}")));
+        let mut mm = MorphMesh::new(name, base, tangents, Vec::new(), targets, WeightSource::Gltf { channel, duration, rest });
+        mm.skin_node = Some(n);
+        out.push(mm);
     }
     out
 }

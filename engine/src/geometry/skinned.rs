@@ -21,6 +21,8 @@ pub struct SkinVertex {
 /// The vertices of every primitive of one skinned node, with their skin.
 pub struct SkinnedMesh {
     pub name: String,
+    /// The glTF node it is (`None`: a mesh made here, the garment).
+    pub node: Option<usize>,
     pub vertices: Vec<SkinVertex>,
     pub indices: Vec<u32>,
     pub skin: usize,
@@ -35,7 +37,7 @@ pub fn skinned_meshes(scene: &GltfScene) -> Vec<SkinnedMesh> {
     let mut out = Vec::new();
     for (n, node) in scene.nodes.iter().enumerate() {
         let (Some(mesh), Some(skin)) = (node.mesh, node.skin) else { continue };
-        let mut m = SkinnedMesh { name: node.name.clone().unwrap_or(format!("node{n}")), vertices: Vec::new(), indices: Vec::new(), skin, source: None, joints: None, index_buffer: None };
+        let mut m = SkinnedMesh { name: node.name.clone().unwrap_or(format!("node{n}")), node: Some(n), vertices: Vec::new(), indices: Vec::new(), skin, source: None, joints: None, index_buffer: None };
         for p in &scene.meshes[mesh].primitives {
             let (Some(j), Some(w)) = (&p.joints, &p.weights) else { continue };
             let base = m.vertices.len() as u32;
@@ -104,7 +106,7 @@ impl JointPoser {
 impl SkinnedMesh {
     /// An empty mesh on `skin`, to be filled (a garment cut from a character).
     pub fn new(name: String, skin: usize) -> SkinnedMesh {
-        SkinnedMesh { name, vertices: Vec::new(), indices: Vec::new(), skin, source: None, joints: None, index_buffer: None }
+        SkinnedMesh { name, node: None, vertices: Vec::new(), indices: Vec::new(), skin, source: None, joints: None, index_buffer: None }
     }
 
     /// Uploads the source vertices and indices, and makes the per-frame joint buffer.

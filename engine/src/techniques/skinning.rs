@@ -19,48 +19,80 @@ pub const SKINNED_STRIDE: u64 = crate::mesh::VERTEX_STRIDE as u64;
 
 pub struct Skinning {
     pipeline: Pipeline,
+    /// The variant that reads a morph pass's output for position and normal (`MORPHED`),
+    /// when the scene has skinned meshes with morph targets.
+    morphed: Option<Pipeline>,
 }
 
 impl Skinning {
     pub fn destroy(self, ctx: &Context) {
         ctx.release_pipeline(&self.pipeline);
+        if let Some(m) = &self.morphed {
+            ctx.release_pipeline(m);
+        }
     }
 
-    pub fn new(ctx: &Context) -> Result<Self> {
+    pub fn new(ctx: &Context, morphed: bool) -> Result<Self> {
         let slot = |binding| SlotDesc { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::COMPUTE };
         let pipeline = ctx.compute_pipeline("skinning", whiteout_spirv::get("skinning/skin.comp")?, &[slot(0), slot(1), slot(2)], 4)?;
-        Ok(Skinning { pipeline })
+        let morphed = if morphed {
+            let words = ctx.compile_shader("skinning/skin.comp", &[("MORPHED", "1")]);
+            match words.and_then(|w| ctx.compute_pipeline("skinning.morphed", &w, &[slot(0), slot(1), slot(2), slot(3)], 4)) {
+                Ok(p) => Some(p),
+                Err(e) => {
+                    ctx.release_pipeline(&pipeline);
+                    return Err(e);
+                }
+            }
+        } else {
+            None
+        };
+        Ok(Skinning { pipeline, morphed })
     }
 
     /// Adds the `skinning` pass for in-flight slot `slot` (the joint matrices it reads);
     /// returns one vertex buffer per mesh, in order.
     pub fn add_pass(&self, g: &mut FrameGraph, meshes: &[SkinnedMesh], slot: usize) -> Vec<BufferHandle> {
+        self.add_pass_morphed(g, meshes, slot, &[])
+    }
+
+    /// As [`Self::add_pass`], the meshes listed in `morphed` (mesh index, the morph pass's
+    /// output for it) skinned from their morphed bind pose.
+    pub fn add_pass_morphed(&self, g: &mut FrameGraph, meshes: &[SkinnedMesh], slot: usize, morphed: &[(usize, BufferHandle)]) -> Vec<BufferHandle> {
         let mut outputs: Vec<BufferHandle> = meshes
             .iter()
             .map(|m| g.create_buffer(&format!("skinned_{}", m.name), BufferDesc { size: m.vertices.len() as u64 * SKINNED_STRIDE, usage: vk::BufferUsageFlags::empty() }))
             .collect();
-        let jobs: Vec<(vk::Buffer, vk::Buffer, rendergraph::ResourceId, u32)> = meshes
+        type Job = (vk::Buffer, vk::Buffer, rendergraph::ResourceId, u32, Option<rendergraph::ResourceId>);
+        let jobs: Vec<Job> = meshes
             .iter()
             .zip(&outputs)
-            .map(|(m, o)| (m.source_buffer(), m.joints_buffer(slot), o.id(), m.vertices.len() as u32))
+            .enumerate()
+            .map(|(k, (m, o))| (m.source_buffer(), m.joints_buffer(slot), o.id(), m.vertices.len() as u32, morphed.iter().find(|(j, _)| *j == k).map(|(_, b)| b.id())))
             .collect();
-        let pipeline = self.pipeline;
+        let (pipeline, morphed_pipeline) = (self.pipeline, self.morphed);
         let mut pass = g.add_pass("skinning", PassKind::Compute);
         for o in &mut outputs {
             pass.write_buffer(o, Access::StorageWrite(Stage::Compute));
         }
+        for (_, b) in morphed {
+            pass.read_buffer(b, Access::StorageRead(Stage::Compute));
+        }
         pass.record(move |ctx| {
-            ctx.bind_pipeline(&pipeline);
-            for &(source, joints, out, count) in &jobs {
-                ctx.push_bindings(
-                    &pipeline,
-                    &[
-                        Binding::ExternalStorage { binding: 0, buffer: source },
-                        Binding::ExternalStorage { binding: 1, buffer: joints },
-                        Binding::StorageBuffer { binding: 2, buffer: out },
-                    ],
-                );
-                ctx.push_constants(&pipeline, vk::ShaderStageFlags::COMPUTE, &count);
+            for &(source, joints, out, count, morph) in &jobs {
+                let b = [
+                    Binding::ExternalStorage { binding: 0, buffer: source },
+                    Binding::ExternalStorage { binding: 1, buffer: joints },
+                    Binding::StorageBuffer { binding: 2, buffer: out },
+                    Binding::StorageBuffer { binding: 3, buffer: morph.unwrap_or(out) },
+                ];
+                let (p, n) = match (morph, &morphed_pipeline) {
+                    (Some(_), Some(mp)) => (mp, 4),
+                    _ => (&pipeline, 3),
+                };
+                ctx.bind_pipeline(p);
+                ctx.push_bindings(p, &b[..n]);
+                ctx.push_constants(p, vk::ShaderStageFlags::COMPUTE, &count);
                 ctx.dispatch(count.div_ceil(64), 1, 1);
             }
         });
@@ -78,7 +110,7 @@ impl Technique for Skinning {
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::Simulate {
             // Before any morph outputs `morph` left (it runs first): skinned meshes come first.
-            let outputs = self.add_pass(g, &bb.geometry.skinned, bb.slot);
+            let outputs = self.add_pass_morphed(g, &bb.geometry.skinned, bb.slot, &bb.morphed_skins);
             bb.deformed.splice(0..0, outputs);
         }
     }
@@ -93,5 +125,6 @@ pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>>
     if s.geometry.skinned.is_empty() {
         return Ok(None);
     }
-    Ok(Some(Box::new(Skinning::new(ctx)?)))
+    let morphed = s.geometry.morphs.iter().any(|m| m.skinned.is_some());
+    Ok(Some(Box::new(Skinning::new(ctx, morphed)?)))
 }

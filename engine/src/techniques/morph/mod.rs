@@ -64,6 +64,8 @@ pub struct FrameCounts {
 pub struct Morph {
     pipeline: Pipeline,
     meshes: Vec<MeshGpu>,
+    /// Per mesh, the skinned mesh whose bind pose it morphs (its output goes to skinning).
+    skinned: Vec<Option<usize>>,
     skip: f32,
     counts: Vec<FrameCounts>,
 }
@@ -74,7 +76,7 @@ impl Morph {
         let slot = |binding| SlotDesc { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::COMPUTE };
         let slots: Vec<SlotDesc> = (0..7).map(slot).collect();
         let pipeline = ctx.compute_pipeline("morph", whiteout_spirv::get("morph/blend.comp")?, &slots, 4)?;
-        let mut m = Morph { pipeline, meshes: Vec::new(), skip, counts: vec![FrameCounts::default(); meshes.len()] };
+        let mut m = Morph { pipeline, meshes: Vec::new(), skinned: meshes.iter().map(|m| m.skinned).collect(), skip, counts: vec![FrameCounts::default(); meshes.len()] };
         for mesh in meshes {
             match upload(ctx, mesh, storage) {
                 Ok(g) => m.meshes.push(g),
@@ -244,7 +246,12 @@ impl Technique for Morph {
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::Simulate {
             let outputs = self.add_pass(g, &mut bb.binds, bb.slot);
-            bb.deformed.extend(outputs);
+            for (out, skinned) in outputs.into_iter().zip(&self.skinned) {
+                match skinned {
+                    Some(k) => bb.morphed_skins.push((*k, out)),
+                    None => bb.deformed.push(out),
+                }
+            }
         }
     }
 
