@@ -14,5 +14,5 @@ mod swapchain;
 pub use debug::{ValidationCounters, ValidationCounts};
 pub use frames::FrameSlot;
 pub use swapchain::{Acquired, Surface, Swapchain};
-pub use pipeline::{Attribute, GraphicsDesc, Pipeline, SlotDesc};
+pub use pipeline::{additive_blend, Attribute, GraphicsDesc, Pipeline, SlotDesc};
 pub use device::{AllocatorGuard, Context, ContextDesc, Releaser, ValidationReport};

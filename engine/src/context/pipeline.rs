@@ -40,6 +40,20 @@ pub struct GraphicsDesc<'a> {
     pub topology: vk::PrimitiveTopology,
 }
 
+/// Additive blending (ONE + ONE on colour and alpha) writing the channels in `mask`: the
+/// point-scatter accumulations (the histogram, the wrinkle weights).
+pub fn additive_blend(mask: vk::ColorComponentFlags) -> vk::PipelineColorBlendAttachmentState {
+    vk::PipelineColorBlendAttachmentState::default()
+        .blend_enable(true)
+        .src_color_blend_factor(vk::BlendFactor::ONE)
+        .dst_color_blend_factor(vk::BlendFactor::ONE)
+        .color_blend_op(vk::BlendOp::ADD)
+        .src_alpha_blend_factor(vk::BlendFactor::ONE)
+        .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+        .alpha_blend_op(vk::BlendOp::ADD)
+        .color_write_mask(mask)
+}
+
 impl<'a> GraphicsDesc<'a> {
     /// The common case, to be refined with struct-update syntax: one sample, no attachments,
     /// no vertex input, no descriptors or push constants, no depth, no culling, opaque

@@ -181,13 +181,8 @@ pub fn gltf_morph_meshes(scene: &GltfScene, file: &str) -> Vec<MorphMesh> {
                 }
             }
         }
-        let targets = dense.iter().enumerate().map(|(t, [p, nr, tg])| Target::from_dense(format!("target{t}"), p, Some(nr), Some(tg))).collect();
-        let rest = node.weights.clone().unwrap_or_else(|| m.weights.clone());
-        let anim = scene.animations.first();
-        let channel = anim.and_then(|a| a.channels.iter().find(|c| c.node == n && c.property == Property::Weights)).cloned();
-        let duration = anim.map_or(0.0, |a| a.duration);
-        let name = format!("{file}.{}", node.name.clone().unwrap_or(format!("node{n}")));
-        out.push(MorphMesh::new(name, base, tangents, indices, targets, WeightSource::Gltf { channel, duration, rest }));
+        let (name, weights) = (node_name(scene, n, file), gltf_weights(scene, n, mesh));
+        out.push(MorphMesh::new(name, base, tangents, indices, sparse_targets(&dense), weights));
     }
     out
 }
@@ -219,15 +214,27 @@ pub fn skinned_morph_meshes(scene: &GltfScene, file: &str) -> Vec<MorphMesh> {
                 d[2].extend_from_slice(target.and_then(|t| t.tangents.as_ref()).unwrap_or(&zeros));
             }
         }
-        let targets = dense.iter().enumerate().map(|(t, [p, nr, tg])| Target::from_dense(format!("target{t}"), p, Some(nr), Some(tg))).collect();
-        let rest = node.weights.clone().unwrap_or_else(|| m.weights.clone());
-        let anim = scene.animations.first();
-        let channel = anim.and_then(|a| a.channels.iter().find(|c| c.node == n && c.property == Property::Weights)).cloned();
-        let duration = anim.map_or(0.0, |a| a.duration);
-        let name = format!("{file}.{}", node.name.clone().unwrap_or(format!("node{n}")));
-        let mut mm = MorphMesh::new(name, base, tangents, Vec::new(), targets, WeightSource::Gltf { channel, duration, rest });
+        let (name, weights) = (node_name(scene, n, file), gltf_weights(scene, n, mesh));
+        let mut mm = MorphMesh::new(name, base, tangents, Vec::new(), sparse_targets(&dense), weights);
         mm.skin_node = Some(n);
         out.push(mm);
     }
     out
+}
+
+/// Dense per-target (positions, normals, tangents) deltas as sparse targets.
+fn sparse_targets(dense: &[[Vec<[f32; 3]>; 3]]) -> Vec<Target> {
+    dense.iter().enumerate().map(|(t, [p, nr, tg])| Target::from_dense(format!("target{t}"), p, Some(nr), Some(tg))).collect()
+}
+
+/// Node `n`'s weights: its channel in animation 0, over its (or its mesh's) default weights.
+fn gltf_weights(scene: &GltfScene, n: usize, mesh: usize) -> WeightSource {
+    let rest = scene.nodes[n].weights.clone().unwrap_or_else(|| scene.meshes[mesh].weights.clone());
+    let anim = scene.animations.first();
+    let channel = anim.and_then(|a| a.channels.iter().find(|c| c.node == n && c.property == Property::Weights)).cloned();
+    WeightSource::Gltf { channel, duration: anim.map_or(0.0, |a| a.duration), rest }
+}
+
+fn node_name(scene: &GltfScene, n: usize, file: &str) -> String {
+    format!("{file}.{}", scene.nodes[n].name.clone().unwrap_or(format!("node{n}")))
 }

@@ -107,15 +107,7 @@ fn pipeline(ctx: &Context, path: WrinklePath) -> Result<Pipeline> {
         return ctx.compute_pipeline("wrinkle_weight.compute", whiteout_spirv::get("cloth/wrinkle.comp")?, &slots, 4);
     }
     let formats = [ACCUM_FORMAT];
-    let add = vk::PipelineColorBlendAttachmentState::default()
-        .blend_enable(true)
-        .src_color_blend_factor(vk::BlendFactor::ONE)
-        .dst_color_blend_factor(vk::BlendFactor::ONE)
-        .color_blend_op(vk::BlendOp::ADD)
-        .src_alpha_blend_factor(vk::BlendFactor::ONE)
-        .dst_alpha_blend_factor(vk::BlendFactor::ONE)
-        .alpha_blend_op(vk::BlendOp::ADD)
-        .color_write_mask(vk::ColorComponentFlags::RGBA);
+    let add = crate::context::additive_blend(vk::ColorComponentFlags::RGBA);
     let attributes = [(0, vk::Format::R32G32B32_SFLOAT, 0)];
     let slots = [storage_slot(0, vk::ShaderStageFlags::GEOMETRY)];
     let desc = GraphicsDesc {

@@ -61,9 +61,10 @@ impl Packed {
     pub fn new(targets: &[Target], vertex_count: usize, storage: Storage) -> Packed {
         let blocks = vertex_count.div_ceil(BLOCK);
         // Per block, per target: (lane, delta) pairs in lane order.
-        let mut per_block: Vec<Vec<(u32, Vec<(usize, Delta)>)>> = vec![Vec::new(); blocks];
+        type Lanes = Vec<(usize, Delta)>;
+        let mut per_block: Vec<Vec<(u32, Lanes)>> = vec![Vec::new(); blocks];
         for (t, target) in targets.iter().enumerate() {
-            let mut lanes: Vec<Vec<(usize, Delta)>> = vec![Vec::new(); blocks];
+            let mut lanes: Vec<Lanes> = vec![Vec::new(); blocks];
             for (k, &v) in target.vertices.iter().enumerate() {
                 let d = Delta { position: w0(target.positions[k]), normal: w0(target.normals[k]), tangent: w0(target.tangents[k]) };
                 lanes[v as usize / BLOCK].push((v as usize % BLOCK, d));

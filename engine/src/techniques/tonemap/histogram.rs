@@ -181,15 +181,7 @@ impl Histogram {
         let (sampled, storage, image) =
             (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::DescriptorType::STORAGE_BUFFER, vk::DescriptorType::STORAGE_IMAGE);
         let scatter = if path == HistogramPath::Scatter {
-            let additive = vk::PipelineColorBlendAttachmentState::default()
-                .blend_enable(true)
-                .src_color_blend_factor(vk::BlendFactor::ONE)
-                .dst_color_blend_factor(vk::BlendFactor::ONE)
-                .color_blend_op(vk::BlendOp::ADD)
-                .src_alpha_blend_factor(vk::BlendFactor::ONE)
-                .dst_alpha_blend_factor(vk::BlendFactor::ONE)
-                .alpha_blend_op(vk::BlendOp::ADD)
-                .color_write_mask(vk::ColorComponentFlags::R);
+            let additive = crate::context::additive_blend(vk::ColorComponentFlags::R);
             let slots = [slot(0, sampled, v), slot(1, storage, v)];
             let desc = crate::context::GraphicsDesc {
                 color_formats: &[COUNTER_FORMAT],
