@@ -264,7 +264,7 @@ fn tonemap_capture_matches_golden() {
 
 #[test]
 fn every_built_in_scene_has_a_golden_capture_test() {
-    let tested = ["hair", "ice", "lighting", "lightmap", "particles", "prt", "smoke", "terrain", "tonemap", "whiteout"];
+    let tested = ["cloth", "face", "hair", "ice", "lighting", "lightmap", "materials", "particles", "prt", "smoke", "terrain", "tonemap", "whiteout"];
     assert_eq!(built_in_scenes(), tested, "add a *_capture_matches_golden test for each new scene");
 }
 

@@ -58,7 +58,7 @@ pub fn from_gltf(scene: &crate::assets::GltfScene) -> MeshData {
     let mut m = MeshData::default();
     // Skinned nodes are left to the skinning pass.
     // So are nodes with morph targets: the morph pass blends them.
-    let plain = |n: &&crate::assets::Node| n.mesh.is_some_and(|m| !crate::geometry::morph::has_morph_targets(scene, m)) && n.skin.is_none();
+    let plain = |n: &&crate::assets::Node| n.mesh.is_some_and(|m| !scene.has_morph_targets(m)) && n.skin.is_none();
     for node in scene.nodes.iter().filter(plain) {
         let Some(mesh) = node.mesh.and_then(|i| scene.meshes.get(i)) else { continue };
         let normal_matrix = node.world.inverse().transpose();

@@ -807,3 +807,41 @@ fn random_bytes_are_not_a_gltf_file() {
         assert_error_line(&e, &p, &[]);
     }
 }
+
+/// KHR_texture_transform on TextureTransformTest (assimp-testmodels): offset, rotation, scale
+/// and the texCoord override as the file writes them, and the matrix the shader applies.
+#[test]
+fn texture_transforms_are_read_as_the_extension_defines() {
+    let path = std::path::Path::new("/usr/share/assimp/models/glTF2/textureTransform/TextureTransformTest.gltf");
+    if !path.exists() {
+        assert!(std::env::var_os("CI").is_none(), "{} is missing in CI (assimp-testmodels)", path.display());
+        return;
+    }
+    let scene = whiteout_engine::assets::load_gltf_with(path, &whiteout_engine::assets::LoadOptions { skip_images: true, ..Default::default() }).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut checked = 0;
+    for (m, mat) in scene.materials.iter().enumerate() {
+        let info = &json["materials"][m]["pbrMetallicRoughness"]["baseColorTexture"];
+        let Some(ext) = info["extensions"]["KHR_texture_transform"].as_object() else { continue };
+        let t = mat.base_color_texture.expect("a base colour texture").transform;
+        let pair = |k: &str, d: [f64; 2]| ext.get(k).and_then(|v| v.as_array()).map_or(d, |a| [a[0].as_f64().unwrap(), a[1].as_f64().unwrap()]);
+        let (offset, scale, rotation) = (pair("offset", [0.0; 2]), pair("scale", [1.0; 2]), ext.get("rotation").and_then(|v| v.as_f64()).unwrap_or(0.0));
+        assert_eq!(t.offset.map(f64::from), offset.map(|v| v as f32 as f64), "material {m} offset");
+        assert_eq!(t.scale.map(f64::from), scale.map(|v| v as f32 as f64), "material {m} scale");
+        assert_eq!(t.rotation as f64, rotation as f32 as f64, "material {m} rotation");
+        // The extension's matrix: T · R · S with R = [cos, sin; −sin, cos], applied to (u, v, 1).
+        let [r0, r1] = t.rows();
+        let (c, s) = (rotation.cos(), rotation.sin());
+        let want = [[c * scale[0], s * scale[1], offset[0]], [-s * scale[0], c * scale[1], offset[1]]];
+        for (row, w) in [r0, r1].iter().zip(want) {
+            for k in 0..3 {
+                assert!((row[k] as f64 - w[k]).abs() < 1e-6, "material {m}: transform {:?} vs {want:?}", [r0, r1]);
+            }
+        }
+        if let Some(tc) = ext.get("texCoord").and_then(|v| v.as_u64()) {
+            assert_eq!(mat.base_color_texture.unwrap().uv_set as u64, tc, "material {m}: texCoord override");
+        }
+        checked += 1;
+    }
+    assert!(checked >= 4, "only {checked} transformed textures in TextureTransformTest");
+}

@@ -316,3 +316,23 @@ fn icicles_are_checked() {
     let ok = text.replace("count = 0", "count = 4");
     assert_eq!(parse(&ok).unwrap().ice.unwrap().icicles.unwrap().count, 4);
 }
+
+/// The morph, cloth and materials blocks and the face rig's mesh source: each mistake is one
+/// error at the value that caused it.
+#[test]
+fn morph_cloth_and_materials_mistakes_are_placed() {
+    let face = |v: &str| broken("torus = { major = 1.0, minor = 0.25 }", v);
+    assert_error(&face("face = { targets = 0 }"), "face = { targets = 0 }", "1 to 1024 targets");
+    assert_error(&face("face = { targets = 64, resolution = 4 }"), "face = { targets = 64", "resolution of 8 to 512");
+    assert_error(&face("face = { targets = 64, eyes = 2 }"), "face = { targets = 64, eyes", "unknown field `eyes`");
+    assert_error(&face("face = { targets = 64 }\nplane = { size = 1.0 }"), "name = \"torus\"", "exactly one source");
+    let s = parse(&face("face = { targets = 300 }")).unwrap();
+    assert_eq!(s.meshes[0].source, MeshSource::Face(whiteout_engine::scene::Face { targets: 300, resolution: 96 }));
+    assert_error(&format!("{GOOD}\n[morph]\nskip_below = 1.5\n"), "[morph]", "skip_below must be in [0, 1)");
+    assert_error(&format!("{GOOD}\n[morph]\nstorage = \"packed\"\n"), "storage = \"packed\"", "unknown variant `packed`");
+    assert_error(&format!("{GOOD}\n[materials]\nlod_bias = 9.0\n"), "[materials]", "lod_bias must be within");
+    assert_error(&format!("{GOOD}\n[cloth]\ncharacter = \"nobody\"\n"), "character = \"nobody\"", "unknown mesh \"nobody\"");
+    assert_error(&format!("{GOOD}\n[cloth]\ncharacter = \"torus\"\n"), "character = \"torus\"", "must be a skinned glTF mesh");
+    assert_error(&format!("{GOOD}\n[cloth]\ncharacter = \"torus\"\npath = \"cuda\"\n"), "path = \"cuda\"", "unknown variant `cuda`");
+    assert_error(&format!("{GOOD}\n[cloth]\ncharacter = \"torus\"\ngain = -1.0\n"), "character = \"torus\"", "gain and wrinkle_repeat must be positive");
+}

@@ -114,6 +114,11 @@ impl GltfScene {
             .sum()
     }
 
+    /// Whether mesh `mesh` has morph targets (on any primitive).
+    pub fn has_morph_targets(&self, mesh: usize) -> bool {
+        self.meshes[mesh].primitives.iter().any(|p| !p.morph_targets.is_empty())
+    }
+
     /// The rest pose: each node's file transform and default morph weights.
     pub fn rest_pose(&self) -> Pose {
         Pose {

@@ -2,6 +2,8 @@
 //! skinned meshes (with the glTF scene whose animation moves each) and light maps. Forward,
 //! shadow, cube capture, the PRT hero and hair read this; none of them owns it.
 #![deny(unsafe_code)]
+pub mod face;
+pub mod garment;
 pub mod morph;
 pub mod textured;
 mod skinned;
@@ -105,7 +107,7 @@ impl SceneGeometry {
                 MeshSource::Face(_) => (MeshData::default(), None),
             });
             morph_cpu.push(match &m.source {
-                MeshSource::Face(f) => vec![crate::techniques::morph::face::face_rig(&format!("{}.{}", scene.name, m.name), f.resolution, f.targets)],
+                MeshSource::Face(f) => vec![face::face_rig(&format!("{}.{}", scene.name, m.name), f.resolution, f.targets)],
                 MeshSource::Gltf(_) => {
                     let (g, file) = (gltf.last().expect("just loaded"), format!("{}.{}", scene.name, m.name));
                     let mut all = morph::gltf_morph_meshes(g, &file);
@@ -115,7 +117,7 @@ impl SceneGeometry {
                 _ => Vec::new(),
             });
             if let Some(c) = scene.cloth.as_ref().filter(|c| scene.meshes[c.mesh].name == m.name) {
-                let g = crate::techniques::cloth::garment::cut(gltf.last().expect("the cloth character is glTF"), c.thickness).ok_or_else(|| {
+                let g = garment::cut(gltf.last().expect("the cloth character is glTF"), c.thickness).ok_or_else(|| {
                     crate::error::EngineError::Io { path: scene.path.clone(), reason: format!("[cloth] character {:?} has no skinned mesh with TEXCOORD_0 to cut a garment from", m.name) }
                 })?;
                 garment = Some((c.mesh, gltf.len() - 1, g));
@@ -200,7 +202,7 @@ impl SceneGeometry {
     }
 
     /// Uploads the garment as one more skinned mesh, moved by the glTF scene `g`.
-    fn upload_garment(&mut self, ctx: &Context, mesh: usize, g: usize, cut: crate::techniques::cloth::garment::Garment) -> Result<()> {
+    fn upload_garment(&mut self, ctx: &Context, mesh: usize, g: usize, cut: garment::Garment) -> Result<()> {
         let mut sk = cut.mesh;
         let joints = self.gltf[g].skins[sk.skin].joints.len();
         let uploaded = sk.upload(ctx, joints);

@@ -133,7 +133,7 @@ impl MorphMesh {
 
 /// Whether a glTF node's mesh has morph targets (then it is a [`MorphMesh`], not static).
 pub fn has_morph_targets(scene: &GltfScene, mesh: usize) -> bool {
-    scene.meshes[mesh].primitives.iter().any(|p| !p.morph_targets.is_empty())
+    scene.has_morph_targets(mesh)
 }
 
 /// The unskinned nodes of `scene` whose meshes have morph targets, with their node's world

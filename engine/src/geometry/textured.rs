@@ -187,8 +187,18 @@ fn identity_transforms() -> [[f32; 4]; 10] {
     t
 }
 
+/// What makes two texture slots one texture: the glTF file, its image, the colour space and
+/// the sampler (`None` for the defaults, by slot).
+#[derive(Clone, Debug, PartialEq)]
+enum TextureKey {
+    File { file: String, image: usize, srgb: bool, sampler: SamplerDesc },
+    Default(usize),
+}
+
 /// A texture on the GPU: its image (with mips) and the sampler its glTF sampler asks for.
 pub struct Texture {
+    key: TextureKey,
+    /// Its debug name, as the graph imports it: `texture <glTF file>/<image> (sRGB|linear)`.
     pub name: String,
     pub image: Image,
     pub sampler: vk::Sampler,
@@ -276,26 +286,30 @@ impl TexturedMeshes {
 
     fn texture(&mut self, ctx: &Context, file: &str, scene: &GltfScene, t: &TextureRef, srgb: bool) -> Result<usize> {
         let img = scene.images.get(t.image).ok_or_else(|| EngineError::Io { path: file.into(), reason: format!("image {} was not loaded", t.image) })?;
-        let name = format!("texture {} ({})", img.source, if srgb { "sRGB" } else { "linear" });
-        if let Some(k) = self.textures.iter().position(|x| x.name == name) {
+        let key = TextureKey::File { file: file.to_string(), image: t.image, srgb, sampler: t.sampler };
+        if let Some(k) = self.textures.iter().position(|x| x.key == key) {
             return Ok(k);
         }
+        let stem = std::path::Path::new(file).file_name().map_or(file.into(), |f| f.to_string_lossy().into_owned());
+        // Two keys may share a name (one image under two samplers): the graph's names need not
+        // be unique, the key is.
+        let name = format!("texture {stem}/{} ({})", img.source, if srgb { "sRGB" } else { "linear" });
         let format = if srgb { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
         let image = Image::upload_mipmapped(ctx, &name, format, img.width, img.height, &img.rgba8)?;
         let sampler = sampler(ctx, &t.sampler, image.desc.mip_levels, self.filtering)?;
-        self.textures.push(Texture { name, image, sampler });
+        self.textures.push(Texture { key, name, image, sampler });
         Ok(self.textures.len() - 1)
     }
 
     fn default_texture(&mut self, ctx: &Context, slot: usize) -> Result<usize> {
-        let name = format!("texture default {}", SLOTS[slot]);
-        if let Some(k) = self.textures.iter().position(|x| x.name == name) {
+        let (key, name) = (TextureKey::Default(slot), format!("texture default {}", SLOTS[slot]));
+        if let Some(k) = self.textures.iter().position(|x| x.key == key) {
             return Ok(k);
         }
         let format = if SRGB_SLOT[slot] { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
         let image = Image::upload_mipmapped(ctx, &name, format, 1, 1, &DEFAULT_TEXEL[slot])?;
         let sampler = sampler(ctx, &SamplerDesc::default(), 1, self.filtering)?;
-        self.textures.push(Texture { name, image, sampler });
+        self.textures.push(Texture { key, name, image, sampler });
         Ok(self.textures.len() - 1)
     }
 

@@ -86,7 +86,7 @@ pub struct MeshDef {
     /// The procedural light-map test room: a box open towards +z, `size` on a side, with a
     /// light-map UV set (`lighting::lightmap`).
     pub room: Option<Spanned<Plane>>,
-    /// The procedural face rig with many morph targets (`techniques::morph::face`).
+    /// The procedural face rig with many morph targets (`geometry::face`).
     pub face: Option<Spanned<super::morph::Face>>,
     /// An EXR light map (irradiance) sampled with the mesh's second UV set.
     pub lightmap: Option<Spanned<String>>,

@@ -43,6 +43,9 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
             let (path, text) = (c.path.to_string(), c.text.to_string());
             Box::new(move |span, message| SceneError::at(&path, &text, Some(span), message))
         };
+        if let Some(l) = &m.lightmap {
+            return c.err(l.span(), format!("mesh {:?}: a face rig has no light-map UVs (remove `lightmap`)", m.name.get_ref()));
+        }
         let face = super::morph::face(f, &err)?;
         return finish_mesh(c, m, MeshSource::Face(face), None);
     }

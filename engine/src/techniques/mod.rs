@@ -5,7 +5,6 @@ pub mod cloth;
 pub mod forward;
 pub mod frustum_view;
 pub mod ice;
-pub mod materials;
 pub mod morph;
 pub mod hdr;
 pub mod particles;

@@ -8,7 +8,8 @@
 //! `forward`, blending the generated wrinkle normal map ([`wrinkle_map`]) in by the
 //! interpolated per-vertex weight where the cloth compressed.
 #![deny(unsafe_code)]
-pub mod garment;
+/// The garment is cut by the geometry that uploads it.
+pub use crate::geometry::garment;
 pub mod weight_pass;
 pub mod wrinkle;
 pub mod wrinkle_map;

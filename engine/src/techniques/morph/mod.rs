@@ -10,7 +10,8 @@
 //! Storage, masks and the active list: [`sparse`]. The f64 twin: [`twin`]. The face rig:
 //! [`face`].
 #![deny(unsafe_code)]
-pub mod face;
+/// The procedural face rig lives with the geometry that loads it.
+pub use crate::geometry::face;
 pub mod sparse;
 pub mod twin;
 

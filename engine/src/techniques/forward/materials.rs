@@ -1,4 +1,4 @@
-//! `materials`: glTF metallic-roughness materials in the `forward` pass. The textures
+//! `forward`'s glTF metallic-roughness materials. The textures
 //! (`geometry::textured`, mips generated on the GPU at upload) are imported into the frame graph
 //! under their debug names, read in the fragment stage; each textured part is drawn through
 //! the textured pipeline (`forward/textured.*`) with its material block and five textures.

@@ -1,6 +1,8 @@
 //! The `forward` pass: every instance of a scene, lit by its directional lights, drawn into a
 //! float16 4× MSAA target with a D32 depth buffer and resolved through a dynamic-rendering
 //! resolve attachment.
+pub mod materials;
+
 use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
 use crate::draw::{lit_desc, Draw, HeroDraw, VertexSource, SAMPLES};
@@ -53,9 +55,9 @@ pub struct ForwardInputs<'a> {
     pub lightmaps: &'a [ImageHandle],
     /// The scene's draws (`SceneGeometry::draws`).
     pub draws: Vec<Draw>,
-    /// The materials' textures, imported (`techniques::materials::import`), and the frame's
+    /// The materials' textures, imported (`forward::materials::import`), and the frame's
     /// view of them.
-    pub textures: (&'a [ImageHandle], crate::techniques::materials::Imported),
+    pub textures: (&'a [ImageHandle], materials::Imported),
     /// The frame constants (an imported uniform block).
     pub frame: &'a BufferHandle,
     /// A hero drawn through its own pipeline (the PRT hero), with the frame's SH coefficients
@@ -67,7 +69,7 @@ pub struct ForwardInputs<'a> {
 
 pub struct Forward {
     pipeline: Pipeline,
-    /// glTF meshes with their materials (`techniques::materials`), when the scene has any.
+    /// glTF meshes with their materials (`forward::materials`), when the scene has any.
     textured: Option<Pipeline>,
     /// The scene colour's format (`techniques::hdr::format`).
     pub hdr_format: vk::Format,
@@ -98,7 +100,7 @@ impl Forward {
                 Err(e)
             }
         });
-        let textured = if scene.meshes.iter().any(|m| m.gltf_materials) { crate::techniques::materials::pipeline(ctx, hdr_format, shadowed).map(Some) } else { Ok(None) };
+        let textured = if scene.meshes.iter().any(|m| m.gltf_materials) { materials::pipeline(ctx, hdr_format, shadowed).map(Some) } else { Ok(None) };
         let samplers = samplers.and_then(|s| match textured {
             Ok(t) => Ok((s, t)),
             Err(e) => {
@@ -271,7 +273,7 @@ impl Technique for Forward {
         let Some(msaa) = bb.scene_colour_msaa.take() else { return };
         let hero = bb.hero.as_ref().zip(bb.sh.as_ref().map(|s| &s.buffer));
         let (width, height) = (bb.width, bb.height);
-        let (texture_handles, materials) = crate::techniques::materials::import(g, &mut bb.binds, bb.geometry);
+        let (texture_handles, materials) = materials::import(g, &mut bb.binds, bb.geometry);
         let inputs = ForwardInputs {
             msaa,
             load: bb.scene_colour_drawn,

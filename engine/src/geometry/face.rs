@@ -8,7 +8,7 @@
 //! The performance (`WeightSource::Rig`) gives every target its own period and phase, so at
 //! any time most of them are active at once.
 #![deny(unsafe_code)]
-use crate::geometry::morph::{MorphMesh, Target, WeightSource};
+use super::morph::{MorphMesh, Target, WeightSource};
 use crate::mesh::Vertex;
 use crate::rng::XorShift64;
 use glam::Vec3;

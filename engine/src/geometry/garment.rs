@@ -6,7 +6,7 @@
 //! TEXCOORD_0 (the wrinkle map's coordinates).
 #![deny(unsafe_code)]
 use crate::assets::GltfScene;
-use crate::geometry::{SkinVertex, SkinnedMesh};
+use super::{SkinVertex, SkinnedMesh};
 
 /// Dominant-joint names a garment triangle's corners must all have.
 pub const GARMENT_JOINTS: [&str; 4] = ["Spine", "Clavicle", "UpperArm", "ForeArm"];
