@@ -120,6 +120,8 @@ pub struct HeroDraw {
     pub knobs: Vec4,
     /// pc.emission.a: the capture's face size.
     pub face: f32,
+    /// The hero's normal texture and its sampler (binding 7), when it has one.
+    pub normal_map: Option<(rendergraph::ImageHandle, vk::Sampler)>,
 }
 
 /// Where a pass's uniform block comes from: a graph import (frames: declared, bound by id) or

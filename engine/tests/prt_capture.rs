@@ -194,3 +194,78 @@ fn a_corrupt_prt_cache_is_reported_and_rebaked() {
     again.destroy(&ctx);
     support::finish_clean(ctx);
 }
+
+/// simple_skin (assimp-testmodels) with TEXCOORD_0 (its bind-pose x, y) and a material whose
+/// normal texture is a 32² map of `tilt` ripples (0: flat), written into a scratch directory.
+fn skinned_hero_with_normal_map(name: &str, tilt: f64) -> std::path::PathBuf {
+    let src = "/usr/share/assimp/models/glTF2/simple_skin/simple_skin.gltf";
+    let mut doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(src).unwrap()).unwrap();
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("prt-normal-map-{name}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let n = 32usize;
+    let texels: Vec<u8> = (0..n * n)
+        .flat_map(|i| {
+            let (u, v) = ((i % n) as f64 / n as f64, (i / n) as f64 / n as f64);
+            let t = [tilt * (std::f64::consts::TAU * 3.0 * u).sin(), tilt * (std::f64::consts::TAU * 2.0 * v).cos(), 1.0];
+            let l = (t[0] * t[0] + t[1] * t[1] + 1.0).sqrt();
+            let q = |c: f64| ((c / l * 0.5 + 0.5) * 255.0).round() as u8;
+            [q(t[0]), q(t[1]), q(t[2]), 255]
+        })
+        .collect();
+    image::save_buffer(dir.join("normal.png"), &texels, n as u32, n as u32, image::ExtendedColorType::Rgba8).unwrap();
+    // The UVs: each of the 10 vertices' bind-pose (x, y / 2), from the file's positions.
+    let (gdoc, buffers, _) = gltf::import(src).unwrap();
+    let prim = gdoc.meshes().next().unwrap().primitives().next().unwrap();
+    let positions: Vec<[f32; 3]> = prim.reader(|b| Some(&buffers[b.index()])).read_positions().unwrap().collect();
+    let uv: Vec<u8> = positions.iter().flat_map(|p| [p[0], p[1] * 0.5]).flat_map(|f| f.to_le_bytes()).collect();
+    std::fs::write(dir.join("uv.bin"), &uv).unwrap();
+    doc["buffers"].as_array_mut().unwrap().push(serde_json::json!({ "uri": "uv.bin", "byteLength": uv.len() }));
+    let b = doc["buffers"].as_array().unwrap().len() - 1;
+    doc["bufferViews"].as_array_mut().unwrap().push(serde_json::json!({ "buffer": b, "byteOffset": 0, "byteLength": uv.len() }));
+    let v = doc["bufferViews"].as_array().unwrap().len() - 1;
+    doc["accessors"].as_array_mut().unwrap().push(serde_json::json!({ "bufferView": v, "componentType": 5126, "count": positions.len(), "type": "VEC2" }));
+    let a = doc["accessors"].as_array().unwrap().len() - 1;
+    doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = serde_json::json!(a);
+    doc["meshes"][0]["primitives"][0]["material"] = serde_json::json!(0);
+    doc["materials"] = serde_json::json!([{ "normalTexture": { "index": 0 } }]);
+    doc["textures"] = serde_json::json!([{ "source": 0 }]);
+    doc["images"] = serde_json::json!([{ "uri": "normal.png" }]);
+    let path = dir.join("hero.gltf");
+    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    path
+}
+
+fn skinned_hero_scene(name: &str, hero: &std::path::Path, knobs: &str) -> Scene {
+    let text = format!(
+        "[scene]\nname = \"{name}\"\nambient = [0.0, 0.0, 0.0]\n\
+         [sky]\nexr = \"/usr/share/blender/datafiles/studiolights/world/sunrise.exr\"\nintensity = 0.15\n\
+         [[mesh]]\nname = \"hero\"\ngltf = \"{}\"\nalbedo = [0.8, 0.8, 0.8]\nroughness = 0.9\n\
+         [[instance]]\nmesh = \"hero\"\nrotation_deg = [0.0, 20.0, 0.0]\n\
+         [[camera]]\nname = \"c\"\nposition = [0.5, 1.0, 3.0]\ntarget = [0.5, 1.0, 0.0]\nfov_deg = 45.0\n\
+         [prt]\nhero = \"hero\"\norder = 3\nface_size = 16\nsamples = 16\nbounces = 0\n{knobs}\n",
+        hero.display()
+    );
+    Scene::parse("prt_normal_map.toml", &text, std::path::Path::new(".")).unwrap()
+}
+
+/// The seed's normal-mapped PRT with the hero's own normal texture: band 1 is rotated per pixel
+/// to the texture's normals (a flat map leaves the per-vertex picture; a rippled one changes
+/// it), and the procedural bump, for heroes without a map, is then ignored.
+#[test]
+fn a_skinned_hero_s_normal_texture_rotates_band_one_per_pixel() {
+    let ctx = ctx();
+    let flat = skinned_hero_with_normal_map("flat", 0.0);
+    let rippled = skinned_hero_with_normal_map("rippled", 0.8);
+    let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &skinned_hero_scene("prt_nm_flat", &flat, "")).unwrap();
+    assert!(objects.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.normal_map.is_some(), "the hero's normal texture is loaded");
+    objects.destroy(&ctx);
+    let vertex = frame(&ctx, skinned_hero_scene("prt_nm_flat", &flat, "l1_per_pixel = false"));
+    let flat_pixel = frame(&ctx, skinned_hero_scene("prt_nm_flat", &flat, "l1_per_pixel = true"));
+    // A flat map (128, 128, 255 is within half a code value of flat) leaves the per-vertex dot product.
+    assert!(max_code_difference(&vertex, &flat_pixel) <= 2, "a flat normal map changes the hero by {} code values", max_code_difference(&vertex, &flat_pixel));
+    let rippled_pixel = frame(&ctx, skinned_hero_scene("prt_nm_rippled", &rippled, "l1_per_pixel = true"));
+    assert!(max_code_difference(&vertex, &rippled_pixel) > 4, "the rippled normal map does not change the shading");
+    let rippled_bumped = frame(&ctx, skinned_hero_scene("prt_nm_rippled", &rippled, "l1_per_pixel = true\nbump = 0.5"));
+    assert_eq!(max_code_difference(&rippled_pixel, &rippled_bumped), 0, "with a normal texture the procedural bump must not apply");
+    support::finish_clean(ctx);
+}

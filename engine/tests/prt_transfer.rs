@@ -49,7 +49,7 @@ fn vertices(rng: &mut Rng, n: usize) -> Vec<SkinVertex> {
                 w = [0.5, 0.5, 0.0, 0.0];
             }
             let s: f32 = w.iter().sum();
-            SkinVertex { position: [0.0, 0.0, 0.0, 1.0], normal: [0.0, 1.0, 0.0, 0.0], joints: [0, 1, 2, 3], weights: w.map(|x| x / s) }
+            SkinVertex { position: [0.0, 0.0, 0.0, 1.0], normal: [0.0, 1.0, 0.0, 0.0], joints: [0, 1, 2, 3], weights: w.map(|x| x / s), uv: [0.0; 4] }
         })
         .collect()
 }

@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // The hero, PRT-lit: albedo × the transfer-weighted SH lighting (clamped at 0), with band 1
-// rotated per pixel to the bumped normal when asked (the seed's normal-mapped PRT), plus the
+// rotated per pixel to the normal map's (NORMAL_MAP) or else the bumped normal when asked (the
+// seed's normal-mapped PRT), plus the
 // scene's direct lights except the sun (it is in the SH, added by sh_project as a cone, and in
 // the transfer's self-shadowing), plus the capture's reflection masked by specular occlusion
 // from the visibility aperture of bands 0–1.
@@ -22,13 +23,41 @@ layout(location = 0) out vec4 out_color;
 layout(location = 6) flat in vec3 sh_l1[3];
 layout(set = 0, binding = 6) uniform sampler2D atlas;
 
+#ifdef NORMAL_MAP
+// The hero's glTF normal texture on TEXCOORD_0 (the skinned vertices' uv slot). Its tangent
+// frame comes from the screen derivatives of position and UV (a cotangent frame: skinning
+// moves no tangents), as the cloth's does.
+layout(set = 0, binding = 7) uniform sampler2D hero_normal_map;
+
+vec3 mapped_normal(vec3 n) {
+    vec3 dp1 = dFdx(world_pos), dp2 = dFdy(world_pos);
+    vec2 duv1 = dFdx(uv1), duv2 = dFdy(uv1);
+    vec3 dp2perp = cross(dp2, n), dp1perp = cross(n, dp1);
+    vec3 t = dp2perp * duv1.x + dp1perp * duv2.x;
+    vec3 b = dp2perp * duv1.y + dp1perp * duv2.y;
+    float m = max(dot(t, t), dot(b, b));
+    vec3 tn = texture(hero_normal_map, uv1).xyz * 2.0 - 1.0;
+    if (!(m > 1e-30) || isinf(m)) {
+        return n;
+    }
+    float s = inversesqrt(m);
+    vec3 w = t * s * tn.x + b * s * tn.y + n * tn.z;
+    return dot(w, w) > 0.0 ? normalize(w) : n;
+}
+#endif
+
 #include "forward_light.glsl"
 
 // pc.lightmap: y = 1 for band 1 per pixel; z = the light index to skip (the sun), −1 none;
 // w = bump strength. pc.emission.a: the capture's face size.
 void main() {
     vec3 nv = normalize(world_normal);
+#ifdef NORMAL_MAP
+    // The hero's own normal map; the procedural bump is for heroes without one.
+    vec3 n = mapped_normal(nv);
+#else
     vec3 n = bumped_normal(nv, world_pos, pc.lightmap.w);
+#endif
     vec3 v = normalize(frame.eye.xyz - world_pos);
     // Accumulated snow on the hero's up-facing parts (shoulders, head).
     float snow = snow_cover(n.y, frame.fog.y);

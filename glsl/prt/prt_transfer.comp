@@ -15,6 +15,7 @@ struct SkinVertex {
     vec4 normal;
     uvec4 joints;
     vec4 weights;
+    vec4 uv;  // TEXCOORD_0 in xy
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer Source { SkinVertex v[]; } src;

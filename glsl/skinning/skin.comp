@@ -1,7 +1,8 @@
 #version 450
 // Linear-blend skinning (glTF 2.0 §3.7.3): each vertex moved by the weighted sum of its four
 // joint matrices (joint world × inverse bind). Writes the forward pass's vertex layout
-// (position, normal, light-map uv: 8 floats; skinned meshes have no light map).
+// (position, normal, uv: 8 floats; skinned meshes have no light map, so the uv slot carries
+// TEXCOORD_0).
 // CPU twin: engine::assets::skin_positions_f64.
 layout(local_size_x = 64) in;
 
@@ -10,6 +11,7 @@ struct SkinVertex {
     vec4 normal;
     uvec4 joints;
     vec4 weights;
+    vec4 uv;  // TEXCOORD_0 in xy
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer Source { SkinVertex v[]; } src;
@@ -43,5 +45,6 @@ void main() {
     uint o = 8u * i;
     dst.f[o] = p.x; dst.f[o + 1u] = p.y; dst.f[o + 2u] = p.z;
     dst.f[o + 3u] = n.x; dst.f[o + 4u] = n.y; dst.f[o + 5u] = n.z;
-    dst.f[o + 6u] = 0.0; dst.f[o + 7u] = 0.0;
+    // The uv slot carries TEXCOORD_0 (skinned meshes have no light map): the PRT hero's normal map.
+    dst.f[o + 6u] = s.uv.x; dst.f[o + 7u] = s.uv.y;
 }

@@ -57,7 +57,8 @@ fn build(scene: &GltfScene, mesh: usize, skin: usize, thickness: f32, keep: &dyn
                     remap[v] = g.mesh.vertices.len() as u32;
                     let ([x, y, z], [nx, ny, nz]) = (p.positions[v], p.normals[v]);
                     let position = [x + thickness * nx, y + thickness * ny, z + thickness * nz, 1.0];
-                    g.mesh.vertices.push(SkinVertex { position, normal: [nx, ny, nz, 0.0], joints: j[v].map(u32::from), weights: w[v] });
+                    let [u, t] = uv[v];
+                    g.mesh.vertices.push(SkinVertex { position, normal: [nx, ny, nz, 0.0], joints: j[v].map(u32::from), weights: w[v], uv: [u, t, 0.0, 0.0] });
                     g.uvs.push(uv[v]);
                 }
                 g.mesh.indices.push(remap[v]);

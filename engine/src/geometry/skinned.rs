@@ -16,6 +16,9 @@ pub struct SkinVertex {
     pub normal: [f32; 4],
     pub joints: [u32; 4],
     pub weights: [f32; 4],
+    /// TEXCOORD_0 in xy (0 without one): the skinned output carries it in its uv slot
+    /// (skinned meshes have no light map), for the PRT hero's normal map.
+    pub uv: [f32; 4],
 }
 
 /// The vertices of every primitive of one skinned node, with their skin.
@@ -44,7 +47,8 @@ pub fn skinned_meshes(scene: &GltfScene) -> Vec<SkinnedMesh> {
             for k in 0..p.positions.len() {
                 let [x, y, z] = p.positions[k];
                 let [nx, ny, nz] = p.normals[k];
-                m.vertices.push(SkinVertex { position: [x, y, z, 1.0], normal: [nx, ny, nz, 0.0], joints: j[k].map(u32::from), weights: w[k] });
+                let [u, v] = p.uv0.as_ref().map_or([0.0; 2], |t| t[k]);
+                m.vertices.push(SkinVertex { position: [x, y, z, 1.0], normal: [nx, ny, nz, 0.0], joints: j[k].map(u32::from), weights: w[k], uv: [u, v, 0.0, 0.0] });
             }
             m.indices.extend(p.indices.iter().map(|i| base + i));
         }

@@ -330,7 +330,7 @@ impl TexturedMeshes {
 }
 
 /// The sampler a glTF sampler asks for, over `levels` mip levels, with the scene's filtering.
-fn sampler(ctx: &Context, s: &SamplerDesc, levels: u32, f: TextureFiltering) -> Result<vk::Sampler> {
+pub fn sampler(ctx: &Context, s: &SamplerDesc, levels: u32, f: TextureFiltering) -> Result<vk::Sampler> {
     let filter = |f: Filter| if f == Filter::Linear { vk::Filter::LINEAR } else { vk::Filter::NEAREST };
     let wrap = |w: Wrap| match w {
         Wrap::Repeat => vk::SamplerAddressMode::REPEAT,

@@ -212,6 +212,8 @@ struct HeroDraws {
     /// pc.lightmap: y band 1 per pixel, z the light to skip, w the bump; pc.emission.a the face.
     knobs: Vec4,
     face: f32,
+    /// The hero's normal texture (binding 7) and its sampler.
+    normal_map: Option<(ResourceId, vk::Sampler)>,
 }
 
 /// Declares the hero's reads on the forward pass and picks its draws.
@@ -221,6 +223,9 @@ fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameS
         pass.read_buffer(w, Access::StorageRead(Stage::Vertex));
     }
     pass.read_image(&h.atlas, Access::SampledRead(Stage::Fragment));
+    if let Some((n, _)) = &h.normal_map {
+        pass.read_image(n, Access::SampledRead(Stage::Fragment));
+    }
     let mine = draws
         .iter()
         .filter(|d| d.instance == h.instance)
@@ -232,23 +237,29 @@ fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameS
             h.parts.iter().find(|(s, _)| *s == skinned).map(|(_, w)| (*d, w.id()))
         })
         .collect();
-    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face }
+    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face, normal_map: h.normal_map.as_ref().map(|(n, s)| (n.id(), *s)) }
 }
 
 impl HeroDraws {
     fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_, crate::frame_state::FrameState>, base: [Binding; 2], shadow: Option<Binding>, skinned: &[ResourceId]) {
         ctx.bind_pipeline(&self.pipeline);
         for (d, world) in &self.draws {
-            // The shadow map goes last when the scene has one; no allocation per draw.
-            let b = [
+            // The shadow map and the normal map go last when the hero has them; no allocation
+            // per draw.
+            let mut b = [base[0]; 7];
+            b[..5].copy_from_slice(&[
                 base[0],
                 base[1],
                 Binding::StorageBuffer { binding: 4, buffer: self.coeffs },
                 Binding::StorageBuffer { binding: 5, buffer: *world },
                 Binding::Sampled { binding: 6, image: self.atlas, sampler: self.atlas_sampler },
-                shadow.unwrap_or(base[0]),
-            ];
-            ctx.push_bindings(&self.pipeline, &b[..if shadow.is_some() { 6 } else { 5 }]);
+            ]);
+            let mut n = 5;
+            for extra in [shadow, self.normal_map.map(|(image, sampler)| Binding::Sampled { binding: 7, image, sampler })].into_iter().flatten() {
+                b[n] = extra;
+                n += 1;
+            }
+            ctx.push_bindings(&self.pipeline, &b[..n]);
             let mut push = ctx.frame().push(d.instance);
             push.lightmap = self.knobs;
             push.emission.w = self.face;

@@ -335,7 +335,7 @@ mod tests {
             .map(|i| {
                 let y = i as f32 / 199.0;
                 let n = if y > 0.85 { [0.0, 1.0, 0.0, 0.0] } else { [1.0, 0.0, 0.0, 0.0] };
-                SkinVertex { position: [0.0, y, 0.0, 1.0], normal: n, joints: [0; 4], weights: [1.0, 0.0, 0.0, 0.0] }
+                SkinVertex { position: [0.0, y, 0.0, 1.0], normal: n, joints: [0; 4], weights: [1.0, 0.0, 0.0, 0.0], uv: [0.0; 4] }
             })
             .collect()
     }

@@ -94,7 +94,14 @@ impl Technique for PrtPasses {
         let inputs = CaptureInputs { sky: bb.sky.as_ref().map(|s| (&s.image, s.intensity)), lightmaps: &bb.lightmaps, frame: &bb.frame_constants, binds: &mut bb.binds, draws: bb.geometry.draws(), slot: bb.slot };
         let out = PrtPasses::add_passes(self, g, bb.geometry, inputs);
         bb.sh = Some(ShCoefficients { buffer: out.coeffs, count: self.project.coefficient_count() as u32 });
-        bb.hero = Some(self.hero.hero_draw(out.world, out.atlas));
+        // The hero's normal texture, imported read-only under its image's debug name.
+        let normal_map = self.hero.normal_map.as_ref().map(|(img, _)| {
+            let read = rendergraph::Access::SampledRead(rendergraph::Stage::Fragment);
+            let h = g.import_image("prt_hero_normal_map", img.desc.clone(), rendergraph::ImageImport { initial: Some(read), final_access: read, read_only: true });
+            bb.binds.push((h.id(), crate::seam::Bound::Image { image: img.image, view: img.view }));
+            h
+        });
+        bb.hero = Some(self.hero.hero_draw(out.world, out.atlas, normal_map));
     }
 
     fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {
