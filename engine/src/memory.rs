@@ -239,14 +239,7 @@ impl Image {
                 ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&[barrier(levels - 1, last, read)]));
             }
         });
-        staging.destroy(ctx);
-        match result {
-            Ok(()) => Ok(image),
-            Err(e) => {
-                image.destroy(ctx);
-                Err(e)
-            }
-        }
+        finish_upload(ctx, image, staging, result)
     }
 }
 
@@ -285,13 +278,19 @@ impl Image {
                 ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&[to_read]));
             }
         });
-        staging.destroy(ctx);
-        match result {
-            Ok(()) => Ok(image),
-            Err(e) => {
-                image.destroy(ctx);
-                Err(e)
-            }
+        finish_upload(ctx, image, staging, result)
+    }
+}
+
+/// An upload's end: the staging buffer freed, and the image kept, or freed when the upload
+/// failed.
+fn finish_upload(ctx: &Context, image: Image, staging: Buffer, result: Result<()>) -> Result<Image> {
+    staging.destroy(ctx);
+    match result {
+        Ok(()) => Ok(image),
+        Err(e) => {
+            image.destroy(ctx);
+            Err(e)
         }
     }
 }

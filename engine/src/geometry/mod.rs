@@ -162,13 +162,6 @@ impl SceneGeometry {
             let lightmap = if m.lightmap.is_some() { next_lightmap += 1; next_lightmap - 1 } else { 0 };
             let mut parts = MeshParts { static_mesh: None, lightmap, skinned: Vec::new(), morphs: Vec::new() };
             for mut mm in morphs {
-                // A skinned mesh's morph targets: link them to its skinned mesh (uploaded below
-                // from the same file, in node order).
-                if let (Some(node), Some(g)) = (mm.skin_node, g) {
-                    let first = self.skinned.len();
-                    let k = skinned_meshes(&self.gltf[g]).iter().position(|s| s.node == Some(node));
-                    mm.skinned = k.map(|k| first + k);
-                }
                 let uploaded = mm.upload(ctx);
                 parts.morphs.push(self.morphs.len());
                 self.morphs.push(mm);
@@ -185,6 +178,13 @@ impl SceneGeometry {
                     self.skinned.push(sk);
                     self.skinned_scene.push(g);
                     uploaded?;
+                }
+            }
+            // A skinned mesh's morph targets blend into what its skinned mesh (the same node)
+            // skins.
+            for &i in &parts.morphs {
+                if let Some(node) = self.morphs[i].skin_node {
+                    self.morphs[i].skinned = parts.skinned.iter().copied().find(|&k| self.skinned[k].node == Some(node));
                 }
             }
             if !data.indices.is_empty() {
@@ -268,6 +268,11 @@ impl SceneGeometry {
     /// Skinned mesh `k`'s joint matrices at time `t` (its animation, as the skinning pass uses).
     pub fn joint_matrices(&self, k: usize, t: f64) -> Vec<Mat4> {
         joint_matrices(&self.gltf[self.skinned_scene[k]], self.skinned[k].skin, t)
+    }
+
+    /// The glTF file skinned mesh `k` comes from (as loaded: images not decoded).
+    pub fn gltf_of_skinned(&self, k: usize) -> &GltfScene {
+        &self.gltf[self.skinned_scene[k]]
     }
 
     /// The skinned meshes (indices into `skinned`) of scene mesh `mesh`.

@@ -281,11 +281,12 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format,
 /// light-map UV set, not TEXCOORD_0), without a normal texture, or on the null device.
 fn hero_normal_map(ctx: &Context, scene: &Scene, prt: &Prt, geometry: &SceneGeometry) -> Result<Option<(crate::memory::Image, vk::Sampler)>> {
     let crate::scene::MeshSource::Gltf(path) = &scene.meshes[prt.hero_mesh].source else { return Ok(None) };
-    if geometry.skinned_of_mesh(prt.hero_mesh).is_empty() || geometry.hero_static.as_ref().is_some_and(|d| !d.indices.is_empty()) {
+    let (Some(&k), false) = (geometry.skinned_of_mesh(prt.hero_mesh).first(), geometry.hero_static.as_ref().is_some_and(|d| !d.indices.is_empty())) else {
         return Ok(None);
-    }
-    let opts = crate::assets::LoadOptions { skip_images: true, ..Default::default() };
-    let g = crate::assets::load_gltf_with(path, &opts)?;
+    };
+    // The file as the geometry loaded it says whether there is a normal texture; only then is it
+    // read again, with its images.
+    let g = geometry.gltf_of_skinned(k);
     let skinned_materials = g.nodes.iter().filter(|n| n.skin.is_some()).filter_map(|n| n.mesh).flat_map(|m| g.meshes[m].primitives.iter().filter_map(|p| p.material));
     let Some(t) = skinned_materials.filter_map(|m| g.materials[m].normal_texture).find(|t| t.uv_set == 0) else { return Ok(None) };
     let g = crate::assets::load_gltf_with(path, &crate::assets::LoadOptions { skip_images: false, ..Default::default() })?;
