@@ -6,6 +6,7 @@
 #include "forward.glsl"
 #include "color.glsl"
 #include "snow.glsl"
+#include "cotangent.glsl"
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -17,21 +18,9 @@ layout(set = 0, binding = 5) uniform sampler2D wrinkle_map;
 
 #include "forward_light.glsl"
 
-// The wrinkle map's normal in world space around n, or n where the frame is degenerate.
+// The wrinkle map's normal in world space around n.
 vec3 wrinkled(vec3 n, vec2 st) {
-    vec3 dp1 = dFdx(world_pos), dp2 = dFdy(world_pos);
-    vec2 duv1 = dFdx(st), duv2 = dFdy(st);
-    vec3 dp2perp = cross(dp2, n), dp1perp = cross(n, dp1);
-    vec3 t = dp2perp * duv1.x + dp1perp * duv2.x;
-    vec3 b = dp2perp * duv1.y + dp1perp * duv2.y;
-    float m = max(dot(t, t), dot(b, b));
-    vec3 tn = texture(wrinkle_map, st).xyz * 2.0 - 1.0;
-    if (!(m > 1e-30) || isinf(m)) {
-        return n;
-    }
-    float s = inversesqrt(m);
-    vec3 w = t * s * tn.x + b * s * tn.y + n * tn.z;
-    return dot(w, w) > 0.0 ? normalize(w) : n;
+    return cotangent_normal(n, world_pos, st, texture(wrinkle_map, st).xyz * 2.0 - 1.0);
 }
 
 void main() {

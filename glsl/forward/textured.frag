@@ -3,8 +3,7 @@
 // glTF metallic-roughness materials under the forward lights: base colour (sRGB texture ×
 // factor), metallic and roughness (B and G of their texture × factors), the tangent-space
 // normal map (scaled in xy), occlusion on the ambient term (R, by its strength) and emissive
-// (sRGB texture × factor). Metals take their base colour as F0 and lose their diffuse term
-// (glTF 2.0 Appendix B). The same lights, shadow, snow and fog as forward/lit.frag.
+// (sRGB texture × factor), through forward_light.glsl's metallic-roughness BRDF. The same lights, shadow, snow and fog as forward/lit.frag.
 #include "forward.glsl"
 #include "color.glsl"
 #include "snow.glsl"
@@ -18,28 +17,6 @@ layout(location = 4) in vec2 uv0;
 layout(location = 0) out vec4 out_color;
 
 #include "forward_light.glsl"
-
-// GGX specular and Lambert diffuse for a metallic-roughness material, times cos θ_l.
-vec3 brdf_metal_cos(vec3 n, vec3 l, vec3 v, vec3 base, float metallic, float roughness) {
-    float ndl = max(dot(n, l), 0.0);
-    float ndv = max(dot(n, v), 1e-4);
-    if (ndl <= 0.0) {
-        return vec3(0.0);
-    }
-    vec3 lv = l + v;
-    vec3 h = dot(lv, lv) > 1e-12 ? normalize(lv) : n;
-    float a = max(roughness * roughness, 1e-3);
-    float a2 = a * a;
-    float ndh = max(dot(n, h), 0.0);
-    float denom = ndh * ndh * (a2 - 1.0) + 1.0;
-    float d = a2 / (PI * denom * denom);
-    float k = 0.5 * a;
-    float g = (ndl / (ndl * (1.0 - k) + k)) * (ndv / (ndv * (1.0 - k) + k));
-    vec3 f0 = mix(F0, base, metallic);
-    vec3 f = f0 + (1.0 - f0) * pow(1.0 - max(dot(v, h), 0.0), 5.0);
-    vec3 diffuse = base * (1.0 - metallic) / PI * (1.0 - f);
-    return (diffuse + d * g * f / (4.0 * ndl * ndv)) * ndl;
-}
 
 void main() {
     vec4 base = material.base_color * texture(base_color_map, material_uv(0, uv0, uv1));

@@ -59,8 +59,11 @@ const float PI = 3.14159265358979;
 // Dielectric reflectance at normal incidence.
 const vec3 F0 = vec3(0.04);
 
-// The BRDF times cos θ_l for unit n, l, v: what an irradiance E at normal incidence turns into.
-vec3 brdf_cos(vec3 n, vec3 l, vec3 v, vec3 albedo, float roughness) {
+// GGX specular (Smith-Schlick visibility, Schlick's Fresnel) and Lambert diffuse for a
+// metallic-roughness material, times cos θ_l, for unit n, l, v: what an irradiance E at normal
+// incidence turns into. Metals take their base colour as F0 and lose their diffuse term
+// (glTF 2.0 Appendix B).
+vec3 brdf_metal_cos(vec3 n, vec3 l, vec3 v, vec3 base, float metallic, float roughness) {
     float ndl = max(dot(n, l), 0.0);
     float ndv = max(dot(n, v), 1e-4);
     if (ndl <= 0.0) {
@@ -76,9 +79,15 @@ vec3 brdf_cos(vec3 n, vec3 l, vec3 v, vec3 albedo, float roughness) {
     float d = a2 / (PI * denom * denom);
     float k = 0.5 * a;
     float g = (ndl / (ndl * (1.0 - k) + k)) * (ndv / (ndv * (1.0 - k) + k));
-    vec3 f = F0 + (1.0 - F0) * pow(1.0 - max(dot(v, h), 0.0), 5.0);
+    vec3 f0 = mix(F0, base, metallic);
+    vec3 f = f0 + (1.0 - f0) * pow(1.0 - max(dot(v, h), 0.0), 5.0);
     vec3 specular = d * g * f / (4.0 * ndl * ndv);
-    return (albedo / PI * (1.0 - f) + specular) * ndl;
+    return (base * (1.0 - metallic) / PI * (1.0 - f) + specular) * ndl;
+}
+
+// The dielectric case (F0 = 0.04): Lambert diffuse plus GGX specular.
+vec3 brdf_cos(vec3 n, vec3 l, vec3 v, vec3 albedo, float roughness) {
+    return brdf_metal_cos(n, l, v, albedo, 0.0, roughness);
 }
 
 // Irradiance at normal incidence from light i, and the unit vector towards it.

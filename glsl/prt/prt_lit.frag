@@ -11,6 +11,7 @@
 #include "snow.glsl"
 #include "sh_aperture.glsl"
 #include "prt_shading.glsl"
+#include "cotangent.glsl"
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -30,19 +31,7 @@ layout(set = 0, binding = 6) uniform sampler2D atlas;
 layout(set = 0, binding = 7) uniform sampler2D hero_normal_map;
 
 vec3 mapped_normal(vec3 n) {
-    vec3 dp1 = dFdx(world_pos), dp2 = dFdy(world_pos);
-    vec2 duv1 = dFdx(uv1), duv2 = dFdy(uv1);
-    vec3 dp2perp = cross(dp2, n), dp1perp = cross(n, dp1);
-    vec3 t = dp2perp * duv1.x + dp1perp * duv2.x;
-    vec3 b = dp2perp * duv1.y + dp1perp * duv2.y;
-    float m = max(dot(t, t), dot(b, b));
-    vec3 tn = texture(hero_normal_map, uv1).xyz * 2.0 - 1.0;
-    if (!(m > 1e-30) || isinf(m)) {
-        return n;
-    }
-    float s = inversesqrt(m);
-    vec3 w = t * s * tn.x + b * s * tn.y + n * tn.z;
-    return dot(w, w) > 0.0 ? normalize(w) : n;
+    return cotangent_normal(n, world_pos, uv1, texture(hero_normal_map, uv1).xyz * 2.0 - 1.0);
 }
 #endif
 
