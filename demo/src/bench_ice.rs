@@ -23,7 +23,8 @@ fn frame(ctx: &Context, w: u32, h: u32, runs: u32, rays: u32) -> Result<(Vec<u8>
     Ok((f.ldr, pass_ms(&stats.pass_gpu_ms, &|p| p == "ice", "the ice scene")?))
 }
 
-fn rgb(ldr: &[u8], w: u32, h: u32) -> whiteout_ci::Rgb {
+/// An RGBA8 frame as FLIP's RGB image.
+pub(crate) fn rgb(ldr: &[u8], w: u32, h: u32) -> whiteout_ci::Rgb {
     whiteout_ci::Rgb { width: w, height: h, data: ldr.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() }
 }
 

@@ -5,6 +5,7 @@
 //! `forward` pass's time. On llvmpipe a draw pass's timestamps do not measure its
 //! rasterization (it bins draws and rasterizes later), so those times are indicative only.
 use crate::bench::{pass_ms, Row};
+use crate::bench_ice::rgb;
 use anyhow::Result;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
@@ -14,10 +15,6 @@ fn scene(f: TextureFiltering) -> Result<Scene> {
     let mut s = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/materials.toml"))?;
     s.texture_filtering = f;
     Ok(s)
-}
-
-fn rgb(ldr: &[u8], w: u32, h: u32) -> whiteout_ci::Rgb {
-    whiteout_ci::Rgb { width: w, height: h, data: ldr.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() }
 }
 
 fn decode(v: u8) -> f64 {

@@ -20,12 +20,7 @@ use whiteout_engine::techniques::cloth::wrinkle::{self, accumulate_f64};
 use whiteout_engine::techniques::cloth::{ClothPass, WrinklePass};
 use whiteout_engine::techniques::skinning::Skinning;
 
-/// f32's unit roundoff (Vulkan requires correctly rounded f32 add and multiply).
-const U: f64 = f32::EPSILON as f64 / 2.0;
-
-fn gamma(n: f64) -> f64 {
-    n * U / (1.0 - n * U)
-}
+use support::{gamma, U};
 
 fn context() -> Context {
     Context::new(&ContextDesc::default()).unwrap()

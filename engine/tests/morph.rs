@@ -26,13 +26,7 @@ use whiteout_engine::techniques::morph::{Morph, Storage, BLOCK};
 
 const CUBE: &str = "/usr/share/assimp/models/glTF2/glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf";
 
-/// f32's unit roundoff (Vulkan requires correctly rounded f32 add and multiply).
-const U: f64 = f32::EPSILON as f64 / 2.0;
-
-/// Higham's γ_n = nU / (1 − nU): a sum of n f32 products errs by at most γ_n · Σ |products|.
-fn gamma(n: f64) -> f64 {
-    n * U / (1.0 - n * U)
-}
+use support::{gamma, U};
 
 fn context() -> Context {
     Context::new(&ContextDesc::default()).unwrap()

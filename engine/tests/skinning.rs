@@ -29,14 +29,7 @@ const SIMPLE_SKIN: &str = "/usr/share/assimp/models/glTF2/simple_skin/simple_ski
 /// Made by ci/setup.sh (`assimp export` of assimp-testmodels' BCN_Epileptic.X).
 const EPILEPTIC: &str = "/root/.cache/whiteout/assets/epileptic.glb";
 
-/// f32's unit roundoff: a correctly rounded f32 operation (Vulkan requires it of add and
-/// multiply) is exact up to a factor 1 ± U.
-const U: f64 = f32::EPSILON as f64 / 2.0;
-
-/// Higham's γ_n = nU / (1 − nU): a sum of n f32 products errs by at most γ_n · Σ |products|.
-fn gamma(n: f64) -> f64 {
-    n * U / (1.0 - n * U)
-}
+use support::{gamma, U};
 
 /// A one-mesh scene holding the glTF file at `path`.
 fn scene(path: &str) -> Scene {

@@ -49,6 +49,15 @@ pub fn run_compute<T: Copy + Send + Sync + 'static>(ctx: &Context, pipeline: Pip
     bytes
 }
 
+/// f32's unit roundoff: a correctly rounded f32 operation (Vulkan requires it of add and
+/// multiply) is exact up to a factor 1 ± U.
+pub const U: f64 = f32::EPSILON as f64 / 2.0;
+
+/// Higham's γ_n = nU / (1 − nU): a sum of n f32 products errs by at most γ_n · Σ |products|.
+pub fn gamma(n: f64) -> f64 {
+    n * U / (1.0 - n * U)
+}
+
 /// Little-endian f32s.
 pub fn floats(bytes: &[u8]) -> Vec<f32> {
     bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
