@@ -22,8 +22,11 @@ use whiteout_engine::techniques::skinning::Skinning;
 
 use support::{gamma, U};
 
+/// A context under the Khronos validation layers with synchronization validation.
 fn context() -> Context {
-    Context::new(&ContextDesc::default()).unwrap()
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    assert!(ctx.validation, "validation must be on");
+    ctx
 }
 
 const PATHS: [WrinklePath; 2] = [WrinklePath::Gs, WrinklePath::Compute];

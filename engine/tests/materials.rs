@@ -147,7 +147,8 @@ fn a_textured_box_matches_the_f64_material_twin_at_sample_points() {
         assert!(std::env::var_os("CI").is_none(), "{BOX} is missing in CI (assimp-testmodels)");
         return;
     }
-    let ctx = Context::new(&ContextDesc::default()).unwrap();
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    assert!(ctx.validation, "validation must be on");
     let (w, h) = (160u32, 120u32);
     let (frame, stats) = render_frames(&ctx, &CaptureRequest::new(scene(BOX), w, h)).unwrap();
     assert!(stats.passes.iter().any(|p| p == "forward"));
@@ -297,7 +298,8 @@ fn normal_mapped_plane() -> (PathBuf, Vec<[u8; 4]>, usize) {
 /// device's sub-texel precision (the twin is evaluated a sub-texel step around the sample).
 #[test]
 fn a_normal_mapped_plane_is_shaded_as_the_twin_says() {
-    let ctx = Context::new(&ContextDesc::default()).unwrap();
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    assert!(ctx.validation, "validation must be on");
     let (gltf, texels, n) = normal_mapped_plane();
     let light = DVec3::new(0.3, 0.5, 1.0).normalize();
     let text = format!(

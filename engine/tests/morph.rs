@@ -28,8 +28,11 @@ const CUBE: &str = "/usr/share/assimp/models/glTF2/glTF-Sample-Models/AnimatedMo
 
 use support::{gamma, U};
 
+/// A context under the Khronos validation layers with synchronization validation.
 fn context() -> Context {
-    Context::new(&ContextDesc::default()).unwrap()
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    assert!(ctx.validation, "validation must be on");
+    ctx
 }
 
 /// One mesh's `morph` outputs: vertices (forward layout: position, normal, uv) and tangents.
