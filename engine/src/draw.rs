@@ -57,7 +57,8 @@ pub struct Draw {
     /// shadow light still sees it.
     pub own_pass: bool,
     /// A part of a glTF mesh drawn with the file's material: `forward` draws these textured
-    /// vertices through its textured pipeline; the shadow map and cube capture draw `vertices`.
+    /// vertices through its textured pipeline, as does the cube capture; the shadow map draws
+    /// `vertices`.
     pub textured: Option<TexturedDraw>,
 }
 
@@ -68,8 +69,6 @@ pub struct TexturedDraw {
     pub vertices: vk::Buffer,
     /// Index into `SceneGeometry::textured.materials`.
     pub material: usize,
-    /// The linear albedo the cube capture shades the part with (it draws no textures).
-    pub albedo: [f32; 3],
 }
 
 impl Draw {
@@ -122,6 +121,9 @@ pub struct HeroDraw {
     pub face: f32,
     /// The hero's normal texture and its sampler (binding 7), when it has one.
     pub normal_map: Option<(rendergraph::ImageHandle, vk::Sampler)>,
+    /// The hero's base colour texture, its sampler (binding 8) and the material's factor,
+    /// which replaces the scene's albedo, when the file's material is drawn.
+    pub base_color: Option<(rendergraph::ImageHandle, vk::Sampler, Vec3)>,
 }
 
 /// Where a pass's uniform block comes from: a graph import (frames: declared, bound by id) or

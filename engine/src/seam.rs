@@ -15,6 +15,9 @@ use crate::scene::Scene;
 use ash::vk;
 use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, ImageHandle, ResourceId};
 
+pub mod material_textures;
+pub use material_textures::MaterialTextures;
+
 /// The named stages of a frame, in the order they run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
@@ -147,6 +150,10 @@ pub struct Blackboard<'a> {
     pub display: Option<ImageHandle>,
     /// Imported resources to bind once the executor exists.
     pub binds: Vec<(ResourceId, Bound)>,
+    /// The glTF materials' textures, once a pass has asked for them
+    /// ([`Blackboard::import_material_textures`]); empty before.
+    pub material_textures: MaterialTextures,
+    material_textures_imported: bool,
 }
 
 impl<'a> Blackboard<'a> {
@@ -177,6 +184,17 @@ impl<'a> Blackboard<'a> {
             scene_depth: None,
             display: None,
             binds: Vec::new(),
+            material_textures: MaterialTextures::default(),
+            material_textures_imported: false,
+        }
+    }
+
+    /// Imports the scene's material textures into `g` into `material_textures`, the first time
+    /// a pass asks (once per frame, whichever of `cube_capture` and `forward` comes first).
+    pub fn import_material_textures(&mut self, g: &mut FrameGraph) {
+        if !self.material_textures_imported {
+            self.material_textures = MaterialTextures::import(g, &mut self.binds, self.geometry);
+            self.material_textures_imported = true;
         }
     }
 }

@@ -468,3 +468,39 @@ fn skinned_morph_targets_are_blended_before_skinning() {
     }
     support::finish_clean(ctx);
 }
+
+/// The passes of one `whiteout` frame that read `name` (a graph resource, its first version),
+/// from the planned graph's DOT (the null device plans what lavapipe plans, `null_device.rs`).
+fn readers_in_whiteout(name: &str) -> Vec<String> {
+    let (dir, _) = support::built_in_scenes();
+    let scene = Scene::load(&dir.join("whiteout.toml")).unwrap();
+    let null = Context::null(whiteout_engine::context::null::LAVAPIPE);
+    let objects = SceneObjects::new(&null, &scene).unwrap();
+    let (graph, _) = objects.build(whiteout_engine::frame::Target::Capture, Default::default(), 640, 360);
+    let dot = graph.to_dot(&graph.compile(null.requirements().as_ref()).unwrap());
+    objects.destroy(&null);
+    let node = |label: &str| dot.lines().find(|l| l.contains(&format!("label=\"{label}\""))).and_then(|l| l.split_whitespace().next()).map(str::to_string);
+    let r = node(&format!("{name}@v1")).unwrap_or_else(|| panic!("no resource {name} in the whiteout graph"));
+    let arrow = format!("{r} -> ");
+    dot.lines()
+        .filter_map(|l| l.trim().strip_prefix(&arrow))
+        .map(|p| p.trim_end_matches(';').to_string())
+        .filter_map(|p| dot.lines().find(|l| l.trim().starts_with(&format!("{p} [shape=box"))).and_then(|l| l.split('"').nth(1)).map(str::to_string))
+        .collect()
+}
+
+/// The shadow map, the PRT cube capture and forward of the same frame all read the face's
+/// morphed vertices, and the shadow map and forward the skinned ones (the frame graph orders
+/// them after `morph` and `skinning`; `barrier_mutation.rs` shows sync validation flags each of
+/// those barriers when it is removed, and passes with none removed).
+#[test]
+fn one_frame_s_shadow_capture_and_forward_read_the_morphed_and_skinned_buffers() {
+    let morphed = readers_in_whiteout("morphed_whiteout.face");
+    for p in ["shadow_map", "cube_capture", "forward"] {
+        assert!(morphed.iter().any(|q| q == p), "{p} does not read the morphed face: readers {morphed:?}");
+    }
+    let skinned = readers_in_whiteout("skinned_Torso");
+    for p in ["shadow_map", "forward"] {
+        assert!(skinned.iter().any(|q| q == p), "{p} does not read the skinned torso: readers {skinned:?}");
+    }
+}

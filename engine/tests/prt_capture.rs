@@ -56,9 +56,10 @@ fn hits_card(eye: [f64; 3], d: [f64; 3], c: [f64; 3], h: f64) -> bool {
     dot(q, right).abs() <= h && dot(q, up2).abs() <= h
 }
 
-/// The f64 twin of the capture (texel centres inside the card get its radiance) and, per
-/// coefficient, the weight of texels whose coverage a hundredth of a texel could flip.
-fn twin(eye: [f64; 3], centre: [f64; 3], half: f64) -> (Vec<[f64; 3]>, Vec<f64>) {
+/// The f64 twin of a capture whose texel sees `hit(direction)` at its centre and shows
+/// `radiance(hit)`: the SH coefficients, and per coefficient a tolerance of the tree's rounding
+/// bound plus the weight (at `scale`) of texels whose hit a hundredth of a texel could change.
+fn capture_twin<T: PartialEq>(hit: impl Fn([f64; 3]) -> T, radiance: impl Fn(&T) -> [f64; 3], scale: f64) -> (Vec<[f64; 3]>, Vec<f64>) {
     let k = coefficient_count(4);
     let lut = projection_lut(FACE, 4);
     let mut atlas = vec![[0.0; 3]; 6 * FACE * FACE];
@@ -68,22 +69,25 @@ fn twin(eye: [f64; 3], centre: [f64; 3], half: f64) -> (Vec<[f64; 3]>, Vec<f64>)
         let at = |di: f64, dj: f64| {
             let u = 2.0 * (i as f64 + 0.5 + di) / FACE as f64 - 1.0;
             let v = 2.0 * (j as f64 + 0.5 + dj) / FACE as f64 - 1.0;
-            hits_card(eye, face_direction(f, u, v), centre, half)
+            hit(face_direction(f, u, v))
         };
-        if at(0.0, 0.0) {
-            *texel = [RADIANCE, RADIANCE / 2.0, RADIANCE / 4.0];
-        }
-        let flips = [(0.01, 0.0), (-0.01, 0.0), (0.0, 0.01), (0.0, -0.01)].iter().any(|&(a, b)| at(a, b) != at(0.0, 0.0));
-        if flips {
+        let centre = at(0.0, 0.0);
+        *texel = radiance(&centre);
+        if [(0.01, 0.0), (-0.01, 0.0), (0.0, 0.01), (0.0, -0.01)].iter().any(|&(di, dj)| at(di, dj) != centre) {
             for c in 0..k {
-                ambiguous[c] += lut[t * k + c].abs() * RADIANCE;
+                ambiguous[c] += lut[t * k + c].abs() * scale;
             }
         }
     }
     let coeffs = sh_project_f64(4, FACE, &atlas, None);
     let bound = tree_error_bound(4, FACE, &atlas, None);
-    let tol = ambiguous.iter().zip(&bound).map(|(a, b)| a + b[0]).collect();
-    (coeffs, tol)
+    (coeffs, ambiguous.iter().zip(&bound).map(|(a, b)| a + b[0]).collect())
+}
+
+/// The f64 twin of the capture of one card: texel centres inside it get its radiance.
+fn twin(eye: [f64; 3], centre: [f64; 3], half: f64) -> (Vec<[f64; 3]>, Vec<f64>) {
+    let card = [RADIANCE, RADIANCE / 2.0, RADIANCE / 4.0];
+    capture_twin(|d| hits_card(eye, d, centre, half), |&hit| if hit { card } else { [0.0; 3] }, RADIANCE)
 }
 
 fn capture(ctx: &Context, s: Scene, time: f64) -> Vec<[f32; 3]> {
@@ -198,10 +202,6 @@ fn a_corrupt_prt_cache_is_reported_and_rebaked() {
 /// simple_skin (assimp-testmodels) with TEXCOORD_0 (its bind-pose x, y) and a material whose
 /// normal texture is a 32² map of `tilt` ripples (0: flat), written into a scratch directory.
 fn skinned_hero_with_normal_map(name: &str, tilt: f64) -> std::path::PathBuf {
-    let src = "/usr/share/assimp/models/glTF2/simple_skin/simple_skin.gltf";
-    let mut doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(src).unwrap()).unwrap();
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("prt-normal-map-{name}"));
-    std::fs::create_dir_all(&dir).unwrap();
     let n = 32usize;
     let texels: Vec<u8> = (0..n * n)
         .flat_map(|i| {
@@ -212,8 +212,25 @@ fn skinned_hero_with_normal_map(name: &str, tilt: f64) -> std::path::PathBuf {
             [q(t[0]), q(t[1]), q(t[2]), 255]
         })
         .collect();
-    image::save_buffer(dir.join("normal.png"), &texels, n as u32, n as u32, image::ExtendedColorType::Rgba8).unwrap();
-    // The UVs: each of the 10 vertices' bind-pose (x, y / 2), from the file's positions.
+    skinned_hero_file(&format!("prt-normal-map-{name}"), &texels, n, serde_json::json!({ "normalTexture": { "index": 0 } }))
+}
+
+/// simple_skin with TEXCOORD_0 and a material whose base colour texture is one `rgb` colour
+/// (4²) times `factor`.
+fn skinned_hero_with_base_color(name: &str, rgb: [u8; 3], factor: f64) -> std::path::PathBuf {
+    let texels: Vec<u8> = (0..16).flat_map(|_| [rgb[0], rgb[1], rgb[2], 255]).collect();
+    let material = serde_json::json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 }, "baseColorFactor": [factor, factor, factor, 1.0] } });
+    skinned_hero_file(&format!("prt-base-color-{name}"), &texels, 4, material)
+}
+
+/// simple_skin with TEXCOORD_0 (each vertex's bind-pose (x, y / 2)) and `material`, whose
+/// texture 0 is the `n`² RGBA image `texels`, written into scratch directory `dir_name`.
+fn skinned_hero_file(dir_name: &str, texels: &[u8], n: usize, material: serde_json::Value) -> std::path::PathBuf {
+    let src = "/usr/share/assimp/models/glTF2/simple_skin/simple_skin.gltf";
+    let mut doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(src).unwrap()).unwrap();
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(dir_name);
+    std::fs::create_dir_all(&dir).unwrap();
+    image::save_buffer(dir.join("texture.png"), texels, n as u32, n as u32, image::ExtendedColorType::Rgba8).unwrap();
     let (gdoc, buffers, _) = gltf::import(src).unwrap();
     let prim = gdoc.meshes().next().unwrap().primitives().next().unwrap();
     let positions: Vec<[f32; 3]> = prim.reader(|b| Some(&buffers[b.index()])).read_positions().unwrap().collect();
@@ -227,19 +244,24 @@ fn skinned_hero_with_normal_map(name: &str, tilt: f64) -> std::path::PathBuf {
     let a = doc["accessors"].as_array().unwrap().len() - 1;
     doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = serde_json::json!(a);
     doc["meshes"][0]["primitives"][0]["material"] = serde_json::json!(0);
-    doc["materials"] = serde_json::json!([{ "normalTexture": { "index": 0 } }]);
+    doc["materials"] = serde_json::json!([material]);
     doc["textures"] = serde_json::json!([{ "source": 0 }]);
-    doc["images"] = serde_json::json!([{ "uri": "normal.png" }]);
+    doc["images"] = serde_json::json!([{ "uri": "texture.png" }]);
     let path = dir.join("hero.gltf");
     std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
     path
 }
 
 fn skinned_hero_scene(name: &str, hero: &std::path::Path, knobs: &str) -> Scene {
+    skinned_hero_scene_with(name, hero, "albedo = [0.8, 0.8, 0.8]\nroughness = 0.9", knobs)
+}
+
+/// The hero scene with `material` lines on the hero mesh (none: the file's material).
+fn skinned_hero_scene_with(name: &str, hero: &std::path::Path, material: &str, knobs: &str) -> Scene {
     let text = format!(
         "[scene]\nname = \"{name}\"\nambient = [0.0, 0.0, 0.0]\n\
          [sky]\nexr = \"/usr/share/blender/datafiles/studiolights/world/sunrise.exr\"\nintensity = 0.15\n\
-         [[mesh]]\nname = \"hero\"\ngltf = \"{}\"\nalbedo = [0.8, 0.8, 0.8]\nroughness = 0.9\n\
+         [[mesh]]\nname = \"hero\"\ngltf = \"{}\"\n{material}\n\
          [[instance]]\nmesh = \"hero\"\nrotation_deg = [0.0, 20.0, 0.0]\n\
          [[camera]]\nname = \"c\"\nposition = [0.5, 1.0, 3.0]\ntarget = [0.5, 1.0, 0.0]\nfov_deg = 45.0\n\
          [prt]\nhero = \"hero\"\norder = 3\nface_size = 16\nsamples = 16\nbounces = 0\n{knobs}\n",
@@ -257,7 +279,7 @@ fn a_skinned_hero_s_normal_texture_rotates_band_one_per_pixel() {
     let flat = skinned_hero_with_normal_map("flat", 0.0);
     let rippled = skinned_hero_with_normal_map("rippled", 0.8);
     let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &skinned_hero_scene("prt_nm_flat", &flat, "")).unwrap();
-    assert!(objects.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.normal_map.is_some(), "the hero's normal texture is loaded");
+    assert!(objects.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.textures.normal.is_some(), "the hero's normal texture is loaded");
     objects.destroy(&ctx);
     let vertex = frame(&ctx, skinned_hero_scene("prt_nm_flat", &flat, "l1_per_pixel = false"));
     let flat_pixel = frame(&ctx, skinned_hero_scene("prt_nm_flat", &flat, "l1_per_pixel = true"));
@@ -267,5 +289,125 @@ fn a_skinned_hero_s_normal_texture_rotates_band_one_per_pixel() {
     assert!(max_code_difference(&vertex, &rippled_pixel) > 4, "the rippled normal map does not change the shading");
     let rippled_bumped = frame(&ctx, skinned_hero_scene("prt_nm_rippled", &rippled, "l1_per_pixel = true\nbump = 0.5"));
     assert_eq!(max_code_difference(&rippled_pixel, &rippled_bumped), 0, "with a normal texture the procedural bump must not apply");
+    support::finish_clean(ctx);
+}
+
+/// A 4 × 4 glTF floor at y = −1 (facing up, UV u = (x + 2)/4) whose 2 × 1 base colour texture
+/// is red on its −x half and blue on its +x half, sampled nearest, with metallic 0.
+fn two_colour_floor() -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("prt-capture-textured-floor");
+    std::fs::create_dir_all(&dir).unwrap();
+    image::save_buffer(dir.join("halves.png"), &[255, 0, 0, 255, 0, 0, 255, 255], 2, 1, image::ExtendedColorType::Rgba8).unwrap();
+    let positions: [[f32; 3]; 4] = [[-2.0, -1.0, -2.0], [2.0, -1.0, -2.0], [2.0, -1.0, 2.0], [-2.0, -1.0, 2.0]];
+    let normals = [[0.0f32, 1.0, 0.0]; 4];
+    let uvs: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let indices: [u16; 6] = [0, 2, 1, 0, 3, 2];
+    let mut bin: Vec<u8> = Vec::new();
+    bin.extend(positions.iter().flatten().flat_map(|f| f.to_le_bytes()));
+    bin.extend(normals.iter().flatten().flat_map(|f| f.to_le_bytes()));
+    bin.extend(uvs.iter().flatten().flat_map(|f| f.to_le_bytes()));
+    bin.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
+    std::fs::write(dir.join("floor.bin"), &bin).unwrap();
+    let json = serde_json::json!({
+        "asset": { "version": "2.0" }, "scene": 0, "scenes": [{ "nodes": [0] }], "nodes": [{ "mesh": 0 }],
+        "meshes": [{ "primitives": [{ "attributes": { "POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2 }, "indices": 3, "material": 0 }] }],
+        "materials": [{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 }, "metallicFactor": 0.0, "roughnessFactor": 1.0 } }],
+        "textures": [{ "source": 0, "sampler": 0 }],
+        "samplers": [{ "magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071 }],
+        "images": [{ "uri": "halves.png" }],
+        "buffers": [{ "uri": "floor.bin", "byteLength": bin.len() }],
+        "bufferViews": [
+            { "buffer": 0, "byteOffset": 0, "byteLength": 48 }, { "buffer": 0, "byteOffset": 48, "byteLength": 48 },
+            { "buffer": 0, "byteOffset": 96, "byteLength": 32 }, { "buffer": 0, "byteOffset": 128, "byteLength": 12 }
+        ],
+        "accessors": [
+            { "bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-2, -1, -2], "max": [2, -1, 2] },
+            { "bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3" },
+            { "bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2" },
+            { "bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR" }
+        ]
+    });
+    std::fs::write(dir.join("floor.gltf"), serde_json::to_string(&json).unwrap()).unwrap();
+    dir.join("floor.gltf")
+}
+
+/// The capture's f64 twin of the floor under ambient `a` only: a texel that sees the floor gets
+/// a·(sRGB-decoded texel), red where u < ½, blue beyond; the tolerance per coefficient adds
+/// the texels whose floor edge or colour edge a hundredth of a texel could cross.
+fn floor_twin(eye: [f64; 3], a: f64) -> (Vec<[f64; 3]>, Vec<f64>) {
+    let sees = |d: [f64; 3]| -> Option<bool> {
+        if d[1] >= 0.0 {
+            return None;
+        }
+        let t = (-1.0 - eye[1]) / d[1];
+        let (x, z) = (eye[0] + t * d[0], eye[2] + t * d[2]);
+        (x.abs() <= 2.0 && z.abs() <= 2.0).then_some((x + 2.0) / 4.0 < 0.5)
+    };
+    let colour = |hit: &Option<bool>| match hit {
+        Some(true) => [a, 0.0, 0.0],
+        Some(false) => [0.0, 0.0, a],
+        None => [0.0; 3],
+    };
+    capture_twin(sees, colour, a)
+}
+
+/// The capture shades glTF parts with their textured material: a floor red on one half and
+/// blue on the other projects to band-1 x coefficients of opposite sign in red and blue, as
+/// the twin says (a flat or mean colour would give them the same sign).
+#[test]
+fn cube_capture_samples_a_gltf_part_s_base_colour_texture() {
+    let ctx = ctx();
+    let floor = two_colour_floor();
+    let text = format!(
+        "[scene]\nname = \"capture_textured\"\nambient = [{RADIANCE}, {RADIANCE}, {RADIANCE}]\nbackground = [0.0, 0.0, 0.0]\n\
+         [[mesh]]\nname = \"hero\"\ntorus = {{ major = 0.3, minor = 0.1, rings = 16, sides = 8 }}\n\
+         [[mesh]]\nname = \"floor\"\ngltf = \"{}\"\n\
+         [[instance]]\nmesh = \"hero\"\n[[instance]]\nmesh = \"floor\"\n\
+         [[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n\
+         [prt]\nhero = \"hero\"\norder = 4\nface_size = {FACE}\nsamples = 8\nbounces = 0\ncapture_offset = [0.0, 0.2, 0.0]\n",
+        floor.display()
+    );
+    let s = Scene::parse("capture_textured.toml", &text, std::path::Path::new(".")).unwrap();
+    assert!(s.meshes[1].gltf_materials, "the floor is drawn with its glTF material");
+    let gpu = capture(&ctx, s, 0.0);
+    let (cpu, tol) = floor_twin([0.0, 0.2, 0.0], RADIANCE);
+    for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+        for ch in 0..3 {
+            let e = (g[ch] as f64 - c[ch]).abs();
+            assert!(e <= tol[i], "c{i}[{ch}]: gpu {} twin {} (tolerance {})", g[ch], c[ch], tol[i]);
+        }
+    }
+    // Y11 = −K·x: red (the −x half) has c3 > 0, blue (+x) c3 < 0; green sees nothing.
+    assert!(gpu[3][0] > 0.1 && gpu[3][2] < -0.1 && gpu[0][1].abs() < 1e-3, "{:?}", &gpu[..4]);
+    support::finish_clean(ctx);
+}
+
+/// The PRT hero drawn with its file's material takes its base colour from the glTF texture ×
+/// factor: white × 0.8 is the scene's flat 0.8, a red texture takes green and blue out of the
+/// diffuse PRT light, and a scene `albedo` keeps the flat colour (the file's material unused).
+#[test]
+fn a_skinned_hero_s_base_colour_texture_is_its_albedo() {
+    let ctx = ctx();
+    let white = skinned_hero_with_base_color("white", [255, 255, 255], 0.8);
+    let red = skinned_hero_with_base_color("red", [255, 0, 0], 0.8);
+    let flat_roughness = "roughness = 0.45"; // the scene default the file's material keeps
+    // The S-curve alone: a fixed exposure, so a darker hero does not brighten the frame.
+    let fixed = "[[shot]]\nname = \"s\"\ncamera = \"c\"\nduration = 1.0\n[shot.tone]\noperator = \"curve\"";
+    let flat = frame(&ctx, skinned_hero_scene_with("prt_bc_flat", &white, &format!("albedo = [0.8, 0.8, 0.8]\n{flat_roughness}"), fixed));
+    let textured_white = frame(&ctx, skinned_hero_scene_with("prt_bc_white", &white, "", fixed));
+    assert!(max_code_difference(&flat, &textured_white) <= 1, "white × 0.8 differs from flat 0.8 by {} code values", max_code_difference(&flat, &textured_white));
+    // In linear HDR: the red channel's albedo is 0.8 either way, green and blue go to 0 in the
+    // red one (what is left of them is the reflection, which no albedo scales).
+    let hdr = |scene: Scene| {
+        let (f, stats) = render_frames(&ctx, &CaptureRequest::new(scene, 96, 64)).unwrap();
+        assert_eq!((stats.validation_errors, stats.validation_warnings, stats.nonfinite_pixels), (0, 0, 0));
+        f.hdr.chunks_exact(4).map(|p| [p[0].to_f32(), p[1].to_f32(), p[2].to_f32()]).collect::<Vec<_>>()
+    };
+    let (w, r) = (hdr(skinned_hero_scene_with("prt_bc_white", &white, "", fixed)), hdr(skinned_hero_scene_with("prt_bc_red", &red, "", fixed)));
+    let red_changed = w.iter().zip(&r).filter(|(a, b)| a[0] != b[0]).count();
+    let darker_green = w.iter().zip(&r).filter(|(a, b)| b[1] < 0.5 * a[1]).count();
+    assert!(darker_green > 100 && red_changed == 0, "a red base colour should halve green at least ({darker_green} pixels) and leave red alone ({red_changed} pixels differ)");
+    let red_scene_albedo = frame(&ctx, skinned_hero_scene_with("prt_bc_red_flat", &red, &format!("albedo = [0.8, 0.8, 0.8]\n{flat_roughness}"), fixed));
+    assert_eq!(max_code_difference(&flat, &red_scene_albedo), 0, "a scene albedo must keep the flat colour");
     support::finish_clean(ctx);
 }

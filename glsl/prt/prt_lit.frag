@@ -35,6 +35,12 @@ vec3 mapped_normal(vec3 n) {
 }
 #endif
 
+#ifdef BASE_COLOR
+// The hero's glTF base colour texture on TEXCOORD_0 (sRGB, decoded by the hardware); pc.material
+// carries the material's base colour factor.
+layout(set = 0, binding = 8) uniform sampler2D hero_base_color;
+#endif
+
 #include "forward_light.glsl"
 
 // pc.lightmap: y = 1 for band 1 per pixel; z = the light index to skip (the sun), −1 none;
@@ -50,7 +56,12 @@ void main() {
     vec3 v = normalize(frame.eye.xyz - world_pos);
     // Accumulated snow on the hero's up-facing parts (shoulders, head).
     float snow = snow_cover(n.y, frame.fog.y);
-    vec3 albedo = mix(pc.material.rgb, SNOW_ALBEDO, snow);
+#ifdef BASE_COLOR
+    vec3 base = pc.material.rgb * texture(hero_base_color, uv1).rgb;
+#else
+    vec3 base = pc.material.rgb;
+#endif
+    vec3 albedo = mix(base, SNOW_ALBEDO, snow);
     float roughness = mix(pc.material.a, 0.8, snow);
     vec3 prt = prt_rest;
     if (pc.lightmap.y > 0.5) {

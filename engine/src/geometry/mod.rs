@@ -253,8 +253,7 @@ impl SceneGeometry {
                 out.push(Draw { vertices: VertexSource::Deformed(self.skinned.len() + rank), indices: m.index_buffer(), count: m.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
             }
             for p in self.textured.parts.get(mesh).into_iter().flatten() {
-                let m = &self.textured.materials[p.material];
-                let textured = Some(crate::draw::TexturedDraw { vertices: p.textured.buffer, material: p.material, albedo: m.mean_albedo });
+                let textured = Some(crate::draw::TexturedDraw { vertices: p.textured.buffer, material: p.material });
                 out.push(Draw { vertices: VertexSource::Buffer(p.plain.buffer), indices: p.indices.buffer, count: p.index_count, instance, lightmap: 0, own_pass: false, textured });
             }
             if let Some(g) = self.garment.as_ref().filter(|g| g.mesh == mesh) {

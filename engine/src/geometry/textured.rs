@@ -209,13 +209,10 @@ pub struct Texture {
 pub struct MaterialGpu {
     pub block: Buffer,
     pub textures: [usize; 5],
-    /// The linear base colour the cube capture shades with: the factor times the base colour
-    /// texture's mean (the capture draws no textures).
-    pub mean_albedo: [f32; 3],
 }
 
-/// One textured part on the GPU: its textured vertices (forward) and plain vertices (shadow
-/// map, cube capture), its indices and material.
+/// One textured part on the GPU: its textured vertices (forward, cube capture) and plain
+/// vertices (shadow map), its indices and material.
 pub struct PartGpu {
     pub textured: Buffer,
     pub plain: Buffer,
@@ -276,11 +273,9 @@ impl TexturedMeshes {
             };
         }
         let b = block(mat);
-        let mean = refs[0].map_or([1.0; 3], |t| mean_linear(&scene.images[t.image]));
-        let mean_albedo = [0, 1, 2].map(|c| (b.base_color[c] * mean[c]).clamp(0.0, 1.0));
         let name = format!("{file}.material{}", m.map_or("_default".into(), |m| m.to_string()));
         let block = Buffer::with_data(ctx, &format!("{name}.block"), vk::BufferUsageFlags::UNIFORM_BUFFER, &[b])?;
-        self.materials.push(MaterialGpu { block, textures, mean_albedo });
+        self.materials.push(MaterialGpu { block, textures });
         Ok(self.materials.len() - 1)
     }
 
@@ -354,16 +349,4 @@ pub fn sampler(ctx: &Context, s: &SamplerDesc, levels: u32, f: TextureFiltering)
         .mip_lod_bias(f.lod_bias.clamp(-ctx.properties.limits.max_sampler_lod_bias, ctx.properties.limits.max_sampler_lod_bias))
         .max_lod(max_lod);
     ctx.sampler_from(&info)
-}
-
-/// The mean of an sRGB image's colour, decoded to linear.
-fn mean_linear(img: &crate::assets::Image) -> [f32; 3] {
-    let n = (img.rgba8.len() / 4).max(1) as f64;
-    let mut sum = [0.0f64; 3];
-    for p in img.rgba8.chunks_exact(4) {
-        for c in 0..3 {
-            sum[c] += crate::color::srgb_to_linear_f64(p[c] as f64 / 255.0);
-        }
-    }
-    sum.map(|s| (s / n) as f32)
 }

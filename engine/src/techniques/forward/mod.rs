@@ -55,9 +55,9 @@ pub struct ForwardInputs<'a> {
     pub lightmaps: &'a [ImageHandle],
     /// The scene's draws (`SceneGeometry::draws`).
     pub draws: Vec<Draw>,
-    /// The materials' textures, imported (`forward::materials::import`), and the frame's
+    /// The materials' textures, imported (`seam::MaterialTextures`), and the frame's
     /// view of them.
-    pub textures: (&'a [ImageHandle], materials::Imported),
+    pub textures: &'a seam::MaterialTextures,
     /// The frame constants (an imported uniform block).
     pub frame: &'a BufferHandle,
     /// A hero drawn through its own pipeline (the PRT hero), with the frame's SH coefficients
@@ -126,7 +126,7 @@ impl Forward {
     /// Adds the `forward` pass (see [`ForwardInputs`]); returns the resolved single-sample HDR
     /// image, the light maps' ids and the MSAA depth (soft particles read it).
     pub fn add_passes(&self, g: &mut FrameGraph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>, ImageHandle) {
-        let ForwardInputs { mut msaa, load, depth, shadow, skinned, lightmaps, draws, textures: (texture_handles, materials), frame, hero, width, height } = inputs;
+        let ForwardInputs { mut msaa, load, depth, shadow, skinned, lightmaps, draws, textures, frame, hero, width, height } = inputs;
         let depth_load = if depth.is_some() { LoadOp::Load } else { LoadOp::ClearDepth(1.0) };
         let mut depth = depth.unwrap_or_else(|| g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES)));
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(self.hdr_format, width, height));
@@ -146,9 +146,10 @@ impl Forward {
         for b in skinned {
             pass.read_buffer(b, Access::VertexBuffer);
         }
-        for l in lightmaps.iter().chain(texture_handles) {
+        for l in lightmaps.iter().chain(&textures.handles) {
             pass.read_image(l, Access::SampledRead(Stage::Fragment));
         }
+        let materials = textures.recorded();
         let hero = hero.map(|(h, coeffs)| hero_draws(&mut pass, h, coeffs, &draws));
         let draws: Vec<Draw> = draws.into_iter().filter(|d| !d.own_pass && hero.as_ref().is_none_or(|h| d.instance != h.instance)).collect();
         let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
@@ -177,8 +178,9 @@ impl Forward {
                 for d in &draws {
                     let Some(t) = &d.textured else { continue };
                     let lightmap = Binding::Sampled { binding: 2, image: lightmap_ids[0], sampler: lightmap_sampler };
-                    let (b, n) = materials.bindings(t, [uniforms, lightmap], shadow_binding);
-                    ctx.push_bindings(tp, &b[..n]);
+                    let m = materials.bindings(t.material);
+                    let b = [uniforms, lightmap, m[0], m[1], m[2], m[3], m[4], m[5], shadow_binding.unwrap_or(uniforms)];
+                    ctx.push_bindings(tp, &b[..if shadow_binding.is_some() { 9 } else { 8 }]);
                     let push = ctx.frame().push(d.instance);
                     ctx.push_constants(tp, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
                     ctx.bind_vertex_buffer(t.vertices);
@@ -214,6 +216,8 @@ struct HeroDraws {
     face: f32,
     /// The hero's normal texture (binding 7) and its sampler.
     normal_map: Option<(ResourceId, vk::Sampler)>,
+    /// The hero's base colour texture (binding 8), its sampler and factor.
+    base_color: Option<(ResourceId, vk::Sampler, glam::Vec3)>,
 }
 
 /// Declares the hero's reads on the forward pass and picks its draws.
@@ -223,7 +227,7 @@ fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameS
         pass.read_buffer(w, Access::StorageRead(Stage::Vertex));
     }
     pass.read_image(&h.atlas, Access::SampledRead(Stage::Fragment));
-    if let Some((n, _)) = &h.normal_map {
+    for n in h.normal_map.iter().map(|(n, _)| n).chain(h.base_color.iter().map(|(b, _, _)| b)) {
         pass.read_image(n, Access::SampledRead(Stage::Fragment));
     }
     let mine = draws
@@ -237,16 +241,16 @@ fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameS
             h.parts.iter().find(|(s, _)| *s == skinned).map(|(_, w)| (*d, w.id()))
         })
         .collect();
-    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face, normal_map: h.normal_map.as_ref().map(|(n, s)| (n.id(), *s)) }
+    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face, normal_map: h.normal_map.as_ref().map(|(n, s)| (n.id(), *s)), base_color: h.base_color.as_ref().map(|(b, s, f)| (b.id(), *s, *f)) }
 }
 
 impl HeroDraws {
     fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_, crate::frame_state::FrameState>, base: [Binding; 2], shadow: Option<Binding>, skinned: &[ResourceId]) {
         ctx.bind_pipeline(&self.pipeline);
         for (d, world) in &self.draws {
-            // The shadow map and the normal map go last when the hero has them; no allocation
+            // The shadow map and the hero's textures go last when it has them; no allocation
             // per draw.
-            let mut b = [base[0]; 7];
+            let mut b = [base[0]; 8];
             b[..5].copy_from_slice(&[
                 base[0],
                 base[1],
@@ -255,7 +259,9 @@ impl HeroDraws {
                 Binding::Sampled { binding: 6, image: self.atlas, sampler: self.atlas_sampler },
             ]);
             let mut n = 5;
-            for extra in [shadow, self.normal_map.map(|(image, sampler)| Binding::Sampled { binding: 7, image, sampler })].into_iter().flatten() {
+            let normal = self.normal_map.map(|(image, sampler)| Binding::Sampled { binding: 7, image, sampler });
+            let base_color = self.base_color.map(|(image, sampler, _)| Binding::Sampled { binding: 8, image, sampler });
+            for extra in [shadow, normal, base_color].into_iter().flatten() {
                 b[n] = extra;
                 n += 1;
             }
@@ -263,6 +269,9 @@ impl HeroDraws {
             let mut push = ctx.frame().push(d.instance);
             push.lightmap = self.knobs;
             push.emission.w = self.face;
+            if let Some((_, _, factor)) = self.base_color {
+                push.material = factor.extend(push.material.w);
+            }
             ctx.push_constants(&self.pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
             d.record(ctx, skinned);
         }
@@ -282,9 +291,9 @@ impl Technique for Forward {
             return;
         }
         let Some(msaa) = bb.scene_colour_msaa.take() else { return };
+        bb.import_material_textures(g);
         let hero = bb.hero.as_ref().zip(bb.sh.as_ref().map(|s| &s.buffer));
         let (width, height) = (bb.width, bb.height);
-        let (texture_handles, materials) = materials::import(g, &mut bb.binds, bb.geometry);
         let inputs = ForwardInputs {
             msaa,
             load: bb.scene_colour_drawn,
@@ -293,7 +302,7 @@ impl Technique for Forward {
             skinned: &bb.deformed,
             lightmaps: &bb.lightmaps,
             draws: bb.geometry.draws(),
-            textures: (&texture_handles, materials),
+            textures: &bb.material_textures,
             frame: &bb.frame_constants,
             hero,
             width,

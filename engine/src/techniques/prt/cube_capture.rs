@@ -1,8 +1,9 @@
 //! `cube_capture`: the lighting around the hero, rendered every frame into a 6N × N float16
 //! atlas of cube faces (the talk: "Lighting is captured as a cube map every frame (64×64 per
 //! face)"). It draws the sky (its sun painted down; `sh_project` adds the sun back as a cone),
-//! the static environment geometry, light-mapped geometry, and the light cards — nothing else:
-//! the hero and skinned meshes are what the capture lights, not what lights them.
+//! the environment geometry — static, light-mapped, glTF parts with their textured materials,
+//! and the skinned and morphed meshes of other instances (it reads `skinning`'s and `morph`'s
+//! outputs) — and the light cards. The hero is what the capture lights, not what lights it.
 //!
 //! One raster pass: each face is a viewport of the atlas with its own world → clip matrix
 //! ([`face_view_proj`]), whose rows are Vulkan's cube face selection (sc, tc, ma), so texel
@@ -82,6 +83,8 @@ pub struct CubeCapture {
     sky_pipeline: Pipeline,
     mesh_pipeline: Pipeline,
     card_pipeline: Pipeline,
+    /// glTF parts with their materials (`capture_mesh` with `TEXTURED`), when the scene has any.
+    textured_pipeline: Option<Pipeline>,
     uniforms: Ring,
     sky_sampler: vk::Sampler,
     lightmap_sampler: vk::Sampler,
@@ -97,8 +100,12 @@ pub struct CaptureInputs<'a> {
     pub frame: &'a rendergraph::BufferHandle,
     /// Where the capture's own uniforms are imported and bound.
     pub binds: &'a mut Vec<(rendergraph::ResourceId, crate::seam::Bound)>,
-    /// Every draw of the scene; the capture keeps the static ones not of the hero.
+    /// Every draw of the scene; the capture keeps those not of the hero.
     pub draws: Vec<Draw>,
+    /// The deformed vertices the draws' `VertexSource::Deformed` index (`Blackboard::deformed`).
+    pub deformed: &'a [rendergraph::BufferHandle],
+    /// The glTF materials' textures, imported (`seam::MaterialTextures`).
+    pub textures: &'a crate::seam::MaterialTextures,
     /// The in-flight slot (which copy of the capture's uniforms it reads).
     pub slot: usize,
 }
@@ -119,6 +126,7 @@ impl CubeCapture {
             ..GraphicsDesc::new(whiteout_spirv::get("prt/capture_sky.vert")?, whiteout_spirv::get("prt/capture_sky.frag")?)
         };
         let mesh_slots = [slot(0, uniform), slot(2, sampled), slot(3, uniform)];
+        let textured = if scene.meshes.iter().any(|m| m.gltf_materials) { Some(textured_pipeline(ctx)?) } else { None };
         // Cull none: half the faces' matrices mirror, which flips the winding.
         let mesh = GraphicsDesc {
             color_formats: &[ATLAS_FORMAT],
@@ -150,6 +158,7 @@ impl CubeCapture {
             sky_pipeline: ctx.graphics_pipeline("prt.capture_sky", &sky)?,
             mesh_pipeline: ctx.graphics_pipeline("prt.capture_mesh", &mesh)?,
             card_pipeline: ctx.graphics_pipeline("prt.light_card", &card)?,
+            textured_pipeline: textured,
             uniforms: Ring::with_data(ctx, "capture_uniforms", vk::BufferUsageFlags::UNIFORM_BUFFER, &[CaptureUniforms::default()])?,
             sky_sampler: ctx.equirect_sampler()?,
             lightmap_sampler: ctx.sampler(true)?,
@@ -157,7 +166,7 @@ impl CubeCapture {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in [&self.sky_pipeline, &self.mesh_pipeline, &self.card_pipeline] {
+        for p in [&self.sky_pipeline, &self.mesh_pipeline, &self.card_pipeline].into_iter().chain(&self.textured_pipeline) {
             ctx.release_pipeline(p);
         }
         self.uniforms.destroy(ctx);
@@ -180,7 +189,7 @@ impl CubeCapture {
         let hero = self.prt.hero_instance;
         let size = std::mem::size_of::<CaptureUniforms>() as u64;
         let capture = crate::seam::import_uniforms(g, inputs.binds, "capture_uniforms", self.uniforms.buffer(inputs.slot), size);
-        let draws: Vec<Draw> = inputs.draws.into_iter().filter(|d| matches!(d.vertices, VertexSource::Buffer(_)) && d.instance != hero).collect();
+        let draws: Vec<Draw> = inputs.draws.into_iter().filter(|d| d.instance != hero).collect();
         let mut pass = g.add_pass("cube_capture", PassKind::Raster);
         pass.color_attachment(&mut atlas, LoadOp::Clear([0.0, 0.0, 0.0, 1.0]));
         pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
@@ -195,6 +204,14 @@ impl CubeCapture {
             pass.read_image(l, Access::SampledRead(Stage::Fragment));
         }
         let lightmaps: Vec<ResourceId> = inputs.lightmaps.iter().map(ImageHandle::id).collect();
+        let deformed = declare_deformed(&mut pass, &draws, inputs.deformed);
+        let textured = self.textured_pipeline.filter(|_| draws.iter().any(|d| d.textured.is_some()));
+        if textured.is_some() {
+            for t in &inputs.textures.handles {
+                pass.read_image(t, Access::SampledRead(Stage::Fragment));
+            }
+        }
+        let materials = inputs.textures.recorded();
         let (sky_p, mesh_p, card_p) = (self.sky_pipeline, self.mesh_pipeline, self.card_pipeline);
         let (sky_sampler, lm_sampler) = (self.sky_sampler, self.lightmap_sampler);
         let cards = self.cards.clone();
@@ -210,18 +227,29 @@ impl CubeCapture {
                     ctx.draw(3, 1);
                 }
                 ctx.bind_pipeline(&mesh_p);
-                for d in &draws {
+                for d in draws.iter().filter(|d| d.textured.is_none()) {
                     let lightmap = Binding::Sampled { binding: 2, image: lightmaps[d.lightmap], sampler: lm_sampler };
                     ctx.push_bindings(&mesh_p, &[Binding::UniformBuffer { binding: 0, buffer: frame }, lightmap, Binding::UniformBuffer { binding: 3, buffer: capture }]);
                     let mut push = ctx.frame().push(d.instance);
                     push.lightmap.x = (d.lightmap > 0) as u32 as f32;
                     push.lightmap.y = face as f32;
-                    // A glTF part with its material: its mean albedo (the capture draws no textures).
-                    if let Some(t) = &d.textured {
-                        push.material = glam::Vec3::from(t.albedo).extend(push.material.w);
-                    }
                     ctx.push_constants(&mesh_p, stages, &push);
-                    d.record(ctx, &[]);
+                    d.record(ctx, &deformed);
+                }
+                if let Some(tp) = &textured {
+                    ctx.bind_pipeline(tp);
+                    for d in &draws {
+                        let Some(t) = &d.textured else { continue };
+                        let m = materials.bindings(t.material);
+                        let lightmap = Binding::Sampled { binding: 2, image: lightmaps[0], sampler: lm_sampler };
+                        ctx.push_bindings(tp, &[Binding::UniformBuffer { binding: 0, buffer: frame }, lightmap, Binding::UniformBuffer { binding: 3, buffer: capture }, m[0], m[1], m[2], m[3], m[4], m[5]]);
+                        let mut push = ctx.frame().push(d.instance);
+                        push.lightmap = Vec4::new(0.0, face as f32, 0.0, 0.0);
+                        ctx.push_constants(tp, stages, &push);
+                        ctx.bind_vertex_buffer(t.vertices);
+                        ctx.bind_index_buffer(d.indices, vk::IndexType::UINT32);
+                        ctx.draw_indexed(d.count, 1);
+                    }
                 }
                 if !cards.is_empty() {
                     ctx.bind_pipeline(&card_p);
@@ -236,6 +264,43 @@ impl CubeCapture {
         });
         atlas
     }
+}
+
+/// Declares the deformed buffers the capture's draws read as vertex input; returns every
+/// deformed buffer's id (by `VertexSource::Deformed` index).
+fn declare_deformed(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameState>, draws: &[Draw], deformed: &[rendergraph::BufferHandle]) -> Vec<ResourceId> {
+    for (k, b) in deformed.iter().enumerate() {
+        if draws.iter().any(|d| matches!(d.vertices, VertexSource::Deformed(j) if j == k)) {
+            pass.read_buffer(b, Access::VertexBuffer);
+        }
+    }
+    deformed.iter().map(rendergraph::BufferHandle::id).collect()
+}
+
+/// `capture_mesh` with `TEXTURED`: the glTF parts' vertex layout and the material's block and
+/// textures (bindings 6–11) besides the mesh pipeline's.
+fn textured_pipeline(ctx: &Context) -> Result<Pipeline> {
+    let (uniform, sampled) = (vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::COMBINED_IMAGE_SAMPLER);
+    let mut slots = vec![slot(0, uniform), slot(2, sampled), slot(3, uniform), slot(crate::seam::material_textures::BLOCK_BINDING, uniform)];
+    slots.extend((7..12).map(|b| slot(b, sampled)));
+    let defines = [("TEXTURED", "1")];
+    let (vert, frag) = (ctx.compile_shader("prt/capture_mesh.vert", &defines)?, ctx.compile_shader("prt/capture_mesh.frag", &defines)?);
+    // Every attribute but the tangent (location 3): the capture maps no normals.
+    let a = crate::geometry::textured::TEXTURED_ATTRIBUTES;
+    let attributes = [a[0], a[1], a[2], a[4]];
+    let desc = GraphicsDesc {
+        color_formats: &[ATLAS_FORMAT],
+        depth_format: Some(DEPTH_FORMAT),
+        vertex_stride: crate::geometry::textured::TEXTURED_STRIDE,
+        attributes: &attributes,
+        slots: &slots,
+        push_constant_bytes: std::mem::size_of::<crate::draw::ForwardPush>() as u32,
+        depth_test: true,
+        depth_write: true,
+        cull: vk::CullModeFlags::NONE,
+        ..GraphicsDesc::new(&vert, &frag)
+    };
+    ctx.graphics_pipeline("prt.capture_textured", &desc)
 }
 
 #[cfg(test)]

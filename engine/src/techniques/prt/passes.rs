@@ -91,17 +91,30 @@ impl Technique for PrtPasses {
         if stage != seam::Stage::LightViews {
             return;
         }
-        let inputs = CaptureInputs { sky: bb.sky.as_ref().map(|s| (&s.image, s.intensity)), lightmaps: &bb.lightmaps, frame: &bb.frame_constants, binds: &mut bb.binds, draws: bb.geometry.draws(), slot: bb.slot };
+        bb.import_material_textures(g);
+        let inputs = CaptureInputs {
+            sky: bb.sky.as_ref().map(|s| (&s.image, s.intensity)),
+            lightmaps: &bb.lightmaps,
+            frame: &bb.frame_constants,
+            binds: &mut bb.binds,
+            draws: bb.geometry.draws(),
+            deformed: &bb.deformed,
+            textures: &bb.material_textures,
+            slot: bb.slot,
+        };
         let out = PrtPasses::add_passes(self, g, bb.geometry, inputs);
         bb.sh = Some(ShCoefficients { buffer: out.coeffs, count: self.project.coefficient_count() as u32 });
-        // The hero's normal texture, imported read-only under its image's debug name.
-        let normal_map = self.hero.normal_map.as_ref().map(|(img, _)| {
+        // The hero's own textures, imported read-only under their images' debug names.
+        let t = &self.hero.textures;
+        let mut import = |img: &crate::memory::Image, name: &str| {
             let read = rendergraph::Access::SampledRead(rendergraph::Stage::Fragment);
-            let h = g.import_image("prt_hero_normal_map", img.desc.clone(), rendergraph::ImageImport { initial: Some(read), final_access: read, read_only: true });
+            let h = g.import_image(name, img.desc.clone(), rendergraph::ImageImport { initial: Some(read), final_access: read, read_only: true });
             bb.binds.push((h.id(), crate::seam::Bound::Image { image: img.image, view: img.view }));
             h
-        });
-        bb.hero = Some(self.hero.hero_draw(out.world, out.atlas, normal_map));
+        };
+        let normal_map = t.normal.as_ref().map(|n| import(&n.image, "prt_hero_normal_map"));
+        let base_color = t.base_color.as_ref().map(|(b, _)| import(&b.image, "prt_hero_base_color"));
+        bb.hero = Some(self.hero.hero_draw(out.world, out.atlas, [normal_map, base_color]));
     }
 
     fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {

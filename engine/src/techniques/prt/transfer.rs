@@ -15,7 +15,7 @@ use crate::geometry::SceneGeometry;
 use crate::sh::rotate::{orthonormalize, sh_rotation, Mat3};
 use crate::sh::window::RingingWindow;
 use ash::vk;
-use glam::{Mat3 as GMat3, Vec4};
+use glam::{Mat3 as GMat3, Vec3, Vec4};
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferDesc, BufferHandle, PassKind, Stage};
 use std::path::PathBuf;
@@ -52,9 +52,8 @@ pub struct PrtHero {
     pub sun_light: Option<usize>,
     /// Why the bake was (re)made, or `None` when the cached file was used.
     pub baked_because: Option<String>,
-    /// The hero's glTF normal texture (with its sampler), when it has one and is skinned only:
-    /// band 1 is then rotated per pixel to its normals instead of the procedural bump's.
-    pub normal_map: Option<(crate::memory::Image, vk::Sampler)>,
+    /// The hero's own glTF normal and base colour textures (`hero_textures`).
+    pub textures: super::hero_textures::HeroTextures,
 }
 
 /// The process's own cache root, set once by [`set_cache_root`].
@@ -121,8 +120,8 @@ impl PrtHero {
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let slots: Vec<SlotDesc> = (0..4).map(|b| SlotDesc { binding: b, ty: storage, stages: c }).collect();
         let transfer = ctx.compute_pipeline("prt.prt_transfer", whiteout_spirv::get("prt/prt_transfer.comp")?, &slots, std::mem::size_of::<TransferPush>() as u32)?;
-        let normal_map = hero_normal_map(ctx, scene, prt, geometry)?;
-        let lit = lit_pipeline(ctx, scene, prt, hdr_format, normal_map.is_some())?;
+        let textures = super::hero_textures::HeroTextures::load(ctx, scene, prt, geometry)?;
+        let lit = lit_pipeline(ctx, scene, prt, hdr_format, &textures)?;
         let mut parts = Vec::new();
         let mut first = 0usize;
         for (skinned, count) in part_sizes {
@@ -131,7 +130,7 @@ impl PrtHero {
             let baked = Buffer::with_data(ctx, "prt.baked", vk::BufferUsageFlags::STORAGE_BUFFER, &data)?;
             parts.push(HeroPart { skinned, vertex_count: count, baked });
         }
-        Ok(PrtHero { prt: prt.clone(), parts, transfer, lit, atlas_sampler: ctx.sampler(true)?, sun_light, baked_because, normal_map })
+        Ok(PrtHero { prt: prt.clone(), parts, transfer, lit, atlas_sampler: ctx.sampler(true)?, sun_light, baked_because, textures })
     }
 
     /// The hero's bake, from the cache or made now; with why it was (re)made.
@@ -153,10 +152,7 @@ impl PrtHero {
         ctx.release_pipeline(&self.transfer);
         ctx.release_pipeline(&self.lit);
         ctx.release_sampler(self.atlas_sampler);
-        if let Some((image, sampler)) = self.normal_map {
-            ctx.release_sampler(sampler);
-            image.destroy(ctx);
-        }
+        self.textures.destroy(ctx);
         for p in self.parts {
             p.baked.destroy(ctx);
         }
@@ -208,7 +204,7 @@ impl PrtHero {
 
     /// What `forward` needs to draw the hero through the PRT pipeline: each part's world
     /// transfer (`world`, in `parts` order) and the capture atlas.
-    pub fn hero_draw(&self, world: Vec<BufferHandle>, atlas: rendergraph::ImageHandle, normal_map: Option<rendergraph::ImageHandle>) -> crate::draw::HeroDraw {
+    pub fn hero_draw(&self, world: Vec<BufferHandle>, atlas: rendergraph::ImageHandle, [normal_map, base_color]: [Option<rendergraph::ImageHandle>; 2]) -> crate::draw::HeroDraw {
         let skip = self.sun_light.map_or(-1.0, |i| i as f32);
         crate::draw::HeroDraw {
             instance: self.prt.hero_instance,
@@ -218,7 +214,8 @@ impl PrtHero {
             atlas_sampler: self.atlas_sampler,
             knobs: Vec4::new(0.0, self.prt.l1_per_pixel as u32 as f32, skip, self.prt.bump),
             face: self.prt.face_size as f32,
-            normal_map: normal_map.zip(self.normal_map.as_ref().map(|(_, s)| *s)),
+            normal_map: normal_map.zip(self.textures.normal.as_ref().map(|t| t.sampler)),
+            base_color: base_color.zip(self.textures.base_color.as_ref().map(|(t, f)| (t.sampler, Vec3::from(*f)))).map(|(h, (s, f))| (h, s, f)),
         }
     }
 }
@@ -243,7 +240,8 @@ pub fn rotation_of(model: glam::Mat4) -> GMat3 {
     GMat3::from_cols_array_2d(&orthonormalize(cols).map(|c| c.map(|v| v as f32)))
 }
 
-fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format, normal_map: bool) -> Result<Pipeline> {
+fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format, textures: &super::hero_textures::HeroTextures) -> Result<Pipeline> {
+    let (normal_map, base_color) = (textures.normal.is_some(), textures.base_color.is_some());
     let shadowed = scene.shadow.is_some();
     let order = prt.order.to_string();
     let vert = ctx.compile_shader("prt/prt_lit.vert", &[("SH_ORDER", &order)])?;
@@ -253,6 +251,9 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format,
     }
     if normal_map {
         defines.push(("NORMAL_MAP", "1"));
+    }
+    if base_color {
+        defines.push(("BASE_COLOR", "1"));
     }
     let frag = if defines.is_empty() { whiteout_spirv::get("prt/prt_lit.frag")?.to_vec() } else { ctx.compile_shader("prt/prt_lit.frag", &defines)? };
     let (vf, f, v) = (vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, vk::ShaderStageFlags::FRAGMENT, vk::ShaderStageFlags::VERTEX);
@@ -270,30 +271,12 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format,
     if normal_map {
         slots.push(SlotDesc { binding: 7, ty: sampled, stages: f });
     }
+    if base_color {
+        slots.push(SlotDesc { binding: 8, ty: sampled, stages: f });
+    }
     let formats = [hdr_format];
     let desc = crate::draw::lit_desc(&vert, &frag, &formats, &slots);
     ctx.graphics_pipeline("prt.prt_lit", &desc)
-}
-
-/// The hero's normal texture: the first normal texture among the materials of its skinned
-/// nodes' primitives, decoded (the file is read again with its images) and uploaded with its
-/// mips and its glTF sampler. `None` for a hero with a static part (its vertices carry the
-/// light-map UV set, not TEXCOORD_0), without a normal texture, or on the null device.
-fn hero_normal_map(ctx: &Context, scene: &Scene, prt: &Prt, geometry: &SceneGeometry) -> Result<Option<(crate::memory::Image, vk::Sampler)>> {
-    let crate::scene::MeshSource::Gltf(path) = &scene.meshes[prt.hero_mesh].source else { return Ok(None) };
-    let (Some(&k), false) = (geometry.skinned_of_mesh(prt.hero_mesh).first(), geometry.hero_static.as_ref().is_some_and(|d| !d.indices.is_empty())) else {
-        return Ok(None);
-    };
-    // The file as the geometry loaded it says whether there is a normal texture; only then is it
-    // read again, with its images.
-    let g = geometry.gltf_of_skinned(k);
-    let skinned_materials = g.nodes.iter().filter(|n| n.skin.is_some()).filter_map(|n| n.mesh).flat_map(|m| g.meshes[m].primitives.iter().filter_map(|p| p.material));
-    let Some(t) = skinned_materials.filter_map(|m| g.materials[m].normal_texture).find(|t| t.uv_set == 0) else { return Ok(None) };
-    let g = crate::assets::load_gltf_with(path, &crate::assets::LoadOptions { skip_images: false, ..Default::default() })?;
-    let img = &g.images[t.image];
-    let image = crate::memory::Image::upload_mipmapped(ctx, "prt_hero_normal_map", vk::Format::R8G8B8A8_UNORM, img.width, img.height, &img.rgba8)?;
-    let sampler = crate::geometry::textured::sampler(ctx, &t.sampler, image.desc.mip_levels, scene.texture_filtering)?;
-    Ok(Some((image, sampler)))
 }
 
 /// The f64 twin of `prt_transfer.comp` for one vertex: the baked transfer (order²) and
