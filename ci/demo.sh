@@ -7,9 +7,9 @@ bash ci/setup.sh
 cargo build --release --quiet -p whiteout
 bin="$CARGO_TARGET_DIR/release/whiteout"
 if [ -n "${DISPLAY:-}" ]; then
-  exec "$bin" run --scene "${SCENE:-smoke}" "$@"
+  exec "$bin" run --scene "${SCENE:-whiteout}" "$@"
 else
   echo "no DISPLAY: capturing headless into ./out" >&2
   [ "$#" -gt 0 ] || set -- --frames 30
-  exec "$bin" capture --scene "${SCENE:-smoke}" --out out "$@"
+  exec "$bin" capture --scene "${SCENE:-whiteout}" --out out "$@"
 fi

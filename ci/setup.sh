@@ -14,7 +14,7 @@ SHADERC_LIB="$CACHE/shaderc/lib/libshaderc_combined.a"
 PKGS=(mesa-vulkan-drivers libvulkan1 libvulkan-dev vulkan-tools vulkan-validationlayers
       glslang-tools glslang-dev spirv-tools xvfb graphviz g++ dpkg-dev imagemagick
       renderdoc gfxreconstruct pkg-config spirv-headers cmake python3
-      assimp-testmodels assimp-utils blender-data fonts-dejavu-core)
+      assimp-testmodels assimp-utils blender-data fonts-dejavu-core xdotool openbox)
 
 log() { echo "[setup] $*" >&2; }
 

@@ -322,6 +322,15 @@ fn window_runs_under_xvfb_with_zero_validation_messages() {
     assert!(s["swapchain_recreations"].as_u64().unwrap() >= 3, "resizes did not re-create the swapchain: {s}");
     // Two window sizes alternate, so the plan cache compiles exactly two graph shapes.
     assert_eq!(s["graph_compiles"], 2, "the plan cache did not serve repeated sizes: {s}");
+    // The frame time: in the title (median of the last 60 frames) and in the stats.
+    let (median, p90) = (s["frame_ms"]["median"].as_f64().unwrap(), s["frame_ms"]["p90"].as_f64().unwrap());
+    assert!(median > 0.0 && p90 >= median, "frame_ms {s}");
+    let title = s["title"].as_str().unwrap();
+    assert!(title.starts_with("Whiteout — smoke — ") && title.ends_with(" fps)") && title.contains(" ms ("), "title {title:?}");
+    for p in ["forward", "tonemap"] {
+        assert!(s["pass_gpu_ms"][p].as_f64().is_some_and(|t| t >= 0.0), "no GPU time for {p}: {s}");
+    }
+    assert!(s["pass_gpu_ms_note"].as_str().is_some(), "{s}");
     let img = whiteout_ci::load_png(&shot).unwrap();
     assert!(img.width > 0 && img.data.iter().any(|&b| b > 150), "screenshot is blank");
 }
@@ -762,4 +771,41 @@ fn bench_accuracy_stays_within_the_readme_bands() {
         let err: f64 = row[2].parse().unwrap();
         assert!(low <= err && err <= high, "{knob} {value}: error {err} outside the README's band [{low}, {high}] (figure {figure})");
     }
+}
+
+/// A user's window session under a window manager (openbox), driven by xdotool
+/// (`ci/window-sequence.sh`): resizes, minimize and restore, 20 rapid resizes, Escape. No
+/// validation message, no crash, a swapchain re-creation at most once per size change (plus
+/// the first and the restore), and a minimized window that sleeps instead of spinning.
+#[test]
+fn a_window_session_with_resizes_and_minimize_stays_clean_and_idle_when_minimized() {
+    for tool in ["xvfb-run", "xdotool", "openbox"] {
+        if !have(tool) {
+            assert!(std::env::var_os("CI").is_none(), "{tool} is missing in CI");
+            eprintln!("skipping: {tool} not installed");
+            return;
+        }
+    }
+    let _turn = xvfb_turn();
+    let dir = scratch("window-session");
+    std::fs::create_dir_all(&dir).unwrap();
+    let stats = dir.join("run.json");
+    let o = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1024x768x24", "bash"])
+        .arg(repo().join("ci/window-sequence.sh"))
+        .arg(env!("CARGO_BIN_EXE_whiteout"))
+        .arg(&stats)
+        .env("WHITEOUT_VALIDATION", "1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "the session failed: {}", stderr(&o));
+    let changes: u64 = String::from_utf8_lossy(&o.stdout).trim().parse().expect("the script prints its size changes");
+    let s = read_json(&stats);
+    assert_eq!((s["validation_errors"].as_u64(), s["validation_warnings"].as_u64()), (Some(0), Some(0)), "{s}");
+    let made = s["swapchain_recreations"].as_u64().unwrap();
+    // The first swapchain, one per size change, and at most two for minimize and restore.
+    assert!(made >= 2 && made <= 1 + changes + 2, "{made} swapchains for {changes} size changes: {s}");
+    let (wakeups, minimized) = (s["minimized_wakeups"].as_f64().unwrap(), s["minimized_s"].as_f64().unwrap());
+    assert!(minimized > 1.5, "the window was never seen minimized for long: {s}");
+    assert!(wakeups / minimized <= 15.0, "minimized, the loop woke {wakeups} times in {minimized:.1} s: {s}");
 }

@@ -9,6 +9,7 @@ pub mod display;
 pub mod draw;
 pub mod error;
 pub mod frame;
+pub mod frame_clock;
 pub mod frame_state;
 pub mod geometry;
 pub mod lighting;

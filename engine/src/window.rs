@@ -1,6 +1,7 @@
 //! `whiteout run`: a winit window with a FIFO swapchain. Survives resize, minimize and
 //! out-of-date/suboptimal swapchains; quits on Esc or close. `--frames N --screenshot FILE`
-//! makes it unattended.
+//! makes it unattended. The title shows the frame time (the median of the last 60 frames); a
+//! minimized window waits for events instead of polling.
 #![deny(unsafe_code)]
 use crate::capture::{write_png, CapturedFrame};
 use crate::context::{Acquired, Context, ContextDesc, Surface, Swapchain};
@@ -15,7 +16,7 @@ use rendergraph::PlanCache;
 use std::path::PathBuf;
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, KeyEvent, WindowEvent};
-use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
@@ -49,6 +50,9 @@ pub struct RunOptions {
 /// Frames between two looks at the scene file (a stat call each).
 const RELOAD_POLL_FRAMES: u32 = 15;
 
+/// How often a minimized window wakes up to look at its size.
+const MINIMIZED_POLL: std::time::Duration = std::time::Duration::from_millis(100);
+
 /// What a run did.
 #[derive(Clone, Debug, Default)]
 pub struct RunReport {
@@ -64,6 +68,13 @@ pub struct RunReport {
     pub device: String,
     /// Which wrinkle-weight path ran (`gs`, `compute`), when the scene has cloth.
     pub wrinkle_path: Option<String>,
+    /// Frame intervals and the passes' GPU times.
+    pub clock: crate::frame_clock::FrameClock,
+    /// Event-loop wake-ups while the window was minimized, and the time between them (s).
+    pub minimized_wakeups: u32,
+    pub minimized_s: f64,
+    /// The window title last shown (with the frame time).
+    pub title: String,
 }
 
 struct Live {
@@ -78,6 +89,10 @@ struct Live {
     readback: Vec<Buffer>,
     /// The slot of the last submitted frame.
     last_slot: Option<usize>,
+    /// Per slot: whether it holds a submitted frame whose timestamps were not read yet.
+    timed: Vec<bool>,
+    /// The last wake-up while minimized (to measure how long it was).
+    minimized_wakeup: Option<std::time::Instant>,
     plans: PlanCache,
     watcher: Option<SceneWatcher>,
     stale: bool,
@@ -176,7 +191,7 @@ impl App {
         }
         self.report.device = ctx.device_name.clone();
         self.report.wrinkle_path = wrinkle_path(&objects);
-        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), stale: true, window });
+        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, timed: Vec::new(), minimized_wakeup: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), stale: true, window });
         Ok(())
     }
 
@@ -188,6 +203,7 @@ impl App {
         live.renderers.drain(..).for_each(|r| r.destroy(ctx));
         live.readback.drain(..).for_each(|b| b.destroy(ctx));
         live.last_slot = None;
+        live.timed = vec![false; live.acquire.len()];
         let surface = live.surface.as_ref().ok_or_else(|| EngineError::Window("surface lost".into()))?;
         let sc = ctx.swapchain(surface, size.width, size.height, live.swapchain.take())?;
         let (w, h) = (sc.extent.width, sc.extent.height);
@@ -247,7 +263,7 @@ impl App {
         self.hot_reload()?;
         let Some(live) = self.live.as_mut() else { return Ok(false) };
         let size = live.window.inner_size();
-        if size.width == 0 || size.height == 0 {
+        if size.width == 0 || size.height == 0 || live.window.is_minimized() == Some(true) {
             return Ok(false); // minimized
         }
         if live.stale || live.swapchain.as_ref().is_some_and(|s| s.extent.width != size.width || s.extent.height != size.height) {
@@ -258,6 +274,11 @@ impl App {
         let ctx = &live.ctx;
         // Slot k's previous frame must be done before its buffers and semaphore are reused.
         ctx.wait_frame(&r.slot)?;
+        if live.timed.get(k).copied().unwrap_or(false) {
+            r.executor.read_pass_ms(&ctx.gpu()).map_err(crate::error::exec_err)?;
+            self.report.clock.record_passes(r.executor.pass_names(), r.executor.pass_ms());
+            live.timed[k] = false;
+        }
         let index = match ctx.acquire(sc, live.acquire[k])? {
             Acquired::OutOfDate => {
                 live.stale = true;
@@ -288,8 +309,16 @@ impl App {
         let wait_stage = r.outputs.swapchain.map_or(vk::PipelineStageFlags2::ALL_COMMANDS, |id| r.executor.plan().wait_stage(id));
         ctx.submit_frame(&r.slot, Some((live.acquire[k], wait_stage)), Some(sc.render_done[index as usize]))?;
         live.last_slot = Some(k);
+        if let Some(t) = live.timed.get_mut(k) {
+            *t = true;
+        }
         live.stale |= ctx.present(sc, index)?;
         self.report.frames += 1;
+        self.report.clock.tick(std::time::Instant::now());
+        if self.report.frames.is_multiple_of(30) {
+            self.report.title = self.report.clock.title(&self.opts.scene.name);
+            live.window.set_title(&self.report.title);
+        }
         if self.report.frames == 1 {
             eprintln!("running {} on {} ({}x{}); Esc or closing the window quits", self.opts.scene.name, ctx.device_name, sc.extent.width, sc.extent.height);
         }
@@ -382,9 +411,22 @@ impl ApplicationHandler for App {
         }
     }
 
-    fn about_to_wait(&mut self, _el: &ActiveEventLoop) {
-        if let Some(l) = self.live.as_ref() {
-            l.window.request_redraw();
+    fn about_to_wait(&mut self, el: &ActiveEventLoop) {
+        let Some(l) = self.live.as_mut() else { return };
+        let size = l.window.inner_size();
+        // Minimized (zero-sized or occluded to nothing): sleep until an event or a tenth of a
+        // second, instead of asking for redraws that draw nothing.
+        if size.width == 0 || size.height == 0 || l.window.is_minimized() == Some(true) {
+            let now = std::time::Instant::now();
+            if let Some(prev) = l.minimized_wakeup.replace(now) {
+                self.report.minimized_s += (now - prev).as_secs_f64();
+            }
+            self.report.minimized_wakeups += 1;
+            el.set_control_flow(ControlFlow::WaitUntil(now + MINIMIZED_POLL));
+            return;
         }
+        l.minimized_wakeup = None;
+        el.set_control_flow(ControlFlow::Poll);
+        l.window.request_redraw();
     }
 }

@@ -241,6 +241,12 @@ impl<F> Executor<F> {
         Ok(&self.pass_ms)
     }
 
+    /// The passes' times as [`Self::read_pass_ms`] last read them (zeros before), in
+    /// [`Self::pass_names`] order.
+    pub fn pass_ms(&self) -> &[f64] {
+        &self.pass_ms
+    }
+
     /// Names of the live passes, in execution order (matches [`Self::read_pass_ms`]).
     pub fn pass_names(&self) -> &[String] {
         &self.names
