@@ -99,12 +99,16 @@ pub struct BenchArgs {
 
 #[derive(Args, Debug)]
 pub struct TonemapArgs {
-    /// The HDR image (linear, scene-referred EXR).
+    /// The HDR images (linear, scene-referred EXR): one, or several with --out-dir (one
+    /// Vulkan start-up for them all).
+    #[arg(long, num_args = 1.., required = true)]
+    pub input: Vec<PathBuf>,
+    /// The PNG to write (sRGB, same size), for a single input.
+    #[arg(long, conflicts_with = "out_dir", required_unless_present = "out_dir")]
+    pub output: Option<PathBuf>,
+    /// Writes DIR/<input stem>.png for each input.
     #[arg(long)]
-    pub input: PathBuf,
-    /// The PNG to write (sRGB, same size).
-    #[arg(long)]
-    pub output: PathBuf,
+    pub out_dir: Option<PathBuf>,
     /// ward, curve or ward+curve.
     #[arg(long, default_value = "ward+curve")]
     pub operator: String,

@@ -1,8 +1,11 @@
-//! `whiteout tonemap`: the tone map's GPU passes on one EXR, taken as the resolved HDR image
-//! (design.md). Writes a PNG of the same size; `--json` prints the histogram and the map
-//! (conventions.md, `whiteout tonemap --json`).
+//! `whiteout tonemap`: the tone map's GPU passes on EXRs, each taken as the resolved HDR image
+//! (design.md). Writes a PNG of the same size per input (`--output` for one, `--out-dir` for
+//! several, one Vulkan start-up for all); `--json` prints the histogram and the map per image,
+//! one line each (conventions.md, `whiteout tonemap --json`).
 use crate::cli::TonemapArgs;
 use anyhow::{bail, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
 use ash::vk;
 use whiteout_engine::assets::load_exr_rgb;
 use whiteout_engine::capture::{write_png_atomically, CapturedFrame};
@@ -32,44 +35,120 @@ fn shot(a: &TonemapArgs) -> Result<ShotTone> {
     Ok(s)
 }
 
+/// Each input and the PNG it is written to: `--output` for one input, or
+/// `--out-dir/<input stem>.png` for each.
+fn jobs(a: &TonemapArgs) -> Result<Vec<(PathBuf, PathBuf)>> {
+    let jobs: Vec<(PathBuf, PathBuf)> = match (&a.output, &a.out_dir) {
+        (Some(out), None) => {
+            if a.input.len() != 1 {
+                bail!("--output names one PNG but {} inputs were given; use --out-dir DIR for several", a.input.len());
+            }
+            if out.extension().is_none_or(|e| !e.eq_ignore_ascii_case("png")) {
+                bail!("{}: --output must name a .png file", out.display());
+            }
+            vec![(a.input[0].clone(), out.clone())]
+        }
+        (None, Some(dir)) => {
+            if !dir.is_dir() {
+                bail!("{}: --out-dir must be an existing directory", dir.display());
+            }
+            let mut v: Vec<(PathBuf, PathBuf)> = Vec::new();
+            for i in &a.input {
+                let stem = i.file_stem().ok_or_else(|| anyhow::anyhow!("{}: an input needs a file name", i.display()))?;
+                let out = dir.join(stem).with_extension("png");
+                if let Some((other, _)) = v.iter().find(|(_, o)| *o == out) {
+                    bail!("{} and {} would both be written to {}", other.display(), i.display(), out.display());
+                }
+                v.push((i.clone(), out));
+            }
+            v
+        }
+        _ => bail!("give either --output FILE.png (one input) or --out-dir DIR"),
+    };
+    Ok(jobs)
+}
+
+/// A loaded input: its pixels as RGBA and its count of non-finite pixels.
+struct Input {
+    width: u32,
+    height: u32,
+    rgba: Vec<[f32; 4]>,
+    nonfinite: usize,
+}
+
+fn load(path: &Path) -> Result<Input> {
+    let img = load_exr_rgb(path)?;
+    if img.width > MAX_SIDE || img.height > MAX_SIDE || img.width == 0 || img.height == 0 {
+        bail!("{}: {}x{} pixels; the tone map takes 1..={MAX_SIDE} per side", path.display(), img.width, img.height);
+    }
+    let rgba = img.data.iter().map(|p| [p[0], p[1], p[2], 1.0]).collect();
+    Ok(Input { width: img.width as u32, height: img.height as u32, rgba, nonfinite: img.nonfinite })
+}
+
+/// The tone map's passes on one image, in a runner made for its size.
+fn tone_map(ctx: &Context, tone: &Tonemap, input: &Input, overlay: bool) -> Result<ToneRun> {
+    let (w, h) = (input.width, input.height);
+    let format = vk::Format::R32G32B32A32_SFLOAT;
+    let image = upload_rgba(ctx, w, h, format, &input.rgba)?;
+    let opts = RunnerOptions { overlay, histogram: true, ..Default::default() };
+    let runner = ToneRunner::new(ctx, tone, w, h, format, opts);
+    let run = runner.and_then(|mut runner| {
+        let params = FrameParams { width: w, height: h, reset: true, ..Default::default() };
+        let run = runner.run(ctx, &image, &params);
+        runner.destroy(ctx);
+        run
+    });
+    image.destroy(ctx);
+    Ok(run?)
+}
+
 pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     let layout = BinLayout { bins: a.bins, log2_min: a.log2_min, log2_max: a.log2_max };
     layout.validate().map_err(|e| anyhow::anyhow!("--bins/--log2-min/--log2-max: {e}"))?;
     let path = HistogramPath::parse(&a.histogram).map_err(|e| anyhow::anyhow!("--histogram: {e}"))?;
     let s = shot(&a)?;
-    if a.output.extension().is_none_or(|e| !e.eq_ignore_ascii_case("png")) {
-        bail!("{}: --output must name a .png file", a.output.display());
-    }
-    let img = load_exr_rgb(&a.input)?;
-    if img.width > MAX_SIDE || img.height > MAX_SIDE || img.width == 0 || img.height == 0 {
-        bail!("{}: {}x{} pixels; the tone map takes 1..={MAX_SIDE} per side", a.input.display(), img.width, img.height);
-    }
-    let (w, h) = (img.width as u32, img.height as u32);
-    let rgba: Vec<[f32; 4]> = img.data.iter().map(|p| [p[0], p[1], p[2], 1.0]).collect();
+    let jobs = jobs(&a)?;
+    // A single input is read before Vulkan starts, so a bad file costs no start-up.
+    let mut first = Some(load(&jobs[0].0)?);
     let ctx = Context::new(&ContextDesc::from_env(a.device.clone()))?;
     let tone = Tonemap::with_layout(&ctx, layout, path, vec![s])?;
-    let run = (|| {
-        let format = vk::Format::R32G32B32A32_SFLOAT;
-        let image = upload_rgba(&ctx, w, h, format, &rgba)?;
-        let opts = RunnerOptions { overlay: a.overlay, histogram: true, ..Default::default() };
-        let mut runner = ToneRunner::new(&ctx, &tone, w, h, format, opts)?;
-        let params = FrameParams { width: w, height: h, reset: true, ..Default::default() };
-        let run = runner.run(&ctx, &image, &params);
-        runner.destroy(&ctx);
-        image.destroy(&ctx);
-        run
-    })();
-    tone.destroy(&ctx);
-    let run = run?;
-    let device = ctx.device_name.clone();
-    crate::commands::finish_validated(ctx)?;
-    let report = a.json.then(|| json(&a, &layout, &s, &run, img.nonfinite));
-    write_png_atomically(&a.output, &CapturedFrame { width: w, height: h, ldr: run.ldr, hdr: Vec::new() })?;
-    if let Some(report) = report {
-        println!("{report}");
+    let bar = progress(jobs.len());
+    let mut done = Ok(());
+    for (input, output) in &jobs {
+        let step = first.take().map_or_else(|| load(input), Ok).and_then(|img| {
+            let run = tone_map(&ctx, &tone, &img, a.overlay)?;
+            // A frame the layers complained about is not written.
+            let c = ctx.validation_counts();
+            if ctx.validation && c.errors + c.warnings > 0 {
+                bail!("{}: validation reported {} errors and {} warnings", input.display(), c.errors, c.warnings);
+            }
+            write_png_atomically(output, &CapturedFrame { width: img.width, height: img.height, ldr: run.ldr.clone(), hdr: Vec::new() })?;
+            if a.json {
+                println!("{}", json(&a, &layout, &s, &run, img.nonfinite, a.out_dir.is_some().then_some(input.as_path())));
+            }
+            bar.suspend(|| eprintln!("tone-mapped {} ({}x{}, {}) into {} on {}", input.display(), img.width, img.height, a.operator, output.display(), ctx.device_name));
+            Ok(())
+        });
+        bar.inc(1);
+        if let Err(e) = step {
+            done = Err(e);
+            break;
+        }
     }
-    eprintln!("tone-mapped {} ({w}x{h}, {}) into {} on {}", a.input.display(), a.operator, a.output.display(), device);
-    Ok(())
+    bar.finish_and_clear();
+    tone.destroy(&ctx);
+    crate::commands::finish_validated(ctx)?;
+    done
+}
+
+/// A bar over the images on stderr, for more than one image; hidden when stderr is not a
+/// terminal (its lines still print).
+fn progress(n: usize) -> ProgressBar {
+    let bar = if n > 1 { ProgressBar::new(n as u64) } else { ProgressBar::hidden() };
+    if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} images, {elapsed} (eta {eta})") {
+        bar.set_style(style);
+    }
+    bar
 }
 
 /// The largest ratio of the final Ward map's slope to its ceiling over occupied bins, by the
@@ -85,7 +164,7 @@ fn ceiling_excess(layout: &BinLayout, s: &ShotTone, run: &ToneRun) -> Option<f64
 /// The JSON of conventions.md. `lut` and `exposure` describe the operator's whole map (Ward's
 /// LUT, then the curve where the operator has one), evaluated with the f64 twin from the
 /// GPU's Ward state.
-fn json(a: &TonemapArgs, layout: &BinLayout, s: &ShotTone, run: &ToneRun, nonfinite: usize) -> String {
+fn json(a: &TonemapArgs, layout: &BinLayout, s: &ShotTone, run: &ToneRun, nonfinite: usize, input: Option<&Path>) -> String {
     let ward_lut: Vec<f64> = run.state.lut.iter().map(|&v| v as f64).collect();
     let curve = &s.curve;
     let ev = s.exposure_scale as f64;
@@ -97,7 +176,7 @@ fn json(a: &TonemapArgs, layout: &BinLayout, s: &ShotTone, run: &ToneRun, nonfin
     let lut: Vec<f64> = (1..=layout.bins as usize).map(|k| map(layout.centre_log2(k).exp2())).collect();
     let avg = (run.state.log2_average as f64).exp2();
     let exposure = if run.counts.iter().skip(1).any(|&c| c > 0) { map(avg) / avg } else { run.state.exposure as f64 };
-    serde_json::json!({
+    let mut j = serde_json::json!({
         "operator": a.operator,
         "bins": layout.bins,
         "log2_min": layout.log2_min,
@@ -111,6 +190,10 @@ fn json(a: &TonemapArgs, layout: &BinLayout, s: &ShotTone, run: &ToneRun, nonfin
         "ceiling_excess": ceiling_excess(layout, s, run),
         "exposure": exposure,
         "lut": lut,
-    })
-    .to_string()
+    });
+    // Batch lines say which image they describe.
+    if let Some(i) = input {
+        j["input"] = serde_json::json!(i.display().to_string());
+    }
+    j.to_string()
 }

@@ -700,12 +700,44 @@ fn tonemap_command_rejects_bad_input_with_one_line_and_writes_nothing() {
         (&["tonemap", "--input", SUNRISE, "--output", out, "--bins", "0"], "bins"),
         (&["tonemap", "--input", SUNRISE, "--output", out, "--log2-min", "5", "--log2-max", "1"], "log2_min < log2_max"),
         (&["tonemap", "--input", SUNRISE, "--output", jpg.to_str().unwrap()], ".png"),
+        (&["tonemap", "--input", SUNRISE, SUNRISE, "--output", out], "--out-dir"),
+        (&["tonemap", "--input", SUNRISE, "--output", out, "--out-dir", dir.to_str().unwrap()], "--out-dir"),
+        (&["tonemap", "--input", SUNRISE, "/elsewhere/sunrise.exr", "--out-dir", dir.to_str().unwrap()], "would both be written"),
+        (&["tonemap", "--input", SUNRISE, "--out-dir", "/nonexistent-dir"], "nonexistent-dir"),
+        (&["tonemap", "--input", SUNRISE], "--output"),
     ];
     for (args, needle) in cases {
         let o = run(args);
         assert_clean_failure(&o, needle);
         assert_eq!(stderr(&o).trim().lines().count(), 1, "one line: {}", stderr(&o));
         assert!(!png.exists() && !dir.join("out.png.partial").exists(), "{args:?} wrote output");
+    }
+}
+
+/// Batch `tonemap` over Blender's 8 skies in one process writes DIR/<stem>.png for each, byte
+/// for byte what one process per image writes, and one JSON line per image naming its input.
+#[test]
+fn batch_tonemap_matches_single_image_tonemap_bit_for_bit() {
+    let skies = ["city", "courtyard", "forest", "interior", "night", "studio", "sunrise", "sunset"].map(|n| format!("/usr/share/blender/datafiles/studiolights/world/{n}.exr"));
+    let dir = scratch("tonemap-batch");
+    let (batch, single) = (dir.join("batch"), dir.join("single"));
+    for d in [&batch, &single] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    let mut args = vec!["tonemap", "--json", "--out-dir", batch.to_str().unwrap(), "--input"];
+    args.extend(skies.iter().map(String::as_str));
+    let o = run(&args);
+    assert!(o.status.success(), "batch: {}", stderr(&o));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), skies.len(), "one JSON line per image");
+    for (sky, line) in skies.iter().zip(&lines) {
+        assert_eq!(line["input"].as_str(), Some(sky.as_str()));
+        let stem = Path::new(sky).file_stem().unwrap().to_str().unwrap();
+        let one = single.join(format!("{stem}.png"));
+        let o = run(&["tonemap", "--input", sky, "--output", one.to_str().unwrap()]);
+        assert!(o.status.success(), "{sky}: {}", stderr(&o));
+        let (a, b) = (std::fs::read(batch.join(format!("{stem}.png"))).unwrap(), std::fs::read(&one).unwrap());
+        assert!(a == b, "{stem}: the batch PNG differs from the single-image one");
     }
 }
 

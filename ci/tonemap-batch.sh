@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Wall time of `whiteout tonemap` over Blender's 8 skies in one process, against
+# `pfsinexr | pfstmo_reinhard02 | pfsout` over the same 8, alternating, in one run of this script
+# (README "Batch tone mapping"). Not a test: a measurement. Validation is off.
+# Usage: bash ci/tonemap-batch.sh [REPEATS]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+. ci/env.sh
+export WHITEOUT_VALIDATION=0
+repeats="${1:-3}"
+for p in pfstools pfstmo; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$p" >&2
+done
+cargo build -q --release -p whiteout
+bin="$CARGO_TARGET_DIR/release/whiteout"
+skies=(/usr/share/blender/datafiles/studiolights/world/*.exr)
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+now() { date +%s.%N; }
+echo "run,whiteout_s,pfstmo_reinhard02_s,ratio"
+for r in $(seq 1 "$repeats"); do
+  a=$(now)
+  "$bin" tonemap --out-dir "$out" --input "${skies[@]}" 2>/dev/null
+  b=$(now)
+  for f in "${skies[@]}"; do
+    pfsinexr "$f" 2>/dev/null | pfstmo_reinhard02 | pfsout "$out/pfs-$(basename "$f" .exr).png"
+  done
+  c=$(now)
+  awk -v r="$r" -v a="$a" -v b="$b" -v c="$c" 'BEGIN { printf "%s,%.2f,%.2f,%.2f\n", r, b - a, c - b, (b - a) / (c - b) }'
+done
