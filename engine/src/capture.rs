@@ -221,7 +221,7 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &m
 
 /// The scene colour's readback as half floats (a float32 scene colour is rounded: captures
 /// write linear half EXRs).
-fn decode_hdr(bytes: &[u8], colour: crate::scene::SceneColour) -> Vec<f16> {
+pub fn decode_hdr(bytes: &[u8], colour: crate::scene::SceneColour) -> Vec<f16> {
     match colour {
         crate::scene::SceneColour::Fp16 => bytes.chunks_exact(2).map(|b| f16::from_le_bytes([b[0], b[1]])).collect(),
         crate::scene::SceneColour::Fp32 => bytes.chunks_exact(4).map(|b| f16::from_f32(f32::from_le_bytes([b[0], b[1], b[2], b[3]]))).collect(),

@@ -1,0 +1,95 @@
+//! The soak: 1,000 frames of the `whiteout` showcase at 320×180 under the Khronos validation
+//! layers with synchronization validation. After warm-up gpu-allocator's live allocations stay
+//! flat, no message is raised (during the frames or while the device is destroyed), and the
+//! final frame holds no non-finite pixel. Resident memory is sampled and printed; its
+//! flatness is a test of its own, ignored while it fails (README "Not yet": about 2 MB a frame
+//! on lavapipe, outside Rust's heap, from the particles technique).
+mod support;
+use gpu_allocator::MemoryLocation;
+use whiteout_engine::capture::{decode_hdr, CapturedFrame};
+use whiteout_engine::context::{Context, ContextDesc};
+use whiteout_engine::frame::{FrameParams, Target, LDR_BYTES};
+use whiteout_engine::memory::Buffer;
+use whiteout_engine::renderer::{Renderer, SceneObjects};
+
+/// Frames before the baseline: every per-slot buffer, pipeline cache entry and the layers' own
+/// per-command-buffer state exist by then.
+const WARM: u32 = 100;
+
+/// Resident set size, bytes (`/proc/self/statm`'s second field, in pages).
+fn rss() -> u64 {
+    let statm = std::fs::read_to_string("/proc/self/statm").unwrap();
+    let pages: u64 = statm.split_whitespace().nth(1).unwrap().parse().unwrap();
+    pages * 4096
+}
+
+/// (frame, RSS bytes, GPU allocations) after warm-up, half-way and at the end.
+type Samples = Vec<(u32, u64, usize)>;
+
+/// `frames` frames of whiteout under validation, checked for messages, GPU allocations and
+/// the last frame's finiteness; returns the samples.
+fn soak(frames: u32) -> Samples {
+    let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
+    assert!(ctx.validation, "the soak runs under validation");
+    let (dir, _) = support::built_in_scenes();
+    let scene = whiteout_engine::scene::Scene::load(&dir.join("whiteout.toml")).unwrap();
+    let (w, h) = (320u32, 180u32);
+    let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
+    let mut r = Renderer::new(&ctx, &objects, Target::Capture, Default::default(), (w, h), &mut rendergraph::PlanCache::new()).unwrap();
+    let (usage, loc) = (ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu);
+    let ldr = Buffer::new(&ctx, "ldr", (w * h) as u64 * LDR_BYTES, usage, loc).unwrap();
+    let hdr = Buffer::new(&ctx, "hdr", (w * h) as u64 * whiteout_engine::color::bytes(scene.scene_colour), usage, loc).unwrap();
+    let sh = r.outputs.sh_readback.map(|(_, size)| Buffer::new(&ctx, "sh", size, usage, loc).unwrap());
+    r.executor.bind_buffer(r.outputs.ldr_readback.unwrap(), ldr.buffer);
+    r.executor.bind_buffer(r.outputs.hdr_readback.unwrap(), hdr.buffer);
+    if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &sh) {
+        r.executor.bind_buffer(id, b.buffer);
+    }
+    let allocations = |ctx: &Context| ctx.allocator().generate_report().allocations.len();
+    let length: f64 = scene.shots.iter().map(|s| s.duration as f64).sum();
+    let mut prev: Option<FrameParams> = None;
+    let mut samples = Vec::new();
+    for k in 0..frames {
+        // The showcase's shots, looped: every shot and cut is visited.
+        let t = (k as f64 / 30.0) % length.max(1.0 / 30.0);
+        let params = FrameParams::at(&scene, t, w, h, prev.as_ref());
+        prev = Some(params);
+        ctx.begin_frame(&r.slot).unwrap();
+        let state = objects.prepare_frame(&params).unwrap();
+        r.record(&ctx, &state).unwrap();
+        ctx.submit_frame(&r.slot, None, None).unwrap();
+        ctx.wait_frame(&r.slot).unwrap();
+        if k + 1 == WARM || k + 1 == (WARM + frames) / 2 || k + 1 == frames {
+            samples.push((k + 1, rss(), allocations(&ctx)));
+        }
+    }
+    let frame = CapturedFrame { width: w, height: h, ldr: ldr.read_bytes().unwrap(), hdr: decode_hdr(&hdr.read_bytes().unwrap(), scene.scene_colour) };
+    eprintln!("soak (frame, RSS bytes, GPU allocations): {samples:?}");
+    let counts = ctx.validation_counts();
+    assert_eq!((counts.errors, counts.warnings), (0, 0), "{:#?}", ctx.validation_messages());
+    assert_eq!(frame.nonfinite_pixels(), 0, "non-finite pixels in the last frame");
+    let [(_, _, gpu_warm), (_, _, gpu_mid), (_, _, gpu_end)] = samples[..] else { unreachable!() };
+    assert!(gpu_warm == gpu_mid && gpu_mid == gpu_end, "GPU allocations grew after warm-up: {samples:?}");
+    drop((ldr, hdr, sh, r));
+    objects.destroy(&ctx);
+    support::finish_clean(ctx);
+    samples
+}
+
+#[test]
+fn a_thousand_whiteout_frames_stay_clean_finite_and_allocate_no_gpu_memory() {
+    soak(1000);
+}
+
+/// Resident memory after warm-up: flat means the second half grows no more than one page per
+/// frame (4 KiB × frames: a leak of any per-frame object larger than a page would exceed it).
+/// Fails today by about 2 MB a frame (README "Not yet"), so it is ignored until fixed; run it
+/// with `cargo test --release --test soak -- --ignored`.
+#[test]
+#[ignore = "resident memory grows ~2 MB/frame on lavapipe in the particles technique (README, Not yet)"]
+fn resident_memory_stays_flat_after_warm_up() {
+    let samples = soak(300);
+    let [(_, _, _), (mid_frame, rss_mid, _), (end_frame, rss_end, _)] = samples[..] else { unreachable!() };
+    let allowed = 4096 * u64::from(end_frame - mid_frame);
+    assert!(rss_end.saturating_sub(rss_mid) <= allowed, "resident memory grew after warm-up: {samples:?}");
+}
