@@ -13,7 +13,7 @@ use whiteout_engine::techniques::prt::sh_project::{sh_project_f64, validate};
 
 pub fn sh_cmd(a: ShArgs) -> Result<()> {
     validate(a.order, a.face_size).map_err(|e| anyhow::anyhow!("--order/--face-size: {e}"))?;
-    let img = load_exr_rgb(&a.env)?;
+    let img = load_exr_rgb(&a.env)?.require_a_finite_pixel()?;
     if img.width < 2 || img.height < 1 {
         bail!("{}: {}x{} pixels; an equirectangular map needs at least 2x1", a.env.display(), img.width, img.height);
     }

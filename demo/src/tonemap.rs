@@ -77,7 +77,7 @@ struct Input {
 }
 
 fn load(path: &Path) -> Result<Input> {
-    let img = load_exr_rgb(path)?;
+    let img = load_exr_rgb(path)?.require_a_finite_pixel()?;
     if img.width > MAX_SIDE || img.height > MAX_SIDE || img.width == 0 || img.height == 0 {
         bail!("{}: {}x{} pixels; the tone map takes 1..={MAX_SIDE} per side", path.display(), img.width, img.height);
     }

@@ -4,7 +4,7 @@
 #![deny(unsafe_code)]
 use crate::lighting::{extract_sun, EquirectImage, SunExtraction, SunSettings};
 use crate::assets::load_exr_rgb;
-use crate::error::{EngineError, Result};
+use crate::error::Result;
 use crate::scene::{Light, LightKind, Sky};
 
 pub struct SkyLight {
@@ -16,7 +16,8 @@ pub struct SkyLight {
 
 impl SkyLight {
     pub fn load(sky: &Sky) -> Result<Self> {
-        let rgb = load_exr_rgb(&sky.exr).map_err(|e| EngineError::Io { path: sky.exr.display().to_string(), reason: e.to_string() })?;
+        // The asset error names the file already.
+        let rgb = load_exr_rgb(&sky.exr)?;
         let mut image = EquirectImage { width: rgb.width, height: rgb.height, data: rgb.data };
         let mut sun = None;
         if sky.extract_sun {

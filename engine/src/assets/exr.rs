@@ -12,6 +12,11 @@ use exr::prelude::{ReadChannels, ReadLayers};
 use super::error::{guard, AssetError, ErrorKind};
 
 const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
+/// The largest side the loader takes (the device image limit on lavapipe and most GPUs).
+pub const MAX_SIDE: usize = 16384;
+/// The most pixels it takes: a 16384 × 8192 equirectangular sky (1.5 GiB as f32 RGB). A header
+/// asking for more is rejected before any pixel memory is allocated.
+pub const MAX_PIXELS: usize = 16384 * 8192;
 
 /// A linear RGB image, row-major, top row first: pixel (x, y) is `data[y * width + x]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,6 +31,15 @@ pub struct RgbImage {
 }
 
 impl RgbImage {
+    /// An image whose every pixel is NaN or infinite holds nothing to show or project: one
+    /// clear error naming the file (images with some non-finite pixels are kept, and counted).
+    pub fn require_a_finite_pixel(self) -> Result<Self, AssetError> {
+        if !self.data.is_empty() && self.nonfinite == self.data.len() {
+            return Err(AssetError::new(&self.path, ErrorKind::Decode, "every pixel is NaN or infinite".to_string()));
+        }
+        Ok(self)
+    }
+
     pub fn get(&self, x: usize, y: usize) -> [f32; 3] {
         self.data[y * self.width + x]
     }
@@ -74,8 +88,21 @@ fn decode_error(path: &Path, e: exr::error::Error) -> AssetError {
     }
 }
 
+/// The pre-check a scene file runs on an EXR it names: the magic, the headers, RGB channels
+/// and a size this loader takes, without decoding pixels.
+pub fn check_exr(path: &Path) -> Result<(), AssetError> {
+    let bytes = read_exr_bytes(path)?;
+    guard(path, "EXR decoder", || metadata(path, &bytes).map(|_| ()))
+}
+
 /// Loads the first RGB(A) layer of the EXR at `path` as f32 RGB.
 pub fn load_exr_rgb(path: &Path) -> Result<RgbImage, AssetError> {
+    let bytes = read_exr_bytes(path)?;
+    guard(path, "EXR decoder", || decode(path, &bytes))
+}
+
+/// The file's bytes, once its magic says it is an EXR.
+fn read_exr_bytes(path: &Path) -> Result<Vec<u8>, AssetError> {
     let bytes = std::fs::read(path).map_err(|e| AssetError::open(path, &e))?;
     if bytes.len() < 4 || bytes[..4] != EXR_MAGIC {
         let head: Vec<String> = bytes.iter().take(4).map(|b| format!("{b:02x}")).collect();
@@ -92,10 +119,11 @@ pub fn load_exr_rgb(path: &Path) -> Result<RgbImage, AssetError> {
             ),
         ));
     }
-    guard(path, "EXR decoder", || decode(path, &bytes))
+    Ok(bytes)
 }
 
-fn decode(path: &Path, bytes: &[u8]) -> Result<RgbImage, AssetError> {
+/// The headers, checked for an RGB layer and a size this loader takes.
+fn metadata(path: &Path, bytes: &[u8]) -> Result<exr::meta::MetaData, AssetError> {
     let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false)
         .map_err(|e| decode_error(path, e))?;
     let has = |h: &exr::meta::header::Header, n: &str| h.channels.list.iter().any(|c| c.name.eq(n));
@@ -127,6 +155,17 @@ fn decode(path: &Path, bytes: &[u8]) -> Result<RgbImage, AssetError> {
             ),
         ));
     }
+    for h in &meta.headers {
+        let (w, hgt) = (h.layer_size.width(), h.layer_size.height());
+        if w > MAX_SIDE || hgt > MAX_SIDE || w.saturating_mul(hgt) > MAX_PIXELS {
+            return Err(AssetError::new(path, ErrorKind::Unsupported, format!("{w}x{hgt} pixels: larger than this loader takes (at most {MAX_SIDE} per side and {MAX_PIXELS} pixels)")));
+        }
+    }
+    Ok(meta)
+}
+
+fn decode(path: &Path, bytes: &[u8]) -> Result<RgbImage, AssetError> {
+    metadata(path, bytes)?;
     let image = exr::image::read::read()
         .no_deep_data()
         .largest_resolution_level()

@@ -29,6 +29,12 @@ impl GltfFile {
     }
 }
 
+/// The pre-check a scene file runs on each glTF it names: the container, the JSON, the
+/// document's own consistency and its buffers, without decoding meshes or images.
+pub fn check(path: &Path) -> Result<(), AssetError> {
+    read(path).map(|_| ())
+}
+
 /// Reads `path` and resolves its buffers.
 pub(crate) fn read(path: &Path) -> Result<GltfFile, AssetError> {
     let bytes = std::fs::read(path).map_err(|e| AssetError::open(path, &e))?;

@@ -37,6 +37,10 @@ pub(super) fn resolve(s: &SkyDef, dir: &Path, err: &Err) -> Result<Sky, SceneErr
     if !exr.is_file() {
         return Err(err(s.exr.span(), format!("sky EXR {} not found (expected a path relative to the scene file, or absolute)", exr.display()).into()));
     }
+    // A broken file is reported at the line that names it.
+    if let Err(e) = crate::assets::check_exr(&exr) {
+        return Err(err(s.exr.span(), format!("sky: {e}").into()));
+    }
     let k = *s.sun_threshold.get_ref();
     if !(k.is_finite() && k > 1.0) {
         return Err(err(s.sun_threshold.span(), "sun_threshold must be a factor above 1 (times the sky's median luminance)".into()));

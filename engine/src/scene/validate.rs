@@ -67,6 +67,10 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
             if !p.is_file() {
                 return c.err(g.span(), format!("glTF file {} not found (expected a path relative to the scene file, or absolute)", p.display()));
             }
+            // A broken file is reported at the line that names it.
+            if let Err(e) = crate::assets::check_gltf(&p) {
+                return c.err(g.span(), format!("mesh {:?}: {e}", m.name.get_ref()));
+            }
             MeshSource::Gltf(p)
         }
         (None, Some(t), None, None) => {
@@ -84,6 +88,9 @@ fn mesh(c: &Ctx, m: &MeshDef, dir: &Path) -> Result<Mesh, SceneError> {
             let p = dir.join(l.get_ref());
             if !p.is_file() {
                 return c.err(l.span(), format!("light map {} not found (expected an EXR path relative to the scene file, or absolute)", p.display()));
+            }
+            if let Err(e) = crate::assets::check_exr(&p) {
+                return c.err(l.span(), format!("light map: {e}"));
             }
             Some(p)
         }
