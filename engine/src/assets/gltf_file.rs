@@ -35,9 +35,18 @@ pub fn check(path: &Path) -> Result<(), AssetError> {
     read(path).map(|_| ())
 }
 
+/// [`check`] on bytes already read (`path` names them in errors and anchors relative URIs).
+pub fn check_bytes(path: &Path, bytes: &[u8]) -> Result<(), AssetError> {
+    let (json, bin) = split_container(path, bytes)?;
+    let is_glb = bin.is_some() || bytes.starts_with(GLB_MAGIC);
+    let doc = parse_json(path, json, is_glb)?;
+    load_buffers(path, &doc, bin).map(|_| ())
+}
+
 /// Reads `path` and resolves its buffers.
 pub(crate) fn read(path: &Path) -> Result<GltfFile, AssetError> {
     let bytes = std::fs::read(path).map_err(|e| AssetError::open(path, &e))?;
+    // (`check_bytes` is this without keeping the document.)
     let (json, bin) = split_container(path, &bytes)?;
     let is_glb = bin.is_some() || bytes.starts_with(GLB_MAGIC);
     let doc = parse_json(path, json, is_glb)?;

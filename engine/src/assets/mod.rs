@@ -32,7 +32,7 @@ mod skinning;
 pub use self::exr::{check_exr, load_exr_rgb, RgbImage};
 pub use error::{AssetError, ErrorKind};
 pub(crate) use error::io_message;
-pub use gltf_file::check as check_gltf;
+pub use gltf_file::{check as check_gltf, check_bytes as check_gltf_bytes};
 pub use gltf_anim::{sample, Animation, Channel, Interpolation, Pose, Property};
 pub use gltf_material::{Filter, Image, Material, SamplerDesc, TexTransform, TextureRef, Wrap};
 pub use gltf_mesh::{Mesh, MissingNormals, MorphTarget, NormalSource, Primitive};
