@@ -249,14 +249,39 @@ fn display_error(run: &ToneRun, pixels: &[[f64; 3]], s: &ShotTone, layout: &BinL
         .fold(0.0, f64::max)
 }
 
+/// The technique module a knob belongs to and what its error is measured against: `f64 twin`,
+/// `fp32 render`, `1024-ray`, or `none` with the reason. A knob missing here is an error, so a
+/// new row cannot go out unlabelled.
+fn classify(knob: &str) -> Result<(&'static str, &'static str)> {
+    Ok(match knob {
+        "bins" | "histogram" | "curve" | "tone_input" | "ward_loop" => ("tonemap", "f64 twin"),
+        "scene_colour" => ("tonemap", "fp32 render"),
+        "ice_rays" => ("ice", "1024-ray"),
+        "terrain_lod_distance" => ("terrain", "none (the full-detail render; no f64 twin of a frame)"),
+        "terrain_shader" => ("terrain", "none (the main shader everywhere; no f64 twin of a frame)"),
+        "snow" => ("snow", "none (time only: snow changes the image by design)"),
+        "sh_project_coeffs" | "sh_project_irradiance" | "prt_window" => ("prt", "f64 twin"),
+        "prt_l1" => ("prt", "none (band 1 per pixel; no f64 twin of a frame)"),
+        "particle_shadow" => ("particles", "none (per-pixel lookups; no f64 twin of a frame)"),
+        "min_max_size" => ("particles", "none (a 1024² target; no f64 twin of a frame)"),
+        "min_max_blur" => ("particles", "none (no blur; no f64 twin of a frame)"),
+        "particle_count" => ("particles", "none (time only)"),
+        "morph_targets" | "morph_storage" => ("morph", "f64 twin"),
+        "wrinkle_path" => ("cloth", "f64 twin"),
+        "texture_lod" => ("materials", "none (a 2×2-supersampled render; no f64 twin of a frame)"),
+        other => anyhow::bail!("bench: knob {other:?} has no technique and reference (bench::classify)"),
+    })
+}
+
 fn write_outputs(a: &BenchArgs, device: &str, w: u32, h: u32, rows: &[Row], notes: &[String]) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
     let mut csv = csv::Writer::from_writer(Vec::new());
-    csv.write_record(["knob", "value", "error", "metric", "gpu_ms_median", "device"])?;
-    let mut md = format!("# whiteout bench ({w}x{h}, median of {} runs, {device})\n\n| knob | value | error | metric | GPU ms | device |\n|---|---|---|---|---|---|\n", a.runs);
+    csv.write_record(["technique", "knob", "value", "error", "error_metric", "reference", "gpu_ms_median", "device"])?;
+    let mut md = format!("# whiteout bench ({w}x{h}, median of {} runs, {device})\n\n| technique | knob | value | error | metric | reference | GPU ms | device |\n|---|---|---|---|---|---|---|---|\n", a.runs);
     for r in rows {
-        csv.write_record([r.knob, &r.value, &format!("{:.6e}", r.error), &r.metric, &format!("{:.4}", r.ms), device])?;
-        writeln!(md, "| {} | {} | {:.3e} | {} | {:.3} | {} |", r.knob, r.value, r.error, r.metric.replace('|', "\\|"), r.ms, device).unwrap();
+        let (technique, reference) = classify(r.knob)?;
+        csv.write_record([technique, r.knob, &r.value, &format!("{:.6e}", r.error), &r.metric, reference, &format!("{:.4}", r.ms), device])?;
+        writeln!(md, "| {technique} | {} | {} | {:.3e} | {} | {reference} | {:.3} | {} |", r.knob, r.value, r.error, r.metric.replace('|', "\\|"), r.ms, device).unwrap();
     }
     if !notes.is_empty() {
         md.push('\n');

@@ -758,11 +758,14 @@ fn bench_once() -> &'static (String, String) {
     })
 }
 
-/// bench.csv's records after the header (RFC 4180: the device name holds a comma).
-fn csv_rows(csv: &str) -> Vec<Vec<String>> {
+/// bench.csv's header.
+const BENCH_COLUMNS: [&str; 8] = ["technique", "knob", "value", "error", "error_metric", "reference", "gpu_ms_median", "device"];
+
+/// bench.csv's records after the header (RFC 4180: the device name holds a comma), by column.
+fn csv_rows(csv: &str) -> Vec<std::collections::HashMap<&'static str, String>> {
     let mut r = csv::Reader::from_reader(csv.as_bytes());
-    assert_eq!(r.headers().unwrap().iter().collect::<Vec<_>>(), ["knob", "value", "error", "metric", "gpu_ms_median", "device"]);
-    r.records().map(|rec| rec.unwrap().iter().map(str::to_string).collect()).collect()
+    assert_eq!(r.headers().unwrap().iter().collect::<Vec<_>>(), BENCH_COLUMNS);
+    r.records().map(|rec| BENCH_COLUMNS.into_iter().zip(rec.unwrap().iter().map(str::to_string)).collect()).collect()
 }
 
 #[test]
@@ -770,13 +773,18 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     let (csv, md) = bench_once();
     let rows = csv_rows(csv);
     for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("ward_loop", 6), ("ice_rays", 5), ("terrain_lod_distance", 5), ("terrain_shader", 3), ("snow", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3), ("morph_targets", 5), ("morph_storage", 2), ("wrinkle_path", 2), ("texture_lod", 5)] {
-        assert_eq!(rows.iter().filter(|r| r[0] == knob).count(), n, "{knob} rows in {csv}");
+        assert_eq!(rows.iter().filter(|r| r["knob"] == knob).count(), n, "{knob} rows in {csv}");
     }
+    let techniques = ["tonemap", "prt", "particles", "shadow", "terrain", "snow", "ice", "morph", "cloth", "materials"];
     for r in &rows {
-        assert_eq!(r.len(), 6, "{r:?}");
-        let (err, ms): (f64, f64) = (r[2].parse().unwrap(), r[4].parse().unwrap());
+        assert_eq!(r.len(), BENCH_COLUMNS.len(), "{r:?}");
+        let (err, ms): (f64, f64) = (r["error"].parse().unwrap(), r["gpu_ms_median"].parse().unwrap());
         assert!(err.is_finite() && err >= 0.0 && ms.is_finite() && ms >= 0.0, "{r:?}");
-        assert!(!r[5].is_empty(), "no device in {r:?}");
+        assert!(!r["device"].is_empty(), "no device in {r:?}");
+        assert!(techniques.contains(&r["technique"].as_str()), "technique {:?} is not a module's name: {r:?}", r["technique"]);
+        let reference = r["reference"].as_str();
+        let named = ["f64 twin", "fp32 render", "1024-ray"].contains(&reference) || (reference.starts_with("none (") && reference.ends_with(')') && reference.len() > 8);
+        assert!(named, "reference {reference:?} is not one of f64 twin, fp32 render, 1024-ray or none (reason): {r:?}");
     }
     assert!(md.contains("| knob |") && md.contains("histogram_scatter / copy_reference") && md.contains("sh_project (order 4, 64²) / copy_reference") && md.contains("min_max_depth / depth-only pass"), "{md}");
     assert!(md.contains("max \\|c − c_ref\\| / c0"), "a | inside a metric must be escaped in the markdown table: {md}");
@@ -799,8 +807,8 @@ fn bench_accuracy_stays_within_the_readme_bands() {
         let [knob, value, figure, low, high] = &b[..] else { panic!("band row {b:?}") };
         let (figure, low, high): (f64, f64, f64) = (figure.parse().unwrap(), low.parse().unwrap(), high.parse().unwrap());
         assert!(low <= figure && figure <= high, "README figure {figure} of {knob} {value} outside its own band [{low}, {high}]");
-        let row = csv_rows(csv).into_iter().find(|r| r[0] == *knob && r[1] == *value).unwrap_or_else(|| panic!("no bench row {knob} {value} in {csv}"));
-        let err: f64 = row[2].parse().unwrap();
+        let row = csv_rows(csv).into_iter().find(|r| r["knob"] == *knob && r["value"] == *value).unwrap_or_else(|| panic!("no bench row {knob} {value} in {csv}"));
+        let err: f64 = row["error"].parse().unwrap();
         assert!(low <= err && err <= high, "{knob} {value}: error {err} outside the README's band [{low}, {high}] (figure {figure})");
     }
 }
