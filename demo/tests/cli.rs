@@ -143,6 +143,8 @@ fn capture_matches_golden_with(scene: &str, extra: &[&str]) {
     assert_eq!(stats["frames"], 8);
     assert_eq!((stats["width"].as_u64(), stats["height"].as_u64()), (Some(640), Some(360)));
     assert!(stats["device"].as_str().is_some_and(|d| !d.is_empty()));
+    let (median, p90) = (stats["frame_wall_ms"]["median"].as_f64().unwrap(), stats["frame_wall_ms"]["p90"].as_f64().unwrap());
+    assert!(median > 0.0 && p90 >= median, "frame_wall_ms: {stats}");
     let passes = stats["passes"].as_array().unwrap();
     assert!(!passes.is_empty());
     for p in passes {

@@ -134,11 +134,11 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         b.destroy(ctx);
     }
     let sh_coefficients = sh_coefficients.transpose()?;
-    let frame = result.and_then(|times| {
+    let frame = result.and_then(|(times, walls)| {
         let ldr = ldr_buf.read_bytes()?;
         let raw = hdr_buf.read_bytes()?;
         let hdr = decode_hdr(&raw, req.scene.scene_colour);
-        Ok((CapturedFrame { width: req.width, height: req.height, ldr, hdr }, times))
+        Ok((CapturedFrame { width: req.width, height: req.height, ldr, hdr }, times, walls))
     });
     // What the last frame's `morph` pass blended (capture renders in slot 0).
     let morph = objects.technique::<crate::techniques::morph::Morph>().map(|m| {
@@ -153,7 +153,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
     hdr_buf.destroy(ctx);
     r.destroy(ctx);
     objects.destroy(ctx);
-    let (frame, times) = frame?;
+    let (frame, times, walls) = frame?;
     let morph = morph?;
     let counts = ctx.validation_counts();
     let stats = Stats {
@@ -165,6 +165,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         culled_passes: summary.culled_passes.clone(),
         barriers: summary.barriers,
         pass_gpu_ms: names.iter().cloned().zip(times.iter().map(|t| median(t))).collect(),
+        frame_wall_ms: crate::stats::FrameMs::of(&walls),
         transient_bytes: TransientBytesJson {
             unaliased: summary.transient_bytes.unaliased,
             aliased: summary.transient_bytes.aliased,
@@ -183,12 +184,14 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
     Ok((frame, stats))
 }
 
-/// Runs every frame; returns the per-pass GPU times (ms), one vector per live pass.
-fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &mut SceneObjects, ldr: &Buffer, hdr: &Buffer) -> Result<Vec<Vec<f64>>> {
+/// Runs every frame; returns the per-pass GPU times (ms), one vector per live pass, and each
+/// frame's wall time (ms).
+fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &mut SceneObjects, ldr: &Buffer, hdr: &Buffer) -> Result<(Vec<Vec<f64>>, Vec<f64>)> {
     bind_readbacks(r, &r.outputs.clone(), ldr, hdr);
     let mut rdoc = if req.renderdoc { Some(crate::renderdoc::FrameCapture::connect()?) } else { None };
     let mut times = vec![Vec::with_capacity(req.frames as usize); r.executor.pass_names().len()];
     let mut prev: Option<FrameParams> = None;
+    let mut walls = Vec::with_capacity(req.frames as usize);
     for k in 0..req.frames {
         let last = k + 1 == req.frames;
         let local = match (last, req.time) {
@@ -202,11 +205,13 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &m
         if let Some(rd) = rdoc.as_deref_mut() {
             rd.start();
         }
+        let start = std::time::Instant::now();
         ctx.begin_frame(&r.slot)?;
         let state = objects.prepare_frame(&params)?;
         r.record(ctx, &state)?;
         ctx.submit_frame(&r.slot, None, None)?;
         ctx.wait_frame(&r.slot)?;
+        walls.push(start.elapsed().as_secs_f64() * 1e3);
         if let Some(rd) = rdoc {
             rd.end();
             log::info!("RenderDoc captures: {:?}", rd.captures());
@@ -216,7 +221,7 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &m
             t.push(*m);
         }
     }
-    Ok(times)
+    Ok((times, walls))
 }
 
 /// The scene colour's readback as half floats (a float32 scene colour is rounded: captures

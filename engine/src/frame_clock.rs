@@ -64,16 +64,7 @@ impl FrameClock {
     }
 }
 
-/// The `q`-quantile (0 ≤ q ≤ 1) of the finite samples, nearest rank; 0 for none.
-pub fn quantile(samples: &[f64], q: f64) -> f64 {
-    let mut s: Vec<f64> = samples.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return 0.0;
-    }
-    s.sort_by(f64::total_cmp);
-    let rank = (q.clamp(0.0, 1.0) * s.len() as f64).ceil() as usize;
-    s[rank.clamp(1, s.len()) - 1]
-}
+pub use crate::stats::quantile;
 
 #[cfg(test)]
 mod tests {
@@ -93,15 +84,5 @@ mod tests {
         c.record(40.0);
         // 58 of 20 and 2 of 40: the median stays 20.
         assert_eq!(c.recent_median_ms(), Some(20.0));
-    }
-
-    #[test]
-    fn quantiles_are_nearest_rank() {
-        let s: Vec<f64> = (1..=10).map(f64::from).collect();
-        assert_eq!(quantile(&s, 0.9), 9.0);
-        assert_eq!(quantile(&s, 0.5), 5.0);
-        assert_eq!(quantile(&s, 1.0), 10.0);
-        assert_eq!(quantile(&[f64::NAN, 3.0], 0.9), 3.0);
-        assert_eq!(quantile(&[], 0.9), 0.0);
     }
 }

@@ -10,6 +10,19 @@ pub struct TransientBytesJson {
     pub peak_live: u64,
 }
 
+/// A median and a 90th percentile, ms.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct FrameMs {
+    pub median: f64,
+    pub p90: f64,
+}
+
+impl FrameMs {
+    pub fn of(samples: &[f64]) -> Self {
+        FrameMs { median: median(samples), p90: quantile(samples, 0.9) }
+    }
+}
+
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Stats {
     pub scene: String,
@@ -21,6 +34,9 @@ pub struct Stats {
     /// Median GPU time per live pass over the captured frames, from timestamp queries.
     pub pass_gpu_ms: BTreeMap<String, f64>,
     pub transient_bytes: TransientBytesJson,
+    /// Wall time per frame (host: begin → GPU done) over the captured frames. On llvmpipe the
+    /// figure that holds for a whole frame (its draw timestamps do not measure the draws).
+    pub frame_wall_ms: FrameMs,
     /// Barrier batches of the plan (`vkCmdPipelineBarrier2` calls per frame), as `whiteout
     /// graph --json` reports them.
     pub barriers: usize,
@@ -47,6 +63,17 @@ pub struct Stats {
     pub wrinkle_path: Option<String>,
 }
 
+/// The `q`-quantile (0 ≤ q ≤ 1) of the finite samples, nearest rank; 0 for none.
+pub fn quantile(samples: &[f64], q: f64) -> f64 {
+    let mut s: Vec<f64> = samples.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return 0.0;
+    }
+    s.sort_by(f64::total_cmp);
+    let rank = (q.clamp(0.0, 1.0) * s.len() as f64).ceil() as usize;
+    s[rank.clamp(1, s.len()) - 1]
+}
+
 /// The median of a non-empty sample (the mean of the two middle values for even counts).
 pub fn median(samples: &[f64]) -> f64 {
     let mut s: Vec<f64> = samples.iter().copied().filter(|x| x.is_finite()).collect();
@@ -60,6 +87,17 @@ pub fn median(samples: &[f64]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+#[test]
+    fn quantiles_are_nearest_rank() {
+        let s: Vec<f64> = (1..=10).map(f64::from).collect();
+        assert_eq!(quantile(&s, 0.9), 9.0);
+        assert_eq!(quantile(&s, 0.5), 5.0);
+        assert_eq!(quantile(&s, 1.0), 10.0);
+        assert_eq!(quantile(&[f64::NAN, 3.0], 0.9), 3.0);
+        assert_eq!(quantile(&[], 0.9), 0.0);
+    }
+
     #[test]
     fn median_of_odd_and_even_samples() {
         assert_eq!(super::median(&[3.0, 1.0, 2.0]), 2.0);

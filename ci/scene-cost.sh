@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# README "What each scene pays for": every built-in scene captured at 640×360 for N frames
+# (validation off), its live and culled passes, transient bytes (aliased, as planned) and the
+# median whole-frame wall time, from stats.json. Not a test: a measurement.
+# Usage: bash ci/scene-cost.sh [FRAMES]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+. ci/env.sh
+export WHITEOUT_VALIDATION=0
+frames="${1:-16}"
+cargo build -q --release -p whiteout
+bin="$CARGO_TARGET_DIR/release/whiteout"
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+echo "| scene | live passes | culled passes | transient bytes (aliased) | frame wall ms (median, p90) |"
+echo "|---|---|---|---|---|"
+for toml in demo/scenes/*.toml; do
+  scene=$(basename "$toml" .toml)
+  "$bin" capture --scene "$scene" --out "$out/$scene" --frames "$frames" 2>/dev/null
+  python3 - "$out/$scene/stats.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+culled = ", ".join(s["culled_passes"]) or "none"
+f = s["frame_wall_ms"]
+print(f"| {s['scene']} | {len(s['passes'])} | {len(s['culled_passes'])} ({culled}) | {s['transient_bytes']['aliased']:,} | {f['median']:.1f}, {f['p90']:.1f} |")
+PY
+done
+echo
+echo "Device: $(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['device'])" "$out/whiteout/stats.json")"
