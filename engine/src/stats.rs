@@ -87,8 +87,9 @@ pub fn median(samples: &[f64]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::quantile;
+
     #[test]
-#[test]
     fn quantiles_are_nearest_rank() {
         let s: Vec<f64> = (1..=10).map(f64::from).collect();
         assert_eq!(quantile(&s, 0.9), 9.0);
