@@ -99,6 +99,12 @@ pub(crate) fn pass_ms(times: &std::collections::BTreeMap<String, f64>, pick: &dy
 
 pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     let ctx = Context::new(&ContextDesc::from_env(a.device.clone()))?;
+    if a.frame {
+        let result = crate::bench_frame::frame_cmd(&ctx, &a);
+        // Timings taken while validation complained are not results.
+        crate::commands::finish_validated(ctx)?;
+        return result;
+    }
     let (w, h) = (a.width, a.height);
     let px = image(w, h);
     let stored: Vec<[f64; 3]> = px.iter().map(|p| [0, 1, 2].map(|c| half::f16::from_f32(p[c]).to_f64())).collect();

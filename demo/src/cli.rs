@@ -86,6 +86,9 @@ pub struct BenchArgs {
     pub filter: Option<String>,
     #[arg(long)]
     pub out: PathBuf,
+    /// The whole whiteout frame instead of the knobs: DIR/frame.json and DIR/frame.md.
+    #[arg(long, conflicts_with = "filter")]
+    pub frame: bool,
     /// Frames per configuration; the median is reported.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub runs: u32,

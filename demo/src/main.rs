@@ -5,6 +5,7 @@ mod bake_prt;
 mod bench;
 mod bench_particles;
 mod bench_plot;
+mod bench_frame;
 mod bench_ice;
 mod bench_materials;
 mod bench_morph;

@@ -792,6 +792,39 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     assert!(md.contains("max \\|c − c_ref\\| / c0"), "a | inside a metric must be escaped in the markdown table: {md}");
 }
 
+/// `bench --frame`: frame.json holds the whole whiteout frame's figures — per-pass GPU time
+/// for every live pass, frame wall time, the ratio to a plain forward frame, compile times
+/// cold and cached, transient bytes, barriers and each target with its verdict — and frame.md
+/// says what llvmpipe's times mean.
+#[test]
+fn bench_frame_writes_the_whole_frame_s_figures() {
+    let dir = scratch("bench-frame");
+    let o = whiteout().args(["bench", "--frame", "--out", dir.to_str().unwrap(), "--runs", "2", "--width", "320", "--height", "180"]).output().unwrap();
+    assert!(o.status.success(), "bench --frame failed: {}", stderr(&o));
+    let f = read_json(&dir.join("frame.json"));
+    for p in ["forward", "cube_capture", "shadow_map", "particles", "terrain", "ice", "morph", "cloth", "tonemap"] {
+        assert!(f["pass_gpu_ms"][p].as_f64().is_some_and(|t| t >= 0.0), "no GPU time for {p}: {f}");
+    }
+    let wall = f["frame_wall_ms"]["median"].as_f64().unwrap();
+    let plain = f["plain_forward_frame_wall_ms"]["median"].as_f64().unwrap();
+    assert!(wall > 0.0 && plain > 0.0 && (f["frame_over_plain_forward"].as_f64().unwrap() - wall / plain).abs() < 1e-9, "{f}");
+    let c = &f["compile_ms"];
+    assert!(c["cold"].as_f64().unwrap() > 0.0 && c["cached"].as_f64().unwrap() >= 0.0 && c["passes"].as_u64().unwrap() >= 30, "{f}");
+    let t = &f["transient_bytes"];
+    let (u, a, p) = (t["unaliased"].as_u64().unwrap(), t["aliased"].as_u64().unwrap(), t["peak_live"].as_u64().unwrap());
+    assert!(p <= a && a <= u && a > 0, "transient bytes {t}");
+    assert!(f["barriers"].as_u64().unwrap() > 0);
+    for k in ["synthetic_deferred_aliased_over_unaliased", "worst_scene_aliased_over_peak_live", "compile_us_per_pass"] {
+        let target = &f["targets"][k];
+        assert!(target["value"].as_f64().is_some() && target["met"].is_boolean(), "{k}: {target}");
+    }
+    let md = std::fs::read_to_string(dir.join("frame.md")).unwrap();
+    assert!(md.contains("frame wall time") && md.contains("plain forward") && md.contains("| pass | GPU ms"), "{md}");
+    if f["device"].as_str().unwrap().contains("llvmpipe") {
+        assert!(md.contains("rasterized after their timestamps"), "frame.md must say what llvmpipe's times mean: {md}");
+    }
+}
+
 /// The README's "Accuracy bands that CI holds": each row's error in bench.csv (same
 /// configuration) lies within its band, and each stated figure within its own band.
 #[test]
