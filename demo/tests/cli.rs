@@ -884,3 +884,34 @@ fn a_window_session_with_resizes_and_minimize_stays_clean_and_idle_when_minimize
     assert!(minimized > 1.5, "the window was never seen minimized for long: {s}");
     assert!(wakeups / minimized <= 15.0, "minimized, the loop woke {wakeups} times in {minimized:.1} s: {s}");
 }
+
+/// Every built-in scene under the best-practices and AMD checks raises only the README's
+/// explained messages ("Best-practices and AMD checks"), no error, and each explained one is
+/// still raised somewhere (a fixed warning leaves the table).
+#[test]
+fn best_practices_and_amd_warnings_are_only_the_readme_s_explained_ones() {
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    let table = readme.split("<!-- best-practices:begin -->").nth(1).and_then(|t| t.split("<!-- best-practices:end -->").next()).expect("the README's table");
+    let explained: Vec<String> = table.lines().filter_map(|l| l.strip_prefix("| UNASSIGNED-")).map(|l| format!("UNASSIGNED-{}", l.split(' ').next().unwrap())).collect();
+    assert!(explained.len() >= 3, "{table}");
+    let mut seen = std::collections::BTreeSet::new();
+    for scene in built_in_scenes() {
+        let dir = scratch(&format!("best-practices-{scene}"));
+        let o = whiteout()
+            .args(["capture", "--scene", &scene, "--out", dir.to_str().unwrap(), "--frames", "1", "--width", "96", "--height", "64"])
+            .env("VK_LAYER_ENABLES", "VK_VALIDATION_FEATURE_ENABLE_BEST_PRACTICES_EXT:VALIDATION_CHECK_ENABLE_VENDOR_SPECIFIC_AMD")
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        let stats = read_json(&dir.join("stats.json"));
+        assert_eq!(stats["validation_errors"], 0, "{scene}: {err}");
+        // The debug messenger logs each message as "… context::debug] <message id>: …".
+        for id in err.lines().filter_map(|l| l.split("context::debug] ").nth(1)).filter_map(|t| t.split(':').next()) {
+            assert!(explained.iter().any(|e| e == id), "{scene}: {id} is not explained in the README: {err}");
+            seen.insert(id.to_string());
+        }
+    }
+    for e in &explained {
+        assert!(seen.contains(e), "{e} is explained in the README but no scene raises it any more: remove it");
+    }
+}

@@ -100,6 +100,10 @@ impl Physical {
                 // SAFETY: valid create info; bound once, destroyed in `destroy`.
                 let image = unsafe { device.create_image(&info, None) }.map_err(ExecError::vk("vkCreateImage"))?;
                 p.images[i] = image;
+                // SAFETY: a live image. The plan's requirements came from the device without an
+                // object; the object's own must agree before its memory is bound.
+                let own = unsafe { device.get_image_memory_requirements(image) };
+                fits(graph.resource_name(id), &own, placement, offset)?;
                 // SAFETY: memory and offset come from the plan as described above.
                 unsafe { device.bind_image_memory(image, memory, offset) }.map_err(ExecError::vk("vkBindImageMemory"))?;
                 p.views[i] = create_view(device, image, desc)?;
@@ -110,6 +114,9 @@ impl Physical {
                 // SAFETY: valid create info; bound once, destroyed in `destroy`.
                 let buffer = unsafe { device.create_buffer(&info, None) }.map_err(ExecError::vk("vkCreateBuffer"))?;
                 p.buffers[i] = buffer;
+                // SAFETY: a live buffer; checked as images are.
+                let own = unsafe { device.get_buffer_memory_requirements(buffer) };
+                fits(graph.resource_name(id), &own, placement, offset)?;
                 // SAFETY: as for images.
                 unsafe { device.bind_buffer_memory(buffer, memory, offset) }.map_err(ExecError::vk("vkBindBufferMemory"))?;
                 names(vk::Handle::as_raw(buffer), vk::ObjectType::BUFFER, graph.resource_name(id));
@@ -146,4 +153,16 @@ impl Physical {
             let _ = allocator.free(a);
         }
     }
+}
+
+/// A created resource's own memory requirements against where the plan placed it: the size the
+/// plan reserved and an offset aligned as the object needs. A mismatch is an error, not a bind.
+fn fits(name: &str, own: &vk::MemoryRequirements, placement: &crate::plan::Placement, offset: u64) -> Result<(), ExecError> {
+    if own.size > placement.size || offset % own.alignment.max(1) != 0 {
+        return Err(ExecError::Memory(format!(
+            "{name}: the plan reserved {} bytes at offset {offset}, the object needs {} bytes aligned to {}",
+            placement.size, own.size, own.alignment
+        )));
+    }
+    Ok(())
 }
