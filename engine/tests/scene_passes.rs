@@ -81,13 +81,14 @@ fn scene_objects_release_everything_they_made() {
     support::finish_clean(ctx);
 }
 
-/// A scene whose glTF is corrupt fails with the asset's error and leaves nothing behind (the
-/// sky made before it is freed too).
+/// A scene whose glTF turns corrupt after the scene file was read (its pre-check passed) fails
+/// building with the asset's error and leaves nothing behind (the sky made before it is freed
+/// too).
 #[test]
 fn failed_scene_build_leaves_nothing_behind() {
     let dir = std::env::temp_dir().join(format!("whiteout-badasset-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("bad.glb"), b"glTF\x02\x00\x00\x00garbage").unwrap();
+    std::fs::copy("/usr/share/assimp/models/glTF2/BoxTextured-glTF-Binary/BoxTextured.glb", dir.join("bad.glb")).unwrap();
     let text = r#"
 [scene]
 name = "bad"
@@ -104,6 +105,7 @@ position = [0.0, 0.0, 3.0]
 target = [0.0, 0.0, 0.0]
 "#;
     let scene = Scene::parse("bad.toml", text, &dir).unwrap();
+    std::fs::write(dir.join("bad.glb"), b"glTF\x02\x00\x00\x00garbage").unwrap();
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let before = ctx.owned_objects();
     let err = SceneObjects::new(&ctx, &scene).err().expect("a corrupt glTF must fail").to_string();

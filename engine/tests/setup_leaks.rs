@@ -120,6 +120,20 @@ fn the_final_report_shows_a_buffer_leaked_on_purpose() {
     assert!(report.messages.iter().any(|m| m.contains("VkBuffer") || m.contains("leaked_on_purpose")), "{:#?}", report.messages);
 }
 
+/// gpu-allocator's leak report is in the final report too: memory allocated and never freed
+/// (no Vulkan object involved, so only the allocator can tell) is an error naming it.
+#[test]
+fn the_final_report_shows_gpu_memory_leaked_on_purpose() {
+    let ctx = gpu();
+    let requirements = vk::MemoryRequirements { size: 256, alignment: 256, memory_type_bits: u32::MAX };
+    let desc = gpu_allocator::vulkan::AllocationCreateDesc { name: "memory_leaked_on_purpose", requirements, location: MemoryLocation::GpuOnly, linear: true, allocation_scheme: gpu_allocator::vulkan::AllocationScheme::GpuAllocatorManaged };
+    let leaked = ctx.allocator().allocate(&desc).unwrap();
+    std::mem::forget(leaked);
+    let report = ctx.finish();
+    assert_eq!(report.counts.errors, 1, "{:#?}", report.messages);
+    assert!(report.messages.iter().any(|m| m.contains("gpu-allocator: 1 allocations still live at shutdown: memory_leaked_on_purpose")), "{:#?}", report.messages);
+}
+
 /// GPU objects free themselves: a scene's objects and a renderer dropped without `destroy`
 /// leave no allocation behind, and what the context owns (pipelines, samplers) it frees at
 /// teardown, so the final report is clean.

@@ -29,6 +29,12 @@ impl ValidationCounters {
         self.messages.lock().map(|m| m.clone()).unwrap_or_default()
     }
 
+    /// Counts an error the engine found itself at shutdown (GPU memory still allocated), so
+    /// that the final report fails like a layer's leaked-object message does.
+    pub(crate) fn shutdown_error(&self, text: String) {
+        self.record(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR, text);
+    }
+
     fn record(&self, severity: vk::DebugUtilsMessageSeverityFlagsEXT, text: String) {
         let label = if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
             self.errors.fetch_add(1, Ordering::SeqCst);

@@ -480,7 +480,15 @@ impl Context {
             self.alive.store(false, Ordering::SeqCst);
             self.device.destroy_command_pool(self.pool, None);
             self.owned.get_mut().unwrap_or_else(|p| p.into_inner()).destroy(&self.device);
-            *self.allocator.lock().unwrap_or_else(|p| p.into_inner()) = None;
+            let mut allocator = self.allocator.lock().unwrap_or_else(|p| p.into_inner());
+            // gpu-allocator's leak report, counted in the final report: every buffer and image
+            // must be freed before the context is.
+            if let Some(live) = allocator.as_ref().map(|a| a.generate_report().allocations).filter(|l| !l.is_empty()) {
+                let names: Vec<&str> = live.iter().take(8).map(|a| a.name.as_str()).collect();
+                self.counters.shutdown_error(format!("gpu-allocator: {} allocations still live at shutdown: {}{}", live.len(), names.join(", "), if live.len() > 8 { ", …" } else { "" }));
+            }
+            *allocator = None;
+            drop(allocator);
             self.device.destroy_device(None);
             if let Some(du) = &self.debug_instance {
                 du.destroy_debug_utils_messenger(self.messenger, None);
