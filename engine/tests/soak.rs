@@ -1,9 +1,10 @@
 //! The soak: 1,000 frames of the `whiteout` showcase at 320×180 under the Khronos validation
 //! layers with synchronization validation. After warm-up gpu-allocator's live allocations stay
 //! flat, no message is raised (during the frames or while the device is destroyed), and the
-//! final frame holds no non-finite pixel. Resident memory is sampled and printed; its
-//! flatness is a test of its own, ignored while it fails (README "Not yet": about 2 MB a frame
-//! on lavapipe, outside Rust's heap, from the particles technique).
+//! final frame holds no non-finite pixel, and the process's resident memory stays flat. (It
+//! once grew ~2 MB a frame: lavapipe re-specialized and recompiled the hair fragment shader and
+//! the particles' vertex shaders every frame because their control flow read frame-block
+//! uniforms; they now select instead of branching on those, README "Soak".)
 mod support;
 use gpu_allocator::MemoryLocation;
 use whiteout_engine::capture::{decode_hdr, CapturedFrame};
@@ -76,19 +77,12 @@ fn soak(frames: u32) -> Samples {
     samples
 }
 
+/// Flat resident memory after warm-up: the second half grows no more than one page per frame
+/// (4 KiB × frames: a leak of any per-frame object larger than a page, or a shader compiled a
+/// frame, would exceed it).
 #[test]
-fn a_thousand_whiteout_frames_stay_clean_finite_and_allocate_no_gpu_memory() {
-    soak(1000);
-}
-
-/// Resident memory after warm-up: flat means the second half grows no more than one page per
-/// frame (4 KiB × frames: a leak of any per-frame object larger than a page would exceed it).
-/// Fails today by about 2 MB a frame (README "Not yet"), so it is ignored until fixed; run it
-/// with `cargo test --release --test soak -- --ignored`.
-#[test]
-#[ignore = "resident memory grows ~2 MB/frame on lavapipe in the particles technique (README, Not yet)"]
-fn resident_memory_stays_flat_after_warm_up() {
-    let samples = soak(300);
+fn a_thousand_whiteout_frames_stay_clean_finite_and_flat() {
+    let samples = soak(1000);
     let [(_, _, _), (mid_frame, rss_mid, _), (end_frame, rss_end, _)] = samples[..] else { unreachable!() };
     let allowed = 4096 * u64::from(end_frame - mid_frame);
     assert!(rss_end.saturating_sub(rss_mid) <= allowed, "resident memory grew after warm-up: {samples:?}");

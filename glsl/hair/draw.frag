@@ -32,16 +32,13 @@ void main() {
         shadow = texture(shadow_map, coord);
     }
     float atten = particle_attenuation(texture(min_max, coord.xy), light_depth(world));
-    vec3 l;
-    vec3 e = pf.light_radiance.rgb;
-    if (pf.light_towards.w < 0.5) {
-        l = pf.light_towards.xyz;
-    } else {
-        vec3 d = pf.light_towards.xyz - world;
-        float d2 = max(dot(d, d), 1e-8);
-        l = d * inversesqrt(d2);
-        e /= d2;
-    }
+    // Directional or point light by a select, not a branch on the uniform: lavapipe
+    // re-specializes a shader on uniforms its control flow reads, anew each frame.
+    float directional = float(pf.light_towards.w < 0.5);
+    vec3 d = pf.light_towards.xyz - world;
+    float d2 = max(dot(d, d), 1e-8);
+    vec3 l = mix(d * inversesqrt(d2), pf.light_towards.xyz, directional);
+    vec3 e = pf.light_radiance.rgb / mix(d2, 1.0, directional);
     float tl = dot(normalize(tangent), l);
     float kajiya = sqrt(max(1.0 - tl * tl, 0.0));
     vec3 ambient = sh.c[0].rgb * 0.282094791773878143;

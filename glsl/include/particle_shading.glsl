@@ -66,8 +66,10 @@ vec3 hg_ambient(float g, vec3 toward_viewer, vec3 c[SH_MAX_COEFFS], int coeffs) 
     sh_eval_basis(d, y);
     float g_band[4] = float[4](1.0, g, g * g, g * g * g);
     vec3 sum = vec3(0.0);
-    for (int i = 0; i < n; ++i) {
-        sum += (g_band[sh_band(uint(i))] * y[i]) * c[i];
+    // A fixed trip count with the unused terms weighted 0 (exactly: the terms are finite), so
+    // that no loop bound comes from a uniform (lavapipe would re-specialize on it per frame).
+    for (int i = 0; i < SH_MAX_COEFFS; ++i) {
+        sum += (g_band[sh_band(uint(i))] * y[i]) * c[i] * float(i < n);
     }
     return sum;
 }

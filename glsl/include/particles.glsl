@@ -27,9 +27,11 @@ struct EmitterGpu {
 
 layout(std430, set = 0, binding = 3) readonly buffer Emitters { EmitterGpu e[]; } emitters;
 
-// The emitter particle i belongs to (few emitters: a linear scan).
+// The emitter particle i belongs to (few emitters: a linear scan). The count is the table's
+// own length, not the frame block's: lavapipe re-specializes a shader on uniforms that bound
+// its loops, anew each frame.
 uint emitter_of(uint i) {
-    uint n = pf.counts.x;
+    uint n = uint(emitters.e.length());
     for (uint k = 0u; k + 1u < n; ++k) {
         if (i < emitters.e[k].range.x + emitters.e[k].range.y) {
             return k;

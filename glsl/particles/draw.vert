@@ -45,20 +45,18 @@ void main() {
     vec3 c[16];
     int n = int(min(pf.counts.y, 16u));
     for (int k = 0; k < 16; ++k) {
-        c[k] = k < n ? sh.c[k].rgb : vec3(0.0);
+        // Arithmetic, not a select on the uniform count (see hg_ambient).
+        c[k] = sh.c[min(k, max(n - 1, 0))].rgb * float(k < n);
     }
     ambient = hg_ambient(g, toward_viewer, c, n);
     // The light's propagation direction and irradiance here.
-    vec3 propagation;
-    vec3 e = pf.light_radiance.rgb;
-    if (pf.light_towards.w < 0.5) {
-        propagation = -pf.light_towards.xyz;
-    } else {
-        vec3 d = world - pf.light_towards.xyz;
-        float d2 = max(dot(d, d), 1e-8);
-        propagation = d * inversesqrt(d2);
-        e /= d2;
-    }
+    // Directional or point light by a select, not a branch on the uniform: lavapipe
+    // re-specializes a shader on uniforms its control flow reads, anew each frame.
+    float directional = float(pf.light_towards.w < 0.5);
+    vec3 d = world - pf.light_towards.xyz;
+    float d2 = max(dot(d, d), 1e-8);
+    vec3 propagation = mix(d * inversesqrt(d2), -pf.light_towards.xyz, directional);
+    vec3 e = pf.light_radiance.rgb / mix(d2, 1.0, directional);
     direct = e * hg_phase(g, dot(propagation, toward_viewer));
     vec4 lc = pf.light_view_proj * vec4(world, 1.0);
     light_coord = vec3(lc.xy / lc.w * 0.5 + 0.5, lc.z / lc.w);
