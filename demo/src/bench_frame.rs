@@ -114,13 +114,12 @@ pub fn frame_cmd(ctx: &Context, a: &BenchArgs) -> Result<()> {
     let (cold, cached, passes) = compile_times(ctx, &scene, a.width, a.height)?;
     let deferred = rendergraph::synthetic::deferred_frame(1920, 1080).compile(&rendergraph::NullDevice).context("the synthetic deferred frame does not compile")?.summary().transient_bytes;
     let scenes = scene_aliasing(ctx)?;
-    let llvmpipe = ctx.device_name.contains("llvmpipe");
     let ratio = full.frame_wall_ms.median / plain.frame_wall_ms.median.max(1e-9);
     let per_pass_us = cold * 1e3 / passes.max(1) as f64;
     let t = &full.transient_bytes;
     let deferred_ratio = deferred.aliased as f64 / deferred.unaliased.max(1) as f64;
     let worst = scenes.iter().map(|(n, a, p)| (n.clone(), *a as f64 / (*p).max(1) as f64)).fold((String::new(), 0.0), |m, x| if x.1 > m.1 { x } else { m });
-    let note = if llvmpipe { "llvmpipe: times are CPU times; draw passes are rasterized after their timestamps, so their GPU times do not measure them — the frame's wall time holds" } else { "GPU timestamps" };
+    let note = whiteout_engine::stats::pass_time_note(&ctx.device_name);
     let report = json!({
         "scene": "whiteout",
         "device": ctx.device_name,

@@ -134,7 +134,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             "wrinkle_path": report.wrinkle_path,
             "frame_ms": { "median": whiteout_engine::stats::median(&report.clock.all_ms), "p90": whiteout_engine::frame_clock::quantile(&report.clock.all_ms, 0.9) },
             "pass_gpu_ms": report.clock.pass_ms.iter().map(|(k, v)| (k.clone(), whiteout_engine::stats::median(v))).collect::<std::collections::BTreeMap<_, _>>(),
-            "pass_gpu_ms_note": pass_time_note(&report.device),
+            "pass_gpu_ms_note": whiteout_engine::stats::pass_time_note(&report.device),
             "minimized_wakeups": report.minimized_wakeups,
             "minimized_s": report.minimized_s,
             "title": report.title,
@@ -186,12 +186,3 @@ pub fn finish_validated(ctx: whiteout_engine::context::Context) -> anyhow::Resul
     Ok(())
 }
 
-/// What a pass's GPU time means on `device`: on llvmpipe, draws are binned and rasterized after
-/// their closing timestamp, so a draw pass's time does not measure it (the frame time does).
-fn pass_time_note(device: &str) -> &'static str {
-    if device.contains("llvmpipe") {
-        "llvmpipe: CPU time; draw passes are rasterized after their timestamps, so their times do not measure them — use frame_ms"
-    } else {
-        "GPU timestamps"
-    }
-}

@@ -116,15 +116,17 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     let mut done = Ok(());
     for (input, output) in &jobs {
         let step = first.take().map_or_else(|| load(input), Ok).and_then(|img| {
-            let run = tone_map(&ctx, &tone, &img, a.overlay)?;
+            let mut run = tone_map(&ctx, &tone, &img, a.overlay)?;
             // A frame the layers complained about is not written.
             let c = ctx.validation_counts();
             if ctx.validation && c.errors + c.warnings > 0 {
                 bail!("{}: validation reported {} errors and {} warnings", input.display(), c.errors, c.warnings);
             }
-            write_png_atomically(output, &CapturedFrame { width: img.width, height: img.height, ldr: run.ldr.clone(), hdr: Vec::new() })?;
-            if a.json {
-                println!("{}", json(&a, &layout, &s, &run, img.nonfinite, a.out_dir.is_some().then_some(input.as_path())));
+            // The JSON line is made first (it does not read the pixels) and printed once the PNG is written.
+            let line = a.json.then(|| json(&a, &layout, &s, &run, img.nonfinite, a.out_dir.is_some().then_some(input.as_path())));
+            write_png_atomically(output, &CapturedFrame { width: img.width, height: img.height, ldr: std::mem::take(&mut run.ldr), hdr: Vec::new() })?;
+            if let Some(line) = line {
+                println!("{line}");
             }
             bar.suspend(|| eprintln!("tone-mapped {} ({}x{}, {}) into {} on {}", input.display(), img.width, img.height, a.operator, output.display(), ctx.device_name));
             Ok(())

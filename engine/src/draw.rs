@@ -82,6 +82,13 @@ impl Draw {
         ctx.bind_index_buffer(self.indices, vk::IndexType::UINT32);
         ctx.draw_indexed(self.count, 1);
     }
+
+    /// Draws a glTF part's textured vertices (`textured`, this draw's textured side).
+    pub fn record_textured<F>(&self, ctx: &mut rendergraph::executor::PassContext<'_, F>, textured: &TexturedDraw) {
+        ctx.bind_vertex_buffer(textured.vertices);
+        ctx.bind_index_buffer(self.indices, vk::IndexType::UINT32);
+        ctx.draw_indexed(self.count, 1);
+    }
 }
 
 /// The forward pass's pipeline state for lit meshes (4× MSAA into the scene colour, depth

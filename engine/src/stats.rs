@@ -10,6 +10,17 @@ pub struct TransientBytesJson {
     pub peak_live: u64,
 }
 
+/// What a pass's GPU time means on `device`: on llvmpipe, draws are binned and rasterized after
+/// their closing timestamp, so a draw pass's time does not measure it (the frame's wall time
+/// does).
+pub fn pass_time_note(device: &str) -> &'static str {
+    if device.contains("llvmpipe") {
+        "llvmpipe: CPU times; draw passes are rasterized after their timestamps, so their GPU times do not measure them — the frame's wall time holds"
+    } else {
+        "GPU timestamps"
+    }
+}
+
 /// A median and a 90th percentile, ms.
 #[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
 pub struct FrameMs {

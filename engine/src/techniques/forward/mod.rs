@@ -183,9 +183,7 @@ impl Forward {
                     ctx.push_bindings(tp, &b[..if shadow_binding.is_some() { 9 } else { 8 }]);
                     let push = ctx.frame().push(d.instance);
                     ctx.push_constants(tp, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
-                    ctx.bind_vertex_buffer(t.vertices);
-                    ctx.bind_index_buffer(d.indices, vk::IndexType::UINT32);
-                    ctx.draw_indexed(d.count, 1);
+                    d.record_textured(ctx, t);
                 }
             }
         });

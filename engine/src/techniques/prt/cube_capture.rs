@@ -246,9 +246,7 @@ impl CubeCapture {
                         let mut push = ctx.frame().push(d.instance);
                         push.lightmap = Vec4::new(0.0, face as f32, 0.0, 0.0);
                         ctx.push_constants(tp, stages, &push);
-                        ctx.bind_vertex_buffer(t.vertices);
-                        ctx.bind_index_buffer(d.indices, vk::IndexType::UINT32);
-                        ctx.draw_indexed(d.count, 1);
+                        d.record_textured(ctx, t);
                     }
                 }
                 if !cards.is_empty() {
