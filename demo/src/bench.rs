@@ -1,10 +1,12 @@
-//! `whiteout bench`: what each tone-map and SH knob (`bench_sh`) costs in GPU time beside what it buys in accuracy
-//! against the f64 twin. Each row: knob, value, error (with its metric), GPU ms (median of
-//! `--runs`, from timestamp queries) and the device. Writes DIR/bench.csv, DIR/bench.md and
-//! DIR/bench.png (error over time, one panel per knob).
+//! `whiteout bench`: what each knob costs in time beside what it buys in accuracy against its
+//! reference (an f64 twin where one exists). Each row: technique, knob, value, error (with its
+//! metric and reference), GPU ms (median and p90 of `--runs`, from timestamp queries), the
+//! median wall time of the runs, and the device. Writes DIR/bench.csv, DIR/bench.md (defaults
+//! starred) and DIR/bench.png (`bench_plot`: a panel per technique).
 //!
-//! On lavapipe a "GPU" time is CPU time; the histogram row is therefore also given as a ratio
-//! to a same-run `vkCmdCopyImage` of the same HDR image (`copy_reference`).
+//! The timestamp check (`timestamp_check`) runs first: where this device's timestamps do not
+//! measure passes (llvmpipe), bench.md says so, the pass-time targets read "not measurable
+//! here", and the plot's x axis is wall time.
 use crate::cli::BenchArgs;
 use anyhow::{Context as _, Result};
 use ash::vk;
@@ -13,7 +15,8 @@ use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::scene::{Scene, SceneColour, ToneOperator};
-use whiteout_engine::stats::median;
+use whiteout_engine::stats::{median, quantile, Stats};
+use whiteout_engine::timestamp_check::TimestampCheck;
 use whiteout_engine::techniques::tonemap::histogram::{compare_with_twin, histogram_f64, BinLayout, HistogramPath};
 use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun, ToneRunner};
 use whiteout_engine::techniques::tonemap::ward::ward_f64;
@@ -24,7 +27,40 @@ pub(crate) struct Row {
     pub value: String,
     pub error: f64,
     pub metric: String,
-    pub ms: f64,
+    pub time: Timing,
+    /// Whether `value` is what the engine uses when a scene leaves the knob out
+    /// (`scene::defaults` and the knobs' `Default`s); the plot marks it.
+    pub default: bool,
+}
+
+/// A row's time over its runs: the GPU time of the passes it measures (median and 90th
+/// percentile of the per-run sums, from timestamp queries) and the wall time of each whole run
+/// of the graph that holds them (host: recording → fence signalled; the figure that holds on
+/// llvmpipe, whose draw timestamps do not measure the draws).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Timing {
+    pub gpu_median: f64,
+    pub gpu_p90: f64,
+    pub wall_median: f64,
+}
+
+impl Timing {
+    pub fn of(gpu: &[f64], wall: &[f64]) -> Self {
+        Timing { gpu_median: median(gpu), gpu_p90: quantile(gpu, 0.9), wall_median: median(wall) }
+    }
+
+    /// A capture's time for the passes named by `pick`, summed frame by frame; none ran: an
+    /// error.
+    pub fn of_capture(stats: &Stats, pick: &dyn Fn(&str) -> bool, what: &str) -> Result<Self> {
+        Ok(Timing::of(&pass_samples(stats, pick, what)?, &stats.frame_wall_samples))
+    }
+}
+
+/// Runs `f`, returning its result and its wall time in ms.
+pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let t = std::time::Instant::now();
+    let r = f();
+    (r, t.elapsed().as_secs_f64() * 1e3)
 }
 
 /// A deterministic HDR test image: log-uniform luminance over 2^−8 … 2^14 with random hues.
@@ -43,14 +79,14 @@ pub(crate) fn default_shot(op: ToneOperator, lut: u32) -> ShotTone {
     ShotTone { lut_size: lut, ..ShotTone::for_image(op, 0.0, 100.0) }
 }
 
-/// Runs `runs` frames; returns the last run and the median ms of the passes whose names
-/// satisfy `pick`, summed.
-fn measure(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], w: u32, h: u32, opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, f64, f64)> {
+/// Runs `runs` frames; returns the last run, the time of the passes whose names satisfy
+/// `pick` (summed per run) and the time of the same-run `copy_reference`.
+fn measure(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], w: u32, h: u32, opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, Timing, Timing)> {
     measure_format(ctx, tone, px, (w, h, vk::Format::R16G16B16A16_SFLOAT), opts, runs, pick)
 }
 
 /// As `measure`, with the HDR image stored in `format`.
-pub(crate) fn measure_format(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], (w, h, format): (u32, u32, vk::Format), opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, f64, f64)> {
+pub(crate) fn measure_format(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], (w, h, format): (u32, u32, vk::Format), opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, Timing, Timing)> {
     let image = upload_rgba(ctx, w, h, format, px)?;
     let mut runner = match ToneRunner::new(ctx, tone, w, h, format, RunnerOptions { copy_reference: true, ..opts }) {
         Ok(r) => r,
@@ -65,19 +101,21 @@ pub(crate) fn measure_format(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], (w,
     result
 }
 
-fn frames(ctx: &Context, runner: &mut ToneRunner, image: &whiteout_engine::memory::Image, w: u32, h: u32, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, f64, f64)> {
+fn frames(ctx: &Context, runner: &mut ToneRunner, image: &whiteout_engine::memory::Image, w: u32, h: u32, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, Timing, Timing)> {
     let names = runner.pass_names().to_vec();
     require_passes(&names, pick, "the tone map's graph")?;
     require_passes(&names, &|n| n == "copy_reference", "the tone map's graph")?;
-    let (mut picked, mut copy, mut last) = (Vec::new(), Vec::new(), None);
+    let (mut picked, mut copy, mut walls, mut last) = (Vec::new(), Vec::new(), Vec::new(), None);
     for _ in 0..runs.max(1) {
-        let run = runner.run(ctx, image, &FrameParams { width: w, height: h, reset: true, ..Default::default() })?;
+        let (run, wall) = timed(|| runner.run(ctx, image, &FrameParams { width: w, height: h, reset: true, ..Default::default() }));
+        let run = run?;
+        walls.push(wall);
         picked.push(names.iter().zip(&run.pass_ms).filter(|(n, _)| pick(n)).map(|(_, m)| m).sum::<f64>());
         copy.push(names.iter().zip(&run.pass_ms).filter(|(n, _)| *n == "copy_reference").map(|(_, m)| *m).sum::<f64>());
         last = Some(run);
     }
     let last = last.context("no frame ran")?;
-    Ok((last, median(&picked), median(&copy)))
+    Ok((last, Timing::of(&picked, &walls), Timing::of(&copy, &walls)))
 }
 
 /// A bench row's time comes from passes that ran: none of `names` matching is an error (the
@@ -89,12 +127,17 @@ pub(crate) fn require_passes(names: &[String], pick: &dyn Fn(&str) -> bool, what
     anyhow::bail!("bench: the pass this row times did not run in {what} (live passes: {})", names.join(", "))
 }
 
-/// The summed median GPU ms of a capture's passes named by `pick`; none ran: an error.
-pub(crate) fn pass_ms(times: &std::collections::BTreeMap<String, f64>, pick: &dyn Fn(&str) -> bool, what: &str) -> Result<f64> {
-    let names: Vec<String> = times.keys().cloned().collect();
+/// A capture's GPU ms per frame for the passes named by `pick`, summed; none ran: an error.
+pub(crate) fn pass_samples(stats: &Stats, pick: &dyn Fn(&str) -> bool, what: &str) -> Result<Vec<f64>> {
+    let names: Vec<String> = stats.pass_gpu_samples.keys().cloned().collect();
     require_passes(&names, pick, what)?;
-    // fold from +0.0: an empty f64 sum is −0.0.
-    Ok(times.iter().filter(|(k, _)| pick(k)).fold(0.0, |a, (_, v)| a + v))
+    let mut sums = vec![0.0; stats.frame_wall_samples.len()];
+    for (_, samples) in stats.pass_gpu_samples.iter().filter(|(k, _)| pick(k)) {
+        for (s, v) in sums.iter_mut().zip(samples) {
+            *s += v;
+        }
+    }
+    Ok(sums)
 }
 
 pub fn bench_cmd(a: BenchArgs) -> Result<()> {
@@ -105,6 +148,9 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         crate::commands::finish_validated(ctx)?;
         return result;
     }
+    // Whether this device's timestamps measure passes decides what the plot's x axis is.
+    let stamps = whiteout_engine::timestamp_check::check(&ctx, 3)?;
+    let stamps_trusted = stamps_line(&stamps).1;
     let (w, h) = (a.width, a.height);
     let px = image(w, h);
     let stored: Vec<[f64; 3]> = px.iter().map(|p| [0, 1, 2].map(|c| half::f16::from_f32(p[c]).to_f64())).collect();
@@ -128,7 +174,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
                 .map(|c| whiteout_engine::techniques::tonemap::histogram::luminance_f64(*c))
                 .map(|l| (ward_map_f64(l, &layout, &gpu) - ward_map_f64(l, &fine, &ref_lut)).abs())
                 .fold(0.0, f64::max);
-            rows.push(Row { knob: "bins", value: bins.to_string(), error: err, metric: "map L∞ vs 2048-bin f64 Ward".into(), ms });
+            rows.push(Row { knob: "bins", value: bins.to_string(), error: err, metric: "map L∞ vs 2048-bin f64 Ward".into(), time: ms, default: bins == BinLayout::default().bins });
             tone.destroy(&ctx);
         }
     }
@@ -140,13 +186,14 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             let (run, ms, copy) = measure(&ctx, &tone, &px, w, h, RunnerOptions { path: Some(path), ..Default::default() }, a.runs, &is_hist)?;
             let off: u64 = run.counts.iter().zip(&cpu.counts).map(|(g, c)| g.abs_diff(*c)).sum();
             let within = compare_with_twin(&run.counts, &cpu).is_ok();
-            rows.push(Row { knob: "histogram", value: path.name().into(), error: off as f64, metric: "pixels binned unlike the f64 twin".into(), ms });
+            rows.push(Row { knob: "histogram", value: path.name().into(), error: off as f64, metric: "pixels binned unlike the f64 twin".into(), time: ms, default: path == HistogramPath::default() });
+            let (ms, copy) = (ms.gpu_median, copy.gpu_median);
             let ratio = ms / copy.max(1e-9);
             notes.push(format!(
                 "histogram_{} / copy_reference = {ms:.3} ms / {copy:.3} ms = {ratio:.2}× on {} (target ≤ 3×: {}); twin agreement within near-edge pixels: {within}",
                 path.name(),
                 ctx.device_name,
-                if ratio <= 3.0 { "met" } else { "not met" }
+                target_verdict(ratio <= 3.0, stamps_trusted)
             ));
         }
         tone.destroy(&ctx);
@@ -160,7 +207,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             let (run, ms, _) = measure(&ctx, &tone, &px, w, h, RunnerOptions::default(), a.runs, &|n| n == "tonemap" || n == "s_curve_lut")?;
             let err = display_error(&run, &stored, &analytic, &layout, w, h);
             let value = if lut == 0 { "analytic".to_string() } else { format!("lut {lut}") };
-            rows.push(Row { knob: "curve", value, error: err, metric: "display L∞ vs analytic f64 curve".into(), ms });
+            rows.push(Row { knob: "curve", value, error: err, metric: "display L∞ vs analytic f64 curve".into(), time: ms, default: lut == whiteout_engine::scene::Tone::default().lut_size });
             tone.destroy(&ctx);
         }
     }
@@ -175,7 +222,8 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             let pick = |n: &str| is_hist(n) || n == "tonemap";
             let (run, ms, _) = measure_format(&ctx, &tone, &px, (w, h, format), RunnerOptions { histogram: true, ..Default::default() }, a.runs, &pick)?;
             let err = display_error(&run, &exact, &s, &layout, w, h);
-            rows.push(Row { knob: "tone_input", value: name.into(), error: err, metric: "display L∞ vs f64 curve on the unrounded image".into(), ms });
+            let default = (format == vk::Format::R16G16B16A16_SFLOAT) == (SceneColour::default() == SceneColour::Fp16);
+            rows.push(Row { knob: "tone_input", value: name.into(), error: err, metric: "display L∞ vs f64 curve on the unrounded image".into(), time: ms, default });
             tone.destroy(&ctx);
         }
     }
@@ -201,7 +249,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         scene_colour_rows(&ctx, w, h, a.runs, &mut rows, &mut notes)?;
     }
     if want("sh_project") {
-        crate::bench_sh::sh_project_rows(&ctx, a.runs, &mut rows, &mut notes)?;
+        crate::bench_sh::sh_project_rows(&ctx, a.runs, stamps_trusted, &mut rows, &mut notes)?;
     }
     if want("prt") {
         crate::bench_sh::prt_rows(&ctx, w, h, a.runs, &mut rows)?;
@@ -210,9 +258,8 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         crate::bench_particles::particle_rows(&ctx, w, h, a.runs, &mut rows, &mut notes)?;
     }
     // Timings taken while validation complained are not results: fail, write nothing.
-    let device = ctx.device_name.clone();
     crate::commands::finish_validated(ctx)?;
-    write_outputs(&a, &device, w, h, &rows, &notes)
+    write_outputs(&a, &stamps, w, h, &rows, &notes)
 }
 
 /// The `tonemap` scene rendered with a float16 and a float32 scene colour. A whole frame has
@@ -227,7 +274,7 @@ fn scene_colour_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Ro
         scene.scene_colour = colour;
         let req = CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(scene, w, h) };
         let (frame, stats) = render_frames(ctx, &req)?;
-        let ms = pass_ms(&stats.pass_gpu_ms, &|p| p == "forward" || p == "sky", "the tonemap scene")?;
+        let ms = Timing::of_capture(&stats, &|p| p == "forward" || p == "sky", "the tonemap scene")?;
         notes.push(format!("scene_colour {colour:?}: {} non-finite scene-colour pixels", frame.nonfinite_pixels()));
         frames.push((colour, frame, ms));
     }
@@ -235,7 +282,7 @@ fn scene_colour_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Ro
     for (colour, frame, ms) in &frames {
         let err = frame.ldr.iter().zip(&reference).map(|(a, b)| a.abs_diff(*b)).max().unwrap_or(0) as f64 / 255.0;
         let value = if *colour == SceneColour::Fp16 { "fp16" } else { "fp32" };
-        rows.push(Row { knob: "scene_colour", value: value.into(), error: err, metric: "tonemap scene: sRGB L∞ vs the fp32 render".into(), ms: *ms });
+        rows.push(Row { knob: "scene_colour", value: value.into(), error: err, metric: "tonemap scene: sRGB L∞ vs the fp32 render".into(), time: *ms, default: *colour == SceneColour::default() });
     }
     Ok(())
 }
@@ -279,15 +326,48 @@ fn classify(knob: &str) -> Result<(&'static str, &'static str)> {
     })
 }
 
-fn write_outputs(a: &BenchArgs, device: &str, w: u32, h: u32, rows: &[Row], notes: &[String]) -> Result<()> {
+/// The CSV's columns, in order (README's `whiteout bench` section).
+pub(crate) const COLUMNS: [&str; 10] = ["technique", "knob", "value", "error", "error_metric", "reference", "gpu_ms_median", "gpu_ms_p90", "wall_ms_median", "device"];
+
+/// A pass-time target's verdict: met or not, or not measurable where the timestamp check
+/// found that this device's timestamps do not measure passes.
+pub(crate) fn target_verdict(met: bool, stamps_trusted: bool) -> &'static str {
+    match (stamps_trusted, met) {
+        (false, _) => "not measurable here: this device's timestamps do not measure passes (timestamp check)",
+        (true, true) => "met",
+        (true, false) => "not met",
+    }
+}
+
+/// What the timestamp check found, for bench.md: a line, and whether both pairs held.
+pub(crate) fn stamps_line(s: &TimestampCheck) -> (String, bool) {
+    let trusted = s.draw.trusted && s.dispatch.trusted;
+    let verdict = if trusted { "they measure passes" } else { "they do not measure passes here, so the wall time is the figure that holds" };
+    let line = format!(
+        "Timestamp check on {}: a pass doing twice another's work read {:.2}× as draws and {:.2}× as dispatches (about 2× expected): {verdict}.",
+        s.device, s.draw.ratio, s.dispatch.ratio
+    );
+    (line, trusted)
+}
+
+fn write_outputs(a: &BenchArgs, stamps: &TimestampCheck, w: u32, h: u32, rows: &[Row], notes: &[String]) -> Result<()> {
+    let device = stamps.device.as_str();
+    let (stamps_line, trusted) = stamps_line(stamps);
     std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
     let mut csv = csv::Writer::from_writer(Vec::new());
-    csv.write_record(["technique", "knob", "value", "error", "error_metric", "reference", "gpu_ms_median", "device"])?;
-    let mut md = format!("# whiteout bench ({w}x{h}, median of {} runs, {device})\n\n| technique | knob | value | error | metric | reference | GPU ms | device |\n|---|---|---|---|---|---|---|---|\n", a.runs);
+    csv.write_record(COLUMNS)?;
+    let mut md = format!(
+        "# whiteout bench ({w}x{h}, {} runs a row, {device})\n\n{}\n\n{stamps_line}\n\nGPU ms: the row's passes, median and 90th percentile over the runs (timestamp queries); wall ms: the whole graph run that holds them (median). `*`: the engine's default.\n\n| technique | knob | value | error | metric | reference | GPU ms | GPU ms p90 | wall ms | device |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        a.runs,
+        whiteout_engine::stats::pass_time_note(device)
+    );
     for r in rows {
         let (technique, reference) = classify(r.knob)?;
-        csv.write_record([technique, r.knob, &r.value, &format!("{:.6e}", r.error), &r.metric, reference, &format!("{:.4}", r.ms), device])?;
-        writeln!(md, "| {technique} | {} | {} | {:.3e} | {} | {reference} | {:.3} | {} |", r.knob, r.value, r.error, r.metric.replace('|', "\\|"), r.ms, device).unwrap();
+        let t = &r.time;
+        let f = |v: f64| format!("{v:.4}");
+        csv.write_record([technique, r.knob, &r.value, &format!("{:.6e}", r.error), &r.metric, reference, &f(t.gpu_median), &f(t.gpu_p90), &f(t.wall_median), device])?;
+        let star = if r.default { " *" } else { "" };
+        writeln!(md, "| {technique} | {} | {}{star} | {:.3e} | {} | {reference} | {:.3} | {:.3} | {:.2} | {} |", r.knob, r.value, r.error, r.metric.replace('|', "\\|"), t.gpu_median, t.gpu_p90, t.wall_median, device).unwrap();
     }
     if !notes.is_empty() {
         md.push('\n');
@@ -300,11 +380,15 @@ fn write_outputs(a: &BenchArgs, device: &str, w: u32, h: u32, rows: &[Row], note
         let path = a.out.join(name);
         std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
     }
-    let points: Vec<_> = rows
+    let points = rows
         .iter()
-        .map(|r| crate::bench_plot::Point { knob: r.knob, value: &r.value, error: r.error, metric: &r.metric, ms: r.ms })
-        .collect();
-    crate::bench_plot::plot(&a.out.join("bench.png"), &format!("whiteout bench, {w}x{h}, {device}"), &points)?;
+        .map(|r| {
+            let ms = if trusted { r.time.gpu_median } else { r.time.wall_median };
+            Ok(crate::bench_plot::Point { technique: classify(r.knob)?.0, knob: r.knob, value: &r.value, error: r.error, ms, default: r.default })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let x_axis = if trusted { "GPU ms (median, timestamps)" } else { "wall ms (median; this device's timestamps do not measure passes)" };
+    crate::bench_plot::plot(&a.out.join("bench.png"), &format!("whiteout bench, {w}x{h}, {device}"), x_axis, &points)?;
     eprint!("{md}");
     Ok(())
 }

@@ -4,8 +4,11 @@
 //! compile time cold and from the plan cache, transient memory (unaliased, aliased,
 //! peak-live), barriers, and the render graph's own targets (the synthetic deferred frame, and
 //! aliased against peak-live on every built-in scene). Writes DIR/frame.json and DIR/frame.md.
-//! On llvmpipe the frame's wall time is the figure that holds: it rasterizes draws after their
-//! timestamps, so a draw pass's GPU time there does not measure the draw.
+//! Per-pass GPU times are reported as measurements only where the timestamp check
+//! (`timestamp_check`: one pass doing twice another's work must read about twice, as draws and
+//! as dispatches) holds; elsewhere — llvmpipe, which rasterizes draws after their timestamps —
+//! frame.json flags them (`pass_gpu_ms_trusted: false`), frame.md leaves them out, and the
+//! frame's wall time is the figure that holds.
 use crate::cli::BenchArgs;
 use anyhow::{Context as _, Result};
 use serde_json::json;
@@ -17,6 +20,7 @@ use whiteout_engine::frame::Target;
 use whiteout_engine::renderer::SceneObjects;
 use whiteout_engine::scene::Scene;
 use whiteout_engine::stats::{median, Stats};
+use whiteout_engine::timestamp_check::TimestampCheck;
 
 /// Compiles of each graph timed (the median is reported).
 const COMPILES: usize = 21;
@@ -108,6 +112,7 @@ fn capture(ctx: &Context, scene: Scene, a: &BenchArgs) -> Result<Stats> {
 }
 
 pub fn frame_cmd(ctx: &Context, a: &BenchArgs) -> Result<()> {
+    let stamps = whiteout_engine::timestamp_check::check(ctx, 3)?;
     let scene = Scene::load(&scenes_dir().join("whiteout.toml"))?;
     let full = capture(ctx, scene.clone(), a)?;
     let plain = capture(ctx, plain_forward(&scene), a)?;
@@ -130,6 +135,8 @@ pub fn frame_cmd(ctx: &Context, a: &BenchArgs) -> Result<()> {
         "validation": ctx.validation,
         "pass_gpu_ms": full.pass_gpu_ms,
         "pass_gpu_ms_note": note,
+        "pass_gpu_ms_trusted": stamps.draw.trusted && stamps.dispatch.trusted,
+        "timestamp_check": stamps,
         "frame_wall_ms": full.frame_wall_ms,
         "plain_forward_frame_wall_ms": plain.frame_wall_ms,
         "frame_over_plain_forward": ratio,
@@ -144,7 +151,7 @@ pub fn frame_cmd(ctx: &Context, a: &BenchArgs) -> Result<()> {
         },
     });
     std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
-    let md = markdown(&report, &scenes);
+    let md = markdown(&report, &scenes, &stamps);
     for (name, text) in [("frame.json", serde_json::to_string_pretty(&report)? + "\n"), ("frame.md", md.clone())] {
         let path = a.out.join(name);
         std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
@@ -153,7 +160,7 @@ pub fn frame_cmd(ctx: &Context, a: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
-fn markdown(r: &serde_json::Value, scenes: &[(String, u64, u64)]) -> String {
+fn markdown(r: &serde_json::Value, scenes: &[(String, u64, u64)], stamps: &TimestampCheck) -> String {
     let mut md = format!(
         "# whiteout frame ({}x{}, 4× MSAA, {} frames, {})\n\n{}\n\n",
         r["width"], r["height"], r["frames"], r["device"].as_str().unwrap_or(""), r["pass_gpu_ms_note"].as_str().unwrap_or("")
@@ -171,9 +178,15 @@ fn markdown(r: &serde_json::Value, scenes: &[(String, u64, u64)]) -> String {
             writeln!(md, "| {k}{} | {value:.3} | {} | {} |", v["scene"].as_str().map(|s| format!(" ({s})")).unwrap_or_default(), v["target"], if v["met"].as_bool() == Some(true) { "met" } else { "not met" }).unwrap();
         }
     }
-    md.push_str("\n| pass | GPU ms (median) |\n|---|---|\n");
-    for (p, ms) in r["pass_gpu_ms"].as_object().into_iter().flatten() {
-        writeln!(md, "| {p} | {:.3} |", ms.as_f64().unwrap_or(0.0)).unwrap();
+    let (line, trusted) = crate::bench::stamps_line(stamps);
+    writeln!(md, "\n{line}").unwrap();
+    if trusted {
+        md.push_str("\n| pass | GPU ms (median) |\n|---|---|\n");
+        for (p, ms) in r["pass_gpu_ms"].as_object().into_iter().flatten() {
+            writeln!(md, "| {p} | {:.3} |", ms.as_f64().unwrap_or(0.0)).unwrap();
+        }
+    } else {
+        md.push_str("Per-pass GPU times are left out (frame.json keeps them, flagged `pass_gpu_ms_trusted: false`).\n");
     }
     md.push_str("\n| scene (640×360) | aliased | peak-live | aliased / peak-live |\n|---|---|---|---|\n");
     for (n, a, p) in scenes {

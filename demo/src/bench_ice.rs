@@ -4,7 +4,7 @@
 //! them); the metric text adds the frame's FLIP mean against a 1024-ray render. The time is
 //! the `ice` pass. On llvmpipe a draw pass's timestamp does not measure its rasterization, so
 //! the times there are indicative only.
-use crate::bench::{pass_ms, Row};
+use crate::bench::{Row, Timing};
 use anyhow::Result;
 use glam::{DMat3, DVec3, DVec4};
 use whiteout_engine::capture::{render_frames, CaptureRequest};
@@ -16,11 +16,11 @@ fn scene() -> Result<Scene> {
     Ok(Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/ice.toml"))?)
 }
 
-fn frame(ctx: &Context, w: u32, h: u32, runs: u32, rays: u32) -> Result<(Vec<u8>, f64)> {
+fn frame(ctx: &Context, w: u32, h: u32, runs: u32, rays: u32) -> Result<(Vec<u8>, Timing)> {
     let mut s = scene()?;
     s.ice.as_mut().expect("the ice scene has [ice]").rays = rays;
     let (f, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(s, w, h) })?;
-    Ok((f.ldr, pass_ms(&stats.pass_gpu_ms, &|p| p == "ice", "the ice scene")?))
+    Ok((f.ldr, Timing::of_capture(&stats, &|p| p == "ice", "the ice scene")?))
 }
 
 /// An RGBA8 frame as FLIP's RGB image.
@@ -78,7 +78,7 @@ pub(crate) fn ice_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<
         let (px, ms) = frame(ctx, w, h, runs, rays)?;
         let (flip, _) = whiteout_ci::flip(&rgb(&ref_frame, w, h), &rgb(&px, w, h)).map_err(anyhow::Error::msg)?;
         let metric = format!("mean hit-fraction error vs 1024 rays at {} sheet points; frame FLIP mean {:.2e} vs a 1024-ray render", queries.len(), flip.mean);
-        rows.push(Row { knob: "ice_rays", value: rays.to_string(), error: err, metric, ms });
+        rows.push(Row { knob: "ice_rays", value: rays.to_string(), error: err, metric, time: ms, default: rays == whiteout_engine::scene::defaults::ICE_RAYS });
     }
     Ok(())
 }

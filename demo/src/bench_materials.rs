@@ -4,7 +4,7 @@
 //! twice the size with the default filtering, box-filtered down in linear light), beside the
 //! `forward` pass's time. On llvmpipe a draw pass's timestamps do not measure its
 //! rasterization (it bins draws and rasterizes later), so those times are indicative only.
-use crate::bench::{pass_ms, Row};
+use crate::bench::{Row, Timing};
 use crate::bench_ice::rgb;
 use anyhow::Result;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
@@ -52,9 +52,9 @@ pub(crate) fn materials_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mu
     for (value, f) in variants {
         let (frame, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(scene(f)?, w, h) })?;
         let (flip, _) = whiteout_ci::flip(&reference, &rgb(&frame.ldr, w, h)).map_err(anyhow::Error::msg)?;
-        let ms = pass_ms(&stats.pass_gpu_ms, &|p| p == "forward", "the materials scene")?;
+        let ms = Timing::of_capture(&stats, &|p| p == "forward", "the materials scene")?;
         let metric = "materials scene: FLIP mean vs a 2×2-supersampled render (default filtering)".to_string();
-        rows.push(Row { knob: "texture_lod", value: value.into(), error: flip.mean as f64, metric, ms });
+        rows.push(Row { knob: "texture_lod", value: value.into(), error: flip.mean as f64, metric, time: ms, default: f == TextureFiltering::default() });
     }
     Ok(())
 }

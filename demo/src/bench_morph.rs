@@ -1,14 +1,14 @@
 //! `whiteout bench`'s morph and cloth rows.
 //!
 //! * `morph_targets`: the face rig (96², 256 targets) with 1, 16, 64, 128 or 256 targets at
-//!   weight ½: the `morph` pass's time (compute: llvmpipe's timestamps around dispatches hold)
-//!   and its largest position error against the f64 twin.
+//!   weight ½: the `morph` pass's time and its largest position error against the f64 twin
+//!   (on llvmpipe the pass's timestamps do not measure it: `timestamp_check`).
 //! * `morph_storage`: all 256 active, sparse against dense storage.
 //! * `wrinkle_path`: the cloth scene's garment skinned at 1.4 s, `wrinkle_weight` on the
 //!   geometry shader and on compute: the largest error of the per-vertex mean area ratio
 //!   against the f64 twin, and the pass's time. The geometry-shader path is a draw: on llvmpipe
 //!   its timestamps do not measure its rasterization (it bins draws and rasterizes later).
-use crate::bench::Row;
+use crate::bench::{timed, Row, Timing};
 use anyhow::Result;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -21,14 +21,13 @@ use whiteout_engine::memory::Buffer;
 use whiteout_engine::renderer::{compile, SceneObjects};
 use whiteout_engine::scene::{Scene, WrinklePath};
 use whiteout_engine::seam::Bound;
-use whiteout_engine::stats::median;
-use whiteout_engine::techniques::cloth::{wrinkle, ClothPass};
+use whiteout_engine::techniques::cloth::{resolve_path, wrinkle, ClothPass};
 use whiteout_engine::techniques::morph::{face::face_rig, twin::blend_f64, Morph, Storage};
 use whiteout_engine::techniques::skinning::Skinning;
 
-/// Runs graph `g` `runs` times (each after `prepare`); returns the median ms of pass `name`
-/// and the bytes of the last run's readback of `outputs`.
-fn run_graph(ctx: &Context, mut g: FrameGraph, binds: Vec<(ResourceId, Bound)>, outputs: &[(&str, &BufferHandle)], runs: u32, name: &str, prepare: &mut dyn FnMut()) -> Result<(f64, Vec<Vec<u8>>)> {
+/// Runs graph `g` `runs` times (each after `prepare`); returns the time of pass `name` (wall:
+/// recording → fence) and the bytes of the last run's readback of `outputs`.
+fn run_graph(ctx: &Context, mut g: FrameGraph, binds: Vec<(ResourceId, Bound)>, outputs: &[(&str, &BufferHandle)], runs: u32, name: &str, prepare: &mut dyn FnMut()) -> Result<(Timing, Vec<Vec<u8>>)> {
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
     let mut hosts = Vec::new();
     for (label, h) in outputs {
@@ -54,20 +53,24 @@ fn run_graph(ctx: &Context, mut g: FrameGraph, binds: Vec<(ResourceId, Bound)>, 
         }
         let k = exec.pass_names().iter().position(|n| n == name).ok_or_else(|| anyhow::anyhow!("bench: pass {name} did not run"))?;
         let slot = ctx.frame_slot("bench")?;
-        let mut ms = Vec::new();
+        let (mut ms, mut walls) = (Vec::new(), Vec::new());
         let state: FrameState = FrameParams { width: 1, height: 1, ..Default::default() }.into();
         for _ in 0..runs.max(1) {
             ctx.begin_frame(&slot)?;
             prepare();
-            exec.record(&gpu, slot.cmd, &state)?;
-            ctx.submit_frame(&slot, None, None)?;
-            ctx.wait_frame(&slot)?;
+            let (done, wall) = timed(|| -> Result<()> {
+                exec.record(&gpu, slot.cmd, &state)?;
+                ctx.submit_frame(&slot, None, None)?;
+                Ok(ctx.wait_frame(&slot)?)
+            });
+            done?;
+            walls.push(wall);
             ms.push(exec.read_pass_ms(&gpu)?[k]);
         }
         ctx.destroy_frame_slot(slot);
         let bytes = buffers.iter().map(|b| b.read_bytes()).collect::<Result<Vec<_>, _>>()?;
         buffers.into_iter().for_each(|b| b.destroy(ctx));
-        Ok((median(&ms), bytes))
+        Ok((Timing::of(&ms, &walls), bytes))
     });
     exec.destroy(&gpu, &mut ctx.allocator());
     result
@@ -87,7 +90,7 @@ fn morph_error(mesh: &whiteout_engine::geometry::morph::MorphMesh, weights: &[f3
 pub(crate) fn morph_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
     let face = face_rig("bench_face", 96, 256);
     let skip = 1e-3;
-    let one = |active: usize, storage: Storage| -> Result<(f64, f64, u32)> {
+    let one = |active: usize, storage: Storage| -> Result<(Timing, f64, u32)> {
         let mut morph = Morph::new(ctx, std::slice::from_ref(&face), skip, storage)?;
         let weights: Vec<f32> = (0..256).map(|t| if t < active { 0.5 } else { 0.0 }).collect();
         morph.set_weights(0, &weights, 0)?;
@@ -102,12 +105,14 @@ pub(crate) fn morph_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Resul
     for active in [1usize, 16, 64, 128, 256] {
         let (ms, err, visited) = one(active, Storage::Sparse)?;
         let metric = format!("face rig 96², max position error vs the f64 twin (m); {visited} chunks visited");
-        rows.push(Row { knob: "morph_targets", value: format!("{active} active"), error: err, metric, ms });
+        // A workload, not a setting: no default.
+        rows.push(Row { knob: "morph_targets", value: format!("{active} active"), error: err, metric, time: ms, default: false });
     }
     for (value, storage) in [("sparse", Storage::Sparse), ("dense", Storage::Dense)] {
         let (ms, err, visited) = one(256, storage)?;
         let metric = format!("face rig 96², 256 active: max position error vs the f64 twin (m); {visited} chunks visited");
-        rows.push(Row { knob: "morph_storage", value: value.into(), error: err, metric, ms });
+        let default = storage == whiteout_engine::techniques::morph::storage(whiteout_engine::scene::StorageKind::default());
+        rows.push(Row { knob: "morph_storage", value: value.into(), error: err, metric, time: ms, default });
     }
     Ok(())
 }
@@ -116,13 +121,13 @@ pub(crate) fn cloth_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Resul
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cloth.toml");
     let params = FrameParams { time: 1.4, width: 16, height: 16, ..Default::default() };
     for (value, p) in [("gs", WrinklePath::Gs), ("compute", WrinklePath::Compute)] {
-        if p == WrinklePath::Gs && whiteout_engine::techniques::cloth::resolve_path(ctx, p).is_err() {
+        if p == WrinklePath::Gs && resolve_path(ctx, p).is_err() {
             continue;
         }
         let mut scene = Scene::load(&path)?;
         scene.cloth.as_mut().expect("the cloth scene has [cloth]").path = p;
         let mut objects = SceneObjects::new(ctx, &scene)?;
-        let measured = (|| -> Result<(f64, f64)> {
+        let measured = (|| -> Result<(Timing, f64)> {
             let cloth = objects.technique::<ClothPass>().expect("cloth");
             let k = cloth.garment();
             let garment = &objects.geometry.skinned[k];
@@ -146,7 +151,9 @@ pub(crate) fn cloth_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Resul
         objects.destroy(ctx);
         let (ms, err) = measured?;
         let metric = "cloth garment at 1.4 s: max |mean A/A_bind − f64 twin| per vertex".to_string();
-        rows.push(Row { knob: "wrinkle_path", value: value.into(), error: err, metric, ms });
+        // The default (`auto`) takes the geometry shader where the device has one.
+        let default = resolve_path(ctx, WrinklePath::default()).is_ok_and(|r| r == p);
+        rows.push(Row { knob: "wrinkle_path", value: value.into(), error: err, metric, time: ms, default });
     }
     Ok(())
 }

@@ -3,7 +3,9 @@
 //! blur radius (against no blur), each beside its pass's GPU time; the particle count (time
 //! only); and `min_max_depth` against a plain depth-only pass of the same sprites.
 use whiteout_engine::frame_state::FrameGraph;
-use crate::bench::Row;
+use crate::bench::{pass_samples, Row, Timing};
+use whiteout_engine::scene::defaults::{MIN_MAX_BLUR_RADIUS, MIN_MAX_SIZE};
+use whiteout_engine::stats::Stats;
 use anyhow::Result;
 use ash::vk;
 use whiteout_engine::rendergraph::executor::Executor;
@@ -23,12 +25,12 @@ fn scene() -> Result<Scene> {
 }
 
 /// The scene with its `[particles]` changed, rendered (`runs` frames, at least 3 so the
-/// particles have moved): sRGB pixels and pass times (medians over the frames).
-fn frame(ctx: &Context, w: u32, h: u32, runs: u32, edit: impl Fn(&mut Particles)) -> Result<(Vec<u8>, std::collections::BTreeMap<String, f64>)> {
+/// particles have moved): sRGB pixels and the capture's stats.
+fn frame(ctx: &Context, w: u32, h: u32, runs: u32, edit: impl Fn(&mut Particles)) -> Result<(Vec<u8>, Stats)> {
     let mut s = scene()?;
     edit(s.particles.as_mut().expect("the particles scene has [particles]"));
     let (f, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(3), ..CaptureRequest::new(s, w, h) })?;
-    Ok((f.ldr, stats.pass_gpu_ms))
+    Ok((f.ldr, stats))
 }
 
 /// Mean absolute sRGB difference, in code values / 255.
@@ -36,33 +38,46 @@ fn mean_diff(a: &[u8], b: &[u8]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x.abs_diff(*y) as f64).sum::<f64>() / a.len().max(1) as f64 / 255.0
 }
 
-/// The summed times of the passes whose names start with `prefix`; none: an error.
-fn ms(t: &std::collections::BTreeMap<String, f64>, prefix: &str) -> Result<f64> {
-    crate::bench::pass_ms(t, &|k| k.starts_with(prefix), "the particles scene")
+/// The time of the passes whose names start with `prefix`; none: an error.
+fn ms(s: &Stats, prefix: &str) -> Result<Timing> {
+    Timing::of_capture(s, &|k| k.starts_with(prefix), "the particles scene")
+}
+
+/// The per-frame GPU time of the `particles` draw alone: the passes named `particles…` less
+/// the `particles_…` compute passes before it.
+fn draw_only(s: &Stats) -> Result<Timing> {
+    let all = pass_samples(s, &|k| k.starts_with("particles"), "the particles scene")?;
+    let compute = pass_samples(s, &|k| k.starts_with("particles_"), "the particles scene")?;
+    let draw: Vec<f64> = all.iter().zip(&compute).map(|(a, c)| a - c).collect();
+    Ok(Timing::of(&draw, &s.frame_wall_samples))
 }
 
 pub(crate) fn particle_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
     let (pixel, tp) = frame(ctx, w, h, runs, |p| p.shadow_lookup = ShadowLookup::Pixel)?;
     let (vertex, tv) = frame(ctx, w, h, runs, |p| p.shadow_lookup = ShadowLookup::Vertex)?;
     let metric = || "particles scene: mean sRGB |Δ| vs per-pixel lookups".to_string();
-    rows.push(Row { knob: "particle_shadow", value: "per-vertex".into(), error: mean_diff(&vertex, &pixel), metric: metric(), ms: ms(&tv, "particles")? - ms(&tv, "particles_")? });
-    rows.push(Row { knob: "particle_shadow", value: "per-pixel".into(), error: 0.0, metric: metric(), ms: ms(&tp, "particles")? - ms(&tp, "particles_")? });
+    let vertex_default = ShadowLookup::default() == ShadowLookup::Vertex;
+    rows.push(Row { knob: "particle_shadow", value: "per-vertex".into(), error: mean_diff(&vertex, &pixel), metric: metric(), time: draw_only(&tv)?, default: vertex_default });
+    rows.push(Row { knob: "particle_shadow", value: "per-pixel".into(), error: 0.0, metric: metric(), time: draw_only(&tp)?, default: !vertex_default });
     let (reference, _) = frame(ctx, w, h, runs, |p| p.min_max_size = 1024)?;
     for size in [128u32, 256, 512, 1024] {
         let (f, t) = frame(ctx, w, h, runs, |p| p.min_max_size = size)?;
-        rows.push(Row { knob: "min_max_size", value: size.to_string(), error: mean_diff(&f, &reference), metric: "particles scene: mean sRGB |Δ| vs a 1024² target".into(), ms: ms(&t, "min_max_depth")? });
+        rows.push(Row { knob: "min_max_size", value: size.to_string(), error: mean_diff(&f, &reference), metric: "particles scene: mean sRGB |Δ| vs a 1024² target".into(), time: ms(&t, "min_max_depth")?, default: size == MIN_MAX_SIZE });
     }
     let (unblurred, _) = frame(ctx, w, h, runs, |p| p.blur_radius = 0)?;
     for radius in [0u32, 1, 2, 4] {
         let (f, t) = frame(ctx, w, h, runs, |p| p.blur_radius = radius)?;
         // Radius 0 has no blur pass (the graph leaves it out): its cost is none, not a miss.
-        let time = if radius == 0 { 0.0 } else { ms(&t, "min_max_blur")? };
-        rows.push(Row { knob: "min_max_blur", value: radius.to_string(), error: mean_diff(&f, &unblurred), metric: "particles scene: mean sRGB |Δ| vs no blur".into(), ms: time });
+        let time = if radius == 0 { Timing::of(&[0.0], &t.frame_wall_samples) } else { ms(&t, "min_max_blur")? };
+        rows.push(Row { knob: "min_max_blur", value: radius.to_string(), error: mean_diff(&f, &unblurred), metric: "particles scene: mean sRGB |Δ| vs no blur".into(), time, default: radius == MIN_MAX_BLUR_RADIUS });
     }
     for count in [1_000u32, 10_000, 100_000] {
         let (_, t) = frame(ctx, w, h, runs, |p| scale_counts(p, count))?;
-        let total = ms(&t, "particles")? + ms(&t, "min_max")?;
-        rows.push(Row { knob: "particle_count", value: count.to_string(), error: 0.0, metric: "time only: sim + min/max + keys + sort + draw".into(), ms: total });
+        // Both groups must have run; the time is their per-frame sum.
+        ms(&t, "min_max")?;
+        let total = Timing::of_capture(&t, &|k| k.starts_with("particles") || k.starts_with("min_max"), "the particles scene")?;
+        // A workload, not a setting: no default.
+        rows.push(Row { knob: "particle_count", value: count.to_string(), error: 0.0, metric: "time only: sim + min/max + keys + sort + draw".into(), time: total, default: false });
     }
     notes.push(min_max_against_depth_only(ctx)?);
     Ok(())

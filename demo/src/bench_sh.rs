@@ -3,14 +3,14 @@
 //! errors per configuration — the coefficients (relative to c0) and the irradiance they give
 //! (relative to the reference's peak) — beside the median GPU time of the projection, and the
 //! projection's time as a ratio to a same-run copy of the cube's bytes.
-use crate::bench::Row;
+use crate::bench::{timed, Row, Timing};
+use whiteout_engine::scene::defaults::{PRT_FACE_SIZE, PRT_ORDER};
 use anyhow::Result;
 use whiteout_engine::context::Context;
 use whiteout_engine::sh::cube::{atlas_texel, texel_direction};
 use whiteout_engine::sh::window::RingingWindow;
 use whiteout_engine::sh::light::{cone_light, disk_radiance};
 use whiteout_engine::sh::project::{irradiance, project_fn};
-use whiteout_engine::stats::median;
 use whiteout_engine::techniques::prt::run::{stored_atlas, upload_atlas, ShRunner};
 use whiteout_engine::techniques::prt::sh_project::SunCone;
 
@@ -44,7 +44,7 @@ fn normals(n: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
-pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, stamps_trusted: bool, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
     let s = sun();
     let mut reference = project_fn(4, REFERENCE_FACE, sky);
     for (r, c) in reference.iter_mut().zip(cone_light(4, s.direction, s.half_angle, s.radiance)) {
@@ -61,11 +61,13 @@ pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>, not
         let image = upload_atlas(ctx, face, &stored_atlas(&atlas))?;
         for order in 2..=4usize {
             let mut runner = ShRunner::new(ctx, order, face, Some(s), true)?;
-            let (mut project_ms, mut copy_ms, mut last) = (Vec::new(), Vec::new(), None);
+            let (mut project_ms, mut copy_ms, mut walls, mut last) = (Vec::new(), Vec::new(), Vec::new(), None);
             crate::bench::require_passes(runner.pass_names(), &|p| p.starts_with("sh_"), "the SH projection's graph")?;
             crate::bench::require_passes(runner.pass_names(), &|p| p == "copy_reference", "the SH projection's graph")?;
             for _ in 0..runs {
-                let run = runner.run(ctx, &image)?;
+                let (run, wall) = timed(|| runner.run(ctx, &image));
+                let run = run?;
+                walls.push(wall);
                 let names = runner.pass_names();
                 project_ms.push(names.iter().zip(&run.pass_ms).filter(|(p, _)| p.starts_with("sh_")).map(|(_, m)| m).sum::<f64>());
                 copy_ms.push(names.iter().zip(&run.pass_ms).filter(|(p, _)| *p == "copy_reference").map(|(_, m)| *m).sum::<f64>());
@@ -76,10 +78,12 @@ pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>, not
             let c0 = reference[0].iter().fold(0.0f64, |m, v| m.max(*v));
             let coeff_err = coeffs.iter().zip(&reference).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
             let irr_err = dirs.iter().zip(&ref_e).flat_map(|(d, r)| { let e = irradiance(&coeffs, *d); (0..3).map(move |ch| (e[ch] - r[ch]).abs()) }).fold(0.0, f64::max) / peak;
-            let (ms, copy) = (median(&project_ms), median(&copy_ms));
+            let time = Timing::of(&project_ms, &walls);
+            let (ms, copy) = (time.gpu_median, Timing::of(&copy_ms, &walls).gpu_median);
             let value = format!("order {order} × {face}²");
-            rows.push(Row { knob: "sh_project_coeffs", value: value.clone(), error: coeff_err, metric: "max |c − c_ref| / c0 vs f64 order 4 at 1024²".into(), ms });
-            rows.push(Row { knob: "sh_project_irradiance", value, error: irr_err, metric: "max |E − E_ref| / peak E over 256 normals".into(), ms });
+            let default = order == PRT_ORDER && face == PRT_FACE_SIZE;
+            rows.push(Row { knob: "sh_project_coeffs", value: value.clone(), error: coeff_err, metric: "max |c − c_ref| / c0 vs f64 order 4 at 1024²".into(), time, default });
+            rows.push(Row { knob: "sh_project_irradiance", value, error: irr_err, metric: "max |E − E_ref| / peak E over 256 normals".into(), time, default });
             if order == 4 {
                 // What the face size alone costs: the f64 projection of the unrounded atlas.
                 let mut quad = project_fn(4, n, sky);
@@ -94,7 +98,7 @@ pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>, not
                 notes.push(format!(
                     "sh_project (order 4, {face}²) / copy_reference of the cube's bytes = {ms:.3} ms / {copy:.3} ms = {ratio:.2}× on {} (target ≤ 2×: {}){}",
                     ctx.device_name,
-                    if ratio <= 2.0 { "met" } else { "not met" },
+                    crate::bench::target_verdict(ratio <= 2.0, stamps_trusted),
                     if ctx.device_name.contains("llvmpipe") && face <= 64 { "; on llvmpipe a dispatch's fixed cost dominates a cube this small" } else { "" }
                 ));
             }
@@ -133,16 +137,17 @@ pub(crate) fn prt_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<
     let (pixel, pixel_stats) = prt_frame(ctx, w, h, runs, |p| p.l1_per_pixel = true)?;
     let (vertex, vertex_stats) = prt_frame(ctx, w, h, runs, |p| p.l1_per_pixel = false)?;
     let linf = |a: &[u8], b: &[u8]| a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0) as f64 / 255.0;
-    let forward = |s: &whiteout_engine::stats::Stats| crate::bench::pass_ms(&s.pass_gpu_ms, &|p| p == "forward", "the prt scene");
+    let forward = |s: &whiteout_engine::stats::Stats| Timing::of_capture(s, &|p| p == "forward", "the prt scene");
+    let per_pixel_default = whiteout_engine::scene::defaults::PRT_L1_PER_PIXEL;
     let metric = || "prt scene: sRGB L∞ vs band 1 per pixel".to_string();
-    rows.push(Row { knob: "prt_l1", value: "per-vertex".into(), error: linf(&vertex, &pixel), metric: metric(), ms: forward(&vertex_stats)? });
-    rows.push(Row { knob: "prt_l1", value: "per-pixel".into(), error: 0.0, metric: metric(), ms: forward(&pixel_stats)? });
+    rows.push(Row { knob: "prt_l1", value: "per-vertex".into(), error: linf(&vertex, &pixel), metric: metric(), time: forward(&vertex_stats)?, default: !per_pixel_default });
+    rows.push(Row { knob: "prt_l1", value: "per-pixel".into(), error: 0.0, metric: metric(), time: forward(&pixel_stats)?, default: per_pixel_default });
     for window in [RingingWindow::None, RingingWindow::Hann, RingingWindow::Lanczos] {
         let (_, stats) = prt_frame(ctx, w, h, runs, |p| p.window = window)?;
         let order = stats.sh_coefficients.as_ref().map_or(3, |c| (c.len() as f64).sqrt() as usize);
-        let ms = crate::bench::pass_ms(&stats.pass_gpu_ms, &|p| p == "prt_transfer", "the prt scene")?;
+        let ms = Timing::of_capture(&stats, &|p| p == "prt_transfer", "the prt scene")?;
         let value = format!("{window:?} (order {order})").to_lowercase();
-        rows.push(Row { knob: "prt_window", value, error: negative_lobe(order, window), metric: "delta light: negative lobe / peak (f64; a property of the window, not a measurement)".into(), ms });
+        rows.push(Row { knob: "prt_window", value, error: negative_lobe(order, window), metric: "delta light: negative lobe / peak (f64; a property of the window, not a measurement)".into(), time: ms, default: window == RingingWindow::default() });
     }
     Ok(())
 }

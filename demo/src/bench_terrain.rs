@@ -3,7 +3,9 @@
 //! the background shader (error against all-main), and snow on and off (frame time only).
 //! On llvmpipe a draw pass's timestamp does not measure its rasterization (it bins draws and
 //! rasterizes later), so the `terrain` times there are indicative only; the README says so.
-use crate::bench::{pass_ms, Row};
+use crate::bench::{Row, Timing};
+use whiteout_engine::scene::defaults::{TERRAIN_BACKGROUND_DISTANCE, TERRAIN_LOD_DISTANCE};
+use whiteout_engine::stats::Stats;
 use anyhow::Result;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
@@ -14,12 +16,12 @@ fn scene() -> Result<Scene> {
     Ok(Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/terrain.toml"))?)
 }
 
-/// The scene with `edit` applied, rendered (`runs` frames): sRGB pixels and pass times.
-fn frame(ctx: &Context, w: u32, h: u32, runs: u32, edit: impl Fn(&mut Scene)) -> Result<(Vec<u8>, std::collections::BTreeMap<String, f64>)> {
+/// The scene with `edit` applied, rendered (`runs` frames): sRGB pixels and the capture's stats.
+fn frame(ctx: &Context, w: u32, h: u32, runs: u32, edit: impl Fn(&mut Scene)) -> Result<(Vec<u8>, Stats)> {
     let mut s = scene()?;
     edit(&mut s);
     let (f, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(s, w, h) })?;
-    Ok((f.ldr, stats.pass_gpu_ms))
+    Ok((f.ldr, stats))
 }
 
 fn mean_diff(a: &[u8], b: &[u8]) -> f64 {
@@ -35,7 +37,7 @@ pub(crate) fn terrain_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut 
     let t = base.terrain.clone().expect("the terrain scene has [terrain]");
     let map = terrain::height_map(&t)?;
     let eye = terrain::lod_eye(&base);
-    let time = |m: &std::collections::BTreeMap<String, f64>| pass_ms(m, &|p| p == "terrain", "the terrain scene");
+    let time = |s: &Stats| Timing::of_capture(s, &|p| p == "terrain", "the terrain scene");
     // Full detail everywhere: no chunk is farther than this. Each variant renders once; the
     // reference is the last of its list (full detail, the main shader everywhere).
     let full = 1.0e6f32;
@@ -46,21 +48,22 @@ pub(crate) fn terrain_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut 
         let (near, far) = terrain::triangle_counts(&Terrain { lod_distance: d, ..t.clone() }, &map, eye);
         let value = if d == full { "full".to_string() } else { format!("{d} m") };
         let metric = format!("terrain scene: mean sRGB |Δ| vs full detail ({} triangles)", near + far);
-        rows.push(Row { knob: "terrain_lod_distance", value, error: mean_diff(px, reference), metric, ms: time(ms)? });
+        rows.push(Row { knob: "terrain_lod_distance", value, error: mean_diff(px, reference), metric, time: time(ms)?, default: d == TERRAIN_LOD_DISTANCE });
     }
-    let shaders = [("all background", 0.0), ("default", t.background_distance), ("all main", full)];
+    let shaders = [("all background", 0.0), ("default", TERRAIN_BACKGROUND_DISTANCE), ("all main", full)];
     let frames = shaders.iter().map(|&(_, d)| frame(ctx, w, h, runs, |s| terrain_of(s).background_distance = d)).collect::<Result<Vec<_>>>()?;
     let all_main = &frames[shaders.len() - 1].0;
     for (&(value, d), (px, ms)) in shaders.iter().zip(&frames).rev() {
         let (near, far) = terrain::triangle_counts(&Terrain { background_distance: d, ..t.clone() }, &map, eye);
         let metric = format!("terrain scene: mean sRGB |Δ| vs the main shader everywhere ({near} main + {far} background triangles)");
-        rows.push(Row { knob: "terrain_shader", value: value.into(), error: mean_diff(px, all_main), metric, ms: time(ms)? });
+        rows.push(Row { knob: "terrain_shader", value: value.into(), error: mean_diff(px, all_main), metric, time: time(ms)?, default: d == TERRAIN_BACKGROUND_DISTANCE });
     }
     for (value, on) in [("off", false), ("on", true)] {
         let (_, ms) = frame(ctx, w, h, runs, |s| if !on { s.snow = None })?;
-        let total = pass_ms(&ms, &|_| true, "the terrain scene")?;
+        let total = Timing::of_capture(&ms, &|_| true, "the terrain scene")?;
         let metric = "time only: the frame's passes with and without [snow] (snow changes the image by design, so no reference)".to_string();
-        rows.push(Row { knob: "snow", value: value.into(), error: 0.0, metric, ms: total });
+        // A scene's choice, not a setting with a default.
+        rows.push(Row { knob: "snow", value: value.into(), error: 0.0, metric, time: total, default: false });
     }
     Ok(())
 }

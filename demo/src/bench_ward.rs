@@ -11,7 +11,7 @@ use whiteout_engine::context::Context;
 use whiteout_engine::scene::ToneOperator;
 use whiteout_engine::techniques::tonemap::histogram::{BinLayout, HistogramPath};
 use whiteout_engine::techniques::tonemap::run::RunnerOptions;
-use whiteout_engine::techniques::tonemap::ward::{peaky_image, ward_f64, WardLoop};
+use whiteout_engine::techniques::tonemap::ward::{peaky_image, ward_f64, WardLoop, WardSettings};
 use whiteout_engine::techniques::tonemap::Tonemap;
 
 /// Blender's sunrise sky (Debian's blender-data), the real HDR image of the rows.
@@ -71,7 +71,8 @@ pub(crate) fn ward_loop_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> R
                 Some(e) => (e, format!("{}: final map slope / its ceiling ({} passes)", input.name, twin.iterations)),
                 None => anyhow::bail!("bench: {} fell back to the linear map under the {name} loop; it has no ceiling to measure", input.name),
             };
-            rows.push(Row { knob: "ward_loop", value: format!("{name}/{}", input.name), error, metric, ms });
+            let default = ward_loop == WardSettings::default().ward_loop;
+            rows.push(Row { knob: "ward_loop", value: format!("{name}/{}", input.name), error, metric, time: ms, default });
         }
     }
     Ok(())

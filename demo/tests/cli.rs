@@ -752,16 +752,21 @@ fn bench_once() -> &'static (String, String) {
         let dir = scratch("bench");
         let o = whiteout().args(["bench", "--out", dir.to_str().unwrap(), "--runs", "1", "--width", "96", "--height", "54"]).env("WHITEOUT_VALIDATION", "1").output().unwrap();
         assert!(o.status.success(), "bench failed (it fails on any validation message): {}", stderr(&o));
-        let plot = image::open(dir.join("bench.png")).unwrap();
-        assert_eq!((plot.width(), plot.height()), (22 * 420, 420), "one panel per knob");
         let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
         let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();
+        // One 520 × 420 panel per technique, four to a row (bench_plot::size).
+        let mut techniques: Vec<String> = csv_rows(&csv).into_iter().map(|r| r["technique"].clone()).collect();
+        techniques.sort();
+        techniques.dedup();
+        let n = techniques.len() as u32;
+        let plot = image::open(dir.join("bench.png")).unwrap();
+        assert_eq!((plot.width(), plot.height()), (520 * n.min(4), 420 * n.div_ceil(4)), "one panel per technique ({techniques:?})");
         (csv, md)
     })
 }
 
 /// bench.csv's header.
-const BENCH_COLUMNS: [&str; 8] = ["technique", "knob", "value", "error", "error_metric", "reference", "gpu_ms_median", "device"];
+const BENCH_COLUMNS: [&str; 10] = ["technique", "knob", "value", "error", "error_metric", "reference", "gpu_ms_median", "gpu_ms_p90", "wall_ms_median", "device"];
 
 /// bench.csv's records after the header (RFC 4180: the device name holds a comma), by column.
 fn csv_rows(csv: &str) -> Vec<std::collections::HashMap<&'static str, String>> {
@@ -781,7 +786,11 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     for r in &rows {
         assert_eq!(r.len(), BENCH_COLUMNS.len(), "{r:?}");
         let (err, ms): (f64, f64) = (r["error"].parse().unwrap(), r["gpu_ms_median"].parse().unwrap());
+        let (p90, wall): (f64, f64) = (r["gpu_ms_p90"].parse().unwrap(), r["wall_ms_median"].parse().unwrap());
         assert!(err.is_finite() && err >= 0.0 && ms.is_finite() && ms >= 0.0, "{r:?}");
+        // Nearest-rank p90 ≥ median; a run's passes lie inside its wall time, run by run, so
+        // the medians keep that order (the CSV's 4 decimals round each by ≤ 5e-5 ms).
+        assert!(p90 >= ms && wall.is_finite() && wall > 0.0 && wall + 1e-4 >= ms, "{r:?}");
         assert!(!r["device"].is_empty(), "no device in {r:?}");
         assert!(techniques.contains(&r["technique"].as_str()), "technique {:?} is not a module's name: {r:?}", r["technique"]);
         let reference = r["reference"].as_str();
@@ -790,6 +799,13 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     }
     assert!(md.contains("| knob |") && md.contains("histogram_scatter / copy_reference") && md.contains("sh_project (order 4, 64²) / copy_reference") && md.contains("min_max_depth / depth-only pass"), "{md}");
     assert!(md.contains("max \\|c − c_ref\\| / c0"), "a | inside a metric must be escaped in the markdown table: {md}");
+    assert!(md.contains("Timestamp check on "), "bench.md must say whether the device's timestamps measure passes: {md}");
+    // The engine's default is starred in bench.md: once a knob (once per input for ward_loop),
+    // never for the workloads and scene choices.
+    let starred = |knob: &str| md.lines().filter(|l| l.split('|').nth(2).is_some_and(|k| k.trim() == knob) && l.split('|').nth(3).is_some_and(|v| v.trim().ends_with(" *"))).count();
+    for (knob, n) in [("bins", 1), ("histogram", 1), ("curve", 1), ("tone_input", 1), ("ward_loop", 3), ("scene_colour", 1), ("ice_rays", 1), ("terrain_lod_distance", 1), ("terrain_shader", 1), ("sh_project_coeffs", 1), ("prt_l1", 1), ("prt_window", 1), ("particle_shadow", 1), ("min_max_size", 1), ("min_max_blur", 1), ("morph_storage", 1), ("wrinkle_path", 1), ("texture_lod", 1), ("morph_targets", 0), ("particle_count", 0), ("snow", 0)] {
+        assert_eq!(starred(knob), n, "default rows of {knob} in {md}");
+    }
 }
 
 /// `bench --frame`: frame.json holds the whole whiteout frame's figures — per-pass GPU time
@@ -819,9 +835,17 @@ fn bench_frame_writes_the_whole_frame_s_figures() {
         assert!(target["value"].as_f64().is_some() && target["met"].is_boolean(), "{k}: {target}");
     }
     let md = std::fs::read_to_string(dir.join("frame.md")).unwrap();
-    assert!(md.contains("frame wall time") && md.contains("plain forward") && md.contains("| pass | GPU ms"), "{md}");
+    assert!(md.contains("frame wall time") && md.contains("plain forward"), "{md}");
+    let stamps = &f["timestamp_check"];
+    for pair in ["draw", "dispatch"] {
+        let p = &stamps[pair];
+        assert!(p["once_ms"].as_f64().is_some() && p["twice_ms"].as_f64().is_some() && p["ratio"].as_f64().is_some() && p["trusted"].is_boolean(), "{pair}: {stamps}");
+    }
+    let trusted = f["pass_gpu_ms_trusted"].as_bool().expect("pass_gpu_ms_trusted");
+    assert_eq!(trusted, stamps["draw"]["trusted"] == true && stamps["dispatch"]["trusted"] == true, "{f}");
+    assert!(md.contains("Timestamp check on ") && md.contains("| pass | GPU ms") == trusted, "per-pass times in frame.md exactly where the timestamps hold: {md}");
     if f["device"].as_str().unwrap().contains("llvmpipe") {
-        assert!(md.contains("rasterized after their timestamps"), "frame.md must say what llvmpipe's times mean: {md}");
+        assert!(md.contains("rasterized after their timestamps") && !trusted, "frame.md must say what llvmpipe's times mean: {md}");
     }
 }
 

@@ -166,6 +166,8 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         barriers: summary.barriers,
         pass_gpu_ms: names.iter().cloned().zip(times.iter().map(|t| median(t))).collect(),
         frame_wall_ms: crate::stats::FrameMs::of(&walls),
+        pass_gpu_samples: names.iter().cloned().zip(times.iter().cloned()).collect(),
+        frame_wall_samples: walls,
         transient_bytes: TransientBytesJson {
             unaliased: summary.transient_bytes.unaliased,
             aliased: summary.transient_bytes.aliased,

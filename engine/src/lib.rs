@@ -25,6 +25,7 @@ pub mod renderer;
 pub mod rng;
 pub mod stats;
 pub mod techniques;
+pub mod timestamp_check;
 pub mod view;
 pub mod window;
 

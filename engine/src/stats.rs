@@ -11,11 +11,12 @@ pub struct TransientBytesJson {
 }
 
 /// What a pass's GPU time means on `device`: on llvmpipe, draws are binned and rasterized after
-/// their closing timestamp, so a draw pass's time does not measure it (the frame's wall time
-/// does).
+/// their closing timestamp, and timestamps around dispatches read ~0 however long the dispatch
+/// (`timestamp_check` measured both), so its pass times do not measure passes (the frame's
+/// wall time does).
 pub fn pass_time_note(device: &str) -> &'static str {
     if device.contains("llvmpipe") {
-        "llvmpipe: CPU times; draw passes are rasterized after their timestamps, so their GPU times do not measure them — the frame's wall time holds"
+        "llvmpipe: its timestamps do not measure passes (draws are rasterized after their timestamps; dispatches read ~0 however long they run: see timestamp_check) — the frame's wall time holds"
     } else {
         "GPU timestamps"
     }
@@ -44,10 +45,17 @@ pub struct Stats {
     pub culled_passes: Vec<String>,
     /// Median GPU time per live pass over the captured frames, from timestamp queries.
     pub pass_gpu_ms: BTreeMap<String, f64>,
+    /// Each live pass's GPU time per captured frame (ms), in frame order: what `pass_gpu_ms`
+    /// is the median of (for quantiles and per-frame sums; not in stats.json).
+    #[serde(skip)]
+    pub pass_gpu_samples: BTreeMap<String, Vec<f64>>,
     pub transient_bytes: TransientBytesJson,
     /// Wall time per frame (host: begin → GPU done) over the captured frames. On llvmpipe the
     /// figure that holds for a whole frame (its draw timestamps do not measure the draws).
     pub frame_wall_ms: FrameMs,
+    /// Each captured frame's wall time (ms), in frame order (not in stats.json).
+    #[serde(skip)]
+    pub frame_wall_samples: Vec<f64>,
     /// Barrier batches of the plan (`vkCmdPipelineBarrier2` calls per frame), as `whiteout
     /// graph --json` reports them.
     pub barriers: usize,

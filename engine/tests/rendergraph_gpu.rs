@@ -251,6 +251,25 @@ fn wrong_copy_graph(gpu: &Gpu, declared: Option<Access>) -> (Graph, ResourceId) 
     (g, b)
 }
 
+/// An import no pass uses still gets its final transition; left unbound, recording fails with
+/// `Unbound` instead of a barrier on a null handle.
+#[test]
+fn an_unused_import_with_a_final_transition_must_be_bound() {
+    let gpu = Gpu::new();
+    let out = gpu.readback("out");
+    let mut g = Graph::new();
+    let mut img = g.create_image("pattern_img", ImageDesc::new_2d(RGBA32F, W, H));
+    add_pattern(&mut g, gpu.pattern_pipeline(), &mut img, false);
+    let out_id = add_copy_out(&mut g, "out", &img);
+    let import = ImageImport { initial: None, final_access: Access::SampledRead(Stage::Fragment), read_only: false };
+    let unused = g.import_image("unused_import", ImageDesc::new_2d(RGBA32F, W, H), import);
+    g.export_image(&unused);
+    let err = record_only(&gpu, g, |e| e.bind_buffer(out_id, out.buffer)).expect_err("an unbound import with a final transition must fail the frame");
+    assert!(matches!(err, rendergraph::executor::ExecError::Unbound(_)), "{err}");
+    out.destroy(&gpu.ctx);
+    gpu.finish_clean();
+}
+
 #[test]
 fn a_binding_that_was_not_declared_fails_the_frame_with_the_pass_and_resource_names() {
     let gpu = Gpu::new();

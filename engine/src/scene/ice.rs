@@ -62,7 +62,7 @@ fn default_thickness() -> f32 {
     0.08
 }
 fn default_rays() -> u32 {
-    12
+    super::defaults::ICE_RAYS
 }
 fn default_cone() -> f32 {
     6.0

@@ -4,6 +4,7 @@
 #![deny(unsafe_code)]
 mod check;
 mod cloth;
+pub mod defaults;
 mod error;
 mod file;
 mod hair;

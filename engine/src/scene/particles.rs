@@ -49,10 +49,10 @@ pub struct ParticlesDef {
 }
 
 fn default_min_max_size() -> Spanned<u32> {
-    Spanned::new(0..0, 512)
+    Spanned::new(0..0, super::defaults::MIN_MAX_SIZE)
 }
 fn default_blur() -> Spanned<u32> {
-    Spanned::new(0..0, 2)
+    Spanned::new(0..0, super::defaults::MIN_MAX_BLUR_RADIUS)
 }
 fn default_soft() -> f32 {
     4.0

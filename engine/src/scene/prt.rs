@@ -32,7 +32,7 @@ pub struct PrtDef {
     pub capture_offset: [f32; 3],
     /// Normal-mapped PRT: band l = 1 rotated per pixel to the bumped normal (true), or dotted
     /// per vertex with the rest (false).
-    #[serde(default)]
+    #[serde(default = "default_l1_per_pixel")]
     pub l1_per_pixel: bool,
     /// Slope of the procedural bump that stands in for the hero's normal map (0: none).
     #[serde(default)]
@@ -45,10 +45,13 @@ pub struct PrtDef {
 }
 
 fn default_order() -> Spanned<usize> {
-    Spanned::new(0..0, 3)
+    Spanned::new(0..0, super::defaults::PRT_ORDER)
 }
 fn default_face() -> Spanned<u32> {
-    Spanned::new(0..0, 64)
+    Spanned::new(0..0, super::defaults::PRT_FACE_SIZE)
+}
+fn default_l1_per_pixel() -> bool {
+    super::defaults::PRT_L1_PER_PIXEL
 }
 fn default_samples() -> u32 {
     128

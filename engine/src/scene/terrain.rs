@@ -84,10 +84,10 @@ fn default_chunk() -> u32 {
     32
 }
 fn default_lod_distance() -> f32 {
-    60.0
+    super::defaults::TERRAIN_LOD_DISTANCE
 }
 fn default_background_distance() -> f32 {
-    150.0
+    super::defaults::TERRAIN_BACKGROUND_DISTANCE
 }
 fn default_snow_line() -> f32 {
     0.35

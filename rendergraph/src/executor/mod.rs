@@ -86,7 +86,11 @@ impl<F> Executor<F> {
         let ids = (0..n as u32).map(ResourceId);
         let descs = ids.clone().map(|id| graph.image_desc(id).cloned()).collect();
         let buffer_sizes = ids.clone().map(|id| graph.buffer_desc(id).map_or(0, |d| d.size)).collect();
-        let imported = ids.filter(|id| graph.is_imported(*id) && plan.resources[id.0 as usize].live).collect();
+        // Imports a live pass uses, and imports no pass uses that the final barriers still move
+        // to their final access: both are recorded against the bound handle.
+        let finals = &plan.final_barriers;
+        let in_final = |id: ResourceId| finals.images.iter().any(|b| b.image == id) || finals.buffers.iter().any(|b| b.buffer == id);
+        let imported = ids.filter(|id| graph.is_imported(*id) && (plan.resources[id.0 as usize].live || in_final(*id))).collect();
         let records = plan.passes.iter().map(|p| graph.take_record(p.id)).collect();
         let names: Vec<String> = plan.passes.iter().map(|p| p.name.clone()).collect();
         let resource_names = (0..n as u32).map(|i| graph.resource_name(ResourceId(i)).to_string()).collect();
