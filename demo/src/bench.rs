@@ -13,14 +13,11 @@ use ash::vk;
 use std::fmt::Write as _;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
-use whiteout_engine::capture::{render_frames, CaptureRequest};
-use whiteout_engine::scene::{Scene, SceneColour, ToneOperator};
+use whiteout_engine::scene::ToneOperator;
 use whiteout_engine::stats::{median, quantile, Stats};
 use whiteout_engine::timestamp_check::TimestampCheck;
-use whiteout_engine::techniques::tonemap::histogram::{compare_with_twin, histogram_f64, BinLayout, HistogramPath};
 use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun, ToneRunner};
-use whiteout_engine::techniques::tonemap::ward::ward_f64;
-use whiteout_engine::techniques::tonemap::{tonemap_pixel_f64, ward_map_f64, ShotTone, Tonemap};
+use whiteout_engine::techniques::tonemap::{ShotTone, Tonemap};
 
 pub(crate) struct Row {
     pub knob: &'static str,
@@ -63,25 +60,13 @@ pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
     (r, t.elapsed().as_secs_f64() * 1e3)
 }
 
-/// A deterministic HDR test image: log-uniform luminance over 2^−8 … 2^14 with random hues.
-fn image(w: u32, h: u32) -> Vec<[f32; 4]> {
-    let mut rng = whiteout_engine::rng::XorShift64(0x9E3779B97F4A7C15);
-    let mut next = || rng.next_f64();
-    (0..w * h)
-        .map(|_| {
-            let l = (-8.0 + 22.0 * next()).exp2();
-            [(l * (0.5 + next())) as f32, (l * (0.5 + next())) as f32, (l * (0.5 + next())) as f32, 1.0]
-        })
-        .collect()
-}
-
 pub(crate) fn default_shot(op: ToneOperator, lut: u32) -> ShotTone {
     ShotTone { lut_size: lut, ..ShotTone::for_image(op, 0.0, 100.0) }
 }
 
 /// Runs `runs` frames; returns the last run, the time of the passes whose names satisfy
 /// `pick` (summed per run) and the time of the same-run `copy_reference`.
-fn measure(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], w: u32, h: u32, opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, Timing, Timing)> {
+pub(crate) fn measure(ctx: &Context, tone: &Tonemap, px: &[[f32; 4]], w: u32, h: u32, opts: RunnerOptions, runs: u32, pick: &dyn Fn(&str) -> bool) -> Result<(ToneRun, Timing, Timing)> {
     measure_format(ctx, tone, px, (w, h, vk::Format::R16G16B16A16_SFLOAT), opts, runs, pick)
 }
 
@@ -140,7 +125,37 @@ pub(crate) fn pass_samples(stats: &Stats, pick: &dyn Fn(&str) -> bool, what: &st
     Ok(sums)
 }
 
+/// The knob groups in the order they run, each with the words that select it: `--filter F`
+/// runs the groups with a word containing F.
+const GROUPS: [(&str, &[&str]); 14] = [
+    ("bins", &["bins"]),
+    ("histogram", &["histogram"]),
+    ("curve", &["curve"]),
+    ("tone_input", &["tone_input"]),
+    ("ward_loop", &["ward_loop"]),
+    ("ice", &["ice"]),
+    ("morph", &["morph"]),
+    ("materials", &["materials", "texture_lod"]),
+    ("cloth", &["cloth", "wrinkle"]),
+    ("terrain", &["terrain", "snow"]),
+    ("scene_colour", &["scene_colour"]),
+    ("sh_project", &["sh_project"]),
+    ("prt", &["prt"]),
+    ("particles", &["particle", "min_max"]),
+];
+
+/// The groups `filter` selects (all without one); none: an error naming the words.
+fn selected(filter: Option<&str>) -> Result<Vec<&'static str>> {
+    let picked: Vec<&str> = GROUPS.iter().filter(|(_, words)| filter.is_none_or(|f| words.iter().any(|w| w.contains(f)))).map(|(g, _)| *g).collect();
+    if picked.is_empty() {
+        let words: Vec<&str> = GROUPS.iter().flat_map(|(_, w)| w.iter().copied()).collect();
+        anyhow::bail!("bench: --filter {:?} matches no knob (expected part of one of: {})", filter.unwrap_or(""), words.join(", "));
+    }
+    Ok(picked)
+}
+
 pub fn bench_cmd(a: BenchArgs) -> Result<()> {
+    let groups = selected(a.filter.as_deref())?;
     let ctx = Context::new(&ContextDesc::from_env(a.device.clone()))?;
     if a.frame {
         let result = crate::bench_frame::frame_cmd(&ctx, &a);
@@ -152,154 +167,46 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     let stamps = whiteout_engine::timestamp_check::check(&ctx, 3)?;
     let stamps_trusted = stamps_line(&stamps).1;
     let (w, h) = (a.width, a.height);
-    let px = image(w, h);
-    let stored: Vec<[f64; 3]> = px.iter().map(|p| [0, 1, 2].map(|c| half::f16::from_f32(p[c]).to_f64())).collect();
-    let want = |k: &str| a.filter.as_deref().is_none_or(|f| k.contains(f));
-    let mut rows = Vec::new();
-    let mut notes = Vec::new();
-    let is_hist = |n: &str| n.starts_with("histogram");
-    if want("bins") {
-        // Reference map: Ward on a 2048-bin f64 histogram of the same pixels.
-        let fine = BinLayout { bins: 2048, ..BinLayout::default() };
-        let s = default_shot(ToneOperator::Ward, 0);
-        let ref_lut = ward_f64(&histogram_f64(&fine, stored.iter().copied()).counts, fine.log2_min as f64, fine.log2_max as f64, &s.ward).lut;
-        for bins in [64u32, 128, 256, 1024] {
-            let layout = BinLayout { bins, ..BinLayout::default() };
-            let tone = Tonemap::with_layout(&ctx, layout, HistogramPath::Scatter, vec![s])?;
-            let (run, ms, _) = measure(&ctx, &tone, &px, w, h, RunnerOptions::default(), a.runs, &|n| is_hist(n) || n == "ward_adjust")?;
-            let gpu: Vec<f64> = run.state.lut.iter().map(|&v| v as f64).collect();
-            let err = stored
-                .iter()
-                .step_by(7)
-                .map(|c| whiteout_engine::techniques::tonemap::histogram::luminance_f64(*c))
-                .map(|l| (ward_map_f64(l, &layout, &gpu) - ward_map_f64(l, &fine, &ref_lut)).abs())
-                .fold(0.0, f64::max);
-            rows.push(Row { knob: "bins", value: bins.to_string(), error: err, metric: "map L∞ vs 2048-bin f64 Ward".into(), time: ms, default: bins == BinLayout::default().bins });
-            tone.destroy(&ctx);
+    let input = crate::bench_tone::ToneInput::new(w, h);
+    let (mut rows, mut notes) = (Vec::new(), Vec::new());
+    let bar = crate::progress::bar(groups.len(), "knob groups");
+    let mut result = Ok(());
+    for g in groups {
+        bar.set_message(g);
+        result = run_group(g, &ctx, &a, &input, stamps_trusted, &mut rows, &mut notes);
+        if result.is_err() {
+            break;
         }
+        bar.inc(1);
     }
-    if want("histogram") {
-        let layout = BinLayout::default();
-        let tone = Tonemap::with_layout(&ctx, layout, HistogramPath::Scatter, vec![default_shot(ToneOperator::Ward, 0)])?;
-        let cpu = histogram_f64(&layout, stored.iter().copied());
-        for path in [HistogramPath::Scatter, HistogramPath::Compute] {
-            let (run, ms, copy) = measure(&ctx, &tone, &px, w, h, RunnerOptions { path: Some(path), ..Default::default() }, a.runs, &is_hist)?;
-            let off: u64 = run.counts.iter().zip(&cpu.counts).map(|(g, c)| g.abs_diff(*c)).sum();
-            let within = compare_with_twin(&run.counts, &cpu).is_ok();
-            rows.push(Row { knob: "histogram", value: path.name().into(), error: off as f64, metric: "pixels binned unlike the f64 twin".into(), time: ms, default: path == HistogramPath::default() });
-            let (ms, copy) = (ms.gpu_median, copy.gpu_median);
-            let ratio = ms / copy.max(1e-9);
-            notes.push(format!(
-                "histogram_{} / copy_reference = {ms:.3} ms / {copy:.3} ms = {ratio:.2}× on {} (target ≤ 3×: {}); twin agreement within near-edge pixels: {within}",
-                path.name(),
-                ctx.device_name,
-                target_verdict(ratio <= 3.0, stamps_trusted)
-            ));
-        }
-        tone.destroy(&ctx);
-    }
-    if want("curve") {
-        let layout = BinLayout::default();
-        let analytic = default_shot(ToneOperator::Curve, 0);
-        for lut in [0u32, 64, 256, 1024, 4096] {
-            let s = default_shot(ToneOperator::Curve, lut);
-            let tone = Tonemap::with_layout(&ctx, layout, HistogramPath::Scatter, vec![s])?;
-            let (run, ms, _) = measure(&ctx, &tone, &px, w, h, RunnerOptions::default(), a.runs, &|n| n == "tonemap" || n == "s_curve_lut")?;
-            let err = display_error(&run, &stored, &analytic, &layout, w, h);
-            let value = if lut == 0 { "analytic".to_string() } else { format!("lut {lut}") };
-            rows.push(Row { knob: "curve", value, error: err, metric: "display L∞ vs analytic f64 curve".into(), time: ms, default: lut == whiteout_engine::scene::Tone::default().lut_size });
-            tone.destroy(&ctx);
-        }
-    }
-    if want("tone_input") {
-        // The HDR image the tone map reads, stored in float16 or float32; the error is against
-        // the f64 curve on the unrounded pixels, so it shows what float16 storage costs.
-        let layout = BinLayout::default();
-        let s = default_shot(ToneOperator::Curve, 0);
-        let exact: Vec<[f64; 3]> = px.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
-        for (name, format) in [("fp16", vk::Format::R16G16B16A16_SFLOAT), ("fp32", vk::Format::R32G32B32A32_SFLOAT)] {
-            let tone = Tonemap::with_layout(&ctx, layout, HistogramPath::Scatter, vec![s])?;
-            let pick = |n: &str| is_hist(n) || n == "tonemap";
-            let (run, ms, _) = measure_format(&ctx, &tone, &px, (w, h, format), RunnerOptions { histogram: true, ..Default::default() }, a.runs, &pick)?;
-            let err = display_error(&run, &exact, &s, &layout, w, h);
-            let default = (format == vk::Format::R16G16B16A16_SFLOAT) == (SceneColour::default() == SceneColour::Fp16);
-            rows.push(Row { knob: "tone_input", value: name.into(), error: err, metric: "display L∞ vs f64 curve on the unrounded image".into(), time: ms, default });
-            tone.destroy(&ctx);
-        }
-    }
-    if want("ward_loop") {
-        crate::bench_ward::ward_loop_rows(&ctx, a.runs, &mut rows)?;
-    }
-    if want("ice") {
-        crate::bench_ice::ice_rows(&ctx, w, h, a.runs, &mut rows)?;
-    }
-    if want("morph") {
-        crate::bench_morph::morph_rows(&ctx, a.runs, &mut rows)?;
-    }
-    if want("materials") || want("texture_lod") {
-        crate::bench_materials::materials_rows(&ctx, w, h, a.runs, &mut rows)?;
-    }
-    if want("cloth") || want("wrinkle") {
-        crate::bench_morph::cloth_rows(&ctx, a.runs, &mut rows)?;
-    }
-    if want("terrain") || want("snow") {
-        crate::bench_terrain::terrain_rows(&ctx, w, h, a.runs, &mut rows)?;
-    }
-    if want("scene_colour") {
-        scene_colour_rows(&ctx, w, h, a.runs, &mut rows, &mut notes)?;
-    }
-    if want("sh_project") {
-        crate::bench_sh::sh_project_rows(&ctx, a.runs, stamps_trusted, &mut rows, &mut notes)?;
-    }
-    if want("prt") {
-        crate::bench_sh::prt_rows(&ctx, w, h, a.runs, &mut rows)?;
-    }
-    if want("particle") || want("min_max") {
-        crate::bench_particles::particle_rows(&ctx, w, h, a.runs, &mut rows, &mut notes)?;
-    }
+    bar.finish_and_clear();
     // Timings taken while validation complained are not results: fail, write nothing.
     crate::commands::finish_validated(ctx)?;
+    result?;
     write_outputs(&a, &stamps, w, h, &rows, &notes)
 }
 
-/// The `tonemap` scene rendered with a float16 and a float32 scene colour. A whole frame has
-/// no f64 twin, so the float32 render is the reference: the error is the largest sRGB
-/// difference of the fp16 frame from it (code values / 255); the time is `forward` + `sky`,
-/// the passes that write the scene colour.
-fn scene_colour_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tonemap.toml");
-    let mut frames = Vec::new();
-    for colour in [SceneColour::Fp32, SceneColour::Fp16] {
-        let mut scene = Scene::load(&path)?;
-        scene.scene_colour = colour;
-        let req = CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(scene, w, h) };
-        let (frame, stats) = render_frames(ctx, &req)?;
-        let ms = Timing::of_capture(&stats, &|p| p == "forward" || p == "sky", "the tonemap scene")?;
-        notes.push(format!("scene_colour {colour:?}: {} non-finite scene-colour pixels", frame.nonfinite_pixels()));
-        frames.push((colour, frame, ms));
+/// Runs knob group `g` (one of [`GROUPS`]), adding its rows and notes.
+fn run_group(g: &str, ctx: &Context, a: &BenchArgs, input: &crate::bench_tone::ToneInput, stamps_trusted: bool, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+    use crate::bench_tone as tone;
+    let (w, h, runs) = (a.width, a.height, a.runs);
+    match g {
+        "bins" => tone::bins_rows(ctx, input, runs, rows),
+        "histogram" => tone::histogram_rows(ctx, input, runs, stamps_trusted, rows, notes),
+        "curve" => tone::curve_rows(ctx, input, runs, rows),
+        "tone_input" => tone::tone_input_rows(ctx, input, runs, rows),
+        "ward_loop" => crate::bench_ward::ward_loop_rows(ctx, runs, rows),
+        "ice" => crate::bench_ice::ice_rows(ctx, w, h, runs, rows),
+        "morph" => crate::bench_morph::morph_rows(ctx, runs, rows),
+        "materials" => crate::bench_materials::materials_rows(ctx, w, h, runs, rows),
+        "cloth" => crate::bench_morph::cloth_rows(ctx, runs, rows),
+        "terrain" => crate::bench_terrain::terrain_rows(ctx, w, h, runs, rows),
+        "scene_colour" => tone::scene_colour_rows(ctx, w, h, runs, rows, notes),
+        "sh_project" => crate::bench_sh::sh_project_rows(ctx, runs, stamps_trusted, rows, notes),
+        "prt" => crate::bench_sh::prt_rows(ctx, w, h, runs, rows),
+        "particles" => crate::bench_particles::particle_rows(ctx, w, h, runs, rows, notes),
+        other => anyhow::bail!("bench: no knob group {other:?} (bench::GROUPS)"),
     }
-    let reference = frames[0].1.ldr.clone();
-    for (colour, frame, ms) in &frames {
-        let err = frame.ldr.iter().zip(&reference).map(|(a, b)| a.abs_diff(*b)).max().unwrap_or(0) as f64 / 255.0;
-        let value = if *colour == SceneColour::Fp16 { "fp16" } else { "fp32" };
-        rows.push(Row { knob: "scene_colour", value: value.into(), error: err, metric: "tonemap scene: sRGB L∞ vs the fp32 render".into(), time: *ms, default: *colour == SceneColour::default() });
-    }
-    Ok(())
-}
-
-/// The largest channel difference between the GPU's display image and the f64 twin of the
-/// `curve` operator on `pixels` (every third pixel).
-fn display_error(run: &ToneRun, pixels: &[[f64; 3]], s: &ShotTone, layout: &BinLayout, w: u32, h: u32) -> f64 {
-    pixels
-        .iter()
-        .enumerate()
-        .step_by(3)
-        .map(|(i, c)| {
-            let uv = [((i as u32 % w) as f64 + 0.5) / w as f64, ((i as u32 / w) as f64 + 0.5) / h as f64];
-            let want = tonemap_pixel_f64(*c, s, layout, &[0.0; 128], None, uv);
-            (0..3).map(|k| (run.display[i][k] as f64 - want[k]).abs()).fold(0.0, f64::max)
-        })
-        .fold(0.0, f64::max)
 }
 
 /// The technique module a knob belongs to and what its error is measured against: `f64 twin`,

@@ -11,8 +11,10 @@ mod bench_materials;
 mod bench_morph;
 mod bench_sh;
 mod bench_terrain;
+mod bench_tone;
 mod bench_ward;
 mod commands;
+mod progress;
 mod sh;
 mod tonemap;
 

@@ -4,7 +4,6 @@
 //! one line each (conventions.md, `whiteout tonemap --json`).
 use crate::cli::TonemapArgs;
 use anyhow::{bail, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use ash::vk;
 use whiteout_engine::assets::load_exr_rgb;
@@ -112,7 +111,7 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     let mut first = Some(load(&jobs[0].0)?);
     let ctx = Context::new(&ContextDesc::from_env(a.device.clone()))?;
     let tone = Tonemap::with_layout(&ctx, layout, path, vec![s])?;
-    let bar = progress(jobs.len());
+    let bar = crate::progress::bar(jobs.len(), "images");
     let mut done = Ok(());
     for (input, output) in &jobs {
         let step = first.take().map_or_else(|| load(input), Ok).and_then(|img| {
@@ -141,16 +140,6 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     tone.destroy(&ctx);
     crate::commands::finish_validated(ctx)?;
     done
-}
-
-/// A bar over the images on stderr, for more than one image; hidden when stderr is not a
-/// terminal (its lines still print).
-fn progress(n: usize) -> ProgressBar {
-    let bar = if n > 1 { ProgressBar::new(n as u64) } else { ProgressBar::hidden() };
-    if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} images, {elapsed} (eta {eta})") {
-        bar.set_style(style);
-    }
-    bar
 }
 
 /// The largest ratio of the final Ward map's slope to its ceiling over occupied bins, by the

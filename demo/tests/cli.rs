@@ -808,6 +808,18 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     }
 }
 
+/// A `--filter` that selects no knob is one clear error, before any device work, and writes
+/// nothing.
+#[test]
+fn bench_with_a_filter_that_matches_no_knob_names_the_words_it_takes() {
+    let dir = scratch("bench-no-knob");
+    let o = run(&["bench", "--out", dir.to_str().unwrap(), "--filter", "no_such_knob"]);
+    let e = stderr(&o);
+    assert!(!o.status.success() && e.trim().lines().count() == 1, "{e}");
+    assert!(e.contains("\"no_such_knob\" matches no knob") && e.contains("sh_project") && e.contains("texture_lod"), "{e}");
+    assert!(!dir.join("bench.csv").exists(), "nothing may be written");
+}
+
 /// `bench --frame`: frame.json holds the whole whiteout frame's figures — per-pass GPU time
 /// for every live pass, frame wall time, the ratio to a plain forward frame, compile times
 /// cold and cached, transient bytes, barriers and each target with its verdict — and frame.md
