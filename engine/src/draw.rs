@@ -128,9 +128,11 @@ pub struct HeroDraw {
     pub face: f32,
     /// The hero's normal texture and its sampler (binding 7), when it has one.
     pub normal_map: Option<(rendergraph::ImageHandle, vk::Sampler)>,
-    /// The hero's base colour texture, its sampler (binding 8) and the material's factor,
-    /// which replaces the scene's albedo, when the file's material is drawn.
-    pub base_color: Option<(rendergraph::ImageHandle, vk::Sampler, Vec3)>,
+    /// The file material's textures, when the file's material is drawn: binding, image and
+    /// sampler each.
+    pub textures: Vec<(u32, rendergraph::ImageHandle, vk::Sampler)>,
+    /// The file material's uniform block: binding and host buffer.
+    pub material: Option<(u32, vk::Buffer)>,
 }
 
 /// Where a pass's uniform block comes from: a graph import (frames: declared, bound by id) or

@@ -219,7 +219,9 @@ fn skinned_hero_with_normal_map(name: &str, tilt: f64) -> std::path::PathBuf {
 /// (4²) times `factor`.
 fn skinned_hero_with_base_color(name: &str, rgb: [u8; 3], factor: f64) -> std::path::PathBuf {
     let texels: Vec<u8> = (0..16).flat_map(|_| [rgb[0], rgb[1], rgb[2], 255]).collect();
-    let material = serde_json::json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 }, "baseColorFactor": [factor, factor, factor, 1.0] } });
+    // A dielectric of the scene's default roughness: glTF's defaults (metallic 1, roughness 1)
+    // are not what the flat comparison draws.
+    let material = serde_json::json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 }, "baseColorFactor": [factor, factor, factor, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.45 } });
     skinned_hero_file(&format!("prt-base-color-{name}"), &texels, 4, material)
 }
 
@@ -268,6 +270,110 @@ fn skinned_hero_scene_with(name: &str, hero: &std::path::Path, material: &str, k
         hero.display()
     );
     Scene::parse("prt_normal_map.toml", &text, std::path::Path::new(".")).unwrap()
+}
+
+/// A hero file whose material is `pbr` (pbrMetallicRoughness) plus `extra` (occlusion,
+/// emissive), its texture 0 a 4² image of one colour.
+fn skinned_hero_with_material(name: &str, rgb: [u8; 3], pbr: serde_json::Value, extra: serde_json::Value) -> std::path::PathBuf {
+    let texels: Vec<u8> = (0..16).flat_map(|_| [rgb[0], rgb[1], rgb[2], 255]).collect();
+    let mut material = extra;
+    material["pbrMetallicRoughness"] = pbr;
+    skinned_hero_file(&format!("prt-material-{name}"), &texels, 4, material)
+}
+
+/// The hero's resolved HDR frame (RGB) with the file's material, a fixed exposure and `extra`
+/// scene tables.
+fn hero_hdr_with(ctx: &Context, name: &str, hero: &std::path::Path, extra: &str) -> Vec<[f32; 3]> {
+    let fixed = format!("[[shot]]\nname = \"s\"\ncamera = \"c\"\nduration = 1.0\n[shot.tone]\noperator = \"curve\"\n{extra}");
+    let (f, stats) = render_frames(ctx, &CaptureRequest::new(skinned_hero_scene_with(name, hero, "", &fixed), 96, 64)).unwrap();
+    assert_eq!((stats.validation_errors, stats.validation_warnings, stats.nonfinite_pixels), (0, 0, 0));
+    f.hdr.chunks_exact(4).map(|p| [p[0].to_f32(), p[1].to_f32(), p[2].to_f32()]).collect()
+}
+
+fn hero_hdr(ctx: &Context, name: &str, hero: &std::path::Path) -> Vec<[f32; 3]> {
+    hero_hdr_with(ctx, name, hero, "")
+}
+
+/// The bound on comparing two linear values each stored as float16 twice (the MSAA target and
+/// its resolve), each rounding within 2⁻¹¹ of the value: 2 · 2⁻¹¹ · (|a| + |b|).
+fn fp16_bound(a: f32, b: f32) -> f32 {
+    2.0 * 2f32.powi(-11) * (a.abs() + b.abs()) + 1e-7
+}
+
+/// The file's metallic-roughness material on the PRT hero. The test scene's only direct light
+/// is the sun, which the hero skips (it is in the SH), so all the hero's light is the PRT's and
+/// the capture's: indirect light, which occlusion scales and emission adds to.
+#[test]
+fn a_skinned_hero_s_file_material_drives_metal_roughness_occlusion_and_emission() {
+    let ctx = ctx();
+    let dielectric = serde_json::json!({ "baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.45 });
+    let none = serde_json::json!({});
+    let plain = hero_hdr(&ctx, "prt_mat_plain", &skinned_hero_with_material("plain", [255, 255, 255], dielectric.clone(), none.clone()));
+    // Emission: a red emissive texture × (0.5, 0.25, 0.125) adds exactly (0.5, 0, 0) where the
+    // hero covers a pixel, a share of it at its edges, nothing elsewhere.
+    let e = [0.5f32, 0.0, 0.0];
+    let emissive = hero_hdr(&ctx, "prt_mat_emissive", &skinned_hero_with_material("emissive", [255, 0, 0], dielectric.clone(), serde_json::json!({ "emissiveTexture": { "index": 0 }, "emissiveFactor": [0.5, 0.25, 0.125] })));
+    let mut covered = 0;
+    for (a, b) in plain.iter().zip(&emissive) {
+        let d: Vec<f32> = (0..3).map(|c| b[c] - a[c]).collect();
+        assert!((0..3).all(|c| d[c] >= -fp16_bound(a[c], b[c]) && d[c] <= e[c] + fp16_bound(a[c], b[c])), "emission must add between 0 and e: {a:?} → {b:?}");
+        covered += (0..3).all(|c| (d[c] - e[c]).abs() <= fp16_bound(a[c], b[c])) as usize;
+    }
+    assert!(covered > 100, "only {covered} pixels gained exactly the emissive factor");
+    // Occlusion: black at strength ½ halves the hero's (indirect) light; at strength 0 it
+    // changes nothing, bit for bit.
+    let occluded = |name: &str, strength: f64| hero_hdr(&ctx, name, &skinned_hero_with_material(name, [0, 0, 0], dielectric.clone(), serde_json::json!({ "occlusionTexture": { "index": 0, "strength": strength } })));
+    let half = occluded("prt_mat_occ_half", 0.5);
+    let mut halved = 0;
+    for (a, b) in plain.iter().zip(&half) {
+        assert!((0..3).all(|c| b[c] <= a[c] + fp16_bound(a[c], b[c]) && b[c] >= 0.5 * a[c] - fp16_bound(a[c], b[c])), "occlusion ½ must scale a pixel by ½ … 1: {a:?} → {b:?}");
+        halved += (a[0] > 0.01 && (0..3).all(|c| (b[c] - 0.5 * a[c]).abs() <= fp16_bound(0.5 * a[c], b[c]))) as usize;
+    }
+    assert!(halved > 100, "only {halved} pixels were halved");
+    assert_eq!(occluded("prt_mat_occ_zero", 0.0), plain, "occlusion at strength 0 must change nothing");
+    // Metallic (B) and roughness (G) from their texture × the factors: B = 0 and G = 1 times
+    // metallic 1 and roughness 0.45 is the plain dielectric, bit for bit.
+    // Roughness shows in the highlights of a direct light the hero does not skip.
+    let light = "[[light]]\nkind = \"directional\"\ndirection = [0.3, 0.5, 1.0]\ncolor = [2.0, 2.0, 2.0]";
+    let mr = |name: &str, rgb: [u8; 3], extra: &str| {
+        let pbr = serde_json::json!({ "baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 1.0, "roughnessFactor": 0.45, "metallicRoughnessTexture": { "index": 0 } });
+        hero_hdr_with(&ctx, name, &skinned_hero_with_material(name, rgb, pbr, none.clone()), extra)
+    };
+    assert_eq!(mr("prt_mat_mr_dielectric", [0, 255, 0], ""), plain, "metallic × B = 0, roughness × G = 1 must draw the dielectric");
+    let differs = |x: &[[f32; 3]], y: &[[f32; 3]]| x.iter().zip(y).filter(|(a, b)| (0..3).any(|c| (a[c] - b[c]).abs() > fp16_bound(a[c], b[c]))).count();
+    let metal = differs(&plain, &mr("prt_mat_mr_metal", [0, 255, 255], ""));
+    assert!(metal > 100, "a metal hero (B = 1) differs from the dielectric on only {metal} pixels");
+    let lit_plain = mr("prt_mat_mr_dielectric", [0, 255, 0], light);
+    let smooth = differs(&lit_plain, &mr("prt_mat_mr_smooth", [0, 0, 0], light));
+    assert!(smooth > 50, "roughness 0 (G = 0) differs from 0.45 under a direct light on only {smooth} pixels");
+    support::finish_clean(ctx);
+}
+
+/// One pipeline and one material block draw the whole hero: a file whose skinned primitives use
+/// two materials is one clear error naming the file when the scene leaves the material to it,
+/// and draws when the scene gives the hero its own albedo.
+#[test]
+fn a_hero_with_two_file_materials_is_an_error_unless_the_scene_gives_its_material() {
+    let ctx = ctx();
+    let one = skinned_hero_with_material("two-materials", [255, 255, 255], serde_json::json!({ "metallicFactor": 0.0 }), serde_json::json!({}));
+    let mut doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&one).unwrap()).unwrap();
+    let mut second = doc["meshes"][0]["primitives"][0].clone();
+    second["material"] = serde_json::json!(1);
+    doc["meshes"][0]["primitives"].as_array_mut().unwrap().push(second);
+    doc["materials"].as_array_mut().unwrap().push(serde_json::json!({ "pbrMetallicRoughness": { "metallicFactor": 1.0 } }));
+    let two = one.with_file_name("hero-two-materials.gltf");
+    std::fs::write(&two, serde_json::to_string(&doc).unwrap()).unwrap();
+    let err = match whiteout_engine::renderer::SceneObjects::new(&ctx, &skinned_hero_scene_with("prt_two_materials", &two, "", "")) {
+        Ok(o) => {
+            o.destroy(&ctx);
+            panic!("two file materials on the hero must be an error");
+        }
+        Err(e) => e.to_string(),
+    };
+    assert!(err.contains(&two.display().to_string()) && err.contains("one material") && err.contains("materials 0, 1"), "{err}");
+    let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &skinned_hero_scene("prt_two_materials_albedo", &two, "")).expect("with a scene albedo the hero draws");
+    objects.destroy(&ctx);
+    support::finish_clean(ctx);
 }
 
 /// The seed's normal-mapped PRT with the hero's own normal texture: band 1 is rotated per pixel

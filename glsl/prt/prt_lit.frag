@@ -35,10 +35,27 @@ vec3 mapped_normal(vec3 n) {
 }
 #endif
 
+#ifdef FILE_MATERIAL
+// The hero's glTF metallic-roughness material (hero_textures.rs), when the scene leaves the
+// material to the file: its factors here, its textures on TEXCOORD_0 below (base colour and
+// emissive sRGB, decoded by the hardware; metallic in B and roughness in G; occlusion in R).
+layout(set = 0, binding = 12) uniform HeroMaterial {
+    vec4 base_color;
+    vec4 factors;   // metallic, roughness, (unused), occlusion strength
+    vec4 emissive;
+} hero_material;
+#endif
 #ifdef BASE_COLOR
-// The hero's glTF base colour texture on TEXCOORD_0 (sRGB, decoded by the hardware); pc.material
-// carries the material's base colour factor.
 layout(set = 0, binding = 8) uniform sampler2D hero_base_color;
+#endif
+#ifdef METALLIC_ROUGHNESS
+layout(set = 0, binding = 9) uniform sampler2D hero_metallic_roughness;
+#endif
+#ifdef OCCLUSION
+layout(set = 0, binding = 10) uniform sampler2D hero_occlusion;
+#endif
+#ifdef EMISSIVE
+layout(set = 0, binding = 11) uniform sampler2D hero_emissive;
 #endif
 
 #include "forward_light.glsl"
@@ -56,19 +73,44 @@ void main() {
     vec3 v = normalize(frame.eye.xyz - world_pos);
     // Accumulated snow on the hero's up-facing parts (shoulders, head).
     float snow = snow_cover(n.y, frame.fog.y);
-#ifdef BASE_COLOR
-    vec3 base = pc.material.rgb * texture(hero_base_color, uv1).rgb;
+#ifdef FILE_MATERIAL
+    vec3 base = hero_material.base_color.rgb;
+    float metallic = hero_material.factors.x;
+    float rough = hero_material.factors.y;
+    vec3 emitted = hero_material.emissive.rgb;
+    float occlusion = 1.0;
 #else
     vec3 base = pc.material.rgb;
+    float metallic = 0.0;
+    float rough = pc.material.a;
+    vec3 emitted = vec3(0.0);
+    float occlusion = 1.0;
+#endif
+#ifdef BASE_COLOR
+    base *= texture(hero_base_color, uv1).rgb;
+#endif
+#ifdef METALLIC_ROUGHNESS
+    vec4 mr = texture(hero_metallic_roughness, uv1);
+    metallic = clamp(metallic * mr.b, 0.0, 1.0);
+    rough = clamp(rough * mr.g, 0.0, 1.0);
+#endif
+#ifdef OCCLUSION
+    occlusion = mix(1.0, texture(hero_occlusion, uv1).r, hero_material.factors.w);
+#endif
+#ifdef EMISSIVE
+    emitted *= texture(hero_emissive, uv1).rgb;
 #endif
     vec3 albedo = mix(base, SNOW_ALBEDO, snow);
-    float roughness = mix(pc.material.a, 0.8, snow);
+    metallic *= 1.0 - snow;
+    float roughness = mix(rough, 0.8, snow);
     vec3 prt = prt_rest;
     if (pc.lightmap.y > 0.5) {
         vec3 t1 = rotate_band1(rotation_between(nv, n), prt_l1);
         prt += t1.x * sh_l1[0] + t1.y * sh_l1[1] + t1.z * sh_l1[2];
     }
-    vec3 radiance = albedo * max(prt, vec3(0.0)) + pc.emission.rgb;
+    // Occlusion darkens the light the PRT and the capture bring (glTF: indirect light), not
+    // the direct lights; the metal's share of the albedo reflects instead of diffusing.
+    vec3 radiance = albedo * (1.0 - metallic) * max(prt, vec3(0.0)) * occlusion + emitted + pc.emission.rgb;
 #ifdef SHADOW
     vec3 facet = facet_normal(world_pos);
 #endif
@@ -84,15 +126,16 @@ void main() {
             e *= visibility(world_pos, facet, l);
         }
 #endif
-        radiance += e * brdf_cos(n, l, v, albedo, roughness);
+        radiance += e * brdf_metal_cos(n, l, v, albedo, metallic, roughness);
     }
     // The reflection of the capture, masked where the vertex's own geometry hides it. The
     // lobe's half-angle grows with roughness (a heuristic: π/2 at roughness 1).
     vec3 r = reflect(-v, n);
-    float lobe_cos = cos(clamp(pc.material.a, 0.02, 1.0) * 1.5707963);
-    float occlusion = specular_occlusion(visibility_cone(visibility_bands, nv), r, lobe_cos);
-    float fresnel = 0.04 + 0.96 * pow(1.0 - max(dot(n, v), 0.0), 5.0);
-    radiance += fresnel * occlusion * sample_atlas(atlas, r, pc.emission.a);
+    float lobe_cos = cos(clamp(rough, 0.02, 1.0) * 1.5707963);
+    float hidden = specular_occlusion(visibility_cone(visibility_bands, nv), r, lobe_cos);
+    vec3 f0 = mix(vec3(0.04), albedo, metallic);
+    vec3 fresnel = f0 + (1.0 - f0) * pow(1.0 - max(dot(n, v), 0.0), 5.0);
+    radiance += fresnel * (hidden * occlusion) * sample_atlas(atlas, r, pc.emission.a);
     float dist = max(length(frame.eye.xyz - world_pos) - frame.fog.x, 0.0);
     float transmittance = exp(-frame.fog_color.w * dist);
     out_color = vec4(hdr_store(mix(frame.fog_color.rgb, radiance, transmittance)), 1.0);

@@ -214,8 +214,9 @@ struct HeroDraws {
     face: f32,
     /// The hero's normal texture (binding 7) and its sampler.
     normal_map: Option<(ResourceId, vk::Sampler)>,
-    /// The hero's base colour texture (binding 8), its sampler and factor.
-    base_color: Option<(ResourceId, vk::Sampler, glam::Vec3)>,
+    /// The file material's textures (binding, image, sampler) and block (binding, buffer).
+    textures: Vec<(u32, ResourceId, vk::Sampler)>,
+    material: Option<(u32, vk::Buffer)>,
 }
 
 /// Declares the hero's reads on the forward pass and picks its draws.
@@ -225,7 +226,7 @@ fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameS
         pass.read_buffer(w, Access::StorageRead(Stage::Vertex));
     }
     pass.read_image(&h.atlas, Access::SampledRead(Stage::Fragment));
-    for n in h.normal_map.iter().map(|(n, _)| n).chain(h.base_color.iter().map(|(b, _, _)| b)) {
+    for n in h.normal_map.iter().map(|(n, _)| n).chain(h.textures.iter().map(|(_, t, _)| t)) {
         pass.read_image(n, Access::SampledRead(Stage::Fragment));
     }
     let mine = draws
@@ -239,16 +240,16 @@ fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameS
             h.parts.iter().find(|(s, _)| *s == skinned).map(|(_, w)| (*d, w.id()))
         })
         .collect();
-    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face, normal_map: h.normal_map.as_ref().map(|(n, s)| (n.id(), *s)), base_color: h.base_color.as_ref().map(|(b, s, f)| (b.id(), *s, *f)) }
+    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face, normal_map: h.normal_map.as_ref().map(|(n, s)| (n.id(), *s)), textures: h.textures.iter().map(|(b, t, s)| (*b, t.id(), *s)).collect(), material: h.material }
 }
 
 impl HeroDraws {
     fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_, crate::frame_state::FrameState>, base: [Binding; 2], shadow: Option<Binding>, skinned: &[ResourceId]) {
         ctx.bind_pipeline(&self.pipeline);
         for (d, world) in &self.draws {
-            // The shadow map and the hero's textures go last when it has them; no allocation
-            // per draw.
-            let mut b = [base[0]; 8];
+            // The shadow map and the hero's textures and material go last when it has them; no
+            // allocation per draw.
+            let mut b = [base[0]; 13];
             b[..5].copy_from_slice(&[
                 base[0],
                 base[1],
@@ -258,18 +259,19 @@ impl HeroDraws {
             ]);
             let mut n = 5;
             let normal = self.normal_map.map(|(image, sampler)| Binding::Sampled { binding: 7, image, sampler });
-            let base_color = self.base_color.map(|(image, sampler, _)| Binding::Sampled { binding: 8, image, sampler });
-            for extra in [shadow, normal, base_color].into_iter().flatten() {
+            let material = self.material.map(|(binding, buffer)| Binding::ExternalUniform { binding, buffer });
+            for extra in [shadow, normal, material].into_iter().flatten() {
                 b[n] = extra;
+                n += 1;
+            }
+            for &(binding, image, sampler) in &self.textures {
+                b[n] = Binding::Sampled { binding, image, sampler };
                 n += 1;
             }
             ctx.push_bindings(&self.pipeline, &b[..n]);
             let mut push = ctx.frame().push(d.instance);
             push.lightmap = self.knobs;
             push.emission.w = self.face;
-            if let Some((_, _, factor)) = self.base_color {
-                push.material = factor.extend(push.material.w);
-            }
             ctx.push_constants(&self.pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
             d.record(ctx, skinned);
         }

@@ -113,8 +113,8 @@ impl Technique for PrtPasses {
             h
         };
         let normal_map = t.normal.as_ref().map(|n| import(&n.image, "prt_hero_normal_map"));
-        let base_color = t.base_color.as_ref().map(|(b, _)| import(&b.image, "prt_hero_base_color"));
-        bb.hero = Some(self.hero.hero_draw(out.world, out.atlas, [normal_map, base_color]));
+        let textures = t.file.iter().flat_map(|f| f.textures.iter()).map(|(slot, tex)| (slot.binding(), import(&tex.image, slot.name()))).collect();
+        bb.hero = Some(self.hero.hero_draw(out.world, out.atlas, normal_map, textures));
     }
 
     fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {

@@ -15,7 +15,7 @@ use crate::geometry::SceneGeometry;
 use crate::sh::rotate::{orthonormalize, sh_rotation, Mat3};
 use crate::sh::window::RingingWindow;
 use ash::vk;
-use glam::{Mat3 as GMat3, Vec3, Vec4};
+use glam::{Mat3 as GMat3, Vec4};
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferDesc, BufferHandle, PassKind, Stage};
 use std::path::PathBuf;
@@ -204,8 +204,10 @@ impl PrtHero {
 
     /// What `forward` needs to draw the hero through the PRT pipeline: each part's world
     /// transfer (`world`, in `parts` order) and the capture atlas.
-    pub fn hero_draw(&self, world: Vec<BufferHandle>, atlas: rendergraph::ImageHandle, [normal_map, base_color]: [Option<rendergraph::ImageHandle>; 2]) -> crate::draw::HeroDraw {
+    pub fn hero_draw(&self, world: Vec<BufferHandle>, atlas: rendergraph::ImageHandle, normal_map: Option<rendergraph::ImageHandle>, textures: Vec<(u32, rendergraph::ImageHandle)>) -> crate::draw::HeroDraw {
         let skip = self.sun_light.map_or(-1.0, |i| i as f32);
+        let file = self.textures.file.as_ref();
+        let sampler_of = |binding: u32| file.and_then(|f| f.textures.iter().find(|(s, _)| s.binding() == binding)).map(|(_, t)| t.sampler);
         crate::draw::HeroDraw {
             instance: self.prt.hero_instance,
             pipeline: self.lit,
@@ -215,7 +217,8 @@ impl PrtHero {
             knobs: Vec4::new(0.0, self.prt.l1_per_pixel as u32 as f32, skip, self.prt.bump),
             face: self.prt.face_size as f32,
             normal_map: normal_map.zip(self.textures.normal.as_ref().map(|t| t.sampler)),
-            base_color: base_color.zip(self.textures.base_color.as_ref().map(|(t, f)| (t.sampler, Vec3::from(*f)))).map(|(h, (s, f))| (h, s, f)),
+            textures: textures.into_iter().filter_map(|(b, h)| sampler_of(b).map(|s| (b, h, s))).collect(),
+            material: file.map(|f| (super::hero_textures::MATERIAL_BINDING, f.buffer.buffer)),
         }
     }
 }
@@ -241,7 +244,10 @@ pub fn rotation_of(model: glam::Mat4) -> GMat3 {
 }
 
 fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format, textures: &super::hero_textures::HeroTextures) -> Result<Pipeline> {
-    let (normal_map, base_color) = (textures.normal.is_some(), textures.base_color.is_some());
+    use super::hero_textures::{Slot, MATERIAL_BINDING};
+    let normal_map = textures.normal.is_some();
+    let file_material = textures.file.is_some();
+    let slots_used: Vec<Slot> = Slot::ALL.into_iter().filter(|s| textures.has(*s)).collect();
     let shadowed = scene.shadow.is_some();
     let order = prt.order.to_string();
     let vert = ctx.compile_shader("prt/prt_lit.vert", &[("SH_ORDER", &order)])?;
@@ -252,8 +258,11 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format,
     if normal_map {
         defines.push(("NORMAL_MAP", "1"));
     }
-    if base_color {
-        defines.push(("BASE_COLOR", "1"));
+    if file_material {
+        defines.push(("FILE_MATERIAL", "1"));
+    }
+    for slot in &slots_used {
+        defines.push((slot.define(), "1"));
     }
     let frag = if defines.is_empty() { whiteout_spirv::get("prt/prt_lit.frag")?.to_vec() } else { ctx.compile_shader("prt/prt_lit.frag", &defines)? };
     let (vf, f, v) = (vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, vk::ShaderStageFlags::FRAGMENT, vk::ShaderStageFlags::VERTEX);
@@ -271,8 +280,11 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format,
     if normal_map {
         slots.push(SlotDesc { binding: 7, ty: sampled, stages: f });
     }
-    if base_color {
-        slots.push(SlotDesc { binding: 8, ty: sampled, stages: f });
+    if file_material {
+        slots.push(SlotDesc { binding: MATERIAL_BINDING, ty: uniform, stages: f });
+    }
+    for slot in &slots_used {
+        slots.push(SlotDesc { binding: slot.binding(), ty: sampled, stages: f });
     }
     let formats = [hdr_format];
     let desc = crate::draw::lit_desc(&vert, &frag, &formats, &slots);
