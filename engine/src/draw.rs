@@ -65,8 +65,10 @@ pub struct Draw {
 /// The textured side of a [`Draw`].
 #[derive(Clone, Copy, Debug)]
 pub struct TexturedDraw {
-    /// Vertices in `geometry::textured::TexturedVertex` layout.
-    pub vertices: vk::Buffer,
+    /// Vertices in `geometry::textured::TexturedVertex` layout; `None`: the draw's own
+    /// deformed vertices (a skinned part, plain layout, TEXCOORD_0 in the uv slot), which
+    /// `forward` draws through its deformed textured pipeline.
+    pub vertices: Option<vk::Buffer>,
     /// Index into `SceneGeometry::textured.materials`.
     pub material: usize,
 }
@@ -83,11 +85,27 @@ impl Draw {
         ctx.draw_indexed(self.count, 1);
     }
 
-    /// Draws a glTF part's textured vertices (`textured`, this draw's textured side).
-    pub fn record_textured<F>(&self, ctx: &mut rendergraph::executor::PassContext<'_, F>, textured: &TexturedDraw) {
-        ctx.bind_vertex_buffer(textured.vertices);
+    /// Draws a glTF part's textured vertices (`textured`, this draw's textured side), or its
+    /// deformed ones where the part has no static textured vertices.
+    pub fn record_textured<F>(&self, ctx: &mut rendergraph::executor::PassContext<'_, F>, textured: &TexturedDraw, deformed: &[rendergraph::ResourceId]) {
+        match textured.vertices {
+            Some(b) => ctx.bind_vertex_buffer(b),
+            None => return self.record(ctx, deformed),
+        }
         ctx.bind_index_buffer(self.indices, vk::IndexType::UINT32);
         ctx.draw_indexed(self.count, 1);
+    }
+
+    /// Whether the draw is a glTF part with static textured vertices (the textured pipelines'
+    /// layout).
+    pub fn has_textured_vertices(&self) -> bool {
+        self.textured.is_some_and(|t| t.vertices.is_some())
+    }
+
+    /// Whether the draw is a skinned glTF part drawn with its material from its deformed
+    /// vertices.
+    pub fn is_deformed_textured(&self) -> bool {
+        self.textured.is_some_and(|t| t.vertices.is_none())
     }
 }
 

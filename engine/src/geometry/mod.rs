@@ -130,7 +130,8 @@ impl SceneGeometry {
             .upload_lightmaps(ctx, lightmap_data)
             .and_then(|_| geo.upload(ctx, scene, cpu, morph_cpu))
             .and_then(|_| garment.map_or(Ok(()), |(mesh, g, cut)| geo.upload_garment(ctx, mesh, g, cut)))
-            .and_then(|_| textured_cpu.into_iter().try_for_each(|(mesh, file, g, parts)| geo.textured.add(ctx, mesh, &file, &geo.gltf[g], parts, scene.texture_filtering)));
+            .and_then(|_| textured_cpu.into_iter().try_for_each(|(mesh, file, g, parts)| geo.textured.add(ctx, mesh, &file, &geo.gltf[g], parts, scene.texture_filtering)))
+            .and_then(|_| geo.add_skinned_materials(ctx, scene));
         match uploaded {
             Ok(()) => Ok(geo),
             Err(e) => {
@@ -201,6 +202,22 @@ impl SceneGeometry {
         Ok(())
     }
 
+    /// Splits the skinned meshes of each mesh drawn with its file's materials by material
+    /// (`textured::DeformedPartGpu`); the PRT hero's stay whole (its own pipeline draws its
+    /// file's material), as does the garment.
+    fn add_skinned_materials(&mut self, ctx: &Context, scene: &Scene) -> Result<()> {
+        let hero = scene.prt.as_ref().map(|p| p.hero_mesh);
+        for (mesh, m) in scene.meshes.iter().enumerate().filter(|(i, m)| m.gltf_materials && Some(*i) != hero) {
+            let MeshSource::Gltf(path) = &m.source else { continue };
+            let file = path.display().to_string();
+            for &k in &self.meshes[mesh].skinned {
+                let g = &self.gltf[self.skinned_scene[k]];
+                self.textured.add_skinned(ctx, mesh, &file, g, k, &self.skinned[k], scene.texture_filtering)?;
+            }
+        }
+        Ok(())
+    }
+
     /// Uploads the garment as one more skinned mesh, moved by the glTF scene `g`.
     fn upload_garment(&mut self, ctx: &Context, mesh: usize, g: usize, cut: garment::Garment) -> Result<()> {
         let mut sk = cut.mesh;
@@ -242,9 +259,17 @@ impl SceneGeometry {
             if let Some(m) = &parts.static_mesh {
                 out.push(Draw { vertices: VertexSource::Buffer(m.vertices.buffer), indices: m.indices.buffer, count: m.index_count, instance, lightmap: parts.lightmap, own_pass: false, textured: None });
             }
+            let deformed_parts = self.textured.deformed_parts.get(mesh).map_or(&[][..], Vec::as_slice);
             for &k in &parts.skinned {
                 let s = &self.skinned[k];
-                out.push(Draw { vertices: VertexSource::Deformed(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
+                let mut split = deformed_parts.iter().filter(|p| p.skinned == k).peekable();
+                if split.peek().is_none() {
+                    out.push(Draw { vertices: VertexSource::Deformed(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
+                }
+                for p in split {
+                    let textured = Some(crate::draw::TexturedDraw { vertices: None, material: p.material });
+                    out.push(Draw { vertices: VertexSource::Deformed(k), indices: p.indices.buffer, count: p.index_count, instance, lightmap: 0, own_pass: false, textured });
+                }
             }
             for &k in parts.morphs.iter().filter(|&&k| self.morphs[k].skinned.is_none()) {
                 let m = &self.morphs[k];
@@ -253,7 +278,7 @@ impl SceneGeometry {
                 out.push(Draw { vertices: VertexSource::Deformed(self.skinned.len() + rank), indices: m.index_buffer(), count: m.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
             }
             for p in self.textured.parts.get(mesh).into_iter().flatten() {
-                let textured = Some(crate::draw::TexturedDraw { vertices: p.textured.buffer, material: p.material });
+                let textured = Some(crate::draw::TexturedDraw { vertices: Some(p.textured.buffer), material: p.material });
                 out.push(Draw { vertices: VertexSource::Buffer(p.plain.buffer), indices: p.indices.buffer, count: p.index_count, instance, lightmap: 0, own_pass: false, textured });
             }
             if let Some(g) = self.garment.as_ref().filter(|g| g.mesh == mesh) {

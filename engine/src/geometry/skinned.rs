@@ -28,6 +28,9 @@ pub struct SkinnedMesh {
     pub node: Option<usize>,
     pub vertices: Vec<SkinVertex>,
     pub indices: Vec<u32>,
+    /// Each primitive's material and its run of `indices` (first, count), in file order
+    /// (empty for a mesh made here).
+    pub materials: Vec<(Option<usize>, u32, u32)>,
     pub skin: usize,
     source: Option<Buffer>,
     /// One copy per frame in flight.
@@ -40,7 +43,7 @@ pub fn skinned_meshes(scene: &GltfScene) -> Vec<SkinnedMesh> {
     let mut out = Vec::new();
     for (n, node) in scene.nodes.iter().enumerate() {
         let (Some(mesh), Some(skin)) = (node.mesh, node.skin) else { continue };
-        let mut m = SkinnedMesh { name: node.name.clone().unwrap_or(format!("node{n}")), node: Some(n), vertices: Vec::new(), indices: Vec::new(), skin, source: None, joints: None, index_buffer: None };
+        let mut m = SkinnedMesh { name: node.name.clone().unwrap_or(format!("node{n}")), node: Some(n), vertices: Vec::new(), indices: Vec::new(), materials: Vec::new(), skin, source: None, joints: None, index_buffer: None };
         for p in &scene.meshes[mesh].primitives {
             let (Some(j), Some(w)) = (&p.joints, &p.weights) else { continue };
             let base = m.vertices.len() as u32;
@@ -50,7 +53,9 @@ pub fn skinned_meshes(scene: &GltfScene) -> Vec<SkinnedMesh> {
                 let [u, v] = p.uv0.as_ref().map_or([0.0; 2], |t| t[k]);
                 m.vertices.push(SkinVertex { position: [x, y, z, 1.0], normal: [nx, ny, nz, 0.0], joints: j[k].map(u32::from), weights: w[k], uv: [u, v, 0.0, 0.0] });
             }
+            let first = m.indices.len() as u32;
             m.indices.extend(p.indices.iter().map(|i| base + i));
+            m.materials.push((p.material, first, p.indices.len() as u32));
         }
         if !m.vertices.is_empty() {
             out.push(m);
@@ -110,7 +115,7 @@ impl JointPoser {
 impl SkinnedMesh {
     /// An empty mesh on `skin`, to be filled (a garment cut from a character).
     pub fn new(name: String, skin: usize) -> SkinnedMesh {
-        SkinnedMesh { name, node: None, vertices: Vec::new(), indices: Vec::new(), skin, source: None, joints: None, index_buffer: None }
+        SkinnedMesh { name, node: None, vertices: Vec::new(), indices: Vec::new(), materials: Vec::new(), skin, source: None, joints: None, index_buffer: None }
     }
 
     /// Uploads the source vertices and indices, and makes the per-frame joint buffer.

@@ -221,6 +221,16 @@ pub struct PartGpu {
     pub material: usize,
 }
 
+/// One material's triangles of a skinned mesh, drawn from the skinning pass's output (the
+/// plain vertex layout, TEXCOORD_0 in its uv slot): its own indices into that output.
+pub struct DeformedPartGpu {
+    /// The skinned mesh (`SceneGeometry::skinned`, and its `Blackboard::deformed` buffer).
+    pub skinned: usize,
+    pub indices: Buffer,
+    pub index_count: u32,
+    pub material: usize,
+}
+
 /// Every textured mesh of a scene on the GPU.
 #[derive(Default)]
 pub struct TexturedMeshes {
@@ -228,6 +238,10 @@ pub struct TexturedMeshes {
     pub materials: Vec<MaterialGpu>,
     /// Per scene mesh, its parts (empty for meshes drawn with the scene's flat material).
     pub parts: Vec<Vec<PartGpu>>,
+    /// Per scene mesh, its skinned meshes' parts by material (see [`DeformedPartGpu`]).
+    pub deformed_parts: Vec<Vec<DeformedPartGpu>>,
+    /// (file, glTF material) of each of `materials`, so a file's material is made once.
+    material_keys: Vec<(String, Option<usize>)>,
     /// The scene's `[materials]` filtering, applied to every sampler.
     filtering: TextureFiltering,
 }
@@ -242,16 +256,8 @@ impl TexturedMeshes {
     pub fn add(&mut self, ctx: &Context, mesh: usize, file: &str, scene: &GltfScene, parts: Vec<TexturedPart>, filtering: TextureFiltering) -> Result<()> {
         self.filtering = filtering;
         self.parts.resize_with(self.parts.len().max(mesh + 1), Vec::new);
-        let mut made: Vec<(Option<usize>, usize)> = Vec::new();
         for part in parts {
-            let material = match made.iter().find(|(m, _)| *m == part.material) {
-                Some(&(_, k)) => k,
-                None => {
-                    let k = self.material(ctx, file, scene, part.material)?;
-                    made.push((part.material, k));
-                    k
-                }
-            };
+            let material = self.material(ctx, file, scene, part.material)?;
             let name = format!("{file}.material{}", part.material.map_or("_default".into(), |m| m.to_string()));
             let plain: Vec<Vertex> = part.vertices.iter().map(|v| Vertex { position: v.position, normal: v.normal, uv1: v.uv1 }).collect();
             let textured = Buffer::with_data(ctx, &format!("{name}.textured_vertices"), vk::BufferUsageFlags::VERTEX_BUFFER, &part.vertices)?;
@@ -262,7 +268,40 @@ impl TexturedMeshes {
         Ok(())
     }
 
+    /// Skinned mesh `k` (`sk`, of scene mesh `mesh`, file `file` loaded with its images) split
+    /// by its primitives' materials. Its vertices carry TEXCOORD_0 only: a texture on another
+    /// UV set is an error naming the file.
+    pub fn add_skinned(&mut self, ctx: &Context, mesh: usize, file: &str, scene: &GltfScene, k: usize, sk: &super::skinned::SkinnedMesh, filtering: TextureFiltering) -> Result<()> {
+        self.filtering = filtering;
+        self.deformed_parts.resize_with(self.deformed_parts.len().max(mesh + 1), Vec::new);
+        for &(m, first, count) in &sk.materials {
+            if let Some(m) = m {
+                let x = &scene.materials[m];
+                let refs = [x.base_color_texture, x.metallic_roughness_texture, x.normal_texture, x.occlusion_texture, x.emissive_texture];
+                if let Some((_, slot)) = refs.iter().zip(SLOTS).find(|(t, _)| t.is_some_and(|t| t.uv_set != 0)) {
+                    return Err(EngineError::Io { path: file.into(), reason: format!("skinned mesh {:?}: material {m}'s {slot} texture uses a UV set other than TEXCOORD_0, which is all skinned vertices carry", sk.name) });
+                }
+            }
+            let material = self.material(ctx, file, scene, m)?;
+            let indices = &sk.indices[first as usize..(first + count) as usize];
+            let name = format!("{file}.{}.material{}", sk.name, m.map_or("_default".into(), |m| m.to_string()));
+            let buffer = Buffer::with_data(ctx, &format!("{name}.indices"), vk::BufferUsageFlags::INDEX_BUFFER, indices)?;
+            self.deformed_parts[mesh].push(DeformedPartGpu { skinned: k, indices: buffer, index_count: count, material });
+        }
+        Ok(())
+    }
+
+    /// The index in `materials` of `file`'s material `m`, made on first use.
     fn material(&mut self, ctx: &Context, file: &str, scene: &GltfScene, m: Option<usize>) -> Result<usize> {
+        if let Some(k) = self.material_keys.iter().position(|(f, x)| f == file && *x == m) {
+            return Ok(k);
+        }
+        let k = self.make_material(ctx, file, scene, m)?;
+        self.material_keys.push((file.to_string(), m));
+        Ok(k)
+    }
+
+    fn make_material(&mut self, ctx: &Context, file: &str, scene: &GltfScene, m: Option<usize>) -> Result<usize> {
         let mat = m.map(|m| &scene.materials[m]);
         let refs = mat.map_or([None; 5], |m| [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture]);
         let mut textures = [0usize; 5];
@@ -321,6 +360,10 @@ impl TexturedMeshes {
                 b.destroy(ctx);
             }
         }
+        for p in self.deformed_parts.drain(..).flatten() {
+            p.indices.destroy(ctx);
+        }
+        self.material_keys.clear();
     }
 }
 

@@ -2,6 +2,7 @@
 //! shader writing a graph buffer, a transfer pass copying it into a host-visible readback (so
 //! the graph plans every barrier and validation sees them), and the run.
 #![allow(dead_code)]
+pub mod skinned_gltf;
 use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
 use gpu_allocator::MemoryLocation;

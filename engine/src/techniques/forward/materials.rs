@@ -10,8 +10,9 @@ use crate::geometry::textured::{TEXTURED_ATTRIBUTES, TEXTURED_STRIDE};
 use ash::vk;
 
 /// The textured pipeline: the forward lit state with the textured vertex layout and the
-/// material's bindings (6: block; 7–11: textures).
-pub fn pipeline(ctx: &Context, hdr_format: vk::Format, shadowed: bool) -> Result<Pipeline> {
+/// material's bindings (6: block; 7–11: textures). `deformed`: the skinned parts' variant, on
+/// the plain vertex layout (`forward/lit.vert`, `textured.frag` with DEFORMED).
+pub fn pipeline(ctx: &Context, hdr_format: vk::Format, shadowed: bool, deformed: bool) -> Result<Pipeline> {
     let vf = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
     let sampled = |binding| SlotDesc { binding, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT };
     let mut slots = vec![SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vf }, sampled(2), SlotDesc { binding: 6, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::FRAGMENT }];
@@ -21,8 +22,15 @@ pub fn pipeline(ctx: &Context, hdr_format: vk::Format, shadowed: bool) -> Result
         defines.push(("SHADOW", "1"));
         slots.push(sampled(1));
     }
+    if deformed {
+        defines.push(("DEFORMED", "1"));
+    }
     let frag = ctx.compile_shader("forward/textured.frag", &defines)?;
     let formats = [hdr_format];
+    if deformed {
+        let desc = crate::draw::lit_desc(whiteout_spirv::get("forward/lit.vert")?, &frag, &formats, &slots);
+        return ctx.graphics_pipeline("forward.textured_deformed", &desc);
+    }
     let lit = crate::draw::lit_desc(whiteout_spirv::get("forward/textured.vert")?, &frag, &formats, &slots);
     let desc = GraphicsDesc { vertex_stride: TEXTURED_STRIDE, attributes: &TEXTURED_ATTRIBUTES, ..lit };
     ctx.graphics_pipeline("forward.textured", &desc)

@@ -69,8 +69,9 @@ pub struct ForwardInputs<'a> {
 
 pub struct Forward {
     pipeline: Pipeline,
-    /// glTF meshes with their materials (`forward::materials`), when the scene has any.
-    textured: Option<Pipeline>,
+    /// glTF meshes with their materials (`forward::materials`), when the scene has any: the
+    /// static parts' pipeline and the skinned parts'.
+    textured: Option<(Pipeline, Pipeline)>,
     /// The scene colour's format (`techniques::hdr::format`).
     pub hdr_format: vk::Format,
     /// The clear colour where no sky is drawn first.
@@ -100,7 +101,17 @@ impl Forward {
                 Err(e)
             }
         });
-        let textured = if scene.meshes.iter().any(|m| m.gltf_materials) { materials::pipeline(ctx, hdr_format, shadowed).map(Some) } else { Ok(None) };
+        let textured = if scene.meshes.iter().any(|m| m.gltf_materials) {
+            materials::pipeline(ctx, hdr_format, shadowed, false).and_then(|s| match materials::pipeline(ctx, hdr_format, shadowed, true) {
+                Ok(d) => Ok(Some((s, d))),
+                Err(e) => {
+                    ctx.release_pipeline(&s);
+                    Err(e)
+                }
+            })
+        } else {
+            Ok(None)
+        };
         let samplers = samplers.and_then(|s| match textured {
             Ok(t) => Ok((s, t)),
             Err(e) => {
@@ -173,9 +184,10 @@ impl Forward {
                 ctx.push_constants(&pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
                 d.record(ctx, &skinned);
             }
-            if let Some(tp) = &textured {
+            // Static glTF parts (textured layout), then skinned ones (their deformed vertices).
+            for (tp, deformed) in textured.iter().flat_map(|(s, d)| [(s, false), (d, true)]) {
                 ctx.bind_pipeline(tp);
-                for d in &draws {
+                for d in draws.iter().filter(|d| if deformed { d.is_deformed_textured() } else { d.has_textured_vertices() }) {
                     let Some(t) = &d.textured else { continue };
                     let lightmap = Binding::Sampled { binding: 2, image: lightmap_ids[0], sampler: lightmap_sampler };
                     let m = materials.bindings(t.material);
@@ -183,7 +195,7 @@ impl Forward {
                     ctx.push_bindings(tp, &b[..if shadow_binding.is_some() { 9 } else { 8 }]);
                     let push = ctx.frame().push(d.instance);
                     ctx.push_constants(tp, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
-                    d.record_textured(ctx, t);
+                    d.record_textured(ctx, t, &skinned);
                 }
             }
         });
@@ -192,8 +204,9 @@ impl Forward {
 
     pub fn destroy(self, ctx: &Context) {
         ctx.release_pipeline(&self.pipeline);
-        if let Some(t) = &self.textured {
-            ctx.release_pipeline(t);
+        if let Some((s, d)) = &self.textured {
+            ctx.release_pipeline(s);
+            ctx.release_pipeline(d);
         }
         ctx.release_sampler(self.shadow_sampler);
         ctx.release_sampler(self.lightmap_sampler);

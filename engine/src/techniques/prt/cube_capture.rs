@@ -205,7 +205,7 @@ impl CubeCapture {
         }
         let lightmaps: Vec<ResourceId> = inputs.lightmaps.iter().map(ImageHandle::id).collect();
         let deformed = declare_deformed(&mut pass, &draws, inputs.deformed);
-        let textured = self.textured_pipeline.filter(|_| draws.iter().any(|d| d.textured.is_some()));
+        let textured = self.textured_pipeline.filter(|_| draws.iter().any(Draw::has_textured_vertices));
         if textured.is_some() {
             for t in &inputs.textures.handles {
                 pass.read_image(t, Access::SampledRead(Stage::Fragment));
@@ -227,7 +227,9 @@ impl CubeCapture {
                     ctx.draw(3, 1);
                 }
                 ctx.bind_pipeline(&mesh_p);
-                for d in draws.iter().filter(|d| d.textured.is_none()) {
+                // Skinned glTF parts are drawn with the scene's flat material here (the
+                // capture's textured pipeline takes the static textured layout).
+                for d in draws.iter().filter(|d| !d.has_textured_vertices()) {
                     let lightmap = Binding::Sampled { binding: 2, image: lightmaps[d.lightmap], sampler: lm_sampler };
                     ctx.push_bindings(&mesh_p, &[Binding::UniformBuffer { binding: 0, buffer: frame }, lightmap, Binding::UniformBuffer { binding: 3, buffer: capture }]);
                     let mut push = ctx.frame().push(d.instance);
@@ -238,7 +240,7 @@ impl CubeCapture {
                 }
                 if let Some(tp) = &textured {
                     ctx.bind_pipeline(tp);
-                    for d in &draws {
+                    for d in draws.iter().filter(|d| d.has_textured_vertices()) {
                         let Some(t) = &d.textured else { continue };
                         let m = materials.bindings(t.material);
                         let lightmap = Binding::Sampled { binding: 2, image: lightmaps[0], sampler: lm_sampler };
@@ -246,7 +248,7 @@ impl CubeCapture {
                         let mut push = ctx.frame().push(d.instance);
                         push.lightmap = Vec4::new(0.0, face as f32, 0.0, 0.0);
                         ctx.push_constants(tp, stages, &push);
-                        d.record_textured(ctx, t);
+                        d.record_textured(ctx, t, &deformed);
                     }
                 }
                 if !cards.is_empty() {
