@@ -88,3 +88,34 @@ fn a_skinned_material_on_the_second_uv_set_is_one_clear_error() {
     assert!(err.contains(&file.display().to_string()) && err.contains("TEXCOORD_0"), "{err}");
     support::finish_clean(ctx);
 }
+
+/// The cube capture sees a skinned part with its file's material too: a red base colour keeps
+/// the SH lighting's red rows bit for bit and takes all of its green (the capture is Lambert:
+/// a red albedo reflects no green, and nothing else is in view but black).
+#[test]
+fn the_cube_capture_draws_a_skinned_part_s_base_colour_texture() {
+    let ctx = ctx();
+    let sh = |name: &str, file: &Path| {
+        let text = format!(
+            "[scene]\nname = \"{name}\"\nambient = [0.4, 0.4, 0.4]\nbackground = [0.0, 0.0, 0.0]\n\
+             [[mesh]]\nname = \"hero\"\ntorus = {{ major = 0.3, minor = 0.1, rings = 16, sides = 8 }}\nalbedo = [0.8, 0.8, 0.8]\n\
+             [[mesh]]\nname = \"body\"\ngltf = \"{}\"\n\
+             [[instance]]\nmesh = \"hero\"\n\
+             [[instance]]\nmesh = \"body\"\ntranslation = [-0.5, -1.0, -0.6]\n\
+             [[light]]\nkind = \"directional\"\ndirection = [0.3, 0.6, 0.8]\ncolor = [2.0, 2.0, 2.0]\n\
+             [[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n\
+             [prt]\nhero = \"hero\"\norder = 2\nface_size = 16\nsamples = 8\nbounces = 0\n",
+            file.display()
+        );
+        let s = Scene::parse("skinned_capture.toml", &text, Path::new(".")).unwrap();
+        let (_, stats) = render_frames(&ctx, &CaptureRequest::new(s, 64, 48)).unwrap();
+        assert_eq!((stats.validation_errors, stats.validation_warnings, stats.nonfinite_pixels), (0, 0, 0));
+        stats.sh_coefficients.expect("a [prt] scene reports its SH lighting")
+    };
+    let white = sh("skinned_capture_white", &skinned("capture-white", [255, 255, 255], base_color(0.8)));
+    let red = sh("skinned_capture_red", &skinned("capture-red", [255, 0, 0], base_color(0.8)));
+    assert!(white[0][1] > 1e-3, "the body must be in the capture's view: {white:?}");
+    assert!(white.iter().zip(&red).all(|(w, r)| w[0] == r[0]), "red rows differ: {white:?} vs {red:?}");
+    assert!(red.iter().all(|r| r[1] == 0.0 && r[2] == 0.0), "a red body reflects no green or blue into the capture: {red:?}");
+    support::finish_clean(ctx);
+}

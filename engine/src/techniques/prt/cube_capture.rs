@@ -83,8 +83,9 @@ pub struct CubeCapture {
     sky_pipeline: Pipeline,
     mesh_pipeline: Pipeline,
     card_pipeline: Pipeline,
-    /// glTF parts with their materials (`capture_mesh` with `TEXTURED`), when the scene has any.
-    textured_pipeline: Option<Pipeline>,
+    /// glTF parts with their materials (`capture_mesh` with `TEXTURED`), when the scene has any:
+    /// the static parts' pipeline and the skinned parts' (`DEFORMED`, the plain layout).
+    textured_pipeline: Option<(Pipeline, Pipeline)>,
     uniforms: Ring,
     sky_sampler: vk::Sampler,
     lightmap_sampler: vk::Sampler,
@@ -126,7 +127,18 @@ impl CubeCapture {
             ..GraphicsDesc::new(whiteout_spirv::get("prt/capture_sky.vert")?, whiteout_spirv::get("prt/capture_sky.frag")?)
         };
         let mesh_slots = [slot(0, uniform), slot(2, sampled), slot(3, uniform)];
-        let textured = if scene.meshes.iter().any(|m| m.gltf_materials) { Some(textured_pipeline(ctx)?) } else { None };
+        let textured = if scene.meshes.iter().any(|m| m.gltf_materials) {
+            let s = textured_pipeline(ctx, false)?;
+            match textured_pipeline(ctx, true) {
+                Ok(d) => Some((s, d)),
+                Err(e) => {
+                    ctx.release_pipeline(&s);
+                    return Err(e);
+                }
+            }
+        } else {
+            None
+        };
         // Cull none: half the faces' matrices mirror, which flips the winding.
         let mesh = GraphicsDesc {
             color_formats: &[ATLAS_FORMAT],
@@ -166,7 +178,8 @@ impl CubeCapture {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in [&self.sky_pipeline, &self.mesh_pipeline, &self.card_pipeline].into_iter().chain(&self.textured_pipeline) {
+        let textured = self.textured_pipeline.iter().flat_map(|(s, d)| [s, d]);
+        for p in [&self.sky_pipeline, &self.mesh_pipeline, &self.card_pipeline].into_iter().chain(textured) {
             ctx.release_pipeline(p);
         }
         self.uniforms.destroy(ctx);
@@ -205,7 +218,7 @@ impl CubeCapture {
         }
         let lightmaps: Vec<ResourceId> = inputs.lightmaps.iter().map(ImageHandle::id).collect();
         let deformed = declare_deformed(&mut pass, &draws, inputs.deformed);
-        let textured = self.textured_pipeline.filter(|_| draws.iter().any(Draw::has_textured_vertices));
+        let textured = self.textured_pipeline.filter(|_| draws.iter().any(|d| d.textured.is_some()));
         if textured.is_some() {
             for t in &inputs.textures.handles {
                 pass.read_image(t, Access::SampledRead(Stage::Fragment));
@@ -227,9 +240,7 @@ impl CubeCapture {
                     ctx.draw(3, 1);
                 }
                 ctx.bind_pipeline(&mesh_p);
-                // Skinned glTF parts are drawn with the scene's flat material here (the
-                // capture's textured pipeline takes the static textured layout).
-                for d in draws.iter().filter(|d| !d.has_textured_vertices()) {
+                for d in draws.iter().filter(|d| d.textured.is_none()) {
                     let lightmap = Binding::Sampled { binding: 2, image: lightmaps[d.lightmap], sampler: lm_sampler };
                     ctx.push_bindings(&mesh_p, &[Binding::UniformBuffer { binding: 0, buffer: frame }, lightmap, Binding::UniformBuffer { binding: 3, buffer: capture }]);
                     let mut push = ctx.frame().push(d.instance);
@@ -238,9 +249,10 @@ impl CubeCapture {
                     ctx.push_constants(&mesh_p, stages, &push);
                     d.record(ctx, &deformed);
                 }
-                if let Some(tp) = &textured {
+                // Static glTF parts (textured layout), then skinned ones (their deformed vertices).
+                for (tp, skinned) in textured.iter().flat_map(|(s, d)| [(s, false), (d, true)]) {
                     ctx.bind_pipeline(tp);
-                    for d in draws.iter().filter(|d| d.has_textured_vertices()) {
+                    for d in draws.iter().filter(|d| if skinned { d.is_deformed_textured() } else { d.has_textured_vertices() }) {
                         let Some(t) = &d.textured else { continue };
                         let m = materials.bindings(t.material);
                         let lightmap = Binding::Sampled { binding: 2, image: lightmaps[0], sampler: lm_sampler };
@@ -278,21 +290,23 @@ fn declare_deformed(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::
 }
 
 /// `capture_mesh` with `TEXTURED`: the glTF parts' vertex layout and the material's block and
-/// textures (bindings 6–11) besides the mesh pipeline's.
-fn textured_pipeline(ctx: &Context) -> Result<Pipeline> {
+/// textures (bindings 6–11) besides the mesh pipeline's; `deformed`: the skinned parts' plain
+/// layout (`DEFORMED`).
+fn textured_pipeline(ctx: &Context, deformed: bool) -> Result<Pipeline> {
     let (uniform, sampled) = (vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::COMBINED_IMAGE_SAMPLER);
     let mut slots = vec![slot(0, uniform), slot(2, sampled), slot(3, uniform), slot(crate::seam::material_textures::BLOCK_BINDING, uniform)];
     slots.extend((7..12).map(|b| slot(b, sampled)));
-    let defines = [("TEXTURED", "1")];
-    let (vert, frag) = (ctx.compile_shader("prt/capture_mesh.vert", &defines)?, ctx.compile_shader("prt/capture_mesh.frag", &defines)?);
+    let defines: &[(&str, &str)] = if deformed { &[("TEXTURED", "1"), ("DEFORMED", "1")] } else { &[("TEXTURED", "1")] };
+    let (vert, frag) = (ctx.compile_shader("prt/capture_mesh.vert", defines)?, ctx.compile_shader("prt/capture_mesh.frag", defines)?);
     // Every attribute but the tangent (location 3): the capture maps no normals.
     let a = crate::geometry::textured::TEXTURED_ATTRIBUTES;
-    let attributes = [a[0], a[1], a[2], a[4]];
+    let textured_attributes = [a[0], a[1], a[2], a[4]];
+    let (stride, attributes): (u32, &[crate::context::Attribute]) = if deformed { (VERTEX_STRIDE, &crate::mesh::VERTEX_ATTRIBUTES) } else { (crate::geometry::textured::TEXTURED_STRIDE, &textured_attributes) };
     let desc = GraphicsDesc {
         color_formats: &[ATLAS_FORMAT],
         depth_format: Some(DEPTH_FORMAT),
-        vertex_stride: crate::geometry::textured::TEXTURED_STRIDE,
-        attributes: &attributes,
+        vertex_stride: stride,
+        attributes,
         slots: &slots,
         push_constant_bytes: std::mem::size_of::<crate::draw::ForwardPush>() as u32,
         depth_test: true,
@@ -300,7 +314,7 @@ fn textured_pipeline(ctx: &Context) -> Result<Pipeline> {
         cull: vk::CullModeFlags::NONE,
         ..GraphicsDesc::new(&vert, &frag)
     };
-    ctx.graphics_pipeline("prt.capture_textured", &desc)
+    ctx.graphics_pipeline(if deformed { "prt.capture_textured_deformed" } else { "prt.capture_textured" }, &desc)
 }
 
 #[cfg(test)]
