@@ -339,13 +339,7 @@ fn a_hero_with_two_file_materials_is_an_error_unless_the_scene_gives_its_materia
     doc["materials"].as_array_mut().unwrap().push(serde_json::json!({ "pbrMetallicRoughness": { "metallicFactor": 1.0 } }));
     let two = one.with_file_name("hero-two-materials.gltf");
     std::fs::write(&two, serde_json::to_string(&doc).unwrap()).unwrap();
-    let err = match whiteout_engine::renderer::SceneObjects::new(&ctx, &skinned_hero_scene_with("prt_two_materials", &two, "", "")) {
-        Ok(o) => {
-            o.destroy(&ctx);
-            panic!("two file materials on the hero must be an error");
-        }
-        Err(e) => e.to_string(),
-    };
+    let err = support::setup_error(&ctx, &skinned_hero_scene_with("prt_two_materials", &two, "", ""), "two file materials on the hero must be an error");
     assert!(err.contains(&two.display().to_string()) && err.contains("one material") && err.contains("materials 0, 1"), "{err}");
     let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &skinned_hero_scene("prt_two_materials_albedo", &two, "")).expect("with a scene albedo the hero draws");
     objects.destroy(&ctx);

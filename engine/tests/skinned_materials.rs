@@ -78,13 +78,7 @@ fn a_skinned_material_on_the_second_uv_set_is_one_clear_error() {
     let ctx = ctx();
     let material = serde_json::json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0, "texCoord": 1 } } });
     let file = skinned("uv1", [255, 255, 255], material);
-    let err = match whiteout_engine::renderer::SceneObjects::new(&ctx, &scene("skinned_mat_uv1", &file, "")) {
-        Ok(o) => {
-            o.destroy(&ctx);
-            panic!("a skinned material on TEXCOORD_1 must be an error");
-        }
-        Err(e) => e.to_string(),
-    };
+    let err = support::setup_error(&ctx, &scene("skinned_mat_uv1", &file, ""), "a skinned material on TEXCOORD_1 must be an error");
     assert!(err.contains(&file.display().to_string()) && err.contains("TEXCOORD_0"), "{err}");
     support::finish_clean(ctx);
 }
@@ -117,5 +111,25 @@ fn the_cube_capture_draws_a_skinned_part_s_base_colour_texture() {
     assert!(white[0][1] > 1e-3, "the body must be in the capture's view: {white:?}");
     assert!(white.iter().zip(&red).all(|(w, r)| w[0] == r[0]), "red rows differ: {white:?} vs {red:?}");
     assert!(red.iter().all(|r| r[1] == 0.0 && r[2] == 0.0), "a red body reflects no green or blue into the capture: {red:?}");
+    support::finish_clean(ctx);
+}
+
+/// A morph-only glTF mesh (AnimatedMorphCube, assimp-testmodels) is drawn from the morph pass's
+/// output with its file's material: its base colour factor 0.604 and roughness 0.5 equal a flat
+/// material of those values (within the default flat normal texture's code value), and differ
+/// from another albedo.
+#[test]
+fn a_morph_mesh_s_file_material_is_drawn_from_the_morph_output() {
+    let ctx = ctx();
+    let cube = Path::new("/usr/share/assimp/models/glTF2/glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf");
+    let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &scene("morph_mat_file", cube, "")).unwrap();
+    let textured = objects.geometry.draws().iter().filter(|d| d.is_deformed_textured()).count();
+    objects.destroy(&ctx);
+    assert_eq!(textured, 1, "the cube's one primitive is one textured draw of its morphed vertices");
+    let (file, _) = render(&ctx, scene("morph_mat_file", cube, ""));
+    let (flat, _) = render(&ctx, scene("morph_mat_flat", cube, "albedo = [0.6038274, 0.6038274, 0.6038274]\nroughness = 0.5"));
+    let (other, _) = render(&ctx, scene("morph_mat_other", cube, "albedo = [0.2, 0.2, 0.2]\nroughness = 0.5"));
+    assert!(max_code_difference(&file, &flat) <= 1, "the file's material differs from its flat equal by {} code values", max_code_difference(&file, &flat));
+    assert!(max_code_difference(&file, &other) > 10, "the comparison cannot tell albedos apart");
     support::finish_clean(ctx);
 }

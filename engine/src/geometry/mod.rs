@@ -50,6 +50,8 @@ struct MeshParts {
     skinned: Vec<usize>,
     /// Indices into `SceneGeometry::morphs`.
     morphs: Vec<usize>,
+    /// The glTF file it comes from (index into `SceneGeometry::gltf`).
+    gltf: Option<usize>,
 }
 
 pub struct SceneGeometry {
@@ -62,6 +64,9 @@ pub struct SceneGeometry {
     pub morphs: Vec<morph::MorphMesh>,
     /// Static glTF meshes drawn with their files' materials, per scene mesh.
     pub textured: textured::TexturedMeshes,
+    /// The terrain's rock material (`[terrain] rock_material`), an index into
+    /// `textured.materials`.
+    pub terrain_material: Option<usize>,
     /// The garment cut from the `[cloth]` character (a skinned mesh of its own, not one of the
     /// character's parts: PRT, hair and ice see the body only).
     pub garment: Option<GarmentPart>,
@@ -74,6 +79,30 @@ pub struct SceneGeometry {
     pub hero_static: Option<MeshData>,
     /// Keeps the per-frame joint sampling free of allocations.
     poser: JointPoser,
+}
+
+/// The terrain's rock material file, read with its images before anything is uploaded: its
+/// path (as the textures' names give it) and contents. A file without a material is an error.
+fn terrain_material_file(scene: &Scene) -> Result<Option<(String, GltfScene)>> {
+    let Some(path) = scene.terrain.as_ref().and_then(|t| t.rock_material.as_ref()) else { return Ok(None) };
+    let g = crate::assets::load_gltf_with(path, &crate::assets::LoadOptions { skip_images: false, ..Default::default() })?;
+    if g.materials.is_empty() {
+        return Err(crate::error::EngineError::Io { path: path.display().to_string(), reason: "[terrain] rock_material names a glTF file with no material (expected at least one; its first is drawn)".into() });
+    }
+    Ok(Some((path.display().to_string(), g)))
+}
+
+/// The draws of `Blackboard::deformed` buffer `deformed` for `instance`: one per material part
+/// where the mesh is drawn with its file's materials (`parts`), else one of all its `indices`.
+fn push_deformed(out: &mut Vec<Draw>, parts: &[textured::DeformedPartGpu], (deformed, instance): (usize, usize), indices: vk::Buffer, count: u32) {
+    let mut split = parts.iter().filter(|p| p.deformed == deformed).peekable();
+    if split.peek().is_none() {
+        out.push(Draw { vertices: VertexSource::Deformed(deformed), indices, count, instance, lightmap: 0, own_pass: false, textured: None });
+    }
+    for p in split {
+        let textured = Some(crate::draw::TexturedDraw { vertices: None, material: p.material });
+        out.push(Draw { vertices: VertexSource::Deformed(deformed), indices: p.indices.buffer, count: p.index_count, instance, lightmap: 0, own_pass: false, textured });
+    }
 }
 
 impl SceneGeometry {
@@ -123,15 +152,22 @@ impl SceneGeometry {
                 garment = Some((c.mesh, gltf.len() - 1, g));
             }
         }
+        let terrain_material = terrain_material_file(scene)?;
         let hero_static = scene.prt.as_ref().map(|p| cpu[p.hero_mesh].0.clone());
         let instance_meshes = scene.instances.iter().map(|i| i.mesh).collect();
-        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), morphs: Vec::new(), textured: Default::default(), garment: None, gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
+        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), morphs: Vec::new(), textured: Default::default(), terrain_material: None, garment: None, gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
         let uploaded = geo
             .upload_lightmaps(ctx, lightmap_data)
             .and_then(|_| geo.upload(ctx, scene, cpu, morph_cpu))
             .and_then(|_| garment.map_or(Ok(()), |(mesh, g, cut)| geo.upload_garment(ctx, mesh, g, cut)))
             .and_then(|_| textured_cpu.into_iter().try_for_each(|(mesh, file, g, parts)| geo.textured.add(ctx, mesh, &file, &geo.gltf[g], parts, scene.texture_filtering)))
-            .and_then(|_| geo.add_skinned_materials(ctx, scene));
+            .and_then(|_| geo.add_skinned_materials(ctx, scene))
+            .and_then(|_| {
+                if let Some((file, g)) = &terrain_material {
+                    geo.terrain_material = Some(geo.textured.add_material(ctx, file, g, 0, scene.texture_filtering)?);
+                }
+                Ok(())
+            });
         match uploaded {
             Ok(()) => Ok(geo),
             Err(e) => {
@@ -161,7 +197,7 @@ impl SceneGeometry {
         let mut next_lightmap = 1;
         for (((data, g), m), morphs) in cpu.into_iter().zip(&scene.meshes).zip(morphs) {
             let lightmap = if m.lightmap.is_some() { next_lightmap += 1; next_lightmap - 1 } else { 0 };
-            let mut parts = MeshParts { static_mesh: None, lightmap, skinned: Vec::new(), morphs: Vec::new() };
+            let mut parts = MeshParts { static_mesh: None, lightmap, skinned: Vec::new(), morphs: Vec::new(), gltf: g };
             for mut mm in morphs {
                 let uploaded = mm.upload(ctx);
                 parts.morphs.push(self.morphs.len());
@@ -202,17 +238,23 @@ impl SceneGeometry {
         Ok(())
     }
 
-    /// Splits the skinned meshes of each mesh drawn with its file's materials by material
-    /// (`textured::DeformedPartGpu`); the PRT hero's stay whole (its own pipeline draws its
-    /// file's material), as does the garment.
+    /// Splits the skinned and morph-only meshes of each mesh drawn with its file's materials
+    /// by material (`textured::DeformedPartGpu`); the PRT hero's stay whole (its own pipeline
+    /// draws its file's material), as does the garment.
     fn add_skinned_materials(&mut self, ctx: &Context, scene: &Scene) -> Result<()> {
         let hero = scene.prt.as_ref().map(|p| p.hero_mesh);
         for (mesh, m) in scene.meshes.iter().enumerate().filter(|(i, m)| m.gltf_materials && Some(*i) != hero) {
             let MeshSource::Gltf(path) = &m.source else { continue };
             let file = path.display().to_string();
             for &k in &self.meshes[mesh].skinned {
-                let g = &self.gltf[self.skinned_scene[k]];
-                self.textured.add_skinned(ctx, mesh, &file, g, k, &self.skinned[k], scene.texture_filtering)?;
+                let (g, sk) = (&self.gltf[self.skinned_scene[k]], &self.skinned[k]);
+                self.textured.add_deformed(ctx, (mesh, k), &file, g, &sk.name, &sk.indices, &sk.materials, scene.texture_filtering)?;
+            }
+            let Some(g) = self.meshes[mesh].gltf else { continue };
+            for &k in self.meshes[mesh].morphs.iter().filter(|&&k| self.morphs[k].skinned.is_none()) {
+                let mm = &self.morphs[k];
+                let deformed = self.skinned.len() + self.morphs[..k].iter().filter(|m| m.skinned.is_none()).count();
+                self.textured.add_deformed(ctx, (mesh, deformed), &file, &self.gltf[g], &mm.name, &mm.indices, &mm.materials, scene.texture_filtering)?;
             }
         }
         Ok(())
@@ -262,20 +304,13 @@ impl SceneGeometry {
             let deformed_parts = self.textured.deformed_parts.get(mesh).map_or(&[][..], Vec::as_slice);
             for &k in &parts.skinned {
                 let s = &self.skinned[k];
-                let mut split = deformed_parts.iter().filter(|p| p.skinned == k).peekable();
-                if split.peek().is_none() {
-                    out.push(Draw { vertices: VertexSource::Deformed(k), indices: s.index_buffer(), count: s.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
-                }
-                for p in split {
-                    let textured = Some(crate::draw::TexturedDraw { vertices: None, material: p.material });
-                    out.push(Draw { vertices: VertexSource::Deformed(k), indices: p.indices.buffer, count: p.index_count, instance, lightmap: 0, own_pass: false, textured });
-                }
+                push_deformed(&mut out, deformed_parts, (k, instance), s.index_buffer(), s.indices.len() as u32);
             }
             for &k in parts.morphs.iter().filter(|&&k| self.morphs[k].skinned.is_none()) {
                 let m = &self.morphs[k];
                 // Morph-only meshes follow the skinned ones in `Blackboard::deformed`, in order.
                 let rank = self.morphs[..k].iter().filter(|m| m.skinned.is_none()).count();
-                out.push(Draw { vertices: VertexSource::Deformed(self.skinned.len() + rank), indices: m.index_buffer(), count: m.indices.len() as u32, instance, lightmap: 0, own_pass: false, textured: None });
+                push_deformed(&mut out, deformed_parts, (self.skinned.len() + rank, instance), m.index_buffer(), m.indices.len() as u32);
             }
             for p in self.textured.parts.get(mesh).into_iter().flatten() {
                 let textured = Some(crate::draw::TexturedDraw { vertices: Some(p.textured.buffer), material: p.material });

@@ -96,6 +96,9 @@ pub struct MorphMesh {
     /// Per-vertex tangents (xyz, w = handedness); (1, 0, 0, 1) where the source has none.
     pub tangents: Vec<[f32; 4]>,
     pub indices: Vec<u32>,
+    /// Each primitive's glTF material and its run of `indices` (first, count), in file order
+    /// (empty for the face rig and for skinned meshes' targets, which skinning draws).
+    pub materials: Vec<(Option<usize>, u32, u32)>,
     pub targets: Vec<Target>,
     pub weights: WeightSource,
     /// The glTF node of a skinned mesh with morph targets: blended in its bind space, and the
@@ -108,7 +111,7 @@ pub struct MorphMesh {
 
 impl MorphMesh {
     pub fn new(name: String, base: Vec<Vertex>, tangents: Vec<[f32; 4]>, indices: Vec<u32>, targets: Vec<Target>, weights: WeightSource) -> MorphMesh {
-        MorphMesh { name, base, tangents, indices, targets, weights, skin_node: None, skinned: None, index_buffer: None }
+        MorphMesh { name, base, tangents, indices, materials: Vec::new(), targets, weights, skin_node: None, skinned: None, index_buffer: None }
     }
 
     pub fn upload(&mut self, ctx: &Context) -> Result<()> {
@@ -147,20 +150,23 @@ pub fn gltf_morph_meshes(scene: &GltfScene, file: &str) -> Vec<MorphMesh> {
         let normal_matrix = linear.inverse().transpose();
         let m = &scene.meshes[mesh];
         let count = m.primitives.iter().map(|p| p.morph_targets.len()).max().unwrap_or(0);
-        let (mut base, mut tangents, mut indices) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut base, mut tangents, mut indices, mut materials) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut dense: Vec<[Vec<[f32; 3]>; 3]> = vec![Default::default(); count];
         for p in &m.primitives {
             let first = base.len() as u32;
             for k in 0..p.positions.len() {
                 let position = world.transform_point3(Vec3::from(p.positions[k])).to_array();
                 let normal = (normal_matrix * Vec3::from(p.normals[k])).normalize_or_zero().to_array();
-                let uv1 = p.uv1.as_ref().map_or([0.0; 2], |u| u[k]);
+                // The uv slot carries TEXCOORD_0, as skinned vertices' does: a morph mesh has no
+                // light map, and its file's material (`geometry::textured`) samples this set.
+                let uv1 = p.uv0.as_ref().map_or([0.0; 2], |u| u[k]);
                 base.push(Vertex { position, normal, uv1 });
                 tangents.push(p.tangents.as_ref().map_or([1.0, 0.0, 0.0, 1.0], |t| {
                     let [x, y, z, w] = t[k];
                     (linear * Vec3::new(x, y, z)).normalize_or_zero().extend(w).to_array()
                 }));
             }
+            materials.push((p.material, indices.len() as u32, p.indices.len() as u32));
             indices.extend(p.indices.iter().map(|i| first + i));
             // The base normal and tangent are normalised after the transform, so their deltas
             // are scaled by the same 1/|M·n|: normalize(M·n/|M·n| + Σ w·M·δ/|M·n|) is
@@ -182,7 +188,9 @@ pub fn gltf_morph_meshes(scene: &GltfScene, file: &str) -> Vec<MorphMesh> {
             }
         }
         let (name, weights) = (node_name(scene, n, file), gltf_weights(scene, n, mesh));
-        out.push(MorphMesh::new(name, base, tangents, indices, sparse_targets(&dense), weights));
+        let mut mm = MorphMesh::new(name, base, tangents, indices, sparse_targets(&dense), weights);
+        mm.materials = materials;
+        out.push(mm);
     }
     out
 }

@@ -221,11 +221,11 @@ pub struct PartGpu {
     pub material: usize,
 }
 
-/// One material's triangles of a skinned mesh, drawn from the skinning pass's output (the
-/// plain vertex layout, TEXCOORD_0 in its uv slot): its own indices into that output.
+/// One material's triangles of a skinned or morph-only mesh, drawn from the skinning or morph
+/// pass's output (the plain vertex layout, TEXCOORD_0 in its uv slot): its own indices into it.
 pub struct DeformedPartGpu {
-    /// The skinned mesh (`SceneGeometry::skinned`, and its `Blackboard::deformed` buffer).
-    pub skinned: usize,
+    /// Its `Blackboard::deformed` buffer (skinned meshes first, then morph-only meshes).
+    pub deformed: usize,
     pub indices: Buffer,
     pub index_count: u32,
     pub material: usize,
@@ -268,27 +268,35 @@ impl TexturedMeshes {
         Ok(())
     }
 
-    /// Skinned mesh `k` (`sk`, of scene mesh `mesh`, file `file` loaded with its images) split
-    /// by its primitives' materials. Its vertices carry TEXCOORD_0 only: a texture on another
-    /// UV set is an error naming the file.
-    pub fn add_skinned(&mut self, ctx: &Context, mesh: usize, file: &str, scene: &GltfScene, k: usize, sk: &super::skinned::SkinnedMesh, filtering: TextureFiltering) -> Result<()> {
+    /// A deformed mesh (`Blackboard::deformed` buffer `deformed`, named `name`, of scene mesh
+    /// `mesh`, file `file` loaded with its images; `indices` with each primitive's material
+    /// run) split by material. Its vertices carry TEXCOORD_0 only: a texture on another UV set
+    /// is an error naming the file.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_deformed(&mut self, ctx: &Context, (mesh, deformed): (usize, usize), file: &str, scene: &GltfScene, name: &str, indices: &[u32], runs: &[(Option<usize>, u32, u32)], filtering: TextureFiltering) -> Result<()> {
         self.filtering = filtering;
         self.deformed_parts.resize_with(self.deformed_parts.len().max(mesh + 1), Vec::new);
-        for &(m, first, count) in &sk.materials {
+        for &(m, first, count) in runs {
             if let Some(m) = m {
                 let x = &scene.materials[m];
                 let refs = [x.base_color_texture, x.metallic_roughness_texture, x.normal_texture, x.occlusion_texture, x.emissive_texture];
                 if let Some((_, slot)) = refs.iter().zip(SLOTS).find(|(t, _)| t.is_some_and(|t| t.uv_set != 0)) {
-                    return Err(EngineError::Io { path: file.into(), reason: format!("skinned mesh {:?}: material {m}'s {slot} texture uses a UV set other than TEXCOORD_0, which is all skinned vertices carry", sk.name) });
+                    return Err(EngineError::Io { path: file.into(), reason: format!("mesh {name:?}: material {m}'s {slot} texture uses a UV set other than TEXCOORD_0, which is all skinned and morphed vertices carry") });
                 }
             }
             let material = self.material(ctx, file, scene, m)?;
-            let indices = &sk.indices[first as usize..(first + count) as usize];
-            let name = format!("{file}.{}.material{}", sk.name, m.map_or("_default".into(), |m| m.to_string()));
-            let buffer = Buffer::with_data(ctx, &format!("{name}.indices"), vk::BufferUsageFlags::INDEX_BUFFER, indices)?;
-            self.deformed_parts[mesh].push(DeformedPartGpu { skinned: k, indices: buffer, index_count: count, material });
+            let run = &indices[first as usize..(first + count) as usize];
+            let label = format!("{file}.{name}.material{}", m.map_or("_default".into(), |m| m.to_string()));
+            let buffer = Buffer::with_data(ctx, &format!("{label}.indices"), vk::BufferUsageFlags::INDEX_BUFFER, run)?;
+            self.deformed_parts[mesh].push(DeformedPartGpu { deformed, indices: buffer, index_count: count, material });
         }
         Ok(())
+    }
+
+    /// `file`'s material `m` on its own (the terrain's rock): its index in `materials`.
+    pub fn add_material(&mut self, ctx: &Context, file: &str, scene: &GltfScene, m: usize, filtering: TextureFiltering) -> Result<usize> {
+        self.filtering = filtering;
+        self.material(ctx, file, scene, Some(m))
     }
 
     /// The index in `materials` of `file`'s material `m`, made on first use.

@@ -57,6 +57,16 @@ pub struct TerrainDef {
     /// and rise to full by twice it, so a scene's set can stand in the mountains. 0: none.
     #[serde(default)]
     pub valley: f32,
+    /// A glTF file whose first material (metallic-roughness, with its textures) is drawn on the
+    /// rock — the steep and low ground the slope blend leaves bare — in place of the procedural
+    /// rock colour; its textures tile the ground every `material_tile` metres (world x, z).
+    pub rock_material: Option<Spanned<PathBuf>>,
+    #[serde(default = "default_material_tile")]
+    pub material_tile: f32,
+}
+
+fn default_material_tile() -> f32 {
+    8.0
 }
 
 fn default_seed() -> u32 {
@@ -123,6 +133,10 @@ pub struct Terrain {
     pub valley: f32,
     /// Resolved against the scene file's directory.
     pub heightmap: Option<PathBuf>,
+    /// The rock's glTF material file (its first material), resolved against the scene file's
+    /// directory, and the metres its textures repeat over.
+    pub rock_material: Option<PathBuf>,
+    pub material_tile: f32,
 }
 
 /// Whether `samples` is 2^n + 1 with 2 ≤ 2^n ≤ 8192: a height map that chunks of 2^k cells tile.
@@ -169,6 +183,23 @@ pub(super) fn resolve(s: &Spanned<TerrainDef>, dir: &Path, err: &Err) -> Result<
             return fail(format!("[terrain] heightmap {}: no such file", p.display()));
         }
     }
+    if !(d.material_tile > 0.0 && d.material_tile.is_finite()) {
+        return fail("[terrain] material_tile must be a finite length > 0 (metres)".into());
+    }
+    let rock_material = match &d.rock_material {
+        Some(p) => {
+            let path = dir.join(p.get_ref());
+            if !path.is_file() {
+                return Err(err(p.span(), format!("[terrain] rock_material {}: no such file (expected a glTF file)", path.display())));
+            }
+            // A broken file, or one without a material, is reported at the line that names it.
+            if let Err(e) = crate::assets::check_gltf(&path) {
+                return Err(err(p.span(), format!("[terrain] rock_material: {e}")));
+            }
+            Some(path)
+        }
+        None => None,
+    };
     Ok(Terrain {
         seed: d.seed,
         size: d.size,
@@ -187,5 +218,7 @@ pub(super) fn resolve(s: &Spanned<TerrainDef>, dir: &Path, err: &Err) -> Result<
         slope_rock: d.slope_rock,
         valley: d.valley,
         heightmap,
+        rock_material,
+        material_tile: d.material_tile,
     })
 }

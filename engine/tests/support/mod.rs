@@ -97,3 +97,14 @@ pub fn built_in_scenes() -> (std::path::PathBuf, Vec<String>) {
     names.sort();
     (dir, names)
 }
+
+/// The error setting `scene` up gives; panics with `why` when it sets up.
+pub fn setup_error(ctx: &Context, scene: &whiteout_engine::scene::Scene, why: &str) -> String {
+    match whiteout_engine::renderer::SceneObjects::new(ctx, scene) {
+        Ok(o) => {
+            o.destroy(ctx);
+            panic!("{why}");
+        }
+        Err(e) => e.to_string(),
+    }
+}

@@ -100,6 +100,8 @@ pub struct TerrainPass {
     push: ForwardPush,
     clear: [f32; 3],
     shadowed: bool,
+    /// The rock is `[terrain] rock_material`'s glTF material (`SceneGeometry::terrain_material`).
+    material: bool,
     /// Triangles drawn by each shader (near, far), for benches and tests.
     pub triangles: (u32, u32),
 }
@@ -122,16 +124,18 @@ impl TerrainPass {
         let desc = ImageDesc::new_2d(NORMAL_FORMAT, map.samples as u32, map.samples as u32);
         let normal_map = Image::upload(ctx, "terrain_normals", &desc, &normal_texels(&map, extent(t)))?;
         let shadowed = scene.shadow.is_some();
-        let (main, background) = pipelines(ctx, crate::color::format(scene.scene_colour), shadowed)?;
+        let material = t.rock_material.is_some();
+        let (main, background) = pipelines(ctx, crate::color::format(scene.scene_colour), shadowed, material)?;
         let push = ForwardPush {
             model_rows: [Vec4::X, Vec4::Y, Vec4::Z],
             lightmap: Vec4::new(t.slope_snow, t.slope_rock, t.snow_line, t.snow_fade),
             material: Vec4::new(t.height, t.base, 0.6, 0.85),
-            emission: Vec4::ZERO,
+            // w: the rock material's texture repeats per metre.
+            emission: Vec4::new(0.0, 0.0, 0.0, 1.0 / t.material_tile),
         };
         let sampler = ctx.sampler(true)?;
         let shadow_sampler = ctx.shadow_sampler()?;
-        Ok(TerrainPass { main, background, vertices, near, far, normal_map, sampler, shadow_sampler, push, clear: scene.background, shadowed, triangles })
+        Ok(TerrainPass { main, background, vertices, near, far, normal_map, sampler, shadow_sampler, push, clear: scene.background, shadowed, material, triangles })
     }
 
     fn import(&self, g: &mut FrameGraph, bb: &mut Blackboard<'_>) -> rendergraph::ImageHandle {
@@ -144,6 +148,15 @@ impl TerrainPass {
     /// Adds the `terrain` pass into the MSAA scene colour; leaves the depth for `forward`.
     fn add_pass(&self, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         let normals = self.import(g, bb);
+        // The rock material's block and textures (bindings 6–11), imported with every
+        // material's textures (`seam::MaterialTextures`).
+        let material = match bb.geometry.terrain_material.filter(|_| self.material) {
+            Some(k) => {
+                bb.import_material_textures(g);
+                Some(bb.material_textures.bindings(k))
+            }
+            None => None,
+        };
         let Some(msaa) = bb.scene_colour_msaa.as_mut() else { return };
         let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, bb.width, bb.height).samples(SAMPLES));
         let [r, gr, b] = self.clear;
@@ -151,6 +164,11 @@ impl TerrainPass {
         pass.color_attachment(msaa, if bb.scene_colour_drawn { LoadOp::Load } else { LoadOp::Clear([r, gr, b, 1.0]) });
         pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
         pass.read_image(&normals, Access::SampledRead(Stage::Fragment));
+        if material.is_some() {
+            for h in &bb.material_textures.handles {
+                pass.read_image(h, Access::SampledRead(Stage::Fragment));
+            }
+        }
         let shadow = bb.shadow_map.as_ref().filter(|_| self.shadowed).map(|m| {
             pass.read_image(m, Access::SampledRead(Stage::Fragment));
             Binding::Sampled { binding: 1, image: m.id(), sampler: self.shadow_sampler }
@@ -162,10 +180,14 @@ impl TerrainPass {
         pass.record(move |ctx| {
             for (pipeline, indices, count) in &draws {
                 ctx.bind_pipeline(pipeline);
-                match shadow {
-                    Some(s) => ctx.push_bindings(pipeline, &[base[0], base[1], s]),
-                    None => ctx.push_bindings(pipeline, &base),
+                let mut b = [base[0]; 9];
+                b[..2].copy_from_slice(&base);
+                let mut n = 2;
+                for extra in shadow.into_iter().chain(material.into_iter().flatten()) {
+                    b[n] = extra;
+                    n += 1;
                 }
+                ctx.push_bindings(pipeline, &b[..n]);
                 ctx.push_constants(pipeline, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, &push);
                 ctx.bind_vertex_buffer(vertices);
                 ctx.bind_index_buffer(*indices, vk::IndexType::UINT32);
@@ -202,13 +224,18 @@ fn split_by_distance(mesh: &TerrainMesh, c: Chunking, e: Extent, eye: [f64; 2], 
     (near_idx, far_idx)
 }
 
-/// The main and background pipelines (each with the shadow map when the scene has a light).
-fn pipelines(ctx: &Context, format: vk::Format, shadowed: bool) -> Result<(Pipeline, Pipeline)> {
-    let slots = [
-        SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT },
-        SlotDesc { binding: 3, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
-        SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
-    ];
+/// The main and background pipelines (each with the shadow map when the scene has a light,
+/// and the rock's glTF material's block and textures when it has one).
+fn pipelines(ctx: &Context, format: vk::Format, shadowed: bool, material: bool) -> Result<(Pipeline, Pipeline)> {
+    let sampled = |binding| SlotDesc { binding, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT };
+    let mut slots = vec![SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT }, sampled(3)];
+    if shadowed {
+        slots.push(sampled(1));
+    }
+    if material {
+        slots.push(SlotDesc { binding: crate::seam::material_textures::BLOCK_BINDING, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::FRAGMENT });
+        slots.extend((7..12).map(sampled));
+    }
     let vert = whiteout_spirv::get("terrain/terrain.vert")?;
     let formats = [format];
     let make = |name: &str, background: bool| -> Result<Pipeline> {
@@ -219,6 +246,9 @@ fn pipelines(ctx: &Context, format: vk::Format, shadowed: bool) -> Result<(Pipel
         if background {
             defines.push(("BACKGROUND", "1"));
         }
+        if material {
+            defines.push(("MATERIAL", "1"));
+        }
         let frag = ctx.compile_shader("terrain/terrain.frag", &defines)?;
         let desc = GraphicsDesc {
             color_formats: &formats,
@@ -226,7 +256,7 @@ fn pipelines(ctx: &Context, format: vk::Format, shadowed: bool) -> Result<(Pipel
             samples: SAMPLES,
             vertex_stride: std::mem::size_of::<TerrainVertex>() as u32,
             attributes: &ATTRIBUTES,
-            slots: &slots[..if shadowed { 3 } else { 2 }],
+            slots: &slots,
             push_constant_bytes: std::mem::size_of::<ForwardPush>() as u32,
             depth_test: true,
             depth_write: true,
