@@ -262,10 +262,10 @@ impl App {
     fn draw(&mut self) -> Result<bool> {
         self.hot_reload()?;
         let Some(live) = self.live.as_mut() else { return Ok(false) };
-        let size = live.window.inner_size();
-        if size.width == 0 || size.height == 0 || live.window.is_minimized() == Some(true) {
-            return Ok(false); // minimized
+        if minimized(&live.window) {
+            return Ok(false);
         }
+        let size = live.window.inner_size();
         if live.stale || live.swapchain.as_ref().is_some_and(|s| s.extent.width != size.width || s.extent.height != size.height) {
             Self::recreate(live, &self.opts, &mut self.report)?;
         }
@@ -413,10 +413,9 @@ impl ApplicationHandler for App {
 
     fn about_to_wait(&mut self, el: &ActiveEventLoop) {
         let Some(l) = self.live.as_mut() else { return };
-        let size = l.window.inner_size();
-        // Minimized (zero-sized or occluded to nothing): sleep until an event or a tenth of a
-        // second, instead of asking for redraws that draw nothing.
-        if size.width == 0 || size.height == 0 || l.window.is_minimized() == Some(true) {
+        // Minimized: sleep until an event or a tenth of a second, instead of asking for
+        // redraws that draw nothing.
+        if minimized(&l.window) {
             let now = std::time::Instant::now();
             if let Some(prev) = l.minimized_wakeup.replace(now) {
                 self.report.minimized_s += (now - prev).as_secs_f64();
@@ -429,4 +428,10 @@ impl ApplicationHandler for App {
         el.set_control_flow(ControlFlow::Poll);
         l.window.request_redraw();
     }
+}
+
+/// Whether `window` shows nothing: zero-sized, or minimized where the platform says so.
+fn minimized(window: &winit::window::Window) -> bool {
+    let size = window.inner_size();
+    size.width == 0 || size.height == 0 || window.is_minimized() == Some(true)
 }
