@@ -200,8 +200,9 @@ fn a_corrupt_prt_cache_is_reported_and_rebaked() {
 }
 
 /// simple_skin (assimp-testmodels) with TEXCOORD_0 (its bind-pose x, y) and a material whose
-/// normal texture is a 32² map of `tilt` ripples (0: flat), written into a scratch directory.
-fn skinned_hero_with_normal_map(name: &str, tilt: f64) -> std::path::PathBuf {
+/// normal texture is a 32² map of `tilt` ripples (0: flat) at `scale`, written into a scratch
+/// directory.
+fn skinned_hero_with_normal_map(name: &str, tilt: f64, scale: f64) -> std::path::PathBuf {
     let n = 32usize;
     let texels: Vec<u8> = (0..n * n)
         .flat_map(|i| {
@@ -212,7 +213,7 @@ fn skinned_hero_with_normal_map(name: &str, tilt: f64) -> std::path::PathBuf {
             [q(t[0]), q(t[1]), q(t[2]), 255]
         })
         .collect();
-    skinned_hero_file(&format!("prt-normal-map-{name}"), &texels, n, serde_json::json!({ "normalTexture": { "index": 0 } }))
+    skinned_hero_file(&format!("prt-normal-map-{name}"), &texels, n, serde_json::json!({ "normalTexture": { "index": 0, "scale": scale } }))
 }
 
 /// simple_skin with TEXCOORD_0 and a material whose base colour texture is one `rgb` colour
@@ -352,8 +353,8 @@ fn a_hero_with_two_file_materials_is_an_error_unless_the_scene_gives_its_materia
 #[test]
 fn a_skinned_hero_s_normal_texture_rotates_band_one_per_pixel() {
     let ctx = ctx();
-    let flat = skinned_hero_with_normal_map("flat", 0.0);
-    let rippled = skinned_hero_with_normal_map("rippled", 0.8);
+    let flat = skinned_hero_with_normal_map("flat", 0.0, 1.0);
+    let rippled = skinned_hero_with_normal_map("rippled", 0.8, 1.0);
     let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &skinned_hero_scene("prt_nm_flat", &flat, "")).unwrap();
     assert!(objects.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.textures.normal.is_some(), "the hero's normal texture is loaded");
     objects.destroy(&ctx);
@@ -363,6 +364,10 @@ fn a_skinned_hero_s_normal_texture_rotates_band_one_per_pixel() {
     assert!(max_code_difference(&vertex, &flat_pixel) <= 2, "a flat normal map changes the hero by {} code values", max_code_difference(&vertex, &flat_pixel));
     let rippled_pixel = frame(&ctx, skinned_hero_scene("prt_nm_rippled", &rippled, "l1_per_pixel = true"));
     assert!(max_code_difference(&vertex, &rippled_pixel) > 4, "the rippled normal map does not change the shading");
+    // The texture's scale multiplies its tangent-space x and y: at 0 the ripples flatten out.
+    let unscaled = skinned_hero_with_normal_map("rippled-scale-0", 0.8, 0.0);
+    let unscaled_pixel = frame(&ctx, skinned_hero_scene("prt_nm_unscaled", &unscaled, "l1_per_pixel = true"));
+    assert!(max_code_difference(&vertex, &unscaled_pixel) <= 2, "a rippled map at scale 0 changes the hero by {} code values", max_code_difference(&vertex, &unscaled_pixel));
     let rippled_bumped = frame(&ctx, skinned_hero_scene("prt_nm_rippled", &rippled, "l1_per_pixel = true\nbump = 0.5"));
     assert_eq!(max_code_difference(&rippled_pixel, &rippled_bumped), 0, "with a normal texture the procedural bump must not apply");
     support::finish_clean(ctx);

@@ -30,8 +30,11 @@ layout(set = 0, binding = 6) uniform sampler2D atlas;
 // moves no tangents), as the cloth's does.
 layout(set = 0, binding = 7) uniform sampler2D hero_normal_map;
 
+// pc.lightmap.x: the normal texture's scale, on its tangent-space x and y (glTF).
 vec3 mapped_normal(vec3 n) {
-    return cotangent_normal(n, world_pos, uv1, texture(hero_normal_map, uv1).xyz * 2.0 - 1.0);
+    vec3 tn = texture(hero_normal_map, uv1).xyz * 2.0 - 1.0;
+    tn.xy *= pc.lightmap.x;
+    return cotangent_normal(n, world_pos, uv1, dot(tn, tn) > 0.0 ? normalize(tn) : vec3(0.0, 0.0, 1.0));
 }
 #endif
 
@@ -60,7 +63,7 @@ layout(set = 0, binding = 11) uniform sampler2D hero_emissive;
 
 #include "forward_light.glsl"
 
-// pc.lightmap: y = 1 for band 1 per pixel; z = the light index to skip (the sun), −1 none;
+// pc.lightmap: x = the normal texture's scale; y = 1 for band 1 per pixel; z = the light index to skip (the sun), −1 none;
 // w = bump strength. pc.emission.a: the capture's face size.
 void main() {
     vec3 nv = normalize(world_normal);

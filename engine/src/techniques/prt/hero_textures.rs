@@ -116,6 +116,8 @@ pub struct FileMaterial {
 #[derive(Default)]
 pub struct HeroTextures {
     pub normal: Option<HeroTexture>,
+    /// The normal texture's `scale` (its tangent-space x and y are multiplied by it).
+    pub normal_scale: f32,
     pub file: Option<FileMaterial>,
 }
 
@@ -158,6 +160,7 @@ impl HeroTextures {
         // Built up in `out`, so a failure part-way frees what was made.
         let result = (|| -> Result<()> {
             out.normal = normal.map(|t| upload("prt_hero_normal_map", &t, vk::Format::R8G8B8A8_UNORM)).transpose()?;
+            out.normal_scale = normal.map_or(1.0, |t| t.scale);
             if let Some(m) = file {
                 let block = MaterialBlock::of(m);
                 let buffer = Buffer::with_data(ctx, "prt_hero_material", vk::BufferUsageFlags::UNIFORM_BUFFER, &[block])?;

@@ -214,7 +214,7 @@ impl PrtHero {
             parts: self.parts.iter().zip(world).map(|(p, w)| (p.skinned, w)).collect(),
             atlas,
             atlas_sampler: self.atlas_sampler,
-            knobs: Vec4::new(0.0, self.prt.l1_per_pixel as u32 as f32, skip, self.prt.bump),
+            knobs: Vec4::new(self.textures.normal_scale, self.prt.l1_per_pixel as u32 as f32, skip, self.prt.bump),
             face: self.prt.face_size as f32,
             normal_map: normal_map.zip(self.textures.normal.as_ref().map(|t| t.sampler)),
             textures: textures.into_iter().filter_map(|(b, h)| sampler_of(b).map(|s| (b, h, s))).collect(),
