@@ -204,7 +204,7 @@ fn run_group(g: &str, ctx: &Context, a: &BenchArgs, input: &crate::bench_tone::T
         "scene_colour" => tone::scene_colour_rows(ctx, w, h, runs, rows, notes),
         "sh_project" => crate::bench_sh::sh_project_rows(ctx, runs, stamps_trusted, rows, notes),
         "prt" => crate::bench_sh::prt_rows(ctx, w, h, runs, rows),
-        "particles" => crate::bench_particles::particle_rows(ctx, w, h, runs, rows, notes),
+        "particles" => crate::bench_particles::particle_rows(ctx, w, h, runs, stamps_trusted, rows, notes),
         other => anyhow::bail!("bench: no knob group {other:?} (bench::GROUPS)"),
     }
 }

@@ -52,7 +52,7 @@ fn draw_only(s: &Stats) -> Result<Timing> {
     Ok(Timing::of(&draw, &s.frame_wall_samples))
 }
 
-pub(crate) fn particle_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+pub(crate) fn particle_rows(ctx: &Context, w: u32, h: u32, runs: u32, stamps_trusted: bool, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
     let (pixel, tp) = frame(ctx, w, h, runs, |p| p.shadow_lookup = ShadowLookup::Pixel)?;
     let (vertex, tv) = frame(ctx, w, h, runs, |p| p.shadow_lookup = ShadowLookup::Vertex)?;
     let metric = || "particles scene: mean sRGB |Δ| vs per-pixel lookups".to_string();
@@ -79,7 +79,11 @@ pub(crate) fn particle_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut
         // A workload, not a setting: no default.
         rows.push(Row { knob: "particle_count", value: count.to_string(), error: 0.0, metric: "time only: sim + min/max + keys + sort + draw".into(), time: total, default: false });
     }
-    notes.push(min_max_against_depth_only(ctx)?);
+    let mut note = min_max_against_depth_only(ctx)?;
+    if !stamps_trusted {
+        note.push_str(" (timestamps, which do not measure passes on this device: see the timestamp check)");
+    }
+    notes.push(note);
     Ok(())
 }
 
