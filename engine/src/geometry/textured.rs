@@ -100,8 +100,13 @@ pub fn textured_parts(scene: &GltfScene) -> Result<Vec<TexturedPart>> {
     Ok(parts)
 }
 
+/// A material's texture references in slot order ([`SLOTS`], bindings 7 to 11).
+fn texture_refs(m: &Material) -> [Option<TextureRef>; 5] {
+    [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture]
+}
+
 fn check_uv_sets(m: &Material, k: usize) -> Result<()> {
-    let refs = [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture];
+    let refs = texture_refs(m);
     match refs.iter().zip(SLOTS).find(|(t, _)| t.is_some_and(|t| t.uv_set > 1)) {
         Some((t, slot)) => Err(EngineError::Io { path: format!("material {k}"), reason: format!("{slot} texture uses TEXCOORD_{} (expected TEXCOORD_0 or TEXCOORD_1)", t.map_or(0, |t| t.uv_set)) }),
         None => Ok(()),
@@ -158,7 +163,7 @@ pub fn block(m: Option<&Material>) -> MaterialBlock {
         // glTF 2.0 §3.9.6: the default material is white, fully metallic and fully rough.
         return MaterialBlock { base_color: [1.0; 4], factors: [1.0, 1.0, 0.0, 1.0], transform: identity_transforms(), ..Default::default() };
     };
-    let refs = [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture];
+    let refs = texture_refs(m);
     let mut b = MaterialBlock {
         base_color: m.base_color_factor,
         // Without a normal texture the normal scale is 0: the default texel (128, 128, 255)
@@ -279,7 +284,7 @@ impl TexturedMeshes {
         for &(m, first, count) in runs {
             if let Some(m) = m {
                 let x = &scene.materials[m];
-                let refs = [x.base_color_texture, x.metallic_roughness_texture, x.normal_texture, x.occlusion_texture, x.emissive_texture];
+                let refs = texture_refs(x);
                 if let Some((_, slot)) = refs.iter().zip(SLOTS).find(|(t, _)| t.is_some_and(|t| t.uv_set != 0)) {
                     return Err(EngineError::Io { path: file.into(), reason: format!("mesh {name:?}: material {m}'s {slot} texture uses a UV set other than TEXCOORD_0, which is all skinned and morphed vertices carry") });
                 }
@@ -311,7 +316,7 @@ impl TexturedMeshes {
 
     fn make_material(&mut self, ctx: &Context, file: &str, scene: &GltfScene, m: Option<usize>) -> Result<usize> {
         let mat = m.map(|m| &scene.materials[m]);
-        let refs = mat.map_or([None; 5], |m| [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture]);
+        let refs = mat.map_or([None; 5], texture_refs);
         let mut textures = [0usize; 5];
         for (slot, r) in refs.iter().enumerate() {
             textures[slot] = match r {
