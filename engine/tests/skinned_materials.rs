@@ -57,8 +57,9 @@ fn a_skinned_mesh_s_base_colour_texture_is_its_albedo_in_forward() {
     let textured = objects.geometry.draws().iter().filter(|d| d.is_deformed_textured()).count();
     objects.destroy(&ctx);
     assert_eq!(textured, 1, "the skinned mesh's one primitive is one textured draw of its skinned vertices");
-    // White × 0.8 is flat albedo 0.8 (the default flat normal texture tilts normals by under
-    // half a percent: at most a code value).
+    // White × 0.8 is flat albedo 0.8 (without a normal texture the normal scale is 0; the
+    // textured path's other rounding — sRGB decode, sampling, the cotangent frame's
+    // renormalisation — is allowed a code value).
     let (flat, _) = render(&ctx, scene("skinned_mat_flat", &white, "albedo = [0.8, 0.8, 0.8]\nroughness = 0.45"));
     let (textured_white, w) = render(&ctx, scene("skinned_mat_white", &white, ""));
     assert!(max_code_difference(&flat, &textured_white) <= 1, "white × 0.8 differs from flat 0.8 by {} code values", max_code_difference(&flat, &textured_white));

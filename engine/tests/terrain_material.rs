@@ -52,8 +52,9 @@ fn render(ctx: &Context, s: Scene) -> (Vec<u8>, Vec<[f32; 3]>) {
 fn the_terrain_s_rock_takes_a_gltf_material() {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let line = |p: &Path| format!("rock_material = \"{}\"\nmaterial_tile = 4.0", p.display());
-    // White × the procedural rock's colour is the procedural rock (the default flat normal
-    // texture tilts the rock's normals by under half a percent: at most a code value).
+    // White × the procedural rock's colour is the procedural rock (without a normal texture
+    // the normal scale is 0; the material path's other rounding — sRGB decode, sampling, the
+    // renormalised normal — is allowed a code value).
     let white = material_file("white", [255, 255, 255], ROCK);
     let (procedural, _) = render(&ctx, scene("terrain_rock_procedural", ""));
     let (textured, w) = render(&ctx, scene("terrain_rock_white", &line(&white)));
