@@ -8,17 +8,16 @@
 //!   geometry shader and on compute: the largest error of the per-vertex mean area ratio
 //!   against the f64 twin, and the pass's time. The geometry-shader path is a draw: on llvmpipe
 //!   its timestamps do not measure its rasterization (it bins draws and rasterizes later).
-use crate::bench::{timed, Row, Timing};
+use crate::bench::{Row, Timing};
 use anyhow::Result;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use whiteout_engine::rendergraph::executor::Executor;
 use whiteout_engine::rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, ResourceId};
 use whiteout_engine::context::Context;
 use whiteout_engine::frame::FrameParams;
 use whiteout_engine::frame_state::{FrameGraph, FrameState};
 use whiteout_engine::memory::Buffer;
-use whiteout_engine::renderer::{compile, SceneObjects};
+use whiteout_engine::renderer::SceneObjects;
 use whiteout_engine::scene::{Scene, WrinklePath};
 use whiteout_engine::seam::Bound;
 use whiteout_engine::techniques::cloth::{resolve_path, wrinkle, ClothPass};
@@ -27,52 +26,30 @@ use whiteout_engine::techniques::skinning::Skinning;
 
 /// Runs graph `g` `runs` times (each after `prepare`); returns the time of pass `name` (wall:
 /// recording → fence) and the bytes of the last run's readback of `outputs`.
-fn run_graph(ctx: &Context, mut g: FrameGraph, binds: Vec<(ResourceId, Bound)>, outputs: &[(&str, &BufferHandle)], runs: u32, name: &str, prepare: &mut dyn FnMut()) -> Result<(Timing, Vec<Vec<u8>>)> {
+fn run_graph(ctx: &Context, mut g: FrameGraph, mut binds: Vec<(ResourceId, Bound)>, outputs: &[(&str, &BufferHandle)], runs: u32, name: &str, prepare: &mut dyn FnMut()) -> Result<(Timing, Vec<Vec<u8>>)> {
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
-    let mut hosts = Vec::new();
-    for (label, h) in outputs {
+    let mut buffers = Vec::new();
+    let made = outputs.iter().try_for_each(|(label, h)| -> Result<()> {
         let size = g.buffer_desc(h.id()).map_or(4, |d| d.size);
         let mut host = g.import_buffer(&format!("{label}_readback"), BufferDesc { size, usage: vk::BufferUsageFlags::empty() }, import);
         whiteout_engine::display::add_buffer_readback(&mut g, &format!("readback_{label}"), h, &mut host);
         g.export_buffer(&host);
-        hosts.push((host.id(), size));
-    }
-    let plan = compile(ctx, &g)?;
-    let gpu = ctx.gpu();
-    let mut exec: Executor<FrameState> = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan)?;
-    let buffers = hosts.iter().map(|&(_, size)| Buffer::new(ctx, "bench_readback", size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)).collect::<Result<Vec<_>, _>>();
-    let result = buffers.map_err(anyhow::Error::from).and_then(|buffers| {
-        for ((id, _), b) in hosts.iter().zip(&buffers) {
-            exec.bind_buffer(*id, b.buffer);
-        }
-        for (id, b) in &binds {
-            match *b {
-                Bound::Buffer(buffer) => exec.bind_buffer(*id, buffer),
-                Bound::Image { image, view } => exec.bind_image(*id, image, view),
-            }
-        }
-        let k = exec.pass_names().iter().position(|n| n == name).ok_or_else(|| anyhow::anyhow!("bench: pass {name} did not run"))?;
-        let slot = ctx.frame_slot("bench")?;
-        let (mut ms, mut walls) = (Vec::new(), Vec::new());
-        let state: FrameState = FrameParams { width: 1, height: 1, ..Default::default() }.into();
-        for _ in 0..runs.max(1) {
-            ctx.begin_frame(&slot)?;
-            prepare();
-            let (done, wall) = timed(|| -> Result<()> {
-                exec.record(&gpu, slot.cmd, &state)?;
-                ctx.submit_frame(&slot, None, None)?;
-                Ok(ctx.wait_frame(&slot)?)
-            });
-            done?;
-            walls.push(wall);
-            ms.push(exec.read_pass_ms(&gpu)?[k]);
-        }
-        ctx.destroy_frame_slot(slot);
-        let bytes = buffers.iter().map(|b| b.read_bytes()).collect::<Result<Vec<_>, _>>()?;
-        buffers.into_iter().for_each(|b| b.destroy(ctx));
-        Ok((Timing::of(&ms, &walls), bytes))
+        let buffer = Buffer::new(ctx, "bench_readback", size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+        binds.push((host.id(), Bound::Buffer(buffer.buffer)));
+        buffers.push(buffer);
+        Ok(())
     });
-    exec.destroy(&gpu, &mut ctx.allocator());
+    let state: FrameState = FrameParams { width: 1, height: 1, ..Default::default() }.into();
+    let result = made.and_then(|()| {
+        let r = whiteout_engine::graph_run::run_graph(ctx, g, &binds, runs, &mut |_| {
+            prepare();
+            Ok(state)
+        })?;
+        anyhow::ensure!(r.names.iter().any(|n| n == name), "bench: pass {name} did not run");
+        let bytes = buffers.iter().map(|b| b.read_bytes()).collect::<Result<Vec<_>, _>>()?;
+        Ok((Timing::of(&r.picked_ms(&|n| n == name), &r.wall_ms), bytes))
+    });
+    buffers.into_iter().for_each(|b| b.destroy(ctx));
     result
 }
 

@@ -8,13 +8,12 @@ use whiteout_engine::scene::defaults::{MIN_MAX_BLUR_RADIUS, MIN_MAX_SIZE};
 use whiteout_engine::stats::Stats;
 use anyhow::Result;
 use ash::vk;
-use whiteout_engine::rendergraph::executor::Executor;
+use whiteout_engine::seam::Bound;
 use whiteout_engine::rendergraph::{self, Access, ImageImport};
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
 use whiteout_engine::frame::FrameParams;
 use whiteout_engine::memory::Image;
-use whiteout_engine::renderer::compile;
 use whiteout_engine::scene::{Particles, Scene, ShadowLookup};
 use whiteout_engine::techniques::particles::gpu::{particle_frame, ParticleBuffers};
 use whiteout_engine::techniques::particles::min_max::{DepthOnlyReference, MinMaxDepth};
@@ -122,39 +121,29 @@ fn min_max_against_depth_only(ctx: &Context) -> Result<String> {
     copy.write_image(&mut sink, Access::TransferDst);
     copy.record(move |c| c.copy_image(src, dst));
     g.export_image(&sink);
-    let plan = compile(ctx, &g)?;
-    let gpu = ctx.gpu();
-    let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).map_err(|e| anyhow::anyhow!("{e}"))?;
-    exec.bind_buffer(state.id(), sim.state.buffer);
-    exec.bind_image(d.id(), depth.image, depth.view);
-    exec.bind_image(sink.id(), sink_img.image, sink_img.view);
-    let slot = ctx.frame_slot("bench-min-max")?;
-    let names = exec.pass_names().to_vec();
-    for pass in ["min_max_depth", "depth_only_reference"] {
-        crate::bench::require_passes(&names, &|n| n == pass, "the min/max comparison graph")?;
-    }
-    let (mut mm_ms, mut ref_ms) = (Vec::new(), Vec::new());
-    for k in 0..6u32 {
+    let binds = [
+        (state.id(), Bound::Buffer(sim.state.buffer)),
+        (d.id(), Bound::Image { image: depth.image, view: depth.view }),
+        (sink.id(), Bound::Image { image: sink_img.image, view: sink_img.view }),
+    ];
+    // Six frames of the simulation; the first (its reset) is not timed.
+    let run = whiteout_engine::graph_run::run_graph(ctx, g, &binds, 6, &mut |k| {
         let f = FrameParams { time: k as f64 / 30.0, dt: if k == 0 { 0.0 } else { 1.0 / 30.0 }, reset: k == 0, width: 1, height: 1, ..Default::default() };
         buffers.frame.write(0, &[particle_frame(&shadow, &Default::default(), &p, 1, f.time)])?;
-        ctx.begin_frame(&slot)?;
-        exec.record(&gpu, slot.cmd, &f.into()).map_err(|e| anyhow::anyhow!("{e}"))?;
-        ctx.submit_frame(&slot, None, None)?;
-        ctx.wait_frame(&slot)?;
-        let t = exec.read_pass_ms(&gpu).map_err(|e| anyhow::anyhow!("{e}"))?;
-        if k > 0 {
-            mm_ms.push(names.iter().zip(t).find(|(n, _)| *n == "min_max_depth").map_or(0.0, |(_, m)| *m));
-            ref_ms.push(names.iter().zip(t).find(|(n, _)| *n == "depth_only_reference").map_or(0.0, |(_, m)| *m));
-        }
-    }
-    ctx.destroy_frame_slot(slot);
-    exec.destroy(&gpu, &mut ctx.allocator());
+        Ok(f.into())
+    });
     depth.destroy(ctx);
     sink_img.destroy(ctx);
     sim.destroy(ctx);
     buffers.destroy(ctx);
     mm.destroy(ctx);
     reference.destroy(ctx);
-    let (a, b) = (whiteout_engine::stats::median(&mm_ms), whiteout_engine::stats::median(&ref_ms));
+    let r = run?;
+    for pass in ["min_max_depth", "depth_only_reference"] {
+        crate::bench::require_passes(&r.names, &|n| n == pass, "the min/max comparison graph")?;
+    }
+    let (mm_ms, ref_ms) = (r.picked_ms(&|n| n == "min_max_depth"), r.picked_ms(&|n| n == "depth_only_reference"));
+    let (mm_ms, ref_ms) = (&mm_ms[1..], &ref_ms[1..]);
+    let (a, b) = (whiteout_engine::stats::median(mm_ms), whiteout_engine::stats::median(ref_ms));
     Ok(format!("min_max_depth / depth-only pass of the same {} sprites = {a:.3} ms / {b:.3} ms = {:.2}× on {}", p.total(), a / b.max(1e-9), ctx.device_name))
 }

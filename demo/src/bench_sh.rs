@@ -12,7 +12,7 @@ use whiteout_engine::sh::window::RingingWindow;
 use whiteout_engine::sh::light::{cone_light, disk_radiance};
 use whiteout_engine::sh::project::{irradiance, project_fn};
 use whiteout_engine::techniques::prt::run::{stored_atlas, upload_atlas, ShRunner};
-use whiteout_engine::techniques::prt::sh_project::SunCone;
+use whiteout_engine::techniques::prt::sh_project::{ShProject, SunCone};
 
 const REFERENCE_FACE: usize = 1024;
 
@@ -101,6 +101,14 @@ pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, stamps_trusted: bool, ro
                     crate::bench::target_verdict(ratio <= 2.0, stamps_trusted),
                     if ctx.device_name.contains("llvmpipe") && face <= 64 { "; on llvmpipe a dispatch's fixed cost dominates a cube this small" } else { "" }
                 ));
+                if !stamps_trusted {
+                    let params = whiteout_engine::frame_state::FrameParams::default();
+                    let held = rendergraph::Access::SampledRead(rendergraph::Stage::Compute);
+                    let project = ShProject::new(ctx, order, face)?;
+                    let wall = crate::bench_wall::measure(ctx, &image, held, params, runs, &|g, atlas| project.add_passes(g, atlas, Some(s)));
+                    project.destroy(ctx);
+                    notes.push(format!("sh_project (order 4, {face}²) / copy_reference {}", wall?.clause(2.0)));
+                }
             }
         }
         image.destroy(ctx);

@@ -10,7 +10,9 @@ use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
 use whiteout_engine::scene::{Scene, SceneColour, ToneOperator};
 use whiteout_engine::techniques::tonemap::histogram::{compare_with_twin, histogram_f64, luminance_f64, BinLayout, HistogramPath};
-use whiteout_engine::techniques::tonemap::run::{RunnerOptions, ToneRun};
+use whiteout_engine::techniques::tonemap::run::{upload_rgba, RunnerOptions, ToneRun};
+use whiteout_engine::frame_state::FrameParams;
+use rendergraph::{Access, Stage};
 use whiteout_engine::techniques::tonemap::ward::ward_f64;
 use whiteout_engine::techniques::tonemap::{tonemap_pixel_f64, ward_map_f64, ShotTone, Tonemap};
 
@@ -82,11 +84,25 @@ pub(crate) fn histogram_rows(ctx: &Context, t: &ToneInput, runs: u32, stamps_tru
                 ctx.device_name,
                 target_verdict(ratio <= 3.0, stamps_trusted)
             ));
+            if !stamps_trusted {
+                let wall = histogram_wall(ctx, &tone, t, path, runs)?;
+                notes.push(format!("histogram_{} / copy_reference {}", path.name(), wall.clause(3.0)));
+            }
         }
         Ok(())
     })();
     tone.destroy(ctx);
     result
+}
+
+/// The histogram's `path` against copies of its input, by wall time (`bench_wall`).
+fn histogram_wall(ctx: &Context, tone: &Tonemap, t: &ToneInput, path: HistogramPath, runs: u32) -> Result<crate::bench_wall::WallRatio> {
+    let image = upload_rgba(ctx, t.w, t.h, vk::Format::R16G16B16A16_SFLOAT, &t.px)?;
+    let params = FrameParams { width: t.w, height: t.h, reset: true, ..Default::default() };
+    let held = Access::SampledRead(Stage::Fragment);
+    let wall = crate::bench_wall::measure(ctx, &image, held, params, runs, &|g, input| tone.histogram.add_path(g, path, input, t.w, t.h));
+    image.destroy(ctx);
+    wall
 }
 
 pub(crate) fn curve_rows(ctx: &Context, t: &ToneInput, runs: u32, rows: &mut Vec<Row>) -> Result<()> {

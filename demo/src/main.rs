@@ -12,6 +12,7 @@ mod bench_morph;
 mod bench_sh;
 mod bench_terrain;
 mod bench_tone;
+mod bench_wall;
 mod bench_ward;
 mod commands;
 mod progress;

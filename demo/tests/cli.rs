@@ -800,6 +800,12 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     assert!(md.contains("| knob |") && md.contains("histogram_scatter / copy_reference") && md.contains("sh_project (order 4, 64²) / copy_reference") && md.contains("min_max_depth / depth-only pass"), "{md}");
     assert!(md.contains("max \\|c − c_ref\\| / c0"), "a | inside a metric must be escaped in the markdown table: {md}");
     assert!(md.contains("Timestamp check on "), "bench.md must say whether the device's timestamps measure passes: {md}");
+    if md.contains("they do not measure passes here") {
+        // Then the copy-ratio targets are timed by the wall probe instead.
+        for family in ["histogram_scatter", "histogram_compute", "sh_project (order 4, 64²)"] {
+            assert!(md.contains(&format!("{family} / copy_reference by wall time")), "no wall-time ratio for {family}: {md}");
+        }
+    }
     // The engine's default is starred in bench.md: once a knob (once per input for ward_loop),
     // never for the workloads and scene choices.
     let starred = |knob: &str| md.lines().filter(|l| l.split('|').nth(2).is_some_and(|k| k.trim() == knob) && l.split('|').nth(3).is_some_and(|v| v.trim().ends_with(" *"))).count();

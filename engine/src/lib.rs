@@ -12,6 +12,7 @@ pub mod frame;
 pub mod frame_clock;
 pub mod frame_state;
 pub mod geometry;
+pub mod graph_run;
 pub mod lighting;
 pub mod memory;
 pub mod mesh;
@@ -27,6 +28,7 @@ pub mod stats;
 pub mod techniques;
 pub mod timestamp_check;
 pub mod view;
+pub mod wall_probe;
 pub mod window;
 
 pub use error::{EngineError, Result};

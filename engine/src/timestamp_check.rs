@@ -17,13 +17,15 @@
 //! end) or the work its largest.
 #![deny(unsafe_code)]
 use crate::context::{additive_blend, Context, GraphicsDesc, Pipeline, SlotDesc};
-use crate::error::{exec_err, Result};
+use crate::error::Result;
 use crate::frame::FrameParams;
 use crate::frame_state::{FrameGraph, FrameState};
 use crate::memory::{Buffer, Image};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use rendergraph::executor::{Binding, Executor};
+use crate::seam::Bound;
+use crate::stats::median;
+use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferDesc, BufferImport, ImageDesc, ImageImport, LoadOp, PassKind, Stage};
 use serde::Serialize;
 
@@ -134,39 +136,15 @@ impl Probe {
 
     /// Runs `pair`'s graph `runs` times: the two passes' median ms and the median wall ms.
     fn run(&self, ctx: &Context, pair: Pair, work: u64, runs: u32) -> Result<([f64; 2], f64)> {
-        let (mut g, id) = self.graph(pair, work);
-        let plan = crate::renderer::compile(ctx, &g)?;
-        let gpu = ctx.gpu();
-        let mut exec: Executor<FrameState> = Executor::new(&gpu, &mut ctx.allocator(), &mut g, plan).map_err(exec_err)?;
-        match pair {
-            Pair::Draw => exec.bind_image(id, self.target.image, self.target.view),
-            Pair::Dispatch => exec.bind_buffer(id, self.sink.buffer),
-        }
-        let names: Vec<String> = exec.pass_names().to_vec();
-        let result = (|| -> Result<([f64; 2], f64)> {
-            let slot = ctx.frame_slot("timestamp-check")?;
-            let state: FrameState = FrameParams { width: SIDE, height: SIDE, ..Default::default() }.into();
-            let (mut samples, mut walls) = ([Vec::new(), Vec::new()], Vec::new());
-            let mut run = || -> Result<()> {
-                let t = std::time::Instant::now();
-                ctx.begin_frame(&slot)?;
-                exec.record(&gpu, slot.cmd, &state).map_err(exec_err)?;
-                ctx.submit_frame(&slot, None, None)?;
-                ctx.wait_frame(&slot)?;
-                walls.push(t.elapsed().as_secs_f64() * 1e3);
-                let ms = exec.read_pass_ms(&gpu).map_err(exec_err)?;
-                for (k, name) in pair.passes().iter().enumerate() {
-                    samples[k].push(names.iter().position(|n| n == name).map_or(0.0, |i| ms[i]));
-                }
-                Ok(())
-            };
-            let outcome = (0..runs.max(1)).try_for_each(|_| run());
-            ctx.destroy_frame_slot(slot);
-            outcome?;
-            Ok((samples.each_ref().map(|s| crate::stats::median(s)), crate::stats::median(&walls)))
-        })();
-        exec.destroy(&gpu, &mut ctx.allocator());
-        result
+        let (g, id) = self.graph(pair, work);
+        let bound = match pair {
+            Pair::Draw => Bound::Image { image: self.target.image, view: self.target.view },
+            Pair::Dispatch => Bound::Buffer(self.sink.buffer),
+        };
+        let state: FrameState = FrameParams { width: SIDE, height: SIDE, ..Default::default() }.into();
+        let r = crate::graph_run::run_graph(ctx, g, &[(id, bound)], runs, &mut |_| Ok(state))?;
+        let [once, twice] = pair.passes().map(|name| median(&r.picked_ms(&|n| n == name)));
+        Ok(([once, twice], median(&r.wall_ms)))
     }
 
     fn destroy(self, ctx: &Context) {
