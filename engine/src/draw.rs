@@ -144,13 +144,9 @@ pub struct HeroDraw {
     pub knobs: Vec4,
     /// pc.emission.a: the capture's face size.
     pub face: f32,
-    /// The hero's normal texture and its sampler (binding 7), when it has one.
-    pub normal_map: Option<(rendergraph::ImageHandle, vk::Sampler)>,
-    /// The file material's textures, when the file's material is drawn: binding, image and
-    /// sampler each.
-    pub textures: Vec<(u32, rendergraph::ImageHandle, vk::Sampler)>,
-    /// The file material's uniform block: binding and host buffer.
-    pub material: Option<(u32, vk::Buffer)>,
+    /// The hero's material, an index into `TexturedMeshes::materials` (its block and five
+    /// textures, bindings 6–11), when it takes one from its file.
+    pub material: Option<usize>,
 }
 
 /// Where a pass's uniform block comes from: a graph import (frames: declared, bound by id) or

@@ -356,7 +356,8 @@ fn a_skinned_hero_s_normal_texture_rotates_band_one_per_pixel() {
     let flat = skinned_hero_with_normal_map("flat", 0.0, 1.0);
     let rippled = skinned_hero_with_normal_map("rippled", 0.8, 1.0);
     let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &skinned_hero_scene("prt_nm_flat", &flat, "")).unwrap();
-    assert!(objects.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.textures.normal.is_some(), "the hero's normal texture is loaded");
+    let material = objects.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.material;
+    assert!(material.is_some_and(|m| m.normal_map && !m.file_material), "the hero's normal texture is loaded (its scene gives the rest of the material): {material:?}");
     objects.destroy(&ctx);
     let vertex = frame(&ctx, skinned_hero_scene("prt_nm_flat", &flat, "l1_per_pixel = false"));
     let flat_pixel = frame(&ctx, skinned_hero_scene("prt_nm_flat", &flat, "l1_per_pixel = true"));
@@ -460,6 +461,27 @@ fn cube_capture_samples_a_gltf_part_s_base_colour_texture() {
     }
     // Y11 = −K·x: red (the −x half) has c3 > 0, blue (+x) c3 < 0; green sees nothing.
     assert!(gpu[3][0] > 0.1 && gpu[3][2] < -0.1 && gpu[0][1].abs() < 1e-3, "{:?}", &gpu[..4]);
+    support::finish_clean(ctx);
+}
+
+/// KHR_texture_transform applies to the hero's textures as to every material's (the hero's
+/// material is one of the scene's, `geometry::hero_material`): a red | green base colour
+/// texture mapped by scale 0 and offset (¼, ½) onto its red texel's centre draws the hero as an
+/// all-red texture does, bit for bit, and differs from the same texture without the transform.
+#[test]
+fn a_skinned_hero_s_texture_transform_maps_its_uvs() {
+    let ctx = ctx();
+    let pbr = |texture: serde_json::Value| serde_json::json!({ "pbrMetallicRoughness": { "baseColorTexture": texture, "metallicFactor": 0.0, "roughnessFactor": 0.45 } });
+    let red_green: Vec<u8> = (0..4).flat_map(|i| if i % 2 == 0 { [255, 0, 0, 255] } else { [0, 255, 0, 255] }).collect();
+    let red: Vec<u8> = (0..4).flat_map(|_| [255, 0, 0, 255]).collect();
+    let mapped = serde_json::json!({ "index": 0, "extensions": { "KHR_texture_transform": { "offset": [0.25, 0.5], "scale": [0.0, 0.0] } } });
+    let hdr = |dir: &str, texels: &[u8], texture: serde_json::Value| hero_hdr(&ctx, dir, &skinned_hero_file(dir, texels, 2, pbr(texture)));
+    let transformed = hdr("prt_tt_mapped", &red_green, mapped);
+    let all_red = hdr("prt_tt_red", &red, serde_json::json!({ "index": 0 }));
+    let untransformed = hdr("prt_tt_none", &red_green, serde_json::json!({ "index": 0 }));
+    let differ = |a: &[[f32; 3]], b: &[[f32; 3]]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+    assert_eq!(differ(&transformed, &all_red), 0, "the transformed texture must sample its red texel everywhere");
+    assert!(differ(&untransformed, &all_red) > 100, "without the transform the green texels must show ({} pixels differ)", differ(&untransformed, &all_red));
     support::finish_clean(ctx);
 }
 

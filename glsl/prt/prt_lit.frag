@@ -22,48 +22,30 @@ layout(location = 5) in vec4 visibility_bands;
 layout(location = 0) out vec4 out_color;
 
 layout(location = 6) flat in vec3 sh_l1[3];
-layout(set = 0, binding = 6) uniform sampler2D atlas;
+layout(set = 0, binding = 13) uniform sampler2D atlas;
+
+#if defined(NORMAL_MAP) || defined(FILE_MATERIAL)
+// The hero's glTF material (engine::geometry::hero_material), one of the scene's: its block
+// (binding 6) and five textures (7–11), sampled on TEXCOORD_0 (the skinned vertices' uv slot,
+// `uv1` here) through each slot's KHR_texture_transform.
+#include "material.glsl"
+#endif
 
 #ifdef NORMAL_MAP
-// The hero's glTF normal texture on TEXCOORD_0 (the skinned vertices' uv slot). Its tangent
-// frame comes from the screen derivatives of position and UV (a cotangent frame: skinning
-// moves no tangents), as the cloth's does.
-layout(set = 0, binding = 7) uniform sampler2D hero_normal_map;
-
-// pc.lightmap.x: the normal texture's scale, on its tangent-space x and y (glTF).
+// Its normal texture; the tangent frame comes from the screen derivatives of position and UV
+// (a cotangent frame: skinning moves no tangents), as the cloth's does. material.factors.z:
+// the texture's scale, on its tangent-space x and y (glTF).
 vec3 mapped_normal(vec3 n) {
-    vec3 tn = texture(hero_normal_map, uv1).xyz * 2.0 - 1.0;
-    tn.xy *= pc.lightmap.x;
-    return cotangent_normal(n, world_pos, uv1, dot(tn, tn) > 0.0 ? normalize(tn) : vec3(0.0, 0.0, 1.0));
+    vec2 uv = material_uv(2, uv1, uv1);
+    vec3 tn = texture(normal_map, uv).xyz * 2.0 - 1.0;
+    tn.xy *= material.factors.z;
+    return cotangent_normal(n, world_pos, uv, dot(tn, tn) > 0.0 ? normalize(tn) : vec3(0.0, 0.0, 1.0));
 }
-#endif
-
-#ifdef FILE_MATERIAL
-// The hero's glTF metallic-roughness material (hero_textures.rs), when the scene leaves the
-// material to the file: its factors here, its textures on TEXCOORD_0 below (base colour and
-// emissive sRGB, decoded by the hardware; metallic in B and roughness in G; occlusion in R).
-layout(set = 0, binding = 12) uniform HeroMaterial {
-    vec4 base_color;
-    vec4 factors;   // metallic, roughness, (unused), occlusion strength
-    vec4 emissive;
-} hero_material;
-#endif
-#ifdef BASE_COLOR
-layout(set = 0, binding = 8) uniform sampler2D hero_base_color;
-#endif
-#ifdef METALLIC_ROUGHNESS
-layout(set = 0, binding = 9) uniform sampler2D hero_metallic_roughness;
-#endif
-#ifdef OCCLUSION
-layout(set = 0, binding = 10) uniform sampler2D hero_occlusion;
-#endif
-#ifdef EMISSIVE
-layout(set = 0, binding = 11) uniform sampler2D hero_emissive;
 #endif
 
 #include "forward_light.glsl"
 
-// pc.lightmap: x = the normal texture's scale; y = 1 for band 1 per pixel; z = the light index to skip (the sun), −1 none;
+// pc.lightmap: x unused; y = 1 for band 1 per pixel; z = the light index to skip (the sun), −1 none;
 // w = bump strength. pc.emission.a: the capture's face size.
 void main() {
     vec3 nv = normalize(world_normal);
@@ -77,31 +59,21 @@ void main() {
     // Accumulated snow on the hero's up-facing parts (shoulders, head).
     float snow = snow_cover(n.y, frame.fog.y);
 #ifdef FILE_MATERIAL
-    vec3 base = hero_material.base_color.rgb;
-    float metallic = hero_material.factors.x;
-    float rough = hero_material.factors.y;
-    vec3 emitted = hero_material.emissive.rgb;
-    float occlusion = 1.0;
+    // The file's material, when the scene leaves it to the file: factors × textures (a slot
+    // without one samples white, which multiplies by exactly 1); metallic in B and roughness
+    // in G; occlusion in R, by its strength.
+    vec3 base = material.base_color.rgb * texture(base_color_map, material_uv(0, uv1, uv1)).rgb;
+    vec4 mr = texture(metallic_roughness_map, material_uv(1, uv1, uv1));
+    float metallic = clamp(material.factors.x * mr.b, 0.0, 1.0);
+    float rough = clamp(material.factors.y * mr.g, 0.0, 1.0);
+    float occlusion = mix(1.0, texture(occlusion_map, material_uv(3, uv1, uv1)).r, material.factors.w);
+    vec3 emitted = material.emissive.rgb * texture(emissive_map, material_uv(4, uv1, uv1)).rgb;
 #else
     vec3 base = pc.material.rgb;
     float metallic = 0.0;
     float rough = pc.material.a;
     vec3 emitted = vec3(0.0);
     float occlusion = 1.0;
-#endif
-#ifdef BASE_COLOR
-    base *= texture(hero_base_color, uv1).rgb;
-#endif
-#ifdef METALLIC_ROUGHNESS
-    vec4 mr = texture(hero_metallic_roughness, uv1);
-    metallic = clamp(metallic * mr.b, 0.0, 1.0);
-    rough = clamp(rough * mr.g, 0.0, 1.0);
-#endif
-#ifdef OCCLUSION
-    occlusion = mix(1.0, texture(hero_occlusion, uv1).r, hero_material.factors.w);
-#endif
-#ifdef EMISSIVE
-    emitted *= texture(hero_emissive, uv1).rgb;
 #endif
     vec3 albedo = mix(base, SNOW_ALBEDO, snow);
     metallic *= 1.0 - snow;

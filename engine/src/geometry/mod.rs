@@ -4,6 +4,7 @@
 #![deny(unsafe_code)]
 pub mod face;
 pub mod garment;
+pub mod hero_material;
 pub mod morph;
 pub mod textured;
 mod skinned;
@@ -67,6 +68,8 @@ pub struct SceneGeometry {
     /// The terrain's rock material (`[terrain] rock_material`), an index into
     /// `textured.materials`.
     pub terrain_material: Option<usize>,
+    /// The PRT hero's own material (`hero_material`), when it takes one from its file.
+    pub hero_material: Option<hero_material::HeroMaterial>,
     /// The garment cut from the `[cloth]` character (a skinned mesh of its own, not one of the
     /// character's parts: PRT, hair and ice see the body only).
     pub garment: Option<GarmentPart>,
@@ -121,8 +124,10 @@ impl SceneGeometry {
                 MeshSource::Plane(p) => (crate::mesh::plane(p.size), None),
                 MeshSource::Room(r) => (crate::lighting::lightmap::room(r.size, LIGHTMAP_SIZE.0, LIGHTMAP_SIZE.1), None),
                 MeshSource::Gltf(p) => {
-                    // Images are decoded only for a mesh drawn with the file's materials.
-                    let options = crate::assets::LoadOptions { skip_images: !m.gltf_materials, ..Default::default() };
+                    // Images are decoded only for a mesh drawn with the file's materials, and
+                    // for the PRT hero (its normal texture is drawn either way).
+                    let hero = scene.prt.as_ref().is_some_and(|p| p.hero_mesh == mesh_index);
+                    let options = crate::assets::LoadOptions { skip_images: !m.gltf_materials && !hero, ..Default::default() };
                     let g = crate::assets::load_gltf_with(p, &options)?;
                     let data = if m.gltf_materials {
                         textured_cpu.push((mesh_index, p.display().to_string(), gltf.len(), textured::textured_parts(&g).map_err(|e| in_file(e, p))?));
@@ -155,13 +160,14 @@ impl SceneGeometry {
         let terrain_material = terrain_material_file(scene)?;
         let hero_static = scene.prt.as_ref().map(|p| cpu[p.hero_mesh].0.clone());
         let instance_meshes = scene.instances.iter().map(|i| i.mesh).collect();
-        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), morphs: Vec::new(), textured: Default::default(), terrain_material: None, garment: None, gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
+        let mut geo = SceneGeometry { meshes: Vec::new(), skinned: Vec::new(), skinned_scene: Vec::new(), morphs: Vec::new(), textured: Default::default(), terrain_material: None, hero_material: None, garment: None, gltf, lightmaps: Vec::new(), instance_meshes, hero_static, poser: JointPoser::default() };
         let uploaded = geo
             .upload_lightmaps(ctx, lightmap_data)
             .and_then(|_| geo.upload(ctx, scene, cpu, morph_cpu))
             .and_then(|_| garment.map_or(Ok(()), |(mesh, g, cut)| geo.upload_garment(ctx, mesh, g, cut)))
             .and_then(|_| textured_cpu.into_iter().try_for_each(|(mesh, file, g, parts)| geo.textured.add(ctx, mesh, &file, &geo.gltf[g], parts, scene.texture_filtering)))
             .and_then(|_| geo.add_skinned_materials(ctx, scene))
+            .and_then(|_| geo.add_hero_material(ctx, scene))
             .and_then(|_| {
                 if let Some((file, g)) = &terrain_material {
                     geo.terrain_material = Some(geo.textured.add_material(ctx, file, g, 0, scene.texture_filtering)?);

@@ -101,7 +101,7 @@ pub fn textured_parts(scene: &GltfScene) -> Result<Vec<TexturedPart>> {
 }
 
 /// A material's texture references in slot order ([`SLOTS`], bindings 7 to 11).
-fn texture_refs(m: &Material) -> [Option<TextureRef>; 5] {
+pub(crate) fn texture_refs(m: &Material) -> [Option<TextureRef>; 5] {
     [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture]
 }
 

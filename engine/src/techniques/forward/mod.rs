@@ -161,7 +161,7 @@ impl Forward {
             pass.read_image(l, Access::SampledRead(Stage::Fragment));
         }
         let materials = textures.recorded();
-        let hero = hero.map(|(h, coeffs)| hero_draws(&mut pass, h, coeffs, &draws));
+        let hero = hero.map(|(h, coeffs)| hero_draws(&mut pass, h, coeffs, &draws, textures));
         let draws: Vec<Draw> = draws.into_iter().filter(|d| !d.own_pass && hero.as_ref().is_none_or(|h| d.instance != h.instance)).collect();
         let skinned: Vec<ResourceId> = skinned.iter().map(BufferHandle::id).collect();
         let lightmap_ids: Vec<ResourceId> = lightmaps.iter().map(ImageHandle::id).collect();
@@ -225,23 +225,18 @@ struct HeroDraws {
     /// pc.lightmap: y band 1 per pixel, z the light to skip, w the bump; pc.emission.a the face.
     knobs: Vec4,
     face: f32,
-    /// The hero's normal texture (binding 7) and its sampler.
-    normal_map: Option<(ResourceId, vk::Sampler)>,
-    /// The file material's textures (binding, image, sampler) and block (binding, buffer).
-    textures: Vec<(u32, ResourceId, vk::Sampler)>,
-    material: Option<(u32, vk::Buffer)>,
+    /// The hero's material (bindings 6–11: block and textures), when it has one.
+    material: Option<[Binding; 6]>,
 }
 
 /// Declares the hero's reads on the forward pass and picks its draws.
-fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameState>, h: &HeroDraw, coeffs: &BufferHandle, draws: &[Draw]) -> HeroDraws {
+fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameState>, h: &HeroDraw, coeffs: &BufferHandle, draws: &[Draw], materials: &crate::seam::MaterialTextures) -> HeroDraws {
     pass.read_buffer(coeffs, Access::StorageRead(Stage::Vertex));
     for (_, w) in &h.parts {
         pass.read_buffer(w, Access::StorageRead(Stage::Vertex));
     }
+    // The material's textures are among the scene's, which the pass declares.
     pass.read_image(&h.atlas, Access::SampledRead(Stage::Fragment));
-    for n in h.normal_map.iter().map(|(n, _)| n).chain(h.textures.iter().map(|(_, t, _)| t)) {
-        pass.read_image(n, Access::SampledRead(Stage::Fragment));
-    }
     let mine = draws
         .iter()
         .filter(|d| d.instance == h.instance)
@@ -253,32 +248,26 @@ fn hero_draws(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::FrameS
             h.parts.iter().find(|(s, _)| *s == skinned).map(|(_, w)| (*d, w.id()))
         })
         .collect();
-    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face, normal_map: h.normal_map.as_ref().map(|(n, s)| (n.id(), *s)), textures: h.textures.iter().map(|(b, t, s)| (*b, t.id(), *s)).collect(), material: h.material }
+    HeroDraws { instance: h.instance, pipeline: h.pipeline, draws: mine, coeffs: coeffs.id(), atlas: h.atlas.id(), atlas_sampler: h.atlas_sampler, knobs: h.knobs, face: h.face, material: h.material.map(|m| materials.bindings(m)) }
 }
 
 impl HeroDraws {
     fn record(&self, ctx: &mut rendergraph::executor::PassContext<'_, crate::frame_state::FrameState>, base: [Binding; 2], shadow: Option<Binding>, skinned: &[ResourceId]) {
         ctx.bind_pipeline(&self.pipeline);
         for (d, world) in &self.draws {
-            // The shadow map and the hero's textures and material go last when it has them; no
-            // allocation per draw.
-            let mut b = [base[0]; 13];
+            // The shadow map and the hero's material go last when it has them; no allocation
+            // per draw.
+            let mut b = [base[0]; 12];
             b[..5].copy_from_slice(&[
                 base[0],
                 base[1],
                 Binding::StorageBuffer { binding: 4, buffer: self.coeffs },
                 Binding::StorageBuffer { binding: 5, buffer: *world },
-                Binding::Sampled { binding: 6, image: self.atlas, sampler: self.atlas_sampler },
+                Binding::Sampled { binding: crate::techniques::prt::transfer::ATLAS_BINDING, image: self.atlas, sampler: self.atlas_sampler },
             ]);
             let mut n = 5;
-            let normal = self.normal_map.map(|(image, sampler)| Binding::Sampled { binding: 7, image, sampler });
-            let material = self.material.map(|(binding, buffer)| Binding::ExternalUniform { binding, buffer });
-            for extra in [shadow, normal, material].into_iter().flatten() {
+            for extra in shadow.into_iter().chain(self.material.iter().flatten().copied()) {
                 b[n] = extra;
-                n += 1;
-            }
-            for &(binding, image, sampler) in &self.textures {
-                b[n] = Binding::Sampled { binding, image, sampler };
                 n += 1;
             }
             ctx.push_bindings(&self.pipeline, &b[..n]);

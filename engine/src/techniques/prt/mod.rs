@@ -3,7 +3,6 @@
 //! SH (`sh_project`), and the transfer dot products of the shading.
 pub mod bake;
 pub mod cube_capture;
-pub mod hero_textures;
 pub mod run;
 pub mod sh_project;
 pub mod transfer;

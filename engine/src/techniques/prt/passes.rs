@@ -104,17 +104,9 @@ impl Technique for PrtPasses {
         };
         let out = PrtPasses::add_passes(self, g, bb.geometry, inputs);
         bb.sh = Some(ShCoefficients { buffer: out.coeffs, count: self.project.coefficient_count() as u32 });
-        // The hero's own textures, imported read-only under their images' debug names.
-        let t = &self.hero.textures;
-        let mut import = |img: &crate::memory::Image, name: &str| {
-            let read = rendergraph::Access::SampledRead(rendergraph::Stage::Fragment);
-            let h = g.import_image(name, img.desc.clone(), rendergraph::ImageImport { initial: Some(read), final_access: read, read_only: true });
-            bb.binds.push((h.id(), crate::seam::Bound::Image { image: img.image, view: img.view }));
-            h
-        };
-        let normal_map = t.normal.as_ref().map(|n| import(&n.image, "prt_hero_normal_map"));
-        let textures = t.file.iter().flat_map(|f| f.textures.iter()).map(|(slot, tex)| (slot.binding(), import(&tex.image, slot.name()))).collect();
-        bb.hero = Some(self.hero.hero_draw(out.world, out.atlas, normal_map, textures));
+        // The hero's material is one of the scene's, imported with theirs above and declared
+        // by `forward` with them.
+        bb.hero = Some(self.hero.hero_draw(out.world, out.atlas));
     }
 
     fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {

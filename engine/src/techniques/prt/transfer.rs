@@ -52,8 +52,8 @@ pub struct PrtHero {
     pub sun_light: Option<usize>,
     /// Why the bake was (re)made, or `None` when the cached file was used.
     pub baked_because: Option<String>,
-    /// The hero's own glTF normal and base colour textures (`hero_textures`).
-    pub textures: super::hero_textures::HeroTextures,
+    /// The hero's own glTF material (`geometry::hero_material`), when it takes one.
+    pub material: Option<crate::geometry::hero_material::HeroMaterial>,
 }
 
 /// The process's own cache root, set once by [`set_cache_root`].
@@ -120,8 +120,8 @@ impl PrtHero {
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let slots: Vec<SlotDesc> = (0..4).map(|b| SlotDesc { binding: b, ty: storage, stages: c }).collect();
         let transfer = ctx.compute_pipeline("prt.prt_transfer", whiteout_spirv::get("prt/prt_transfer.comp")?, &slots, std::mem::size_of::<TransferPush>() as u32)?;
-        let textures = super::hero_textures::HeroTextures::load(ctx, scene, prt, geometry)?;
-        let lit = lit_pipeline(ctx, scene, prt, hdr_format, &textures)?;
+        let material = geometry.hero_material;
+        let lit = lit_pipeline(ctx, scene, prt, hdr_format, material)?;
         let mut parts = Vec::new();
         let mut first = 0usize;
         for (skinned, count) in part_sizes {
@@ -130,7 +130,7 @@ impl PrtHero {
             let baked = Buffer::with_data(ctx, "prt.baked", vk::BufferUsageFlags::STORAGE_BUFFER, &data)?;
             parts.push(HeroPart { skinned, vertex_count: count, baked });
         }
-        Ok(PrtHero { prt: prt.clone(), parts, transfer, lit, atlas_sampler: ctx.sampler(true)?, sun_light, baked_because, textures })
+        Ok(PrtHero { prt: prt.clone(), parts, transfer, lit, atlas_sampler: ctx.sampler(true)?, sun_light, baked_because, material })
     }
 
     /// The hero's bake, from the cache or made now; with why it was (re)made.
@@ -152,7 +152,6 @@ impl PrtHero {
         ctx.release_pipeline(&self.transfer);
         ctx.release_pipeline(&self.lit);
         ctx.release_sampler(self.atlas_sampler);
-        self.textures.destroy(ctx);
         for p in self.parts {
             p.baked.destroy(ctx);
         }
@@ -204,21 +203,17 @@ impl PrtHero {
 
     /// What `forward` needs to draw the hero through the PRT pipeline: each part's world
     /// transfer (`world`, in `parts` order) and the capture atlas.
-    pub fn hero_draw(&self, world: Vec<BufferHandle>, atlas: rendergraph::ImageHandle, normal_map: Option<rendergraph::ImageHandle>, textures: Vec<(u32, rendergraph::ImageHandle)>) -> crate::draw::HeroDraw {
+    pub fn hero_draw(&self, world: Vec<BufferHandle>, atlas: rendergraph::ImageHandle) -> crate::draw::HeroDraw {
         let skip = self.sun_light.map_or(-1.0, |i| i as f32);
-        let file = self.textures.file.as_ref();
-        let sampler_of = |binding: u32| file.and_then(|f| f.textures.iter().find(|(s, _)| s.binding() == binding)).map(|(_, t)| t.sampler);
         crate::draw::HeroDraw {
             instance: self.prt.hero_instance,
             pipeline: self.lit,
             parts: self.parts.iter().zip(world).map(|(p, w)| (p.skinned, w)).collect(),
             atlas,
             atlas_sampler: self.atlas_sampler,
-            knobs: Vec4::new(self.textures.normal_scale, self.prt.l1_per_pixel as u32 as f32, skip, self.prt.bump),
+            knobs: Vec4::new(0.0, self.prt.l1_per_pixel as u32 as f32, skip, self.prt.bump),
             face: self.prt.face_size as f32,
-            normal_map: normal_map.zip(self.textures.normal.as_ref().map(|t| t.sampler)),
-            textures: textures.into_iter().filter_map(|(b, h)| sampler_of(b).map(|s| (b, h, s))).collect(),
-            material: file.map(|f| (super::hero_textures::MATERIAL_BINDING, f.buffer.buffer)),
+            material: self.material.map(|m| m.material),
         }
     }
 }
@@ -243,11 +238,10 @@ pub fn rotation_of(model: glam::Mat4) -> GMat3 {
     GMat3::from_cols_array_2d(&orthonormalize(cols).map(|c| c.map(|v| v as f32)))
 }
 
-fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format, textures: &super::hero_textures::HeroTextures) -> Result<Pipeline> {
-    use super::hero_textures::{Slot, MATERIAL_BINDING};
-    let normal_map = textures.normal.is_some();
-    let file_material = textures.file.is_some();
-    let slots_used: Vec<Slot> = Slot::ALL.into_iter().filter(|s| textures.has(*s)).collect();
+/// Binding of the capture atlas in `prt_lit.frag` (bindings 6–11 are the material's).
+pub const ATLAS_BINDING: u32 = 13;
+
+fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format, material: Option<crate::geometry::hero_material::HeroMaterial>) -> Result<Pipeline> {
     let shadowed = scene.shadow.is_some();
     let order = prt.order.to_string();
     let vert = ctx.compile_shader("prt/prt_lit.vert", &[("SH_ORDER", &order)])?;
@@ -255,14 +249,11 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format,
     if shadowed {
         defines.push(("SHADOW", "1"));
     }
-    if normal_map {
+    if material.is_some_and(|m| m.normal_map) {
         defines.push(("NORMAL_MAP", "1"));
     }
-    if file_material {
+    if material.is_some_and(|m| m.file_material) {
         defines.push(("FILE_MATERIAL", "1"));
-    }
-    for slot in &slots_used {
-        defines.push((slot.define(), "1"));
     }
     let frag = if defines.is_empty() { whiteout_spirv::get("prt/prt_lit.frag")?.to_vec() } else { ctx.compile_shader("prt/prt_lit.frag", &defines)? };
     let (vf, f, v) = (vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, vk::ShaderStageFlags::FRAGMENT, vk::ShaderStageFlags::VERTEX);
@@ -272,19 +263,15 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format,
         SlotDesc { binding: 2, ty: sampled, stages: f },
         SlotDesc { binding: 4, ty: storage, stages: v },
         SlotDesc { binding: 5, ty: storage, stages: v },
-        SlotDesc { binding: 6, ty: sampled, stages: f },
+        SlotDesc { binding: ATLAS_BINDING, ty: sampled, stages: f },
     ];
     if shadowed {
         slots.push(SlotDesc { binding: 1, ty: sampled, stages: f });
     }
-    if normal_map {
-        slots.push(SlotDesc { binding: 7, ty: sampled, stages: f });
-    }
-    if file_material {
-        slots.push(SlotDesc { binding: MATERIAL_BINDING, ty: uniform, stages: f });
-    }
-    for slot in &slots_used {
-        slots.push(SlotDesc { binding: slot.binding(), ty: sampled, stages: f });
+    if material.is_some() {
+        let block = crate::seam::material_textures::BLOCK_BINDING;
+        slots.push(SlotDesc { binding: block, ty: uniform, stages: f });
+        slots.extend((1..=5).map(|k| SlotDesc { binding: block + k, ty: sampled, stages: f }));
     }
     let formats = [hdr_format];
     let desc = crate::draw::lit_desc(&vert, &frag, &formats, &slots);
