@@ -128,6 +128,9 @@ pub fn lit_desc<'a>(vert: &'a [u32], frag: &'a [u32], hdr_format: &'a [vk::Forma
     }
 }
 
+/// The binding of the hero's capture atlas in `prt_lit.frag` (bindings 6–11 are its material's).
+pub const HERO_ATLAS_BINDING: u32 = 13;
+
 /// A hero that `forward` draws through its own pipeline (the PRT hero): plain data its
 /// technique hands over on the blackboard, so `forward` knows nothing of PRT. It reads the
 /// frame's SH coefficients (`Blackboard::sh`) besides these.

@@ -263,7 +263,7 @@ impl HeroDraws {
                 base[1],
                 Binding::StorageBuffer { binding: 4, buffer: self.coeffs },
                 Binding::StorageBuffer { binding: 5, buffer: *world },
-                Binding::Sampled { binding: crate::techniques::prt::transfer::ATLAS_BINDING, image: self.atlas, sampler: self.atlas_sampler },
+                Binding::Sampled { binding: crate::draw::HERO_ATLAS_BINDING, image: self.atlas, sampler: self.atlas_sampler },
             ]);
             let mut n = 5;
             for extra in shadow.into_iter().chain(self.material.iter().flatten().copied()) {

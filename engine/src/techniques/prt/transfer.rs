@@ -238,9 +238,6 @@ pub fn rotation_of(model: glam::Mat4) -> GMat3 {
     GMat3::from_cols_array_2d(&orthonormalize(cols).map(|c| c.map(|v| v as f32)))
 }
 
-/// Binding of the capture atlas in `prt_lit.frag` (bindings 6–11 are the material's).
-pub const ATLAS_BINDING: u32 = 13;
-
 fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format, material: Option<crate::geometry::hero_material::HeroMaterial>) -> Result<Pipeline> {
     let shadowed = scene.shadow.is_some();
     let order = prt.order.to_string();
@@ -263,7 +260,7 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format,
         SlotDesc { binding: 2, ty: sampled, stages: f },
         SlotDesc { binding: 4, ty: storage, stages: v },
         SlotDesc { binding: 5, ty: storage, stages: v },
-        SlotDesc { binding: ATLAS_BINDING, ty: sampled, stages: f },
+        SlotDesc { binding: crate::draw::HERO_ATLAS_BINDING, ty: sampled, stages: f },
     ];
     if shadowed {
         slots.push(SlotDesc { binding: 1, ty: sampled, stages: f });
