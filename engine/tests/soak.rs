@@ -77,11 +77,32 @@ fn soak(frames: u32) -> Samples {
     samples
 }
 
+/// glibc's malloc as the soak measures it: one arena, no trimming, and blocks under 32 MiB
+/// from the heap. With the defaults, lavapipe's per-frame working memory (tens of MB in a worker
+/// thread's arena — llvmpipe's binning, most likely — freed after each frame and trimmed, or a
+/// whole secondary heap unmapped)
+/// swings the resident size by ~17–40 MB between frames (measured: 302–348 MB, every 50th
+/// frame, in `/proc/self/smaps`: two anonymous thread-arena heaps), so two samples compared
+/// wherever the swing happened to be, and an 8 KiB-a-frame leak could hide under it. Kept by
+/// the allocator, the resident size is the high-water mark, which only a leak (or a frame
+/// bigger than any before it) raises: measured 307.8 → 309.2 → 309.5 MB at frames 100, 550
+/// and 1000.
+const TUNABLES: &str = "glibc.malloc.arena_max=1:glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=4294967295";
+
 /// Flat resident memory after warm-up: the second half grows no more than one page per frame
 /// (4 KiB × frames: a leak of any per-frame object larger than a page, or a shader compiled a
-/// frame, would exceed it).
+/// frame, would exceed it). The test runs itself again in a child process with [`TUNABLES`]
+/// (glibc reads them at start-up only).
 #[test]
 fn a_thousand_whiteout_frames_stay_clean_finite_and_flat() {
+    const NAME: &str = "a_thousand_whiteout_frames_stay_clean_finite_and_flat";
+    if std::env::var_os("WHITEOUT_SOAK_CHILD").is_none() {
+        let out = std::process::Command::new(std::env::current_exe().unwrap()).args([NAME, "--exact", "--nocapture"]).env("GLIBC_TUNABLES", TUNABLES).env("WHITEOUT_SOAK_CHILD", "1").output().unwrap();
+        let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        assert!(out.status.success() && text.contains("1 passed"), "the soak failed in its child process:\n{text}");
+        eprintln!("{}", text.lines().filter(|l| l.starts_with("soak ")).collect::<Vec<_>>().join("\n"));
+        return;
+    }
     let samples = soak(1000);
     let [(_, _, _), (mid_frame, rss_mid, _), (end_frame, rss_end, _)] = samples[..] else { unreachable!() };
     let allowed = 4096 * u64::from(end_frame - mid_frame);
