@@ -115,11 +115,7 @@ fn min_max_against_depth_only(ctx: &Context) -> Result<String> {
     g.export_image(&d);
     let mut sink = g.import_image("min_max_sink", rendergraph::ImageDesc::new_2d(vk::Format::R16G16B16A16_SFLOAT, p.min_max_size, p.min_max_size), ImageImport { initial: None, final_access: Access::TransferDst, read_only: false });
     let sink_img = Image::new(ctx, "min_max_sink", &rendergraph::ImageDesc::new_2d(vk::Format::R16G16B16A16_SFLOAT, p.min_max_size, p.min_max_size), vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED)?;
-    let (src, dst) = (target.id(), sink.id());
-    let mut copy = g.add_pass("keep_min_max", rendergraph::PassKind::Transfer);
-    copy.read_image(&target, Access::TransferSrc);
-    copy.write_image(&mut sink, Access::TransferDst);
-    copy.record(move |c| c.copy_image(src, dst));
+    whiteout_engine::display::add_image_copy(&mut g, "keep_min_max", &target, &mut sink);
     g.export_image(&sink);
     let binds = [
         (state.id(), Bound::Buffer(sim.state.buffer)),

@@ -76,6 +76,15 @@ impl Display {
     }
 }
 
+/// A transfer pass `name` copying `src` into `dst` (images of one description).
+pub fn add_image_copy(g: &mut FrameGraph, name: &str, src: &ImageHandle, dst: &mut ImageHandle) {
+    let (from, to) = (src.id(), dst.id());
+    let mut pass = g.add_pass(name, PassKind::Transfer);
+    pass.read_image(src, Access::TransferSrc);
+    pass.write_image(dst, Access::TransferDst);
+    pass.record(move |c| c.copy_image(from, to));
+}
+
 /// Adds a transfer pass copying `image` into the (imported, host-visible) `buffer`.
 pub fn add_readback(g: &mut FrameGraph, name: &str, image: &ImageHandle, buffer: &mut BufferHandle) {
     let (image_id, buffer_id) = (image.id(), buffer.id());

@@ -98,15 +98,11 @@ pub fn copies(src: &Image, held: Access, dst: &Image, n: u32) -> (FrameGraph, Ve
     let (input, bind) = import_input(&mut g, "wall_probe_input", src, held);
     let import = ImageImport { initial: None, final_access: Access::TransferDst, read_only: false };
     let mut target = g.import_image("wall_probe_copy", dst.desc.clone(), import);
-    let (from, to) = (input.id(), target.id());
     for _ in 0..n {
-        let mut pass = g.add_pass("copy_reference", PassKind::Transfer);
-        pass.read_image(&input, Access::TransferSrc);
-        pass.write_image(&mut target, Access::TransferDst);
-        pass.record(move |c| c.copy_image(from, to));
+        crate::display::add_image_copy(&mut g, "copy_reference", &input, &mut target);
     }
     g.export_image(&target);
-    (g, vec![bind, (to, Bound::Image { image: dst.image, view: dst.view })])
+    (g, vec![bind, (target.id(), Bound::Image { image: dst.image, view: dst.view })])
 }
 
 #[cfg(test)]

@@ -70,8 +70,8 @@ fn one_material(path: &std::path::Path, materials: &[usize]) -> Result<Option<us
 /// Skinned vertices carry TEXCOORD_0 only: a hero texture on another UV set is one clear error
 /// rather than a wrong picture (`KHR_texture_transform` applies, as on every material).
 fn check_uv(path: &std::path::Path, m: &Material) -> Result<()> {
-    if super::textured::texture_refs(m).iter().flatten().any(|t| t.uv_set != 0) {
-        return Err(EngineError::Io { path: path.display().to_string(), reason: "the PRT hero samples its textures on TEXCOORD_0, which is all its skinned vertices carry; a texture of its material asks for another UV set".into() });
+    if let Some((slot, set)) = super::textured::slot_off_uv0(m) {
+        return Err(EngineError::Io { path: path.display().to_string(), reason: format!("the PRT hero samples its textures on TEXCOORD_0, which is all its skinned vertices carry; its material's {slot} texture asks for TEXCOORD_{set}") });
     }
     Ok(())
 }

@@ -105,6 +105,12 @@ pub(crate) fn texture_refs(m: &Material) -> [Option<TextureRef>; 5] {
     [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture]
 }
 
+/// The first texture slot of `m` sampled on a UV set other than TEXCOORD_0 (all that skinned
+/// and morphed vertices carry), with its set.
+pub(crate) fn slot_off_uv0(m: &Material) -> Option<(&'static str, u32)> {
+    texture_refs(m).iter().zip(SLOTS).find_map(|(t, slot)| t.filter(|t| t.uv_set != 0).map(|t| (slot, t.uv_set)))
+}
+
 fn check_uv_sets(m: &Material, k: usize) -> Result<()> {
     let refs = texture_refs(m);
     match refs.iter().zip(SLOTS).find(|(t, _)| t.is_some_and(|t| t.uv_set > 1)) {
@@ -283,9 +289,7 @@ impl TexturedMeshes {
         self.deformed_parts.resize_with(self.deformed_parts.len().max(mesh + 1), Vec::new);
         for &(m, first, count) in runs {
             if let Some(m) = m {
-                let x = &scene.materials[m];
-                let refs = texture_refs(x);
-                if let Some((_, slot)) = refs.iter().zip(SLOTS).find(|(t, _)| t.is_some_and(|t| t.uv_set != 0)) {
+                if let Some((slot, _)) = slot_off_uv0(&scene.materials[m]) {
                     return Err(EngineError::Io { path: file.into(), reason: format!("mesh {name:?}: material {m}'s {slot} texture uses a UV set other than TEXCOORD_0, which is all skinned and morphed vertices carry") });
                 }
             }

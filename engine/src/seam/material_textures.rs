@@ -3,6 +3,7 @@
 //! read-only in the fragment stage, under its debug name.
 #![deny(unsafe_code)]
 use super::Bound;
+use crate::context::SlotDesc;
 use crate::frame_state::FrameGraph;
 use crate::geometry::SceneGeometry;
 use ash::vk;
@@ -11,6 +12,14 @@ use rendergraph::{Access, ImageHandle, ImageImport, ResourceId, Stage};
 
 /// The binding of a material's block; its five textures follow (`glsl/include/material.glsl`).
 pub const BLOCK_BINDING: u32 = 6;
+
+/// The pipeline slots [`MaterialTextures::bindings`] fills: the block (a uniform buffer) and
+/// the five textures, visible to `stages`.
+pub fn slots(stages: vk::ShaderStageFlags) -> [SlotDesc; 6] {
+    let slot = |k: u32, ty| SlotDesc { binding: BLOCK_BINDING + k, ty, stages };
+    let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+    [slot(0, vk::DescriptorType::UNIFORM_BUFFER), slot(1, sampled), slot(2, sampled), slot(3, sampled), slot(4, sampled), slot(5, sampled)]
+}
 
 /// The frame's view of the scene's materials: the imported textures (for passes to declare),
 /// each texture's graph id and sampler, each material's block and texture indices.

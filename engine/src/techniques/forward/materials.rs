@@ -15,8 +15,8 @@ use ash::vk;
 pub fn pipeline(ctx: &Context, hdr_format: vk::Format, shadowed: bool, deformed: bool) -> Result<Pipeline> {
     let vf = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
     let sampled = |binding| SlotDesc { binding, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT };
-    let mut slots = vec![SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vf }, sampled(2), SlotDesc { binding: 6, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::FRAGMENT }];
-    slots.extend((7..12).map(sampled));
+    let mut slots = vec![SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vf }, sampled(2)];
+    slots.extend(crate::seam::material_textures::slots(vk::ShaderStageFlags::FRAGMENT));
     let mut defines = Vec::new();
     if shadowed {
         defines.push(("SHADOW", "1"));

@@ -294,8 +294,8 @@ fn declare_deformed(pass: &mut rendergraph::PassBuilder<'_, crate::frame_state::
 /// layout (`DEFORMED`).
 fn textured_pipeline(ctx: &Context, deformed: bool) -> Result<Pipeline> {
     let (uniform, sampled) = (vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::COMBINED_IMAGE_SAMPLER);
-    let mut slots = vec![slot(0, uniform), slot(2, sampled), slot(3, uniform), slot(crate::seam::material_textures::BLOCK_BINDING, uniform)];
-    slots.extend((7..12).map(|b| slot(b, sampled)));
+    let mut slots = vec![slot(0, uniform), slot(2, sampled), slot(3, uniform)];
+    slots.extend(crate::seam::material_textures::slots(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT));
     let defines: &[(&str, &str)] = if deformed { &[("TEXTURED", "1"), ("DEFORMED", "1")] } else { &[("TEXTURED", "1")] };
     let (vert, frag) = (ctx.compile_shader("prt/capture_mesh.vert", defines)?, ctx.compile_shader("prt/capture_mesh.frag", defines)?);
     // Every attribute but the tangent (location 3): the capture maps no normals.

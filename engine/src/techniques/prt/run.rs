@@ -14,7 +14,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 use half::f16;
 use rendergraph::executor::Executor;
-use rendergraph::{Access, BufferDesc, ImageImport, PassKind, ResourceId, Stage};
+use rendergraph::{Access, BufferDesc, ImageImport, ResourceId, Stage};
 
 /// What one run read back.
 #[derive(Clone, Debug)]
@@ -62,11 +62,7 @@ impl ShRunner {
             let import = ImageImport { initial: None, final_access: Access::TransferDst, read_only: false };
             let mut copy = g.import_image("copy_reference", target.desc.clone(), import);
             copy_id = Some(copy.id());
-            let (src, dst) = (atlas.id(), copy.id());
-            let mut pass = g.add_pass("copy_reference", PassKind::Transfer);
-            pass.read_image(&atlas, Access::TransferSrc);
-            pass.write_image(&mut copy, Access::TransferDst);
-            pass.record(move |ctx| ctx.copy_image(src, dst));
+            crate::display::add_image_copy(&mut g, "copy_reference", &atlas, &mut copy);
             g.export_image(&copy);
         }
         let coeffs = project.add_passes(&mut g, &atlas, sun);

@@ -266,9 +266,7 @@ fn lit_pipeline(ctx: &Context, scene: &Scene, prt: &Prt, hdr_format: vk::Format,
         slots.push(SlotDesc { binding: 1, ty: sampled, stages: f });
     }
     if material.is_some() {
-        let block = crate::seam::material_textures::BLOCK_BINDING;
-        slots.push(SlotDesc { binding: block, ty: uniform, stages: f });
-        slots.extend((1..=5).map(|k| SlotDesc { binding: block + k, ty: sampled, stages: f }));
+        slots.extend(crate::seam::material_textures::slots(f));
     }
     let formats = [hdr_format];
     let desc = crate::draw::lit_desc(&vert, &frag, &formats, &slots);

@@ -233,8 +233,7 @@ fn pipelines(ctx: &Context, format: vk::Format, shadowed: bool, material: bool) 
         slots.push(sampled(1));
     }
     if material {
-        slots.push(SlotDesc { binding: crate::seam::material_textures::BLOCK_BINDING, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::FRAGMENT });
-        slots.extend((7..12).map(sampled));
+        slots.extend(crate::seam::material_textures::slots(vk::ShaderStageFlags::FRAGMENT));
     }
     let vert = whiteout_spirv::get("terrain/terrain.vert")?;
     let formats = [format];

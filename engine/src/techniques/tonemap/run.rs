@@ -16,7 +16,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 use half::f16;
 use rendergraph::executor::Executor;
-use rendergraph::{Access, BufferDesc, ImageDesc, ImageImport, PassKind, ResourceId, Stage};
+use rendergraph::{Access, BufferDesc, ImageDesc, ImageImport, ResourceId, Stage};
 
 /// What one run read back.
 #[derive(Clone, Debug)]
@@ -100,11 +100,7 @@ impl ToneRunner {
             let import = ImageImport { initial: None, final_access: Access::TransferDst, read_only: false };
             let mut copy = g.import_image("copy_reference", target.desc.clone(), import);
             copy_id = Some(copy.id());
-            let (src, dst) = (input.id(), copy.id());
-            let mut pass = g.add_pass("copy_reference", PassKind::Transfer);
-            pass.read_image(&input, Access::TransferSrc);
-            pass.write_image(&mut copy, Access::TransferDst);
-            pass.record(move |ctx| ctx.copy_image(src, dst));
+            crate::display::add_image_copy(&mut g, "copy_reference", &input, &mut copy);
             g.export_image(&copy);
         }
         let choice = super::ToneGraph { overlay: opts.overlay, path: opts.path, histogram: opts.histogram };
