@@ -30,6 +30,62 @@ fn window_err(e: impl std::fmt::Display) -> EngineError {
     EngineError::Window(e.to_string())
 }
 
+/// What the frame does to a swapchain image: the display image is copied into it (transfer)
+/// and the overlay may draw on it (colour attachment).
+const SWAPCHAIN_USAGE: vk::ImageUsageFlags =
+    vk::ImageUsageFlags::from_raw(vk::ImageUsageFlags::TRANSFER_DST.as_raw() | vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw());
+
+/// The swapchain's settings, chosen from what the surface supports.
+#[derive(Debug, PartialEq)]
+struct Pick {
+    format: vk::SurfaceFormatKHR,
+    extent: vk::Extent2D,
+    count: u32,
+    composite_alpha: vk::CompositeAlphaFlagsKHR,
+}
+
+/// Chooses the format, extent, image count and compositing from the surface's capabilities;
+/// an error where the surface cannot take the frame's usage or offers nothing to choose.
+fn pick(caps: &vk::SurfaceCapabilitiesKHR, formats: &[vk::SurfaceFormatKHR], width: u32, height: u32) -> Result<Pick> {
+    if !caps.supported_usage_flags.contains(SWAPCHAIN_USAGE) {
+        return Err(EngineError::Window(format!(
+            "the surface's images support {:?}, and the frame needs {SWAPCHAIN_USAGE:?}",
+            caps.supported_usage_flags
+        )));
+    }
+    // The encode pass writes sRGB-encoded values, so a UNORM swapchain shows them as is.
+    let format = formats
+        .iter()
+        .find(|f| f.format == vk::Format::B8G8R8A8_UNORM || f.format == vk::Format::R8G8B8A8_UNORM)
+        .or(formats.first())
+        .copied()
+        .ok_or_else(|| EngineError::Window("the surface offers no formats".into()))?;
+    let extent = if caps.current_extent.width != u32::MAX {
+        caps.current_extent
+    } else {
+        vk::Extent2D {
+            width: width.clamp(caps.min_image_extent.width, caps.max_image_extent.width),
+            height: height.clamp(caps.min_image_extent.height, caps.max_image_extent.height),
+        }
+    };
+    let mut count = caps.min_image_count + 1;
+    if caps.max_image_count > 0 {
+        count = count.min(caps.max_image_count);
+    }
+    // Opaque where the compositor offers it (the frame's alpha is not coverage); otherwise
+    // the first mode it has, in the order that best ignores alpha.
+    let composite_alpha = [
+        vk::CompositeAlphaFlagsKHR::OPAQUE,
+        vk::CompositeAlphaFlagsKHR::INHERIT,
+        vk::CompositeAlphaFlagsKHR::PRE_MULTIPLIED,
+        vk::CompositeAlphaFlagsKHR::POST_MULTIPLIED,
+    ]
+    .into_iter()
+    .find(|&a| caps.supported_composite_alpha.contains(a))
+    .ok_or_else(|| EngineError::Window("the surface supports no composite alpha mode".into()))?;
+    Ok(Pick { format, extent, count, composite_alpha })
+}
+
 impl Context {
     /// A context whose instance can present to `window`, and the window's surface.
     pub fn with_window(desc: &ContextDesc, window: &(impl HasDisplayHandle + HasWindowHandle)) -> Result<(Context, Surface)> {
@@ -64,38 +120,20 @@ impl Context {
                 .loader
                 .get_physical_device_surface_formats(self.physical, surface.surface)
                 .map_err(vk_err("vkGetPhysicalDeviceSurfaceFormatsKHR"))?;
-            // The encode pass writes sRGB-encoded values, so a UNORM swapchain shows them as is.
-            let format = formats
-                .iter()
-                .find(|f| f.format == vk::Format::B8G8R8A8_UNORM || f.format == vk::Format::R8G8B8A8_UNORM)
-                .or(formats.first())
-                .copied()
-                .ok_or_else(|| EngineError::Window("the surface offers no formats".into()))?;
-            let extent = if caps.current_extent.width != u32::MAX {
-                caps.current_extent
-            } else {
-                vk::Extent2D {
-                    width: width.clamp(caps.min_image_extent.width, caps.max_image_extent.width),
-                    height: height.clamp(caps.min_image_extent.height, caps.max_image_extent.height),
-                }
-            };
-            let mut count = caps.min_image_count + 1;
-            if caps.max_image_count > 0 {
-                count = count.min(caps.max_image_count);
-            }
+            let pick = pick(&caps, &formats, width, height)?;
             let loader = ash::khr::swapchain::Device::new(&self.instance, &self.device);
             let old_handle = old.as_ref().map_or(vk::SwapchainKHR::null(), |o| o.swapchain);
             let info = vk::SwapchainCreateInfoKHR::default()
                 .surface(surface.surface)
-                .min_image_count(count)
-                .image_format(format.format)
-                .image_color_space(format.color_space)
-                .image_extent(extent)
+                .min_image_count(pick.count)
+                .image_format(pick.format.format)
+                .image_color_space(pick.format.color_space)
+                .image_extent(pick.extent)
                 .image_array_layers(1)
-                .image_usage(vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::COLOR_ATTACHMENT)
+                .image_usage(SWAPCHAIN_USAGE)
                 .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
                 .pre_transform(caps.current_transform)
-                .composite_alpha(vk::CompositeAlphaFlagsKHR::OPAQUE)
+                .composite_alpha(pick.composite_alpha)
                 .present_mode(vk::PresentModeKHR::FIFO)
                 .clipped(true)
                 .old_swapchain(old_handle);
@@ -108,7 +146,7 @@ impl Context {
                 self.set_name(*image, &format!("swapchain[{i}]"));
             }
             let render_done = images.iter().map(|_| self.semaphore()).collect::<Result<Vec<_>>>()?;
-            Ok(Swapchain { loader, swapchain, images, format: format.format, extent, render_done })
+            Ok(Swapchain { loader, swapchain, images, format: pick.format.format, extent: pick.extent, render_done })
         }
     }
 
@@ -147,5 +185,60 @@ impl Context {
     pub fn destroy_surface(&self, s: Surface) {
         // SAFETY: every swapchain of the surface was destroyed before.
         unsafe { s.loader.destroy_surface(s.surface, None) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn caps() -> vk::SurfaceCapabilitiesKHR {
+        vk::SurfaceCapabilitiesKHR {
+            min_image_count: 2,
+            max_image_count: 0,
+            current_extent: vk::Extent2D { width: u32::MAX, height: u32::MAX },
+            min_image_extent: vk::Extent2D { width: 1, height: 1 },
+            max_image_extent: vk::Extent2D { width: 4096, height: 4096 },
+            supported_usage_flags: vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::COLOR_ATTACHMENT,
+            supported_composite_alpha: vk::CompositeAlphaFlagsKHR::OPAQUE,
+            ..Default::default()
+        }
+    }
+
+    const UNORM: vk::SurfaceFormatKHR =
+        vk::SurfaceFormatKHR { format: vk::Format::B8G8R8A8_UNORM, color_space: vk::ColorSpaceKHR::SRGB_NONLINEAR };
+    const SRGB: vk::SurfaceFormatKHR =
+        vk::SurfaceFormatKHR { format: vk::Format::B8G8R8A8_SRGB, color_space: vk::ColorSpaceKHR::SRGB_NONLINEAR };
+
+    #[test]
+    fn an_opaque_compositor_and_a_free_extent_give_opaque_and_the_clamped_size() {
+        let p = pick(&caps(), &[SRGB, UNORM], 9000, 300).unwrap();
+        assert_eq!(p.format, UNORM);
+        assert_eq!(p.extent, vk::Extent2D { width: 4096, height: 300 });
+        assert_eq!(p.count, 3);
+        assert_eq!(p.composite_alpha, vk::CompositeAlphaFlagsKHR::OPAQUE);
+    }
+
+    #[test]
+    fn a_compositor_without_opaque_gets_the_mode_it_has() {
+        let mut c = caps();
+        c.supported_composite_alpha = vk::CompositeAlphaFlagsKHR::POST_MULTIPLIED | vk::CompositeAlphaFlagsKHR::INHERIT;
+        c.max_image_count = 2;
+        c.current_extent = vk::Extent2D { width: 640, height: 480 };
+        let p = pick(&c, &[SRGB], 10, 10).unwrap();
+        assert_eq!(p.composite_alpha, vk::CompositeAlphaFlagsKHR::INHERIT);
+        assert_eq!((p.format, p.count, p.extent), (SRGB, 2, c.current_extent));
+    }
+
+    #[test]
+    fn a_surface_without_transfer_dst_or_any_alpha_mode_is_an_error() {
+        let mut c = caps();
+        c.supported_usage_flags = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+        let e = pick(&c, &[UNORM], 10, 10).unwrap_err().to_string();
+        assert!(e.contains("TRANSFER_DST"), "{e}");
+        let mut c = caps();
+        c.supported_composite_alpha = vk::CompositeAlphaFlagsKHR::empty();
+        assert!(pick(&c, &[UNORM], 10, 10).unwrap_err().to_string().contains("composite alpha"));
+        assert!(pick(&caps(), &[], 10, 10).unwrap_err().to_string().contains("no formats"));
     }
 }
