@@ -5,7 +5,8 @@
 //! projection's time as a ratio to a same-run copy of the cube's bytes.
 use crate::bench::{timed, Row, Timing};
 use whiteout_engine::scene::defaults::{PRT_FACE_SIZE, PRT_ORDER};
-use anyhow::Result;
+use anyhow::{Context as _, Result};
+use whiteout_engine::memory::Image;
 use whiteout_engine::context::Context;
 use whiteout_engine::sh::cube::{atlas_texel, texel_direction};
 use whiteout_engine::sh::window::RingingWindow;
@@ -44,76 +45,107 @@ fn normals(n: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
-pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, stamps_trusted: bool, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
-    let s = sun();
-    let mut reference = project_fn(4, REFERENCE_FACE, sky);
-    for (r, c) in reference.iter_mut().zip(cone_light(4, s.direction, s.half_angle, s.radiance)) {
+/// The f64 reference, its irradiance over the test normals and their peak.
+struct Reference {
+    coeffs: Vec<[f64; 3]>,
+    dirs: Vec<[f64; 3]>,
+    irradiance: Vec<[f64; 3]>,
+    peak: f64,
+}
+
+/// The sky plus the sun's cone, projected in f64 to order 4 over `face`² texels a face.
+fn projected(face: usize, s: &SunCone) -> Vec<[f64; 3]> {
+    let mut c = project_fn(4, face, sky);
+    for (q, l) in c.iter_mut().zip(cone_light(4, s.direction, s.half_angle, s.radiance)) {
         for ch in 0..3 {
-            r[ch] += c[ch];
+            q[ch] += l[ch];
         }
     }
+    c
+}
+
+pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, stamps_trusted: bool, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+    let s = sun();
+    let coeffs = projected(REFERENCE_FACE, &s);
     let dirs = normals(256);
-    let ref_e: Vec<[f64; 3]> = dirs.iter().map(|n| irradiance(&reference, *n)).collect();
-    let peak = ref_e.iter().flatten().fold(0.0f64, |m, v| m.max(*v));
+    let irradiance: Vec<[f64; 3]> = dirs.iter().map(|n| irradiance(&coeffs, *n)).collect();
+    let peak = irradiance.iter().flatten().fold(0.0f64, |m, v| m.max(*v));
+    let reference = Reference { coeffs, dirs, irradiance, peak };
     for face in [16u32, 32, 64, 128, 256] {
         let n = face as usize;
         let atlas: Vec<[f64; 3]> = (0..6 * n * n).map(|t| { let (f, i, j) = atlas_texel(t, n); sky(texel_direction(f, i, j, n)) }).collect();
         let image = upload_atlas(ctx, face, &stored_atlas(&atlas))?;
-        for order in 2..=4usize {
-            let mut runner = ShRunner::new(ctx, order, face, Some(s), true)?;
-            let (mut project_ms, mut copy_ms, mut walls, mut last) = (Vec::new(), Vec::new(), Vec::new(), None);
-            crate::bench::require_passes(runner.pass_names(), &|p| p.starts_with("sh_"), "the SH projection's graph")?;
-            crate::bench::require_passes(runner.pass_names(), &|p| p == "copy_reference", "the SH projection's graph")?;
-            for _ in 0..runs {
-                let (run, wall) = timed(|| runner.run(ctx, &image));
-                let run = run?;
-                walls.push(wall);
-                let names = runner.pass_names();
-                project_ms.push(names.iter().zip(&run.pass_ms).filter(|(p, _)| p.starts_with("sh_")).map(|(_, m)| m).sum::<f64>());
-                copy_ms.push(names.iter().zip(&run.pass_ms).filter(|(p, _)| *p == "copy_reference").map(|(_, m)| *m).sum::<f64>());
-                last = Some(run);
-            }
-            runner.destroy(ctx);
-            let coeffs: Vec<[f64; 3]> = last.unwrap().coeffs.iter().map(|c| c.map(|v| v as f64)).collect();
-            let c0 = reference[0].iter().fold(0.0f64, |m, v| m.max(*v));
-            let coeff_err = coeffs.iter().zip(&reference).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
-            let irr_err = dirs.iter().zip(&ref_e).flat_map(|(d, r)| { let e = irradiance(&coeffs, *d); (0..3).map(move |ch| (e[ch] - r[ch]).abs()) }).fold(0.0, f64::max) / peak;
-            let time = Timing::of(&project_ms, &walls);
-            let (ms, copy) = (time.gpu_median, Timing::of(&copy_ms, &walls).gpu_median);
-            let value = format!("order {order} × {face}²");
-            let default = order == PRT_ORDER && face == PRT_FACE_SIZE;
-            rows.push(Row { knob: "sh_project_coeffs", value: value.clone(), error: coeff_err, metric: "max |c − c_ref| / c0 vs f64 order 4 at 1024²".into(), time, default });
-            rows.push(Row { knob: "sh_project_irradiance", value, error: irr_err, metric: "max |E − E_ref| / peak E over 256 normals".into(), time, default });
-            if order == 4 {
-                // What the face size alone costs: the f64 projection of the unrounded atlas.
-                let mut quad = project_fn(4, n, sky);
-                for (q, c) in quad.iter_mut().zip(cone_light(4, s.direction, s.half_angle, s.radiance)) {
-                    for ch in 0..3 {
-                        q[ch] += c[ch];
-                    }
-                }
-                let quad_err = quad.iter().zip(&reference).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
-                notes.push(format!("{face}²: the f64 projection of the same sky (no float16, no fp32) errs by {quad_err:.3e} of c0; the GPU row's {coeff_err:.3e} adds the float16 atlas and the fp32 sums"));
-                let ratio = ms / copy.max(1e-9);
-                notes.push(format!(
-                    "sh_project (order 4, {face}²) / copy_reference of the cube's bytes = {ms:.3} ms / {copy:.3} ms = {ratio:.2}× on {} (target ≤ 2×: {}){}",
-                    ctx.device_name,
-                    crate::bench::target_verdict(ratio <= 2.0, stamps_trusted),
-                    if ctx.device_name.contains("llvmpipe") && face <= 64 { "; on llvmpipe a dispatch's fixed cost dominates a cube this small" } else { "" }
-                ));
-                if !stamps_trusted {
-                    let params = whiteout_engine::frame_state::FrameParams::default();
-                    let held = rendergraph::Access::SampledRead(rendergraph::Stage::Compute);
-                    let project = ShProject::new(ctx, order, face)?;
-                    let wall = crate::bench_wall::measure(ctx, &image, held, params, runs, &|g, atlas| project.add_passes(g, atlas, Some(s)));
-                    project.destroy(ctx);
-                    notes.push(format!("sh_project (order 4, {face}²) / copy_reference {}", wall?.clause(2.0)));
-                }
-            }
-        }
+        let result = face_rows(ctx, face, &image, &s, &reference, runs, stamps_trusted, rows, notes);
         image.destroy(ctx);
+        result?;
     }
     Ok(())
+}
+
+/// Orders 2…4 at one face size, projecting the uploaded `image`.
+#[allow(clippy::too_many_arguments)]
+fn face_rows(ctx: &Context, face: u32, image: &Image, s: &SunCone, reference: &Reference, runs: u32, stamps_trusted: bool, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+    for order in 2..=4usize {
+        let mut runner = ShRunner::new(ctx, order, face, Some(*s), true)?;
+        let measured = project_runs(ctx, &mut runner, image, runs);
+        runner.destroy(ctx);
+        let (coeffs, time, copy) = measured?;
+        let c0 = reference.coeffs[0].iter().fold(0.0f64, |m, v| m.max(*v));
+        let coeff_err = coeffs.iter().zip(&reference.coeffs).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
+        let irr_err = reference
+            .dirs
+            .iter()
+            .zip(&reference.irradiance)
+            .flat_map(|(d, r)| { let e = irradiance(&coeffs, *d); (0..3).map(move |ch| (e[ch] - r[ch]).abs()) })
+            .fold(0.0, f64::max)
+            / reference.peak;
+        let value = format!("order {order} × {face}²");
+        let default = order == PRT_ORDER && face == PRT_FACE_SIZE;
+        rows.push(Row { knob: "sh_project_coeffs", value: value.clone(), error: coeff_err, metric: "max |c − c_ref| / c0 vs f64 order 4 at 1024²".into(), time, default });
+        rows.push(Row { knob: "sh_project_irradiance", value, error: irr_err, metric: "max |E − E_ref| / peak E over 256 normals".into(), time, default });
+        if order == 4 {
+            // What the face size alone costs: the f64 projection of the unrounded atlas.
+            let quad = projected(face as usize, s);
+            let quad_err = quad.iter().zip(&reference.coeffs).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
+            notes.push(format!("{face}²: the f64 projection of the same sky (no float16, no fp32) errs by {quad_err:.3e} of c0; the GPU row's {coeff_err:.3e} adds the float16 atlas and the fp32 sums"));
+            let (ms, copy) = (time.gpu_median, copy.gpu_median);
+            let ratio = ms / copy.max(1e-9);
+            notes.push(format!(
+                "sh_project (order 4, {face}²) / copy_reference of the cube's bytes = {ms:.3} ms / {copy:.3} ms = {ratio:.2}× on {} (target ≤ 2×: {}){}",
+                ctx.device_name,
+                crate::bench::target_verdict(ratio <= 2.0, stamps_trusted),
+                if ctx.device_name.contains("llvmpipe") && face <= 64 { "; on llvmpipe a dispatch's fixed cost dominates a cube this small" } else { "" }
+            ));
+            if !stamps_trusted {
+                let params = whiteout_engine::frame_state::FrameParams::default();
+                let held = rendergraph::Access::SampledRead(rendergraph::Stage::Compute);
+                let project = ShProject::new(ctx, order, face)?;
+                let wall = crate::bench_wall::measure(ctx, image, held, params, runs, &|g, atlas| project.add_passes(g, atlas, Some(*s)));
+                project.destroy(ctx);
+                notes.push(format!("sh_project (order 4, {face}²) / copy_reference {}", wall?.clause(2.0)));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `runs` projections of `image`: the last run's coefficients, the projection's time and the
+/// same-run copy's.
+fn project_runs(ctx: &Context, runner: &mut ShRunner, image: &Image, runs: u32) -> Result<(Vec<[f64; 3]>, Timing, Timing)> {
+    crate::bench::require_passes(runner.pass_names(), &|p| p.starts_with("sh_"), "the SH projection's graph")?;
+    crate::bench::require_passes(runner.pass_names(), &|p| p == "copy_reference", "the SH projection's graph")?;
+    let (mut project_ms, mut copy_ms, mut walls, mut last) = (Vec::new(), Vec::new(), Vec::new(), None);
+    for _ in 0..runs.max(1) {
+        let (run, wall) = timed(|| runner.run(ctx, image));
+        let run = run?;
+        walls.push(wall);
+        let names = runner.pass_names();
+        project_ms.push(names.iter().zip(&run.pass_ms).filter(|(p, _)| p.starts_with("sh_")).map(|(_, m)| m).sum::<f64>());
+        copy_ms.push(names.iter().zip(&run.pass_ms).filter(|(p, _)| *p == "copy_reference").map(|(_, m)| *m).sum::<f64>());
+        last = Some(run);
+    }
+    let last = last.context("no projection ran")?;
+    Ok((last.coeffs.iter().map(|c| c.map(|v| v as f64)).collect(), Timing::of(&project_ms, &walls), Timing::of(&copy_ms, &walls)))
 }
 
 /// The `prt` scene with its `[prt]` block changed by `edit`, rendered (`runs` frames at `w`×`h`;

@@ -8,8 +8,9 @@ use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::scene::Scene;
 use whiteout_engine::sh::basis::coefficient_count;
-use whiteout_engine::sh::cube::{atlas_texel, face_direction, projection_lut};
+use whiteout_engine::sh::cube::{atlas_texel, face_direction};
 use whiteout_engine::techniques::prt::sh_project::{sh_project_f64, tree_error_bound};
+use whiteout_engine::techniques::prt::sh_twin::texel_weights;
 
 const FACE: usize = 32;
 const RADIANCE: f64 = 8.0; // exact in float16
@@ -61,7 +62,6 @@ fn hits_card(eye: [f64; 3], d: [f64; 3], c: [f64; 3], h: f64) -> bool {
 /// bound plus the weight (at `scale`) of texels whose hit a hundredth of a texel could change.
 fn capture_twin<T: PartialEq>(hit: impl Fn([f64; 3]) -> T, radiance: impl Fn(&T) -> [f64; 3], scale: f64) -> (Vec<[f64; 3]>, Vec<f64>) {
     let k = coefficient_count(4);
-    let lut = projection_lut(FACE, 4);
     let mut atlas = vec![[0.0; 3]; 6 * FACE * FACE];
     let mut ambiguous = vec![0.0; k];
     for (t, texel) in atlas.iter_mut().enumerate() {
@@ -74,8 +74,8 @@ fn capture_twin<T: PartialEq>(hit: impl Fn([f64; 3]) -> T, radiance: impl Fn(&T)
         let centre = at(0.0, 0.0);
         *texel = radiance(&centre);
         if [(0.01, 0.0), (-0.01, 0.0), (0.0, 0.01), (0.0, -0.01)].iter().any(|&(di, dj)| at(di, dj) != centre) {
-            for c in 0..k {
-                ambiguous[c] += lut[t * k + c].abs() * scale;
+            for (a, w) in ambiguous.iter_mut().zip(texel_weights(4, FACE, t)) {
+                *a += w.abs() * scale;
             }
         }
     }

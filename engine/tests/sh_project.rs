@@ -271,9 +271,20 @@ fn band_limited_environment_is_recovered_by_the_gpu_path() {
     support::finish_clean(ctx);
 }
 
-/// A sky of 0.2 with a 3-texel-wide sun of 20000 (10⁵×) near +Y.
+/// A sky of about 0.2 with a 3-texel-wide sun of 20000 (10⁵×) near +Y. The sky varies along
+/// every axis and the sun sits off the axis, so that no reflection of the cube maps the
+/// environment onto itself: a texel given the wrong direction or solid angle by the GPU's table
+/// or by the twin shows.
 fn sky_with_sun(face: usize) -> Vec<[f64; 3]> {
-    atlas_of(face, |d| if d[1] > 0.9995 { [20000.0, 19000.0, 18000.0] } else { [0.2, 0.25, 0.3 + 0.1 * d[1]] })
+    let s = [0.02f64, 0.9997, 0.015];
+    let r = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+    atlas_of(face, |d| {
+        if (d[0] * s[0] + d[1] * s[1] + d[2] * s[2]) / r > 0.9995 {
+            [20000.0, 19000.0, 18000.0]
+        } else {
+            [0.2 + 0.05 * d[0], 0.25 + 0.04 * d[2], 0.3 + 0.1 * d[1] + 0.03 * d[0] * d[2]]
+        }
+    })
 }
 
 #[test]

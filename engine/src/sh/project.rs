@@ -1,8 +1,8 @@
-//! Projection onto SH in f64: of a function (by exact-solid-angle cube quadrature), of a cube
-//! atlas of texels, and of an equirectangular image resampled to a cube. These are the twins of
-//! the `sh_project` GPU pass and of `whiteout sh --cpu`.
+//! Projection onto SH in f64: of a function (by exact-solid-angle cube quadrature), and of an
+//! equirectangular image resampled to a cube (the step in front of both `whiteout sh` paths).
+//! The twin of the `sh_project` GPU pass is `techniques::prt::sh_twin`.
 use super::basis::{coefficient_count, eval_basis};
-use super::cube::{atlas_texel, projection_lut, texel_direction};
+use super::cube::{atlas_texel, texel_direction};
 use super::ShRgb;
 use crate::lighting::equirect::EquirectImage;
 
@@ -20,21 +20,6 @@ pub fn project_fn(order: usize, n: usize, f: impl Fn([f64; 3]) -> [f64; 3]) -> S
         for (c, y) in eval_basis(order, d).iter().enumerate() {
             for ch in 0..3 {
                 out[c][ch] += omega * y * rgb[ch];
-            }
-        }
-    }
-    out
-}
-
-/// The projection of a 6n × n atlas (row-major RGB) with the f64 lookup table.
-pub fn project_atlas(order: usize, n: usize, texels: &[[f64; 3]]) -> ShRgb {
-    let k = coefficient_count(order);
-    let lut = projection_lut(n, order);
-    let mut out = vec![[0.0; 3]; k];
-    for (t, rgb) in texels.iter().enumerate() {
-        for c in 0..k {
-            for ch in 0..3 {
-                out[c][ch] += lut[t * k + c] * rgb[ch];
             }
         }
     }

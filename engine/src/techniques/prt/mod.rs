@@ -5,6 +5,7 @@ pub mod bake;
 pub mod cube_capture;
 pub mod run;
 pub mod sh_project;
+pub mod sh_twin;
 pub mod transfer;
 pub mod passes;
 pub use passes::{PrtOutputs, PrtPasses};

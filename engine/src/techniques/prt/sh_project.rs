@@ -3,16 +3,16 @@
 //! and tree-sums each workgroup's 256 products; levels ≥ 1 (`sh_reduce_k`) tree-sum the
 //! partial sums 256 at a time until one is left, and the last adds the sun as a zonal cone.
 //!
-//! The f64 twin is [`sh_project_f64`]: the same atlas projected with the f64 table, plus the
-//! same cone in f64. [`tree_error_bound`] is what the GPU's fp32 may differ by.
+//! The f64 twin is [`sh_project_f64`] (`sh_twin`): the same atlas projected with a solid angle,
+//! texel directions and harmonics of its own, not this table, plus the same cone in f64.
+//! [`tree_error_bound`] is what the GPU's fp32 may differ by.
 use crate::frame_state::FrameGraph;
 use crate::context::{Context, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::memory::Buffer;
 use crate::sh::basis::coefficient_count;
 use crate::sh::cube::projection_lut;
-use crate::sh::light::cone_light;
-use crate::sh::{ShRgb, MAX_ORDER};
+use crate::sh::MAX_ORDER;
 use ash::vk;
 use rendergraph::executor::{Binding, Pipeline};
 use rendergraph::{Access, BufferDesc, BufferHandle, ImageDesc, ImageHandle, PassKind, Stage};
@@ -182,43 +182,7 @@ fn reduce_push(sun: Option<SunCone>, count: u32, coeffs: u32) -> ReducePush {
     ReducePush { sun_dir: dir, sun_radiance: radiance, count, coeffs }
 }
 
-/// The f64 twin: the atlas (as the GPU stores it) projected with the f64 table, plus the sun.
-pub fn sh_project_f64(order: usize, face: usize, atlas: &[[f64; 3]], sun: Option<&SunCone>) -> ShRgb {
-    let mut c = crate::sh::project::project_atlas(order, face, atlas);
-    if let Some(s) = sun {
-        for (ci, si) in c.iter_mut().zip(cone_light(order, s.direction, s.half_angle, s.radiance)) {
-            for ch in 0..3 {
-                ci[ch] += si[ch];
-            }
-        }
-    }
-    c
-}
-
-/// What the GPU's coefficients may differ from [`sh_project_f64`] of the float16-stored atlas
-/// by, per coefficient and channel: the f32 table (one rounding, u = 2⁻²⁴), each f32 product
-/// (u), and a tree of depth ⌈log2 n⌉ over the products (γ ≈ depth·u; Higham, *Accuracy and
-/// Stability*, §4.2), all relative to Σ|L·w|. Plus the sun cone's f32 evaluation: a few ulps
-/// of 2π·∫P_l·Y (≤ 16 operations), relative to its own magnitude.
-pub fn tree_error_bound(order: usize, face: usize, atlas: &[[f64; 3]], sun: Option<&SunCone>) -> ShRgb {
-    let k = coefficient_count(order);
-    let lut = projection_lut(face, order);
-    let depth = ((6 * face * face) as f64).log2().ceil() + 1.0;
-    let u = f32::EPSILON as f64 / 2.0;
-    let mut abs = vec![[0.0; 3]; k];
-    for (t, rgb) in atlas.iter().enumerate() {
-        for c in 0..k {
-            for ch in 0..3 {
-                abs[c][ch] += (lut[t * k + c] * rgb[ch]).abs();
-            }
-        }
-    }
-    let sun_terms = sun.map(|s| cone_light(order, s.direction, s.half_angle, s.radiance)).unwrap_or_else(|| vec![[0.0; 3]; k]);
-    abs.iter()
-        .zip(&sun_terms)
-        .map(|(a, s)| std::array::from_fn(|ch| (depth + 2.0) * u * (a[ch] + s[ch].abs()) + 16.0 * u * s[ch].abs() * 2.0))
-        .collect()
-}
+pub use super::sh_twin::{sh_project_f64, tree_error_bound};
 
 #[cfg(test)]
 mod tests {
