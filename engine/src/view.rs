@@ -1,5 +1,5 @@
 //! What a frame is seen through: the shot's camera (moved by its script), the lights and the
-//! `Frame` uniform block. Computed once per frame (`frame::FrameState`) and read by every
+//! `Frame` uniform block. Computed once per frame (`frame_state::FrameState`) and read by every
 //! technique, so no technique depends on another having prepared it first.
 #![deny(unsafe_code)]
 use crate::camera::{look_at_rh, perspective_vk};

@@ -3,12 +3,12 @@
 //! its own view vector (specular varies across the frame). Under validation. Each channel is
 //! held to a tolerance derived for its pixel (see the test).
 mod support;
-use glam::{DVec3, DVec4};
+use glam::DVec3;
 use std::path::Path;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::scene::Scene;
-use whiteout_engine::techniques::forward::{brdf_cos_f64, view_proj};
+use whiteout_engine::techniques::forward::brdf_cos_f64;
 
 const ALBEDO: [f64; 3] = [0.6, 0.5, 0.4];
 const ROUGHNESS: f64 = 0.35;
@@ -183,7 +183,6 @@ color = [{}, {}, {}]
     let req = CaptureRequest::new(scene.clone(), w, h);
     let (frame, _) = render_frames(&ctx, &req).unwrap();
     let cam = &scene.cameras[0];
-    let inv = view_proj(cam, w as f32 / h as f32).as_dmat4().inverse();
     let eye = DVec3::from(cam.position.map(f64::from));
     let l = DVec3::from(scene.lights[0].direction.unwrap().map(f64::from));
     // The GPU's pixel (i, j) against the twin at the plane point seen through its centre. What
@@ -210,13 +209,8 @@ color = [{}, {}, {}]
         for i in 0..w {
             // The plane point seen through (i + 0.5 + di, j + 0.5 + dj), if it is in view.
             let seen = |di: f64, dj: f64| {
-                let at = |z: f64| {
-                    let p = inv * DVec4::new((i as f64 + 0.5 + di) / w as f64 * 2.0 - 1.0, (j as f64 + 0.5 + dj) / h as f64 * 2.0 - 1.0, z, 1.0);
-                    p.truncate() / p.w
-                };
-                let (near, far) = (at(0.0), at(1.0));
-                let d = far - near;
-                (d.y < -1e-6).then(|| near + d * (-near.y / d.y))
+                let d = support::camera_ray(cam.position, cam.target, cam.fov_deg, (w, h), (i as f64 + 0.5 + di, j as f64 + 0.5 + dj));
+                (d.y < -1e-9).then(|| eye + d * (-eye.y / d.y))
             };
             let Some(p) = seen(0.0, 0.0) else {
                 continue; // above the horizon: background

@@ -91,7 +91,7 @@ fn frames_after_warm_up_allocate_nothing() {
 }
 
 /// Heap allocations per frame after warm-up, for every built-in scene at 160×90 (capture
-/// target): printed as a table (README "Host allocations per frame"), and zero everywhere.
+/// target): printed as a table (README "Two frames in flight, and what a frame allocates"), and zero everywhere.
 #[test]
 fn every_built_in_scene_allocates_nothing_per_frame_after_warm_up() {
     let _turn = TURN.lock().unwrap_or_else(|p| p.into_inner());

@@ -1,13 +1,11 @@
 //! The `sky` pass against its f64 CPU twin (`SkyPass::radiance_f64`): every pixel of a frame
 //! showing only the sky, under validation.
 mod support;
-use glam::{DVec3, DVec4};
 use std::path::Path;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::renderer::SceneObjects;
 use whiteout_engine::scene::Scene;
-use whiteout_engine::techniques::forward::view_proj;
 
 #[test]
 fn sky_pixels_match_the_f64_twin() {
@@ -30,7 +28,11 @@ fov_deg = 70.0
     let (frame, _) = render_frames(&ctx, &req).unwrap();
     let objects = SceneObjects::new(&ctx, &scene).unwrap();
     let sky = objects.technique::<whiteout_engine::techniques::sky::SkyPass>().unwrap();
-    let inv = view_proj(&scene.cameras[0], w as f32 / h as f32).as_dmat4().inverse();
+    // Each pixel's direction from the camera's own definition in f64 (`support::camera_ray`),
+    // not from the matrix the GPU is given: the host builds that matrix in f32 (look-at and
+    // projection, each entry within ~8 u of its f64 value), which turns a direction by well
+    // under 1e-6 rad, below a thousandth of the atan/acos allowance below (~7.7e-4 rad).
+    let cam = &scene.cameras[0];
     // Bilinear weights are quantised to subTexelPrecisionBits. Vulkan allows atan and acos an
     // error of 4096 ulp (spec, "Precision of SPIR-V instructions"): at most 4096 · ulp_f32(π)
     // radians, which moves the sample by that much of the map's 2π (u) or π (v) span.
@@ -40,11 +42,7 @@ fov_deg = 70.0
     let mut worst = 0.0f64;
     for j in 0..h {
         for i in 0..w {
-            let ndc = |z: f64| {
-                let p = inv * DVec4::new((i as f64 + 0.5) / w as f64 * 2.0 - 1.0, (j as f64 + 0.5) / h as f64 * 2.0 - 1.0, z, 1.0);
-                p.truncate() / p.w
-            };
-            let dir: DVec3 = ndc(1.0) - ndc(0.0);
+            let dir = support::camera_ray(cam.position, cam.target, cam.fov_deg, (w, h), (i as f64 + 0.5, j as f64 + 0.5));
             let (want, spread) = sky.radiance_f64(dir);
             let got = &frame.hdr[((j * w + i) * 4) as usize..][..3];
             for c in 0..3 {

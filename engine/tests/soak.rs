@@ -86,7 +86,7 @@ fn soak(frames: u32) -> Samples {
 /// wherever the swing happened to be, and an 8 KiB-a-frame leak could hide under it. Kept by
 /// the allocator, the resident size is the high-water mark, which only a leak (or a frame
 /// bigger than any before it) raises: measured 307.8 → 309.2 → 309.5 MB at frames 100, 550
-/// and 1000.
+/// and 1000 in one run, 308.1 → 309.3 → 309.8 MB in another (README "Soak").
 const TUNABLES: &str = "glibc.malloc.arena_max=1:glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=4294967295";
 
 /// Flat resident memory after warm-up: the second half grows no more than one page per frame

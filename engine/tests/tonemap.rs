@@ -143,7 +143,10 @@ fn the_histogram_counts_every_pixel_of_an_8k_frame_in_one_bin() {
     let tone = tonemap(&ctx, layout, vec![shot(ToneOperator::Ward)]);
     let (w, h) = (7680u32, 4320u32);
     let px = vec![[1.0f32, 1.0, 1.0, 1.0]; (w * h) as usize];
-    let expect_bin = layout.bin_of_f64([1.0; 3], &layout.edges());
+    // 1.0 lies on an edge (2^0): the twin calls it near, but the f32 weights sum to exactly 1.0
+    // in either association, so the GPU's luminance is exactly 1.0 and `≥` puts it in the
+    // upper bin, as the twin's f64 luminance (also exactly 1.0) does.
+    let expect_bin = layout.bin_of_f64([1.0; 3]);
     for path in [HistogramPath::Scatter, HistogramPath::Compute] {
         let run = run_once(&ctx, &tone, w, h, F16, &px, RunnerOptions { path: Some(path), ..Default::default() });
         assert_eq!(run.counts[expect_bin], (w * h) as u64, "{path:?}");

@@ -74,7 +74,8 @@ pub fn textured_parts(scene: &GltfScene) -> Result<Vec<TexturedPart>> {
         let normal_matrix = linear.inverse().transpose();
         let flip = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
         for p in &scene.meshes[mesh].primitives {
-            let (vertices, indices) = object_space(p);
+            let normal_uv = p.material.and_then(|m| scene.materials[m].normal_texture).map(|t| t.uv_set);
+            let (vertices, indices) = object_space(p, normal_uv);
             let part = match parts.iter_mut().position(|q| q.material == p.material) {
                 Some(k) => &mut parts[k],
                 None => {
@@ -119,26 +120,40 @@ fn check_uv_sets(m: &Material, k: usize) -> Result<()> {
     }
 }
 
-/// A primitive's vertices in object space with tangents: the file's, or MikkTSpace's (then
-/// the triangles are unwelded, one vertex per corner, as the algorithm's output is per corner).
-fn object_space(p: &crate::assets::Primitive) -> (Vec<TexturedVertex>, Vec<u32>) {
+/// A primitive's vertices in object space with tangents: the file's, or MikkTSpace's on the UV
+/// set of the normal texture (`normal_uv`; glTF 2.0 §3.7.2.1: tangents come from the texture
+/// coordinates "associated with the normal texture"), the triangles then unwelded, one vertex
+/// per corner, as the algorithm's output is per corner. Without a normal texture (or without
+/// its UV set) no tangent is read (the normal scale is 0), so the vertices stay welded.
+fn object_space(p: &crate::assets::Primitive, normal_uv: Option<u32>) -> (Vec<TexturedVertex>, Vec<u32>) {
     let uv = |k: usize| p.uv0.as_ref().map_or([0.0; 2], |u| u[k]);
     let uv1 = |k: usize| p.uv1.as_ref().map_or([0.0; 2], |u| u[k]);
     let vertex = |k: usize, tangent: [f32; 4]| TexturedVertex { position: p.positions[k], normal: p.normals[k], tangent, uv0: uv(k), uv1: uv1(k) };
     if let Some(t) = &p.tangents {
         return ((0..p.positions.len()).map(|k| vertex(k, t[k])).collect(), p.indices.clone());
     }
-    let mut corners = Corners { p, tangents: vec![[1.0, 0.0, 0.0, 1.0]; p.indices.len()] };
-    if p.uv0.is_some() {
-        mikktspace::generate_tangents(&mut corners);
-    }
+    let uvs = match normal_uv {
+        Some(0) => p.uv0.as_deref(),
+        Some(1) => p.uv1.as_deref(),
+        _ => None,
+    };
+    let Some(uvs) = uvs else {
+        return ((0..p.positions.len()).map(|k| vertex(k, UNUSED_TANGENT)).collect(), p.indices.clone());
+    };
+    let mut corners = Corners { p, uvs, tangents: vec![UNUSED_TANGENT; p.indices.len()] };
+    mikktspace::generate_tangents(&mut corners);
     let vertices = p.indices.iter().enumerate().map(|(c, &i)| vertex(i as usize, corners.tangents[c])).collect();
     (vertices, (0..p.indices.len() as u32).collect())
 }
 
-/// A primitive's triangles as `mikktspace` reads them, collecting per-corner tangents.
+/// The tangent of vertices whose material has no normal texture (never read: scale 0).
+const UNUSED_TANGENT: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
+
+/// A primitive's triangles as `mikktspace` reads them, on UV set `uvs`, collecting per-corner
+/// tangents.
 struct Corners<'a> {
     p: &'a crate::assets::Primitive,
+    uvs: &'a [[f32; 2]],
     tangents: Vec<[f32; 4]>,
 }
 
@@ -156,7 +171,7 @@ impl mikktspace::Geometry for Corners<'_> {
         self.p.normals[self.p.indices[3 * face + vert] as usize]
     }
     fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        self.p.uv0.as_ref().map_or([0.0; 2], |u| u[self.p.indices[3 * face + vert] as usize])
+        self.uvs[self.p.indices[3 * face + vert] as usize]
     }
     fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
         self.tangents[3 * face + vert] = tangent;
@@ -409,4 +424,54 @@ pub fn sampler(ctx: &Context, s: &SamplerDesc, levels: u32, f: TextureFiltering)
         .mip_lod_bias(f.lod_bias.clamp(-ctx.properties.limits.max_sampler_lod_bias, ctx.properties.limits.max_sampler_lod_bias))
         .max_lod(max_lod);
     ctx.sampler_from(&info)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assets::{NormalSource, Primitive};
+
+    /// A unit quad in z = 0 facing +z whose TEXCOORD_0 runs along y and TEXCOORD_1 along x.
+    fn quad() -> Primitive {
+        let positions = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+        Primitive {
+            uv0: Some(positions.iter().map(|p| [p[1], p[0]]).collect()),
+            uv1: Some(positions.iter().map(|p| [p[0], p[1]]).collect()),
+            normals: vec![[0.0, 0.0, 1.0]; 4],
+            normal_source: NormalSource::File,
+            tangents: None,
+            joints: None,
+            weights: None,
+            indices: vec![0, 1, 2, 0, 2, 3],
+            indices_generated: false,
+            material: None,
+            morph_targets: Vec::new(),
+            bounds: ([0.0; 3], [1.0, 1.0, 0.0]),
+            positions,
+        }
+    }
+
+    fn tangents_along(normal_uv: u32, axis: [f32; 3]) {
+        let (vertices, indices) = object_space(&quad(), Some(normal_uv));
+        assert_eq!((vertices.len(), indices.len()), (6, 6), "MikkTSpace's output is per corner");
+        for v in &vertices {
+            let t = v.tangent;
+            let along = t[0] * axis[0] + t[1] * axis[1] + t[2] * axis[2];
+            assert!((along - 1.0).abs() < 1e-5, "TEXCOORD_{normal_uv}: tangent {t:?}, expected {axis:?}");
+        }
+    }
+
+    #[test]
+    fn tangents_follow_the_normal_texture_s_uv_set() {
+        tangents_along(0, [0.0, 1.0, 0.0]);
+        tangents_along(1, [1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn without_a_normal_texture_the_vertices_stay_welded() {
+        let (vertices, indices) = object_space(&quad(), None);
+        assert_eq!((vertices.len(), indices), (4, quad().indices));
+        let (vertices, _) = object_space(&Primitive { uv1: None, ..quad() }, Some(1));
+        assert_eq!(vertices.len(), 4, "a normal texture on a UV set the primitive lacks has no tangent frame to compute");
+    }
 }

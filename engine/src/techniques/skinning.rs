@@ -10,9 +10,9 @@ use crate::seam::{self, Blackboard, Shared, Technique};
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferDesc, BufferHandle, PassKind, Stage};
 
-/// The f64 CPU twin of this pass (linear-blend skinning of one primitive), which the tests
-/// compare it with. It lives with the glTF loader, which also uses it.
-pub use crate::assets::skin_positions_f64;
+// The pass's f64 twin is the tests' own node-tree evaluation (`engine/tests/support/gltf_tree.rs`:
+// the raw accessors, its own keyframe sampler and joint matrices), not the loader's
+// `assets::skin_positions_f64`, which builds on the same joint matrices this pass uploads.
 
 /// Bytes of one skinned output vertex: the forward pass's `Vertex` (light-map UVs zero).
 pub const SKINNED_STRIDE: u64 = crate::mesh::VERTEX_STRIDE as u64;

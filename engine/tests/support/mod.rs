@@ -108,3 +108,18 @@ pub fn setup_error(ctx: &Context, scene: &whiteout_engine::scene::Scene, why: &s
         Err(e) => e.to_string(),
     }
 }
+
+/// The ray through framebuffer position (x, y) (pixels, top-left origin) of a `w`×`h` view from a
+/// camera at `eye` looking at `target` with vertical field of view `fov_deg`: written from the
+/// conventions (right-handed, world +y up, the top row up on screen), in f64, without the
+/// engine's view or projection matrices. Unit direction.
+pub fn camera_ray(eye: [f32; 3], target: [f32; 3], fov_deg: f32, (w, h): (u32, u32), (x, y): (f64, f64)) -> glam::DVec3 {
+    use glam::DVec3;
+    let (eye, target) = (DVec3::from(eye.map(f64::from)), DVec3::from(target.map(f64::from)));
+    let forward = (target - eye).normalize();
+    let right = forward.cross(DVec3::Y).normalize();
+    let up = right.cross(forward);
+    let tan = (0.5 * f64::from(fov_deg)).to_radians().tan();
+    let (sx, sy) = (x / w as f64 * 2.0 - 1.0, 1.0 - y / h as f64 * 2.0);
+    (forward + right * (sx * tan * w as f64 / h as f64) + up * (sy * tan)).normalize()
+}

@@ -8,7 +8,7 @@
 //!
 //! The bind-pose adjacency (per vertex, its triangles, ascending) is built here once, for the
 //! compute path. The f64 twin [`accumulate_f64`] scatters over the triangles instead and
-//! computes the bind areas itself.
+//! computes every area, and the threshold, its own way (Heron, not the cross product).
 #![deny(unsafe_code)]
 
 /// Texels per row of the accumulation image.
@@ -74,18 +74,21 @@ pub fn adjacency(vertices: usize, indices: &[u32]) -> (Vec<u32>, Vec<u32>) {
     (offsets, triangles)
 }
 
-/// The f64 twin: per vertex (Σ r, count) over its non-degenerate triangles (bind areas
-/// computed here in f64 against the same threshold), deformed areas in f64 from `deformed`.
+/// The f64 twin: per vertex (Σ r, count) over its non-degenerate triangles, deformed areas
+/// from `deformed`. It shares none of the pass's CPU side ([`inverse_bind_areas`]): areas by
+/// Kahan's stable form of Heron's formula from the three side lengths (not the cross product),
+/// and the degeneracy threshold from its own bounding box (same definition: 1e-9 of the squared
+/// diagonal).
 pub fn accumulate_f64(bind: &[[f32; 3]], deformed: &[[f32; 3]], indices: &[u32]) -> Vec<(f64, u32)> {
-    let eps = degenerate_area(bind);
+    let eps = 1e-9 * squared_diagonal_f64(bind);
     let mut out = vec![(0.0, 0u32); bind.len()];
     for tri in indices.chunks_exact(3) {
         let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| i as usize);
-        let ab = area(bind[a], bind[b], bind[c]);
+        let ab = heron_area_f64(bind[a], bind[b], bind[c]);
         if !(ab >= eps && ab > 0.0) {
             continue;
         }
-        let r = area(deformed[a], deformed[b], deformed[c]) / ab;
+        let r = heron_area_f64(deformed[a], deformed[b], deformed[c]) / ab;
         if !r.is_finite() {
             continue;
         }
@@ -100,6 +103,33 @@ pub fn accumulate_f64(bind: &[[f32; 3]], deformed: &[[f32; 3]], indices: &[u32])
         }
     }
     out
+}
+
+/// |max − min|² summed over the axes of `positions`, in f64.
+fn squared_diagonal_f64(positions: &[[f32; 3]]) -> f64 {
+    (0..3)
+        .map(|axis| {
+            let values = positions.iter().map(|p| p[axis] as f64);
+            let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            if hi >= lo { (hi - lo).powi(2) } else { 0.0 }
+        })
+        .sum()
+}
+
+/// A triangle's area from its side lengths a ≥ b ≥ c, as Kahan ("Miscalculating Area and
+/// Angles of a Needle-like Triangle", 2014) orders Heron's formula so that slivers keep their
+/// accuracy: ¼·√((a + (b + c))(c − (a − b))(c + (a − b))(a + (b − c))). A non-finite side
+/// gives NaN (so the ratio is skipped, as the pass skips a non-finite one).
+fn heron_area_f64(p: [f32; 3], q: [f32; 3], r: [f32; 3]) -> f64 {
+    let side = |u: [f32; 3], v: [f32; 3]| (0..3).map(|k| (u[k] as f64 - v[k] as f64).powi(2)).sum::<f64>().sqrt();
+    let mut s = [side(p, q), side(q, r), side(r, p)];
+    if s.iter().any(|x| !x.is_finite()) {
+        return f64::NAN;
+    }
+    s.sort_by(|x, y| y.total_cmp(x));
+    let [a, b, c] = s;
+    let product = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
+    0.25 * product.max(0.0).sqrt()
 }
 
 /// The wrinkle weight of an accumulated (Σ r, count): where the cloth shrank (mean ratio below

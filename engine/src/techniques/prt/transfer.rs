@@ -281,10 +281,22 @@ pub fn world_transfer_f64(order: usize, baked: &[f32], visibility: [f32; 4], ble
     let r = mul(&instance, &skin);
     let t: Vec<f64> = baked.iter().map(|&v| v as f64).collect();
     let rot = sh_rotation(order, r);
-    let w = window.factors(order);
-    let t = rot.apply(&t).iter().enumerate().map(|(i, v)| v * w[crate::sh::basis::band_of(i)]).collect();
+    let t = rot.apply(&t).iter().enumerate().map(|(i, v)| v * window_f64(window, (i as f64).sqrt() as usize, order)).collect();
     let v = sh_rotation(2, r).apply(&visibility.map(|x| x as f64));
     (t, [v[0], v[1], v[2], v[3]])
+}
+
+/// The twin's ringing window for band l of `order` bands, from the published forms rather than
+/// `RingingWindow::factors` (what the GPU's push constant holds): Hann as cos²(πl/2w) (=
+/// ½(1 + cos(πl/w)), Sloan, "Stupid SH Tricks"), Lanczos σ as the normalised sinc of l/w.
+fn window_f64(window: RingingWindow, l: usize, order: usize) -> f64 {
+    let x = l as f64 / order as f64;
+    match window {
+        RingingWindow::None => 1.0,
+        RingingWindow::Hann => (std::f64::consts::FRAC_PI_2 * x).cos().powi(2),
+        RingingWindow::Lanczos if l == 0 => 1.0,
+        RingingWindow::Lanczos => (std::f64::consts::PI * x).sin() / (std::f64::consts::PI * x),
+    }
 }
 
 /// The f64 twin of the shaders' dot product: exit radiance for albedo 1, clamped at 0.

@@ -10,8 +10,12 @@
 //!   portable path: R32_SFLOAT blending is not mandatory in Vulkan). It is also the fallback
 //!   where the device cannot blend R32_SFLOAT.
 //!
-//! Both bin through `glsl/include/histogram.glsl` against the same f32 edge table, so they
-//! agree exactly; the f64 twin agrees except for pixels within a few f32 ulps of an edge.
+//! Both bin through `glsl/include/histogram.glsl` against the same f32 edge table
+//! (`BinLayout::edges`), so they agree exactly. The f64 twin (`histogram_f64`,
+//! `BinLayout::bin_of_f64`) never sees that table: it bins from the layout's parameters alone,
+//! log2 of the f64 luminance against log2_min + k·w, and agrees with the GPU except for pixels
+//! within `near_edge_bound` of an f64 edge 2^(log2_min + k·w) (the GPU's f32 luminance error
+//! plus the f32 rounding of the uploaded edge), which it counts in `CpuHistogram::near_edge`.
 use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
@@ -29,8 +33,40 @@ pub const COUNTER_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
 /// How many f32 ulps the GPU's luminance may differ from the f64 one: the three products
 /// round (½ ulp each, at most ½ ulp of the result since all terms are ≥ 0), the two sums round
 /// (½ ulp each), and the f32 weights differ from the decimal ones by < ½ ulp: under 2 ulps;
-/// 3 leaves room for a fused multiply-add ordering.
+/// 3 leaves room for a fused multiply-add ordering. With signed channels the same sum holds
+/// with ulps of Σ w_i·|c_i| (the scale every rounding is bounded by) instead of the result.
 pub const EDGE_ULPS: f64 = 3.0;
+
+/// `histogram_bad`'s threshold in histogram.glsl: a channel is bad unless |c| < it. The
+/// shader's literal `3.0e38` is an f32, so the twin compares against that f32 value.
+const BAD_CHANNEL: f64 = 3.0e38_f32 as f64;
+
+/// A bound on the twin's own f64 error, relative to the luminance scale and to the edge:
+/// the edge's exponent log2_min + (log2_max − log2_min)·j/bins takes three relative roundings
+/// of a value ≤ 240 and one sum ≤ 120 in magnitude (< 9e-14 stops), which exp2 turns into
+/// < 7e-14 relative, plus an ulp of its own; the luminance rounds six times (< 7e-16 of
+/// Σ w_i·|c_i|). 1e-13 covers both. `bin_of_f64`'s floor of log2 (an ulp of |log2| ≤ 128 on
+/// top) can only disagree with these edges within < 2e-13 stops of one, far inside the bound.
+const TWIN_F64_REL: f64 = 1e-13;
+
+/// How far (absolute) a pixel's f64 luminance must lie from the f64 edge `edge` for the GPU
+/// to be sure to bin it on the same side; `scale` is Σ w_i·|c_i| (the luminance itself when no
+/// channel is negative). With ε = `f32::EPSILON` (an f32 ulp of x is at most ε·|x|):
+///
+/// - the GPU's f32 luminance is within `EDGE_ULPS`·ε·scale of the exact one (`EDGE_ULPS`);
+/// - the edge it compares against is 2^(log2_min + j·w) rounded to f32 on upload: within
+///   ½ ulp, ≤ ½·ε·edge, of the exact edge;
+/// - Vulkan lets the GPU flush denormals: each of the three products and two sums then loses
+///   less than `f32::MIN_POSITIVE` (absolute; only matters for layouts near 2^−120);
+/// - the twin's own f64 rounding, `TWIN_F64_REL`·(scale + edge).
+///
+/// (GPU luminance − GPU edge) and (exact luminance − exact edge) differ by at most the sum, so
+/// when |lum − edge| exceeds it both compare the same way, and the GPU's `≥` / `<` (and the
+/// underflow `>`) decide as the twin's do.
+pub fn near_edge_bound(scale: f64, edge: f64) -> f64 {
+    let eps = f32::EPSILON as f64;
+    EDGE_ULPS * eps * scale + 0.5 * eps * edge + 5.0 * f32::MIN_POSITIVE as f64 + TWIN_F64_REL * (scale + edge)
+}
 
 impl BinLayout {
     /// Stops per bin.
@@ -38,7 +74,8 @@ impl BinLayout {
         (self.log2_max as f64 - self.log2_min as f64) / self.bins as f64
     }
 
-    /// `bins + 1` thresholds: edge j = 2^(log2_min + j·w), computed in f64 and rounded to f32.
+    /// The GPU's edge table, uploaded as it is: `bins + 1` thresholds, edge j =
+    /// 2^(log2_min + j·w), computed in f64 and rounded to f32. The f64 twin does not use it.
     pub fn edges(&self) -> Vec<f32> {
         let w = self.width();
         (0..=self.bins).map(|j| (self.log2_min as f64 + j as f64 * w).exp2() as f32).collect()
@@ -49,19 +86,57 @@ impl BinLayout {
         self.log2_min as f64 + (k as f64 - 0.5) * self.width()
     }
 
-    /// The bin of an RGB pixel, computing luminance in f64 and comparing against `edges`.
-    pub fn bin_of_f64(&self, rgb: [f64; 3], edges: &[f32]) -> usize {
-        if rgb.iter().any(|c| !c.is_finite() || c.abs() >= 3.0e38) {
+    /// The twin's edge j in f64 from the layout's parameters, never rounded to f32:
+    /// 2^(log2_min + j·(log2_max − log2_min)/bins).
+    pub fn edge_f64(&self, j: u32) -> f64 {
+        let (lo, hi) = (self.log2_min as f64, self.log2_max as f64);
+        (lo + (hi - lo) * j as f64 / self.bins as f64).exp2()
+    }
+
+    /// The bin of an RGB pixel, in f64 from the layout alone (the f64 twin of
+    /// `histogram_bin` in histogram.glsl): bin 0 if a channel is non-finite or |c| ≥ 3e38
+    /// (the shader's f32 literal) or the luminance is ≤ 2^log2_min; else regular bin
+    /// k = ⌊(log2 lum − log2_min)·bins/(log2_max − log2_min)⌋ + 1, so that bin k covers
+    /// [edge k−1, edge k), clamped to 1..=bins (everything above 2^log2_max goes to the last).
+    pub fn bin_of_f64(&self, rgb: [f64; 3]) -> usize {
+        if bad_f64(rgb) {
             return 0;
         }
         let lum = luminance_f64(rgb);
-        if lum <= edges[0] as f64 {
+        if !(lum > self.edge_f64(0)) {
             return 0;
         }
-        // First edge above lum: bins k has edge[k-1] ≤ lum < edge[k].
-        let k = edges.partition_point(|&e| e as f64 <= lum);
-        k.min(self.bins as usize)
+        let (lo, hi) = (self.log2_min as f64, self.log2_max as f64);
+        let t = (lum.log2() - lo) * self.bins as f64 / (hi - lo);
+        (t.floor() as i64 + 1).clamp(1, self.bins as i64) as usize
     }
+
+    /// Whether the GPU may put `rgb` (twin bin `k`, from `bin_of_f64`) in bin k ± 1: its f64
+    /// luminance lies within `near_edge_bound` of an edge the GPU compares it against. Those
+    /// are edge 0 for underflow that is not bad (the GPU's `lum > edge 0`), edges k − 1 and k
+    /// for a regular bin, and only edge bins − 1 for the last bin (the GPU never compares
+    /// against edge `bins`: the overflow clamp). Bad pixels are underflow on both sides.
+    pub fn near_edge_f64(&self, rgb: [f64; 3], k: usize) -> bool {
+        if bad_f64(rgb) {
+            return false;
+        }
+        let lum = luminance_f64(rgb);
+        let scale = 0.2126 * rgb[0].abs() + 0.7152 * rgb[1].abs() + 0.0722 * rgb[2].abs();
+        let near = |j: usize| {
+            let e = self.edge_f64(j as u32);
+            (lum - e).abs() <= near_edge_bound(scale, e)
+        };
+        match k {
+            0 => near(0),
+            k if k == self.bins as usize => near(k - 1),
+            k => near(k - 1) || near(k),
+        }
+    }
+}
+
+/// A channel `histogram_bad` sends to underflow: non-finite or |c| ≥ the shader's 3e38.
+fn bad_f64(rgb: [f64; 3]) -> bool {
+    rgb.iter().any(|c| !(c.abs() < BAD_CHANNEL))
 }
 
 /// Rec. 709 luminance (conventions.md), in f64.
@@ -74,26 +149,21 @@ pub fn luminance_f64(c: [f64; 3]) -> f64 {
 #[derive(Clone, Debug, PartialEq)]
 pub struct CpuHistogram {
     pub counts: Vec<u64>,
-    /// `near_edge[k]`: pixels counted in bin k that the GPU may count in bin k ± 1.
+    /// `near_edge[k]`: pixels counted in bin k that the GPU may count in bin k ± 1
+    /// (`BinLayout::near_edge_f64`).
     pub near_edge: Vec<u64>,
 }
 
-/// The f64 CPU twin of both GPU passes, over RGB pixels.
+/// The f64 CPU twin of both GPU passes, over RGB pixels: bins from the layout alone
+/// (`BinLayout::bin_of_f64`), never from the GPU's f32 edge table.
 pub fn histogram_f64(layout: &BinLayout, pixels: impl Iterator<Item = [f64; 3]>) -> CpuHistogram {
-    let edges = layout.edges();
     let n = layout.bins as usize + 1;
     let mut h = CpuHistogram { counts: vec![0; n], near_edge: vec![0; n] };
     for rgb in pixels {
-        let k = layout.bin_of_f64(rgb, &edges);
+        let k = layout.bin_of_f64(rgb);
         h.counts[k] += 1;
-        if k > 0 || rgb.iter().all(|c| c.is_finite()) {
-            let lum = luminance_f64(rgb);
-            let near = |e: f32| (lum - e as f64).abs() <= EDGE_ULPS * f32::EPSILON as f64 * (e as f64);
-            let lo = k.saturating_sub(1).min(edges.len() - 1);
-            let hi = k.min(edges.len() - 1);
-            if near(edges[lo]) || near(edges[hi]) {
-                h.near_edge[k] += 1;
-            }
+        if layout.near_edge_f64(rgb, k) {
+            h.near_edge[k] += 1;
         }
     }
     h
@@ -178,8 +248,7 @@ impl Histogram {
             path
         };
         let (c, v) = (vk::ShaderStageFlags::COMPUTE, vk::ShaderStageFlags::VERTEX);
-        let (sampled, storage, image) =
-            (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::DescriptorType::STORAGE_BUFFER, vk::DescriptorType::STORAGE_IMAGE);
+        let (sampled, storage) = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::DescriptorType::STORAGE_BUFFER);
         let scatter = if path == HistogramPath::Scatter {
             let additive = crate::context::additive_blend(vk::ColorComponentFlags::R);
             let slots = [slot(0, sampled, v), slot(1, storage, v)];
@@ -201,7 +270,7 @@ impl Histogram {
         let reduce = ctx.compute_pipeline(
             "tonemap.histogram_reduce",
             whiteout_spirv::get("tonemap/histogram_reduce.comp")?,
-            &[slot(0, image, c), slot(1, storage, c)],
+            &[slot(0, sampled, c), slot(1, storage, c)],
             std::mem::size_of::<ReducePush>() as u32,
         )?;
         let compute = ctx.compute_pipeline(
@@ -264,14 +333,16 @@ impl Histogram {
             ctx.draw(width * height, 1);
         });
         let mut counts = g.create_buffer("histogram_counts", self.counts_desc());
-        let (reduce, target_id, counts_id) = (self.reduce, target.id(), counts.id());
+        let (reduce, target_id, counts_id, sampler) = (self.reduce, target.id(), counts.id(), self.sampler);
         let push = ReducePush { bins: l.bins, rows };
         let mut pass = g.add_pass("histogram_reduce", PassKind::Compute);
-        pass.read_image(&target, Access::StorageRead(Stage::Compute));
+        // Sampled, not a storage image: a render target with storage usage is slow on AMD
+        // (best practices' DontUseStorageRenderTargets), and texelFetch reads it exactly.
+        pass.read_image(&target, Access::SampledRead(Stage::Compute));
         pass.write_buffer(&mut counts, Access::StorageWrite(Stage::Compute));
         pass.record(move |ctx| {
             ctx.bind_pipeline(&reduce);
-            ctx.push_bindings(&reduce, &[Binding::StorageImage { binding: 0, image: target_id }, Binding::StorageBuffer { binding: 1, buffer: counts_id }]);
+            ctx.push_bindings(&reduce, &[Binding::Sampled { binding: 0, image: target_id, sampler }, Binding::StorageBuffer { binding: 1, buffer: counts_id }]);
             ctx.push_constants(&reduce, vk::ShaderStageFlags::COMPUTE, &push);
             ctx.dispatch((l.bins + 1).div_ceil(64), 1, 1);
         });
@@ -314,17 +385,122 @@ mod tests {
     #[test]
     fn the_layout_follows_conventions() {
         let l = BinLayout { bins: 4, log2_min: 0.0, log2_max: 4.0 };
-        let e = l.edges();
-        assert_eq!(e, vec![1.0, 2.0, 4.0, 8.0, 16.0]);
-        assert_eq!(l.bin_of_f64([0.0; 3], &e), 0, "black is underflow");
-        assert_eq!(l.bin_of_f64([1.0; 3], &e), 0, "2^log2_min itself is underflow");
-        assert_eq!(l.bin_of_f64([1.5; 3], &e), 1);
-        assert_eq!(l.bin_of_f64([2.0; 3], &e), 2, "a lower edge belongs to its bin");
-        assert_eq!(l.bin_of_f64([16.0; 3], &e), 4, "log2_max goes to the last bin");
-        assert_eq!(l.bin_of_f64([1e30; 3], &e), 4);
-        assert_eq!(l.bin_of_f64([f64::NAN, 1.0, 1.0], &e), 0);
-        assert_eq!(l.bin_of_f64([f64::INFINITY, 1.0, 1.0], &e), 0);
-        assert_eq!(l.bin_of_f64([-5.0, 1.0, 1.0], &e), 0, "negative luminance");
+        assert_eq!(l.edges(), vec![1.0, 2.0, 4.0, 8.0, 16.0], "the GPU's table");
+        assert_eq!((0..=4).map(|j| l.edge_f64(j)).collect::<Vec<_>>(), vec![1.0, 2.0, 4.0, 8.0, 16.0], "the twin's edges");
+        assert_eq!(l.bin_of_f64([0.0; 3]), 0, "black is underflow");
+        assert_eq!(l.bin_of_f64([1.0; 3]), 0, "2^log2_min itself is underflow");
+        assert_eq!(l.bin_of_f64([1.5; 3]), 1);
+        assert_eq!(l.bin_of_f64([2.0; 3]), 2, "a lower edge belongs to its bin");
+        assert_eq!(l.bin_of_f64([16.0; 3]), 4, "log2_max goes to the last bin");
+        assert_eq!(l.bin_of_f64([1e30; 3]), 4);
+        assert_eq!(l.bin_of_f64([f64::NAN, 1.0, 1.0]), 0);
+        assert_eq!(l.bin_of_f64([f64::INFINITY, 1.0, 1.0]), 0);
+        assert_eq!(l.bin_of_f64([-5.0, 1.0, 1.0]), 0, "negative luminance");
+        // The shader's `abs(c) < 3.0e38` is against an f32 literal.
+        let bad = 3.0e38_f32;
+        assert_eq!(l.bin_of_f64([bad as f64, 0.0, 0.0]), 0, "|c| at the f32 3e38 is underflow");
+        assert_eq!(l.bin_of_f64([0.0, -(bad as f64), 1e30]), 0);
+        assert_eq!(l.bin_of_f64([f32::from_bits(bad.to_bits() - 1) as f64, 0.0, 0.0]), 4, "just below it is overflow");
+    }
+
+    /// A model of `histogram_bin` (histogram.glsl) in f32, to check the twin's bound: the
+    /// luminance as the shader's dot product (sums in order, or fused multiply-adds), then the
+    /// comparisons against the table the shader reads (the model is the GPU side, so it takes
+    /// `edges()`; the twin never does).
+    fn gpu_model_bin(c: [f32; 3], edges: &[f32], bins: usize, fused: bool) -> usize {
+        let w = [0.2126f32, 0.7152, 0.0722];
+        let lum = if fused { c[2].mul_add(w[2], c[1].mul_add(w[1], c[0] * w[0])) } else { c[0] * w[0] + c[1] * w[1] + c[2] * w[2] };
+        if c.iter().any(|x| !(x.abs() < 3.0e38f32)) || !(lum > edges[0]) {
+            return 0;
+        }
+        edges.partition_point(|&e| e <= lum).min(bins)
+    }
+
+    fn model_counts(l: &BinLayout, px: &[[f32; 3]], fused: bool) -> Vec<u64> {
+        let edges = l.edges();
+        let mut counts = vec![0u64; l.bins as usize + 1];
+        for &c in px {
+            counts[gpu_model_bin(c, &edges, l.bins as usize, fused)] += 1;
+        }
+        counts
+    }
+
+    fn widen(px: &[[f32; 3]]) -> impl Iterator<Item = [f64; 3]> + '_ {
+        px.iter().map(|c| c.map(|v| v as f64))
+    }
+
+    /// Grey, tinted and signed (a negative red) colours; divided by their luminance where used.
+    const TINTS: [[f64; 3]; 4] = [[1.0, 1.0, 1.0], [0.6, 1.1, 1.4], [-0.5, 1.4, 0.3], [3.0, 0.2, 0.1]];
+
+    /// Pixels of each tint whose luminance is `v` moved by up to `ulps` f32 ulps either way.
+    fn around(v: f32, ulps: i32) -> Vec<[f32; 3]> {
+        let mut out = Vec::new();
+        for d in -ulps..=ulps {
+            let x = f32::from_bits((v.to_bits() as i32 + d) as u32) as f64;
+            for t in TINTS {
+                let lt = luminance_f64(t);
+                out.push(t.map(|c| (x * c / lt) as f32));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_near_edge_bound_covers_an_f32_model_of_the_gpu() {
+        for l in [BinLayout::default(), BinLayout { bins: 2048, ..BinLayout::default() }, BinLayout { bins: 7, log2_min: -119.5, log2_max: -100.25 }, BinLayout { bins: 1, log2_min: 0.3, log2_max: 1.7 }] {
+            // Pixels on and within 6 f32 ulps of every uploaded edge.
+            let px: Vec<[f32; 3]> = l.edges().iter().flat_map(|&e| around(e, 6)).collect();
+            let twin = histogram_f64(&l, widen(&px));
+            let mut moved = 0;
+            for fused in [false, true] {
+                let gpu = model_counts(&l, &px, fused);
+                compare_with_twin(&gpu, &twin).unwrap_or_else(|e| panic!("{l:?}, fused {fused}: {e}"));
+                moved += gpu.iter().zip(&twin.counts).filter(|(g, c)| g != c).count();
+            }
+            assert!(moved > 0, "{l:?}: the model never bins unlike the twin, so the check shows nothing");
+            // Twice the bound from every f64 edge (the signed tint's Σ w·|c| is 1.23 times its
+            // luminance; the f32 channels move it by another 2^−24): nothing is near, and the
+            // model agrees pixel for pixel. Away from the denormals the bound for a grey pixel
+            // is (EDGE_ULPS + ½)·2^−23 ≈ 4.2e-7 relative: a few f32 ulps.
+            let off = |e: f64| 2.0 * near_edge_bound(1.25 * e, e) / e;
+            if l.log2_min > -100.0 {
+                let e = l.edge_f64(0);
+                assert!(near_edge_bound(e, e) / e < 4.2e-7, "{l:?}: the bound is {} relative", near_edge_bound(e, e) / e);
+            }
+            let far: Vec<[f32; 3]> = (0..=l.bins)
+                .map(|j| l.edge_f64(j))
+                .flat_map(|e| [1.0 - off(e), 1.0 + off(e)].map(|f| e * f))
+                .flat_map(|x| TINTS.map(|t| t.map(|c| (x * c / luminance_f64(t)) as f32)))
+                .collect();
+            let twin = histogram_f64(&l, widen(&far));
+            assert!(twin.near_edge.iter().all(|&n| n == 0), "{l:?}: twice the bound from an edge counted as near: {:?}", twin.near_edge);
+            for fused in [false, true] {
+                assert_eq!(model_counts(&l, &far, fused), twin.counts, "{l:?}, fused {fused}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_twin_bins_against_its_own_f64_edges_not_the_uploaded_table() {
+        let l = BinLayout::default();
+        let table = l.edges();
+        let mut checked = 0;
+        for j in 1..l.bins {
+            let (exact, uploaded) = (l.edge_f64(j), table[j as usize] as f64);
+            if exact == uploaded {
+                continue;
+            }
+            // Between the exact edge and its f32 rounding the two disagree; the twin follows
+            // the exact edge and calls the pixel near.
+            let x = 0.5 * (exact + uploaded);
+            let want = if x >= exact { j as usize + 1 } else { j as usize };
+            let table_says = table.partition_point(|&e| e as f64 <= x);
+            assert_ne!(want, table_says);
+            assert_eq!(l.bin_of_f64([x; 3]), want, "edge {j}: {exact} vs uploaded {uploaded}");
+            assert!(l.near_edge_f64([x; 3], want), "edge {j}");
+            checked += 1;
+        }
+        assert!(checked > l.bins / 2, "only {checked} edges round in f32");
     }
 
     #[test]
