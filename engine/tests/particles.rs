@@ -150,27 +150,53 @@ fn particle_simulation_is_deterministic() {
     support::finish_clean(ctx);
 }
 
-/// The sprites the twin rasterizes, from the GPU's own particle positions.
-fn sprites(s: &Scene, state: &[Particle]) -> Vec<Sprite> {
+/// f32 unit roundoff.
+const U32: f64 = 1.0 / 16_777_216.0;
+
+/// The sprites the twin rasterizes, from the GPU's own particle positions, placed by the
+/// directional light's definition in f64 (an orthographic look-at from `position` to `target`,
+/// world +y up, half-width `extent`, +y down on the map) rather than the engine's matrix; and per
+/// sprite a bound (texels) on how far the GPU's f32 projection may put its centre from this
+/// one. The GPU's matrix rows are unit vectors over `extent`: each entry within (γ₄ + 4u) of
+/// itself plus 27u/extent (24u for a normalized cross product's components, 3u more for the
+/// translation's dot with the eye, times |eye|₁; see shadow_map.rs `light_matrix`); its product
+/// with the position takes γ₄ more, w is exactly 1, and the viewport's scale and offset two
+/// roundings.
+fn sprites(s: &Scene, state: &[Particle]) -> (Vec<Sprite>, Vec<f64>) {
+    use glam::DVec3;
     let p = s.particles.as_ref().unwrap();
     let shadow = s.shadow.as_ref().unwrap();
-    let vp = shadow.view_proj(0.0);
-    let (eye, target) = shadow.placement(0.0);
+    assert!(shadow.kind == whiteout_engine::scene::ShadowKind::Directional && shadow.keys.is_empty(), "a still directional light");
+    let (eye, target) = (DVec3::from(shadow.position.map(f64::from)), DVec3::from(shadow.target.map(f64::from)));
     let fwd = (target - eye).normalize();
-    let range = (shadow.far - shadow.near) as f64;
-    let mut out = Vec::new();
+    let side = fwd.cross(DVec3::Y).normalize();
+    let up = side.cross(fwd);
+    let (near, range, extent) = (f64::from(shadow.near), f64::from(shadow.far - shadow.near), f64::from(shadow.extent));
+    let half = SIZE as f64 / 2.0;
+    let gamma4 = 4.0 * U32 / (1.0 - 4.0 * U32);
+    let eye1 = eye.x.abs() + eye.y.abs() + eye.z.abs();
+    let (mut out, mut err) = (Vec::new(), Vec::new());
     let mut i = 0;
     for e in &p.emitters {
         for _ in 0..e.count {
-            let c = glam::Vec3::from_slice(&state[i].pos_age[..3]);
-            let clip = vp * c.extend(1.0);
-            let centre_px = [((clip.x / clip.w + 1.0) * 0.5 * SIZE as f32) as f64, ((clip.y / clip.w + 1.0) * 0.5 * SIZE as f32) as f64];
-            let depth = ((c - eye).dot(fwd) - shadow.near) as f64 / range;
-            out.push(Sprite { centre_px, radius_px: e.size as f64 / shadow.extent as f64 * SIZE as f64 / 2.0, depth, radius_depth: e.size as f64 / range, density: (e.opacity * e.density) as f64 * range });
+            let c = glam::Vec3::from_slice(&state[i].pos_age[..3]).as_dvec3();
+            let q = c - eye;
+            let ndc = [q.dot(side) / extent, -q.dot(up) / extent];
+            let centre_px = [(ndc[0] + 1.0) * half, (ndc[1] + 1.0) * half];
+            let bound = |axis: DVec3, ndc: f64| {
+                let row = [axis.x / extent, axis.y / extent, axis.z / extent, -axis.dot(eye) / extent];
+                let point = [c.x.abs(), c.y.abs(), c.z.abs(), 1.0];
+                let entry = |k: usize| (gamma4 + 4.0 * U32) * row[k].abs() + 27.0 * U32 / extent * if k == 3 { eye1 } else { 1.0 };
+                let clip: f64 = (0..4).map(|k| (gamma4 * (row[k].abs() + entry(k)) + entry(k)) * point[k]).sum();
+                half * (clip + 2.0 * U32 * (ndc.abs() + 1.0))
+            };
+            err.push(bound(side, ndc[0]).max(bound(up, ndc[1])));
+            let depth = (q.dot(fwd) - near) / range;
+            out.push(Sprite { centre_px, radius_px: e.size as f64 / extent * half, depth, radius_depth: e.size as f64 / range, density: (e.opacity * e.density) as f64 * range });
             i += 1;
         }
     }
-    out
+    (out, err)
 }
 
 /// How many sprites cover each texel centre: the number of blended ADDs its A went through.
@@ -188,17 +214,47 @@ fn adds(sprites: &[Sprite]) -> Vec<f64> {
     out
 }
 
-/// Texels whose coverage the rasterizer's sub-pixel snapping could flip for some sprite.
-fn ambiguous(sprites: &[Sprite]) -> Vec<bool> {
+/// Texels whose coverage the rasterizer's sub-pixel snapping, or the GPU's f32 placement of
+/// the centre (`centre_err`, texels), could flip for some sprite: a centre moved by e changes
+/// (u² + v²) near the rim by at most 2e/r + (e/r)².
+fn ambiguous(sprites: &[Sprite], centre_err: &[f64]) -> Vec<bool> {
     let n = SIZE as usize;
     let mut out = vec![false; n * n];
-    for s in sprites {
-        let delta = 4.0 / (256.0 * s.radius_px) + 1e-4;
+    for (s, e) in sprites.iter().zip(centre_err) {
+        let moved = e / s.radius_px;
+        let delta = 4.0 / (256.0 * s.radius_px) + 1e-4 + 2.0 * moved + moved * moved;
         for (k, flag) in out.iter_mut().enumerate() {
             let (u, v) = (((k % n) as f64 + 0.5 - s.centre_px[0]) / s.radius_px, ((k / n) as f64 + 0.5 - s.centre_px[1]) / s.radius_px);
             if ((u * u + v * v) - 1.0).abs() < delta {
                 *flag = true;
             }
+        }
+    }
+    out
+}
+
+/// Per texel, how much the GPU's placement of the sprite centres (each within `centre_err`
+/// texels of the twin's) may move its values: a centre moved by e changes ρ = |texel − centre|/r
+/// by at most e/r, so a covering sprite's depth offset o = √(1 − ρ²)·radius_depth by at most the
+/// difference of o over [ρ − e/r, ρ + e/r] (o decreases in ρ). The min/max depths are minima of
+/// such terms (a minimum moves by at most the largest term's move), the optical depth A is their
+/// sum times 2·density. Returns [for the depths, for A]. Texels whose coverage may change are
+/// the ambiguous ones, skipped anyway.
+fn placement_tol(sprites: &[Sprite], centre_err: &[f64]) -> Vec<[f64; 2]> {
+    let n = SIZE as usize;
+    let mut out = vec![[0.0f64; 2]; n * n];
+    for (s, e) in sprites.iter().zip(centre_err) {
+        let moved = e / s.radius_px;
+        let offset = |rho: f64| (1.0 - rho.clamp(0.0, 1.0).powi(2)).sqrt() * s.radius_depth;
+        for (k, t) in out.iter_mut().enumerate() {
+            let (u, v) = (((k % n) as f64 + 0.5 - s.centre_px[0]) / s.radius_px, ((k / n) as f64 + 0.5 - s.centre_px[1]) / s.radius_px);
+            let rho = (u * u + v * v).sqrt();
+            if rho > 1.0 {
+                continue;
+            }
+            let d = offset(rho - moved) - offset(rho + moved);
+            t[0] = t[0].max(d);
+            t[1] += 2.0 * s.density * d;
         }
     }
     out
@@ -216,10 +272,11 @@ fn min_max_blend_state_reproduces_the_cpu_reference() {
     for blur in [0u32, 2] {
         let s = scene(blur);
         let r = run(&ctx, &s, &frames(1, 0.05));
-        let sp = sprites(&s, &r.state);
+        let (sp, centre_err) = sprites(&s, &r.state);
         let mut cpu = min_max_f64(&sp, SIZE as usize);
-        let skip = ambiguous(&sp);
+        let skip = ambiguous(&sp, &centre_err);
         let count = adds(&sp);
+        let placed = placement_tol(&sp, &centre_err);
         if blur > 0 {
             // A texel of the blurred image depends on the raw texels in its (2r+1)² window.
             let n = SIZE as usize;
@@ -234,15 +291,15 @@ fn min_max_blend_state_reproduces_the_cpu_reference() {
             // horizontal pass's output and its own. Vulkan lets a conversion to float16 round
             // to nearest or toward zero (spec, "Floating-Point Conversions"; llvmpipe's storage
             // writes truncate), so each costs up to one step of the largest value in the window.
-            let window_max: Vec<[f64; 4]> = (0..n * n)
+            let window_max: Vec<[f64; 6]> = (0..n * n)
                 .map(|k| {
                     let (x, y) = ((k % n) as i64, (k / n) as i64);
-                    let mut m = [0f64; 4];
+                    let mut m = [0f64; 6];
                     for dy in -rr..=rr {
                         for dx in -rr..=rr {
                             let q = ((y + dy).clamp(0, n as i64 - 1) as usize) * n + (x + dx).clamp(0, n as i64 - 1) as usize;
                             let t = cpu[q];
-                            m = [m[0].max(t[0]), m[1].max(t[1]), m[2].max(count[q]), m[3].max(t[3])];
+                            m = [m[0].max(t[0]), m[1].max(t[1]), m[2].max(count[q]), m[3].max(t[3]), m[4].max(placed[q][0]), m[5].max(placed[q][1])];
                         }
                     }
                     m
@@ -250,13 +307,14 @@ fn min_max_blend_state_reproduces_the_cpu_reference() {
                 .collect();
             cpu = blur_f64(&blur_f64(&cpu, n, blur as usize, true), n, blur as usize, false);
             // A: each raw texel's ADDs (≤ one step each of its sum), then the two passes'
-            // conversions.
-            let tol: Vec<[f64; 3]> = window_max.iter().map(|m| [3.0 * fp16_step(m[0]), 3.0 * fp16_step(m[1]), (m[2] + 2.0) * fp16_step(m[3])]).collect();
+            // conversions. An average moves by at most its inputs' largest move: the window's
+            // largest placement term.
+            let tol: Vec<[f64; 3]> = window_max.iter().map(|m| [3.0 * fp16_step(m[0]) + m[4], 3.0 * fp16_step(m[1]) + m[4], (m[2] + 2.0) * fp16_step(m[3]) + m[5]]).collect();
             compare(&r.min_max, &cpu, &grown, &tol, blur);
         } else {
             // One conversion of the stored value: up to a step (rounding or truncation).
             // A: one conversion per blended ADD, each ≤ a step of the running sum.
-            let tol: Vec<[f64; 3]> = cpu.iter().zip(&count).map(|(c, a)| [fp16_step(c[0]), fp16_step(c[1]), a.max(1.0) * fp16_step(c[3])]).collect();
+            let tol: Vec<[f64; 3]> = cpu.iter().zip(&count).zip(&placed).map(|((c, a), p)| [fp16_step(c[0]) + p[0], fp16_step(c[1]) + p[0], a.max(1.0) * fp16_step(c[3]) + p[1]]).collect();
             compare(&r.min_max, &cpu, &skip, &tol, blur);
         }
     }

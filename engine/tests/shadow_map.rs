@@ -3,7 +3,7 @@
 mod support;
 use whiteout_engine::frame_state::FrameGraph;
 use ash::vk;
-use glam::{DVec3, DVec4};
+use glam::{DMat4, DVec3, DVec4};
 use gpu_allocator::MemoryLocation;
 use rendergraph::executor::Executor;
 use rendergraph::{Access, BufferDesc, BufferImport, PassKind};
@@ -75,6 +75,60 @@ fn gamma(n: usize) -> f64 {
     n as f64 * U / (1.0 - n as f64 * U)
 }
 
+/// The shadow light's world → clip transform written from its definition in f64, not the
+/// engine's matrix (`Shadow::view_proj`, which the GPU gets in f32): a right-handed look-at
+/// from `position` to `target` with world +y up, then the spot's perspective (vertical `fov_deg`,
+/// square) or the directional light's box (half-width `extent`), to Vulkan's clip space (depth
+/// 0 at `near`, 1 at `far`, +y down on the map). Also a per-entry bound on how far the f32
+/// matrix the GPU is given may lie from it:
+/// - the view's rows are unit vectors built by a normalize (a subtraction, a 3-term dot, a
+///   square root and a division: ≤ 6u), a cross product and a normalize (≤ 2u + 6u on top of
+///   its inputs' 6u) and another cross product: each component within 24u absolutely; its
+///   translations, 3-term dots with the eye, within (24 + 3)u·|eye|₁;
+/// - the projection's entries take at most 4 roundings (tan within an ulp, its reciprocal,
+///   far/(near − far) and its product with near): within 4u of their own magnitude;
+/// - their product, 4-term dot products: γ₄ of |P|·|V| (Higham §3.5).
+///   So |VP̃ − VP| ≤ (γ₄ + 4u)·|P|·|V| + 27u·|P|·M, M the view's error pattern above.
+struct LightMatrix {
+    vp: DMat4,
+    err: DMat4,
+}
+
+fn light_matrix(scene: &Scene) -> LightMatrix {
+    use whiteout_engine::scene::ShadowKind;
+    let s = scene.shadow.as_ref().unwrap();
+    assert!(s.keys.is_empty(), "the test's light does not move");
+    let (eye, target) = (DVec3::from(s.position.map(f64::from)), DVec3::from(s.target.map(f64::from)));
+    let f = (target - eye).normalize();
+    let side = f.cross(DVec3::Y).normalize();
+    let up = side.cross(f);
+    // Rows of the view: right, up, and back (the light looks down its −z).
+    let rows = [side, up, -f];
+    let view = DMat4::from_cols_array_2d(&std::array::from_fn(|k| {
+        std::array::from_fn(|r| if r == 3 { if k == 3 { 1.0 } else { 0.0 } } else if k == 3 { -rows[r].dot(eye) } else { rows[r][k] })
+    }));
+    let (near, far) = (f64::from(s.near), f64::from(s.far));
+    // Clip z·(near − far) = far·z_view + near·far, so z/w runs 0 → 1 from −near to −far.
+    let depth = [far / (near - far), near * far / (near - far)];
+    let proj = match s.kind {
+        ShadowKind::Spot => {
+            let cot = 1.0 / (0.5 * f64::from(s.fov_deg)).to_radians().tan();
+            DMat4::from_cols_array_2d(&[[cot, 0.0, 0.0, 0.0], [0.0, -cot, 0.0, 0.0], [0.0, 0.0, depth[0], -1.0], [0.0, 0.0, depth[1], 0.0]])
+        }
+        ShadowKind::Directional => {
+            let e = f64::from(s.extent);
+            let r = 1.0 / (near - far);
+            DMat4::from_cols_array_2d(&[[1.0 / e, 0.0, 0.0, 0.0], [0.0, -1.0 / e, 0.0, 0.0], [0.0, 0.0, r, 0.0], [0.0, 0.0, r * near, 1.0]])
+        }
+    };
+    let abs = |m: DMat4| DMat4::from_cols_array(&m.to_cols_array().map(f64::abs));
+    let eye1 = eye.x.abs() + eye.y.abs() + eye.z.abs();
+    let pattern = DMat4::from_cols_array_2d(&std::array::from_fn(|k| std::array::from_fn(|r| if r == 3 { 0.0 } else if k == 3 { eye1 } else { 1.0 })));
+    let pv = abs(proj) * abs(view);
+    let err = pv * (gamma(4) + 4.0 * U) + abs(proj) * pattern * (27.0 * U);
+    LightMatrix { vp: proj * view, err }
+}
+
 /// One triangle as the shadow pass rasterizes it, in f64: its vertices in texel coordinates
 /// (x, y; texel (i, j) has its centre at (i + ½, j + ½)) and depth z, with bounds on how far
 /// the GPU's f32 vertex transform (`shadow/depth.vert`, then the viewport) may have moved them.
@@ -88,10 +142,11 @@ struct Projected {
 }
 
 /// Every instance's triangles, projected. Per vertex, world = model·p (4-term dot products:
-/// γ₄ of the terms' magnitudes), clip = VP·world (the same, plus VP times world's error), then
-/// the division by w (u) and the viewport's scale and offset (u each, relative to SIZE).
+/// γ₄ of the terms' magnitudes), clip = VP·world (the same, plus VP times world's error, plus
+/// the f32 matrix's own error against the f64 one, `light_matrix`), then the division by w (u)
+/// and the viewport's scale and offset (u each, relative to SIZE).
 fn projected(scene: &Scene) -> Vec<Projected> {
-    let vp = scene.shadow.as_ref().unwrap().view_proj(0.0).as_dmat4();
+    let LightMatrix { vp, err } = light_matrix(scene);
     let mut out = Vec::new();
     for inst in &scene.instances {
         let data = mesh_data(scene, inst);
@@ -101,7 +156,7 @@ fn projected(scene: &Scene) -> Vec<Projected> {
             let world = m * p;
             let dworld: [f64; 4] = std::array::from_fn(|r| if r == 3 { 0.0 } else { gamma(4) * (0..4).map(|k| (m.col(k)[r] * p[k]).abs()).sum::<f64>() });
             let clip = vp * world;
-            let dclip: [f64; 4] = std::array::from_fn(|r| (0..4).map(|k| gamma(4) * (vp.col(k)[r] * world[k]).abs() + vp.col(k)[r].abs() * dworld[k]).sum());
+            let dclip: [f64; 4] = std::array::from_fn(|r| (0..4).map(|k| gamma(4) * (vp.col(k)[r].abs() + err.col(k)[r]) * world[k].abs() + (vp.col(k)[r].abs() + err.col(k)[r]) * dworld[k] + err.col(k)[r] * world[k].abs()).sum());
             assert!(clip.w > 0.0, "a vertex behind the light: the projection below assumes none");
             let ndc = clip.truncate() / clip.w;
             let half = SIZE as f64 / 2.0;
@@ -220,7 +275,7 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     // passes within the snapping radius of are the ambiguous ones: there the GPU may store
     // either surface, and the interval spans both; everywhere else it is the one surface's depth
     // ± its vertices' snapping and f32 errors.
-    let vp = scene.shadow.as_ref().unwrap().view_proj(0.0).as_dmat4();
+    let vp = light_matrix(&scene).vp;
     let tris = triangles(&scene);
     let projected = projected(&scene);
     let bits = ctx.properties.limits.sub_pixel_precision_bits;

@@ -29,9 +29,12 @@ impl CurveControls {
         [self.p0, self.p1, on(self.s2), on(self.s3), self.p4, self.p5]
     }
 
-    /// y(x). Below P0.x the curve holds P0.y, above P5.x it holds P5.y.
+    /// y(x). Below P0.x the curve holds P0.y, above P5.x it holds P5.y. P2 and P3 are placed
+    /// here as weighted means of P1 and P4, not by [`Self::points`] (what the GPU's push
+    /// constants are built from), so that the twin does not share that step.
     pub fn eval(&self, x: f64) -> f64 {
-        let p = self.points();
+        let between = |s: f64| [(1.0 - s) * self.p1[0] + s * self.p4[0], (1.0 - s) * self.p1[1] + s * self.p4[1]];
+        let p = [self.p0, self.p1, between(self.s2), between(self.s3), self.p4, self.p5];
         if x <= p[0][0] {
             return p[0][1];
         }
