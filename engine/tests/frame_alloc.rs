@@ -6,8 +6,7 @@ mod support;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use whiteout_engine::context::{Context, ContextDesc};
-use whiteout_engine::frame::{FrameParams, Target, LDR_BYTES};
-use whiteout_engine::memory::Buffer;
+use whiteout_engine::frame::{FrameParams, Target};
 use whiteout_engine::renderer::{Renderer, SceneObjects};
 
 struct Counting;
@@ -46,16 +45,7 @@ fn run_frames(ctx: &Context, scene: &whiteout_engine::scene::Scene, warm: u32, m
     let (w, h) = (160u32, 90u32);
     let mut objects = SceneObjects::new(ctx, scene).unwrap();
     let mut r = Renderer::new(ctx, &objects, Target::Capture, Default::default(), (w, h), &mut rendergraph::PlanCache::new()).unwrap();
-    let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
-    let loc = gpu_allocator::MemoryLocation::GpuToCpu;
-    let ldr = Buffer::new(ctx, "ldr", (w * h) as u64 * LDR_BYTES, usage, loc).unwrap();
-    let hdr = Buffer::new(ctx, "hdr", (w * h) as u64 * whiteout_engine::color::bytes(scene.scene_colour), usage, loc).unwrap();
-    let sh = r.outputs.sh_readback.map(|(_, size)| Buffer::new(ctx, "sh", size, usage, loc).unwrap());
-    r.executor.bind_buffer(r.outputs.ldr_readback.unwrap(), ldr.buffer);
-    r.executor.bind_buffer(r.outputs.hdr_readback.unwrap(), hdr.buffer);
-    if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &sh) {
-        r.executor.bind_buffer(id, b.buffer);
-    }
+    let readbacks = support::bind_readbacks(ctx, &mut r, scene, (w, h));
     let mut prev: Option<FrameParams> = None;
     let mut frame = |k: u32| {
         let params = FrameParams::at(scene, k as f64 / 30.0, w, h, prev.as_ref());
@@ -74,7 +64,7 @@ fn run_frames(ctx: &Context, scene: &whiteout_engine::scene::Scene, warm: u32, m
     let passes_run = (warm..warm + measured).map(&mut frame).sum();
     let allocs = ALLOCS.load(Ordering::SeqCst) - before;
     let live = r.summary.passes.clone();
-    drop((ldr, hdr, sh, r));
+    drop((readbacks, r));
     objects.destroy(ctx);
     Measured { allocs, passes_run, live }
 }

@@ -514,3 +514,16 @@ fn a_skinned_hero_s_base_colour_texture_is_its_albedo() {
     assert_eq!(max_code_difference(&flat, &red_scene_albedo), 0, "a scene albedo must keep the flat colour");
     support::finish_clean(ctx);
 }
+
+/// The PRT hero given the scene's material draws only its file's normal texture, so its file's
+/// images are decoded only when some material has one (`images_only_for_normal_textures`).
+#[test]
+fn a_hero_file_s_images_are_decoded_only_for_a_normal_texture() {
+    use whiteout_engine::assets::{load_gltf_with, LoadOptions};
+    let only = LoadOptions { images_only_for_normal_textures: true, ..Default::default() };
+    let colour = skinned_hero_with_base_color("decode-colour-only", [200, 40, 40], 1.0);
+    assert!(load_gltf_with(&colour, &only).unwrap().images.is_empty(), "a base colour texture alone is not decoded");
+    assert_eq!(load_gltf_with(&colour, &LoadOptions::default()).unwrap().images.len(), 1, "without the option it is");
+    let normal = skinned_hero_with_normal_map("decode-normal", 0.3, 1.0);
+    assert_eq!(load_gltf_with(&normal, &only).unwrap().images.len(), 1, "a normal texture is decoded");
+}

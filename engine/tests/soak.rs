@@ -6,11 +6,9 @@
 //! the particles' vertex shaders every frame because their control flow read frame-block
 //! uniforms; they now select instead of branching on those, README "Soak".)
 mod support;
-use gpu_allocator::MemoryLocation;
 use whiteout_engine::capture::{decode_hdr, CapturedFrame};
 use whiteout_engine::context::{Context, ContextDesc};
-use whiteout_engine::frame::{FrameParams, Target, LDR_BYTES};
-use whiteout_engine::memory::Buffer;
+use whiteout_engine::frame::{FrameParams, Target};
 use whiteout_engine::renderer::{Renderer, SceneObjects};
 
 /// Frames before the baseline: every per-slot buffer, pipeline cache entry and the layers' own
@@ -37,15 +35,7 @@ fn soak(frames: u32) -> Samples {
     let (w, h) = (320u32, 180u32);
     let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
     let mut r = Renderer::new(&ctx, &objects, Target::Capture, Default::default(), (w, h), &mut rendergraph::PlanCache::new()).unwrap();
-    let (usage, loc) = (ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu);
-    let ldr = Buffer::new(&ctx, "ldr", (w * h) as u64 * LDR_BYTES, usage, loc).unwrap();
-    let hdr = Buffer::new(&ctx, "hdr", (w * h) as u64 * whiteout_engine::color::bytes(scene.scene_colour), usage, loc).unwrap();
-    let sh = r.outputs.sh_readback.map(|(_, size)| Buffer::new(&ctx, "sh", size, usage, loc).unwrap());
-    r.executor.bind_buffer(r.outputs.ldr_readback.unwrap(), ldr.buffer);
-    r.executor.bind_buffer(r.outputs.hdr_readback.unwrap(), hdr.buffer);
-    if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &sh) {
-        r.executor.bind_buffer(id, b.buffer);
-    }
+    let readbacks = support::bind_readbacks(&ctx, &mut r, &scene, (w, h));
     let allocations = |ctx: &Context| ctx.allocator().generate_report().allocations.len();
     let length: f64 = scene.shots.iter().map(|s| s.duration as f64).sum();
     let mut prev: Option<FrameParams> = None;
@@ -64,14 +54,14 @@ fn soak(frames: u32) -> Samples {
             samples.push((k + 1, rss(), allocations(&ctx)));
         }
     }
-    let frame = CapturedFrame { width: w, height: h, ldr: ldr.read_bytes().unwrap(), hdr: decode_hdr(&hdr.read_bytes().unwrap(), scene.scene_colour) };
+    let frame = CapturedFrame { width: w, height: h, ldr: readbacks.ldr.read_bytes().unwrap(), hdr: decode_hdr(&readbacks.hdr.read_bytes().unwrap(), scene.scene_colour) };
     eprintln!("soak (frame, RSS bytes, GPU allocations): {samples:?}");
     let counts = ctx.validation_counts();
     assert_eq!((counts.errors, counts.warnings), (0, 0), "{:#?}", ctx.validation_messages());
     assert_eq!(frame.nonfinite_pixels(), 0, "non-finite pixels in the last frame");
     let [(_, _, gpu_warm), (_, _, gpu_mid), (_, _, gpu_end)] = samples[..] else { unreachable!() };
     assert!(gpu_warm == gpu_mid && gpu_mid == gpu_end, "GPU allocations grew after warm-up: {samples:?}");
-    drop((ldr, hdr, sh, r));
+    drop((readbacks, r));
     objects.destroy(&ctx);
     support::finish_clean(ctx);
     samples

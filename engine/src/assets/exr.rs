@@ -89,10 +89,17 @@ fn decode_error(path: &Path, e: exr::error::Error) -> AssetError {
 }
 
 /// The pre-check a scene file runs on an EXR it names: the magic, the headers, RGB channels
-/// and a size this loader takes, without decoding pixels.
+/// and a size this loader takes, without decoding pixels or reading them: only the headers
+/// are read (the load reads the whole file once, later).
 pub fn check_exr(path: &Path) -> Result<(), AssetError> {
-    let bytes = read_exr_bytes(path)?;
-    guard(path, "EXR decoder", || metadata(path, &bytes).map(|_| ()))
+    use std::io::{Read, Seek};
+    let open = |e: std::io::Error| AssetError::open(path, &e);
+    let mut file = std::fs::File::open(path).map_err(open)?;
+    let mut head = Vec::with_capacity(4);
+    file.by_ref().take(4).read_to_end(&mut head).map_err(open)?;
+    check_magic(path, &head)?;
+    file.rewind().map_err(open)?;
+    guard(path, "EXR decoder", || metadata(path, std::io::BufReader::new(file)).map(|_| ()))
 }
 
 /// Loads the first RGB(A) layer of the EXR at `path` as f32 RGB.
@@ -104,6 +111,12 @@ pub fn load_exr_rgb(path: &Path) -> Result<RgbImage, AssetError> {
 /// The file's bytes, once its magic says it is an EXR.
 fn read_exr_bytes(path: &Path) -> Result<Vec<u8>, AssetError> {
     let bytes = std::fs::read(path).map_err(|e| AssetError::open(path, &e))?;
+    check_magic(path, &bytes)?;
+    Ok(bytes)
+}
+
+/// An error unless `bytes` (the file's start) begin with the EXR magic.
+fn check_magic(path: &Path, bytes: &[u8]) -> Result<(), AssetError> {
     if bytes.len() < 4 || bytes[..4] != EXR_MAGIC {
         let head: Vec<String> = bytes.iter().take(4).map(|b| format!("{b:02x}")).collect();
         return Err(AssetError::new(
@@ -119,12 +132,12 @@ fn read_exr_bytes(path: &Path) -> Result<Vec<u8>, AssetError> {
             ),
         ));
     }
-    Ok(bytes)
+    Ok(())
 }
 
 /// The headers, checked for an RGB layer and a size this loader takes.
-fn metadata(path: &Path, bytes: &[u8]) -> Result<exr::meta::MetaData, AssetError> {
-    let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false)
+fn metadata(path: &Path, source: impl std::io::Read) -> Result<exr::meta::MetaData, AssetError> {
+    let meta = exr::meta::MetaData::read_from_buffered(source, false)
         .map_err(|e| decode_error(path, e))?;
     let has = |h: &exr::meta::header::Header, n: &str| h.channels.list.iter().any(|c| c.name.eq(n));
     if !meta
@@ -165,7 +178,7 @@ fn metadata(path: &Path, bytes: &[u8]) -> Result<exr::meta::MetaData, AssetError
 }
 
 fn decode(path: &Path, bytes: &[u8]) -> Result<RgbImage, AssetError> {
-    metadata(path, bytes)?;
+    metadata(path, Cursor::new(bytes))?;
     let image = exr::image::read::read()
         .no_deep_data()
         .largest_resolution_level()

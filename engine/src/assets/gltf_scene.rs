@@ -18,6 +18,9 @@ pub struct LoadOptions {
     pub missing_normals: MissingNormals,
     /// Skip decoding images (materials still name them by index; `images` is then empty).
     pub skip_images: bool,
+    /// Decode images only if some material has a normal texture (for a mesh that draws its
+    /// normal texture alone, the PRT hero with the scene's material).
+    pub images_only_for_normal_textures: bool,
 }
 
 /// A local transform: translation, rotation (unit quaternion), scale; M = T · R · S.
@@ -191,7 +194,8 @@ fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene, AssetError> {
         .map(|m| gltf_mesh::load_mesh(&file, &m, opts.missing_normals))
         .collect::<Result<Vec<_>, _>>()?;
     let materials = gltf_material::load_materials(&file.doc);
-    let images = if opts.skip_images {
+    let unused = opts.images_only_for_normal_textures && materials.iter().all(|m| m.normal_texture.is_none());
+    let images = if opts.skip_images || unused {
         Vec::new()
     } else {
         gltf_material::load_images(&file)?

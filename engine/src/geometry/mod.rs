@@ -125,9 +125,14 @@ impl SceneGeometry {
                 MeshSource::Room(r) => (crate::lighting::lightmap::room(r.size, LIGHTMAP_SIZE.0, LIGHTMAP_SIZE.1), None),
                 MeshSource::Gltf(p) => {
                     // Images are decoded only for a mesh drawn with the file's materials, and
-                    // for the PRT hero (its normal texture is drawn either way).
+                    // for the PRT hero with the scene's material if its file has a normal
+                    // texture (which is drawn either way).
                     let hero = scene.prt.as_ref().is_some_and(|p| p.hero_mesh == mesh_index);
-                    let options = crate::assets::LoadOptions { skip_images: !m.gltf_materials && !hero, ..Default::default() };
+                    let options = crate::assets::LoadOptions {
+                        skip_images: !m.gltf_materials && !hero,
+                        images_only_for_normal_textures: hero && !m.gltf_materials,
+                        ..Default::default()
+                    };
                     let g = crate::assets::load_gltf_with(p, &options)?;
                     let data = if m.gltf_materials {
                         textured_cpu.push((mesh_index, p.display().to_string(), gltf.len(), textured::textured_parts(&g).map_err(|e| in_file(e, p))?));

@@ -123,3 +123,26 @@ pub fn camera_ray(eye: [f32; 3], target: [f32; 3], fov_deg: f32, (w, h): (u32, u
     let (sx, sy) = (x / w as f64 * 2.0 - 1.0, 1.0 - y / h as f64 * 2.0);
     (forward + right * (sx * tan * w as f64 / h as f64) + up * (sy * tan)).normalize()
 }
+
+/// Host-visible readbacks of a capture renderer's outputs (LDR, scene colour and, in PRT
+/// scenes, the SH coefficients), bound to its executor: what a test that drives a
+/// `Renderer` frame by frame needs before its first frame.
+pub struct Readbacks {
+    pub ldr: Buffer,
+    pub hdr: Buffer,
+    pub sh: Option<Buffer>,
+}
+
+pub fn bind_readbacks(ctx: &Context, r: &mut whiteout_engine::renderer::Renderer, scene: &whiteout_engine::scene::Scene, (w, h): (u32, u32)) -> Readbacks {
+    let (usage, loc) = (vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu);
+    let pixels = u64::from(w) * u64::from(h);
+    let ldr = Buffer::new(ctx, "ldr", pixels * whiteout_engine::frame::LDR_BYTES, usage, loc).unwrap();
+    let hdr = Buffer::new(ctx, "hdr", pixels * whiteout_engine::color::bytes(scene.scene_colour), usage, loc).unwrap();
+    let sh = r.outputs.sh_readback.map(|(_, size)| Buffer::new(ctx, "sh", size, usage, loc).unwrap());
+    r.executor.bind_buffer(r.outputs.ldr_readback.unwrap(), ldr.buffer);
+    r.executor.bind_buffer(r.outputs.hdr_readback.unwrap(), hdr.buffer);
+    if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &sh) {
+        r.executor.bind_buffer(id, b.buffer);
+    }
+    Readbacks { ldr, hdr, sh }
+}
