@@ -171,7 +171,7 @@ fn sprites(s: &Scene, state: &[Particle]) -> (Vec<Sprite>, Vec<f64>) {
     let fwd = (target - eye).normalize();
     let side = fwd.cross(DVec3::Y).normalize();
     let up = side.cross(fwd);
-    let (near, range, extent) = (f64::from(shadow.near), f64::from(shadow.far - shadow.near), f64::from(shadow.extent));
+    let (near, range, extent) = (f64::from(shadow.near), f64::from(shadow.far) - f64::from(shadow.near), f64::from(shadow.extent));
     let half = SIZE as f64 / 2.0;
     let gamma4 = 4.0 * U32 / (1.0 - 4.0 * U32);
     let eye1 = eye.x.abs() + eye.y.abs() + eye.z.abs();
@@ -190,7 +190,8 @@ fn sprites(s: &Scene, state: &[Particle]) -> (Vec<Sprite>, Vec<f64>) {
                 let clip: f64 = (0..4).map(|k| (gamma4 * (row[k].abs() + entry(k)) + entry(k)) * point[k]).sum();
                 half * (clip + 2.0 * U32 * (ndc.abs() + 1.0))
             };
-            err.push(bound(side, ndc[0]).max(bound(up, ndc[1])));
+            // The centre moves along both axes at once.
+            err.push(bound(side, ndc[0]).hypot(bound(up, ndc[1])));
             let depth = (q.dot(fwd) - near) / range;
             out.push(Sprite { centre_px, radius_px: e.size as f64 / extent * half, depth, radius_depth: e.size as f64 / range, density: (e.opacity * e.density) as f64 * range });
             i += 1;

@@ -85,10 +85,12 @@ fn gamma(n: usize) -> f64 {
 ///   square root and a division: ≤ 6u), a cross product and a normalize (≤ 2u + 6u on top of
 ///   its inputs' 6u) and another cross product: each component within 24u absolutely; its
 ///   translations, 3-term dots with the eye, within (24 + 3)u·|eye|₁;
-/// - the projection's entries take at most 4 roundings (tan within an ulp, its reciprocal,
-///   far/(near − far) and its product with near): within 4u of their own magnitude;
+/// - the projection's entries: the spot's cot takes the f32 degrees-to-radians product (≤ 2u
+///   with the constant's rounding), which tan magnifies by 2x/sin 2x (< 1.6 below 90°), tan
+///   itself (an ulp, ≤ 2u) and the reciprocal (u): < 6.5u; far/(near − far) and its product with
+///   near, 2u and 3u; the box's 1/extent and r·near fewer: within 8u of their own magnitude;
 /// - their product, 4-term dot products: γ₄ of |P|·|V| (Higham §3.5).
-///   So |VP̃ − VP| ≤ (γ₄ + 4u)·|P|·|V| + 27u·|P|·M, M the view's error pattern above.
+///   So |VP̃ − VP| ≤ (γ₄ + 8u)·|P|·|V| + 27u·|P|·M, M the view's error pattern above.
 struct LightMatrix {
     vp: DMat4,
     err: DMat4,
@@ -125,7 +127,7 @@ fn light_matrix(scene: &Scene) -> LightMatrix {
     let eye1 = eye.x.abs() + eye.y.abs() + eye.z.abs();
     let pattern = DMat4::from_cols_array_2d(&std::array::from_fn(|k| std::array::from_fn(|r| if r == 3 { 0.0 } else if k == 3 { eye1 } else { 1.0 })));
     let pv = abs(proj) * abs(view);
-    let err = pv * (gamma(4) + 4.0 * U) + abs(proj) * pattern * (27.0 * U);
+    let err = pv * (gamma(4) + 8.0 * U) + abs(proj) * pattern * (27.0 * U);
     LightMatrix { vp: proj * view, err }
 }
 

@@ -3,7 +3,7 @@
 // joint matrices (joint world × inverse bind). Writes the forward pass's vertex layout
 // (position, normal, uv: 8 floats; skinned meshes have no light map, so the uv slot carries
 // TEXCOORD_0).
-// CPU twin: engine::assets::skin_positions_f64.
+// CPU twin: the tests' node-tree evaluation (engine/tests/support/gltf_tree.rs).
 layout(local_size_x = 64) in;
 
 struct SkinVertex {

@@ -3,12 +3,12 @@
 //! * [`load_gltf`] reads a `.gltf` (with external or `data:` buffers) or a `.glb` into a
 //!   [`GltfScene`]: meshes (static, skinned, morph targets, a second UV set for light maps),
 //!   materials with decoded RGBA8 images, the node tree with world transforms, skins and
-//!   animations. [`sample`] evaluates an animation at a time, and [`skin_positions_f64`] is the
-//!   f64 linear-blend-skinning reference a GPU skinning pass is checked against.
+//!   animations. [`sample`] evaluates an animation at a time, and [`skin_positions_f64`] skins
+//!   a primitive on the CPU in f64 (the GPU pass's twin is the tests' own node-tree evaluation,
+//!   `engine/tests/support/gltf_tree.rs`, which shares no joint-matrix code with the pass).
 //! * [`load_exr_rgb`] reads the first RGB(A) layer of an EXR (skies, light maps, height maps).
 //!
-//! Not read (yet): TANGENT, COLOR_n, TEXCOORD_2 and up, texture samplers (wrap and filter
-//! modes), KHR_texture_transform, cameras and lights; points and lines primitives are skipped and
+//! Not read (yet): COLOR_n, TEXCOORD_2 and up, cameras and lights; points and lines primitives are skipped and
 //! listed in [`Mesh::skipped`]. Refused with an `Unsupported` error rather than loaded wrongly:
 //! required extensions other than KHR_mesh_quantization (Draco, meshopt …), more than four joint
 //! influences per vertex (JOINTS_1), and image formats other than PNG and JPEG.

@@ -112,15 +112,30 @@ impl Context {
         // SAFETY: queries on a live surface; the old swapchain is retired by the create call
         // and destroyed after the device is idle.
         unsafe {
-            let caps = surface
+            // On any error below, the retired swapchain goes too (its caller gave it up).
+            let retire = |old: Option<Swapchain>| {
+                if let Some(o) = old {
+                    self.destroy_swapchain(o);
+                }
+            };
+            let chosen = surface
                 .loader
                 .get_physical_device_surface_capabilities(self.physical, surface.surface)
-                .map_err(vk_err("vkGetPhysicalDeviceSurfaceCapabilitiesKHR"))?;
-            let formats = surface
-                .loader
-                .get_physical_device_surface_formats(self.physical, surface.surface)
-                .map_err(vk_err("vkGetPhysicalDeviceSurfaceFormatsKHR"))?;
-            let pick = pick(&caps, &formats, width, height)?;
+                .map_err(vk_err("vkGetPhysicalDeviceSurfaceCapabilitiesKHR"))
+                .and_then(|caps| {
+                    let formats = surface
+                        .loader
+                        .get_physical_device_surface_formats(self.physical, surface.surface)
+                        .map_err(vk_err("vkGetPhysicalDeviceSurfaceFormatsKHR"))?;
+                    Ok((caps, pick(&caps, &formats, width, height)?))
+                });
+            let (caps, pick) = match chosen {
+                Ok(c) => c,
+                Err(e) => {
+                    retire(old);
+                    return Err(e);
+                }
+            };
             let loader = ash::khr::swapchain::Device::new(&self.instance, &self.device);
             let old_handle = old.as_ref().map_or(vk::SwapchainKHR::null(), |o| o.swapchain);
             let info = vk::SwapchainCreateInfoKHR::default()
@@ -137,16 +152,28 @@ impl Context {
                 .present_mode(vk::PresentModeKHR::FIFO)
                 .clipped(true)
                 .old_swapchain(old_handle);
-            let swapchain = loader.create_swapchain(&info, None).map_err(vk_err("vkCreateSwapchainKHR"))?;
-            if let Some(old) = old {
-                self.destroy_swapchain(old);
+            let created = loader.create_swapchain(&info, None).map_err(vk_err("vkCreateSwapchainKHR"));
+            retire(old);
+            let swapchain = created?;
+            let mut sc = Swapchain { loader, swapchain, images: Vec::new(), format: pick.format.format, extent: pick.extent, render_done: Vec::new() };
+            // A failure from here on destroys the new swapchain and what it has so far.
+            let filled = (|| {
+                sc.images = sc.loader.get_swapchain_images(swapchain).map_err(vk_err("vkGetSwapchainImagesKHR"))?;
+                for (i, image) in sc.images.iter().enumerate() {
+                    self.set_name(*image, &format!("swapchain[{i}]"));
+                }
+                for _ in 0..sc.images.len() {
+                    sc.render_done.push(self.semaphore()?);
+                }
+                Ok(())
+            })();
+            match filled {
+                Ok(()) => Ok(sc),
+                Err(e) => {
+                    self.destroy_swapchain(sc);
+                    Err(e)
+                }
             }
-            let images = loader.get_swapchain_images(swapchain).map_err(vk_err("vkGetSwapchainImagesKHR"))?;
-            for (i, image) in images.iter().enumerate() {
-                self.set_name(*image, &format!("swapchain[{i}]"));
-            }
-            let render_done = images.iter().map(|_| self.semaphore()).collect::<Result<Vec<_>>>()?;
-            Ok(Swapchain { loader, swapchain, images, format: pick.format.format, extent: pick.extent, render_done })
         }
     }
 

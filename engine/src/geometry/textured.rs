@@ -75,7 +75,10 @@ pub fn textured_parts(scene: &GltfScene) -> Result<Vec<TexturedPart>> {
         let flip = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
         for p in &scene.meshes[mesh].primitives {
             let normal_uv = p.material.and_then(|m| scene.materials[m].normal_texture).map(|t| t.uv_set);
-            let (vertices, indices) = object_space(p, normal_uv);
+            let (vertices, indices) = object_space(p, normal_uv).map_err(|set| EngineError::Io {
+                path: format!("mesh {mesh}"),
+                reason: format!("material {} has a normal texture on TEXCOORD_{set}, which a primitive of this mesh does not have", p.material.map_or("default".to_string(), |m| m.to_string())),
+            })?;
             let part = match parts.iter_mut().position(|q| q.material == p.material) {
                 Some(k) => &mut parts[k],
                 None => {
@@ -123,27 +126,29 @@ fn check_uv_sets(m: &Material, k: usize) -> Result<()> {
 /// A primitive's vertices in object space with tangents: the file's, or MikkTSpace's on the UV
 /// set of the normal texture (`normal_uv`; glTF 2.0 §3.7.2.1: tangents come from the texture
 /// coordinates "associated with the normal texture"), the triangles then unwelded, one vertex
-/// per corner, as the algorithm's output is per corner. Without a normal texture (or without
-/// its UV set) no tangent is read (the normal scale is 0), so the vertices stay welded.
-fn object_space(p: &crate::assets::Primitive, normal_uv: Option<u32>) -> (Vec<TexturedVertex>, Vec<u32>) {
+/// per corner, as the algorithm's output is per corner. Without a normal texture no tangent is
+/// read (the normal scale is 0), so the vertices stay welded. A normal texture on a UV set the
+/// primitive lacks (or above TEXCOORD_1) is `Err(set)`: there is nothing to build a frame from.
+fn object_space(p: &crate::assets::Primitive, normal_uv: Option<u32>) -> std::result::Result<(Vec<TexturedVertex>, Vec<u32>), u32> {
     let uv = |k: usize| p.uv0.as_ref().map_or([0.0; 2], |u| u[k]);
     let uv1 = |k: usize| p.uv1.as_ref().map_or([0.0; 2], |u| u[k]);
     let vertex = |k: usize, tangent: [f32; 4]| TexturedVertex { position: p.positions[k], normal: p.normals[k], tangent, uv0: uv(k), uv1: uv1(k) };
     if let Some(t) = &p.tangents {
-        return ((0..p.positions.len()).map(|k| vertex(k, t[k])).collect(), p.indices.clone());
+        return Ok(((0..p.positions.len()).map(|k| vertex(k, t[k])).collect(), p.indices.clone()));
     }
-    let uvs = match normal_uv {
-        Some(0) => p.uv0.as_deref(),
-        Some(1) => p.uv1.as_deref(),
+    let Some(set) = normal_uv else {
+        return Ok(((0..p.positions.len()).map(|k| vertex(k, UNUSED_TANGENT)).collect(), p.indices.clone()));
+    };
+    let uvs = match set {
+        0 => p.uv0.as_deref(),
+        1 => p.uv1.as_deref(),
         _ => None,
     };
-    let Some(uvs) = uvs else {
-        return ((0..p.positions.len()).map(|k| vertex(k, UNUSED_TANGENT)).collect(), p.indices.clone());
-    };
+    let uvs = uvs.ok_or(set)?;
     let mut corners = Corners { p, uvs, tangents: vec![UNUSED_TANGENT; p.indices.len()] };
     mikktspace::generate_tangents(&mut corners);
     let vertices = p.indices.iter().enumerate().map(|(c, &i)| vertex(i as usize, corners.tangents[c])).collect();
-    (vertices, (0..p.indices.len() as u32).collect())
+    Ok((vertices, (0..p.indices.len() as u32).collect()))
 }
 
 /// The tangent of vertices whose material has no normal texture (never read: scale 0).
@@ -452,7 +457,7 @@ mod tests {
     }
 
     fn tangents_along(normal_uv: u32, axis: [f32; 3]) {
-        let (vertices, indices) = object_space(&quad(), Some(normal_uv));
+        let (vertices, indices) = object_space(&quad(), Some(normal_uv)).unwrap();
         assert_eq!((vertices.len(), indices.len()), (6, 6), "MikkTSpace's output is per corner");
         for v in &vertices {
             let t = v.tangent;
@@ -469,9 +474,13 @@ mod tests {
 
     #[test]
     fn without_a_normal_texture_the_vertices_stay_welded() {
-        let (vertices, indices) = object_space(&quad(), None);
+        let (vertices, indices) = object_space(&quad(), None).unwrap();
         assert_eq!((vertices.len(), indices), (4, quad().indices));
-        let (vertices, _) = object_space(&Primitive { uv1: None, ..quad() }, Some(1));
-        assert_eq!(vertices.len(), 4, "a normal texture on a UV set the primitive lacks has no tangent frame to compute");
+    }
+
+    #[test]
+    fn a_normal_texture_on_a_missing_uv_set_is_refused() {
+        assert_eq!(object_space(&Primitive { uv1: None, ..quad() }, Some(1)).err(), Some(1));
+        assert_eq!(object_space(&quad(), Some(2)).err(), Some(2));
     }
 }

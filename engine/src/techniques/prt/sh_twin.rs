@@ -43,8 +43,9 @@ fn norm(a: [f64; 3]) -> f64 {
 
 /// The solid angle of the spherical triangle over a, b, c (any lengths), by Van Oosterom &
 /// Strackee (1983): tan(Ω/2) = |a·(b×c)| / (|a||b||c| + (a·b)|c| + (a·c)|b| + (b·c)|a|). For a
-/// texel's corners the triple product is (twice) a planar area and every term of the
-/// denominator is positive, so nothing cancels.
+/// texel's corners the triple product is (twice) a planar area and, for faces of n ≥ 2 texels,
+/// every term of the denominator is positive, so nothing cancels (at n = 1 opposite corners
+/// have a·c < 0; atan2 still gives the angle).
 fn triangle_solid_angle(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
     let bxc = [b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0]];
     let (la, lb, lc) = (norm(a), norm(b), norm(c));
@@ -157,9 +158,10 @@ pub fn sh_project_f64(order: usize, face: usize, atlas: &[[f64; 3]], sun: Option
 ///   depth ⌈log2 n⌉ over the products (γ ≈ depth·u; Higham, *Accuracy and Stability*, §4.2),
 ///   relative to Σ|L·Ω·Y|;
 /// - the two f64 tables' disagreement (the GPU's weight against the twin's): each Ω within
-///   10 ulps of f64 (the area element's four atans of at most π/6 and three subtractions; the
-///   triangle formula has no cancellation), each Y within 10 ulps of its band's supremum, so
-///   |Δ(Ω·Y)| ≤ 32·ε₆₄·sup|Y_l| with Ω ≤ 4π/6; and the twin's own f64 sum (n·ε₆₄ relative) —
+///   10 ε₆₄ absolutely (the area element's four atans of at most π/6 and three subtractions
+///   cancel, so relatively it can be thousands of ulps; the triangle formula has no
+///   cancellation), each Y within 10 ulps of its band's supremum, so |Δ(Ω·Y)| ≤
+///   32·ε₆₄·sup|Y_l| with Ω ≤ 4π/6; and the twin's own f64 sum (n·ε₆₄ relative) —
 ///   both far below f32's and kept for completeness;
 /// - the sun cone's f32 evaluation: a few ulps of 2π·∫P_l·Y (≤ 16 operations), relative to its
 ///   own magnitude.
@@ -243,6 +245,22 @@ mod tests {
             let (ours, table) = (real_sh(4, d), crate::sh::basis::eval_basis(4, d));
             for (i, (a, b)) in ours.iter().zip(&table).enumerate() {
                 assert!((a - b).abs() < 64.0 * f64::EPSILON, "Y{i}({d:?}): {a} against {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_twin_s_weights_equal_the_gpu_table_s_to_the_bound_it_claims() {
+        // The table the GPU uploads (CubeMapGen's area element, sh::basis) and the twin's
+        // (Van Oosterom–Strackee, the recurrence): tree_error_bound counts their difference as
+        // at most 32·ε₆₄·sup|Y_l| a weight; a wrong face, texel order or sign is far above it.
+        for n in [1usize, 3, 16] {
+            let table = crate::sh::cube::projection_lut(n, 4);
+            for t in 0..6 * n * n {
+                for (c, w) in texel_weights(4, n, t).iter().enumerate() {
+                    let bound = 32.0 * f64::EPSILON * band_sup((c as f64).sqrt() as usize);
+                    assert!((w - table[t * 16 + c]).abs() <= bound, "n = {n}, texel {t}, c{c}: {w} against the table's {}", table[t * 16 + c]);
+                }
             }
         }
     }
