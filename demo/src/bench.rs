@@ -139,7 +139,7 @@ const GROUPS: [(&str, &[&str]); 14] = [
     ("cloth", &["cloth", "wrinkle"]),
     ("terrain", &["terrain", "snow"]),
     ("scene_colour", &["scene_colour"]),
-    ("sh_project", &["sh_project"]),
+    ("sh_project", &["sh_project", "sh_weights"]),
     ("prt", &["prt"]),
     ("particles", &["particle", "min_max"]),
 ];
@@ -220,7 +220,7 @@ fn classify(knob: &str) -> Result<(&'static str, &'static str)> {
         "terrain_lod_distance" => ("terrain", "none (the full-detail render; no f64 twin of a frame)"),
         "terrain_shader" => ("terrain", "none (the main shader everywhere; no f64 twin of a frame)"),
         "snow" => ("snow", "none (time only: snow changes the image by design)"),
-        "sh_project_coeffs" | "sh_project_irradiance" | "prt_window" => ("prt", "f64 twin"),
+        "sh_project_coeffs" | "sh_project_irradiance" | "sh_weights" | "prt_window" => ("prt", "f64 twin"),
         "prt_l1" => ("prt", "none (band 1 per pixel; no f64 twin of a frame)"),
         "particle_shadow" => ("particles", "none (per-pixel lookups; no f64 twin of a frame)"),
         "min_max_size" => ("particles", "none (a 1024² target; no f64 twin of a frame)"),

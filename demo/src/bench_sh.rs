@@ -12,6 +12,7 @@ use whiteout_engine::sh::cube::{atlas_texel, texel_direction};
 use whiteout_engine::sh::window::RingingWindow;
 use whiteout_engine::sh::light::{cone_light, disk_radiance};
 use whiteout_engine::sh::project::{irradiance, project_fn};
+use whiteout_engine::scene::ShWeights;
 use whiteout_engine::techniques::prt::run::{stored_atlas, upload_atlas, ShRunner};
 use whiteout_engine::techniques::prt::sh_project::{ShProject, SunCone};
 
@@ -101,6 +102,9 @@ fn face_rows(ctx: &Context, face: u32, image: &Image, s: &SunCone, reference: &R
             / reference.peak;
         let value = format!("order {order} × {face}²");
         let default = order == PRT_ORDER && face == PRT_FACE_SIZE;
+        if default {
+            weights_rows(ctx, face, image, s, reference, (runs, stamps_trusted), (coeff_err, time), rows, notes)?;
+        }
         rows.push(Row { knob: "sh_project_coeffs", value: value.clone(), error: coeff_err, metric: "max |c − c_ref| / c0 vs f64 order 4 at 1024²".into(), time, default });
         rows.push(Row { knob: "sh_project_irradiance", value, error: irr_err, metric: "max |E − E_ref| / peak E over 256 normals".into(), time, default });
         if order == 4 {
@@ -124,6 +128,42 @@ fn face_rows(ctx: &Context, face: u32, image: &Image, s: &SunCone, reference: &R
                 project.destroy(ctx);
                 notes.push(format!("sh_project (order 4, {face}²) / copy_reference {}", wall?.clause(2.0)));
             }
+        }
+    }
+    Ok(())
+}
+
+/// The `sh_weights` knob at the default order and face: the table (`table`: the row just
+/// measured) against the analytic basis, same metric; and the analytic path's time against a
+/// copy, by wall time where the timestamps do not hold.
+#[allow(clippy::too_many_arguments)]
+fn weights_rows(ctx: &Context, face: u32, image: &Image, s: &SunCone, reference: &Reference, (runs, stamps_trusted): (u32, bool), table: (f64, Timing), rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+    let metric = || format!("max |c − c_ref| / c0 vs f64 order 4 at 1024² (order {PRT_ORDER} × {face}²)");
+    rows.push(Row { knob: "sh_weights", value: ShWeights::Table.name().into(), error: table.0, metric: metric(), time: table.1, default: true });
+    let mut runner = ShRunner::with_weights(ctx, PRT_ORDER, face, ShWeights::Analytic, Some(*s), true)?;
+    let measured = project_runs(ctx, &mut runner, image, runs);
+    runner.destroy(ctx);
+    let (coeffs, time, copy) = measured?;
+    let c0 = reference.coeffs[0].iter().fold(0.0f64, |m, v| m.max(*v));
+    let err = coeffs.iter().zip(&reference.coeffs).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
+    rows.push(Row { knob: "sh_weights", value: ShWeights::Analytic.name().into(), error: err, metric: metric(), time, default: false });
+    let ratio = time.gpu_median / copy.gpu_median.max(1e-9);
+    notes.push(format!(
+        "sh_project with analytic weights (order {PRT_ORDER}, {face}²) / copy_reference = {:.3} ms / {:.3} ms = {ratio:.2}× on {} (target ≤ 2×: {})",
+        time.gpu_median,
+        copy.gpu_median,
+        ctx.device_name,
+        crate::bench::target_verdict(ratio <= 2.0, stamps_trusted)
+    ));
+    if !stamps_trusted {
+        // Both weights by wall time at this order, so that the two read against each other.
+        for weights in [ShWeights::Table, ShWeights::Analytic] {
+            let params = whiteout_engine::frame_state::FrameParams::default();
+            let held = rendergraph::Access::SampledRead(rendergraph::Stage::Compute);
+            let project = ShProject::with_weights(ctx, PRT_ORDER, face, weights)?;
+            let wall = crate::bench_wall::measure(ctx, image, held, params, runs, &|g, atlas| project.add_passes(g, atlas, Some(*s)));
+            project.destroy(ctx);
+            notes.push(format!("sh_project with {} weights (order {PRT_ORDER}, {face}²) / copy_reference {}", weights.name(), wall?.clause(2.0)));
         }
     }
     Ok(())

@@ -209,9 +209,14 @@ fn prt_block_errors_are_placed() {
     assert_error(&text, "face_size = 2", "prt face_size 2");
     let text = with("hero = \"torus\"\nwindow = \"gauss\"");
     assert_error(&text, "window = \"gauss\"", "unknown variant");
+    let text = with("hero = \"torus\"\nsh_weights = \"exact\"");
+    assert_error(&text, "sh_weights = \"exact\"", "unknown variant");
     let ok = parse(&with("hero = \"torus\"\nwindow = \"lanczos\"\nl1_per_pixel = true")).unwrap();
     let p = ok.prt.unwrap();
     assert_eq!((p.hero_instance, p.order, p.face_size), (0, 3, 64), "defaults: order 3, 64² faces");
+    assert_eq!(p.sh_weights, whiteout_engine::scene::ShWeights::Table, "default: the seed's table");
+    let analytic = parse(&with("hero = \"torus\"\nsh_weights = \"analytic\"")).unwrap().prt.unwrap();
+    assert_eq!(analytic.sh_weights, whiteout_engine::scene::ShWeights::Analytic);
 }
 
 #[test]

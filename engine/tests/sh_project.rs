@@ -432,3 +432,35 @@ fn projection_lut_integrates_the_square_of_each_basis_function() {
         eprintln!("n = {n}: band sums, worst error / tolerance {worst_band:.3e}; Q(Y_i²) − 1 up to {largest:.3e}, worst error / tolerance {worst_quad:.3e}");
     }
 }
+
+/// `[prt] sh_weights = "analytic"`: a table of solid angles per face texel and the basis in the
+/// shader, on the sky of the tree-sum test (every axis varies, so a wrong face or texel order
+/// shows), within the bound that adds the f32 basis evaluation (`tree_error_bound_with`).
+#[test]
+fn analytic_weights_match_the_f64_twin_within_their_bound() {
+    use whiteout_engine::scene::ShWeights;
+    use whiteout_engine::techniques::prt::sh_project::tree_error_bound_with;
+    let ctx = ctx();
+    let (order, face) = (4usize, 64usize);
+    let atlas = sky_with_sun(face);
+    let image = upload_atlas(&ctx, face as u32, &atlas).unwrap();
+    let mut runner = ShRunner::with_weights(&ctx, order, face as u32, ShWeights::Analytic, None, false).unwrap();
+    let run = runner.run(&ctx, &image).unwrap();
+    runner.destroy(&ctx);
+    image.destroy(&ctx);
+    let stored = stored_atlas(&atlas);
+    let twin = sh_project_f64(order, face, &stored, None);
+    let bound = tree_error_bound_with(order, face, &stored, None, ShWeights::Analytic);
+    let table_bound = tree_error_bound(order, face, &stored, None);
+    let mut worst = 0.0f64;
+    for c in 0..coefficient_count(order) {
+        for ch in 0..3 {
+            let e = (run.coeffs[c][ch] as f64 - twin[c][ch]).abs();
+            assert!(e <= bound[c][ch], "c{c}[{ch}]: error {e} > bound {}", bound[c][ch]);
+            assert!(bound[c][ch] > table_bound[c][ch], "the analytic bound adds to the table's");
+            worst = worst.max(e / twin[0][ch]);
+        }
+    }
+    eprintln!("analytic weights: worst error {worst:e} of c0");
+    support::finish_clean(ctx);
+}

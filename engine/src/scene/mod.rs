@@ -38,7 +38,7 @@ pub use terrain::{valid_samples as terrain_samples_valid, Terrain};
 pub use sky::Sky;
 pub use hair::Hair;
 pub use particles::{Emitter, EmitterKind, Particles, ShadowLookup, MAX_PARTICLES};
-pub use prt::{LightCard, Orbit, Prt};
+pub use prt::{LightCard, Orbit, Prt, ShWeights};
 pub use script::{ShotOverrides, ShotScript};
 pub use watch::{Reload, SceneWatcher};
 

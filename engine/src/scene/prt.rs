@@ -20,6 +20,9 @@ pub struct PrtDef {
     /// Ringing window on the transfer vectors: "none", "hann" or "lanczos".
     #[serde(default)]
     pub window: RingingWindow,
+    /// How `sh_project` weighs each capture texel: "table" (the seed's) or "analytic".
+    #[serde(default)]
+    pub sh_weights: ShWeights,
     /// Baker: ray directions per vertex and pass, interreflection bounces, seed.
     #[serde(default = "default_samples")]
     pub samples: u32,
@@ -42,6 +45,28 @@ pub struct PrtDef {
     pub near: f32,
     #[serde(default = "default_far")]
     pub far: f32,
+}
+
+/// How `sh_project` weighs each cube texel by its solid angle × basis (the knob
+/// `[prt] sh_weights`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShWeights {
+    /// The seed's lookup table: order² f32 weights Ω·Y per atlas texel, built in f64.
+    #[default]
+    Table,
+    /// A table of solid angles per face texel (the six faces share it), the basis evaluated in
+    /// the shader in f32: 1/(6·order²) of the table's bytes, for a few more ulps of error.
+    Analytic,
+}
+
+impl ShWeights {
+    pub fn name(self) -> &'static str {
+        match self {
+            ShWeights::Table => "table",
+            ShWeights::Analytic => "analytic",
+        }
+    }
 }
 
 fn default_order() -> Spanned<usize> {
@@ -95,6 +120,7 @@ pub struct Prt {
     pub order: usize,
     pub face_size: u32,
     pub window: RingingWindow,
+    pub sh_weights: ShWeights,
     pub samples: u32,
     pub bounces: u32,
     pub seed: u64,
@@ -160,6 +186,7 @@ pub(super) fn resolve(def: &PrtDef, mesh_names: &[String], instance_meshes: &[us
         order,
         face_size,
         window: def.window,
+        sh_weights: def.sh_weights,
         samples: def.samples,
         bounces: def.bounces,
         seed: def.seed,

@@ -50,7 +50,7 @@ impl PrtPasses {
                 return Err(e);
             }
         };
-        let project = match ShProject::new(ctx, prt.order, prt.face_size) {
+        let project = match ShProject::with_weights(ctx, prt.order, prt.face_size, prt.sh_weights) {
             Ok(p) => p,
             Err(e) => {
                 hero.destroy(ctx);

@@ -48,7 +48,12 @@ impl Drop for ShRunner {
 
 impl ShRunner {
     pub fn new(ctx: &Context, order: usize, face: u32, sun: Option<SunCone>, copy_reference: bool) -> Result<Self> {
-        let project = ShProject::new(ctx, order, face)?;
+        Self::with_weights(ctx, order, face, crate::scene::ShWeights::Table, sun, copy_reference)
+    }
+
+    /// As [`Self::new`], with `sh_project` weighing texels by `weights`.
+    pub fn with_weights(ctx: &Context, order: usize, face: u32, weights: crate::scene::ShWeights, sun: Option<SunCone>, copy_reference: bool) -> Result<Self> {
+        let project = ShProject::with_weights(ctx, order, face, weights)?;
         let mut g = FrameGraph::typed();
         let import = ImageImport { initial: Some(Access::SampledRead(Stage::Compute)), final_access: Access::SampledRead(Stage::Compute), read_only: true };
         let atlas = g.import_image("cube_atlas", atlas_desc(face), import);

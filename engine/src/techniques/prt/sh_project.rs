@@ -11,7 +11,8 @@ use crate::context::{Context, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::memory::Buffer;
 use crate::sh::basis::coefficient_count;
-use crate::sh::cube::projection_lut;
+use crate::scene::ShWeights;
+use crate::sh::cube::{projection_lut, texel_solid_angle};
 use crate::sh::MAX_ORDER;
 use ash::vk;
 use rendergraph::executor::{Binding, Pipeline};
@@ -49,10 +50,11 @@ struct ReducePush {
     coeffs: u32,
 }
 
-/// The pipelines and the lookup table of one (order, face size).
+/// The pipelines and the lookup table of one (order, face size, weights).
 pub struct ShProject {
     pub order: usize,
     pub face: u32,
+    pub weights: ShWeights,
     lut: Buffer,
     project: Pipeline,
     reduce: Pipeline,
@@ -89,16 +91,32 @@ pub fn validate(order: usize, face: u32) -> std::result::Result<(), String> {
 }
 
 impl ShProject {
+    /// The seed's weights: a lookup table of Ω·Y per texel.
     pub fn new(ctx: &Context, order: usize, face: u32) -> Result<Self> {
+        Self::with_weights(ctx, order, face, ShWeights::Table)
+    }
+
+    pub fn with_weights(ctx: &Context, order: usize, face: u32, weights: ShWeights) -> Result<Self> {
         validate(order, face).map_err(|reason| EngineError::Io { path: "sh_project".into(), reason })?;
-        let lut: Vec<f32> = projection_lut(face as usize, order).iter().map(|&w| w as f32).collect();
+        let lut: Vec<f32> = match weights {
+            ShWeights::Table => projection_lut(face as usize, order).iter().map(|&w| w as f32).collect(),
+            // Face texel (i, j) at j·N + i: the solid angle depends on neither face nor order.
+            ShWeights::Analytic => {
+                let n = face as usize;
+                (0..n * n).map(|k| texel_solid_angle(k % n, k / n, n) as f32).collect()
+            }
+        };
         let lut = Buffer::with_data(ctx, "sh_project_lut", vk::BufferUsageFlags::STORAGE_BUFFER, &lut)?;
+        let words = match weights {
+            ShWeights::Table => whiteout_spirv::get("prt/sh_project.comp")?.to_vec(),
+            ShWeights::Analytic => ctx.compile_shader("prt/sh_project.comp", &[("ANALYTIC_WEIGHTS", "1")])?,
+        };
         let c = vk::ShaderStageFlags::COMPUTE;
         let slot = |binding, ty| SlotDesc { binding, ty, stages: c };
         let (sampled, storage) = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::DescriptorType::STORAGE_BUFFER);
         let project = ctx.compute_pipeline(
             "prt.sh_project",
-            whiteout_spirv::get("prt/sh_project.comp")?,
+            &words,
             &[slot(0, sampled), slot(1, storage), slot(2, storage)],
             std::mem::size_of::<ProjectPush>() as u32,
         )?;
@@ -108,7 +126,7 @@ impl ShProject {
             &[slot(0, storage), slot(1, storage)],
             std::mem::size_of::<ReducePush>() as u32,
         )?;
-        Ok(ShProject { order, face, lut, project, reduce, sampler: ctx.sampler(false)? })
+        Ok(ShProject { order, face, weights, lut, project, reduce, sampler: ctx.sampler(false)? })
     }
 
     pub fn destroy(self, ctx: &Context) {
@@ -182,7 +200,7 @@ fn reduce_push(sun: Option<SunCone>, count: u32, coeffs: u32) -> ReducePush {
     ReducePush { sun_dir: dir, sun_radiance: radiance, count, coeffs }
 }
 
-pub use super::sh_twin::{sh_project_f64, tree_error_bound};
+pub use super::sh_twin::{sh_project_f64, tree_error_bound, tree_error_bound_with};
 
 #[cfg(test)]
 mod tests {

@@ -8,6 +8,7 @@
 //! associated Legendre recurrence, Condon–Shortley phase, √2·K·cos/sin(|m|φ)). Only the sun's
 //! cone is `sh::light`'s: the GPU evaluates its cone in GLSL, its CPU side is a push constant.
 use super::sh_project::SunCone;
+use crate::scene::ShWeights;
 use crate::sh::light::cone_light;
 use crate::sh::ShRgb;
 use std::f64::consts::PI;
@@ -166,18 +167,52 @@ pub fn sh_project_f64(order: usize, face: usize, atlas: &[[f64; 3]], sun: Option
 /// - the sun cone's f32 evaluation: a few ulps of 2π·∫P_l·Y (≤ 16 operations), relative to its
 ///   own magnitude.
 pub fn tree_error_bound(order: usize, face: usize, atlas: &[[f64; 3]], sun: Option<&SunCone>) -> ShRgb {
+    tree_error_bound_with(order, face, atlas, sun, ShWeights::Table)
+}
+
+/// The most any f32 `sh_eval_basis` (glsl/include/sh.glsl) can be off at a direction whose
+/// components are each within 16u of the unit direction, per basis function and absolutely:
+/// each Y_i is C_i·p_i(x, y, z), p_i of degree ≤ 3 whose coefficients' magnitudes sum to
+/// S_i ≤ 8, with C_i·S_i ≤ 3 for every i < 16 (the largest: 0.3732·8 for z(5z² − 3)). A
+/// component moved by 16u moves a monomial of degree ≤ 3 by ≤ 48u; the ≤ 5 products and sums
+/// of the evaluation add γ₅ of S_i; the constant's rounding u: ≤ 64u·C_i·S_i ≤ 192u.
+///
+/// Where the 16u comes from: the texel centre's (u, v) = (2i + 1)/N − 1 takes a division
+/// (Vulkan: 2.5 ULP, ≤ 5u of a quotient < 2) and a subtraction (≤ u); `normalize` is
+/// v·inversesqrt(v·v) (a 3-term dot, inversesqrt's 2 ULP ≤ 4u, one product: ≤ 7u relative), and
+/// the unit direction moves by at most the (u, v) error (|v| ≥ 1): 6u·√2 + 7u < 16u.
+const ANALYTIC_BASIS_ERROR: f64 = 192.0;
+
+/// [`tree_error_bound`] for `weights`: with [`ShWeights::Analytic`] the GPU reads each texel's
+/// solid angle (rounded once, as the table is) and evaluates the basis itself, which adds
+/// Σ_t |L_t|·Ω_t·`ANALYTIC_BASIS_ERROR`·u per coefficient, and one more product rounding (u of
+/// Σ|L·Ω·Y|).
+pub fn tree_error_bound_with(order: usize, face: usize, atlas: &[[f64; 3]], sun: Option<&SunCone>, weights: ShWeights) -> ShRgb {
     let k = order * order;
     let texels = 6 * face * face;
     let depth = (texels as f64).log2().ceil() + 1.0;
     let (u, e64) = (f32::EPSILON as f64 / 2.0, f64::EPSILON);
     let (_, abs, radiance) = project(order, face, atlas);
+    let (extra_u, basis) = match weights {
+        ShWeights::Table => (0.0, [0.0; 3]),
+        ShWeights::Analytic => {
+            let mut b = [0.0; 3];
+            for (t, l) in atlas.iter().enumerate() {
+                let omega = texel(t, face).0;
+                for ch in 0..3 {
+                    b[ch] += l[ch].abs() * omega * ANALYTIC_BASIS_ERROR * u;
+                }
+            }
+            (1.0, b)
+        }
+    };
     let sun_terms = sun.map(|s| cone_light(order, s.direction, s.half_angle, s.radiance)).unwrap_or_else(|| vec![[0.0; 3]; k]);
     (0..k)
         .map(|c| {
             let band = (c as f64).sqrt() as usize;
             std::array::from_fn(|ch| {
                 let (a, s) = (abs[c][ch], sun_terms[c][ch].abs());
-                (depth + 2.0) * u * (a + s) + 32.0 * e64 * band_sup(band) * radiance[ch] + texels as f64 * e64 * a + 32.0 * u * s
+                (depth + 2.0 + extra_u) * u * (a + s) + basis[ch] + 32.0 * e64 * band_sup(band) * radiance[ch] + texels as f64 * e64 * a + 32.0 * u * s
             })
         })
         .collect()
