@@ -10,11 +10,12 @@ use whiteout_engine::memory::Image;
 use whiteout_engine::context::Context;
 use whiteout_engine::sh::cube::{atlas_texel, texel_direction};
 use whiteout_engine::sh::window::RingingWindow;
-use whiteout_engine::sh::light::{cone_light, disk_radiance};
+use whiteout_engine::sh::light::disk_radiance;
 use whiteout_engine::sh::project::{irradiance, project_fn};
 use whiteout_engine::scene::ShWeights;
 use whiteout_engine::techniques::prt::run::{stored_atlas, upload_atlas, ShRunner};
 use whiteout_engine::techniques::prt::sh_project::{ShProject, SunCone};
+use whiteout_engine::techniques::prt::sh_twin::with_sun;
 
 const REFERENCE_FACE: usize = 1024;
 
@@ -54,15 +55,27 @@ struct Reference {
     peak: f64,
 }
 
+impl Reference {
+    /// max |c − c_ref| over coefficients and channels, relative to the reference's c0.
+    fn coeff_error(&self, coeffs: &[[f64; 3]]) -> f64 {
+        let c0 = self.coeffs[0].iter().fold(0.0f64, |m, v| m.max(*v));
+        coeffs.iter().zip(&self.coeffs).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0
+    }
+}
+
 /// The sky plus the sun's cone, projected in f64 to order 4 over `face`² texels a face.
 fn projected(face: usize, s: &SunCone) -> Vec<[f64; 3]> {
-    let mut c = project_fn(4, face, sky);
-    for (q, l) in c.iter_mut().zip(cone_light(4, s.direction, s.half_angle, s.radiance)) {
-        for ch in 0..3 {
-            q[ch] += l[ch];
-        }
-    }
-    c
+    with_sun(4, project_fn(4, face, sky), Some(s))
+}
+
+/// "/ copy_reference by wall time …" of `sh_project` at (order, face, weights) over `image`.
+fn wall_clause(ctx: &Context, (order, face, weights): (usize, u32, ShWeights), image: &Image, s: &SunCone, runs: u32) -> Result<String> {
+    let params = whiteout_engine::frame_state::FrameParams::default();
+    let held = rendergraph::Access::SampledRead(rendergraph::Stage::Compute);
+    let project = ShProject::with_weights(ctx, order, face, weights)?;
+    let wall = crate::bench_wall::measure(ctx, image, held, params, runs, &|g, atlas| project.add_passes(g, atlas, Some(*s)));
+    project.destroy(ctx);
+    Ok(wall?.clause(2.0))
 }
 
 pub(crate) fn sh_project_rows(ctx: &Context, runs: u32, stamps_trusted: bool, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
@@ -91,8 +104,7 @@ fn face_rows(ctx: &Context, face: u32, image: &Image, s: &SunCone, reference: &R
         let measured = project_runs(ctx, &mut runner, image, runs);
         runner.destroy(ctx);
         let (coeffs, time, copy) = measured?;
-        let c0 = reference.coeffs[0].iter().fold(0.0f64, |m, v| m.max(*v));
-        let coeff_err = coeffs.iter().zip(&reference.coeffs).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
+        let coeff_err = reference.coeff_error(&coeffs);
         let irr_err = reference
             .dirs
             .iter()
@@ -109,8 +121,7 @@ fn face_rows(ctx: &Context, face: u32, image: &Image, s: &SunCone, reference: &R
         rows.push(Row { knob: "sh_project_irradiance", value, error: irr_err, metric: "max |E − E_ref| / peak E over 256 normals".into(), time, default });
         if order == 4 {
             // What the face size alone costs: the f64 projection of the unrounded atlas.
-            let quad = projected(face as usize, s);
-            let quad_err = quad.iter().zip(&reference.coeffs).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
+            let quad_err = reference.coeff_error(&projected(face as usize, s));
             notes.push(format!("{face}²: the f64 projection of the same sky (no float16, no fp32) errs by {quad_err:.3e} of c0; the GPU row's {coeff_err:.3e} adds the float16 atlas and the fp32 sums"));
             let (ms, copy) = (time.gpu_median, copy.gpu_median);
             let ratio = ms / copy.max(1e-9);
@@ -121,12 +132,8 @@ fn face_rows(ctx: &Context, face: u32, image: &Image, s: &SunCone, reference: &R
                 if ctx.device_name.contains("llvmpipe") && face <= 64 { "; on llvmpipe a dispatch's fixed cost dominates a cube this small" } else { "" }
             ));
             if !stamps_trusted {
-                let params = whiteout_engine::frame_state::FrameParams::default();
-                let held = rendergraph::Access::SampledRead(rendergraph::Stage::Compute);
-                let project = ShProject::new(ctx, order, face)?;
-                let wall = crate::bench_wall::measure(ctx, image, held, params, runs, &|g, atlas| project.add_passes(g, atlas, Some(*s)));
-                project.destroy(ctx);
-                notes.push(format!("sh_project (order 4, {face}²) / copy_reference {}", wall?.clause(2.0)));
+                let clause = wall_clause(ctx, (order, face, ShWeights::Table), image, s, runs)?;
+                notes.push(format!("sh_project (order 4, {face}²) / copy_reference {clause}"));
             }
         }
     }
@@ -144,8 +151,7 @@ fn weights_rows(ctx: &Context, face: u32, image: &Image, s: &SunCone, reference:
     let measured = project_runs(ctx, &mut runner, image, runs);
     runner.destroy(ctx);
     let (coeffs, time, copy) = measured?;
-    let c0 = reference.coeffs[0].iter().fold(0.0f64, |m, v| m.max(*v));
-    let err = coeffs.iter().zip(&reference.coeffs).flat_map(|(g, r)| (0..3).map(move |ch| (g[ch] - r[ch]).abs())).fold(0.0, f64::max) / c0;
+    let err = reference.coeff_error(&coeffs);
     rows.push(Row { knob: "sh_weights", value: ShWeights::Analytic.name().into(), error: err, metric: metric(), time, default: false });
     let ratio = time.gpu_median / copy.gpu_median.max(1e-9);
     notes.push(format!(
@@ -158,12 +164,8 @@ fn weights_rows(ctx: &Context, face: u32, image: &Image, s: &SunCone, reference:
     if !stamps_trusted {
         // Both weights by wall time at this order, so that the two read against each other.
         for weights in [ShWeights::Table, ShWeights::Analytic] {
-            let params = whiteout_engine::frame_state::FrameParams::default();
-            let held = rendergraph::Access::SampledRead(rendergraph::Stage::Compute);
-            let project = ShProject::with_weights(ctx, PRT_ORDER, face, weights)?;
-            let wall = crate::bench_wall::measure(ctx, image, held, params, runs, &|g, atlas| project.add_passes(g, atlas, Some(*s)));
-            project.destroy(ctx);
-            notes.push(format!("sh_project with {} weights (order {PRT_ORDER}, {face}²) / copy_reference {}", weights.name(), wall?.clause(2.0)));
+            let clause = wall_clause(ctx, (PRT_ORDER, face, weights), image, s, runs)?;
+            notes.push(format!("sh_project with {} weights (order {PRT_ORDER}, {face}²) / copy_reference {clause}", weights.name()));
         }
     }
     Ok(())

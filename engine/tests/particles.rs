@@ -167,10 +167,7 @@ fn sprites(s: &Scene, state: &[Particle]) -> (Vec<Sprite>, Vec<f64>) {
     let p = s.particles.as_ref().unwrap();
     let shadow = s.shadow.as_ref().unwrap();
     assert!(shadow.kind == whiteout_engine::scene::ShadowKind::Directional && shadow.keys.is_empty(), "a still directional light");
-    let (eye, target) = (DVec3::from(shadow.position.map(f64::from)), DVec3::from(shadow.target.map(f64::from)));
-    let fwd = (target - eye).normalize();
-    let side = fwd.cross(DVec3::Y).normalize();
-    let up = side.cross(fwd);
+    let support::LookAt { eye, right: side, up, forward: fwd } = support::look_at(shadow.position, shadow.target);
     let (near, range, extent) = (f64::from(shadow.near), f64::from(shadow.far) - f64::from(shadow.near), f64::from(shadow.extent));
     let half = SIZE as f64 / 2.0;
     let gamma4 = 4.0 * U32 / (1.0 - 4.0 * U32);

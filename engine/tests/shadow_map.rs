@@ -100,10 +100,7 @@ fn light_matrix(scene: &Scene) -> LightMatrix {
     use whiteout_engine::scene::ShadowKind;
     let s = scene.shadow.as_ref().unwrap();
     assert!(s.keys.is_empty(), "the test's light does not move");
-    let (eye, target) = (DVec3::from(s.position.map(f64::from)), DVec3::from(s.target.map(f64::from)));
-    let f = (target - eye).normalize();
-    let side = f.cross(DVec3::Y).normalize();
-    let up = side.cross(f);
+    let support::LookAt { eye, right: side, up, forward: f } = support::look_at(s.position, s.target);
     // Rows of the view: right, up, and back (the light looks down its −z).
     let rows = [side, up, -f];
     let view = DMat4::from_cols_array_2d(&std::array::from_fn(|k| {

@@ -114,14 +114,28 @@ pub fn setup_error(ctx: &Context, scene: &whiteout_engine::scene::Scene, why: &s
 /// conventions (right-handed, world +y up, the top row up on screen), in f64, without the
 /// engine's view or projection matrices. Unit direction.
 pub fn camera_ray(eye: [f32; 3], target: [f32; 3], fov_deg: f32, (w, h): (u32, u32), (x, y): (f64, f64)) -> glam::DVec3 {
+    let LookAt { right, up, forward, .. } = look_at(eye, target);
+    let tan = (0.5 * f64::from(fov_deg)).to_radians().tan();
+    let (sx, sy) = (x / w as f64 * 2.0 - 1.0, 1.0 - y / h as f64 * 2.0);
+    (forward + right * (sx * tan * w as f64 / h as f64) + up * (sy * tan)).normalize()
+}
+
+/// A right-handed look-at from `eye` to `target` with world +y up, in f64, written from the
+/// conventions (not the engine's `camera::look_at_rh`): the eye and the unit right, up and
+/// forward axes.
+pub struct LookAt {
+    pub eye: glam::DVec3,
+    pub right: glam::DVec3,
+    pub up: glam::DVec3,
+    pub forward: glam::DVec3,
+}
+
+pub fn look_at(eye: [f32; 3], target: [f32; 3]) -> LookAt {
     use glam::DVec3;
     let (eye, target) = (DVec3::from(eye.map(f64::from)), DVec3::from(target.map(f64::from)));
     let forward = (target - eye).normalize();
     let right = forward.cross(DVec3::Y).normalize();
-    let up = right.cross(forward);
-    let tan = (0.5 * f64::from(fov_deg)).to_radians().tan();
-    let (sx, sy) = (x / w as f64 * 2.0 - 1.0, 1.0 - y / h as f64 * 2.0);
-    (forward + right * (sx * tan * w as f64 / h as f64) + up * (sy * tan)).normalize()
+    LookAt { eye, right, up: right.cross(forward), forward }
 }
 
 /// Host-visible readbacks of a capture renderer's outputs (LDR, scene colour and, in PRT

@@ -54,7 +54,6 @@ struct ReducePush {
 pub struct ShProject {
     pub order: usize,
     pub face: u32,
-    pub weights: ShWeights,
     lut: Buffer,
     project: Pipeline,
     reduce: Pipeline,
@@ -126,7 +125,7 @@ impl ShProject {
             &[slot(0, storage), slot(1, storage)],
             std::mem::size_of::<ReducePush>() as u32,
         )?;
-        Ok(ShProject { order, face, weights, lut, project, reduce, sampler: ctx.sampler(false)? })
+        Ok(ShProject { order, face, lut, project, reduce, sampler: ctx.sampler(false)? })
     }
 
     pub fn destroy(self, ctx: &Context) {

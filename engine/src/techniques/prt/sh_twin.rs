@@ -118,25 +118,37 @@ fn band_sup(l: usize) -> f64 {
     ((2 * l + 1) as f64 / (4.0 * PI)).sqrt()
 }
 
-/// Σ_t L_t·Ω_t·Y(ω_t) over a 6n × n atlas, with Σ_t |L_t·Ω_t·Y(ω_t)| and Σ_t |L_t| beside it.
-fn project(order: usize, n: usize, atlas: &[[f64; 3]]) -> (ShRgb, ShRgb, [f64; 3]) {
+/// Σ_t L_t·Ω_t·Y(ω_t) over a 6n × n atlas, and beside it what the error bound weighs.
+struct Projection {
+    sum: ShRgb,
+    /// Σ_t |L_t·Ω_t·Y_i(ω_t)| per coefficient.
+    abs: ShRgb,
+    /// Σ_t |L_t| and Σ_t |L_t|·Ω_t.
+    radiance: [f64; 3],
+    radiance_omega: [f64; 3],
+}
+
+fn project(order: usize, n: usize, atlas: &[[f64; 3]]) -> Projection {
     let k = order * order;
-    let (mut sum, mut abs, mut radiance) = (vec![[0.0; 3]; k], vec![[0.0; 3]; k], [0.0; 3]);
+    let mut p = Projection { sum: vec![[0.0; 3]; k], abs: vec![[0.0; 3]; k], radiance: [0.0; 3], radiance_omega: [0.0; 3] };
     for (t, l) in atlas.iter().enumerate() {
-        for (c, w) in texel_weights(order, n, t).iter().enumerate() {
+        let (omega, d) = texel(t, n);
+        for (c, y) in real_sh(order, d).iter().enumerate() {
             for ch in 0..3 {
-                sum[c][ch] += l[ch] * w;
-                abs[c][ch] += (l[ch] * w).abs();
+                p.sum[c][ch] += l[ch] * (omega * y);
+                p.abs[c][ch] += (l[ch] * (omega * y)).abs();
             }
         }
         for ch in 0..3 {
-            radiance[ch] += l[ch].abs();
+            p.radiance[ch] += l[ch].abs();
+            p.radiance_omega[ch] += l[ch].abs() * omega;
         }
     }
-    (sum, abs, radiance)
+    p
 }
 
-fn with_sun(order: usize, mut c: ShRgb, sun: Option<&SunCone>) -> ShRgb {
+/// `c` plus the sun's cone (none: `c` as it is).
+pub fn with_sun(order: usize, mut c: ShRgb, sun: Option<&SunCone>) -> ShRgb {
     if let Some(s) = sun {
         for (ci, si) in c.iter_mut().zip(cone_light(order, s.direction, s.half_angle, s.radiance)) {
             for ch in 0..3 {
@@ -150,7 +162,7 @@ fn with_sun(order: usize, mut c: ShRgb, sun: Option<&SunCone>) -> ShRgb {
 /// The f64 twin: the atlas (as the GPU stores it, 6·face × face) projected onto `order` bands,
 /// plus the sun's cone.
 pub fn sh_project_f64(order: usize, face: usize, atlas: &[[f64; 3]], sun: Option<&SunCone>) -> ShRgb {
-    with_sun(order, project(order, face, atlas).0, sun)
+    with_sun(order, project(order, face, atlas).sum, sun)
 }
 
 /// What the GPU's coefficients may differ from [`sh_project_f64`] of the float16-stored atlas
@@ -192,19 +204,10 @@ pub fn tree_error_bound_with(order: usize, face: usize, atlas: &[[f64; 3]], sun:
     let texels = 6 * face * face;
     let depth = (texels as f64).log2().ceil() + 1.0;
     let (u, e64) = (f32::EPSILON as f64 / 2.0, f64::EPSILON);
-    let (_, abs, radiance) = project(order, face, atlas);
+    let Projection { abs, radiance, radiance_omega, .. } = project(order, face, atlas);
     let (extra_u, basis) = match weights {
         ShWeights::Table => (0.0, [0.0; 3]),
-        ShWeights::Analytic => {
-            let mut b = [0.0; 3];
-            for (t, l) in atlas.iter().enumerate() {
-                let omega = texel(t, face).0;
-                for ch in 0..3 {
-                    b[ch] += l[ch].abs() * omega * ANALYTIC_BASIS_ERROR * u;
-                }
-            }
-            (1.0, b)
-        }
+        ShWeights::Analytic => (1.0, radiance_omega.map(|r| r * ANALYTIC_BASIS_ERROR * u)),
     };
     let sun_terms = sun.map(|s| cone_light(order, s.direction, s.half_angle, s.radiance)).unwrap_or_else(|| vec![[0.0; 3]; k]);
     (0..k)

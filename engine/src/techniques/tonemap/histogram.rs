@@ -121,7 +121,7 @@ impl BinLayout {
             return false;
         }
         let lum = luminance_f64(rgb);
-        let scale = 0.2126 * rgb[0].abs() + 0.7152 * rgb[1].abs() + 0.0722 * rgb[2].abs();
+        let scale = luminance_f64(rgb.map(f64::abs));
         let near = |j: usize| {
             let e = self.edge_f64(j as u32);
             (lum - e).abs() <= near_edge_bound(scale, e)
