@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# README "What each scene pays for": every built-in scene captured at 640×360 for N frames
-# (validation off), its live and culled passes, transient bytes (aliased, as planned) and the
-# median whole-frame wall time, from stats.json. Not a test: a measurement.
+# docs/benchmarks.md "What each scene pays for": every built-in scene captured at 640×360 for N
+# frames (validation off), its live and culled passes, transient bytes (aliased, as planned)
+# and the median whole-frame wall time, from stats.json. Not a test: a measurement. The table
+# is printed and written into docs/benchmarks.md between the scene-cost markers.
 # Usage: bash ci/scene-cost.sh [FRAMES]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,12 +13,15 @@ cargo build -q --release -p whiteout
 bin="$CARGO_TARGET_DIR/release/whiteout"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-echo "| scene | live passes | culled passes | transient bytes (aliased) | frame wall ms (median, p90) |"
-echo "|---|---|---|---|---|"
+table="$out/table.md"
+{
+  echo "| scene | live passes | culled passes | transient bytes (aliased) | frame wall ms (median, p90) |"
+  echo "|---|---|---|---|---|"
+} >"$table"
 for toml in demo/scenes/*.toml; do
   scene=$(basename "$toml" .toml)
   "$bin" capture --scene "$scene" --out "$out/$scene" --frames "$frames" 2>/dev/null
-  python3 - "$out/$scene/stats.json" <<'PY'
+  python3 - "$out/$scene/stats.json" >>"$table" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
 culled = ", ".join(s["culled_passes"]) or "none"
@@ -25,5 +29,13 @@ f = s["frame_wall_ms"]
 print(f"| {s['scene']} | {len(s['passes'])} | {len(s['culled_passes'])} ({culled}) | {s['transient_bytes']['aliased']:,} | {f['median']:.1f}, {f['p90']:.1f} |")
 PY
 done
-echo
-echo "Device: $(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['device'])" "$out/whiteout/stats.json")"
+device=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['device'])" "$out/whiteout/stats.json")
+{
+  echo "Written by \`bash ci/scene-cost.sh $frames\` on $(date -u +%Y-%m-%d): 640×360, $frames frames a scene, validation off, on $(nproc) CPU cores."
+  echo
+  cat "$table"
+  echo
+  echo "Device: $device"
+} >"$out/section.md"
+cat "$out/section.md"
+python3 ci/splice-doc.py docs/benchmarks.md scene-cost "$out/section.md"

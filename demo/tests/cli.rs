@@ -867,12 +867,12 @@ fn bench_frame_writes_the_whole_frame_s_figures() {
     }
 }
 
-/// The README's "Accuracy bands that CI holds": each row's error in bench.csv (same
+/// docs/benchmarks.md's "Accuracy bands that CI holds": each row's error in bench.csv (same
 /// configuration) lies within its band, and each stated figure within its own band.
 #[test]
-fn bench_accuracy_stays_within_the_readme_bands() {
-    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
-    let table = readme.split("<!-- bench-bands:begin -->").nth(1).and_then(|t| t.split("<!-- bench-bands:end -->").next()).expect("the README's band table");
+fn bench_accuracy_stays_within_the_documented_bands() {
+    let doc = std::fs::read_to_string(repo().join("docs/benchmarks.md")).unwrap();
+    let table = doc.split("<!-- bench-bands:begin -->").nth(1).and_then(|t| t.split("<!-- bench-bands:end -->").next()).expect("docs/benchmarks.md's band table");
     let bands: Vec<Vec<String>> = table
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| knob"))
@@ -883,10 +883,10 @@ fn bench_accuracy_stays_within_the_readme_bands() {
     for b in &bands {
         let [knob, value, figure, low, high] = &b[..] else { panic!("band row {b:?}") };
         let (figure, low, high): (f64, f64, f64) = (figure.parse().unwrap(), low.parse().unwrap(), high.parse().unwrap());
-        assert!(low <= figure && figure <= high, "README figure {figure} of {knob} {value} outside its own band [{low}, {high}]");
+        assert!(low <= figure && figure <= high, "docs/benchmarks.md figure {figure} of {knob} {value} outside its own band [{low}, {high}]");
         let row = csv_rows(csv).into_iter().find(|r| r["knob"] == *knob && r["value"] == *value).unwrap_or_else(|| panic!("no bench row {knob} {value} in {csv}"));
         let err: f64 = row["error"].parse().unwrap();
-        assert!(low <= err && err <= high, "{knob} {value}: error {err} outside the README's band [{low}, {high}] (figure {figure})");
+        assert!(low <= err && err <= high, "{knob} {value}: error {err} outside docs/benchmarks.md's band [{low}, {high}] (figure {figure})");
     }
 }
 
@@ -927,13 +927,13 @@ fn a_window_session_with_resizes_and_minimize_stays_clean_and_idle_when_minimize
     assert!(wakeups / minimized <= 15.0, "minimized, the loop woke {wakeups} times in {minimized:.1} s: {s}");
 }
 
-/// Every built-in scene under the best-practices and AMD checks raises only the README's
-/// explained messages ("Best-practices and AMD checks"), no error, and each explained one is
-/// still raised somewhere (a fixed warning leaves the table).
+/// Every built-in scene under the best-practices and AMD checks raises only the messages
+/// docs/checks.md explains ("Best-practices and AMD checks"), no error, and each explained one
+/// is still raised somewhere (a fixed warning leaves the table).
 #[test]
-fn best_practices_and_amd_warnings_are_only_the_readme_s_explained_ones() {
-    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
-    let table = readme.split("<!-- best-practices:begin -->").nth(1).and_then(|t| t.split("<!-- best-practices:end -->").next()).expect("the README's table");
+fn best_practices_and_amd_warnings_are_only_the_documented_ones() {
+    let doc = std::fs::read_to_string(repo().join("docs/checks.md")).unwrap();
+    let table = doc.split("<!-- best-practices:begin -->").nth(1).and_then(|t| t.split("<!-- best-practices:end -->").next()).expect("docs/checks.md's table");
     let explained: Vec<String> = table.lines().filter_map(|l| l.strip_prefix("| UNASSIGNED-")).map(|l| format!("UNASSIGNED-{}", l.split(' ').next().unwrap())).collect();
     assert!(explained.len() >= 3, "{table}");
     let mut seen = std::collections::BTreeSet::new();
@@ -949,11 +949,11 @@ fn best_practices_and_amd_warnings_are_only_the_readme_s_explained_ones() {
         assert_eq!(stats["validation_errors"], 0, "{scene}: {err}");
         // The debug messenger logs each message as "… context::debug] <message id>: …".
         for id in err.lines().filter_map(|l| l.split("context::debug] ").nth(1)).filter_map(|t| t.split(':').next()) {
-            assert!(explained.iter().any(|e| e == id), "{scene}: {id} is not explained in the README: {err}");
+            assert!(explained.iter().any(|e| e == id), "{scene}: {id} is not explained in docs/checks.md: {err}");
             seen.insert(id.to_string());
         }
     }
     for e in &explained {
-        assert!(seen.contains(e), "{e} is explained in the README but no scene raises it any more: remove it");
+        assert!(seen.contains(e), "{e} is explained in docs/checks.md but no scene raises it any more: remove it");
     }
 }
