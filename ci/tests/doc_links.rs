@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").canonicalize().unwrap()
 }
 
 /// The markdown files the check covers: the README and every `docs/*.md`.
@@ -71,7 +71,8 @@ fn broken_links(file: &Path) -> Vec<String> {
         for target in link_targets(&line).into_iter().filter(|t| is_relative_file(t)) {
             let path = target.split('#').next().unwrap();
             if !dir.join(path).exists() {
-                broken.push(format!("{}:{n}: {target}", file.display()));
+                let shown = file.strip_prefix(repo()).unwrap_or(file);
+                broken.push(format!("{}:{n}: {target}", shown.display()));
             }
         }
     }
