@@ -3,6 +3,7 @@
 //! deferred frame (1080p, float16, 4× MSAA).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use rendergraph::stages::{Stages, PHASES};
 use rendergraph::{synthetic, NullDevice, PlanCache};
 use std::hint::black_box;
 use std::time::Duration;
@@ -33,6 +34,20 @@ fn compile(c: &mut Criterion) {
         });
     }
     group.finish();
+
+    // Each phase alone, on the saved results of the phases before it: the per-pass cost of a
+    // phase that grows faster than the graph shows here, where the whole compile blurs it.
+    for (phase, name) in PHASES.iter().enumerate() {
+        let mut group = c.benchmark_group(format!("phase_{name}"));
+        group.sample_size(10).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(1));
+        for passes in [10usize, 100, 1000] {
+            let graph = synthetic::chain(passes);
+            let stages = Stages::new(&graph, &NullDevice).expect("compiles");
+            group.throughput(Throughput::Elements(passes as u64));
+            group.bench_with_input(BenchmarkId::from_parameter(passes), &stages, |b, s| b.iter(|| black_box(s.run(phase))));
+        }
+        group.finish();
+    }
 
     let mut group = c.benchmark_group("cache_hit");
     group.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));

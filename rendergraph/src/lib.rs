@@ -37,3 +37,7 @@ pub use resource::{
     ResourceId,
 };
 pub use summary::PlanSummary;
+
+/// One compiler phase at a time, for `benches/compile.rs`.
+#[doc(hidden)]
+pub use phases::stages;

@@ -9,6 +9,8 @@
 //! resources with different memory-type masks use separate heaps (so each heap can be
 //! allocated from one memory type every resource in it accepts).
 
+mod overlaps;
+
 use crate::graph::{Declarations, ResourceDesc};
 use crate::plan::{HeapKind, HeapPlan, MemoryPlan, Placement, PlannedResource, TransientBytes};
 use crate::requirements::MemoryRequirements;
@@ -21,15 +23,6 @@ struct Item {
     last: usize,
     size: u64,
     alignment: u64,
-}
-
-/// A resource already placed in the current heap.
-#[derive(Clone, Copy, Debug)]
-struct Placed {
-    first: usize,
-    last: usize,
-    offset: u64,
-    end: u64,
 }
 
 pub(crate) fn alias(graph: &Declarations, resources: &[PlannedResource], reqs: &dyn MemoryRequirements) -> MemoryPlan {
@@ -66,21 +59,17 @@ pub(crate) fn alias(graph: &Declarations, resources: &[PlannedResource], reqs: &
 /// Places one heap's items; returns the heap's (size, alignment).
 fn place_group(items: &mut [Item], heap: usize, placements: &mut [Option<crate::plan::Placement>]) -> (u64, u64) {
     items.sort_by(|a, b| b.size.cmp(&a.size).then(a.first.cmp(&b.first)).then(a.resource.cmp(&b.resource)));
-    let mut placed: Vec<Placed> = Vec::with_capacity(items.len());
+    let passes = items.iter().map(|i| i.last + 1).max().unwrap_or(0);
+    let mut placed = overlaps::Overlaps::new(passes);
     let mut conflicts: Vec<(u64, u64)> = Vec::new();
     let (mut size, mut alignment) = (0u64, 1u64);
     for item in items.iter() {
         conflicts.clear();
-        conflicts.extend(
-            placed
-                .iter()
-                .filter(|p| p.first <= item.last && item.first <= p.last)
-                .map(|p| (p.offset, p.end)),
-        );
+        placed.overlapping(item.first, item.last, &mut conflicts);
         conflicts.sort_unstable();
         let offset = best_fit(&conflicts, item.size, item.alignment);
         let end = offset + item.size;
-        placed.push(Placed { first: item.first, last: item.last, offset, end });
+        placed.insert(item.first, item.last, (offset, end));
         placements[item.resource] = Some(Placement { heap, offset, size: item.size });
         size = size.max(end);
         alignment = alignment.max(item.alignment);

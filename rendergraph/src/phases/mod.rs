@@ -11,6 +11,7 @@ pub(crate) mod cull;
 pub(crate) mod lifetimes;
 pub(crate) mod order;
 pub(crate) mod rendering;
+pub mod stages;
 pub(crate) mod validate;
 
 use crate::error::GraphError;
