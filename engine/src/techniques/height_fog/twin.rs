@@ -379,9 +379,12 @@ mod tests {
         step(f, a, b, fa, fm, fb, (b - a) / 6.0 * (fa + 4.0 * fm + fb), tol, 50)
     }
 
-    /// Relative accuracy asked of the quadrature: well above f64's rounding of its ~10⁴ panel
-    /// sums (10⁴·ε ≈ 2·10⁻¹²), well below the f32 errors the twin is the reference for.
-    const QUAD: f64 = 1e-10;
+    /// Accuracy asked of the quadrature, relative to ∫|f|: within three decades of ε, so that it
+    /// resolves the twin's own f64 errors (a cancelling 1 − e^(−x) at x = 10⁻⁵ errs by 2·10⁻¹¹).
+    const QUAD: f64 = 1e-13;
+    /// The quadrature's own rounding, relative to ∫|f|: each panel's Simpson sum (a dozen
+    /// operations) and the recursion's additions, at most 50 levels deep (a tree, not a chain).
+    const QUAD_ROUNDING: f64 = 64.0 * EPS64;
 
     fn fog() -> Medium {
         Medium { density: 0.05, height_falloff: 0.2, base_height: 3.0, start: 2.0 }
@@ -401,8 +404,10 @@ mod tests {
         let scale = sigma(s0).max(sigma(distance)) * (distance - s0);
         let want = simpson(&sigma, s0, distance, QUAD * scale);
         let s = segment(m, eye, dir, distance).unwrap();
-        let rounding = 8.0 * EPS64 * (4.0 + m.density.ln().abs() + s.len.ln().abs() + s.e0.abs() + s.x.abs());
-        assert!((got - want).abs() <= QUAD * scale + rounding * want, "τ {got:e}, quadrature {want:e} (dir {dir:?})");
+        // The twin's rounding: a few ε per term of its logarithms; the integrand's: its exponent's.
+        let twin = 8.0 * EPS64 * (4.0 + m.density.ln().abs() + s.len.ln().abs() + s.e0.abs() + s.x.abs()) * want;
+        let quad = (QUAD + QUAD_ROUNDING + 4.0 * EPS64 * (s.e0.abs() + s.x.abs())) * scale;
+        assert!((got - want).abs() <= quad + twin, "τ {got:e}, quadrature {want:e}, |error| {:e} (dir {dir:?})", (got - want).abs());
         got
     }
 
@@ -479,7 +484,7 @@ mod tests {
             }
             edges.push(2.0);
             let total: f64 = edges.windows(2).map(|w| simpson(&f, w[0], w[1], QUAD / edges.len() as f64)).sum();
-            assert!((total - 1.0).abs() <= QUAD, "g {g}: ∫ p dω = {total}");
+            assert!((total - 1.0).abs() <= QUAD + QUAD_ROUNDING, "g {g}: ∫ p dω = {total}");
         }
     }
 
