@@ -88,7 +88,7 @@ pub(crate) fn morph_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Resul
     for (value, storage) in [("sparse", Storage::Sparse), ("dense", Storage::Dense)] {
         let (ms, err, visited) = one(256, storage)?;
         let metric = format!("face rig 96², 256 active: max position error vs the f64 twin (m); {visited} chunks visited");
-        let default = storage == whiteout_engine::techniques::morph::storage(whiteout_engine::scene::StorageKind::default());
+        let default = storage == whiteout_engine::techniques::morph::storage(whiteout_engine::techniques::morph::StorageKind::default());
         rows.push(Row { knob: "morph_storage", value: value.into(), error: err, metric, time: ms, default });
     }
     Ok(())

@@ -54,8 +54,8 @@ impl SceneObjects {
             sun_light: sky.as_ref().and_then(|s| s.sun.as_ref()).map(|_| scene.lights.len()),
         };
         let mut made = Vec::new();
-        for (_, make) in crate::techniques::REGISTRY {
-            match make(ctx, &shared) {
+        for r in crate::techniques::REGISTRY {
+            match (r.make)(ctx, &shared) {
                 Ok(Some(t)) => made.push(t),
                 Ok(None) => {}
                 Err(e) => {

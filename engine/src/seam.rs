@@ -241,3 +241,11 @@ pub trait Technique: std::any::Any {
 
 /// Makes a technique for a scene: `Ok(None)` when the scene does not call for it.
 pub type Make = fn(&Context, &Shared<'_>) -> crate::error::Result<Option<Box<dyn Technique>>>;
+
+/// One registered technique (`techniques::REGISTRY`): its name, how it is made for a scene,
+/// and the scene blocks it owns.
+pub struct Registration {
+    pub name: &'static str,
+    pub make: Make,
+    pub blocks: &'static [crate::scene::blocks::BlockDecl],
+}

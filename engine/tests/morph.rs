@@ -285,10 +285,11 @@ fn the_face_scene_blends_more_than_128_targets_at_once() {
     });
     let morph = objects.technique::<Morph>().unwrap();
     let face = &objects.geometry.morphs[0];
-    let above = morph.weights(0).iter().filter(|w| w.abs() > scene.morph.skip_below).count();
+    let skip_below = scene.block::<whiteout_engine::techniques::morph::MorphBlock>().expect("the [morph] block has defaults").skip_below;
+    let above = morph.weights(0).iter().filter(|w| w.abs() > skip_below).count();
     assert!(above > 128, "the face has {above} of {} targets above the skip threshold at t = 1.3", face.targets.len());
     assert_eq!(morph.counts()[0].active_targets as usize, above);
-    let on: Vec<usize> = (0..face.targets.len()).filter(|&t| morph.weights(0)[t].abs() > scene.morph.skip_below).collect();
+    let on: Vec<usize> = (0..face.targets.len()).filter(|&t| morph.weights(0)[t].abs() > skip_below).collect();
     assert_eq!(morph.visited(0).unwrap()[0], blocks_touched(face, &on), "the GPU visited the active targets' blocks");
     assert!(out[0].vertices.iter().flatten().all(|x| x.is_finite()));
     objects.destroy(&ctx);

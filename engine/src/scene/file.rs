@@ -4,8 +4,9 @@
 use serde::Deserialize;
 use toml::Spanned;
 
+/// The core of a scene file. Its top level accepts other keys: those are the techniques'
+/// blocks (`blocks::BlockDecl`), and `blocks::check_keys` rejects the rest.
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct SceneFile {
     pub scene: Header,
     #[serde(default)]
@@ -31,7 +32,6 @@ pub struct SceneFile {
     pub terrain: Option<Spanned<super::terrain::TerrainDef>>,
     pub snow: Option<Spanned<super::snow::SnowDef>>,
     pub ice: Option<Spanned<super::ice::IceDef>>,
-    pub morph: Option<Spanned<super::morph::MorphDef>>,
     pub cloth: Option<super::cloth::ClothDef>,
     pub materials: Option<Spanned<super::materials::MaterialsDef>>,
 }

@@ -2,6 +2,7 @@
 //! serde, rejects unknown keys, checks every cross-reference and value range, and reports each
 //! mistake as one `PATH:LINE:COL: message` line.
 #![deny(unsafe_code)]
+pub mod blocks;
 mod check;
 mod cloth;
 pub mod defaults;
@@ -32,7 +33,7 @@ pub use shadow::{Shadow, ShadowKey, ShadowKind};
 pub use snow::Snow;
 pub use ice::{Ice, IciclesDef};
 pub use cloth::{Cloth, WrinklePath};
-pub use morph::{Face, Morph, StorageKind, MAX_FACE_RESOLUTION, MAX_FACE_TARGETS};
+pub use morph::{Face, MAX_FACE_RESOLUTION, MAX_FACE_TARGETS};
 pub use materials::{TextureFiltering, MAX_LOD_BIAS};
 pub use terrain::{valid_samples as terrain_samples_valid, Terrain};
 pub use sky::Sky;
@@ -166,31 +167,42 @@ pub struct Scene {
     pub snow: Option<Snow>,
     /// An ice sheet that reflects the hero and refracts the scene (`[ice]`).
     pub ice: Option<Ice>,
-    /// How morph targets are blended (`[morph]`; defaults when absent).
-    pub morph: Morph,
     /// A garment on a skinned character, wrinkled where it compresses (`[cloth]`).
     pub cloth: Option<Cloth>,
     /// How glTF material textures are filtered (`[materials]`; defaults when absent).
     pub texture_filtering: TextureFiltering,
+    /// The blocks techniques own (`blocks::BlockDecl`), resolved, by key.
+    pub blocks: blocks::Blocks,
 }
 
 impl Scene {
-    /// Reads and validates a scene file.
-    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    /// The technique block of type `T`, when the scene has it (`blocks::Blocks::get`).
+    pub fn block<T: std::any::Any>(&self) -> Option<&T> {
+        self.blocks.get::<T>()
+    }
+
+    /// Reads and validates a scene file whose technique blocks are `blocks` (the registered
+    /// ones: `Scene::load` in `techniques`).
+    pub fn load_with(path: &Path, blocks: &[&blocks::BlockDecl]) -> Result<Scene, SceneError> {
         let shown = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| SceneError::file(&shown, format!("cannot read scene file: {e}")))?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        Scene::parse(&shown, &text, dir)
+        Scene::parse_with(&shown, &text, dir, blocks)
     }
 
-    /// Parses scene text; `dir` resolves relative asset paths.
-    pub fn parse(path: &str, text: &str, dir: &Path) -> Result<Scene, SceneError> {
+    /// Parses scene text; `dir` resolves relative asset paths. The core is read and checked
+    /// first, then the file's top-level keys against the core's and `blocks`', then each
+    /// block in order (each sees the core and the blocks before it).
+    pub fn parse_with(path: &str, text: &str, dir: &Path, blocks: &[&blocks::BlockDecl]) -> Result<Scene, SceneError> {
         let file: file::SceneFile = toml::from_str(text).map_err(|e| {
             // toml's messages may span lines ("invalid string\nexpected ..."); keep one line.
             let message = e.message().lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
             SceneError::at(path, text, e.span(), message)
         })?;
-        validate::resolve(file, path, text, dir)
+        blocks::check_keys(path, text, blocks, blocks::field_names::<file::SceneFile>())?;
+        let mut scene = validate::resolve(file, path, text, dir)?;
+        blocks::resolve_all(&mut scene, blocks, text, dir)?;
+        Ok(scene)
     }
 
     /// The shot playing at simulated time `t` (shots play in order and loop) and the time

@@ -255,7 +255,6 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     // Flakes per second of the snow emitters (count / lifetime each), for `[snow]`.
     let snow_emission = particles.as_ref().map(|p| p.emitters.iter().filter(|e| e.kind == super::particles::EmitterKind::Snow).map(|e| e.count as f32 / e.lifetime).sum::<f32>()).filter(|r| *r > 0.0);
     let snow = f.snow.as_ref().map(|s| super::snow::resolve(s, snow_emission, &err)).transpose()?;
-    let morph = f.morph.as_ref().map(|m| super::morph::resolve(m, &err)).transpose()?.unwrap_or_default();
     let texture_filtering = f.materials.as_ref().map(|m| super::materials::resolve(m, &err)).transpose()?.unwrap_or_default();
     if let (Some(e), None) = (f.emitter.first(), &particles) {
         return c.err(e.count.span(), "emitter needs a [particles] block");
@@ -295,9 +294,9 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         terrain,
         snow,
         ice,
-        morph,
         cloth,
         texture_filtering,
+        blocks: Default::default(),
     })
 }
 

@@ -1,9 +1,15 @@
 //! One module per technique (design.md): its knobs, the passes it adds to the frame graph, and
 //! the f64 CPU twin of what those passes compute.
 #![deny(unsafe_code)]
+use crate::scene::blocks::BlockDecl;
+use crate::scene::{Scene, SceneError};
+use crate::seam::Registration;
+use std::path::Path;
+
 pub mod cloth;
 pub mod forward;
 pub mod frustum_view;
+pub mod height_fog;
 pub mod ice;
 pub mod morph;
 pub mod hdr;
@@ -17,20 +23,39 @@ pub mod terrain;
 pub mod tonemap;
 
 /// Every technique the frame can have, in the order their passes are declared at each stage
-/// (`seam::STAGES`). Adding a technique is one line here; its module says when the scene calls
-/// for it (`make` returns `None` otherwise).
-pub const REGISTRY: &[(&str, crate::seam::Make)] = &[
-    ("morph", morph::make),
-    ("skinning", skinning::make),
-    ("shadow", shadow::make),
-    ("sky", sky::make),
-    ("terrain", terrain::make),
-    ("cloth", cloth::make),
-    ("ice", ice::make),
-    ("prt", prt::passes::make),
-    ("hair", particles::hair::make),
-    ("particles", particles::passes::make),
-    ("forward", forward::make),
-    ("shadow_frustum", frustum_view::make),
-    ("tonemap", tonemap::make),
+/// (`seam::STAGES`), each with the scene blocks it owns. Adding a technique is one line here;
+/// its module says when the scene calls for it (`make` returns `None` otherwise).
+pub const REGISTRY: &[Registration] = &[
+    Registration { name: "morph", make: morph::make, blocks: &[morph::block::SCENE_BLOCK] },
+    Registration { name: "skinning", make: skinning::make, blocks: &[] },
+    Registration { name: "shadow", make: shadow::make, blocks: &[] },
+    Registration { name: "sky", make: sky::make, blocks: &[] },
+    Registration { name: "terrain", make: terrain::make, blocks: &[] },
+    Registration { name: "cloth", make: cloth::make, blocks: &[] },
+    Registration { name: "ice", make: ice::make, blocks: &[] },
+    Registration { name: "prt", make: prt::passes::make, blocks: &[] },
+    Registration { name: "hair", make: particles::hair::make, blocks: &[] },
+    Registration { name: "particles", make: particles::passes::make, blocks: &[] },
+    Registration { name: "forward", make: forward::make, blocks: &[] },
+    Registration { name: "shadow_frustum", make: frustum_view::make, blocks: &[] },
+    Registration { name: "tonemap", make: tonemap::make, blocks: &[] },
 ];
+
+/// Every registered technique's scene blocks, in registration order.
+pub fn blocks() -> Vec<&'static BlockDecl> {
+    REGISTRY.iter().flat_map(|r| r.blocks.iter()).collect()
+}
+
+/// The scene loader with every registered block: it lives here, beside the registry, because
+/// `scene` may not know the techniques.
+impl Scene {
+    /// Reads and validates a scene file (`Scene::load_with` the registered blocks).
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        Scene::load_with(path, &blocks())
+    }
+
+    /// Parses scene text; `dir` resolves relative asset paths.
+    pub fn parse(path: &str, text: &str, dir: &Path) -> Result<Scene, SceneError> {
+        Scene::parse_with(path, text, dir, &blocks())
+    }
+}

@@ -12,6 +12,7 @@
 #![deny(unsafe_code)]
 /// The procedural face rig lives with the geometry that loads it.
 pub use crate::geometry::face;
+pub mod block;
 pub mod sparse;
 pub mod twin;
 
@@ -20,7 +21,8 @@ use crate::error::Result;
 use crate::frame_state::{FrameGraph, FrameState};
 use crate::geometry::morph::{MorphMesh, WeightSource};
 use crate::memory::{Buffer, Ring};
-use crate::scene::{Scene, StorageKind};
+use crate::scene::Scene;
+pub use block::{MorphBlock, StorageKind};
 use crate::seam::{self, Blackboard, Bound, Shared, Technique};
 use ash::vk;
 use rendergraph::executor::Binding;
@@ -278,5 +280,6 @@ pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>>
     if s.geometry.morphs.is_empty() {
         return Ok(None);
     }
-    Ok(Some(Box::new(Morph::new(ctx, &s.geometry.morphs, s.scene.morph.skip_below, storage(s.scene.morph.storage))?)))
+    let block = s.scene.block::<MorphBlock>().copied().unwrap_or_default();
+    Ok(Some(Box::new(Morph::new(ctx, &s.geometry.morphs, block.skip_below, storage(block.storage))?)))
 }
