@@ -3,15 +3,16 @@
 # their bench.md and frame.md into docs/benchmarks.md, between the bench and bench-frame
 # markers, so the bench tables there are the command's output, never typed by hand. Not a test:
 # a measurement (minutes on llvmpipe). The full CSV, JSON and plot stay in OUT.
-# Usage: bash ci/bench-docs.sh [RUNS] [OUT]   (RUNS: frames per configuration, default 3)
+# Usage: [WHITEOUT_BIN=PATH] bash ci/bench-docs.sh [RUNS] [OUT]   (RUNS: frames per configuration, default 3)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . ci/env.sh
 export WHITEOUT_VALIDATION=0
 runs="${1:-3}"
 out="${2:-$(mktemp -d)}"
-cargo build -q --release -p whiteout
-bin="$CARGO_TARGET_DIR/release/whiteout"
+# WHITEOUT_BIN=PATH measures that binary instead of building the release one.
+bin="${WHITEOUT_BIN:-$CARGO_TARGET_DIR/release/whiteout}"
+[ -n "${WHITEOUT_BIN:-}" ] || cargo build -q --release -p whiteout
 mkdir -p "$out/knobs" "$out/frame"
 "$bin" bench --runs "$runs" --out "$out/knobs" 2>"$out/knobs.log"
 "$bin" bench --frame --runs "$runs" --out "$out/frame" 2>"$out/frame.log"

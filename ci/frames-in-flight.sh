@@ -3,15 +3,16 @@
 # with two frames in flight, alternating, in one run of this script (docs/benchmarks.md
 # "Frames in flight"). Not a test: a measurement. Validation is off; the window is an Xvfb one.
 # The table is printed and written into docs/benchmarks.md between the frames-in-flight markers.
-# Usage: bash ci/frames-in-flight.sh [FRAMES] [REPEATS]
+# Usage: [WHITEOUT_BIN=PATH] bash ci/frames-in-flight.sh [FRAMES] [REPEATS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . ci/env.sh
 export WHITEOUT_VALIDATION=0
 frames="${1:-120}"
 repeats="${2:-3}"
-cargo build -q --release -p whiteout
-bin="$CARGO_TARGET_DIR/release/whiteout"
+# WHITEOUT_BIN=PATH measures that binary instead of building the release one.
+bin="${WHITEOUT_BIN:-$CARGO_TARGET_DIR/release/whiteout}"
+[ -n "${WHITEOUT_BIN:-}" ] || cargo build -q --release -p whiteout
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 "$bin" capture --scene smoke --out "$out/device" --width 64 --height 64 2>/dev/null

@@ -3,14 +3,15 @@
 # frames (validation off), its live and culled passes, transient bytes (aliased, as planned)
 # and the median whole-frame wall time, from stats.json. Not a test: a measurement. The table
 # is printed and written into docs/benchmarks.md between the scene-cost markers.
-# Usage: bash ci/scene-cost.sh [FRAMES]
+# Usage: [WHITEOUT_BIN=PATH] bash ci/scene-cost.sh [FRAMES]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . ci/env.sh
 export WHITEOUT_VALIDATION=0
 frames="${1:-16}"
-cargo build -q --release -p whiteout
-bin="$CARGO_TARGET_DIR/release/whiteout"
+# WHITEOUT_BIN=PATH measures that binary instead of building the release one.
+bin="${WHITEOUT_BIN:-$CARGO_TARGET_DIR/release/whiteout}"
+[ -n "${WHITEOUT_BIN:-}" ] || cargo build -q --release -p whiteout
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 table="$out/table.md"

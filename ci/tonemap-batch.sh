@@ -3,7 +3,7 @@
 # `pfsinexr | pfstmo_reinhard02 | pfsout` over the same 8, alternating, in one run of this script
 # (docs/benchmarks.md "Batch tone mapping"). Not a test: a measurement. Validation is off. The
 # table is printed and written into docs/benchmarks.md between the tonemap-batch markers.
-# Usage: bash ci/tonemap-batch.sh [REPEATS]
+# Usage: [WHITEOUT_BIN=PATH] bash ci/tonemap-batch.sh [REPEATS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . ci/env.sh
@@ -12,8 +12,9 @@ repeats="${1:-3}"
 for p in pfstools pfstmo; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$p" >&2
 done
-cargo build -q --release -p whiteout
-bin="$CARGO_TARGET_DIR/release/whiteout"
+# WHITEOUT_BIN=PATH measures that binary instead of building the release one.
+bin="${WHITEOUT_BIN:-$CARGO_TARGET_DIR/release/whiteout}"
+[ -n "${WHITEOUT_BIN:-}" ] || cargo build -q --release -p whiteout
 skies=(/usr/share/blender/datafiles/studiolights/world/*.exr)
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
