@@ -3,17 +3,6 @@
 mod cli;
 mod bake_prt;
 mod bench;
-mod bench_particles;
-mod bench_plot;
-mod bench_frame;
-mod bench_ice;
-mod bench_materials;
-mod bench_morph;
-mod bench_sh;
-mod bench_terrain;
-mod bench_tone;
-mod bench_wall;
-mod bench_ward;
 mod commands;
 mod progress;
 mod sh;

@@ -754,7 +754,7 @@ fn bench_once() -> &'static (String, String) {
         assert!(o.status.success(), "bench failed (it fails on any validation message): {}", stderr(&o));
         let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
         let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();
-        // One 520 × 420 panel per technique, four to a row (bench_plot::size).
+        // One 520 × 420 panel per technique, four to a row (bench::plot::size).
         let mut techniques: Vec<String> = csv_rows(&csv).into_iter().map(|r| r["technique"].clone()).collect();
         techniques.sort();
         techniques.dedup();

@@ -3,14 +3,13 @@
 //! blur radius (against no blur), each beside its pass's GPU time; the particle count (time
 //! only); and `min_max_depth` against a plain depth-only pass of the same sprites.
 use whiteout_engine::frame_state::FrameGraph;
-use crate::bench::{pass_samples, Row, Timing};
+use super::common::{mean_diff, pass_samples, render_scene, require_passes, scene_path, Group, Knob, Output, Row, Setup, Timing};
 use whiteout_engine::scene::defaults::{MIN_MAX_BLUR_RADIUS, MIN_MAX_SIZE};
 use whiteout_engine::stats::Stats;
 use anyhow::Result;
 use ash::vk;
 use whiteout_engine::seam::Bound;
 use whiteout_engine::rendergraph::{self, Access, ImageImport};
-use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
 use whiteout_engine::frame::FrameParams;
 use whiteout_engine::memory::Image;
@@ -19,22 +18,22 @@ use whiteout_engine::techniques::particles::gpu::{particle_frame, ParticleBuffer
 use whiteout_engine::techniques::particles::min_max::{DepthOnlyReference, MinMaxDepth};
 use whiteout_engine::techniques::particles::sim::ParticleSim;
 
-fn scene() -> Result<Scene> {
-    Ok(Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/particles.toml"))?)
-}
+pub(super) const GROUP: Group = Group {
+    name: "particles",
+    words: &["particle", "min_max"],
+    knobs: &[
+        Knob { name: "particle_shadow", technique: "particles", reference: "none (per-pixel lookups; no f64 twin of a frame)" },
+        Knob { name: "min_max_size", technique: "particles", reference: "none (a 1024² target; no f64 twin of a frame)" },
+        Knob { name: "min_max_blur", technique: "particles", reference: "none (no blur; no f64 twin of a frame)" },
+        Knob { name: "particle_count", technique: "particles", reference: "none (time only)" },
+    ],
+    run: particle_rows,
+};
 
 /// The scene with its `[particles]` changed, rendered (`runs` frames, at least 3 so the
 /// particles have moved): sRGB pixels and the capture's stats.
 fn frame(ctx: &Context, w: u32, h: u32, runs: u32, edit: impl Fn(&mut Particles)) -> Result<(Vec<u8>, Stats)> {
-    let mut s = scene()?;
-    edit(s.particles.as_mut().expect("the particles scene has [particles]"));
-    let (f, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(3), ..CaptureRequest::new(s, w, h) })?;
-    Ok((f.ldr, stats))
-}
-
-/// Mean absolute sRGB difference, in code values / 255.
-fn mean_diff(a: &[u8], b: &[u8]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x.abs_diff(*y) as f64).sum::<f64>() / a.len().max(1) as f64 / 255.0
+    render_scene(ctx, (w, h), "particles.toml", runs.max(3), |s| edit(s.particles.as_mut().expect("the particles scene has [particles]")))
 }
 
 /// The time of the passes whose names start with `prefix`; none: an error.
@@ -51,24 +50,25 @@ fn draw_only(s: &Stats) -> Result<Timing> {
     Ok(Timing::of(&draw, &s.frame_wall_samples))
 }
 
-pub(crate) fn particle_rows(ctx: &Context, w: u32, h: u32, runs: u32, stamps_trusted: bool, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+fn particle_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, w, h, runs, mut out) = (setup.ctx, setup.width, setup.height, setup.runs, Output::default());
     let (pixel, tp) = frame(ctx, w, h, runs, |p| p.shadow_lookup = ShadowLookup::Pixel)?;
     let (vertex, tv) = frame(ctx, w, h, runs, |p| p.shadow_lookup = ShadowLookup::Vertex)?;
     let metric = || "particles scene: mean sRGB |Δ| vs per-pixel lookups".to_string();
     let vertex_default = ShadowLookup::default() == ShadowLookup::Vertex;
-    rows.push(Row { knob: "particle_shadow", value: "per-vertex".into(), error: mean_diff(&vertex, &pixel), metric: metric(), time: draw_only(&tv)?, default: vertex_default });
-    rows.push(Row { knob: "particle_shadow", value: "per-pixel".into(), error: 0.0, metric: metric(), time: draw_only(&tp)?, default: !vertex_default });
+    out.rows.push(Row { knob: "particle_shadow", value: "per-vertex".into(), error: mean_diff(&vertex, &pixel), metric: metric(), time: draw_only(&tv)?, default: vertex_default });
+    out.rows.push(Row { knob: "particle_shadow", value: "per-pixel".into(), error: 0.0, metric: metric(), time: draw_only(&tp)?, default: !vertex_default });
     let (reference, _) = frame(ctx, w, h, runs, |p| p.min_max_size = 1024)?;
     for size in [128u32, 256, 512, 1024] {
         let (f, t) = frame(ctx, w, h, runs, |p| p.min_max_size = size)?;
-        rows.push(Row { knob: "min_max_size", value: size.to_string(), error: mean_diff(&f, &reference), metric: "particles scene: mean sRGB |Δ| vs a 1024² target".into(), time: ms(&t, "min_max_depth")?, default: size == MIN_MAX_SIZE });
+        out.rows.push(Row { knob: "min_max_size", value: size.to_string(), error: mean_diff(&f, &reference), metric: "particles scene: mean sRGB |Δ| vs a 1024² target".into(), time: ms(&t, "min_max_depth")?, default: size == MIN_MAX_SIZE });
     }
     let (unblurred, _) = frame(ctx, w, h, runs, |p| p.blur_radius = 0)?;
     for radius in [0u32, 1, 2, 4] {
         let (f, t) = frame(ctx, w, h, runs, |p| p.blur_radius = radius)?;
         // Radius 0 has no blur pass (the graph leaves it out): its cost is none, not a miss.
         let time = if radius == 0 { Timing::of(&[0.0], &t.frame_wall_samples) } else { ms(&t, "min_max_blur")? };
-        rows.push(Row { knob: "min_max_blur", value: radius.to_string(), error: mean_diff(&f, &unblurred), metric: "particles scene: mean sRGB |Δ| vs no blur".into(), time, default: radius == MIN_MAX_BLUR_RADIUS });
+        out.rows.push(Row { knob: "min_max_blur", value: radius.to_string(), error: mean_diff(&f, &unblurred), metric: "particles scene: mean sRGB |Δ| vs no blur".into(), time, default: radius == MIN_MAX_BLUR_RADIUS });
     }
     for count in [1_000u32, 10_000, 100_000] {
         let (_, t) = frame(ctx, w, h, runs, |p| scale_counts(p, count))?;
@@ -76,14 +76,14 @@ pub(crate) fn particle_rows(ctx: &Context, w: u32, h: u32, runs: u32, stamps_tru
         ms(&t, "min_max")?;
         let total = Timing::of_capture(&t, &|k| k.starts_with("particles") || k.starts_with("min_max"), "the particles scene")?;
         // A workload, not a setting: no default.
-        rows.push(Row { knob: "particle_count", value: count.to_string(), error: 0.0, metric: "time only: sim + min/max + keys + sort + draw".into(), time: total, default: false });
+        out.rows.push(Row { knob: "particle_count", value: count.to_string(), error: 0.0, metric: "time only: sim + min/max + keys + sort + draw".into(), time: total, default: false });
     }
     let mut note = min_max_against_depth_only(ctx)?;
-    if !stamps_trusted {
+    if !setup.stamps_trusted {
         note.push_str(" (timestamps, which do not measure passes on this device: see the timestamp check)");
     }
-    notes.push(note);
-    Ok(())
+    out.notes.push(note);
+    Ok(out)
 }
 
 /// The emitters' counts scaled to `total` particles, in proportion.
@@ -97,7 +97,7 @@ fn scale_counts(p: &mut Particles, total: u32) {
 /// One graph: the simulation, `min_max_depth` (no blur) and the depth-only reference of the
 /// same sprites; the ratio of their median times over 5 frames.
 fn min_max_against_depth_only(ctx: &Context) -> Result<String> {
-    let s = scene()?;
+    let s = Scene::load(&scene_path("particles.toml"))?;
     let p = s.particles.clone().unwrap();
     let shadow = s.shadow.clone().unwrap();
     let sim = ParticleSim::new(ctx, &p)?;
@@ -136,7 +136,7 @@ fn min_max_against_depth_only(ctx: &Context) -> Result<String> {
     reference.destroy(ctx);
     let r = run?;
     for pass in ["min_max_depth", "depth_only_reference"] {
-        crate::bench::require_passes(&r.names, &|n| n == pass, "the min/max comparison graph")?;
+        require_passes(&r.names, &|n| n == pass, "the min/max comparison graph")?;
     }
     let (mm_ms, ref_ms) = (r.picked_ms(&|n| n == "min_max_depth"), r.picked_ms(&|n| n == "depth_only_reference"));
     let (mm_ms, ref_ms) = (&mm_ms[1..], &ref_ms[1..]);

@@ -9,10 +9,10 @@
 //! as dispatches) holds; elsewhere — llvmpipe, which rasterizes draws after their timestamps —
 //! frame.json flags them (`pass_gpu_ms_trusted: false`), frame.md leaves them out, and the
 //! frame's wall time is the figure that holds.
-use crate::cli::BenchArgs;
 use anyhow::{Context as _, Result};
 use serde_json::json;
 use std::fmt::Write as _;
+use std::path::Path;
 use std::time::Instant;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
@@ -20,14 +20,11 @@ use whiteout_engine::frame::Target;
 use whiteout_engine::renderer::SceneObjects;
 use whiteout_engine::scene::Scene;
 use whiteout_engine::stats::{median, Stats};
+use super::common::{scene_path, scenes_dir, stamps_line};
 use whiteout_engine::timestamp_check::TimestampCheck;
 
 /// Compiles of each graph timed (the median is reported).
 const COMPILES: usize = 21;
-
-fn scenes_dir() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
-}
 
 /// The same meshes, instances, lights and camera with every technique block taken out: what
 /// `forward` alone costs for this geometry (morph meshes still blend; terrain, particles,
@@ -95,7 +92,7 @@ fn scene_aliasing(ctx: &Context) -> Result<Vec<(String, u64, u64)>> {
     names.sort();
     let mut out = Vec::new();
     for n in names {
-        let scene = Scene::load(&scenes_dir().join(format!("{n}.toml")))?;
+        let scene = Scene::load(&scene_path(&format!("{n}.toml")))?;
         let objects = SceneObjects::new(ctx, &scene)?;
         let (graph, _) = objects.build(Target::Capture, Default::default(), 640, 360);
         let plan = graph.compile(ctx.requirements().as_ref());
@@ -106,17 +103,18 @@ fn scene_aliasing(ctx: &Context) -> Result<Vec<(String, u64, u64)>> {
     Ok(out)
 }
 
-fn capture(ctx: &Context, scene: Scene, a: &BenchArgs) -> Result<Stats> {
-    let req = CaptureRequest { frames: a.runs.max(1), ..CaptureRequest::new(scene, a.width, a.height) };
+fn capture(ctx: &Context, scene: Scene, (w, h): (u32, u32), runs: u32) -> Result<Stats> {
+    let req = CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(scene, w, h) };
     Ok(render_frames(ctx, &req)?.1)
 }
 
-pub fn frame_cmd(ctx: &Context, a: &BenchArgs) -> Result<()> {
+/// `bench --frame`: writes `out`/frame.json and frame.md for the frame at `size`, `runs` frames.
+pub(super) fn frame_cmd(ctx: &Context, out: &Path, size: (u32, u32), runs: u32) -> Result<()> {
     let stamps = whiteout_engine::timestamp_check::check(ctx, 3)?;
-    let scene = Scene::load(&scenes_dir().join("whiteout.toml"))?;
-    let full = capture(ctx, scene.clone(), a)?;
-    let plain = capture(ctx, plain_forward(&scene), a)?;
-    let (cold, cached, passes) = compile_times(ctx, &scene, a.width, a.height)?;
+    let scene = Scene::load(&scene_path("whiteout.toml"))?;
+    let full = capture(ctx, scene.clone(), size, runs)?;
+    let plain = capture(ctx, plain_forward(&scene), size, runs)?;
+    let (cold, cached, passes) = compile_times(ctx, &scene, size.0, size.1)?;
     let deferred = rendergraph::synthetic::deferred_frame(1920, 1080).compile(&rendergraph::NullDevice).context("the synthetic deferred frame does not compile")?.summary().transient_bytes;
     let scenes = scene_aliasing(ctx)?;
     let ratio = full.frame_wall_ms.median / plain.frame_wall_ms.median.max(1e-9);
@@ -128,10 +126,10 @@ pub fn frame_cmd(ctx: &Context, a: &BenchArgs) -> Result<()> {
     let report = json!({
         "scene": "whiteout",
         "device": ctx.device_name,
-        "width": a.width,
-        "height": a.height,
+        "width": size.0,
+        "height": size.1,
         "msaa": 4,
-        "frames": a.runs.max(1),
+        "frames": runs.max(1),
         "validation": ctx.validation,
         "pass_gpu_ms": full.pass_gpu_ms,
         "pass_gpu_ms_note": note,
@@ -150,10 +148,10 @@ pub fn frame_cmd(ctx: &Context, a: &BenchArgs) -> Result<()> {
             "histogram_and_sh_project_over_copy": "in bench.md (whiteout bench --filter histogram, --filter sh_project): same-run copies",
         },
     });
-    std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let md = markdown(&report, &scenes, &stamps);
     for (name, text) in [("frame.json", serde_json::to_string_pretty(&report)? + "\n"), ("frame.md", md.clone())] {
-        let path = a.out.join(name);
+        let path = out.join(name);
         std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
     }
     eprint!("{md}");
@@ -178,7 +176,7 @@ fn markdown(r: &serde_json::Value, scenes: &[(String, u64, u64)], stamps: &Times
             writeln!(md, "| {k}{} | {value:.3} | {} | {} |", v["scene"].as_str().map(|s| format!(" ({s})")).unwrap_or_default(), v["target"], if v["met"].as_bool() == Some(true) { "met" } else { "not met" }).unwrap();
         }
     }
-    let (line, trusted) = crate::bench::stamps_line(stamps);
+    let (line, trusted) = stamps_line(stamps);
     writeln!(md, "\n{line}").unwrap();
     if trusted {
         md.push_str("\n| pass | GPU ms (median) |\n|---|---|\n");

@@ -3,16 +3,22 @@
 //! `sunrise.exr`. The error is the final map's `ceiling_excess` (its largest slope over the
 //! slope its own ceiling allows; ≤ 1 keeps Ward's promise), computed by the f64 twin on the
 //! GPU's histogram; the time is the `ward_adjust` pass, which runs the loop.
-use crate::bench::{default_shot, measure_format, Row};
+use super::common::{default_shot, measure_format, Group, Knob, Output, Row, Setup};
 use anyhow::Result;
 use ash::vk;
 use whiteout_engine::assets::load_exr_rgb;
-use whiteout_engine::context::Context;
 use whiteout_engine::scene::ToneOperator;
 use whiteout_engine::techniques::tonemap::histogram::{BinLayout, HistogramPath};
 use whiteout_engine::techniques::tonemap::run::RunnerOptions;
 use whiteout_engine::techniques::tonemap::ward::{peaky_image, ward_f64, WardLoop, WardSettings};
 use whiteout_engine::techniques::tonemap::Tonemap;
+
+pub(super) const GROUP: Group = Group {
+    name: "ward_loop",
+    words: &["ward_loop"],
+    knobs: &[Knob { name: "ward_loop", technique: "tonemap", reference: "f64 twin" }],
+    run: ward_loop_rows,
+};
 
 /// Blender's sunrise sky (Debian's blender-data), the real HDR image of the rows.
 pub(crate) const SUNRISE: &str = "/usr/share/blender/datafiles/studiolights/world/sunrise.exr";
@@ -54,7 +60,8 @@ fn inputs() -> Result<Vec<Input>> {
     ])
 }
 
-pub(crate) fn ward_loop_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
+fn ward_loop_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, runs, mut out) = (setup.ctx, setup.runs, Output::default());
     let layout = BinLayout::default();
     for input in inputs()? {
         for ward_loop in [WardLoop::Strict, WardLoop::Radiance] {
@@ -72,8 +79,8 @@ pub(crate) fn ward_loop_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> R
                 None => anyhow::bail!("bench: {} fell back to the linear map under the {name} loop; it has no ceiling to measure", input.name),
             };
             let default = ward_loop == WardSettings::default().ward_loop;
-            rows.push(Row { knob: "ward_loop", value: format!("{name}/{}", input.name), error, metric, time: ms, default });
+            out.rows.push(Row { knob: "ward_loop", value: format!("{name}/{}", input.name), error, metric, time: ms, default });
         }
     }
-    Ok(())
+    Ok(out)
 }

@@ -8,7 +8,7 @@
 //!   geometry shader and on compute: the largest error of the per-vertex mean area ratio
 //!   against the f64 twin, and the pass's time. The geometry-shader path is a draw: on llvmpipe
 //!   its timestamps do not measure its rasterization (it bins draws and rasterizes later).
-use crate::bench::{Row, Timing};
+use super::common::{scene_path, Group, Knob, Output, Row, Setup, Timing};
 use anyhow::Result;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -23,6 +23,14 @@ use whiteout_engine::seam::Bound;
 use whiteout_engine::techniques::cloth::{resolve_path, wrinkle, ClothPass};
 use whiteout_engine::techniques::morph::{face::face_rig, twin::blend_f64, Morph, Storage};
 use whiteout_engine::techniques::skinning::Skinning;
+
+pub(super) const MORPH: Group = Group {
+    name: "morph",
+    words: &["morph"],
+    knobs: &[Knob { name: "morph_targets", technique: "morph", reference: "f64 twin" }, Knob { name: "morph_storage", technique: "morph", reference: "f64 twin" }],
+    run: morph_rows,
+};
+pub(super) const CLOTH: Group = Group { name: "cloth", words: &["cloth", "wrinkle"], knobs: &[Knob { name: "wrinkle_path", technique: "cloth", reference: "f64 twin" }], run: cloth_rows };
 
 /// Runs graph `g` `runs` times (each after `prepare`); returns the time of pass `name` (wall:
 /// recording → fence) and the bytes of the last run's readback of `outputs`.
@@ -64,7 +72,8 @@ fn morph_error(mesh: &whiteout_engine::geometry::morph::MorphMesh, weights: &[f3
     twin.iter().enumerate().flat_map(|(v, r)| (0..3).map(move |c| (out[8 * v + c] as f64 - r.position[c]).abs())).fold(0.0, f64::max)
 }
 
-pub(crate) fn morph_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
+fn morph_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, runs, mut out) = (setup.ctx, setup.runs, Output::default());
     let face = face_rig("bench_face", 96, 256);
     let skip = 1e-3;
     let one = |active: usize, storage: Storage| -> Result<(Timing, f64, u32)> {
@@ -83,19 +92,20 @@ pub(crate) fn morph_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Resul
         let (ms, err, visited) = one(active, Storage::Sparse)?;
         let metric = format!("face rig 96², max position error vs the f64 twin (m); {visited} chunks visited");
         // A workload, not a setting: no default.
-        rows.push(Row { knob: "morph_targets", value: format!("{active} active"), error: err, metric, time: ms, default: false });
+        out.rows.push(Row { knob: "morph_targets", value: format!("{active} active"), error: err, metric, time: ms, default: false });
     }
     for (value, storage) in [("sparse", Storage::Sparse), ("dense", Storage::Dense)] {
         let (ms, err, visited) = one(256, storage)?;
         let metric = format!("face rig 96², 256 active: max position error vs the f64 twin (m); {visited} chunks visited");
         let default = storage == whiteout_engine::techniques::morph::storage(whiteout_engine::techniques::morph::StorageKind::default());
-        rows.push(Row { knob: "morph_storage", value: value.into(), error: err, metric, time: ms, default });
+        out.rows.push(Row { knob: "morph_storage", value: value.into(), error: err, metric, time: ms, default });
     }
-    Ok(())
+    Ok(out)
 }
 
-pub(crate) fn cloth_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cloth.toml");
+fn cloth_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, runs, mut out) = (setup.ctx, setup.runs, Output::default());
+    let path = scene_path("cloth.toml");
     let params = FrameParams { time: 1.4, width: 16, height: 16, ..Default::default() };
     for (value, p) in [("gs", WrinklePath::Gs), ("compute", WrinklePath::Compute)] {
         if p == WrinklePath::Gs && resolve_path(ctx, p).is_err() {
@@ -130,7 +140,7 @@ pub(crate) fn cloth_rows(ctx: &Context, runs: u32, rows: &mut Vec<Row>) -> Resul
         let metric = "cloth garment at 1.4 s: max |mean A/A_bind − f64 twin| per vertex".to_string();
         // The default (`auto`) takes the geometry shader where the device has one.
         let default = resolve_path(ctx, WrinklePath::default()).is_ok_and(|r| r == p);
-        rows.push(Row { knob: "wrinkle_path", value: value.into(), error: err, metric, time: ms, default });
+        out.rows.push(Row { knob: "wrinkle_path", value: value.into(), error: err, metric, time: ms, default });
     }
-    Ok(())
+    Ok(out)
 }

@@ -3,37 +3,37 @@
 //! the background shader (error against all-main), and snow on and off (frame time only).
 //! On llvmpipe a draw pass's timestamp does not measure its rasterization (it bins draws and
 //! rasterizes later), so the `terrain` times there are indicative only; the README says so.
-use crate::bench::{Row, Timing};
+use super::common::{mean_diff, render_scene, scene_path, Group, Knob, Output, Row, Setup, Timing};
 use whiteout_engine::scene::defaults::{TERRAIN_BACKGROUND_DISTANCE, TERRAIN_LOD_DISTANCE};
 use whiteout_engine::stats::Stats;
 use anyhow::Result;
-use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
 use whiteout_engine::scene::{Scene, Terrain};
 use whiteout_engine::techniques::terrain;
 
-fn scene() -> Result<Scene> {
-    Ok(Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/terrain.toml"))?)
-}
+pub(super) const GROUP: Group = Group {
+    name: "terrain",
+    words: &["terrain", "snow"],
+    knobs: &[
+        Knob { name: "terrain_lod_distance", technique: "terrain", reference: "none (the full-detail render; no f64 twin of a frame)" },
+        Knob { name: "terrain_shader", technique: "terrain", reference: "none (the main shader everywhere; no f64 twin of a frame)" },
+        Knob { name: "snow", technique: "snow", reference: "none (time only: snow changes the image by design)" },
+    ],
+    run: terrain_rows,
+};
 
 /// The scene with `edit` applied, rendered (`runs` frames): sRGB pixels and the capture's stats.
 fn frame(ctx: &Context, w: u32, h: u32, runs: u32, edit: impl Fn(&mut Scene)) -> Result<(Vec<u8>, Stats)> {
-    let mut s = scene()?;
-    edit(&mut s);
-    let (f, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(s, w, h) })?;
-    Ok((f.ldr, stats))
-}
-
-fn mean_diff(a: &[u8], b: &[u8]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x.abs_diff(*y) as f64).sum::<f64>() / a.len().max(1) as f64 / 255.0
+    render_scene(ctx, (w, h), "terrain.toml", runs.max(1), edit)
 }
 
 fn terrain_of(s: &mut Scene) -> &mut Terrain {
     s.terrain.as_mut().expect("the terrain scene has [terrain]")
 }
 
-pub(crate) fn terrain_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
-    let base = scene()?;
+fn terrain_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, w, h, runs, mut out) = (setup.ctx, setup.width, setup.height, setup.runs, Output::default());
+    let base = Scene::load(&scene_path("terrain.toml"))?;
     let t = base.terrain.clone().expect("the terrain scene has [terrain]");
     let map = terrain::height_map(&t)?;
     let eye = terrain::lod_eye(&base);
@@ -48,7 +48,7 @@ pub(crate) fn terrain_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut 
         let (near, far) = terrain::triangle_counts(&Terrain { lod_distance: d, ..t.clone() }, &map, eye);
         let value = if d == full { "full".to_string() } else { format!("{d} m") };
         let metric = format!("terrain scene: mean sRGB |Δ| vs full detail ({} triangles)", near + far);
-        rows.push(Row { knob: "terrain_lod_distance", value, error: mean_diff(px, reference), metric, time: time(ms)?, default: d == TERRAIN_LOD_DISTANCE });
+        out.rows.push(Row { knob: "terrain_lod_distance", value, error: mean_diff(px, reference), metric, time: time(ms)?, default: d == TERRAIN_LOD_DISTANCE });
     }
     let shaders = [("all background", 0.0), ("default", TERRAIN_BACKGROUND_DISTANCE), ("all main", full)];
     let frames = shaders.iter().map(|&(_, d)| frame(ctx, w, h, runs, |s| terrain_of(s).background_distance = d)).collect::<Result<Vec<_>>>()?;
@@ -56,14 +56,14 @@ pub(crate) fn terrain_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut 
     for (&(value, d), (px, ms)) in shaders.iter().zip(&frames).rev() {
         let (near, far) = terrain::triangle_counts(&Terrain { background_distance: d, ..t.clone() }, &map, eye);
         let metric = format!("terrain scene: mean sRGB |Δ| vs the main shader everywhere ({near} main + {far} background triangles)");
-        rows.push(Row { knob: "terrain_shader", value: value.into(), error: mean_diff(px, all_main), metric, time: time(ms)?, default: d == TERRAIN_BACKGROUND_DISTANCE });
+        out.rows.push(Row { knob: "terrain_shader", value: value.into(), error: mean_diff(px, all_main), metric, time: time(ms)?, default: d == TERRAIN_BACKGROUND_DISTANCE });
     }
     for (value, on) in [("off", false), ("on", true)] {
         let (_, ms) = frame(ctx, w, h, runs, |s| if !on { s.snow = None })?;
         let total = Timing::of_capture(&ms, &|_| true, "the terrain scene")?;
         let metric = "time only: the frame's passes with and without [snow] (snow changes the image by design, so no reference)".to_string();
         // A scene's choice, not a setting with a default.
-        rows.push(Row { knob: "snow", value: value.into(), error: 0.0, metric, time: total, default: false });
+        out.rows.push(Row { knob: "snow", value: value.into(), error: 0.0, metric, time: total, default: false });
     }
-    Ok(())
+    Ok(out)
 }

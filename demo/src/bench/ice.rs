@@ -4,28 +4,18 @@
 //! them); the metric text adds the frame's FLIP mean against a 1024-ray render. The time is
 //! the `ice` pass. On llvmpipe a draw pass's timestamp does not measure its rasterization, so
 //! the times there are indicative only.
-use crate::bench::{Row, Timing};
+use super::common::{render_scene, rgb, scene_path, Group, Knob, Output, Row, Setup, Timing};
 use anyhow::Result;
 use glam::{DMat3, DVec3, DVec4};
-use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
 use whiteout_engine::scene::Scene;
 use whiteout_engine::techniques::ice::reflection::{hit_fraction_f64, Obb};
 
-fn scene() -> Result<Scene> {
-    Ok(Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/ice.toml"))?)
-}
+pub(super) const GROUP: Group = Group { name: "ice", words: &["ice"], knobs: &[Knob { name: "ice_rays", technique: "ice", reference: "1024-ray" }], run: ice_rows };
 
 fn frame(ctx: &Context, w: u32, h: u32, runs: u32, rays: u32) -> Result<(Vec<u8>, Timing)> {
-    let mut s = scene()?;
-    s.ice.as_mut().expect("the ice scene has [ice]").rays = rays;
-    let (f, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(s, w, h) })?;
-    Ok((f.ldr, Timing::of_capture(&stats, &|p| p == "ice", "the ice scene")?))
-}
-
-/// An RGBA8 frame as FLIP's RGB image.
-pub(crate) fn rgb(ldr: &[u8], w: u32, h: u32) -> whiteout_ci::Rgb {
-    whiteout_ci::Rgb { width: w, height: h, data: ldr.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() }
+    let (ldr, stats) = render_scene(ctx, (w, h), "ice.toml", runs.max(1), |s| s.ice.as_mut().expect("the ice scene has [ice]").rays = rays)?;
+    Ok((ldr, Timing::of_capture(&stats, &|p| p == "ice", "the ice scene")?))
 }
 
 /// The sheet's top-face points seen through a 32 × 18 grid of pixels, with their reflection
@@ -66,8 +56,9 @@ fn reflection_queries(s: &Scene) -> Result<(Obb, Vec<(DVec3, DVec3)>)> {
     Ok((obb, out))
 }
 
-pub(crate) fn ice_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
-    let s = scene()?;
+fn ice_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, w, h, runs, mut out) = (setup.ctx, setup.width, setup.height, setup.runs, Output::default());
+    let s = Scene::load(&scene_path("ice.toml"))?;
     let cos_half = (s.ice.as_ref().expect("the ice scene has [ice]").cone_deg as f64).to_radians().cos();
     let (obb, queries) = reflection_queries(&s)?;
     anyhow::ensure!(!queries.is_empty(), "bench: no sheet point in view of the ice scene's camera");
@@ -78,7 +69,7 @@ pub(crate) fn ice_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<
         let (px, ms) = frame(ctx, w, h, runs, rays)?;
         let (flip, _) = whiteout_ci::flip(&rgb(&ref_frame, w, h), &rgb(&px, w, h)).map_err(anyhow::Error::msg)?;
         let metric = format!("mean hit-fraction error vs 1024 rays at {} sheet points; frame FLIP mean {:.2e} vs a 1024-ray render", queries.len(), flip.mean);
-        rows.push(Row { knob: "ice_rays", value: rays.to_string(), error: err, metric, time: ms, default: rays == whiteout_engine::scene::defaults::ICE_RAYS });
+        out.rows.push(Row { knob: "ice_rays", value: rays.to_string(), error: err, metric, time: ms, default: rays == whiteout_engine::scene::defaults::ICE_RAYS });
     }
-    Ok(())
+    Ok(out)
 }

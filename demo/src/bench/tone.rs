@@ -3,7 +3,7 @@
 //! binned unlike the f64 twin, and the ratio to a same-run copy of the image), the S-curve's
 //! LUT size (against the analytic f64 curve), the tone map's input stored in float16 or
 //! float32, and the `tonemap` scene rendered into a float16 or float32 scene colour.
-use crate::bench::{default_shot, measure, measure_format, target_verdict, Row, Timing};
+use super::common::{default_shot, measure, measure_format, scene_path, target_verdict, wall, Group, Knob, Output, Row, Setup, Timing};
 use anyhow::Result;
 use ash::vk;
 use whiteout_engine::capture::{render_frames, CaptureRequest};
@@ -16,16 +16,35 @@ use rendergraph::{Access, Stage};
 use whiteout_engine::techniques::tonemap::ward::ward_f64;
 use whiteout_engine::techniques::tonemap::{tonemap_pixel_f64, ward_map_f64, ShotTone, Tonemap};
 
+/// The tone map's groups, in bench::GROUPS; every knob of theirs is `tonemap`'s.
+pub(super) const BINS: Group = Group { name: "bins", words: &["bins"], knobs: &[twin("bins")], run: bins_rows };
+pub(super) const HISTOGRAM: Group = Group { name: "histogram", words: &["histogram"], knobs: &[twin("histogram")], run: histogram_rows };
+pub(super) const CURVE: Group = Group { name: "curve", words: &["curve"], knobs: &[twin("curve")], run: curve_rows };
+pub(super) const TONE_INPUT: Group = Group { name: "tone_input", words: &["tone_input"], knobs: &[twin("tone_input")], run: tone_input_rows };
+pub(super) const SCENE_COLOUR: Group = Group {
+    name: "scene_colour",
+    words: &["scene_colour"],
+    knobs: &[Knob { name: "scene_colour", technique: "tonemap", reference: "fp32 render" }],
+    run: scene_colour_rows,
+};
+
+const fn twin(name: &'static str) -> Knob {
+    Knob { name, technique: "tonemap", reference: "f64 twin" }
+}
+
 /// The test image, as uploaded (f32) and as the float16 HDR target stores it (f64).
-pub(crate) struct ToneInput {
-    pub w: u32,
-    pub h: u32,
-    pub px: Vec<[f32; 4]>,
-    pub stored: Vec<[f64; 3]>,
+struct ToneInput {
+    w: u32,
+    h: u32,
+    px: Vec<[f32; 4]>,
+    stored: Vec<[f64; 3]>,
 }
 
 impl ToneInput {
-    pub fn new(w: u32, h: u32) -> Self {
+    /// At the command's size. Each group builds its own: the image is a fixed function of the
+    /// size (a seeded generator), so every group reads the same pixels.
+    fn of(setup: &Setup) -> Self {
+        let (w, h) = (setup.width, setup.height);
         let px = image(w, h);
         let stored = px.iter().map(|p| [0, 1, 2].map(|c| half::f16::from_f32(p[c]).to_f64())).collect();
         ToneInput { w, h, px, stored }
@@ -48,7 +67,8 @@ fn is_hist(n: &str) -> bool {
     n.starts_with("histogram")
 }
 
-pub(crate) fn bins_rows(ctx: &Context, t: &ToneInput, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
+fn bins_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, runs, t, mut out) = (setup.ctx, setup.runs, &ToneInput::of(setup), Output::default());
     // Reference map: Ward on a 2048-bin f64 histogram of the same pixels.
     let fine = BinLayout { bins: 2048, ..BinLayout::default() };
     let s = default_shot(ToneOperator::Ward, 0);
@@ -61,12 +81,13 @@ pub(crate) fn bins_rows(ctx: &Context, t: &ToneInput, runs: u32, rows: &mut Vec<
         let (run, ms, _) = measured?;
         let gpu: Vec<f64> = run.state.lut.iter().map(|&v| v as f64).collect();
         let err = t.stored.iter().step_by(7).map(|c| luminance_f64(*c)).map(|l| (ward_map_f64(l, &layout, &gpu) - ward_map_f64(l, &fine, &ref_lut)).abs()).fold(0.0, f64::max);
-        rows.push(Row { knob: "bins", value: bins.to_string(), error: err, metric: "map L∞ vs 2048-bin f64 Ward".into(), time: ms, default: bins == BinLayout::default().bins });
+        out.rows.push(Row { knob: "bins", value: bins.to_string(), error: err, metric: "map L∞ vs 2048-bin f64 Ward".into(), time: ms, default: bins == BinLayout::default().bins });
     }
-    Ok(())
+    Ok(out)
 }
 
-pub(crate) fn histogram_rows(ctx: &Context, t: &ToneInput, runs: u32, stamps_trusted: bool, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
+fn histogram_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, runs, stamps_trusted, t, mut out) = (setup.ctx, setup.runs, setup.stamps_trusted, &ToneInput::of(setup), Output::default());
     let layout = BinLayout::default();
     let tone = Tonemap::with_layout(ctx, layout, HistogramPath::Scatter, vec![default_shot(ToneOperator::Ward, 0)])?;
     let cpu = histogram_f64(&layout, t.stored.iter().copied());
@@ -75,10 +96,10 @@ pub(crate) fn histogram_rows(ctx: &Context, t: &ToneInput, runs: u32, stamps_tru
             let (run, ms, copy) = measure(ctx, &tone, &t.px, t.w, t.h, RunnerOptions { path: Some(path), ..Default::default() }, runs, &is_hist)?;
             let off: u64 = run.counts.iter().zip(&cpu.counts).map(|(g, c)| g.abs_diff(*c)).sum();
             let within = compare_with_twin(&run.counts, &cpu).is_ok();
-            rows.push(Row { knob: "histogram", value: path.name().into(), error: off as f64, metric: "pixels binned unlike the f64 twin".into(), time: ms, default: path == HistogramPath::default() });
+            out.rows.push(Row { knob: "histogram", value: path.name().into(), error: off as f64, metric: "pixels binned unlike the f64 twin".into(), time: ms, default: path == HistogramPath::default() });
             let (ms, copy) = (ms.gpu_median, copy.gpu_median);
             let ratio = ms / copy.max(1e-9);
-            notes.push(format!(
+            out.notes.push(format!(
                 "histogram_{} / copy_reference = {ms:.3} ms / {copy:.3} ms = {ratio:.2}× on {} (target ≤ 3×: {}); twin agreement within near-edge pixels: {within}",
                 path.name(),
                 ctx.device_name,
@@ -86,26 +107,27 @@ pub(crate) fn histogram_rows(ctx: &Context, t: &ToneInput, runs: u32, stamps_tru
             ));
             if !stamps_trusted {
                 let wall = histogram_wall(ctx, &tone, t, path, runs)?;
-                notes.push(format!("histogram_{} / copy_reference {}", path.name(), wall.clause(3.0)));
+                out.notes.push(format!("histogram_{} / copy_reference {}", path.name(), wall.clause(3.0)));
             }
         }
         Ok(())
     })();
     tone.destroy(ctx);
-    result
+    result.map(|()| out)
 }
 
-/// The histogram's `path` against copies of its input, by wall time (`bench_wall`).
-fn histogram_wall(ctx: &Context, tone: &Tonemap, t: &ToneInput, path: HistogramPath, runs: u32) -> Result<crate::bench_wall::WallRatio> {
+/// The histogram's `path` against copies of its input, by wall time (`common::wall`).
+fn histogram_wall(ctx: &Context, tone: &Tonemap, t: &ToneInput, path: HistogramPath, runs: u32) -> Result<wall::WallRatio> {
     let image = upload_rgba(ctx, t.w, t.h, vk::Format::R16G16B16A16_SFLOAT, &t.px)?;
     let params = FrameParams { width: t.w, height: t.h, reset: true, ..Default::default() };
     let held = Access::SampledRead(Stage::Fragment);
-    let wall = crate::bench_wall::measure(ctx, &image, held, params, runs, &|g, input| tone.histogram.add_path(g, path, input, t.w, t.h));
+    let wall = wall::measure(ctx, &image, held, params, runs, &|g, input| tone.histogram.add_path(g, path, input, t.w, t.h));
     image.destroy(ctx);
     wall
 }
 
-pub(crate) fn curve_rows(ctx: &Context, t: &ToneInput, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
+fn curve_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, runs, t, mut out) = (setup.ctx, setup.runs, &ToneInput::of(setup), Output::default());
     let layout = BinLayout::default();
     let analytic = default_shot(ToneOperator::Curve, 0);
     for lut in [0u32, 64, 256, 1024, 4096] {
@@ -116,14 +138,15 @@ pub(crate) fn curve_rows(ctx: &Context, t: &ToneInput, runs: u32, rows: &mut Vec
         let (run, ms, _) = measured?;
         let err = display_error(&run, &t.stored, &analytic, &layout, t.w, t.h);
         let value = if lut == 0 { "analytic".to_string() } else { format!("lut {lut}") };
-        rows.push(Row { knob: "curve", value, error: err, metric: "display L∞ vs analytic f64 curve".into(), time: ms, default: lut == whiteout_engine::scene::Tone::default().lut_size });
+        out.rows.push(Row { knob: "curve", value, error: err, metric: "display L∞ vs analytic f64 curve".into(), time: ms, default: lut == whiteout_engine::scene::Tone::default().lut_size });
     }
-    Ok(())
+    Ok(out)
 }
 
 /// The HDR image the tone map reads, stored in float16 or float32; the error is against the
 /// f64 curve on the unrounded pixels, so it shows what float16 storage costs.
-pub(crate) fn tone_input_rows(ctx: &Context, t: &ToneInput, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
+fn tone_input_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, runs, t, mut out) = (setup.ctx, setup.runs, &ToneInput::of(setup), Output::default());
     let layout = BinLayout::default();
     let s = default_shot(ToneOperator::Curve, 0);
     let exact: Vec<[f64; 3]> = t.px.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
@@ -135,17 +158,18 @@ pub(crate) fn tone_input_rows(ctx: &Context, t: &ToneInput, runs: u32, rows: &mu
         let (run, ms, _) = measured?;
         let err = display_error(&run, &exact, &s, &layout, t.w, t.h);
         let default = (format == vk::Format::R16G16B16A16_SFLOAT) == (SceneColour::default() == SceneColour::Fp16);
-        rows.push(Row { knob: "tone_input", value: name.into(), error: err, metric: "display L∞ vs f64 curve on the unrounded image".into(), time: ms, default });
+        out.rows.push(Row { knob: "tone_input", value: name.into(), error: err, metric: "display L∞ vs f64 curve on the unrounded image".into(), time: ms, default });
     }
-    Ok(())
+    Ok(out)
 }
 
 /// The `tonemap` scene rendered with a float16 and a float32 scene colour. A whole frame has
 /// no f64 twin, so the float32 render is the reference: the error is the largest sRGB
 /// difference of the fp16 frame from it (code values / 255); the time is `forward` + `sky`,
 /// the passes that write the scene colour.
-pub(crate) fn scene_colour_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>, notes: &mut Vec<String>) -> Result<()> {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tonemap.toml");
+fn scene_colour_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, w, h, runs, mut out) = (setup.ctx, setup.width, setup.height, setup.runs, Output::default());
+    let path = scene_path("tonemap.toml");
     let mut frames = Vec::new();
     for colour in [SceneColour::Fp32, SceneColour::Fp16] {
         let mut scene = Scene::load(&path)?;
@@ -153,16 +177,16 @@ pub(crate) fn scene_colour_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: 
         let req = CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(scene, w, h) };
         let (frame, stats) = render_frames(ctx, &req)?;
         let ms = Timing::of_capture(&stats, &|p| p == "forward" || p == "sky", "the tonemap scene")?;
-        notes.push(format!("scene_colour {colour:?}: {} non-finite scene-colour pixels", frame.nonfinite_pixels()));
+        out.notes.push(format!("scene_colour {colour:?}: {} non-finite scene-colour pixels", frame.nonfinite_pixels()));
         frames.push((colour, frame, ms));
     }
     let reference = frames[0].1.ldr.clone();
     for (colour, frame, ms) in &frames {
         let err = frame.ldr.iter().zip(&reference).map(|(a, b)| a.abs_diff(*b)).max().unwrap_or(0) as f64 / 255.0;
         let value = if *colour == SceneColour::Fp16 { "fp16" } else { "fp32" };
-        rows.push(Row { knob: "scene_colour", value: value.into(), error: err, metric: "tonemap scene: sRGB L∞ vs the fp32 render".into(), time: *ms, default: *colour == SceneColour::default() });
+        out.rows.push(Row { knob: "scene_colour", value: value.into(), error: err, metric: "tonemap scene: sRGB L∞ vs the fp32 render".into(), time: *ms, default: *colour == SceneColour::default() });
     }
-    Ok(())
+    Ok(out)
 }
 
 /// The largest channel difference between the GPU's display image and the f64 twin of the

@@ -4,17 +4,22 @@
 //! twice the size with the default filtering, box-filtered down in linear light), beside the
 //! `forward` pass's time. On llvmpipe a draw pass's timestamps do not measure its
 //! rasterization (it bins draws and rasterizes later), so those times are indicative only.
-use crate::bench::{Row, Timing};
-use crate::bench_ice::rgb;
+use super::common::{render_scene, rgb, Group, Knob, Output, Row, Setup, Timing};
 use anyhow::Result;
-use whiteout_engine::capture::{render_frames, CaptureRequest};
 use whiteout_engine::context::Context;
-use whiteout_engine::scene::{Scene, TextureFiltering};
+use whiteout_engine::scene::TextureFiltering;
+use whiteout_engine::stats::Stats;
 
-fn scene(f: TextureFiltering) -> Result<Scene> {
-    let mut s = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/materials.toml"))?;
-    s.texture_filtering = f;
-    Ok(s)
+pub(super) const GROUP: Group = Group {
+    name: "materials",
+    words: &["materials", "texture_lod"],
+    knobs: &[Knob { name: "texture_lod", technique: "materials", reference: "none (a 2×2-supersampled render; no f64 twin of a frame)" }],
+    run: materials_rows,
+};
+
+/// The materials scene with its textures filtered by `f`, rendered `runs` frames at `size`.
+fn frame(ctx: &Context, size: (u32, u32), runs: u32, f: TextureFiltering) -> Result<(Vec<u8>, Stats)> {
+    render_scene(ctx, size, "materials.toml", runs.max(1), |s| s.texture_filtering = f)
 }
 
 fn decode(v: u8) -> f64 {
@@ -45,16 +50,17 @@ fn downsample(big: &[u8], w: u32, h: u32) -> Vec<u8> {
     out
 }
 
-pub(crate) fn materials_rows(ctx: &Context, w: u32, h: u32, runs: u32, rows: &mut Vec<Row>) -> Result<()> {
-    let (big, _) = render_frames(ctx, &CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(scene(TextureFiltering::default())?, 2 * w, 2 * h) })?;
-    let reference = rgb(&downsample(&big.ldr, w, h), w, h);
+fn materials_rows(setup: &Setup) -> Result<Output> {
+    let (ctx, w, h, runs, mut out) = (setup.ctx, setup.width, setup.height, setup.runs, Output::default());
+    let (big, _) = frame(ctx, (2 * w, 2 * h), runs, TextureFiltering::default())?;
+    let reference = rgb(&downsample(&big, w, h), w, h);
     let variants = [("no mips", TextureFiltering { mipmaps: false, lod_bias: 0.0 }), ("bias -1", TextureFiltering { lod_bias: -1.0, mipmaps: true }), ("bias 0", TextureFiltering::default()), ("bias +1", TextureFiltering { lod_bias: 1.0, mipmaps: true }), ("bias +2", TextureFiltering { lod_bias: 2.0, mipmaps: true })];
     for (value, f) in variants {
-        let (frame, stats) = render_frames(ctx, &CaptureRequest { frames: runs.max(1), ..CaptureRequest::new(scene(f)?, w, h) })?;
-        let (flip, _) = whiteout_ci::flip(&reference, &rgb(&frame.ldr, w, h)).map_err(anyhow::Error::msg)?;
+        let (px, stats) = frame(ctx, (w, h), runs, f)?;
+        let (flip, _) = whiteout_ci::flip(&reference, &rgb(&px, w, h)).map_err(anyhow::Error::msg)?;
         let ms = Timing::of_capture(&stats, &|p| p == "forward", "the materials scene")?;
         let metric = "materials scene: FLIP mean vs a 2×2-supersampled render (default filtering)".to_string();
-        rows.push(Row { knob: "texture_lod", value: value.into(), error: flip.mean as f64, metric, time: ms, default: f == TextureFiltering::default() });
+        out.rows.push(Row { knob: "texture_lod", value: value.into(), error: flip.mean as f64, metric, time: ms, default: f == TextureFiltering::default() });
     }
-    Ok(())
+    Ok(out)
 }
