@@ -5,11 +5,11 @@ pub use crate::display::readback_import;
 use crate::display::{add_present_blit, add_readback};
 pub use crate::frame_state::FrameParams;
 use crate::objects::SceneObjects;
-use crate::draw::SAMPLES;
 pub use crate::seam::Views;
 use crate::seam::{Blackboard, Bound, Stage, STAGES};
 use ash::vk;
 use rendergraph::{Access, BufferDesc, ImageDesc, ImageImport, ResourceId};
+use crate::seam::Technique;
 
 /// Where a frame goes.
 #[derive(Clone, Copy, Debug)]
@@ -76,11 +76,15 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
     }
     for stage in STAGES {
         if stage == Stage::SceneColour {
-            let desc = ImageDesc::new_2d(crate::color::format(scene.scene_colour), width, height).samples(SAMPLES);
-            bb.scene_colour_msaa = Some(g.create_image("hdr_msaa", desc));
+            bb.targets.make_colour(&mut g, crate::color::format(scene.scene_colour));
         }
-        for t in objects.techniques() {
-            t.add_passes(stage, &mut g, &mut bb);
+        for t in objects.techniques_at(stage) {
+            add_declared(t, stage, &mut g, &mut bb);
+        }
+        match stage {
+            Stage::Simulate => assemble_deformed(&mut bb),
+            Stage::SceneColour => bb.scene_depth = bb.targets.take_depth(),
+            _ => {}
         }
     }
     let hdr = bb.hdr.take().expect("the forward technique resolves the scene colour in every scene");
@@ -128,4 +132,25 @@ fn add_ldr_readback(g: &mut FrameGraph, ldr: &rendergraph::ImageHandle, pixels: 
     add_readback(g, "readback_ldr", ldr, &mut buf);
     g.export_buffer(&buf);
     buf.id()
+}
+
+/// Has `t` add its passes of `stage`, and holds it to its declarations: every slot whose
+/// fingerprint its passes changed must be one it declared to write or modify at this stage.
+/// A technique that breaks its declaration is a bug in it, found by building any scene that
+/// has it (every built-in scene is built by the tests).
+fn add_declared(t: &dyn Technique, stage: Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
+    let before = bb.fingerprints();
+    t.add_passes(stage, g, bb);
+    if let Some(slot) = crate::seam::flow::undeclared_change(&t.slots(), stage, &before, &bb.fingerprints()) {
+        panic!("{} changed the {slot:?} slot at {stage:?} without declaring it (Technique::slots)", t.name());
+    }
+}
+
+/// The deformed vertices the draws index (`draw::VertexSource::Deformed`): the skinned meshes'
+/// outputs in `SceneGeometry::skinned` order, then the unskinned morph outputs. They move out
+/// of their slots, which no technique reads after [`Stage::Simulate`].
+fn assemble_deformed(bb: &mut Blackboard<'_>) {
+    let skinned = bb.skinned.take().unwrap_or_default();
+    let morphed = bb.morphed.take().map(|m| m.unskinned).unwrap_or_default();
+    bb.deformed = skinned.into_iter().chain(morphed).collect();
 }

@@ -8,7 +8,7 @@ use crate::frame_state::{FrameConstants, FrameParams, FrameState};
 use crate::geometry::SceneGeometry;
 use crate::sky_light::SkyLight;
 use crate::scene::Scene;
-use crate::seam::{Shared, Technique};
+use crate::seam::{self, Shared, Technique};
 
 pub struct SceneObjects {
     pub scene: Scene,
@@ -20,6 +20,8 @@ pub struct SceneObjects {
     pub display: Display,
     /// The scene's techniques, in registration order.
     techniques: Vec<Box<dyn Technique>>,
+    /// Per stage (`seam::STAGES`), the order their passes are added in (`seam::flow::order`).
+    order: seam::flow::Order,
 }
 
 impl SceneObjects {
@@ -38,7 +40,7 @@ impl SceneObjects {
             }
         };
         let mut objects = match Display::new(ctx) {
-            Ok(display) => SceneObjects { scene: scene.clone(), geometry, constants, display, techniques: Vec::new() },
+            Ok(display) => SceneObjects { scene: scene.clone(), geometry, constants, display, techniques: Vec::new(), order: Vec::new() },
             Err(e) => {
                 let mut geometry = geometry;
                 geometry.destroy(ctx);
@@ -67,13 +69,28 @@ impl SceneObjects {
                 }
             }
         }
+        let declared: Vec<_> = made.iter().map(|t| (t.name(), t.slots())).collect();
         objects.techniques = made;
+        match seam::flow::order(&declared) {
+            Ok(order) => objects.order = order,
+            Err(e) => {
+                let path = objects.scene.path.clone();
+                objects.destroy(ctx);
+                return Err(crate::error::EngineError::Io { path, reason: format!("the frame cannot be built: {e}") });
+            }
+        }
         Ok(objects)
     }
 
-    /// The scene's techniques, in the order their passes are declared at each stage.
+    /// The scene's techniques, in registration order.
     pub fn techniques(&self) -> impl Iterator<Item = &dyn Technique> {
         self.techniques.iter().map(|t| t.as_ref())
+    }
+
+    /// The techniques in the order they add their passes at `stage` (`seam::flow::order`).
+    pub fn techniques_at(&self, stage: seam::Stage) -> impl Iterator<Item = &dyn Technique> {
+        let k = seam::STAGES.iter().position(|s| *s == stage).expect("a stage of seam::STAGES");
+        self.order[k].iter().map(|&i| self.techniques[i].as_ref())
     }
 
     /// The technique of type `T`, when the scene has it (tests and tools that inspect one).
@@ -102,7 +119,7 @@ impl SceneObjects {
     /// Frees everything, pipelines and samplers included, so that swapping scenes (hot reload)
     /// does not accumulate objects in the context. The GPU must be done with them.
     pub fn destroy(self, ctx: &Context) {
-        let SceneObjects { scene: _, mut geometry, constants, display, techniques } = self;
+        let SceneObjects { scene: _, mut geometry, constants, display, techniques, order: _ } = self;
         for t in techniques.into_iter().rev() {
             t.destroy(ctx);
         }

@@ -15,11 +15,15 @@ use crate::scene::Scene;
 use ash::vk;
 use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, ImageHandle, ResourceId};
 
+pub mod flow;
 pub mod material_textures;
+pub mod targets;
+pub use flow::{Slot, SlotUse, Use};
+pub use targets::SceneTargets;
 pub use material_textures::MaterialTextures;
 
 /// The named stages of a frame, in the order they run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Stage {
     /// Geometry that moves before anything is seen: skinning.
     Simulate,
@@ -95,8 +99,20 @@ pub enum Bound {
     Buffer(vk::Buffer),
 }
 
-/// The frame's shared graph resources, by name. Each slot says who fills it; a technique that
-/// needs a slot that is empty in this scene simply does not add the passes that read it.
+/// Morph outputs (`morph`): the blended vertices of meshes that are not skinned (one per
+/// `SceneGeometry::morphs` mesh without a skin, in order), and of skinned ones with the
+/// `SceneGeometry::skinned` mesh each belongs to (the skinning pass reads those instead of the
+/// bind pose).
+#[derive(Debug, Default)]
+pub struct Morphed {
+    pub unskinned: Vec<BufferHandle>,
+    pub skins: Vec<(usize, BufferHandle)>,
+}
+
+/// The frame's shared graph resources. The `Option` slots are [`flow::Slot`]s: each technique
+/// declares which it writes, modifies and reads ([`Technique::slots`]), and `frame::build`
+/// holds it to that. The rest is the frame's: the scene, its imports, the scene targets and
+/// the deformed vertices it assembles after [`Stage::Simulate`].
 pub struct Blackboard<'a> {
     pub scene: &'a Scene,
     pub geometry: &'a SceneGeometry,
@@ -110,43 +126,35 @@ pub struct Blackboard<'a> {
     /// slot's copy of its ring imported read-only (passes declare `UniformRead` and bind it as
     /// a graph uniform buffer).
     pub frame_constants: BufferHandle,
-    /// The particles' frame block, imported (`particles`).
-    pub particle_frame: Option<BufferHandle>,
-    /// Deformed vertices, indexed by `draw::VertexSource::Deformed`: `skinning`'s outputs (one
-    /// per `SceneGeometry::skinned` mesh, first) then `morph`'s outputs for meshes that are
-    /// not skinned (one per `SceneGeometry::morphs` mesh).
+    /// Deformed vertices, indexed by `draw::VertexSource::Deformed`, assembled by the frame
+    /// after [`Stage::Simulate`]: [`Slot::Skinned`]'s (one per `SceneGeometry::skinned` mesh)
+    /// then [`Morphed::unskinned`]. Empty before.
     pub deformed: Vec<BufferHandle>,
-    /// Morph outputs of skinned meshes (`morph`), with the `SceneGeometry::skinned` mesh each
-    /// belongs to: the skinning pass reads them instead of the bind-pose positions.
-    pub morphed_skins: Vec<(usize, BufferHandle)>,
     /// The scene's light maps (index 0 is black), imported by the frame.
     pub lightmaps: Vec<ImageHandle>,
-    /// The garment's wrinkle accumulation, (Σ A/A_bind, count) per vertex (`cloth`).
-    pub wrinkle: Option<ImageHandle>,
-    /// The shadow light's depth map (`shadow`).
-    pub shadow_map: Option<ImageHandle>,
-    /// The sky texture (`sky`), for passes that see the sky (the cube capture).
-    pub sky: Option<SkyTexture>,
-    /// SH coefficients of the frame's lighting (`prt`).
-    pub sh: Option<ShCoefficients>,
-    /// A hero `forward` draws through its own pipeline (the PRT hero).
-    pub hero: Option<HeroDraw>,
-    /// Cards for the min/max target (`hair`).
-    pub cards: Option<Cards>,
-    /// The min/max self-shadowing target (`particles`, or `hair` on its own).
-    pub min_max: Option<ImageHandle>,
-    /// The particles' persistent state (`particles`).
-    pub particle_state: Option<BufferHandle>,
-    /// The 4× MSAA scene colour, made by the frame at [`Stage::SceneColour`]; `forward`
-    /// resolves it.
-    pub scene_colour_msaa: Option<ImageHandle>,
-    /// Whether a pass drew into `scene_colour_msaa` before `forward` (then forward loads it).
-    pub scene_colour_drawn: bool,
-    /// The resolved HDR scene colour (`forward`), which later passes blend onto.
-    pub hdr: Option<ImageHandle>,
-    /// The MSAA scene depth (`forward`).
+    /// The MSAA scene colour and depth at [`Stage::SceneColour`] (the frame's).
+    pub targets: SceneTargets,
+    /// The MSAA scene depth as the stages after [`Stage::SceneColour`] read it (the frame's).
     pub scene_depth: Option<ImageHandle>,
-    /// Display-linear colour in [0, 1] (`tonemap`).
+    /// [`Slot::Morphed`].
+    pub morphed: Option<Morphed>,
+    /// [`Slot::Skinned`]: one output per `SceneGeometry::skinned` mesh.
+    pub skinned: Option<Vec<BufferHandle>>,
+    /// [`Slot::ShadowMap`]: the shadow light's depth map.
+    pub shadow_map: Option<ImageHandle>,
+    /// [`Slot::Sky`]: the sky texture, for passes that see the sky (the cube capture).
+    pub sky: Option<SkyTexture>,
+    /// [`Slot::Sh`]: SH coefficients of the frame's lighting.
+    pub sh: Option<ShCoefficients>,
+    /// [`Slot::Hero`]: a hero `forward` draws through its own pipeline (the PRT hero).
+    pub hero: Option<HeroDraw>,
+    /// [`Slot::Cards`]: cards for the min/max target.
+    pub cards: Option<Cards>,
+    /// [`Slot::MinMax`]: the min/max self-shadowing target.
+    pub min_max: Option<ImageHandle>,
+    /// [`Slot::Hdr`]: the resolved HDR scene colour, which later passes blend onto.
+    pub hdr: Option<ImageHandle>,
+    /// [`Slot::Display`]: display-linear colour in [0, 1].
     pub display: Option<ImageHandle>,
     /// Imported resources to bind once the executor exists.
     pub binds: Vec<(ResourceId, Bound)>,
@@ -155,6 +163,10 @@ pub struct Blackboard<'a> {
     pub material_textures: MaterialTextures,
     material_textures_imported: bool,
 }
+
+/// What a slot holds, as far as `frame::build` compares it before and after a technique's
+/// passes: absent, or the resources (and versions) it names.
+pub type Fingerprint = Option<Vec<(u32, u32)>>;
 
 impl<'a> Blackboard<'a> {
     pub fn new(scene: &'a Scene, geometry: &'a SceneGeometry, frame_constants: BufferHandle, width: u32, height: u32, views: Views, slot: usize) -> Self {
@@ -166,27 +178,42 @@ impl<'a> Blackboard<'a> {
             views,
             slot,
             frame_constants,
-            particle_frame: None,
             deformed: Vec::new(),
-            morphed_skins: Vec::new(),
             lightmaps: Vec::new(),
-            wrinkle: None,
+            targets: SceneTargets::new(scene.background, width, height),
+            scene_depth: None,
+            morphed: None,
+            skinned: None,
             shadow_map: None,
             sky: None,
             sh: None,
             hero: None,
             cards: None,
             min_max: None,
-            particle_state: None,
-            scene_colour_msaa: None,
-            scene_colour_drawn: false,
             hdr: None,
-            scene_depth: None,
             display: None,
             binds: Vec::new(),
             material_textures: MaterialTextures::default(),
             material_textures_imported: false,
         }
+    }
+
+    /// Each slot's fingerprint, in [`Slot`] order.
+    pub fn fingerprints(&self) -> Vec<(Slot, Fingerprint)> {
+        let img = |h: &ImageHandle| (h.id.0, h.version);
+        let buf = |h: &BufferHandle| (h.id.0, h.version);
+        vec![
+            (Slot::Morphed, self.morphed.as_ref().map(|m| m.unskinned.iter().map(buf).chain(m.skins.iter().map(|(_, b)| buf(b))).collect())),
+            (Slot::Skinned, self.skinned.as_ref().map(|s| s.iter().map(buf).collect())),
+            (Slot::ShadowMap, self.shadow_map.as_ref().map(|h| vec![img(h)])),
+            (Slot::Sky, self.sky.as_ref().map(|s| vec![img(&s.image)])),
+            (Slot::Sh, self.sh.as_ref().map(|s| vec![buf(&s.buffer)])),
+            (Slot::Hero, self.hero.as_ref().map(|_| Vec::new())),
+            (Slot::Cards, self.cards.as_ref().map(|c| vec![buf(&c.vertices), buf(&c.frame)])),
+            (Slot::MinMax, self.min_max.as_ref().map(|h| vec![img(h)])),
+            (Slot::Hdr, self.hdr.as_ref().map(|h| vec![img(h)])),
+            (Slot::Display, self.display.as_ref().map(|h| vec![img(h)])),
+        ]
     }
 
     /// Imports the scene's material textures into `g` into `material_textures`, the first time
@@ -225,6 +252,10 @@ pub struct Shared<'a> {
 pub trait Technique: std::any::Any {
     /// The seed's name for it.
     fn name(&self) -> &'static str;
+
+    /// The blackboard slots it writes, modifies and reads, per stage ([`flow`]): `frame::build`
+    /// orders the techniques by these and holds each to them.
+    fn slots(&self) -> Vec<SlotUse>;
 
     /// Adds this technique's passes of `stage`, reading and filling the blackboard.
     fn add_passes(&self, stage: Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>);

@@ -52,6 +52,11 @@ impl Technique for FrustumView {
         "shadow_frustum"
     }
 
+    /// Draws onto the scene colour while the view is on.
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        vec![seam::SlotUse::new(seam::Stage::AfterScene, seam::Slot::Hdr, seam::Use::Modify)]
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if let (seam::Stage::AfterScene, true, Some(hdr)) = (stage, bb.views.shadow_frustum, bb.hdr.as_mut()) {
             self.add_pass(g, hdr, &bb.frame_constants);

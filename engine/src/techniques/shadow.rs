@@ -112,6 +112,10 @@ impl Technique for ShadowPass {
         "shadow"
     }
 
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        vec![seam::SlotUse::new(seam::Stage::LightViews, seam::Slot::ShadowMap, seam::Use::Write)]
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::LightViews {
             bb.shadow_map = Some(self.add_pass(g, &bb.frame_constants, bb.geometry.draws(), &bb.deformed));

@@ -107,11 +107,18 @@ impl Technique for Skinning {
         "skinning"
     }
 
+    /// It reads the morphed skins `morph` blends (when the scene has any) instead of the bind
+    /// pose.
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        use seam::{Slot, SlotUse, Stage, Use};
+        vec![SlotUse::new(Stage::Simulate, Slot::Morphed, Use::ReadIfAny), SlotUse::new(Stage::Simulate, Slot::Skinned, Use::Write)]
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::Simulate {
-            // Before any morph outputs `morph` left (it runs first): skinned meshes come first.
-            let outputs = self.add_pass_morphed(g, &bb.geometry.skinned, bb.slot, &bb.morphed_skins);
-            bb.deformed.splice(0..0, outputs);
+            let skins = bb.morphed.as_ref().map_or(&[][..], |m| &m.skins[..]);
+            let outputs = self.add_pass_morphed(g, &bb.geometry.skinned, bb.slot, skins);
+            bb.skinned = Some(outputs);
         }
     }
 

@@ -105,11 +105,11 @@ impl SkyPass {
         (out, spread)
     }
 
-    /// The extracted sun as a directional light: its irradiance at normal incidence, towards
-    /// the sun, scaled like the sky.
+    /// Imports the sky texture and adds the `sky` pass over it into `msaa`, cleared first (the
+    /// sky drawn alone, for its tests); returns the texture's id.
     pub fn add_pass(&self, g: &mut FrameGraph, msaa: &mut ImageHandle, frame: &BufferHandle) -> ResourceId {
         let texture = self.import(g);
-        self.add_pass_with(g, &texture, msaa, frame);
+        self.add_pass_with(g, &texture, (msaa, LoadOp::Clear([0.0, 0.0, 0.0, 1.0])), frame);
         texture.id()
     }
 
@@ -126,13 +126,13 @@ impl SkyPass {
     }
 
     /// Adds the `sky` pass over an imported texture (see [`SkyPass::import`]).
-    pub fn add_pass_with(&self, g: &mut FrameGraph, texture: &ImageHandle, msaa: &mut ImageHandle, frame: &BufferHandle) {
+    pub fn add_pass_with(&self, g: &mut FrameGraph, texture: &ImageHandle, (msaa, load): (&mut ImageHandle, LoadOp), frame: &BufferHandle) {
         let (pipeline, sampler, tex, scale) = (self.pipeline, self.sampler, texture.id(), Vec4::splat(self.intensity));
         let mut pass = g.add_pass("sky", PassKind::Raster);
         pass.read_image(texture, Access::SampledRead(Stage::Fragment));
         pass.read_buffer(frame, Access::UniformRead(Stage::Vertex));
         let frame = frame.id();
-        pass.color_attachment(msaa, LoadOp::Clear([0.0, 0.0, 0.0, 1.0]));
+        pass.color_attachment(msaa, load);
         pass.record(move |ctx| {
             let push = SkyPush { scale };
             ctx.bind_pipeline(&pipeline);
@@ -156,6 +156,11 @@ impl Technique for SkyPass {
         "sky"
     }
 
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        use seam::{Slot, SlotUse, Stage, Use};
+        vec![SlotUse::new(Stage::LightViews, Slot::Sky, Use::Write), SlotUse::new(Stage::SceneColour, Slot::Sky, Use::Read)]
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         match stage {
             seam::Stage::LightViews => {
@@ -164,10 +169,8 @@ impl Technique for SkyPass {
                 bb.sky = Some(SkyTexture { image, intensity: self.intensity });
             }
             seam::Stage::SceneColour => {
-                if let (Some(sky), Some(msaa)) = (&bb.sky, bb.scene_colour_msaa.as_mut()) {
-                    self.add_pass_with(g, &sky.image, msaa, &bb.frame_constants);
-                    bb.scene_colour_drawn = true;
-                }
+                let sky = bb.sky.as_ref().expect("declared: Read(Sky)");
+                self.add_pass_with(g, &sky.image, bb.targets.colour("sky"), &bb.frame_constants);
             }
             _ => {}
         }

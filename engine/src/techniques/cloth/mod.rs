@@ -15,7 +15,6 @@ pub mod wrinkle;
 pub mod wrinkle_map;
 
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
-use crate::draw::{DEPTH_FORMAT, SAMPLES};
 use crate::error::{EngineError, Result};
 use crate::frame_state::FrameGraph;
 use crate::memory::{Buffer, Image};
@@ -24,7 +23,7 @@ use crate::seam::{self, Blackboard, Bound, Shared, Technique};
 use ash::vk;
 use glam::Vec4;
 use rendergraph::executor::Binding;
-use rendergraph::{Access, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, Stage};
+use rendergraph::{Access, ImageDesc, ImageHandle, ImageImport, PassKind, Stage};
 
 pub use weight_pass::{WrinklePass, ACCUM_FORMAT};
 pub const MAP_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
@@ -52,7 +51,9 @@ pub struct ClothPass {
     shadow_sampler: vk::Sampler,
     draw: Pipeline,
     knobs: ClothDef,
-    background: [f32; 3],
+    /// The wrinkle accumulation between this frame's stages (LightViews → SceneColour): the
+    /// technique's own state, not a blackboard slot.
+    accumulation: std::cell::Cell<Option<ImageHandle>>,
 }
 
 impl ClothPass {
@@ -86,7 +87,7 @@ impl ClothPass {
             shadow_sampler: ctx.shadow_sampler()?,
             draw,
             knobs: def.clone(),
-            background: s.scene.background,
+            accumulation: Default::default(),
         })
     }
 
@@ -115,16 +116,14 @@ impl ClothPass {
     /// Adds the `cloth` pass: the garment into the MSAA scene colour and depth, before forward.
     fn add_draw_pass(&self, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         let map = self.import_map(g, &mut bb.binds);
-        let (Some(accum), Some(garment)) = (bb.wrinkle.as_ref(), bb.deformed.get(self.garment)) else { return };
-        let Some(msaa) = bb.scene_colour_msaa.as_mut() else { return };
-        let depth_load = if bb.scene_depth.is_some() { LoadOp::Load } else { LoadOp::ClearDepth(1.0) };
-        let mut depth = bb.scene_depth.take().unwrap_or_else(|| g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, bb.width, bb.height).samples(SAMPLES)));
-        let [r, gr, b] = self.background;
+        let accum = self.accumulation.take().expect("the wrinkle pass ran at Stage::LightViews");
+        let garment = bb.deformed.get(self.garment).expect("the garment is a skinned mesh (checked at load)");
+        let t = bb.targets.colour_and_depth(g, "cloth");
         let mut pass = g.add_pass("cloth", PassKind::Raster);
-        pass.color_attachment(msaa, if bb.scene_colour_drawn { LoadOp::Load } else { LoadOp::Clear([r, gr, b, 1.0]) });
-        pass.depth_attachment(&mut depth, depth_load);
+        pass.color_attachment(t.colour, t.colour_load);
+        pass.depth_attachment(t.depth, t.depth_load);
         pass.read_buffer(garment, Access::VertexBuffer);
-        pass.read_image(accum, Access::SampledRead(Stage::Vertex));
+        pass.read_image(&accum, Access::SampledRead(Stage::Vertex));
         pass.read_image(&map, Access::SampledRead(Stage::Fragment));
         let shadow = bb.shadow_map.as_ref().map(|m| {
             pass.read_image(m, Access::SampledRead(Stage::Fragment));
@@ -158,8 +157,6 @@ impl ClothPass {
                 ctx.draw_indexed(count, 1);
             }
         });
-        bb.scene_colour_drawn = true;
-        bb.scene_depth = Some(depth);
     }
 
     pub fn destroy(self, ctx: &Context) {
@@ -202,12 +199,15 @@ impl Technique for ClothPass {
         "cloth"
     }
 
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        vec![seam::SlotUse::new(seam::Stage::SceneColour, seam::Slot::ShadowMap, seam::Use::ReadIfAny)]
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         match stage {
             seam::Stage::LightViews => {
-                if let Some(garment) = bb.deformed.get(self.garment) {
-                    bb.wrinkle = Some(self.wrinkle.add_pass(g, garment));
-                }
+                let garment = bb.deformed.get(self.garment).expect("the garment is a skinned mesh (checked at load)");
+                self.accumulation.set(Some(self.wrinkle.add_pass(g, garment)));
             }
             seam::Stage::SceneColour => self.add_draw_pass(g, bb),
             _ => {}

@@ -5,7 +5,7 @@ pub mod materials;
 
 use crate::frame_state::FrameGraph;
 use crate::context::{Context, Pipeline, SlotDesc};
-use crate::draw::{lit_desc, Draw, HeroDraw, VertexSource, SAMPLES};
+use crate::draw::{lit_desc, Draw, HeroDraw, VertexSource};
 pub use crate::draw::{DEPTH_FORMAT, HDR_FORMAT};
 use crate::error::Result;
 pub use crate::geometry::{LIGHTMAP_FORMAT, LIGHTMAP_SIZE};
@@ -15,7 +15,7 @@ use ash::vk;
 use glam::Vec4;
 use crate::seam::{self, Blackboard, Shared, Technique};
 use rendergraph::executor::Binding;
-use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, LoadOp, PassKind, ResourceId, Stage};
+use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, PassKind, ResourceId, Stage};
 
 /// The f64 CPU twin of `brdf_cos` in `forward/lit.frag`: Lambert diffuse plus GGX specular with
 /// Smith-Schlick visibility and Schlick's Fresnel (F0 = 0.04), times cos θ_l, for unit vectors
@@ -42,11 +42,9 @@ pub fn brdf_cos_f64(n: glam::DVec3, l: glam::DVec3, v: glam::DVec3, albedo: [f64
 
 /// What the `forward` pass draws on and reads.
 pub struct ForwardInputs<'a> {
-    /// The MSAA colour target, cleared to the background unless `load` (a sky was drawn first).
-    pub msaa: ImageHandle,
-    pub load: bool,
-    /// The MSAA depth a pass before (the terrain) drew, loaded; `None`: created and cleared.
-    pub depth: Option<ImageHandle>,
+    /// The MSAA colour and depth targets, each with how the pass begins on it (the frame's:
+    /// `seam::SceneTargets`).
+    pub targets: seam::targets::Attachments<'a>,
     /// The shadow light's depth map, when the scene has one.
     pub shadow: Option<&'a ImageHandle>,
     /// The skinning pass's vertex buffers.
@@ -74,8 +72,6 @@ pub struct Forward {
     textured: Option<(Pipeline, Pipeline)>,
     /// The scene colour's format (`techniques::hdr::format`).
     pub hdr_format: vk::Format,
-    /// The clear colour where no sky is drawn first.
-    background: [f32; 3],
     shadow_sampler: vk::Sampler,
     lightmap_sampler: vk::Sampler,
 }
@@ -121,7 +117,7 @@ impl Forward {
             }
         });
         match samplers {
-            Ok(((shadow_sampler, lightmap_sampler), textured)) => Ok(Forward { pipeline, textured, hdr_format, background: scene.background, shadow_sampler, lightmap_sampler }),
+            Ok(((shadow_sampler, lightmap_sampler), textured)) => Ok(Forward { pipeline, textured, hdr_format, shadow_sampler, lightmap_sampler }),
             Err(e) => {
                 ctx.release_pipeline(&pipeline);
                 Err(e)
@@ -129,26 +125,19 @@ impl Forward {
         }
     }
 
-    /// Creates the 4× MSAA scene-colour target the sky (if any) and `forward` draw into.
-    pub fn create_target(&self, g: &mut FrameGraph, width: u32, height: u32) -> ImageHandle {
-        g.create_image("hdr_msaa", ImageDesc::new_2d(self.hdr_format, width, height).samples(SAMPLES))
-    }
-
     /// Adds the `forward` pass (see [`ForwardInputs`]); returns the resolved single-sample HDR
-    /// image, the light maps' ids and the MSAA depth (soft particles read it).
-    pub fn add_passes(&self, g: &mut FrameGraph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>, ImageHandle) {
-        let ForwardInputs { mut msaa, load, depth, shadow, skinned, lightmaps, draws, textures, frame, hero, width, height } = inputs;
-        let depth_load = if depth.is_some() { LoadOp::Load } else { LoadOp::ClearDepth(1.0) };
-        let mut depth = depth.unwrap_or_else(|| g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, width, height).samples(SAMPLES)));
+    /// image and the light maps' ids.
+    pub fn add_passes(&self, g: &mut FrameGraph, inputs: ForwardInputs<'_>) -> (ImageHandle, Vec<ResourceId>) {
+        let ForwardInputs { targets, shadow, skinned, lightmaps, draws, textures, frame, hero, width, height } = inputs;
+        let seam::targets::Attachments { colour: msaa, colour_load, depth, depth_load } = targets;
         let mut hdr = g.create_image("hdr", ImageDesc::new_2d(self.hdr_format, width, height));
         let (pipeline, textured) = (self.pipeline, self.textured);
         let shadow_binding = shadow.map(|h| Binding::Sampled { binding: 1, image: h.id(), sampler: self.shadow_sampler });
         let lightmap_sampler = self.lightmap_sampler;
-        let [r, gr, b] = self.background;
         let mut pass = g.add_pass("forward", PassKind::Raster);
-        pass.color_attachment(&mut msaa, if load { LoadOp::Load } else { LoadOp::Clear([r, gr, b, 1.0]) });
-        pass.depth_attachment(&mut depth, depth_load);
-        pass.resolve_into(&msaa, &mut hdr);
+        pass.color_attachment(msaa, colour_load);
+        pass.depth_attachment(depth, depth_load);
+        pass.resolve_into(msaa, &mut hdr);
         if let Some(h) = shadow {
             pass.read_image(h, Access::SampledRead(Stage::Fragment));
         }
@@ -199,7 +188,7 @@ impl Forward {
                 }
             }
         });
-        (hdr, imported, depth)
+        (hdr, imported)
     }
 
     pub fn destroy(self, ctx: &Context) {
@@ -288,18 +277,23 @@ impl Technique for Forward {
         "forward"
     }
 
+    /// It resolves the scene colour (so it comes after every technique that draws into it at
+    /// `Stage::SceneColour`: registration order) into `hdr`.
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        use seam::{Slot, SlotUse, Stage, Use};
+        let read = |slot| SlotUse::new(Stage::SceneColour, slot, Use::ReadIfAny);
+        vec![read(Slot::ShadowMap), read(Slot::Sh), read(Slot::Hero), SlotUse::new(Stage::SceneColour, Slot::Hdr, Use::Write)]
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage != seam::Stage::SceneColour {
             return;
         }
-        let Some(msaa) = bb.scene_colour_msaa.take() else { return };
         bb.import_material_textures(g);
         let hero = bb.hero.as_ref().zip(bb.sh.as_ref().map(|s| &s.buffer));
         let (width, height) = (bb.width, bb.height);
         let inputs = ForwardInputs {
-            msaa,
-            load: bb.scene_colour_drawn,
-            depth: bb.scene_depth.take(),
+            targets: bb.targets.colour_and_depth(g, "forward"),
             shadow: bb.shadow_map.as_ref(),
             skinned: &bb.deformed,
             lightmaps: &bb.lightmaps,
@@ -310,9 +304,9 @@ impl Technique for Forward {
             width,
             height,
         };
-        let (hdr, _, depth) = Forward::add_passes(self, g, inputs);
+        let (hdr, _) = Forward::add_passes(self, g, inputs);
+        bb.targets.mark_resolved("forward");
         bb.hdr = Some(hdr);
-        bb.scene_depth = Some(depth);
     }
 
     fn destroy(self: Box<Self>, ctx: &Context) {

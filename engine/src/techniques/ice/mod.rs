@@ -174,7 +174,8 @@ impl IcePass {
 
     /// `scene_copy` (the resolved scene colour before the ice) and `ice` on top of it.
     fn add_passes_to(&self, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
-        let (Some(hdr), Some(depth)) = (bb.hdr.as_mut(), bb.scene_depth.as_ref()) else { return };
+        let hdr = bb.hdr.as_mut().expect("declared: Modify(Hdr)");
+        let depth = bb.scene_depth.as_ref().expect("forward draws the scene depth");
         let desc = g.image_desc(hdr.id()).cloned().expect("the scene colour is a graph image");
         let mut copy = g.create_image("scene_copy", desc);
         let (src, dst) = (hdr.id(), copy.id());
@@ -209,6 +210,10 @@ impl IcePass {
 impl Technique for IcePass {
     fn name(&self) -> &'static str {
         "ice"
+    }
+
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        vec![seam::SlotUse::new(seam::Stage::AfterScene, seam::Slot::Hdr, seam::Use::Modify)]
     }
 
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {

@@ -246,15 +246,21 @@ impl Technique for Morph {
         "morph"
     }
 
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        vec![seam::SlotUse::new(seam::Stage::Simulate, seam::Slot::Morphed, seam::Use::Write)]
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::Simulate {
             let outputs = self.add_pass(g, &mut bb.binds, bb.slot);
+            let mut morphed = seam::Morphed::default();
             for (out, skinned) in outputs.into_iter().zip(&self.skinned) {
                 match skinned {
-                    Some(k) => bb.morphed_skins.push((*k, out)),
-                    None => bb.deformed.push(out),
+                    Some(k) => morphed.skins.push((*k, out)),
+                    None => morphed.unskinned.push(out),
                 }
             }
+            bb.morphed = Some(morphed);
         }
     }
 

@@ -262,6 +262,24 @@ impl Technique for HairCards {
         "hair"
     }
 
+    /// With particles in the scene, the cards go into their min/max target; without, hair
+    /// makes its own.
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        use seam::{Slot, SlotUse, Stage, Use};
+        let mut uses = vec![
+            SlotUse::new(Stage::LightViews, Slot::Cards, Use::Write),
+            SlotUse::new(Stage::AfterScene, Slot::Cards, Use::Read),
+            SlotUse::new(Stage::AfterScene, Slot::MinMax, Use::Read),
+            SlotUse::new(Stage::AfterScene, Slot::ShadowMap, Use::Read),
+            SlotUse::new(Stage::AfterScene, Slot::Sh, Use::ReadIfAny),
+            SlotUse::new(Stage::AfterScene, Slot::Hdr, Use::Modify),
+        ];
+        if self.min_max.is_some() {
+            uses.push(SlotUse::new(Stage::LightViews, Slot::MinMax, Use::Write));
+        }
+        uses
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         match stage {
             seam::Stage::LightViews => {
@@ -274,7 +292,9 @@ impl Technique for HairCards {
                 }
             }
             seam::Stage::AfterScene => {
-                let (Some(cards), Some(min_max), Some(shadow_map), Some(depth), Some(hdr)) = (&bb.cards, &bb.min_max, &bb.shadow_map, &bb.scene_depth, bb.hdr.as_mut()) else { return };
+                let (Some(cards), Some(min_max), Some(shadow_map), Some(depth), Some(hdr)) = (&bb.cards, &bb.min_max, &bb.shadow_map, &bb.scene_depth, bb.hdr.as_mut()) else {
+                    unreachable!("declared: Read(Cards, MinMax, ShadowMap), Modify(Hdr); forward draws the depth")
+                };
                 let coeffs = bb.sh.as_ref().map(|s| &s.buffer);
                 let sh = match coeffs {
                     Some(c) => Binding::StorageBuffer { binding: 4, buffer: c.id() },

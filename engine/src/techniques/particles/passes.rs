@@ -23,6 +23,9 @@ pub struct ParticlePasses {
     pub draw: ParticleDraw,
     /// The scene's ambient as one SH coefficient (c0 = √(4π)·L), for scenes without PRT.
     ambient: Buffer,
+    /// This frame's particle frame block and state, imported at `Stage::LightViews` and drawn
+    /// from at `Stage::AfterScene`: the technique's own, not blackboard slots.
+    between: std::cell::Cell<Option<(BufferHandle, BufferHandle)>>,
 }
 
 /// What the frame builder hands the particle passes.
@@ -44,7 +47,7 @@ impl ParticlePasses {
         let min_max = MinMaxDepth::new(ctx, p.min_max_size, p.blur_radius);
         let draw = ParticleDraw::new(ctx, p, hdr_format);
         match (sim, buffers, min_max, draw) {
-            (Ok(sim), Ok(buffers), Ok(min_max), Ok(draw)) => Ok(ParticlePasses { particles: p.clone(), sim, buffers, min_max, draw, ambient }),
+            (Ok(sim), Ok(buffers), Ok(min_max), Ok(draw)) => Ok(ParticlePasses { particles: p.clone(), sim, buffers, min_max, draw, ambient, between: Default::default() }),
             (sim, buffers, min_max, draw) => {
                 let mut first = None;
                 let mut note = |e: EngineError| {
@@ -120,19 +123,35 @@ impl Technique for ParticlePasses {
         "particles"
     }
 
+    /// Hair cards (when the scene has hair) are drawn into the particles' min/max target.
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        use seam::{Slot, SlotUse, Stage, Use};
+        vec![
+            SlotUse::new(Stage::LightViews, Slot::Cards, Use::ReadIfAny),
+            SlotUse::new(Stage::LightViews, Slot::MinMax, Use::Write),
+            SlotUse::new(Stage::AfterScene, Slot::MinMax, Use::Read),
+            SlotUse::new(Stage::AfterScene, Slot::ShadowMap, Use::Read),
+            SlotUse::new(Stage::AfterScene, Slot::Sh, Use::ReadIfAny),
+            SlotUse::new(Stage::AfterScene, Slot::Hdr, Use::Modify),
+        ]
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         match stage {
             seam::Stage::LightViews => {
                 let size = std::mem::size_of::<super::gpu::ParticleFrame>() as u64;
                 let frame = seam::import_uniforms(g, &mut bb.binds, "particle_frame", self.buffers.frame.buffer(bb.slot), size);
                 let (state, min_max) = self.add_shadow_passes(g, bb.cards.as_ref(), crate::draw::Uniforms::Graph(&frame));
-                bb.particle_frame = Some(frame);
                 bb.binds.push((state.id(), Bound::Buffer(self.sim.state.buffer)));
-                bb.particle_state = Some(state);
+                self.between.set(Some((frame, state)));
                 bb.min_max = Some(min_max);
             }
             seam::Stage::AfterScene => {
-                let (Some(state), Some(min_max), Some(shadow_map), Some(depth), Some(frame), Some(hdr)) = (&bb.particle_state, &bb.min_max, &bb.shadow_map, &bb.scene_depth, &bb.particle_frame, bb.hdr.as_mut()) else { return };
+                let (frame, state) = self.between.take().expect("the particles' LightViews passes ran");
+                let (Some(min_max), Some(shadow_map), Some(depth), Some(hdr)) = (&bb.min_max, &bb.shadow_map, &bb.scene_depth, bb.hdr.as_mut()) else {
+                    unreachable!("declared: Read(MinMax, ShadowMap), Modify(Hdr); forward draws the depth")
+                };
+                let (frame, state) = (&frame, &state);
                 let sh = bb.sh.as_ref().map(|s| (&s.buffer, s.count));
                 let inputs = FrameInputs { shadow_map, scene_depth: depth, sh, shadow_view: bb.views.hair_shadow, frame: crate::draw::Uniforms::Graph(frame) };
                 self.add_draw_passes(g, state, min_max, inputs, hdr);

@@ -87,6 +87,12 @@ impl Technique for PrtPasses {
         "prt"
     }
 
+    /// The capture sees the sky when the scene has one.
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        use seam::{Slot, SlotUse, Stage, Use};
+        vec![SlotUse::new(Stage::LightViews, Slot::Sky, Use::ReadIfAny), SlotUse::new(Stage::LightViews, Slot::Sh, Use::Write), SlotUse::new(Stage::LightViews, Slot::Hero, Use::Write)]
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage != seam::Stage::LightViews {
             return;

@@ -22,7 +22,7 @@ use ash::vk;
 use glam::Vec4;
 use mesh::{Chunking, Extent, TerrainMesh, TerrainVertex};
 use rendergraph::executor::Binding;
-use rendergraph::{Access, ImageDesc, ImageImport, LoadOp, PassKind, Stage};
+use rendergraph::{Access, ImageDesc, ImageImport, PassKind, Stage};
 
 /// The generated normal map's format: n·0.5 + 0.5 in RGBA8.
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
@@ -98,7 +98,6 @@ pub struct TerrainPass {
     sampler: vk::Sampler,
     shadow_sampler: vk::Sampler,
     push: ForwardPush,
-    clear: [f32; 3],
     shadowed: bool,
     /// The rock is `[terrain] rock_material`'s glTF material (`SceneGeometry::terrain_material`).
     material: bool,
@@ -135,7 +134,7 @@ impl TerrainPass {
         };
         let sampler = ctx.sampler(true)?;
         let shadow_sampler = ctx.shadow_sampler()?;
-        Ok(TerrainPass { main, background, vertices, near, far, normal_map, sampler, shadow_sampler, push, clear: scene.background, shadowed, material, triangles })
+        Ok(TerrainPass { main, background, vertices, near, far, normal_map, sampler, shadow_sampler, push, shadowed, material, triangles })
     }
 
     fn import(&self, g: &mut FrameGraph, bb: &mut Blackboard<'_>) -> rendergraph::ImageHandle {
@@ -157,12 +156,10 @@ impl TerrainPass {
             }
             None => None,
         };
-        let Some(msaa) = bb.scene_colour_msaa.as_mut() else { return };
-        let mut depth = g.create_image("depth", ImageDesc::new_2d(DEPTH_FORMAT, bb.width, bb.height).samples(SAMPLES));
-        let [r, gr, b] = self.clear;
+        let t = bb.targets.colour_and_depth(g, "terrain");
         let mut pass = g.add_pass("terrain", PassKind::Raster);
-        pass.color_attachment(msaa, if bb.scene_colour_drawn { LoadOp::Load } else { LoadOp::Clear([r, gr, b, 1.0]) });
-        pass.depth_attachment(&mut depth, LoadOp::ClearDepth(1.0));
+        pass.color_attachment(t.colour, t.colour_load);
+        pass.depth_attachment(t.depth, t.depth_load);
         pass.read_image(&normals, Access::SampledRead(Stage::Fragment));
         if material.is_some() {
             for h in &bb.material_textures.handles {
@@ -194,8 +191,6 @@ impl TerrainPass {
                 ctx.draw_indexed(*count, 1);
             }
         });
-        bb.scene_colour_drawn = true;
-        bb.scene_depth = Some(depth);
     }
 }
 
@@ -278,6 +273,10 @@ fn pipelines(ctx: &Context, format: vk::Format, shadowed: bool, material: bool) 
 impl Technique for TerrainPass {
     fn name(&self) -> &'static str {
         "terrain"
+    }
+
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        vec![seam::SlotUse::new(seam::Stage::SceneColour, seam::Slot::ShadowMap, seam::Use::ReadIfAny)]
     }
 
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {

@@ -512,8 +512,16 @@ impl Technique for Tonemap {
         "tonemap"
     }
 
+    fn slots(&self) -> Vec<seam::SlotUse> {
+        use seam::{Slot, SlotUse, Stage, Use};
+        vec![SlotUse::new(Stage::Post, Slot::Hdr, Use::Read), SlotUse::new(Stage::Post, Slot::Display, Use::Write)]
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
-        let (seam::Stage::Post, Some(hdr)) = (stage, bb.hdr.as_ref()) else { return };
+        if stage != seam::Stage::Post {
+            return;
+        }
+        let hdr = bb.hdr.as_ref().expect("declared: Read(Hdr)");
         let tone = self.add_passes(g, hdr, bb.width, bb.height, bb.views.overlay);
         bb.binds.push((tone.state.id(), Bound::Buffer(self.state_buffer())));
         bb.display = Some(tone.display);
