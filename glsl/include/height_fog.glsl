@@ -98,21 +98,24 @@ float height_fog_optical_depth(vec4 medium, vec3 eye, vec3 dir, float dist) {
     return m > 0.0 ? height_fog_scale(m, e) : 0.0;
 }
 
-// τ by the midpoint rule with n > 0 equal steps (the accuracy knob): σ at the step centres,
-// relative to the denser end, e^(−|x|·(j + ½)/n) each, is the same sum in the opposite order
-// when the ray descends.
+// τ by the midpoint rule with n > 0 equal steps (the accuracy knob). σ at the step centres,
+// relative to the densest of them (half a step in from the denser end), is e^(−|x|·j/n), the
+// same sum in the opposite order when the ray descends. Its first term is 1, so the sum cannot
+// underflow however steep and coarse the march (relative to the end, one step of a steep ray
+// would be e^(−|x|/2) alone: 0 in f32 beyond |x| ≈ 208, and τ = 0 under dense fog).
 float height_fog_march(vec4 medium, vec3 eye, vec3 dir, float dist, uint n) {
     float len, ax, e;
     if (!height_fog_segment(medium, eye, dir, dist, len, ax, e)) {
         return 0.0;
     }
     float inv_n = 1.0 / float(n);
+    float step = ax * inv_n;
     float s = 0.0;
     for (uint j = 0u; j < n; ++j) {
-        s += exp(-ax * ((float(j) + 0.5) * inv_n));
+        s += exp(-step * float(j));
     }
     float m = medium.x * (len * inv_n) * s;
-    return m > 0.0 ? height_fog_scale(m, e) : 0.0;
+    return m > 0.0 ? height_fog_scale(m, e - 0.5 * step) : 0.0;
 }
 
 // HG from eta = 1 − sgn(g)·cosθ ∈ [0, 2]: the denominator 1 + g² − 2g·cosθ as

@@ -149,9 +149,11 @@ const TAU_ZERO: f64 = 104.0;
 /// and its HG peak (4.4·10¹³) is finite in f32.
 pub const G_LIMIT: f64 = 1.0 - U;
 
-/// n ULP of a result of size `mag`, and a denormal flushed.
+/// n ULP of a result of size `mag`, and a denormal flushed. Near 0 one ULP is the spacing there
+/// (2⁻¹⁴⁹, or 2⁻¹²⁶ where denormals flush): a (3 + 2|x|)-ULP exp of a large negative x may be
+/// that many spacings from 0.
 fn ulps(n: f64, mag: f64) -> f64 {
-    n * 2.0 * U * mag + FLUSH
+    n * (2.0 * U * mag).max(FLUSH) + FLUSH
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -168,8 +170,11 @@ impl R {
     fn lit(v: f64) -> R {
         R { v, e: (U + EPS64) * v.abs() }
     }
+    /// A correctly rounded result (n_ulp = ½) or one within n_ulp ULP. An unbounded operand
+    /// (∞, or 0·∞ from one) leaves the result unbounded, never NaN.
     fn round(v: f64, e: f64, n_ulp: f64) -> R {
-        R { v, e: e + ulps(n_ulp, v.abs() + e) }
+        let e = e + ulps(n_ulp, v.abs() + e);
+        R { v, e: if e.is_nan() { f64::INFINITY } else { e } }
     }
     fn add(self, o: R) -> R {
         R::round(self.v + o.v, self.e + o.e, 0.5)
@@ -195,7 +200,9 @@ impl R {
     }
     fn exp(self) -> R {
         let v = self.v.exp();
-        R::round(v, v * self.e.exp_m1(), 3.0 + 2.0 * (self.v.abs() + self.e))
+        // e^(v+e) − e^v, as e^v·expm1(e) unless e^v underflows f64 (0·∞ otherwise).
+        let e = if v > 0.0 { v * self.e.exp_m1() } else { (self.v + self.e).exp() };
+        R::round(v, e, 3.0 + 2.0 * (self.v.abs() + self.e))
     }
     fn ln(self) -> R {
         if !(self.v > self.e) {
@@ -211,8 +218,13 @@ impl R {
     }
     /// Either of two evaluations of the same quantity (branches on either side of a threshold).
     fn either(self, o: R) -> R {
-        R { v: self.v, e: self.e.max(o.e + (o.v - self.v).abs()) }
+        R { v: self.v, e: worst(self.e, o.e + (o.v - self.v).abs()) }
     }
+}
+
+/// The larger bound; NaN (an unbounded one) wins, where f64::max would drop it.
+fn worst(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() { f64::INFINITY } else { a.max(b) }
 }
 
 /// Where the GPU branches on `x < at`: `lo` below, `hi` at or above, both where unsure.
@@ -277,14 +289,14 @@ fn tau_f32(m: &Medium, eye: [f64; 3], dir: [f64; 3], distance: f64, steps: u32) 
     let e = if x.v < 0.0 { e0.sub(x) } else { e0 };
     let ax = x.abs();
     let a = R::x(m.density);
-    let core = if steps == 0 {
-        a.mul(len).mul(phi_f32(ax))
-    } else {
-        let inv_n = R::x(1.0).div(R::x(f64::from(steps)));
-        let terms = (0..steps).map(|j| ax.neg().mul(R::x(f64::from(j) + 0.5).mul(inv_n)).exp());
-        a.mul(len.mul(inv_n)).mul(terms.fold(R::x(0.0), R::add))
-    };
-    scale_f32(core, e)
+    if steps == 0 {
+        return scale_f32(a.mul(len).mul(phi_f32(ax)), e);
+    }
+    let inv_n = R::x(1.0).div(R::x(f64::from(steps)));
+    let step = ax.mul(inv_n);
+    let terms = (0..steps).map(|j| step.neg().mul(R::x(f64::from(j))).exp());
+    let m = a.mul(len.mul(inv_n)).mul(terms.fold(R::x(0.0), R::add));
+    scale_f32(m, e.sub(R::x(0.5).mul(step)))
 }
 
 /// η from two f32 directions as the shader forms it, 0.5·dot(v, v) with v = d − sgn(g)·s, and
@@ -297,8 +309,10 @@ fn eta_between_f32(g: f64, d: [f64; 3], s: [f64; 3]) -> R {
     let sum: f64 = sq.iter().map(|c| c.v).sum();
     let e = sq.iter().map(|c| c.e).sum::<f64>();
     let exact = R { v: 0.5 * sum, e: 0.5 * (e + 2.0 * ulps(0.5, sum + e)) };
+    // The twin's η: its normalised components err by 3ε, so v = d̂ − sgn(g)·ŝ by 6ε·(|d̂_i| + |ŝ_i|)
+    // each and η = |v|²/2 by |v|·12ε + 3εη, with |v| = √(2η).
     let twin = eta_between(g, d, s);
-    R { v: twin, e: exact.e + (exact.v - twin).abs() + 16.0 * EPS64 * (1.0 + twin) }
+    R { v: twin, e: exact.e + (exact.v - twin).abs() + 16.0 * EPS64 * ((2.0 * twin).sqrt() + twin) }
 }
 
 /// height_fog_phase_eta: HG from η (g clamped to ±G_LIMIT).
@@ -336,23 +350,24 @@ pub fn f32_bound(m: &Medium, light: &Lighting, eye: [f64; 3], dir: [f64; 3], dis
     let (l_twin, t_twin) = fog_pixel(m, light, eye, dir, distance, steps);
     // The twin's own rounding: a few ε for each term of its sum of logarithms (or of its march)
     // relative to the largest of them; b·|y| bounds the exponent's.
-    let scale = 4.0 + f64::from(steps) + m.density.ln().abs() + (distance - m.start.max(0.0)).abs().ln().abs();
+    let ln_abs = |v: f64| if v > 0.0 { v.ln().abs() } else { 0.0 };
+    let scale = 4.0 + f64::from(steps) + ln_abs(m.density) + ln_abs(distance - m.start.max(0.0));
     let heights = eye[1].abs() + m.start.abs() * dir[1].abs() + m.base_height.abs() + distance * dir[1].abs();
     let twin_rel = 8.0 * EPS64 * (scale + m.height_falloff.abs() * heights);
     let p = light.sun.map(|s| (phase_f32(light.g, eta_between_f32(light.g, dir, s.dir)), s.irradiance));
     let mut bound = Bound::default();
     for tau in tau_f32(m, eye, dir, distance, steps) {
         let tau = R { v: tau.v, e: tau.e + twin_rel * tau.v };
-        bound.optical_depth = bound.optical_depth.max(tau.e + (tau.v - tau_twin).abs());
+        bound.optical_depth = worst(bound.optical_depth, tau.e + (tau.v - tau_twin).abs());
         let t = branch(tau, TAU_ZERO, || tau.neg().exp(), || R { v: (-tau.v).exp(), e: (tau.e - tau.v).exp() });
-        bound.transmittance = bound.transmittance.max(t.e + (t.v - t_twin).abs() + 4.0 * EPS64 * t_twin);
+        bound.transmittance = worst(bound.transmittance, t.e + (t.v - t_twin).abs() + 4.0 * EPS64 * t_twin);
         let w = one_minus_exp_f32(tau);
         for c in 0..3 {
             let ambient = R::x(light.ambient[c]);
             let radiance = p.map_or(ambient, |(p, e)| ambient.add(R::x(e[c]).mul(p)));
             let l = R::x(light.albedo[c]).mul(radiance).mul(w);
             let err = l.e + (l.v - l_twin[c]).abs() + 16.0 * EPS64 * l_twin[c].abs();
-            bound.in_scatter[c] = bound.in_scatter[c].max(err);
+            bound.in_scatter[c] = worst(bound.in_scatter[c], err);
         }
     }
     bound
