@@ -131,9 +131,11 @@ pub fn fog_pixel(m: &Medium, light: &Lighting, eye: [f64; 3], dir: [f64; 3], dis
 // branches on a computed value (the series threshold, the saturating product, T's flush to 0)
 // and the value's bound straddles the threshold, either branch may run: both are followed.
 //
-// Typical size: τ and T within 10–60 u relative (φ's direct branch near its threshold and
-// exp's 2|x| ULP dominate). L_in is as close, up to 2|g|η/D ·(d's rounding) from the phase
-// near its peak. The twin's own f64 rounding (ε = 2⁻⁵², a few ε per term) is added.
+// Size (engine/tests/height_fog_math.rs, 512 seeded rays on lavapipe): a median of 23 u of the
+// value for T and L_in, 90% within 180 u. Where it is larger the problem is: T's relative error
+// is τ times τ's (6·10³ u at T ≈ 10⁻²⁰), and exp's 2|x| ULP grows with the exponent. The bound
+// on T never passed 2.9·10⁻⁶ absolute, and lavapipe's results came within 0.43 of it at worst.
+// The twin's own f64 rounding (ε = 2⁻⁵², a few ε per term) is added.
 // ---------------------------------------------------------------------------------------------
 
 const U: f64 = 1.0 / 16_777_216.0;
@@ -156,6 +158,7 @@ fn ulps(n: f64, mag: f64) -> f64 {
     n * (2.0 * U * mag).max(FLUSH) + FLUSH
 }
 
+/// One shader value: `v` its exact value, `e` a bound on the GPU's distance from it.
 #[derive(Clone, Copy, Debug)]
 struct R {
     v: f64,
