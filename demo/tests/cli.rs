@@ -58,7 +58,7 @@ fn help_and_version() {
 #[test]
 fn unknown_scene_is_a_clear_error() {
     let o = run(&["capture", "--scene", "nosuch", "--out", "/tmp/x"]);
-    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: cloth, face, hair, ice, lighting, lightmap, materials, particles, prt, smoke, terrain, tonemap, whiteout");
+    assert_clean_failure(&o, "unknown scene \"nosuch\"; built-in scenes: cloth, face, hair, height_fog, ice, lighting, lightmap, materials, particles, prt, smoke, terrain, tonemap, whiteout");
 }
 
 #[test]
@@ -242,6 +242,11 @@ fn ice_capture_matches_golden() {
 #[test]
 fn terrain_capture_matches_golden() {
     capture_matches_golden("terrain");
+}
+
+#[test]
+fn height_fog_capture_matches_golden() {
+    capture_matches_golden("height_fog");
 }
 
 #[test]

@@ -326,6 +326,7 @@ scene_tests! {
     lightmap_barriers_are_each_caught_when_deleted => "lightmap",
     tonemap_barriers_are_each_caught_when_deleted => "tonemap",
     terrain_barriers_are_each_caught_when_deleted => "terrain",
+    height_fog_barriers_are_each_caught_when_deleted => "height_fog",
     prt_barriers_are_each_caught_when_deleted => "prt",
     particles_barriers_are_each_caught_when_deleted => "particles",
     hair_barriers_are_each_caught_when_deleted => "hair",

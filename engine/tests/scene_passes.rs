@@ -14,6 +14,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("cloth", &["skinning", "shadow_map", "wrinkle_weight", "cloth", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("face", &["morph_clear", "morph", "shadow_map", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("hair", &["skinning", "shadow_map", "hair_cards", "min_max_depth", "min_max_blur_x", "min_max_blur_y", "sky", "forward", "hair", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
+    ("height_fog", &["shadow_map", "sky", "terrain", "forward", "height_fog", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("ice", &["skinning", "sky", "forward", "scene_copy", "ice", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("lighting", &["skinning", "shadow_map", "sky", "forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
     ("lightmap", &["forward", "histogram_scatter", "histogram_reduce", "ward_adjust", "tonemap", "encode_srgb", "readback_ldr", "readback_hdr"]),
@@ -48,6 +49,8 @@ fn each_built_in_scene_has_exactly_its_passes() {
         }
         assert_eq!(scene.particles.is_some() || scene.hair.is_some(), live.contains(&"min_max_depth"), "{name}: min_max_depth exactly with particles or hair");
         assert_eq!(scene.terrain.is_some(), live.contains(&"terrain"), "{name}: a terrain pass exactly when the scene has [terrain]");
+        let fog = scene.block::<whiteout_engine::techniques::height_fog::HeightFog>().is_some();
+        assert_eq!(fog, live.contains(&"height_fog"), "{name}: a height_fog pass exactly when the scene has [height_fog]");
         for p in ["ice", "scene_copy"] {
             assert_eq!(scene.ice.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [ice]");
         }

@@ -33,6 +33,7 @@ pub const REGISTRY: &[Registration] = &[
     Registration { name: "terrain", make: terrain::make, blocks: &[] },
     Registration { name: "cloth", make: cloth::make, blocks: &[] },
     Registration { name: "ice", make: ice::make, blocks: &[] },
+    Registration { name: "height_fog", make: height_fog::make, blocks: &[height_fog::SCENE_BLOCK] },
     Registration { name: "prt", make: prt::passes::make, blocks: &[] },
     Registration { name: "hair", make: particles::hair::make, blocks: &[] },
     Registration { name: "particles", make: particles::passes::make, blocks: &[] },
