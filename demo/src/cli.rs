@@ -280,10 +280,34 @@ pub struct GraphArgs {
     /// Write the DOT here instead of stdout.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
+    /// Which DOT: `passes` (passes left to right by stage, resources and barriers on the
+    /// edges) or `resources` (every resource version, clustered by alias slot).
+    #[arg(long = "dot-view", value_enum, default_value_t = DotViewArg::Passes)]
+    pub dot_view: DotViewArg,
+    /// Also write an SVG timeline: passes along x, transients as bars over their lifetimes in
+    /// the rows of their alias slots, barrier batches as ticks, bytes per heap. Without -o,
+    /// no DOT is printed.
+    #[arg(long, value_name = "FILE.svg")]
+    pub timeline: Option<PathBuf>,
     #[arg(long, default_value_t = 640, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub width: u32,
     #[arg(long, default_value_t = 360, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub height: u32,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DotViewArg {
+    Passes,
+    Resources,
+}
+
+impl DotViewArg {
+    pub fn rendergraph(self) -> rendergraph::DotView {
+        match self {
+            DotViewArg::Passes => rendergraph::DotView::Passes,
+            DotViewArg::Resources => rendergraph::DotView::Resources,
+        }
+    }
 }
 
 fn positive_f64(s: &str) -> Result<f64, String> {

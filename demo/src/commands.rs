@@ -161,13 +161,18 @@ fn graph_cmd(a: GraphArgs) -> Result<()> {
     let plan = compile(&ctx, &graph);
     objects.destroy(&ctx);
     let plan = plan?;
+    if let Some(path) = &a.timeline {
+        let svg = plan.timeline_svg();
+        std::fs::write(path, svg).with_context(|| format!("{}: cannot write the timeline", path.display()))?;
+    }
     if a.json {
         println!("{}", plan.summary().to_json(&name));
         return Ok(());
     }
-    let dot = graph.to_dot(&plan);
+    let dot = graph.to_dot_view(&plan, a.dot_view.rendergraph());
     match a.output {
         Some(path) => std::fs::write(&path, dot).with_context(|| format!("{}: cannot write DOT", path.display()))?,
+        None if a.timeline.is_some() => {}
         None => print!("{dot}"),
     }
     Ok(())

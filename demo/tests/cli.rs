@@ -413,44 +413,7 @@ fn built_in_scenes() -> Vec<String> {
     v
 }
 
-/// `whiteout graph` DOT for every built-in scene, planned without a Vulkan driver (the null
-/// device's lavapipe model): byte-identical across processes (each has its own HashMap seeds),
-/// equal to what `--device llvmpipe` plans on the real device, equal to
-/// `ci/golden/<scene>.dot`, and accepted by graphviz.
-#[test]
-fn graph_dot_is_deterministic_matches_golden_and_renders() {
-    let dir = scratch("dot");
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut missing = Vec::new();
-    for scene in built_in_scenes() {
-        let dot = |name: &str, device: &[&str]| {
-            let path = dir.join(name);
-            let mut args = vec!["graph", "--scene", &scene, "-o", path.to_str().unwrap()];
-            args.extend_from_slice(device);
-            let o = if device.is_empty() { run_without_driver(&args) } else { run(&args) };
-            assert!(o.status.success(), "{}", stderr(&o));
-            std::fs::read_to_string(path).unwrap()
-        };
-        let (a, b) = (dot(&format!("{scene}-a.dot"), &[]), dot(&format!("{scene}-b.dot"), &[]));
-        assert_eq!(a, b, "{scene}: DOT differs between runs");
-        assert_eq!(a, dot(&format!("{scene}-real.dot"), &["--device", "llvmpipe"]), "{scene}: the null device's plan differs from lavapipe's");
-        assert!(a.contains("UNDEFINED->COLOR_ATTACHMENT_OPTIMAL") && a.contains("cluster_heap0"), "{a}");
-        let golden = repo().join(format!("ci/golden/{scene}.dot"));
-        if !golden.exists() {
-            std::fs::write(&golden, &a).unwrap();
-            missing.push(golden.display().to_string());
-            continue;
-        }
-        assert_eq!(a, std::fs::read_to_string(&golden).unwrap(), "DOT differs from {}", golden.display());
-        if have("dot") {
-            let svg = Command::new("dot").arg("-Tsvg").arg(dir.join(format!("{scene}-a.dot"))).output().unwrap();
-            assert!(svg.status.success() && svg.stderr.is_empty(), "dot rejected it: {}", String::from_utf8_lossy(&svg.stderr));
-        } else {
-            assert!(std::env::var_os("CI").is_none(), "graphviz is missing in CI");
-        }
-    }
-    assert!(missing.is_empty(), "wrote missing goldens {missing:?}; review and commit them");
-}
+// `whiteout graph`'s DOT goldens and timeline: tests/graph.rs.
 
 /// GFXReconstruct (Debian 0.9.18) delimits frames by vkQueuePresentKHR, so it records the
 /// window path: record frame N of `run` under Xvfb, replay it with a screenshot, and compare
@@ -546,7 +509,7 @@ fn renderdoc_capture_names_every_pass_and_graph_resource() {
     for pass in stats["passes"].as_array().unwrap() {
         assert!(labels.iter().any(|l| l == pass.as_str().unwrap()), "no label for pass {pass}: {labels:?}");
     }
-    let dot = run(&["graph", "--scene", "smoke"]);
+    let dot = run(&["graph", "--scene", "smoke", "--dot-view", "resources"]);
     let dot = String::from_utf8_lossy(&dot.stdout);
     let resources: Vec<&str> = dot.lines().filter(|l| l.contains("shape=ellipse")).filter_map(|l| l.split("label=\"").nth(1)?.split('@').next()).collect();
     assert!(resources.len() >= 6, "{resources:?}");

@@ -277,9 +277,15 @@ impl<F> Graph<F> {
         self.records.get_mut(p.0 as usize)?.take()
     }
 
-    /// Graphviz DOT of the graph with the plan's culling, barriers and alias slots.
+    /// Graphviz DOT of the resource versions with the plan's culling, barriers and alias
+    /// slots: the view that shows every placement, so tests compare plans through it.
     pub fn to_dot(&self, plan: &Plan) -> String {
-        crate::dot::to_dot(&self.decls, plan)
+        crate::dot::to_resource_dot(&self.decls, plan)
+    }
+
+    /// Graphviz DOT of `view` (the pass graph, or the resource versions of [`Self::to_dot`]).
+    pub fn to_dot_view(&self, plan: &Plan, view: crate::dot::DotView) -> String {
+        crate::dot::to_dot_view(&self.decls, plan, view)
     }
 }
 

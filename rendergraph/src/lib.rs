@@ -1,5 +1,6 @@
 //! Whiteout's render graph compiler: declare → validate → cull → order → lifetimes → alias →
-//! barriers, plus DOT and a JSON summary.
+//! barriers, plus DOT (a pass graph and a resource-version view), an SVG timeline of memory
+//! and a JSON summary.
 //!
 //! Everything up to and including barriers is pure Rust over `ash::vk` plain data: no device
 //! is needed (use [`NullDevice`] for memory requirements). The Vulkan executor lives in
@@ -19,11 +20,13 @@ pub mod requirements;
 pub mod resource;
 pub mod summary;
 pub mod synthetic;
+pub mod timeline;
 
 pub mod executor;
 
 pub use access::{Access, AccessInfo, Stage};
 pub use cache::PlanCache;
+pub use dot::DotView;
 pub use error::GraphError;
 pub use graph::{Declarations, Graph, LoadOp, PassBuilder, PassKind, RecordFn};
 pub use plan::{

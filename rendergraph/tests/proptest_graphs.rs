@@ -2,6 +2,8 @@
 //! compiled with the null device. The expected dependencies, producers and live set are
 //! computed here from the declarations, independently of the compiler.
 
+mod support;
+
 use proptest::prelude::*;
 use rendergraph::access::read_part;
 use rendergraph::vk;
@@ -224,8 +226,8 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
     #[test]
-    fn random_graphs_compile_and_satisfy_every_invariant((resources, passes) in spec_strategy()) {
-        let b = build(&resources, &passes);
+    fn random_graphs_compile_and_satisfy_every_invariant((resources, passes_spec) in spec_strategy()) {
+        let b = build(&resources, &passes_spec);
         let plan = b.graph.compile(&NullDevice).map_err(|e| TestCaseError::fail(e.to_string()))?;
         let position: Vec<Option<usize>> = (0..b.passes).map(|p| plan.position(PassId(p as u32))).collect();
 
@@ -326,5 +328,15 @@ proptest! {
         let again = b.graph.compile(&NullDevice).unwrap();
         prop_assert_eq!(b.graph.to_dot(&plan), b.graph.to_dot(&again));
         prop_assert!(again == plan);
+
+        // The pass graph and the timeline, read back, draw this plan; a second build of the
+        // same graph draws the same bytes.
+        let passes = b.graph.to_dot_view(&plan, DotView::Passes);
+        support::checks::check_pass_dot(&plan, &passes).map_err(TestCaseError::fail)?;
+        support::checks::check_timeline(&plan, &plan.timeline_svg()).map_err(TestCaseError::fail)?;
+        let rebuilt = build(&resources, &passes_spec);
+        let plan2 = rebuilt.graph.compile(&NullDevice).unwrap();
+        prop_assert_eq!(rebuilt.graph.to_dot_view(&plan2, DotView::Passes), passes);
+        prop_assert_eq!(plan2.timeline_svg(), plan.timeline_svg());
     }
 }

@@ -1,19 +1,22 @@
-//! Graphviz DOT of a compiled graph, byte-for-byte deterministic.
+//! The resource-version view: every version of every resource, and its alias slot.
 //!
 //! Passes are boxes in declaration order (culled ones grey), resource versions are ellipses
 //! (`name@vN`), writes are pass → version and reads version → pass edges, and an edge whose
 //! pass transitions the image's layout is labelled `OLD->NEW`. Transient resources that share
 //! memory in one heap are drawn inside `cluster_heapN_slotM`. Everything is emitted from
 //! vectors in index order; no hash map is iterated and no pointer is printed.
-#![deny(unsafe_code)]
+//!
+//! This was the only view until the pass graph; `ci/golden/<scene>.resources.dot` holds it
+//! byte for byte, since tests compare plans through it (it shows every placement).
 
+use super::quote;
 use crate::graph::{AccessDecl, Declarations};
 use crate::plan::Plan;
 use crate::resource::{PassId, ResourceId};
 use std::fmt::Write;
 
-/// DOT text for `graph` compiled into `plan`.
-pub fn to_dot(graph: &Declarations, plan: &Plan) -> String {
+/// DOT text of the resource-version view of `graph` compiled into `plan`.
+pub fn to_resource_dot(graph: &Declarations, plan: &Plan) -> String {
     let mut out = String::new();
     let versions = used_versions(graph);
     out.push_str("digraph rendergraph {\n");
@@ -26,23 +29,6 @@ pub fn to_dot(graph: &Declarations, plan: &Plan) -> String {
     write_frame_end(&mut out, graph, plan, &versions);
     out.push_str("}\n");
     out
-}
-
-/// A DOT string literal.
-fn quote(text: &str) -> String {
-    let mut s = String::with_capacity(text.len() + 2);
-    s.push('"');
-    for c in text.chars() {
-        match c {
-            '"' => s.push_str("\\\""),
-            '\\' => s.push_str("\\\\"),
-            '\n' => s.push_str("\\n"),
-            '\r' => {}
-            c => s.push(c),
-        }
-    }
-    s.push('"');
-    s
 }
 
 fn version_node(r: ResourceId, v: u32) -> String {
