@@ -59,17 +59,17 @@ pub(crate) fn alias(graph: &Declarations, resources: &[PlannedResource], reqs: &
 /// Places one heap's items; returns the heap's (size, alignment).
 fn place_group(items: &mut [Item], heap: usize, placements: &mut [Option<crate::plan::Placement>]) -> (u64, u64) {
     items.sort_by(|a, b| b.size.cmp(&a.size).then(a.first.cmp(&b.first)).then(a.resource.cmp(&b.resource)));
-    let passes = items.iter().map(|i| i.last + 1).max().unwrap_or(0);
-    let mut placed = overlaps::Overlaps::new(passes);
+    let lifetimes: Vec<(usize, usize)> = items.iter().map(|i| (i.first, i.last)).collect();
+    let mut placed = overlaps::Overlaps::new(&lifetimes);
     let mut conflicts: Vec<(u64, u64)> = Vec::new();
     let (mut size, mut alignment) = (0u64, 1u64);
-    for item in items.iter() {
+    for (i, item) in items.iter().enumerate() {
         conflicts.clear();
         placed.overlapping(item.first, item.last, &mut conflicts);
         conflicts.sort_unstable();
         let offset = best_fit(&conflicts, item.size, item.alignment);
         let end = offset + item.size;
-        placed.insert(item.first, item.last, (offset, end));
+        placed.place(i, (offset, end));
         placements[item.resource] = Some(Placement { heap, offset, size: item.size });
         size = size.max(end);
         alignment = alignment.max(item.alignment);
