@@ -25,7 +25,7 @@ fn memory_report() {
 fn compile(c: &mut Criterion) {
     memory_report();
     let mut group = c.benchmark_group("compile");
-    group.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    group.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     for passes in [10usize, 100, 1000] {
         let graph = synthetic::chain(passes);
         group.throughput(Throughput::Elements(passes as u64));
@@ -39,7 +39,8 @@ fn compile(c: &mut Criterion) {
     // phase that grows faster than the graph shows here, where the whole compile blurs it.
     for (phase, name) in PHASES.iter().enumerate() {
         let mut group = c.benchmark_group(format!("phase_{name}"));
-        group.sample_size(10).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(1));
+        // 20 samples: the medians in docs/render-graph.md come from a VM shared with builds.
+        group.sample_size(20).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(2));
         for passes in [10usize, 100, 1000] {
             let graph = synthetic::chain(passes);
             let stages = Stages::new(&graph, &NullDevice).expect("compiles");
