@@ -72,7 +72,7 @@ fn context(common: &Common) -> Result<Context> {
 fn capture_cmd(a: CaptureArgs) -> Result<()> {
     let (name, mut scene) = load_scene(&a.common)?;
     whiteout_engine::window::apply_wrinkle_path(&mut scene, a.wrinkle_path.map(WrinklePathArg::engine))?;
-    let views = Views { overlay: a.overlay, ..Views::parse(&a.views).map_err(anyhow::Error::msg)? };
+    let views = parse_views(&a.views, a.overlay)?;
     if a.out.exists() && !a.out.is_dir() {
         bail!("{}: --out must be a directory", a.out.display());
     }
@@ -121,7 +121,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         report.frames, report.device, report.swapchain_recreations, report.validation_errors, report.validation_warnings
     );
     if let Some(path) = a.stats {
-        let json = serde_json::json!({
+        let mut json = serde_json::json!({
             "frames": report.frames,
             "swapchain_recreations": report.swapchain_recreations,
             "graph_compiles": report.graph_compiles,
@@ -131,7 +131,6 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             "validation_warnings": report.validation_warnings,
             "frames_in_flight": a.frames_in_flight,
             "device": report.device,
-            "wrinkle_path": report.wrinkle_path,
             "frame_ms": { "median": whiteout_engine::stats::median(&report.clock.all_ms), "p90": whiteout_engine::frame_clock::quantile(&report.clock.all_ms, 0.9) },
             "pass_gpu_ms": report.clock.pass_ms.iter().map(|(k, v)| (k.clone(), whiteout_engine::stats::median(v))).collect::<std::collections::BTreeMap<_, _>>(),
             "pass_gpu_ms_note": whiteout_engine::stats::pass_time_note(&report.device),
@@ -139,6 +138,8 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             "minimized_s": report.minimized_s,
             "title": report.title,
         });
+        // What the scene's techniques measured (`seam::Technique::stats`), beside the rest.
+        json.as_object_mut().expect("a JSON object").extend(report.techniques.clone());
         std::fs::write(&path, serde_json::to_string_pretty(&json)? + "\n").with_context(|| format!("{}", path.display()))?;
     }
     if report.validation_errors + report.validation_warnings > 0 {
@@ -149,7 +150,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
 
 fn graph_cmd(a: GraphArgs) -> Result<()> {
     let (name, scene) = load_scene(&a.common)?;
-    let views = Views { overlay: a.overlay, ..Views::parse(&a.views).map_err(anyhow::Error::msg)? };
+    let views = parse_views(&a.views, a.overlay)?;
     // Without --device the plan comes from the null device (lavapipe's model): no driver is
     // opened, nothing is baked or uploaded. With --device NAME, that device is asked.
     let ctx = match &a.common.device {
@@ -191,3 +192,11 @@ pub fn finish_validated(ctx: whiteout_engine::context::Context) -> anyhow::Resul
     Ok(())
 }
 
+/// `--view NAME…` (the registered techniques' views) and `--overlay` (the tone map's).
+fn parse_views(names: &[String], overlay: bool) -> Result<Views> {
+    let mut views = Views::parse(names, &whiteout_engine::techniques::views()).map_err(anyhow::Error::msg)?;
+    if overlay {
+        views.set(whiteout_engine::techniques::tonemap::OVERLAY_VIEW.name, true);
+    }
+    Ok(views)
+}

@@ -76,13 +76,11 @@ fn io_err(path: &Path) -> impl Fn(String) -> EngineError + '_ {
 
 /// Renders and reads back; writes nothing to disk.
 pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFrame, Stats)> {
-    if req.views.shadow_frustum && req.scene.shadow.is_none() {
-        return Err(EngineError::Io { path: req.scene.path.clone(), reason: "--view shadow_frustum needs a scene with a [shadow] light".into() });
-    }
-    if req.views.hair_shadow && req.scene.particles.is_none() && req.scene.hair.is_none() {
-        return Err(EngineError::Io { path: req.scene.path.clone(), reason: "--view hair-shadow needs a scene with [hair] or [particles]".into() });
-    }
     let mut objects = SceneObjects::new(ctx, &req.scene)?;
+    if let Err(e) = objects.check_views(&req.views) {
+        objects.destroy(ctx);
+        return Err(e);
+    }
     let mut r = match Renderer::new(ctx, &objects, Target::Capture, req.views, (req.width, req.height), &mut rendergraph::PlanCache::new()) {
         Ok(r) => r,
         Err(e) => {
@@ -140,13 +138,8 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         let hdr = decode_hdr(&raw, req.scene.scene_colour);
         Ok((CapturedFrame { width: req.width, height: req.height, ldr, hdr }, times, walls))
     });
-    // What the last frame's `morph` pass blended (capture renders in slot 0).
-    let morph = objects.technique::<crate::techniques::morph::Morph>().map(|m| {
-        let active = m.counts().iter().map(|c| c.active_targets).sum::<u32>();
-        m.visited(0).map(|v| (active, v.iter().sum::<u32>()))
-    });
-    let morph = morph.transpose();
-    let wrinkle_path = objects.technique::<crate::techniques::cloth::ClothPass>().map(|c| c.path().name().to_string());
+    // What the techniques measured in the last frame (capture renders in slot 0).
+    let technique_stats = objects.technique_stats(0);
     let summary = r.summary.clone();
     let names = r.executor.pass_names().to_vec();
     ldr_buf.destroy(ctx);
@@ -154,7 +147,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
     r.destroy(ctx);
     objects.destroy(ctx);
     let (frame, times, walls) = frame?;
-    let morph = morph?;
+    let techniques = technique_stats?;
     let counts = ctx.validation_counts();
     let stats = Stats {
         scene: req.name.clone(),
@@ -177,11 +170,10 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         width: req.width,
         height: req.height,
         device: ctx.device_name.clone(),
+        driver: ctx.driver_info(),
         validation: ctx.validation,
         sh_coefficients,
-        morph_targets_active: morph.map(|m| m.0),
-        morph_chunks_visited: morph.map(|m| m.1),
-        wrinkle_path,
+        techniques,
     };
     Ok((frame, stats))
 }

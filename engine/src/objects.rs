@@ -22,6 +22,8 @@ pub struct SceneObjects {
     techniques: Vec<Box<dyn Technique>>,
     /// Per stage (`seam::STAGES`), the order their passes are added in (`seam::flow::order`).
     order: seam::flow::Order,
+    /// The debug views its techniques offer (their registrations').
+    views: Vec<&'static seam::ViewDecl>,
 }
 
 impl SceneObjects {
@@ -40,7 +42,7 @@ impl SceneObjects {
             }
         };
         let mut objects = match Display::new(ctx) {
-            Ok(display) => SceneObjects { scene: scene.clone(), geometry, constants, display, techniques: Vec::new(), order: Vec::new() },
+            Ok(display) => SceneObjects { scene: scene.clone(), geometry, constants, display, techniques: Vec::new(), order: Vec::new(), views: Vec::new() },
             Err(e) => {
                 let mut geometry = geometry;
                 geometry.destroy(ctx);
@@ -58,7 +60,14 @@ impl SceneObjects {
         let mut made = Vec::new();
         for r in crate::techniques::REGISTRY {
             match (r.make)(ctx, &shared) {
-                Ok(Some(t)) => made.push(t),
+                Ok(Some(t)) => {
+                    made.push(t);
+                    for v in r.views {
+                        if !objects.views.iter().any(|o| o.name == v.name) {
+                            objects.views.push(v);
+                        }
+                    }
+                }
                 Ok(None) => {}
                 Err(e) => {
                     for t in made.into_iter().rev() {
@@ -85,6 +94,37 @@ impl SceneObjects {
     /// The scene's techniques, in registration order.
     pub fn techniques(&self) -> impl Iterator<Item = &dyn Technique> {
         self.techniques.iter().map(|t| t.as_ref())
+    }
+
+    /// The debug views this scene's techniques offer.
+    pub fn views(&self) -> &[&'static seam::ViewDecl] {
+        &self.views
+    }
+
+    /// An error naming the first view of `views` no technique of this scene offers, and what a
+    /// scene needs for it.
+    pub fn check_views(&self, views: &seam::Views) -> Result<()> {
+        match views.names().find(|n| !self.views.iter().any(|v| v.name == *n)) {
+            None => Ok(()),
+            Some(n) => {
+                let needs = crate::techniques::views().into_iter().find(|v| v.name == n).map_or("a technique that offers it", |v| v.needs);
+                Err(crate::error::EngineError::Io { path: self.scene.path.clone(), reason: format!("--view {n} needs {needs}") })
+            }
+        }
+    }
+
+    /// Every technique's [`Technique::stats`] for in-flight slot `slot`, by key; two techniques
+    /// reporting one key is a bug (an error naming both).
+    pub fn technique_stats(&self, slot: usize) -> Result<std::collections::BTreeMap<String, serde_json::Value>> {
+        let mut out = std::collections::BTreeMap::new();
+        for t in &self.techniques {
+            for (k, v) in t.stats(slot)? {
+                if out.insert(k.to_string(), v).is_some() {
+                    return Err(crate::error::EngineError::Io { path: self.scene.path.clone(), reason: format!("stats key {k:?} is reported twice (the second by {})", t.name()) });
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// The techniques in the order they add their passes at `stage` (`seam::flow::order`).
@@ -119,7 +159,7 @@ impl SceneObjects {
     /// Frees everything, pipelines and samplers included, so that swapping scenes (hot reload)
     /// does not accumulate objects in the context. The GPU must be done with them.
     pub fn destroy(self, ctx: &Context) {
-        let SceneObjects { scene: _, mut geometry, constants, display, techniques, order: _ } = self;
+        let SceneObjects { scene: _, mut geometry, constants, display, techniques, order: _, views: _ } = self;
         for t in techniques.into_iter().rev() {
             t.destroy(ctx);
         }

@@ -41,28 +41,58 @@ pub enum Stage {
 /// Every stage, in order.
 pub const STAGES: [Stage; 5] = [Stage::Simulate, Stage::LightViews, Stage::SceneColour, Stage::AfterScene, Stage::Post];
 
-/// Debug views an artist can turn on; each is a pass that exists only while it is on.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Views {
-    /// The shadow light's frustum as lines (key F in `run`, `--view shadow_frustum`).
-    pub shadow_frustum: bool,
-    /// The tone-map overlay: histogram, ceilings, map, curve, exposure (key H, `--overlay`).
-    pub overlay: bool,
-    /// Particles and hair cards show their self-shadowing term alone (key T in `run`,
-    /// `--view hair-shadow`).
-    pub hair_shadow: bool,
+/// A debug view a technique offers (registered with it in `techniques::REGISTRY`): its name
+/// (`--view NAME`), its key in `run`, what it shows, and what a scene needs for it (the error
+/// when it has not).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ViewDecl {
+    pub name: &'static str,
+    pub key: char,
+    pub shows: &'static str,
+    pub needs: &'static str,
 }
 
+/// The most debug views on at once.
+pub const MAX_VIEWS: usize = 8;
+
+/// The debug views that are on, by name; each is a pass (or a pass's setting) that exists only
+/// while it is on. A technique asks [`Views::on`] for its own.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Views([Option<&'static str>; MAX_VIEWS]);
+
 impl Views {
-    /// Parses `--view NAME`.
-    pub fn parse(names: &[String]) -> Result<Views, String> {
+    pub fn on(&self, name: &str) -> bool {
+        self.0.iter().flatten().any(|n| *n == name)
+    }
+
+    /// Turns `name` on or off.
+    pub fn set(&mut self, name: &'static str, on: bool) {
+        self.0.iter_mut().filter(|n| **n == Some(name)).for_each(|n| *n = None);
+        if on {
+            if let Some(free) = self.0.iter_mut().find(|n| n.is_none()) {
+                *free = Some(name);
+            }
+        }
+    }
+
+    pub fn toggle(&mut self, name: &'static str) {
+        self.set(name, !self.on(name));
+    }
+
+    /// The views that are on.
+    pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
+        self.0.iter().flatten().copied()
+    }
+
+    /// Parses `--view NAME…` against the views `known` (the registered ones).
+    pub fn parse(names: &[String], known: &[&ViewDecl]) -> Result<Views, String> {
         let mut v = Views::default();
         for n in names {
-            match n.as_str() {
-                "shadow_frustum" => v.shadow_frustum = true,
-                "hair-shadow" => v.hair_shadow = true,
-                other => return Err(format!("unknown view {other:?}; expected one of: shadow_frustum, hair-shadow")),
-            }
+            let Some(d) = known.iter().find(|d| d.name == n) else {
+                let all: Vec<&str> = known.iter().map(|d| d.name).collect();
+                return Err(format!("unknown view {n:?}; expected one of: {}", all.join(", ")));
+            };
+            v.set(d.name, true);
         }
         Ok(v)
     }
@@ -266,6 +296,12 @@ pub trait Technique: std::any::Any {
         Ok(())
     }
 
+    /// What it measured, for `stats.json` (`capture`) and `run --stats`: keys and values,
+    /// read once the frames recorded in slot `slot` are done. None by default.
+    fn stats(&self, _slot: usize) -> crate::error::Result<Vec<(&'static str, serde_json::Value)>> {
+        Ok(Vec::new())
+    }
+
     /// Frees its GPU objects. The GPU must be done with them.
     fn destroy(self: Box<Self>, ctx: &Context);
 }
@@ -279,4 +315,6 @@ pub struct Registration {
     pub name: &'static str,
     pub make: Make,
     pub blocks: &'static [crate::scene::blocks::BlockDecl],
+    /// The debug views it offers.
+    pub views: &'static [ViewDecl],
 }

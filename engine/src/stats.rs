@@ -63,23 +63,19 @@ pub struct Stats {
     pub width: u32,
     pub height: u32,
     pub device: String,
+    /// The driver's `driverInfo` (Mesa's version and its LLVM on lavapipe).
+    pub driver: String,
     /// Whether the Khronos validation layers (with synchronization validation) were on.
     pub validation: bool,
     /// The last frame's SH lighting from `sh_project` (order² RGB rows, conventions.md's
     /// basis), when the scene has a `[prt]` hero.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sh_coefficients: Option<Vec<[f32; 3]>>,
-    /// Targets whose |weight| was above `[morph] skip_below` in the captured frame (the
-    /// targets actually blended), over every morph mesh; absent without morph targets.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub morph_targets_active: Option<u32>,
-    /// Chunks (one target's deltas in one 64-vertex block) the `morph` pass visited in the
-    /// captured frame, counted on the GPU: the blend's work.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub morph_chunks_visited: Option<u32>,
-    /// Which wrinkle-weight path ran (`gs` or `compute`), when the scene has cloth.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub wrinkle_path: Option<String>,
+    /// What the scene's techniques measured (`seam::Technique::stats`), at the top level of
+    /// stats.json: `morph_targets_active`, `morph_chunks_visited` (morph), `wrinkle_path`
+    /// (cloth), …
+    #[serde(flatten)]
+    pub techniques: BTreeMap<String, serde_json::Value>,
 }
 
 /// The `q`-quantile (0 ≤ q ≤ 1) of the finite samples, nearest rank; 0 for none.

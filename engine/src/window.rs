@@ -37,8 +37,8 @@ pub struct RunOptions {
     pub resize_every: Option<u32>,
     /// The scene file, watched for edits (hot reload); None for no watching.
     pub scene_path: Option<PathBuf>,
-    /// Debug views; F toggles the shadow frustum, H the tone-map overlay, T the particles'
-    /// self-shadowing term alone.
+    /// Debug views; each has its technique's key (`seam::ViewDecl`): F the shadow frustum, H
+    /// the tone-map overlay, T the particles' self-shadowing term alone.
     pub views: crate::frame::Views,
     /// Frames recorded ahead of the GPU: 1, or 2 (each slot has its own graph executor,
     /// transients, command buffer, fence, acquire semaphore and per-frame buffers).
@@ -66,8 +66,8 @@ pub struct RunReport {
     pub validation_errors: u32,
     pub validation_warnings: u32,
     pub device: String,
-    /// Which wrinkle-weight path ran (`gs`, `compute`), when the scene has cloth.
-    pub wrinkle_path: Option<String>,
+    /// What the last scene's techniques measured (`seam::Technique::stats`), read at the end.
+    pub techniques: std::collections::BTreeMap<String, serde_json::Value>,
     /// Frame intervals and the passes' GPU times.
     pub clock: crate::frame_clock::FrameClock,
     /// Event-loop wake-ups while the window was minimized, and the time between them (s).
@@ -109,11 +109,6 @@ struct App {
     last: Option<FrameParams>,
 }
 
-/// The wrinkle-weight path the scene's cloth runs, by name.
-fn wrinkle_path(objects: &SceneObjects) -> Option<String> {
-    objects.technique::<crate::techniques::cloth::ClothPass>().map(|c| c.path().name().to_string())
-}
-
 /// Sets a scene's `[cloth] path` to `--wrinkle-path`'s; an error when the scene has no cloth.
 pub fn apply_wrinkle_path(scene: &mut crate::scene::Scene, path: Option<crate::scene::WrinklePath>) -> Result<()> {
     let Some(p) = path else { return Ok(()) };
@@ -135,6 +130,12 @@ pub fn run(mut opts: RunOptions) -> Result<RunReport> {
     if let Some(live) = app.live.take() {
         app.report.device = live.ctx.device_name.clone();
         app.report.graph_compiles = live.plans.compiles() as u32;
+        if let (Some(o), Ok(())) = (live.objects.as_ref(), live.ctx.wait_idle()) {
+            match o.technique_stats(live.last_slot.unwrap_or(0)) {
+                Ok(s) => app.report.techniques = s,
+                Err(e) => app.error = app.error.take().or(Some(e)),
+            }
+        }
         let report = shutdown(live);
         app.report.validation_errors = report.counts.errors;
         app.report.validation_warnings = report.counts.warnings;
@@ -190,7 +191,6 @@ impl App {
             }
         }
         self.report.device = ctx.device_name.clone();
-        self.report.wrinkle_path = wrinkle_path(&objects);
         self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, timed: Vec::new(), minimized_wakeup: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), stale: true, window });
         Ok(())
     }
@@ -238,7 +238,6 @@ impl App {
             }
             Some(Reload::Changed(mut scene)) => match apply_wrinkle_path(&mut scene, self.opts.wrinkle_path).and_then(|_| SceneObjects::new(&live.ctx, &scene)) {
                 Ok(objects) => {
-                    self.report.wrinkle_path = wrinkle_path(&objects);
                     live.ctx.wait_idle()?;
                     live.renderers.drain(..).for_each(|r| r.destroy(&live.ctx));
                     live.last_slot = None;
@@ -368,32 +367,15 @@ impl ApplicationHandler for App {
         match event {
             WindowEvent::CloseRequested => el.exit(),
             WindowEvent::KeyboardInput { event: KeyEvent { logical_key: Key::Named(NamedKey::Escape), state: ElementState::Pressed, .. }, .. } => el.exit(),
-            WindowEvent::KeyboardInput { event: KeyEvent { logical_key: Key::Character(c), state: ElementState::Pressed, repeat: false, .. }, .. }
-                if c.eq_ignore_ascii_case("f") =>
-            {
-                // The view is a pass of its own: rebuild the graph with or without it.
-                if let Some(l) = self.live.as_mut().filter(|_| self.opts.scene.shadow.is_some()) {
-                    self.opts.views.shadow_frustum = !self.opts.views.shadow_frustum;
-                    l.stale = true;
-                }
-            }
-            WindowEvent::KeyboardInput { event: KeyEvent { logical_key: Key::Character(c), state: ElementState::Pressed, repeat: false, .. }, .. }
-                if c.eq_ignore_ascii_case("h") =>
-            {
-                // The overlay is a pass of its own, like the frustum view.
+            WindowEvent::KeyboardInput { event: KeyEvent { logical_key: Key::Character(c), state: ElementState::Pressed, repeat: false, .. }, .. } => {
+                // A debug view is a pass (or a pass's setting) of its own: rebuild the graph with
+                // or without it. Only the views this scene's techniques offer have keys.
                 if let Some(l) = self.live.as_mut() {
-                    self.opts.views.overlay = !self.opts.views.overlay;
-                    l.stale = true;
-                }
-            }
-            WindowEvent::KeyboardInput { event: KeyEvent { logical_key: Key::Character(c), state: ElementState::Pressed, repeat: false, .. }, .. }
-                if c.eq_ignore_ascii_case("t") =>
-            {
-                // The self-shadowing term alone on particles (and hair): a push constant of
-                // the particles pass, set when the graph is built.
-                if let Some(l) = self.live.as_mut().filter(|_| self.opts.scene.particles.is_some() || self.opts.scene.hair.is_some()) {
-                    self.opts.views.hair_shadow = !self.opts.views.hair_shadow;
-                    l.stale = true;
+                    let view = l.objects.as_ref().and_then(|o| o.views().iter().find(|v| c.eq_ignore_ascii_case(&v.key.to_string())).copied());
+                    if let Some(v) = view {
+                        self.opts.views.toggle(v.name);
+                        l.stale = true;
+                    }
                 }
             }
             WindowEvent::Resized(_) => {

@@ -131,7 +131,8 @@ fn tone_passes_follow_the_shots_operators_and_the_overlay() {
     let live = |op: &str, path: &str, overlay: bool| {
         let scene = Scene::parse("t.toml", &text(op, path), Path::new(".")).unwrap();
         let objects = SceneObjects::new(&ctx, &scene).unwrap();
-        let views = whiteout_engine::frame::Views { overlay, ..Default::default() };
+        let mut views = whiteout_engine::frame::Views::default();
+        views.set("overlay", overlay);
         let plan = compile(&ctx, &objects.build(Target::Capture, views, 32, 32).0).unwrap();
         objects.destroy(&ctx);
         plan.passes.iter().map(|p| p.name.clone()).collect::<Vec<_>>()

@@ -9,6 +9,9 @@ use crate::seam::{self, Blackboard, Shared, Technique};
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferHandle, ImageHandle, LoadOp, PassKind, Stage};
 
+/// The view (key F in `run`, `--view shadow_frustum`).
+pub const VIEW: seam::ViewDecl = seam::ViewDecl { name: "shadow_frustum", key: 'f', shows: "the shadow light's frustum as lines", needs: "a scene with a [shadow] light" };
+
 pub struct FrustumView {
     pipeline: Pipeline,
 }
@@ -58,7 +61,7 @@ impl Technique for FrustumView {
     }
 
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
-        if let (seam::Stage::AfterScene, true, Some(hdr)) = (stage, bb.views.shadow_frustum, bb.hdr.as_mut()) {
+        if let (seam::Stage::AfterScene, true, Some(hdr)) = (stage, bb.views.on(VIEW.name), bb.hdr.as_mut()) {
             self.add_pass(g, hdr, &bb.frame_constants);
         }
     }

@@ -3,7 +3,7 @@
 #![deny(unsafe_code)]
 use crate::scene::blocks::BlockDecl;
 use crate::scene::{Scene, SceneError};
-use crate::seam::Registration;
+use crate::seam::{Registration, ViewDecl};
 use std::path::Path;
 
 pub mod cloth;
@@ -26,25 +26,36 @@ pub mod tonemap;
 /// (`seam::STAGES`), each with the scene blocks it owns. Adding a technique is one line here;
 /// its module says when the scene calls for it (`make` returns `None` otherwise).
 pub const REGISTRY: &[Registration] = &[
-    Registration { name: "morph", make: morph::make, blocks: &[morph::block::SCENE_BLOCK] },
-    Registration { name: "skinning", make: skinning::make, blocks: &[] },
-    Registration { name: "shadow", make: shadow::make, blocks: &[] },
-    Registration { name: "sky", make: sky::make, blocks: &[] },
-    Registration { name: "terrain", make: terrain::make, blocks: &[] },
-    Registration { name: "cloth", make: cloth::make, blocks: &[] },
-    Registration { name: "ice", make: ice::make, blocks: &[] },
-    Registration { name: "height_fog", make: height_fog::make, blocks: &[height_fog::SCENE_BLOCK] },
-    Registration { name: "prt", make: prt::passes::make, blocks: &[] },
-    Registration { name: "hair", make: particles::hair::make, blocks: &[] },
-    Registration { name: "particles", make: particles::passes::make, blocks: &[] },
-    Registration { name: "forward", make: forward::make, blocks: &[] },
-    Registration { name: "shadow_frustum", make: frustum_view::make, blocks: &[] },
-    Registration { name: "tonemap", make: tonemap::make, blocks: &[] },
+    Registration { name: "morph", make: morph::make, blocks: &[morph::block::SCENE_BLOCK], views: &[] },
+    Registration { name: "skinning", make: skinning::make, blocks: &[], views: &[] },
+    Registration { name: "shadow", make: shadow::make, blocks: &[], views: &[] },
+    Registration { name: "sky", make: sky::make, blocks: &[], views: &[] },
+    Registration { name: "terrain", make: terrain::make, blocks: &[], views: &[] },
+    Registration { name: "cloth", make: cloth::make, blocks: &[], views: &[] },
+    Registration { name: "ice", make: ice::make, blocks: &[], views: &[] },
+    Registration { name: "height_fog", make: height_fog::make, blocks: &[height_fog::SCENE_BLOCK], views: &[] },
+    Registration { name: "prt", make: prt::passes::make, blocks: &[], views: &[] },
+    Registration { name: "hair", make: particles::hair::make, blocks: &[], views: &[particles::SHADOW_TERM_VIEW] },
+    Registration { name: "particles", make: particles::passes::make, blocks: &[], views: &[particles::SHADOW_TERM_VIEW] },
+    Registration { name: "forward", make: forward::make, blocks: &[], views: &[] },
+    Registration { name: "shadow_frustum", make: frustum_view::make, blocks: &[], views: &[frustum_view::VIEW] },
+    Registration { name: "tonemap", make: tonemap::make, blocks: &[], views: &[tonemap::OVERLAY_VIEW] },
 ];
 
 /// Every registered technique's scene blocks, in registration order.
 pub fn blocks() -> Vec<&'static BlockDecl> {
     REGISTRY.iter().flat_map(|r| r.blocks.iter()).collect()
+}
+
+/// Every registered technique's debug views, each name once, in registration order.
+pub fn views() -> Vec<&'static ViewDecl> {
+    let mut out: Vec<&'static ViewDecl> = Vec::new();
+    for v in REGISTRY.iter().flat_map(|r| r.views.iter()) {
+        if !out.iter().any(|o| o.name == v.name) {
+            out.push(v);
+        }
+    }
+    out
 }
 
 /// The scene loader with every registered block: it lives here, beside the registry, because

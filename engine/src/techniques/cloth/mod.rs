@@ -203,6 +203,11 @@ impl Technique for ClothPass {
         vec![seam::SlotUse::new(seam::Stage::SceneColour, seam::Slot::ShadowMap, seam::Use::ReadIfAny)]
     }
 
+    /// `wrinkle_path`: which wrinkle-weight path ran (`gs` or `compute`).
+    fn stats(&self, _slot: usize) -> Result<Vec<(&'static str, serde_json::Value)>> {
+        Ok(vec![("wrinkle_path", self.path().name().into())])
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         match stage {
             seam::Stage::LightViews => {

@@ -250,6 +250,16 @@ impl Technique for Morph {
         vec![seam::SlotUse::new(seam::Stage::Simulate, seam::Slot::Morphed, seam::Use::Write)]
     }
 
+    /// `morph_targets_active`: targets whose |weight| was above `[morph] skip_below` in the
+    /// frame (the targets actually blended), over every morph mesh; `morph_chunks_visited`:
+    /// chunks (one target's deltas in one 64-vertex block) the pass visited, counted on the
+    /// GPU: the blend's work.
+    fn stats(&self, slot: usize) -> Result<Vec<(&'static str, serde_json::Value)>> {
+        let active = self.counts().iter().map(|c| c.active_targets).sum::<u32>();
+        let visited = self.visited(slot)?.iter().sum::<u32>();
+        Ok(vec![("morph_targets_active", active.into()), ("morph_chunks_visited", visited.into())])
+    }
+
     fn add_passes(&self, stage: seam::Stage, g: &mut FrameGraph, bb: &mut Blackboard<'_>) {
         if stage == seam::Stage::Simulate {
             let outputs = self.add_pass(g, &mut bb.binds, bb.slot);

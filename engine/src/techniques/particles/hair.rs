@@ -300,7 +300,7 @@ impl Technique for HairCards {
                     Some(c) => Binding::StorageBuffer { binding: 4, buffer: c.id() },
                     None => Binding::ExternalStorage { binding: 4, buffer: self.ambient.buffer },
                 };
-                self.add_draw_pass(g, &cards.frame, &cards.vertices, min_max, shadow_map, depth, sh, coeffs, bb.views.hair_shadow, hdr);
+                self.add_draw_pass(g, &cards.frame, &cards.vertices, min_max, shadow_map, depth, sh, coeffs, bb.views.on(super::SHADOW_TERM_VIEW.name), hdr);
             }
             _ => {}
         }

@@ -11,3 +11,8 @@ pub mod sim;
 pub mod sort;
 pub mod passes;
 pub use passes::ParticlePasses;
+
+/// The particles' and hair's self-shadowing term alone (key T in `run`, `--view hair-shadow`):
+/// a setting of their draw passes.
+pub const SHADOW_TERM_VIEW: crate::seam::ViewDecl =
+    crate::seam::ViewDecl { name: "hair-shadow", key: 't', shows: "the particles' and hair's self-shadowing term alone", needs: "a scene with [hair] or [particles]" };

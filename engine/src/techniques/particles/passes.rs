@@ -153,7 +153,7 @@ impl Technique for ParticlePasses {
                 };
                 let (frame, state) = (&frame, &state);
                 let sh = bb.sh.as_ref().map(|s| (&s.buffer, s.count));
-                let inputs = FrameInputs { shadow_map, scene_depth: depth, sh, shadow_view: bb.views.hair_shadow, frame: crate::draw::Uniforms::Graph(frame) };
+                let inputs = FrameInputs { shadow_map, scene_depth: depth, sh, shadow_view: bb.views.on(super::SHADOW_TERM_VIEW.name), frame: crate::draw::Uniforms::Graph(frame) };
                 self.add_draw_passes(g, state, min_max, inputs, hdr);
             }
             _ => {}

@@ -36,6 +36,11 @@ pub const DISPLAY_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 /// Words before the state buffer's `data[]` (see `glsl/tonemap/ward_adjust.comp`).
 pub const STATE_HEADER_WORDS: usize = 8;
 
+/// The tone-map overlay: histogram, ceilings, map, curve, exposure (key H in `run`,
+/// `--overlay` or `--view overlay`).
+pub const OVERLAY_VIEW: crate::seam::ViewDecl =
+    crate::seam::ViewDecl { name: "overlay", key: 'h', shows: "the tone map's histogram, ceilings, map, curve and exposure", needs: "a tone-mapped scene" };
+
 /// What the `tonemap` pass does for one shot, as the shader's push constants hold it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShotTone {
@@ -522,7 +527,7 @@ impl Technique for Tonemap {
             return;
         }
         let hdr = bb.hdr.as_ref().expect("declared: Read(Hdr)");
-        let tone = self.add_passes(g, hdr, bb.width, bb.height, bb.views.overlay);
+        let tone = self.add_passes(g, hdr, bb.width, bb.height, bb.views.on(OVERLAY_VIEW.name));
         bb.binds.push((tone.state.id(), Bound::Buffer(self.state_buffer())));
         bb.display = Some(tone.display);
     }
