@@ -7,21 +7,24 @@
 # - between the graph-scenes markers: each built-in scene's plan from `whiteout graph --json`
 #   (null device, 640×360): live and culled passes, barrier batches, transient bytes.
 # Not a test: a measurement (about five minutes on two cores).
-# Usage: bash ci/graph-numbers.sh [--tree DIR] [--marker NAME] [--no-scenes]
+# Usage: bash ci/graph-numbers.sh [--tree DIR] [--marker NAME] [--no-scenes | --no-bench]
 #   --tree DIR     bench the rendergraph crate of another checkout (a worktree of an older
 #                  commit that has rendergraph::stages); the doc written is still this one's
 #   --marker NAME  write the bench table between NAME's markers instead of graph-numbers
 #   --no-scenes    skip the scene table
+#   --no-bench     skip the bench table
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 tree=$root
 marker=graph-numbers
 scenes=1
+bench=1
 while [ $# -gt 0 ]; do
   case $1 in
     --tree) tree=$(cd "$2" && pwd); shift 2 ;;
     --marker) marker=$2; shift 2 ;;
     --no-scenes) scenes=0; shift ;;
+    --no-bench) bench=0; shift ;;
     *) echo "graph-numbers: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -32,6 +35,7 @@ rev=$(git -C "$tree" rev-parse --short HEAD)
 dirty=$(git -C "$tree" status --porcelain -- rendergraph | head -c1)
 day=$(date -u +%Y-%m-%d)
 
+if [ "$bench" = 1 ]; then
 (cd "$tree" && cargo bench -q -p rendergraph --bench compile) >"$out/bench.log" 2>&1 || { tail -20 "$out/bench.log" >&2; exit 1; }
 python3 - "$CARGO_TARGET_DIR/criterion" "$out/bench.log" >"$out/bench.md" <<'EOF'
 import json, sys
@@ -60,11 +64,13 @@ EOF
   cat "$out/bench.md"
 } >"$out/bench-section.md"
 python3 "$root/ci/splice-doc.py" "$doc" "$marker" "$out/bench-section.md"
+fi
 
 if [ "$scenes" = 1 ]; then
   (cd "$root" && cargo build -q -p whiteout)
   missing=$(mktemp -u)
-  for scene in $(ls "$root"/demo/scenes/*.toml | xargs -n1 basename | sed 's/\.toml$//'); do
+  # The committed scenes: a scene file someone is still writing is not measured.
+  for scene in $(git -C "$root" ls-files 'demo/scenes/*.toml' | xargs -n1 basename | sed 's/\.toml$//'); do
     VK_DRIVER_FILES=$missing VK_ICD_FILENAMES=$missing "$CARGO_TARGET_DIR/debug/whiteout" graph --scene "$scene" --json
   done >"$out/scenes.jsonl"
   python3 - "$out/scenes.jsonl" >"$out/scenes.md" <<'EOF'
@@ -80,7 +86,7 @@ for line in open(sys.argv[1], encoding="utf-8"):
           f"{mib(t['unaliased'])} | {mib(t['aliased'])} | {mib(t['peak_live'])} | {ratio} |")
 EOF
   {
-    echo "Written by \`bash ci/graph-numbers.sh\` on $day: \`whiteout graph --scene S --json\` (null device, lavapipe's model, 640×360) for every built-in scene."
+    echo "Written by \`bash ci/graph-numbers.sh\` on $day: \`whiteout graph --scene S --json\` (null device, lavapipe's model, 640×360) for every built-in (committed) scene."
     echo
     cat "$out/scenes.md"
   } >"$out/scenes-section.md"
