@@ -747,10 +747,10 @@ fn csv_rows(csv: &str) -> Vec<std::collections::HashMap<&'static str, String>> {
 fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     let (csv, md) = bench_once();
     let rows = csv_rows(csv);
-    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("ward_loop", 6), ("ice_rays", 5), ("terrain_lod_distance", 5), ("terrain_shader", 3), ("snow", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("sh_weights", 2), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3), ("morph_targets", 5), ("morph_storage", 2), ("wrinkle_path", 2), ("texture_lod", 5)] {
+    for (knob, n) in [("bins", 4), ("histogram", 2), ("curve", 5), ("tone_input", 2), ("ward_loop", 6), ("ice_rays", 5), ("terrain_lod_distance", 5), ("terrain_shader", 3), ("snow", 2), ("scene_colour", 2), ("sh_project_coeffs", 15), ("sh_project_irradiance", 15), ("sh_weights", 2), ("prt_l1", 2), ("prt_window", 3), ("particle_shadow", 2), ("min_max_size", 4), ("min_max_blur", 4), ("particle_count", 3), ("morph_targets", 5), ("morph_storage", 2), ("wrinkle_path", 2), ("texture_lod", 5), ("height_fog_steps", 5)] {
         assert_eq!(rows.iter().filter(|r| r["knob"] == knob).count(), n, "{knob} rows in {csv}");
     }
-    let techniques = ["tonemap", "prt", "particles", "shadow", "terrain", "snow", "ice", "morph", "cloth", "materials"];
+    let techniques = ["tonemap", "prt", "particles", "shadow", "terrain", "snow", "ice", "morph", "cloth", "materials", "height_fog"];
     for r in &rows {
         assert_eq!(r.len(), BENCH_COLUMNS.len(), "{r:?}");
         let (err, ms): (f64, f64) = (r["error"].parse().unwrap(), r["gpu_ms_median"].parse().unwrap());
@@ -777,7 +777,7 @@ fn bench_writes_csv_and_markdown_rows_for_each_knob() {
     // The engine's default is starred in bench.md: once a knob (once per input for ward_loop),
     // never for the workloads and scene choices.
     let starred = |knob: &str| md.lines().filter(|l| l.split('|').nth(2).is_some_and(|k| k.trim() == knob) && l.split('|').nth(3).is_some_and(|v| v.trim().ends_with(" *"))).count();
-    for (knob, n) in [("bins", 1), ("histogram", 1), ("curve", 1), ("tone_input", 1), ("ward_loop", 3), ("scene_colour", 1), ("ice_rays", 1), ("terrain_lod_distance", 1), ("terrain_shader", 1), ("sh_project_coeffs", 1), ("sh_weights", 1), ("prt_l1", 1), ("prt_window", 1), ("particle_shadow", 1), ("min_max_size", 1), ("min_max_blur", 1), ("morph_storage", 1), ("wrinkle_path", 1), ("texture_lod", 1), ("morph_targets", 0), ("particle_count", 0), ("snow", 0)] {
+    for (knob, n) in [("bins", 1), ("histogram", 1), ("curve", 1), ("tone_input", 1), ("ward_loop", 3), ("scene_colour", 1), ("ice_rays", 1), ("terrain_lod_distance", 1), ("terrain_shader", 1), ("sh_project_coeffs", 1), ("sh_weights", 1), ("prt_l1", 1), ("prt_window", 1), ("particle_shadow", 1), ("min_max_size", 1), ("min_max_blur", 1), ("morph_storage", 1), ("wrinkle_path", 1), ("texture_lod", 1), ("height_fog_steps", 1), ("morph_targets", 0), ("particle_count", 0), ("snow", 0)] {
         assert_eq!(starred(knob), n, "default rows of {knob} in {md}");
     }
 }

@@ -89,7 +89,7 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         }
     };
     let pixels = req.width as u64 * req.height as u64;
-    let hdr_bytes = crate::techniques::hdr::bytes(req.scene.scene_colour);
+    let hdr_bytes = crate::color::bytes(req.scene.scene_colour);
     let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
     let buffers = Buffer::new(ctx, "ldr_readback", pixels * LDR_BYTES, usage, MemoryLocation::GpuToCpu)
         .and_then(|l| match Buffer::new(ctx, "hdr_readback", pixels * hdr_bytes, usage, MemoryLocation::GpuToCpu) {

@@ -15,6 +15,7 @@ use crate::scene::Scene;
 use ash::vk;
 use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, ImageHandle, ResourceId};
 
+pub mod bench;
 pub mod flow;
 pub mod material_textures;
 pub mod targets;
@@ -317,4 +318,6 @@ pub struct Registration {
     pub blocks: &'static [crate::scene::blocks::BlockDecl],
     /// The debug views it offers.
     pub views: &'static [ViewDecl],
+    /// Its bench groups (`whiteout bench`).
+    pub bench: &'static [bench::BenchGroup],
 }

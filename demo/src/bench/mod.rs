@@ -26,7 +26,9 @@ mod ward;
 
 use crate::cli::BenchArgs;
 use anyhow::{Context as _, Result};
-use common::{stamps_line, Group, Knob, Output, Row, Setup};
+use common::{stamps_line, Group, Knob, Output, Row, Setup, Timing};
+use whiteout_engine::capture::{render_frames, CaptureRequest};
+use whiteout_engine::seam::bench::{BenchGroup, BenchSetup};
 use std::fmt::Write as _;
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::timestamp_check::TimestampCheck;
@@ -49,11 +51,65 @@ const GROUPS: &[Group] = &[
     particles::GROUP,
 ];
 
+/// A group to run: one of [`GROUPS`], or one a technique registered with itself
+/// (`seam::bench::BenchGroup`, after these: `techniques::bench_groups`).
+#[derive(Clone, Copy)]
+enum Entry {
+    Demo(&'static Group),
+    Technique(&'static str, &'static BenchGroup),
+}
+
+impl Entry {
+    fn name(&self) -> &'static str {
+        match self {
+            Entry::Demo(g) => g.name,
+            Entry::Technique(_, g) => g.name,
+        }
+    }
+
+    /// The words `--filter` matches: a technique's group answers to its name and its knobs'.
+    fn words(&self) -> Vec<&'static str> {
+        match self {
+            Entry::Demo(g) => g.words.to_vec(),
+            Entry::Technique(_, g) => std::iter::once(g.name).chain(g.knobs.iter().map(|k| k.name)).collect(),
+        }
+    }
+
+    fn knobs(&self) -> Vec<Knob> {
+        match self {
+            Entry::Demo(g) => g.knobs.iter().map(|k| Knob { ..*k }).collect(),
+            Entry::Technique(t, g) => g.knobs.iter().map(|k| Knob { name: k.name, technique: t, reference: k.reference }).collect(),
+        }
+    }
+
+    fn run(&self, setup: &Setup) -> Result<Output> {
+        match self {
+            Entry::Demo(g) => (g.run)(setup),
+            Entry::Technique(_, g) => {
+                let render = |scene, (w, h), frames| {
+                    let req = CaptureRequest { frames, ..CaptureRequest::new(scene, w, h) };
+                    render_frames(setup.ctx, &req).map(|(f, stats)| (f.hdr, stats))
+                };
+                let s = BenchSetup { ctx: setup.ctx, width: setup.width, height: setup.height, runs: setup.runs, render: &render };
+                let rows = (g.run)(&s)?.into_iter().map(|r| Row { knob: r.knob, value: r.value, error: r.error, metric: r.metric, time: Timing::of(&r.gpu_ms, &r.wall_ms), default: r.default });
+                Ok(Output { rows: rows.collect(), notes: Vec::new() })
+            }
+        }
+    }
+}
+
+/// Every group, in the order they run (and their rows appear).
+fn entries() -> Vec<Entry> {
+    let techniques = whiteout_engine::techniques::bench_groups().into_iter().map(|(t, g)| Entry::Technique(t, g));
+    GROUPS.iter().map(Entry::Demo).chain(techniques).collect()
+}
+
 /// The groups `filter` selects (all without one); none: an error naming the words.
-fn selected(filter: Option<&str>) -> Result<Vec<&'static Group>> {
-    let picked: Vec<&Group> = GROUPS.iter().filter(|g| filter.is_none_or(|f| g.words.iter().any(|w| w.contains(f)))).collect();
+fn selected(filter: Option<&str>) -> Result<Vec<Entry>> {
+    let all = entries();
+    let picked: Vec<Entry> = all.iter().copied().filter(|g| filter.is_none_or(|f| g.words().iter().any(|w| w.contains(f)))).collect();
     if picked.is_empty() {
-        let words: Vec<&str> = GROUPS.iter().flat_map(|g| g.words.iter().copied()).collect();
+        let words: Vec<&str> = all.iter().flat_map(|g| g.words()).collect();
         anyhow::bail!("bench: --filter {:?} matches no knob (expected part of one of: {})", filter.unwrap_or(""), words.join(", "));
     }
     Ok(picked)
@@ -79,13 +135,13 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
 }
 
 /// Runs `groups` in order under a progress bar, stopping at the first that fails.
-fn run_groups(groups: &[&Group], setup: &Setup) -> Result<Output> {
+fn run_groups(groups: &[Entry], setup: &Setup) -> Result<Output> {
     let mut all = Output::default();
     let bar = crate::progress::bar(groups.len(), "knob groups");
     let mut result = Ok(());
     for g in groups {
-        bar.set_message(g.name);
-        match (g.run)(setup) {
+        bar.set_message(g.name());
+        match g.run(setup) {
             Ok(out) => {
                 all.rows.extend(out.rows);
                 all.notes.extend(out.notes);
@@ -102,8 +158,8 @@ fn run_groups(groups: &[&Group], setup: &Setup) -> Result<Output> {
 }
 
 /// The knob's technique and reference, from the group that lists it; none: an error.
-fn classify(knob: &str) -> Result<&'static Knob> {
-    match GROUPS.iter().flat_map(|g| g.knobs).find(|k| k.name == knob) {
+fn classify(knob: &str) -> Result<Knob> {
+    match entries().iter().flat_map(|g| g.knobs()).find(|k| k.name == knob) {
         Some(k) => Ok(k),
         None => anyhow::bail!("bench: knob {knob:?} has no technique and reference (no group's `knobs` lists it)"),
     }
@@ -125,7 +181,7 @@ fn write_outputs(a: &BenchArgs, stamps: &TimestampCheck, rows: &[Row], notes: &[
         whiteout_engine::stats::pass_time_note(device)
     );
     for r in rows {
-        let &Knob { technique, reference, .. } = classify(r.knob)?;
+        let Knob { technique, reference, .. } = classify(r.knob)?;
         let t = &r.time;
         let f = |v: f64| format!("{v:.4}");
         csv.write_record([technique, r.knob, &r.value, &format!("{:.6e}", r.error), &r.metric, reference, &f(t.gpu_median), &f(t.gpu_p90), &f(t.wall_median), device])?;
@@ -158,14 +214,14 @@ fn write_outputs(a: &BenchArgs, stamps: &TimestampCheck, rows: &[Row], notes: &[
 
 #[cfg(test)]
 mod tests {
-    use super::GROUPS;
+    use super::entries;
 
     /// `--filter`, the progress bar and `classify` find a group or a knob by name: two of
     /// one name would make the second unreachable.
     #[test]
     fn groups_and_knobs_have_distinct_names() {
-        let mut groups: Vec<&str> = GROUPS.iter().map(|g| g.name).collect();
-        let mut knobs: Vec<&str> = GROUPS.iter().flat_map(|g| g.knobs).map(|k| k.name).collect();
+        let mut groups: Vec<&str> = entries().iter().map(|g| g.name()).collect();
+        let mut knobs: Vec<&str> = entries().iter().flat_map(|g| g.knobs()).map(|k| k.name).collect();
         let (ng, nk) = (groups.len(), knobs.len());
         groups.sort();
         groups.dedup();

@@ -3,6 +3,7 @@
 #![deny(unsafe_code)]
 use crate::scene::blocks::BlockDecl;
 use crate::scene::{Scene, SceneError};
+use crate::seam::bench::BenchGroup;
 use crate::seam::{Registration, ViewDecl};
 use std::path::Path;
 
@@ -26,20 +27,20 @@ pub mod tonemap;
 /// (`seam::STAGES`), each with the scene blocks it owns. Adding a technique is one line here;
 /// its module says when the scene calls for it (`make` returns `None` otherwise).
 pub const REGISTRY: &[Registration] = &[
-    Registration { name: "morph", make: morph::make, blocks: &[morph::block::SCENE_BLOCK], views: &[] },
-    Registration { name: "skinning", make: skinning::make, blocks: &[], views: &[] },
-    Registration { name: "shadow", make: shadow::make, blocks: &[], views: &[] },
-    Registration { name: "sky", make: sky::make, blocks: &[], views: &[] },
-    Registration { name: "terrain", make: terrain::make, blocks: &[], views: &[] },
-    Registration { name: "cloth", make: cloth::make, blocks: &[], views: &[] },
-    Registration { name: "ice", make: ice::make, blocks: &[], views: &[] },
-    Registration { name: "height_fog", make: height_fog::make, blocks: &[height_fog::SCENE_BLOCK], views: &[] },
-    Registration { name: "prt", make: prt::passes::make, blocks: &[], views: &[] },
-    Registration { name: "hair", make: particles::hair::make, blocks: &[], views: &[particles::SHADOW_TERM_VIEW] },
-    Registration { name: "particles", make: particles::passes::make, blocks: &[], views: &[particles::SHADOW_TERM_VIEW] },
-    Registration { name: "forward", make: forward::make, blocks: &[], views: &[] },
-    Registration { name: "shadow_frustum", make: frustum_view::make, blocks: &[], views: &[frustum_view::VIEW] },
-    Registration { name: "tonemap", make: tonemap::make, blocks: &[], views: &[tonemap::OVERLAY_VIEW] },
+    Registration { name: "morph", make: morph::make, blocks: &[morph::block::SCENE_BLOCK], views: &[], bench: &[] },
+    Registration { name: "skinning", make: skinning::make, blocks: &[], views: &[], bench: &[] },
+    Registration { name: "shadow", make: shadow::make, blocks: &[], views: &[], bench: &[] },
+    Registration { name: "sky", make: sky::make, blocks: &[], views: &[], bench: &[] },
+    Registration { name: "terrain", make: terrain::make, blocks: &[], views: &[], bench: &[] },
+    Registration { name: "cloth", make: cloth::make, blocks: &[], views: &[], bench: &[] },
+    Registration { name: "ice", make: ice::make, blocks: &[], views: &[], bench: &[] },
+    Registration { name: "height_fog", make: height_fog::make, blocks: &[height_fog::SCENE_BLOCK], views: &[], bench: &[height_fog::bench::GROUP] },
+    Registration { name: "prt", make: prt::passes::make, blocks: &[], views: &[], bench: &[] },
+    Registration { name: "hair", make: particles::hair::make, blocks: &[], views: &[particles::SHADOW_TERM_VIEW], bench: &[] },
+    Registration { name: "particles", make: particles::passes::make, blocks: &[], views: &[particles::SHADOW_TERM_VIEW], bench: &[] },
+    Registration { name: "forward", make: forward::make, blocks: &[], views: &[], bench: &[] },
+    Registration { name: "shadow_frustum", make: frustum_view::make, blocks: &[], views: &[frustum_view::VIEW], bench: &[] },
+    Registration { name: "tonemap", make: tonemap::make, blocks: &[], views: &[tonemap::OVERLAY_VIEW], bench: &[] },
 ];
 
 /// Every registered technique's scene blocks, in registration order.
@@ -56,6 +57,11 @@ pub fn views() -> Vec<&'static ViewDecl> {
         }
     }
     out
+}
+
+/// Every registered technique's bench groups, with the technique's name.
+pub fn bench_groups() -> Vec<(&'static str, &'static BenchGroup)> {
+    REGISTRY.iter().flat_map(|r| r.bench.iter().map(move |g| (r.name, g))).collect()
 }
 
 /// The scene loader with every registered block: it lives here, beside the registry, because

@@ -8,6 +8,7 @@
 //! ambient is the scene's. The pass blends dst·T + L_in, with T and L_in the means over the
 //! depth's samples (see `height_fog.frag`); its uniform block is the technique's own.
 #![deny(unsafe_code)]
+pub mod bench;
 pub mod block;
 pub mod twin;
 
