@@ -151,11 +151,28 @@ fn capture_matches_golden_with(scene: &str, extra: &[&str]) {
         assert!(stats["pass_gpu_ms"][p.as_str().unwrap()].is_number(), "no GPU time for {p}");
     }
     assert_graph_plans_the_capture(scene, extra, &stats);
-    let report = repo().join("target/flip-report");
-    let outcome = whiteout_ci::check(scene, &dir.join(format!("{scene}.png")), &repo().join("ci/golden"), &report).unwrap();
-    match outcome {
-        whiteout_ci::Outcome::Pass(_) => {}
-        other => panic!("{scene} does not match its golden: {other:?}"),
+    assert_matches_golden(scene, &dir.join(format!("{scene}.png")), &stats);
+}
+
+/// The golden check (`whiteout_ci::check`): exact on the build recorded in
+/// `ci/golden/MESA_VERSION`, no visible pixel on another; a failing or missing golden writes
+/// the capture under the target directory's `golden-report/` and fails. Only
+/// `WHITEOUT_UPDATE_GOLDENS=1` (`ci/update-goldens.sh`) writes `ci/golden`.
+fn assert_matches_golden(scene: &str, png: &Path, stats: &serde_json::Value) {
+    let field = |k: &str| stats[k].as_str().unwrap_or_else(|| panic!("stats.json lacks {k}: {stats}")).to_string();
+    let running = whiteout_ci::Build { driver: field("driver"), device: field("device") };
+    let report = whiteout_ci::report_dir(Path::new(env!("CARGO_TARGET_TMPDIR")));
+    let update = whiteout_ci::update_requested(scene);
+    match whiteout_ci::check(scene, png, &repo().join("ci/golden"), &report, &running, update) {
+        Ok(whiteout_ci::Outcome::Pass(_)) => {}
+        Ok(whiteout_ci::Outcome::Updated { golden, before }) => eprintln!("WHITEOUT_UPDATE_GOLDENS=1: wrote {} (was: {before:?})", golden.display()),
+        Ok(whiteout_ci::Outcome::Fail { report, golden_build, actual, difference }) => panic!(
+            "{scene} does not match its golden: {report} (golden from {golden_build}, this is {running}); see {} and {} (ci/update-goldens.sh {scene} accepts it)",
+            actual.display(),
+            difference.display()
+        ),
+        Ok(whiteout_ci::Outcome::MissingGolden { actual }) => panic!("{scene} has no golden; the capture is in {} (ci/update-goldens.sh {scene} records it)", actual.display()),
+        Err(e) => panic!("{scene}: {e}"),
     }
 }
 

@@ -67,7 +67,8 @@ fn check_golden(name: &str, actual: &str) -> Result<(), String> {
     if expected.as_deref() == Some(actual) {
         return Ok(());
     }
-    if std::env::var("WHITEOUT_UPDATE_GOLDENS").as_deref() == Ok("1") {
+    // `<scene>.dot` and `<scene>.resources.dot` belong to `<scene>` (ci/update-goldens.sh's list).
+    if whiteout_ci::update_requested(name.split('.').next().unwrap_or(name)) {
         std::fs::write(&golden, actual).unwrap();
         eprintln!("WHITEOUT_UPDATE_GOLDENS=1: wrote {}", golden.display());
         return Ok(());

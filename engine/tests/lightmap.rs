@@ -254,23 +254,40 @@ fov_deg = 60.0
     support::finish_clean(ctx);
 }
 
-/// The built-in lightmap scene's EXR is the f64 bake of its room and light; a missing one is
-/// written (and the test fails, so it is committed on purpose).
+/// The built-in lightmap scene's EXR is the f64 bake of its room and light. The golden
+/// contract: only `WHITEOUT_UPDATE_GOLDENS=1` with `lightmap` among `WHITEOUT_GOLDEN_SCENES`
+/// (`ci/update-goldens.sh lightmap`) writes it; otherwise a missing or different one puts the
+/// bake under the target directory's `golden-report/` and fails.
 #[test]
 fn built_in_room_light_map_is_its_f64_bake() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../demo/scenes/lightmap_room.exr");
     let (w, h) = LIGHTMAP_SIZE;
     let baked = bake_point_light_f64(4.0, DVec3::from(LIGHT), INTENSITY, w, h);
-    if !path.exists() {
+    let file = path.exists().then(|| whiteout_engine::assets::load_exr_rgb(&path).unwrap());
+    // Stored as f32: one rounding of the f64 bake.
+    let matches = file.as_ref().is_some_and(|f| {
+        (f.width, f.height) == (w, h)
+            && f.data.iter().zip(&baked).all(|(a, b)| (0..3).all(|c| (a[c] as f64 - b[c]).abs() <= b[c].abs() * f64::from(f32::EPSILON)))
+    });
+    if matches {
+        return;
+    }
+    if update_requested("lightmap") {
         write_exr(&path, &baked, w, h).unwrap();
-        panic!("wrote missing {}; review and commit it", path.display());
+        eprintln!("WHITEOUT_UPDATE_GOLDENS=1: wrote {}", path.display());
+        return;
     }
-    let file = whiteout_engine::assets::load_exr_rgb(&path).unwrap();
-    assert_eq!((file.width, file.height), (w, h));
-    for (a, b) in file.data.iter().zip(&baked) {
-        for c in 0..3 {
-            // Stored as f32: one rounding of the f64 bake.
-            assert!((a[c] as f64 - b[c]).abs() <= b[c].abs() * f64::from(f32::EPSILON), "{a:?} vs {b:?}");
-        }
-    }
+    let target = std::env::var_os("CARGO_TARGET_DIR").map(std::path::PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_TARGET_TMPDIR")).join(".."));
+    let report = target.join("golden-report");
+    std::fs::create_dir_all(&report).unwrap();
+    write_exr(&report.join("lightmap_room.exr"), &baked, w, h).unwrap();
+    let what = if file.is_some() { "differs from" } else { "is missing:" };
+    panic!("the f64 bake {what} {}; the bake is in {} (ci/update-goldens.sh lightmap accepts it)", path.display(), report.display());
+}
+
+/// `WHITEOUT_UPDATE_GOLDENS=1` and `scene` among `WHITEOUT_GOLDEN_SCENES` (unset: all), as
+/// `whiteout_ci::update_requested` reads them.
+fn update_requested(scene: &str) -> bool {
+    let scenes = std::env::var("WHITEOUT_GOLDEN_SCENES").unwrap_or_default();
+    std::env::var("WHITEOUT_UPDATE_GOLDENS").as_deref() == Ok("1") && (scenes.trim().is_empty() || scenes.split_whitespace().any(|s| s == scene))
 }

@@ -283,6 +283,20 @@ impl Context {
         have.geometry_shader == vk::TRUE
     }
 
+    /// The driver's `driverInfo` (Vulkan 1.2's `VkPhysicalDeviceDriverProperties`), e.g.
+    /// "Mesa 22.3.6 (LLVM 15.0.6)": with the device name, the build a capture's bytes depend
+    /// on (`ci/golden/MESA_VERSION` records it). The null device has none.
+    pub fn driver_info(&self) -> String {
+        if self.model.is_some() {
+            return String::new();
+        }
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        // SAFETY: plain query on this instance's physical device (a Vulkan 1.2 device at least).
+        unsafe { self.instance.get_physical_device_properties2(self.physical, &mut props) };
+        driver.driver_info_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default()
+    }
+
     /// Nanoseconds per timestamp tick.
     pub fn timestamp_period_ns(&self) -> f64 {
         self.properties.limits.timestamp_period as f64
