@@ -243,9 +243,9 @@ fn the_ice_sheet_reflects_the_hero_and_only_the_sheet_changes() {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let render = |color: [f32; 3], ice: bool| {
         let mut s = scene.clone();
-        match s.ice.as_mut() {
+        match s.block_mut::<whiteout_engine::techniques::ice::Ice>() {
             Some(i) if ice => i.hero_color = Some(color),
-            _ => s.ice = None,
+            _ => s.blocks.remove("ice"),
         }
         render_frames(&ctx, &CaptureRequest { frames: 1, ..CaptureRequest::new(s, 160, 90) }).unwrap().0.hdr
     };

@@ -299,7 +299,7 @@ fn snow_blocks_are_checked_and_follow_the_snow_emitters() {
 #[test]
 fn ice_blocks_are_checked_and_name_their_hero() {
     let base = "[ice]\nposition = [0.0, 0.0, 0.0]\nsize = [2.0, 1.0]\n";
-    let ice = parse(&format!("{GOOD}\n{base}")).unwrap().ice.unwrap();
+    let ice = parse(&format!("{GOOD}\n{base}")).unwrap().block::<whiteout_engine::techniques::ice::Ice>().cloned().unwrap();
     assert_eq!((ice.rays, ice.hero, ice.hero_box), (12, None, None));
     for (bad, needle, says) in [
         ("size = [0.0, 1.0]", "[ice]", "size > 0"),
@@ -319,7 +319,7 @@ fn icicles_are_checked() {
     let e = parse(&text).expect_err("no icicles");
     assert!(e.starts_with(&format!("test.toml:{}:", line_of(&text, "[ice]"))) && e.contains("1..=256 of them"), "{e}");
     let ok = text.replace("count = 0", "count = 4");
-    assert_eq!(parse(&ok).unwrap().ice.unwrap().icicles.unwrap().count, 4);
+    assert_eq!(parse(&ok).unwrap().block::<whiteout_engine::techniques::ice::Ice>().unwrap().icicles.unwrap().count, 4);
 }
 
 /// The morph, cloth and materials blocks and the face rig's mesh source: each mistake is one

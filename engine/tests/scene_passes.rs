@@ -52,7 +52,7 @@ fn each_built_in_scene_has_exactly_its_passes() {
         let fog = scene.block::<whiteout_engine::techniques::height_fog::HeightFog>().is_some();
         assert_eq!(fog, live.contains(&"height_fog"), "{name}: a height_fog pass exactly when the scene has [height_fog]");
         for p in ["ice", "scene_copy"] {
-            assert_eq!(scene.ice.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [ice]");
+            assert_eq!(scene.block::<whiteout_engine::techniques::ice::Ice>().is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [ice]");
         }
         let morphs = objects.geometry.morphs.len();
         for p in ["morph_clear", "morph"] {

@@ -39,7 +39,7 @@ fn plain_forward(s: &Scene) -> Scene {
     p.hair = None;
     p.terrain = None;
     p.snow = None;
-    p.ice = None;
+    p.blocks.remove("ice");
     p.cloth = None;
     p
 }

@@ -10,11 +10,12 @@ use glam::{DMat3, DVec3, DVec4};
 use whiteout_engine::context::Context;
 use whiteout_engine::scene::Scene;
 use whiteout_engine::techniques::ice::reflection::{hit_fraction_f64, Obb};
+use whiteout_engine::techniques::ice::Ice;
 
 pub(super) const GROUP: Group = Group { name: "ice", words: &["ice"], knobs: &[Knob { name: "ice_rays", technique: "ice", reference: "1024-ray" }], run: ice_rows };
 
 fn frame(ctx: &Context, w: u32, h: u32, runs: u32, rays: u32) -> Result<(Vec<u8>, Timing)> {
-    let (ldr, stats) = render_scene(ctx, (w, h), "ice.toml", runs.max(1), |s| s.ice.as_mut().expect("the ice scene has [ice]").rays = rays)?;
+    let (ldr, stats) = render_scene(ctx, (w, h), "ice.toml", runs.max(1), |s| s.block_mut::<Ice>().expect("the ice scene has [ice]").rays = rays)?;
     Ok((ldr, Timing::of_capture(&stats, &|p| p == "ice", "the ice scene")?))
 }
 
@@ -22,7 +23,7 @@ fn frame(ctx: &Context, w: u32, h: u32, runs: u32, rays: u32) -> Result<(Vec<u8>
 /// vectors, and the hero's box at time 0 (her instance's model on the box the scene names, the
 /// one the pass uses).
 fn reflection_queries(s: &Scene) -> Result<(Obb, Vec<(DVec3, DVec3)>)> {
-    let ice = s.ice.as_ref().expect("the ice scene has [ice]");
+    let ice = s.block::<Ice>().expect("the ice scene has [ice]");
     let cam = &s.cameras[s.shots[0].camera];
     let inv = whiteout_engine::view::view_proj(cam, 16.0 / 9.0).as_dmat4().inverse();
     let eye = DVec3::from(cam.position.map(f64::from));
@@ -59,7 +60,7 @@ fn reflection_queries(s: &Scene) -> Result<(Obb, Vec<(DVec3, DVec3)>)> {
 fn ice_rows(setup: &Setup) -> Result<Output> {
     let (ctx, w, h, runs, mut out) = (setup.ctx, setup.width, setup.height, setup.runs, Output::default());
     let s = Scene::load(&scene_path("ice.toml"))?;
-    let cos_half = (s.ice.as_ref().expect("the ice scene has [ice]").cone_deg as f64).to_radians().cos();
+    let cos_half = (s.block::<Ice>().expect("the ice scene has [ice]").cone_deg as f64).to_radians().cos();
     let (obb, queries) = reflection_queries(&s)?;
     anyhow::ensure!(!queries.is_empty(), "bench: no sheet point in view of the ice scene's camera");
     let reference: Vec<f64> = queries.iter().map(|(p, r)| hit_fraction_f64(&obb, *p, *r, cos_half, 1024)).collect();

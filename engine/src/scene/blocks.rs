@@ -13,7 +13,6 @@ use std::any::Any;
 use std::fmt;
 use std::ops::Range;
 use std::path::Path;
-use std::sync::Arc;
 
 /// A block another block needs in the same scene, and why (cross-block rules as data).
 #[derive(Clone, Copy, Debug)]
@@ -51,7 +50,16 @@ pub struct BlockCx<'a> {
     pub scene: &'a Scene,
 }
 
+/// An error at a span of the scene file, as the blocks' checks report them.
+pub type ErrAt = Box<dyn Fn(Range<usize>, String) -> SceneError>;
+
 impl BlockCx<'_> {
+    /// [`Self::err`] as a boxed closure, for checks written against `ErrAt`.
+    pub fn err_at(&self) -> ErrAt {
+        let (path, text) = (self.path.to_string(), self.text.to_string());
+        Box::new(move |span, message| SceneError::at(&path, &text, Some(span), message))
+    }
+
     /// An error at `span` of the file.
     pub fn err(&self, span: Range<usize>, message: impl Into<String>) -> SceneError {
         SceneError::at(self.path, self.text, Some(span), message)
@@ -122,25 +130,38 @@ pub(super) fn top_level_keys(text: &str) -> Result<Vec<(String, Range<usize>)>, 
 /// A resolved block, type-erased so that `Scene` names no technique's type.
 trait AnyBlock: Any + fmt::Debug + Send + Sync {
     fn as_any(&self) -> &dyn Any;
+    fn as_any_mut(&mut self) -> &mut dyn Any;
     fn same(&self, other: &dyn AnyBlock) -> bool;
+    fn clone_box(&self) -> Box<dyn AnyBlock>;
 }
 
-impl<T: Any + fmt::Debug + PartialEq + Send + Sync> AnyBlock for T {
+impl<T: Any + Clone + fmt::Debug + PartialEq + Send + Sync> AnyBlock for T {
     fn as_any(&self) -> &dyn Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn Any {
         self
     }
     fn same(&self, other: &dyn AnyBlock) -> bool {
         other.as_any().downcast_ref::<T>() == Some(self)
     }
+    fn clone_box(&self) -> Box<dyn AnyBlock> {
+        Box::new(self.clone())
+    }
 }
 
-/// One resolved block value (any `Debug + PartialEq` type of the technique's).
-#[derive(Clone)]
-pub struct BlockValue(Arc<dyn AnyBlock>);
+/// One resolved block value (any `Clone + Debug + PartialEq` type of the technique's).
+pub struct BlockValue(Box<dyn AnyBlock>);
+
+impl Clone for BlockValue {
+    fn clone(&self) -> Self {
+        BlockValue(self.0.clone_box())
+    }
+}
 
 impl BlockValue {
-    pub fn new<T: Any + fmt::Debug + PartialEq + Send + Sync>(value: T) -> Self {
-        BlockValue(Arc::new(value))
+    pub fn new<T: Any + Clone + fmt::Debug + PartialEq + Send + Sync>(value: T) -> Self {
+        BlockValue(Box::new(value))
     }
 }
 
@@ -166,13 +187,23 @@ impl Blocks {
         self.0.iter().find_map(|(_, v)| v.0.as_any().downcast_ref::<T>())
     }
 
+    /// The block of type `T`, to change (tools and tests that vary a scene's knob).
+    pub fn get_mut<T: Any>(&mut self) -> Option<&mut T> {
+        self.0.iter_mut().find_map(|(_, v)| v.0.as_any_mut().downcast_mut::<T>())
+    }
+
+    /// Takes the block registered as `key` out of the scene (the scene then lacks it).
+    pub fn remove(&mut self, key: &str) {
+        self.0.retain(|(k, _)| *k != key);
+    }
+
     /// Whether the scene has the block registered as `key`.
     pub fn has(&self, key: &str) -> bool {
         self.0.iter().any(|(k, _)| *k == key)
     }
 
     /// Stores `value` as `key` (tests and tools that build scenes in code).
-    pub fn insert<T: Any + fmt::Debug + PartialEq + Send + Sync>(&mut self, key: &'static str, value: T) {
+    pub fn insert<T: Any + Clone + fmt::Debug + PartialEq + Send + Sync>(&mut self, key: &'static str, value: T) {
         self.0.retain(|(k, _)| *k != key);
         self.0.push((key, BlockValue::new(value)));
     }

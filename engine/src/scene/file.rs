@@ -31,7 +31,6 @@ pub struct SceneFile {
     pub hair: Option<super::hair::HairDef>,
     pub terrain: Option<Spanned<super::terrain::TerrainDef>>,
     pub snow: Option<Spanned<super::snow::SnowDef>>,
-    pub ice: Option<Spanned<super::ice::IceDef>>,
     pub cloth: Option<super::cloth::ClothDef>,
     pub materials: Option<Spanned<super::materials::MaterialsDef>>,
 }

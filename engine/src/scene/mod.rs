@@ -3,7 +3,7 @@
 //! mistake as one `PATH:LINE:COL: message` line.
 #![deny(unsafe_code)]
 pub mod blocks;
-mod check;
+pub mod check;
 mod cloth;
 pub mod defaults;
 mod error;
@@ -15,7 +15,6 @@ mod script;
 mod shadow;
 mod terrain;
 mod snow;
-mod ice;
 mod morph;
 mod materials;
 mod sky;
@@ -31,7 +30,6 @@ pub const MAX_INSTANCES: usize = 256;
 pub use file::{CeilingKind, WardLoopKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, Spin, Tone, ToneOperator, Torus};
 pub use shadow::{Shadow, ShadowKey, ShadowKind};
 pub use snow::Snow;
-pub use ice::{Ice, IciclesDef};
 pub use cloth::{Cloth, WrinklePath};
 pub use morph::{Face, MAX_FACE_RESOLUTION, MAX_FACE_TARGETS};
 pub use materials::{TextureFiltering, MAX_LOD_BIAS};
@@ -165,8 +163,6 @@ pub struct Scene {
     pub terrain: Option<Terrain>,
     /// Snow that accumulates over time (`[snow]`).
     pub snow: Option<Snow>,
-    /// An ice sheet that reflects the hero and refracts the scene (`[ice]`).
-    pub ice: Option<Ice>,
     /// A garment on a skinned character, wrinkled where it compresses (`[cloth]`).
     pub cloth: Option<Cloth>,
     /// How glTF material textures are filtered (`[materials]`; defaults when absent).
@@ -179,6 +175,11 @@ impl Scene {
     /// The technique block of type `T`, when the scene has it (`blocks::Blocks::get`).
     pub fn block<T: std::any::Any>(&self) -> Option<&T> {
         self.blocks.get::<T>()
+    }
+
+    /// The technique block of type `T`, to change (`blocks::Blocks::get_mut`).
+    pub fn block_mut<T: std::any::Any>(&mut self) -> Option<&mut T> {
+        self.blocks.get_mut::<T>()
     }
 
     /// Reads and validates a scene file whose technique blocks are `blocks` (the registered

@@ -246,7 +246,6 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
 
     let instance_meshes: Vec<usize> = instances.iter().map(|i| i.mesh).collect();
     let prt = f.prt.as_ref().map(|p| super::prt::resolve(p, &mesh_names, &instance_meshes, &err)).transpose()?;
-    let ice = f.ice.as_ref().map(|i| super::ice::resolve(i, &mesh_names, prt.as_ref().map(|p| p.hero_mesh), &err)).transpose()?;
     let light_cards = f.light_card.iter().map(|l| super::prt::light_card(l, &err)).collect::<Result<Vec<_>, _>>()?;
     if let (Some(card), None) = (f.light_card.first(), &prt) {
         return c.err(card.size.span(), "light_card needs a [prt] block: cards are drawn only into its cube capture");
@@ -293,7 +292,6 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         shadow,
         terrain,
         snow,
-        ice,
         cloth,
         texture_filtering,
         blocks: Default::default(),

@@ -33,7 +33,7 @@ pub const REGISTRY: &[Registration] = &[
     Registration { name: "sky", make: sky::make, blocks: &[], views: &[], bench: &[] },
     Registration { name: "terrain", make: terrain::make, blocks: &[], views: &[], bench: &[] },
     Registration { name: "cloth", make: cloth::make, blocks: &[], views: &[], bench: &[] },
-    Registration { name: "ice", make: ice::make, blocks: &[], views: &[], bench: &[] },
+    Registration { name: "ice", make: ice::make, blocks: &[ice::SCENE_BLOCK], views: &[], bench: &[] },
     Registration { name: "height_fog", make: height_fog::make, blocks: &[height_fog::SCENE_BLOCK], views: &[], bench: &[height_fog::bench::GROUP] },
     Registration { name: "prt", make: prt::passes::make, blocks: &[], views: &[], bench: &[] },
     Registration { name: "hair", make: particles::hair::make, blocks: &[], views: &[particles::SHADOW_TERM_VIEW], bench: &[] },

@@ -7,6 +7,7 @@
 //! The `[ice]` block's sheet is drawn by `ice` (after `forward`, into the resolved scene colour)
 //! from `scene_copy`, the scene colour copied before it (a transient only ice scenes have).
 //! The ray math is also checked on its own through `glsl/debug/ice_*.comp`.
+pub mod block;
 pub mod reflection;
 pub mod refraction;
 pub mod slab;
@@ -16,7 +17,8 @@ use crate::error::Result;
 use crate::frame_state::FrameGraph;
 use crate::memory::Buffer;
 use crate::mesh::{MeshData, Vertex, VERTEX_ATTRIBUTES, VERTEX_STRIDE};
-use crate::scene::{Ice, Scene};
+use crate::scene::Scene;
+pub use block::{Ice, IciclesDef, SCENE_BLOCK};
 use crate::seam::{self, Blackboard, Shared, Technique};
 use ash::vk;
 use glam::{Mat4, Vec3, Vec4};
@@ -234,7 +236,7 @@ impl Technique for IcePass {
 
 /// Registered in `techniques::REGISTRY`: when the scene has an `[ice]` sheet.
 pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
-    let Some(ice) = &s.scene.ice else { return Ok(None) };
+    let Some(ice) = s.scene.block::<Ice>() else { return Ok(None) };
     Ok(Some(Box::new(IcePass::new(ctx, s.scene, s.geometry, ice)?)))
 }
 
@@ -242,7 +244,7 @@ pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>>
 mod tests {
     use super::*;
 
-    fn ice(icicles: Option<crate::scene::IciclesDef>) -> Ice {
+    fn ice(icicles: Option<IciclesDef>) -> Ice {
         Ice { position: [0.0, 0.0, 0.0], size: [2.0, 1.0], thickness: 0.1, rays: 12, cone_deg: 6.0, depth: 0.05, tint: [0.8; 3], absorption: 2.0, hero: None, hero_box: None, hero_color: None, icicles }
     }
 
@@ -261,7 +263,7 @@ mod tests {
         let mut m = sheet_mesh(&ice(None));
         faces_out(&m);
         assert_eq!(m.indices.len(), 36);
-        let i = crate::scene::IciclesDef { from: [-1.0, 1.0, 0.0], to: [1.0, 1.0, 0.0], count: 5, length: 0.4, radius: 0.03 };
+        let i = IciclesDef { from: [-1.0, 1.0, 0.0], to: [1.0, 1.0, 0.0], count: 5, length: 0.4, radius: 0.03 };
         add_icicles(&mut m, &ice(Some(i)));
         faces_out(&m);
         assert_eq!(m.indices.len(), 36 + 5 * 8 * 3);

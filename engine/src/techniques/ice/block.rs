@@ -1,7 +1,8 @@
-//! The `[ice]` block: an ice sheet (the `ice` technique) that reflects the hero by rays against
+//! The `[ice]` block (registered with the technique): an ice sheet (the `ice` technique) that reflects the hero by rays against
 //! her bounding box, refracts the scene behind it, and shows depth through its thickness.
-use super::error::SceneError;
-use super::prt::Err;
+use crate::scene::blocks::{BlockCx, BlockDecl, BlockValue, ErrAt as Err};
+use crate::scene::check::finite;
+use crate::scene::SceneError;
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -62,7 +63,7 @@ fn default_thickness() -> f32 {
     0.08
 }
 fn default_rays() -> u32 {
-    super::defaults::ICE_RAYS
+    crate::scene::defaults::ICE_RAYS
 }
 fn default_cone() -> f32 {
     6.0
@@ -95,9 +96,19 @@ pub struct Ice {
     pub icicles: Option<IciclesDef>,
 }
 
+/// Registered with the `ice` technique.
+pub const SCENE_BLOCK: BlockDecl = BlockDecl { key: "ice", needs: &[], resolve };
+
+fn resolve(cx: &BlockCx<'_>) -> Result<Option<BlockValue>, SceneError> {
+    let Some(def) = cx.pick::<Spanned<IceDef>>("ice")? else { return Ok(None) };
+    let mesh_names: Vec<String> = cx.scene.meshes.iter().map(|m| m.name.clone()).collect();
+    let ice = resolve_def(&def, &mesh_names, cx.scene.prt.as_ref().map(|p| p.hero_mesh), &cx.err_at())?;
+    Ok(Some(BlockValue::new(ice)))
+}
+
 // Range checks are written `!(x > lo)` so that NaN fails them too.
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
-pub(super) fn resolve(s: &Spanned<IceDef>, mesh_names: &[String], prt_hero: Option<usize>, err: &Err) -> Result<Ice, SceneError> {
+fn resolve_def(s: &Spanned<IceDef>, mesh_names: &[String], prt_hero: Option<usize>, err: &Err) -> Result<Ice, SceneError> {
     let d = s.get_ref();
     let fail = |m: String| Err(err(s.span(), m));
     let hero_box = match (d.hero_centre, d.hero_half) {
@@ -105,9 +116,9 @@ pub(super) fn resolve(s: &Spanned<IceDef>, mesh_names: &[String], prt_hero: Opti
         (None, None) => None,
         _ => return fail("[ice] hero_centre and hero_half go together".into()),
     };
-    let box_ok = hero_box.is_none_or(|(c, h)| super::check::finite(&[&c, &h]) && h.iter().all(|x| *x > 0.0));
-    let finite = super::check::finite(&[&d.position, &d.tint]) && d.size.iter().all(|x| x.is_finite()) && box_ok;
-    if !finite || !(d.size[0] > 0.0 && d.size[1] > 0.0 && d.thickness > 0.0 && d.thickness.is_finite()) {
+    let box_ok = hero_box.is_none_or(|(c, h)| finite(&[&c, &h]) && h.iter().all(|x| *x > 0.0));
+    let all_finite = finite(&[&d.position, &d.tint]) && d.size.iter().all(|x| x.is_finite()) && box_ok;
+    if !all_finite || !(d.size[0] > 0.0 && d.size[1] > 0.0 && d.thickness > 0.0 && d.thickness.is_finite()) {
         return fail("[ice] needs a finite position, size > 0, thickness > 0 and a hero box with half extents > 0".into());
     }
     if !(1..=1024).contains(&d.rays) || !(d.cone_deg > 0.0 && d.cone_deg < 45.0) {
@@ -117,7 +128,7 @@ pub(super) fn resolve(s: &Spanned<IceDef>, mesh_names: &[String], prt_hero: Opti
         return fail("[ice] needs depth >= 0 and absorption >= 0".into());
     }
     if let Some(i) = &d.icicles {
-        if !(super::check::finite(&[&i.from, &i.to]) && (1..=256).contains(&i.count) && i.length > 0.0 && i.length.is_finite() && i.radius > 0.0 && i.radius.is_finite()) {
+        if !(finite(&[&i.from, &i.to]) && (1..=256).contains(&i.count) && i.length > 0.0 && i.length.is_finite() && i.radius > 0.0 && i.radius.is_finite()) {
             return fail("[ice] icicles need finite from/to, 1..=256 of them, length > 0 and radius > 0".into());
         }
     }
