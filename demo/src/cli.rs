@@ -25,6 +25,9 @@ pub enum Command {
     Sh(ShArgs),
     /// Bake per-vertex PRT transfer vectors of a glTF file's meshes into a .prt file.
     BakePrt(BakePrtArgs),
+    /// Compile every pipeline of the scenes with AMD's compiler (RADV's compile-only device, no
+    /// GPU needed): registers, occupancy, spills, instructions and ISA per stage.
+    Shaders(crate::shaders::ShadersArgs),
 }
 
 #[derive(Args, Debug)]

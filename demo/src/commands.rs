@@ -19,6 +19,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Bench(a) => crate::bench::bench_cmd(a),
         Command::Sh(a) => crate::sh::sh_cmd(a),
         Command::BakePrt(a) => crate::bake_prt::bake_prt_cmd(a),
+        Command::Shaders(a) => crate::shaders::shaders_cmd(a),
     }
 }
 
@@ -26,7 +27,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
 const SCENE_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
 
 /// The names of the built-in scenes (`demo/scenes/*.toml`), sorted.
-fn built_in() -> Vec<String> {
+pub(crate) fn built_in() -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(SCENE_DIR)
         .map(|d| {
             d.filter_map(|e| e.ok().map(|e| e.path()))
@@ -48,7 +49,19 @@ fn load_scene(common: &Common) -> Result<(String, Scene)> {
 
 /// As [`load_scene`], with the file's path (for hot reload).
 fn load_scene_path(common: &Common) -> Result<(String, Scene, std::path::PathBuf)> {
-    let s = common.scene.as_str();
+    let (stem, scene, path) = scene_path(&common.scene)?;
+    if common.shot >= scene.shots.len() {
+        bail!("--shot {}: {} has {} shot(s), numbered from 0", common.shot, path.display(), scene.shots.len());
+    }
+    Ok((stem, scene, path))
+}
+
+/// A `--scene` value, resolved and loaded: its output stem and the scene.
+pub(crate) fn scene_by_name(s: &str) -> Result<(String, Scene)> {
+    scene_path(s).map(|(stem, scene, _)| (stem, scene))
+}
+
+fn scene_path(s: &str) -> Result<(String, Scene, std::path::PathBuf)> {
     let looks_like_path = s.ends_with(".toml") || s.contains('/');
     let path = if looks_like_path { Path::new(s).to_path_buf() } else { Path::new(SCENE_DIR).join(format!("{s}.toml")) };
     if !path.is_file() {
@@ -59,9 +72,6 @@ fn load_scene_path(common: &Common) -> Result<(String, Scene, std::path::PathBuf
     }
     let stem = path.file_stem().and_then(|x| x.to_str()).unwrap_or("scene").to_string();
     let scene = Scene::load(&path)?;
-    if common.shot >= scene.shots.len() {
-        bail!("--shot {}: {} has {} shot(s), numbered from 0", common.shot, path.display(), scene.shots.len());
-    }
     Ok((stem, scene, path))
 }
 

@@ -6,6 +6,7 @@ mod bench;
 mod commands;
 mod progress;
 mod sh;
+mod shaders;
 mod tonemap;
 
 use clap::Parser as _;

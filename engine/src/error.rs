@@ -35,6 +35,10 @@ pub enum EngineError {
     Asset(Box<dyn std::error::Error + Send + Sync>),
     #[error("{0}")]
     Script(String),
+    /// RADV's compile-only device (`context::compile_only`): no driver, unknown family, or a
+    /// renderer that asked for it.
+    #[error("{0}")]
+    CompileOnly(String),
 }
 
 pub type Result<T, E = EngineError> = std::result::Result<T, E>;

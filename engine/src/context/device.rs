@@ -37,25 +37,27 @@ pub struct Context {
     pub device_name: String,
     pub validation: bool,
     pub push_descriptor: ash::khr::push_descriptor::Device,
-    debug_instance: Option<ash::ext::debug_utils::Instance>,
-    debug_device: Option<ash::ext::debug_utils::Device>,
-    messenger: vk::DebugUtilsMessengerEXT,
+    pub(super) debug_instance: Option<ash::ext::debug_utils::Instance>,
+    pub(super) debug_device: Option<ash::ext::debug_utils::Device>,
+    pub(super) messenger: vk::DebugUtilsMessengerEXT,
     /// `None` on the null device, and once the context is torn down. Shared with the objects
     /// that free themselves on `Drop` (`Releaser`).
-    allocator: Arc<Mutex<Option<Allocator>>>,
+    pub(super) allocator: Arc<Mutex<Option<Allocator>>>,
     /// False once the device is destroyed: objects dropped after that leak (and the final
     /// report has named them) instead of calling into a dead device.
-    alive: Arc<AtomicBool>,
-    /// The null device's model (`None`: a real device).
-    model: Option<super::null::DeviceModel>,
-    counters: Box<ValidationCounters>,
+    pub(super) alive: Arc<AtomicBool>,
+    /// The null device's model (`None`: a real device, or RADV's compile-only one).
+    pub(super) model: Option<super::null::DeviceModel>,
+    /// RADV's compile-only device (`context::compile_only`): pipelines and their reports.
+    pub(super) compiler: Option<Box<super::compile_only::Compiler>>,
+    pub(super) counters: Box<ValidationCounters>,
     pub(super) pool: vk::CommandPool,
     pub(super) owned: Mutex<pipeline::Owned>,
     /// Shader sources that replace the embedded ones for run-time permutations (hot reload,
     /// tests of a broken tree); `None`: the sources embedded at build time.
-    shaders: Mutex<Option<whiteout_spirv::SourceTree>>,
+    pub(super) shaders: Mutex<Option<whiteout_spirv::SourceTree>>,
     /// Set once the device and instance are destroyed (`finish` or drop).
-    torn_down: bool,
+    pub(super) torn_down: bool,
 }
 
 /// The validation layer's final word on a context: every message counted up to and including
@@ -75,7 +77,7 @@ impl ValidationReport {
 }
 
 /// Device features we turn on where the device has them (lavapipe has all of these).
-fn optional_features(have: &vk::PhysicalDeviceFeatures) -> vk::PhysicalDeviceFeatures {
+pub(super) fn optional_features(have: &vk::PhysicalDeviceFeatures) -> vk::PhysicalDeviceFeatures {
     vk::PhysicalDeviceFeatures::default()
         .independent_blend(have.independent_blend == vk::TRUE)
         .geometry_shader(have.geometry_shader == vk::TRUE)
@@ -94,8 +96,11 @@ impl Context {
     /// also turn on the swapchain device extension).
     pub(crate) fn new_with_instance_extensions(desc: &ContextDesc, exts: &[*const c_char]) -> Result<Self> {
         let counters = Box::<ValidationCounters>::default();
+        // Not while a compile-only context has the loader pointed at RADV alone.
+        let env = super::compile_only::LOADER_ENV.lock().unwrap_or_else(|p| p.into_inner());
         let parts = instance::create(desc.validation, exts, &counters)?;
         let sel = select::pick(&parts.instance, desc.device.as_deref())?;
+        drop(env);
         let windowed = !exts.is_empty();
         let device = create_device(&parts.instance, &sel, windowed)?;
         // SAFETY: family index was validated during selection; queue 0 exists.
@@ -134,6 +139,7 @@ impl Context {
             allocator: Arc::new(Mutex::new(Some(allocator))),
             alive: Arc::new(AtomicBool::new(true)),
             model: None,
+            compiler: None,
             counters,
             pool,
             owned: Mutex::new(Default::default()),
@@ -165,6 +171,7 @@ impl Context {
             allocator: Arc::new(Mutex::new(None)),
             alive: Arc::new(AtomicBool::new(false)),
             model: Some(model),
+            compiler: None,
             counters: Box::default(),
             pool: vk::CommandPool::null(),
             owned: Mutex::new(Default::default()),
@@ -184,10 +191,14 @@ impl Context {
     /// force: the embedded ones, or those given to [`Self::set_shader_sources`].
     pub fn compile_shader(&self, name: &str, defines: &[(&str, &str)]) -> Result<Vec<u32>> {
         let tree = self.shaders.lock().unwrap_or_else(|p| p.into_inner());
-        Ok(match tree.as_ref() {
+        let words = match tree.as_ref() {
             Some(t) => t.compile(name, defines)?,
             None => whiteout_spirv::compile(name, defines)?,
-        })
+        };
+        if let Some(c) = &self.compiler {
+            c.note_permutation(&words, defines);
+        }
+        Ok(words)
     }
 
     /// Replaces the shader sources run-time permutations are compiled from (`None`: back to the
@@ -207,16 +218,24 @@ impl Context {
         })
     }
 
-    /// Whether this is the null device: nothing can be recorded or submitted.
+    /// Whether this is the null device, or RADV's compile-only one: nothing can be allocated,
+    /// recorded or submitted (buffers, images and samplers are null handles).
     pub fn is_null(&self) -> bool {
-        self.model.is_some()
+        self.model.is_some() || self.compiler.is_some()
     }
 
-    /// Memory requirements for the aliasing planner: the device's own, or the null model's.
+    /// Whether pipelines are created for real (every device but the null one).
+    pub(super) fn makes_pipelines(&self) -> bool {
+        self.model.is_none()
+    }
+
+    /// Memory requirements for the aliasing planner: the device's own, or the null model's
+    /// (lavapipe's on the compile-only device too, which cannot answer: it has no memory).
     pub fn requirements(&self) -> Box<dyn rendergraph::MemoryRequirements + '_> {
-        match &self.model {
-            Some(m) => Box::new(*m),
-            None => Box::new(rendergraph::executor::DeviceRequirements(&self.device)),
+        match (&self.model, &self.compiler) {
+            (Some(m), _) => Box::new(*m),
+            (None, Some(_)) => Box::new(super::null::LAVAPIPE),
+            (None, None) => Box::new(rendergraph::executor::DeviceRequirements(&self.device)),
         }
     }
 
@@ -482,7 +501,7 @@ impl Drop for Context {
 
 impl Context {
     fn teardown(&mut self) {
-        if self.is_null() || self.torn_down {
+        if self.model.is_some() || self.torn_down {
             return;
         }
         self.torn_down = true;
@@ -490,7 +509,10 @@ impl Context {
         // allocator is dropped before the device it references, and objects still alive
         // after this see `alive == false` and free nothing.
         unsafe {
-            let _ = self.device.device_wait_idle();
+            // The compile-only device ran nothing (and its null winsys has no queue to wait on).
+            if self.compiler.is_none() {
+                let _ = self.device.device_wait_idle();
+            }
             self.alive.store(false, Ordering::SeqCst);
             self.device.destroy_command_pool(self.pool, None);
             self.owned.get_mut().unwrap_or_else(|p| p.into_inner()).destroy(&self.device);

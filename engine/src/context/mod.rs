@@ -2,8 +2,10 @@
 //!
 //! This module and [`crate::memory`] hold the engine's `unsafe` Vulkan calls; technique modules
 //! record through the render graph's pass context instead.
+pub mod compile_only;
 mod debug;
 mod device;
+mod executables;
 mod instance;
 pub mod null;
 mod frames;
@@ -12,6 +14,7 @@ mod select;
 mod swapchain;
 
 pub use debug::{ValidationCounters, ValidationCounts};
+pub use executables::{spirv_source_file, Executable, PipelineReport, ShaderSource};
 pub use frames::FrameSlot;
 pub use swapchain::{Acquired, Surface, Swapchain};
 pub use pipeline::{additive_blend, Attribute, GraphicsDesc, Pipeline, SlotDesc};

@@ -88,6 +88,8 @@ pub(crate) struct Owned {
     /// Each pipeline layout with the push-descriptor set layout made for it.
     pub layouts: Vec<(vk::PipelineLayout, vk::DescriptorSetLayout)>,
     pub samplers: Vec<vk::Sampler>,
+    /// The name of every pipeline asked for, in order, released or not (null device included).
+    pub created: Vec<String>,
 }
 
 impl Owned {
@@ -151,9 +153,15 @@ impl Context {
         unsafe { self.device.create_shader_module(&info, None) }.map_err(vk_err("vkCreateShaderModule"))
     }
 
+    /// The name of every pipeline this context was asked to create, in order, released ones
+    /// included: what a capture made, to compare with what `whiteout shaders` compiles.
+    pub fn pipeline_names(&self) -> Vec<String> {
+        self.owned().created.clone()
+    }
+
     /// Destroys a pipeline made by this context, with its layouts. The GPU must be done with it.
     pub fn release_pipeline(&self, p: &Pipeline) {
-        if self.is_null() {
+        if !self.makes_pipelines() {
             return;
         }
         let mut owned = self.owned();
@@ -192,25 +200,28 @@ impl Context {
 
     /// A compute pipeline from SPIR-V, with push descriptors `slots` and `push_bytes` of constants.
     pub fn compute_pipeline(&self, name: &str, words: &[u32], slots: &[SlotDesc], push_bytes: u32) -> Result<Pipeline> {
-        if self.is_null() {
+        self.owned().created.push(name.to_string());
+        if !self.makes_pipelines() {
             return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::COMPUTE });
         }
         let layout = self.layout(name, slots, push_bytes, vk::ShaderStageFlags::COMPUTE)?;
         let module = self.module(words)?;
         let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(module).name(c"main");
-        let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
+        let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout).flags(super::executables::capture_flags(self))];
         // SAFETY: valid create info; the module is no longer needed once the pipeline exists.
         let result = unsafe { self.device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
         unsafe { self.device.destroy_shader_module(module, None) };
         let pipeline = result.map_err(|(_, e)| vk_err("vkCreateComputePipelines")(e))?[0];
         self.owned().pipelines.push(pipeline);
         self.set_name(pipeline, name);
+        super::executables::record(self, name, pipeline, vk::PipelineBindPoint::COMPUTE, &[(vk::ShaderStageFlags::COMPUTE, words)])?;
         Ok(Pipeline { pipeline, layout, bind_point: vk::PipelineBindPoint::COMPUTE })
     }
 
     /// A graphics pipeline for dynamic rendering.
     pub fn graphics_pipeline(&self, name: &str, d: &GraphicsDesc) -> Result<Pipeline> {
-        if self.is_null() {
+        self.owned().created.push(name.to_string());
+        if !self.makes_pipelines() {
             return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::GRAPHICS });
         }
         let mut stages_all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
@@ -276,6 +287,7 @@ impl Context {
             .color_blend_state(&blend)
             .dynamic_state(&dynamic)
             .layout(layout)
+            .flags(super::executables::capture_flags(self))
             .push_next(&mut rendering)];
         // SAFETY: every pointer in `info` outlives the call; modules are destroyed afterwards.
         let result = unsafe { self.device.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
@@ -290,6 +302,9 @@ impl Context {
         let pipeline = result.map_err(|(_, e)| vk_err("vkCreateGraphicsPipelines")(e))?[0];
         self.owned().pipelines.push(pipeline);
         self.set_name(pipeline, name);
+        let words = [(vk::ShaderStageFlags::VERTEX, d.vert), (vk::ShaderStageFlags::GEOMETRY, d.geom), (vk::ShaderStageFlags::FRAGMENT, d.frag)];
+        let present: Vec<_> = words.into_iter().filter(|(_, w)| !w.is_empty()).collect();
+        super::executables::record(self, name, pipeline, vk::PipelineBindPoint::GRAPHICS, &present)?;
         Ok(Pipeline { pipeline, layout, bind_point: vk::PipelineBindPoint::GRAPHICS })
     }
 

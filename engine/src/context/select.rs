@@ -46,10 +46,16 @@ pub(crate) fn pick(instance: &ash::Instance, wanted: Option<&str>) -> Result<Sel
     // SAFETY: plain enumeration on a live instance.
     let devices = unsafe { instance.enumerate_physical_devices() }.map_err(vk_err("vkEnumeratePhysicalDevices"))?;
     let mut candidates = Vec::new();
+    let mut compile_only = Vec::new();
     for (index, pd) in devices.iter().copied().enumerate() {
         // SAFETY: `pd` came from this instance.
         let props = unsafe { instance.get_physical_device_properties(pd) };
         let name = props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
+        // RADV's compile-only device (RADV_FORCE_FAMILY) has no memory: never a renderer.
+        if super::compile_only::is_compile_only(instance, pd, &name) {
+            compile_only.push((index, name));
+            continue;
+        }
         let api = vk::api_version_major(props.api_version) << 22 | vk::api_version_minor(props.api_version) << 12;
         let usable = has_extensions(instance, pd, &[ash::khr::push_descriptor::NAME])
             && (api >= vk::API_VERSION_1_3 || (api >= vk::API_VERSION_1_2 && has_extensions(instance, pd, &VK12_EXTENSIONS)));
@@ -59,6 +65,7 @@ pub(crate) fn pick(instance: &ash::Instance, wanted: Option<&str>) -> Result<Sel
     }
     let available = candidates.iter().map(|(i, s)| format!("[{i}] {}", s.name)).collect::<Vec<_>>().join(", ");
     if let Some(w) = wanted {
+        refuse_compile_only(w, &compile_only)?;
         // A number is an index; anything else a substring of the name (names hold digits too).
         let lw = w.to_lowercase();
         let pos = match w.parse::<usize>() {
@@ -74,4 +81,16 @@ pub(crate) fn pick(instance: &ash::Instance, wanted: Option<&str>) -> Result<Sel
     candidates.into_iter().next().map(|(_, s)| s).ok_or_else(|| {
         EngineError::NoDevice(if devices.is_empty() { String::new() } else { format!(" ({} devices lack Vulkan 1.3, push descriptors or a graphics+compute queue with timestamps)", devices.len()) })
     })
+}
+
+/// `--device` naming RADV's compile-only device is an error that says why, not "not found".
+fn refuse_compile_only(wanted: &str, compile_only: &[(usize, String)]) -> Result<()> {
+    let lw = wanted.to_lowercase();
+    let hit = compile_only.iter().find(|(i, name)| wanted.parse::<usize>().map_or(name.to_lowercase().contains(&lw), |n| n == *i));
+    match hit {
+        Some((_, name)) => Err(EngineError::CompileOnly(format!(
+            "--device {wanted:?} is {name}, RADV's compile-only device (RADV_FORCE_FAMILY is set): it has no memory, so it cannot render, capture or time a frame; it only compiles pipelines (`whiteout shaders --family F`)"
+        ))),
+        None => Ok(()),
+    }
 }
