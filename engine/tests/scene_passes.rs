@@ -42,12 +42,12 @@ fn each_built_in_scene_has_exactly_its_passes() {
         assert_eq!(scene.sky.is_some(), live.contains(&"sky"), "{name}: a sky pass exactly when the scene has a sky");
         assert_eq!(scene.shadow.is_some(), live.contains(&"shadow_map"), "{name}: a shadow pass exactly when the scene has a shadow light");
         for p in ["hair_cards", "hair"] {
-            assert_eq!(scene.hair.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [hair]");
+            assert_eq!(scene.blocks.has("hair"), live.contains(&p), "{name}: {p} exactly when the scene has [hair]");
         }
         for p in ["particles_sim", "particles_sort", "particles"] {
             assert_eq!(scene.particles.is_some(), live.contains(&p), "{name}: {p} exactly when the scene has [particles]");
         }
-        assert_eq!(scene.particles.is_some() || scene.hair.is_some(), live.contains(&"min_max_depth"), "{name}: min_max_depth exactly with particles or hair");
+        assert_eq!(scene.particles.is_some() || scene.blocks.has("hair"), live.contains(&"min_max_depth"), "{name}: min_max_depth exactly with particles or hair");
         assert_eq!(scene.terrain.is_some(), live.contains(&"terrain"), "{name}: a terrain pass exactly when the scene has [terrain]");
         let fog = scene.block::<whiteout_engine::techniques::height_fog::HeightFog>().is_some();
         assert_eq!(fog, live.contains(&"height_fog"), "{name}: a height_fog pass exactly when the scene has [height_fog]");

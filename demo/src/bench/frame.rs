@@ -36,7 +36,7 @@ fn plain_forward(s: &Scene) -> Scene {
     p.prt = None;
     p.light_cards.clear();
     p.particles = None;
-    p.hair = None;
+    p.blocks.remove("hair");
     p.terrain = None;
     p.snow = None;
     p.blocks.remove("ice");

@@ -21,14 +21,12 @@ pub struct SceneFile {
     pub shot: Vec<ShotDef>,
     pub sky: Option<super::sky::SkyDef>,
     pub shadow: Option<Spanned<super::shadow::ShadowDef>>,
-    pub histogram: Option<Spanned<HistogramDef>>,
     pub prt: Option<super::prt::PrtDef>,
     #[serde(default)]
     pub light_card: Vec<super::prt::LightCardDef>,
     pub particles: Option<super::particles::ParticlesDef>,
     #[serde(default)]
     pub emitter: Vec<super::particles::EmitterDef>,
-    pub hair: Option<super::hair::HairDef>,
     pub terrain: Option<Spanned<super::terrain::TerrainDef>>,
     pub snow: Option<Spanned<super::snow::SnowDef>>,
     pub cloth: Option<super::cloth::ClothDef>,
@@ -327,40 +325,6 @@ impl Default for Curve {
     fn default() -> Self {
         Curve { p0: [0.0, 0.0], p1: [0.2, 0.1], p4: [0.8, 0.9], p5: [1.0, 1.0], s2: 0.25, s3: 0.75 }
     }
-}
-
-/// The scene's histogram (`[histogram]`), shared by its shots.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct HistogramDef {
-    #[serde(default = "default_bins")]
-    pub bins: u32,
-    #[serde(default = "default_log2_min")]
-    pub log2_min: f32,
-    #[serde(default = "default_log2_max")]
-    pub log2_max: f32,
-    /// "scatter" (the seed's point scatter) or "compute" (atomics).
-    #[serde(default = "default_path")]
-    pub path: String,
-}
-
-impl Default for HistogramDef {
-    fn default() -> Self {
-        HistogramDef { bins: default_bins(), log2_min: default_log2_min(), log2_max: default_log2_max(), path: default_path() }
-    }
-}
-
-fn default_bins() -> u32 {
-    128
-}
-fn default_log2_min() -> f32 {
-    -12.0
-}
-fn default_log2_max() -> f32 {
-    20.0
-}
-fn default_path() -> String {
-    "scatter".into()
 }
 
 /// Per-shot post-processing settings.

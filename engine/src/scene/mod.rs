@@ -8,7 +8,6 @@ mod cloth;
 pub mod defaults;
 mod error;
 mod file;
-mod hair;
 mod particles;
 mod prt;
 mod script;
@@ -27,7 +26,7 @@ pub use error::{line_col, SceneError};
 /// The most `[[instance]]`s a scene may have: every frame's state holds each one's transform
 /// (`frame_state::FrameState::instances`) in a fixed array, so frames allocate nothing.
 pub const MAX_INSTANCES: usize = 256;
-pub use file::{CeilingKind, WardLoopKind, Curve, Fog, SceneColour, HistogramDef, LightKind, Plane, Post, Spin, Tone, ToneOperator, Torus};
+pub use file::{CeilingKind, WardLoopKind, Curve, Fog, SceneColour, LightKind, Plane, Post, Spin, Tone, ToneOperator, Torus};
 pub use shadow::{Shadow, ShadowKey, ShadowKind};
 pub use snow::Snow;
 pub use cloth::{Cloth, WrinklePath};
@@ -35,7 +34,6 @@ pub use morph::{Face, MAX_FACE_RESOLUTION, MAX_FACE_TARGETS};
 pub use materials::{TextureFiltering, MAX_LOD_BIAS};
 pub use terrain::{valid_samples as terrain_samples_valid, Terrain};
 pub use sky::Sky;
-pub use hair::Hair;
 pub use particles::{Emitter, EmitterKind, Particles, ShadowLookup, MAX_PARTICLES};
 pub use prt::{LightCard, Orbit, Prt, ShWeights};
 pub use script::{ShotOverrides, ShotScript};
@@ -147,8 +145,6 @@ pub struct Scene {
     pub shots: Vec<Shot>,
     pub sky: Option<Sky>,
     pub shadow: Option<Shadow>,
-    /// The histogram's bins and path (`[histogram]`, defaults when absent).
-    pub histogram: HistogramDef,
     /// The scene colour's format (`[scene] scene_colour`).
     pub scene_colour: SceneColour,
     /// PRT shading of a hero mesh, lit by a per-frame cube capture (`[prt]`).
@@ -157,8 +153,6 @@ pub struct Scene {
     pub light_cards: Vec<LightCard>,
     /// GPU particles (`[particles]` and its `[[emitter]]`s).
     pub particles: Option<Particles>,
-    /// Hair cards on a skinned character (`[hair]`).
-    pub hair: Option<Hair>,
     /// Procedural mountains (`[terrain]`).
     pub terrain: Option<Terrain>,
     /// Snow that accumulates over time (`[snow]`).

@@ -232,17 +232,6 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     let sky = f.sky.as_ref().map(|s| super::sky::resolve(s, dir, &err)).transpose()?;
     let shadow = f.shadow.as_ref().map(|s| super::shadow::resolve(s, &err)).transpose()?;
     let terrain = f.terrain.as_ref().map(|t| super::terrain::resolve(t, dir, &err)).transpose()?;
-    let histogram = match &f.histogram {
-        None => Default::default(),
-        Some(h) => {
-            let def = h.get_ref().clone();
-            let layout = super::tone::BinLayout { bins: def.bins, log2_min: def.log2_min, log2_max: def.log2_max };
-            if let Err(e) = layout.validate().and_then(|_| super::tone::HistogramPath::parse(&def.path).map(|_| ())) {
-                return c.err(h.span(), format!("histogram: {e}"));
-            }
-            def
-        }
-    };
 
     let instance_meshes: Vec<usize> = instances.iter().map(|i| i.mesh).collect();
     let prt = f.prt.as_ref().map(|p| super::prt::resolve(p, &mesh_names, &instance_meshes, &err)).transpose()?;
@@ -261,22 +250,16 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     if let (Some(_), None) = (&particles, &shadow) {
         return c.err(f.particles.as_ref().unwrap().min_max_size.span(), "[particles] needs a [shadow] light: their self-shadowing is seen from it");
     }
-    let hair = f.hair.as_ref().map(|h| super::hair::resolve(h, &mesh_names, &instance_meshes, &err)).transpose()?;
     let cloth = f.cloth.as_ref().map(|cl| super::cloth::resolve(cl, &mesh_names, &instance_meshes, &err)).transpose()?;
     if let (Some(cl), Some(d)) = (&cloth, &f.cloth) {
         if !matches!(meshes[cl.mesh].source, MeshSource::Gltf(_)) {
             return c.err(d.character.span(), format!("cloth character {:?} must be a skinned glTF mesh", d.character.get_ref()));
         }
     }
-    if let (Some(h), None) = (&f.hair, &shadow) {
-        return c.err(h.character.span(), "[hair] needs a [shadow] light: its self-shadowing is seen from it");
-    }
     Ok(Scene {
-        hair,
         particles,
         prt,
         light_cards,
-        histogram,
         path: path.to_string(),
         name: f.scene.name,
         description: f.scene.description,

@@ -36,11 +36,11 @@ pub const REGISTRY: &[Registration] = &[
     Registration { name: "ice", make: ice::make, blocks: &[ice::SCENE_BLOCK], views: &[], bench: &[] },
     Registration { name: "height_fog", make: height_fog::make, blocks: &[height_fog::SCENE_BLOCK], views: &[], bench: &[height_fog::bench::GROUP] },
     Registration { name: "prt", make: prt::passes::make, blocks: &[], views: &[], bench: &[] },
-    Registration { name: "hair", make: particles::hair::make, blocks: &[], views: &[particles::SHADOW_TERM_VIEW], bench: &[] },
+    Registration { name: "hair", make: particles::hair::make, blocks: &[particles::hair::SCENE_BLOCK], views: &[particles::SHADOW_TERM_VIEW], bench: &[] },
     Registration { name: "particles", make: particles::passes::make, blocks: &[], views: &[particles::SHADOW_TERM_VIEW], bench: &[] },
     Registration { name: "forward", make: forward::make, blocks: &[], views: &[], bench: &[] },
     Registration { name: "shadow_frustum", make: frustum_view::make, blocks: &[], views: &[frustum_view::VIEW], bench: &[] },
-    Registration { name: "tonemap", make: tonemap::make, blocks: &[], views: &[tonemap::OVERLAY_VIEW], bench: &[] },
+    Registration { name: "tonemap", make: tonemap::make, blocks: &[tonemap::SCENE_BLOCK], views: &[tonemap::OVERLAY_VIEW], bench: &[] },
 ];
 
 /// Every registered technique's scene blocks, in registration order.

@@ -12,7 +12,8 @@ use super::sim::{hash_unit, pcg_hash};
 use crate::context::{Context, GraphicsDesc, Pipeline, SlotDesc};
 use crate::error::{EngineError, Result};
 use crate::memory::{Buffer, Ring};
-use crate::scene::{Hair, Particles, Scene, ShadowLookup};
+use crate::scene::{Particles, Scene, ShadowLookup};
+pub use super::hair_block::{Hair, SCENE_BLOCK};
 use crate::geometry::SceneGeometry;
 use crate::view::CameraState;
 use crate::geometry::SkinVertex;
@@ -318,7 +319,7 @@ impl Technique for HairCards {
 /// Registered in `techniques::REGISTRY`: when the scene has `[hair]`; with its own min/max
 /// target when the scene has no particles to share theirs.
 pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
-    let Some(h) = &s.scene.hair else { return Ok(None) };
+    let Some(h) = s.scene.block::<Hair>() else { return Ok(None) };
     Ok(Some(Box::new(HairCards::new(ctx, s.scene, h, s.geometry, s.hdr_format, s.scene.particles.is_none())?)))
 }
 

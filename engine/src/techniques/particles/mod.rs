@@ -5,6 +5,7 @@
 pub mod draw;
 pub mod gpu;
 pub mod hair;
+mod hair_block;
 pub mod min_max;
 pub mod phase;
 pub mod sim;

@@ -11,6 +11,7 @@
 //! - `overlay`: histogram bars, ceilings, the map, the curve and the exposure marker.
 //!
 //! [`tonemap_pixel_f64`] is the f64 twin of the `tonemap` pass.
+pub mod block;
 pub mod histogram;
 pub mod run;
 pub mod s_curve;
@@ -25,6 +26,7 @@ use crate::seam::{self, Blackboard, Bound, Shared, Technique};
 use crate::scene::{CeilingKind, Scene, Shot, ToneOperator, WardLoopKind};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
+pub use block::{HistogramDef, SCENE_BLOCK};
 use histogram::{BinLayout, Histogram, HistogramPath};
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferDesc, BufferHandle, BufferImport, ImageDesc, ImageHandle, PassKind, Stage};
@@ -212,7 +214,7 @@ fn slots(list: &[(u32, vk::DescriptorType)]) -> Vec<SlotDesc> {
 impl Tonemap {
     /// For a scene: its `[histogram]` and its shots' tone settings.
     pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
-        let h = &scene.histogram;
+        let h = scene.block::<HistogramDef>().cloned().unwrap_or_default();
         let layout = BinLayout { bins: h.bins, log2_min: h.log2_min, log2_max: h.log2_max };
         let path = HistogramPath::parse(&h.path).unwrap_or_default();
         Self::with_layout(ctx, layout, path, scene.shots.iter().map(ShotTone::from_shot).collect())

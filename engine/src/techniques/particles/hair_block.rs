@@ -1,11 +1,14 @@
-//! The scene file's `[hair]` block: procedural hair cards on a skinned character's scalp.
-use super::error::SceneError;
+//! The `[hair]` block (registered with the `hair` technique): procedural hair cards on a
+//! skinned character's scalp; it needs a `[shadow]` light, from which its self-shadowing is
+//! seen.
+use crate::scene::blocks::{BlockCx, BlockDecl, BlockValue, ErrAt, Need};
+use crate::scene::SceneError;
 use serde::Deserialize;
 use toml::Spanned;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct HairDef {
+struct HairDef {
     /// The (skinned glTF) mesh the hair grows on; its first instance.
     pub character: Spanned<String>,
     #[serde(default)]
@@ -58,7 +61,17 @@ pub struct Hair {
     pub card_thickness: f32,
 }
 
-pub(super) fn resolve(def: &HairDef, mesh_names: &[String], instance_meshes: &[usize], err: &super::prt::Err) -> Result<Hair, SceneError> {
+/// Registered with the `hair` technique.
+pub const SCENE_BLOCK: BlockDecl = BlockDecl { key: "hair", needs: &[Need { key: "shadow", why: "its self-shadowing is seen from the shadow light" }], resolve };
+
+fn resolve(cx: &BlockCx<'_>) -> Result<Option<BlockValue>, SceneError> {
+    let Some(def) = cx.pick::<HairDef>("hair")? else { return Ok(None) };
+    let mesh_names: Vec<String> = cx.scene.meshes.iter().map(|m| m.name.clone()).collect();
+    let instance_meshes: Vec<usize> = cx.scene.instances.iter().map(|i| i.mesh).collect();
+    Ok(Some(BlockValue::new(resolve_def(&def, &mesh_names, &instance_meshes, &cx.err_at())?)))
+}
+
+fn resolve_def(def: &HairDef, mesh_names: &[String], instance_meshes: &[usize], err: &ErrAt) -> Result<Hair, SceneError> {
     let mesh = mesh_names
         .iter()
         .position(|n| n == def.character.get_ref())
