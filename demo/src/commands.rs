@@ -87,6 +87,7 @@ fn capture_cmd(a: CaptureArgs) -> Result<()> {
         bail!("{}: --out must be a directory", a.out.display());
     }
     let ctx = context(&a.common)?;
+    crate::test_hooks::leak_a_buffer_if_asked(&ctx)?;
     let req = CaptureRequest { name: name.clone(), scene, out_dir: a.out.clone(), frames: a.frames, width: a.width, height: a.height, fps: a.common.fps, time: a.time, shot: a.common.shot, renderdoc: a.renderdoc, views };
     let stats = capture(ctx, &req)?;
     eprintln!(
@@ -100,11 +101,7 @@ fn capture_cmd(a: CaptureArgs) -> Result<()> {
         stats.validation_warnings,
         stats.nonfinite_pixels
     );
-    // The frame and stats.json are written (stats.json holds the counts), but a capture that
-    // drew validation messages is a failure.
-    if stats.validation && stats.validation_errors + stats.validation_warnings > 0 {
-        bail!("validation reported {} errors and {} warnings (see {}/stats.json)", stats.validation_errors, stats.validation_warnings, a.out.display());
-    }
+    // `capture` fails before writing anything when validation reported a message.
     Ok(())
 }
 

@@ -7,6 +7,7 @@ mod commands;
 mod progress;
 mod sh;
 mod shaders;
+mod test_hooks;
 mod tonemap;
 
 use clap::Parser as _;

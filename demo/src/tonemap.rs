@@ -3,11 +3,11 @@
 //! several, one Vulkan start-up for all); `--json` prints the histogram and the map per image,
 //! one line each (conventions.md, `whiteout tonemap --json`).
 use crate::cli::TonemapArgs;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context as _, Result};
 use std::path::{Path, PathBuf};
 use ash::vk;
 use whiteout_engine::assets::load_exr_rgb;
-use whiteout_engine::capture::{write_png_atomically, CapturedFrame};
+use whiteout_engine::capture::{write_png, CapturedFrame};
 use whiteout_engine::context::{Context, ContextDesc};
 use whiteout_engine::frame::FrameParams;
 use whiteout_engine::scene::ToneOperator;
@@ -101,6 +101,10 @@ fn tone_map(ctx: &Context, tone: &Tonemap, input: &Input, overlay: bool) -> Resu
     Ok(run?)
 }
 
+/// Tone-maps each input into its PNG. Each PNG is written under a temporary name and renamed
+/// only once every image is done and the context's final report (after `vkDestroyDevice`) is
+/// clean, so a command that fails, validation at teardown included, leaves no PNG behind and
+/// prints no JSON line.
 pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     let layout = BinLayout { bins: a.bins, log2_min: a.log2_min, log2_max: a.log2_max };
     layout.validate().map_err(|e| anyhow::anyhow!("--bins/--log2-min/--log2-max: {e}"))?;
@@ -110,8 +114,10 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     // A single input is read before Vulkan starts, so a bad file costs no start-up.
     let mut first = Some(load(&jobs[0].0)?);
     let ctx = Context::new(&ContextDesc::from_env(a.device.clone()))?;
+    crate::test_hooks::leak_a_buffer_if_asked(&ctx)?;
     let tone = Tonemap::with_layout(&ctx, layout, path, vec![s])?;
     let bar = crate::progress::bar(jobs.len(), "images");
+    let mut written: Vec<(PathBuf, &Path, Option<String>)> = Vec::new();
     let mut done = Ok(());
     for (input, output) in &jobs {
         let step = first.take().map_or_else(|| load(input), Ok).and_then(|img| {
@@ -121,13 +127,12 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
             if ctx.validation && c.errors + c.warnings > 0 {
                 bail!("{}: validation reported {} errors and {} warnings", input.display(), c.errors, c.warnings);
             }
-            // The JSON line is made first (it does not read the pixels) and printed once the PNG is written.
+            // The JSON line does not read the pixels; it is printed once the PNG is in place.
             let line = a.json.then(|| json(&a, &layout, &s, &run, img.nonfinite, a.out_dir.is_some().then_some(input.as_path())));
-            write_png_atomically(output, &CapturedFrame { width: img.width, height: img.height, ldr: std::mem::take(&mut run.ldr), hdr: Vec::new() })?;
-            if let Some(line) = line {
-                println!("{line}");
-            }
-            bar.suspend(|| eprintln!("tone-mapped {} ({}x{}, {}) into {} on {}", input.display(), img.width, img.height, a.operator, output.display(), ctx.device_name));
+            let partial = partial_name(output);
+            written.push((partial.clone(), output.as_path(), line));
+            write_png(&partial, &CapturedFrame { width: img.width, height: img.height, ldr: std::mem::take(&mut run.ldr), hdr: Vec::new() })?;
+            bar.suspend(|| eprintln!("tone-mapped {} ({}x{}, {}) on {}", input.display(), img.width, img.height, a.operator, ctx.device_name));
             Ok(())
         });
         bar.inc(1);
@@ -138,8 +143,33 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     tone.destroy(&ctx);
-    crate::commands::finish_validated(ctx)?;
-    done
+    let finished = crate::commands::finish_validated(ctx);
+    let all = done.and(finished).and_then(|_| {
+        for (partial, output, _) in &written {
+            std::fs::rename(partial, output).with_context(|| format!("{}: cannot write the PNG", output.display()))?;
+        }
+        Ok(())
+    });
+    if all.is_err() {
+        for (partial, _, _) in &written {
+            let _ = std::fs::remove_file(partial);
+        }
+        return all;
+    }
+    for (_, output, line) in &written {
+        eprintln!("wrote {}", output.display());
+        if let Some(line) = line {
+            println!("{line}");
+        }
+    }
+    Ok(())
+}
+
+/// `<output>.partial`, beside the output (a rename within one folder).
+fn partial_name(output: &Path) -> PathBuf {
+    let mut name = output.file_name().unwrap_or_default().to_os_string();
+    name.push(".partial");
+    output.with_file_name(name)
 }
 
 /// The largest ratio of the final Ward map's slope to its ceiling over occupied bins, by the

@@ -286,13 +286,18 @@ pub fn write_exr(path: &Path, frame: &CapturedFrame) -> Result<()> {
 
 /// The whole capture: render, tear the context down, then write the three files atomically.
 /// The context is consumed so that `stats.json`'s validation counts are the final report's,
-/// after `vkDestroyDevice`: messages raised at teardown (objects never freed) count too.
+/// after `vkDestroyDevice`: messages raised at teardown (objects never freed) count too. With
+/// validation on, any message fails the capture before anything is written.
 pub fn capture(ctx: Context, req: &CaptureRequest) -> Result<Stats> {
     let rendered = render_frames(&ctx, req);
+    let validation = ctx.validation;
     let report = ctx.finish();
     let (frame, mut stats) = rendered?;
     stats.validation_errors = report.counts.errors;
     stats.validation_warnings = report.counts.warnings;
+    if validation && report.counts.errors + report.counts.warnings > 0 {
+        return Err(EngineError::Validation { errors: report.counts.errors, warnings: report.counts.warnings });
+    }
     write_capture(req, &frame, &stats)?;
     Ok(stats)
 }

@@ -14,6 +14,10 @@ pub enum EngineError {
     NoValidationLayer,
     #[error("the Vulkan device was lost during {0} (a driver crash or a GPU hang); no output was written")]
     DeviceLost(String),
+    /// Validation (`WHITEOUT_VALIDATION=1`) reported messages, those at teardown included: the
+    /// command's work is not trusted, so it writes nothing.
+    #[error("validation reported {errors} errors and {warnings} warnings; no output was written")]
+    Validation { errors: u32, warnings: u32 },
     #[error("Vulkan call {call} failed: {result:?}")]
     Vk { call: &'static str, result: vk::Result },
     #[error("GPU memory: {0}")]
