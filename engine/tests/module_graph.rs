@@ -272,3 +272,38 @@ fn only_the_context_and_the_memory_may_use_unsafe() {
     assert!(missing.is_empty(), "top-level modules without #![deny(unsafe_code)]: {missing:?}");
 }
 
+#[test]
+fn no_technique_module_is_imported_outside_the_techniques_but_by_their_registry() {
+    let mods = modules(&src());
+    let mut bad = Vec::new();
+    for (m, ts) in imports(&mods) {
+        if m.first().is_some_and(|f| f == "techniques") {
+            continue;
+        }
+        for t in ts.iter().filter(|t| t.len() >= 2 && t[0] == "techniques") {
+            bad.push(format!("{} imports {}", m.join("::"), t.join("::")));
+        }
+    }
+    assert!(bad.is_empty(), "non-technique modules import technique modules (go through techniques/mod.rs's registry or the seam): {bad:#?}");
+}
+
+/// The top-level keys of a scene file the core (`scene/`) still reads although a technique
+/// owns them: each is to move into its technique's module (`scene::blocks`). The list only
+/// shrinks; a block added to the core fails this test.
+const NOT_YET_MOVED: &[&str] = &["cloth", "emitter", "light_card", "particles", "prt", "shadow", "sky", "snow", "terrain"];
+
+#[test]
+fn scene_holds_no_technique_s_block_but_those_not_yet_moved() {
+    let core = ["scene", "mesh", "instance", "camera", "light", "shot", "materials"];
+    let mut keys: Vec<&str> = whiteout_engine::scene::Scene::core_keys().to_vec();
+    keys.retain(|k| !core.contains(k));
+    keys.sort_unstable();
+    assert_eq!(keys, NOT_YET_MOVED, "scene/ reads technique blocks beyond those not yet moved");
+    let registered: Vec<&str> = whiteout_engine::techniques::blocks().iter().map(|b| b.key).collect();
+    for k in &registered {
+        assert!(!whiteout_engine::scene::Scene::core_keys().contains(k), "[{k}] is both a core key and a technique's block");
+    }
+    for k in ["morph", "height_fog", "ice", "hair", "histogram"] {
+        assert!(registered.contains(&k), "[{k}] is not registered with its technique");
+    }
+}

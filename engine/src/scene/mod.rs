@@ -171,6 +171,12 @@ impl Scene {
         self.blocks.get::<T>()
     }
 
+    /// The top-level keys the core of a scene file takes (its schema's; every other key is a
+    /// technique's block).
+    pub fn core_keys() -> &'static [&'static str] {
+        blocks::field_names::<file::SceneFile>()
+    }
+
     /// The technique block of type `T`, to change (`blocks::Blocks::get_mut`).
     pub fn block_mut<T: std::any::Any>(&mut self) -> Option<&mut T> {
         self.blocks.get_mut::<T>()
