@@ -16,28 +16,30 @@ layout(push_constant) uniform Push {
     uint coeffs;
 } pc;
 
-void item(uint k, inout vec3 acc[SH_MAX_COEFFS]) {
-    for (uint c = 0u; c < pc.coeffs; ++c) {
-        acc[c] = k < pc.count ? partials_in[k * pc.coeffs + c].rgb : vec3(0.0);
-    }
+vec3 item(uint k, uint c) {
+    return k < pc.count ? partials_in[k * pc.coeffs + c].rgb : vec3(0.0);
 }
 
 void main() {
-    uint base = gl_WorkGroupID.x * (SH_TREE_THREADS * SH_TREE_ITEMS) + gl_LocalInvocationID.x;
-    vec3 a[SH_MAX_COEFFS], b[SH_MAX_COEFFS], d[SH_MAX_COEFFS];
-    item(base, a);
-    item(base + SH_TREE_THREADS, b);
-    for (uint c = 0u; c < pc.coeffs; ++c) a[c] += b[c];
-    item(base + 2u * SH_TREE_THREADS, b);
-    item(base + 3u * SH_TREE_THREADS, d);
-    for (uint c = 0u; c < pc.coeffs; ++c) a[c] += b[c] + d[c];
-    sh_tree_reduce(a, pc.coeffs);
-    if (gl_LocalInvocationID.x < pc.coeffs) {
-        uint c = gl_LocalInvocationID.x;
-        vec3 sum = sh_tree[c][0];
-        if (pc.sun_radiance.w > 0.0) {
-            sum += pc.sun_radiance.rgb * sh_cone_light(c, pc.sun_dir.xyz, pc.sun_dir.w);
+    uint lid = gl_LocalInvocationID.x;
+    uint base = gl_WorkGroupID.x * (SH_TREE_THREADS * SH_TREE_ITEMS) + lid;
+    for (uint c0 = 0u; c0 < pc.coeffs; c0 += SH_TREE_BATCH) {
+        uint n = min(SH_TREE_BATCH, pc.coeffs - c0);
+        // (a + b) + (c + d) per coefficient, straight into this invocation's sh_tree slots.
+        for (uint k = 0u; k < n; ++k) {
+            uint c = c0 + k;
+            vec3 a = item(base, c) + item(base + SH_TREE_THREADS, c);
+            sh_tree[k][lid] = a + (item(base + 2u * SH_TREE_THREADS, c) + item(base + 3u * SH_TREE_THREADS, c));
         }
-        partials_out[gl_WorkGroupID.x * pc.coeffs + c] = vec4(sum, 0.0);
+        sh_tree_sum(n);
+        if (lid < n) {
+            uint c = c0 + lid;
+            vec3 sum = sh_tree[lid][0];
+            if (pc.sun_radiance.w > 0.0) {
+                sum += pc.sun_radiance.rgb * sh_cone_light(c, pc.sun_dir.xyz, pc.sun_dir.w);
+            }
+            partials_out[gl_WorkGroupID.x * pc.coeffs + c] = vec4(sum, 0.0);
+        }
+        sh_tree_done();
     }
 }
