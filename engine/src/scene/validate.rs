@@ -142,17 +142,69 @@ fn light(c: &Ctx, l: &Spanned<LightDef>) -> Result<Light, SceneError> {
     Ok(Light { kind: d.kind, color: d.color, intensity: d.intensity, direction, position: d.position, spot_inner_deg: d.inner_deg, spot_outer_deg: d.outer_deg })
 }
 
-// Range checks are written `!(x > lo)` so that NaN fails them too.
-#[allow(clippy::neg_cmp_op_on_partial_ord)]
+/// The blocks the core still reads (see `module_graph.rs`'s `NOT_YET_MOVED`), resolved.
+struct CoreBlocks {
+    sky: Option<super::Sky>,
+    shadow: Option<super::Shadow>,
+    terrain: Option<super::Terrain>,
+    prt: Option<super::Prt>,
+    light_cards: Vec<super::LightCard>,
+    particles: Option<super::Particles>,
+    snow: Option<super::Snow>,
+    cloth: Option<super::Cloth>,
+    texture_filtering: super::TextureFiltering,
+}
+
 pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Result<Scene, SceneError> {
     let c = Ctx { path, text };
     c.unique("mesh", &f.mesh.iter().map(|m| &m.name).collect::<Vec<_>>())?;
     c.unique("camera", &f.camera.iter().map(|m| &m.name).collect::<Vec<_>>())?;
     let meshes = f.mesh.iter().map(|m| mesh(&c, m, dir)).collect::<Result<Vec<_>, _>>()?;
-    let mesh_names: Vec<String> = meshes.iter().map(|m| m.name.clone()).collect();
     if !finite(&[&f.scene.background, &f.scene.ambient]) {
         return Err(SceneError::at(path, text, Some(0..0), "[scene] background and ambient must be finite"));
     }
+    let instances = instances(&c, &f, &meshes)?;
+    let cameras = f.camera.iter().map(|cam| camera(&c, cam)).collect::<Result<Vec<_>, _>>()?;
+    if cameras.is_empty() {
+        return Err(SceneError::at(path, text, Some(0..0), "the scene needs at least one [[camera]]"));
+    }
+    let camera_names: Vec<String> = cameras.iter().map(|c| c.name.clone()).collect();
+    let mut shots = f.shot.iter().map(|s| shot(&c, s, &camera_names, dir)).collect::<Result<Vec<_>, _>>()?;
+    if shots.is_empty() {
+        // A scene without shots plays its first camera forever.
+        shots.push(Shot { name: "default".into(), camera: 0, duration: f32::INFINITY, exposure: 0.0, luminance_scale: 100.0, fog: None, script: None, tone: Default::default(), post: Default::default() });
+    }
+    let lights = f.light.iter().map(|l| light(&c, l)).collect::<Result<Vec<_>, _>>()?;
+    let b = core_blocks(&c, &f, &meshes, &instances, dir)?;
+    Ok(Scene {
+        particles: b.particles,
+        prt: b.prt,
+        light_cards: b.light_cards,
+        path: path.to_string(),
+        name: f.scene.name,
+        description: f.scene.description,
+        background: f.scene.background,
+        scene_colour: f.scene.scene_colour,
+        ambient: f.scene.ambient,
+        meshes,
+        instances,
+        cameras,
+        lights,
+        shots,
+        sky: b.sky,
+        shadow: b.shadow,
+        terrain: b.terrain,
+        snow: b.snow,
+        cloth: b.cloth,
+        texture_filtering: b.texture_filtering,
+        blocks: Default::default(),
+    })
+}
+
+// Range checks are written `!(x > lo)` so that NaN fails them too.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn instances(c: &Ctx, f: &SceneFile, meshes: &[Mesh]) -> Result<Vec<Instance>, SceneError> {
+    let mesh_names: Vec<String> = meshes.iter().map(|m| m.name.clone()).collect();
     let mut instances = Vec::new();
     for (k, i) in f.instance.iter().enumerate() {
         if k >= super::MAX_INSTANCES {
@@ -168,72 +220,70 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
         }
         instances.push(Instance { mesh, translation: i.translation, rotation_deg: i.rotation_deg, scale: i.scale, spin: i.spin.unwrap_or_default() });
     }
-    let mut cameras = Vec::new();
-    for cam in &f.camera {
-        let fov = *cam.fov_deg.get_ref();
-        if !(fov > 0.0 && fov < 180.0) {
-            return c.err(cam.fov_deg.span(), format!("fov_deg must be in (0, 180), got {fov}"));
-        }
-        if !(cam.near > 0.0 && cam.far > cam.near && cam.far.is_finite() && finite(&[&cam.position, &cam.target])) {
-            return c.err(cam.name.span(), "camera needs finite position and target and 0 < near < far < inf");
-        }
-        if cam.position == cam.target {
-            return c.err(cam.name.span(), "camera position and target must differ");
-        }
-        cameras.push(Camera { name: cam.name.get_ref().clone(), position: cam.position, target: cam.target, fov_deg: fov, near: cam.near, far: cam.far });
+    Ok(instances)
+}
+
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn camera(c: &Ctx, cam: &super::file::CameraDef) -> Result<Camera, SceneError> {
+    let fov = *cam.fov_deg.get_ref();
+    if !(fov > 0.0 && fov < 180.0) {
+        return c.err(cam.fov_deg.span(), format!("fov_deg must be in (0, 180), got {fov}"));
     }
-    if cameras.is_empty() {
-        return Err(SceneError::at(path, text, Some(0..0), "the scene needs at least one [[camera]]"));
+    if !(cam.near > 0.0 && cam.far > cam.near && cam.far.is_finite() && finite(&[&cam.position, &cam.target])) {
+        return c.err(cam.name.span(), "camera needs finite position and target and 0 < near < far < inf");
     }
-    let camera_names: Vec<String> = cameras.iter().map(|c| c.name.clone()).collect();
-    let mut shots = Vec::new();
-    for s in &f.shot {
-        let camera = c.lookup("camera", &s.camera, &camera_names)?;
-        let duration = *s.duration.get_ref();
-        if !(duration.is_finite() && duration > 0.0) {
-            return c.err(s.duration.span(), format!("shot duration must be positive seconds, got {duration}"));
+    if cam.position == cam.target {
+        return c.err(cam.name.span(), "camera position and target must differ");
+    }
+    Ok(Camera { name: cam.name.get_ref().clone(), position: cam.position, target: cam.target, fov_deg: fov, near: cam.near, far: cam.far })
+}
+
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn shot(c: &Ctx, s: &super::file::ShotDef, camera_names: &[String], dir: &Path) -> Result<Shot, SceneError> {
+    let camera = c.lookup("camera", &s.camera, camera_names)?;
+    let duration = *s.duration.get_ref();
+    if !(duration.is_finite() && duration > 0.0) {
+        return c.err(s.duration.span(), format!("shot duration must be positive seconds, got {duration}"));
+    }
+    if let Some(fog) = &s.fog {
+        if !(fog.density >= 0.0 && fog.density.is_finite() && fog.start.is_finite() && finite(&[&fog.color])) {
+            return c.err(s.duration.span(), format!("shot {:?}: fog needs finite colour and start and a density >= 0", s.name));
         }
-        if let Some(fog) = &s.fog {
-            if !(fog.density >= 0.0 && fog.density.is_finite() && fog.start.is_finite() && finite(&[&fog.color])) {
-                return c.err(s.duration.span(), format!("shot {:?}: fog needs finite colour and start and a density >= 0", s.name));
+    }
+    let luminance_scale = *s.luminance_scale.get_ref();
+    if !(luminance_scale.is_finite() && luminance_scale > 0.0) {
+        return c.err(s.luminance_scale.span(), "luminance_scale must be positive (cd/m² per unit radiance)");
+    }
+    let script = match &s.script {
+        None => None,
+        Some(p) => {
+            let path = dir.join(p.get_ref());
+            if !path.is_file() {
+                return c.err(p.span(), format!("shot script {} not found (expected a path relative to the scene file, or absolute)", path.display()));
             }
+            Some(path)
         }
-        let luminance_scale = *s.luminance_scale.get_ref();
-        if !(luminance_scale.is_finite() && luminance_scale > 0.0) {
-            return c.err(s.luminance_scale.span(), "luminance_scale must be positive (cd/m² per unit radiance)");
-        }
-        let script = match &s.script {
-            None => None,
-            Some(p) => {
-                let path = dir.join(p.get_ref());
-                if !path.is_file() {
-                    return c.err(p.span(), format!("shot script {} not found (expected a path relative to the scene file, or absolute)", path.display()));
-                }
-                Some(path)
-            }
-        };
-        if !(s.post.saturation >= 0.0 && s.post.saturation.is_finite() && (0.0..=1.0).contains(&s.post.vignette) && s.exposure.is_finite()) {
-            return c.err(s.duration.span(), format!("shot {:?}: needs a finite exposure, post.saturation >= 0 and post.vignette in [0, 1]", s.name));
-        }
-        if let Err(e) = tone(&s.tone) {
-            return c.err(s.duration.span(), format!("shot {:?}: tone: {e}", s.name));
-        }
-        shots.push(Shot { name: s.name.clone(), camera, duration, exposure: s.exposure, luminance_scale, fog: s.fog, script, tone: s.tone, post: s.post });
+    };
+    if !(s.post.saturation >= 0.0 && s.post.saturation.is_finite() && (0.0..=1.0).contains(&s.post.vignette) && s.exposure.is_finite()) {
+        return c.err(s.duration.span(), format!("shot {:?}: needs a finite exposure, post.saturation >= 0 and post.vignette in [0, 1]", s.name));
     }
-    if shots.is_empty() {
-        // A scene without shots plays its first camera forever.
-        shots.push(Shot { name: "default".into(), camera: 0, duration: f32::INFINITY, exposure: 0.0, luminance_scale: 100.0, fog: None, script: None, tone: Default::default(), post: Default::default() });
+    if let Err(e) = tone(&s.tone) {
+        return c.err(s.duration.span(), format!("shot {:?}: tone: {e}", s.name));
     }
-    let lights = f.light.iter().map(|l| light(&c, l)).collect::<Result<Vec<_>, _>>()?;
+    Ok(Shot { name: s.name.clone(), camera, duration, exposure: s.exposure, luminance_scale, fog: s.fog, script, tone: s.tone, post: s.post })
+}
+
+/// The technique blocks the core still reads, with their cross-block rules.
+fn core_blocks(c: &Ctx, f: &SceneFile, meshes: &[Mesh], instances: &[Instance], dir: &Path) -> Result<CoreBlocks, SceneError> {
     let err: super::prt::Err = {
-        let (path, text) = (path.to_string(), text.to_string());
+        let (path, text) = (c.path.to_string(), c.text.to_string());
         Box::new(move |span, message| SceneError::at(&path, &text, Some(span), message))
     };
+    let mesh_names: Vec<String> = meshes.iter().map(|m| m.name.clone()).collect();
+    let instance_meshes: Vec<usize> = instances.iter().map(|i| i.mesh).collect();
     let sky = f.sky.as_ref().map(|s| super::sky::resolve(s, dir, &err)).transpose()?;
     let shadow = f.shadow.as_ref().map(|s| super::shadow::resolve(s, &err)).transpose()?;
     let terrain = f.terrain.as_ref().map(|t| super::terrain::resolve(t, dir, &err)).transpose()?;
-
-    let instance_meshes: Vec<usize> = instances.iter().map(|i| i.mesh).collect();
     let prt = f.prt.as_ref().map(|p| super::prt::resolve(p, &mesh_names, &instance_meshes, &err)).transpose()?;
     let light_cards = f.light_card.iter().map(|l| super::prt::light_card(l, &err)).collect::<Result<Vec<_>, _>>()?;
     if let (Some(card), None) = (f.light_card.first(), &prt) {
@@ -247,8 +297,8 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
     if let (Some(e), None) = (f.emitter.first(), &particles) {
         return c.err(e.count.span(), "emitter needs a [particles] block");
     }
-    if let (Some(_), None) = (&particles, &shadow) {
-        return c.err(f.particles.as_ref().unwrap().min_max_size.span(), "[particles] needs a [shadow] light: their self-shadowing is seen from it");
+    if let (Some(p), None) = (&f.particles, &shadow) {
+        return c.err(p.min_max_size.span(), "[particles] needs a [shadow] light: their self-shadowing is seen from it");
     }
     let cloth = f.cloth.as_ref().map(|cl| super::cloth::resolve(cl, &mesh_names, &instance_meshes, &err)).transpose()?;
     if let (Some(cl), Some(d)) = (&cloth, &f.cloth) {
@@ -256,29 +306,7 @@ pub(super) fn resolve(f: SceneFile, path: &str, text: &str, dir: &Path) -> Resul
             return c.err(d.character.span(), format!("cloth character {:?} must be a skinned glTF mesh", d.character.get_ref()));
         }
     }
-    Ok(Scene {
-        particles,
-        prt,
-        light_cards,
-        path: path.to_string(),
-        name: f.scene.name,
-        description: f.scene.description,
-        background: f.scene.background,
-        scene_colour: f.scene.scene_colour,
-        ambient: f.scene.ambient,
-        meshes,
-        instances,
-        cameras,
-        lights,
-        shots,
-        sky,
-        shadow,
-        terrain,
-        snow,
-        cloth,
-        texture_filtering,
-        blocks: Default::default(),
-    })
+    Ok(CoreBlocks { sky, shadow, terrain, prt, light_cards, particles, snow, cloth, texture_filtering })
 }
 
 /// A shot's tone settings: the curve must be a monotonic function, the LUT size usable and the
