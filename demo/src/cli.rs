@@ -216,6 +216,17 @@ pub struct RunArgs {
     /// (the fallback for devices without one). Default: the scene's `[cloth] path`.
     #[arg(long, value_enum)]
     pub wrinkle_path: Option<WrinklePathArg>,
+    /// Shader hot reload from this GLSL tree (laid out as glsl/ is). Default: the source
+    /// tree's glsl/, when it is there.
+    #[arg(long, conflicts_with = "no_shader_watch")]
+    pub shader_dir: Option<PathBuf>,
+    /// No shader hot reload.
+    #[arg(long)]
+    pub no_shader_watch: bool,
+    /// Quit as --frames does (writing --screenshot and --stats) when stdin closes: a script
+    /// ends the run once it has seen what it waits for.
+    #[arg(long)]
+    pub quit_on_stdin_close: bool,
 }
 
 #[derive(Args, Debug)]

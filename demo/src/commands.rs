@@ -121,6 +121,8 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         views: Default::default(),
         frames_in_flight: a.frames_in_flight as usize,
         wrinkle_path: a.wrinkle_path.map(WrinklePathArg::engine),
+        shader_dir: shader_dir(&a),
+        quit_on_stdin_close: a.quit_on_stdin_close,
     };
     let report = run(opts)?;
     eprintln!(
@@ -134,6 +136,9 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             "graph_compiles": report.graph_compiles,
             "scene_reloads": report.scene_reloads,
             "scene_reload_errors": report.scene_reload_errors,
+            "shader_reloads": report.shader_reloads,
+            "shader_reload_errors": report.shader_reload_errors,
+            "shader_error": report.shader_error,
             "validation_errors": report.validation_errors,
             "validation_warnings": report.validation_warnings,
             "frames_in_flight": a.frames_in_flight,
@@ -153,6 +158,17 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         bail!("validation reported {} errors and {} warnings", report.validation_errors, report.validation_warnings);
     }
     Ok(())
+}
+
+/// The GLSL tree `run` watches: `--shader-dir`, else the source tree's `glsl/` (built-in
+/// scenes resolve to the source tree too) when it is there.
+fn shader_dir(a: &RunArgs) -> Option<std::path::PathBuf> {
+    let source = Path::new(whiteout_engine::shader_watch::SOURCE_DIR);
+    match &a.shader_dir {
+        _ if a.no_shader_watch => None,
+        Some(d) => Some(d.clone()),
+        None => source.is_dir().then(|| source.to_path_buf()),
+    }
 }
 
 fn graph_cmd(a: GraphArgs) -> Result<()> {

@@ -20,6 +20,7 @@ pub mod objects;
 pub mod renderdoc;
 pub mod scene;
 pub mod seam;
+pub mod shader_watch;
 pub mod sh;
 pub mod sky_light;
 pub mod renderer;

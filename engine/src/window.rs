@@ -1,7 +1,8 @@
 //! `whiteout run`: a winit window with a FIFO swapchain. Survives resize, minimize and
 //! out-of-date/suboptimal swapchains; quits on Esc or close. `--frames N --screenshot FILE`
 //! makes it unattended. The title shows the frame time (the median of the last 60 frames); a
-//! minimized window waits for events instead of polling.
+//! minimized window waits for events instead of polling. Edits to the scene file and to the
+//! shaders (`shader_watch`) are swapped in while it runs.
 #![deny(unsafe_code)]
 use crate::capture::{write_png, CapturedFrame};
 use crate::context::{Acquired, Context, ContextDesc, Surface, Swapchain};
@@ -12,6 +13,7 @@ use crate::renderer::{Renderer, SceneObjects};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use crate::scene::{Reload, SceneWatcher};
+use crate::shader_watch::{ShaderReload, ShaderWatcher};
 use rendergraph::PlanCache;
 use std::path::PathBuf;
 use winit::application::ApplicationHandler;
@@ -45,6 +47,11 @@ pub struct RunOptions {
     pub frames_in_flight: usize,
     /// `--wrinkle-path`: overrides the scene's `[cloth] path`, on reloaded scenes too.
     pub wrinkle_path: Option<crate::scene::WrinklePath>,
+    /// A GLSL tree watched for edits (shader hot reload); None for no watching.
+    pub shader_dir: Option<PathBuf>,
+    /// Quit as `--frames` does (screenshot included) once stdin reaches its end: a script ends
+    /// the run when it has seen what it waits for.
+    pub quit_on_stdin_close: bool,
 }
 
 /// Frames between two looks at the scene file (a stat call each).
@@ -63,6 +70,11 @@ pub struct RunReport {
     /// Scene-file edits swapped in, and edits rejected (the last good scene kept running).
     pub scene_reloads: u32,
     pub scene_reload_errors: u32,
+    /// Shader edits swapped in (the scene's GPU objects rebuilt), and edits rejected (the last
+    /// good pipelines kept running); the first line of the last rejection until a good edit.
+    pub shader_reloads: u32,
+    pub shader_reload_errors: u32,
+    pub shader_error: Option<String>,
     pub validation_errors: u32,
     pub validation_warnings: u32,
     pub device: String,
@@ -95,6 +107,9 @@ struct Live {
     minimized_wakeup: Option<std::time::Instant>,
     plans: PlanCache,
     watcher: Option<SceneWatcher>,
+    shader_watcher: Option<ShaderWatcher>,
+    /// Set when stdin closes (`quit_on_stdin_close`).
+    stdin_closed: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     stale: bool,
     // Declared last: dropped after every Vulkan object that presents to it.
     window: Window,
@@ -172,6 +187,7 @@ fn shutdown(mut live: Live) -> crate::context::ValidationReport {
 
 impl App {
     fn open(&mut self, el: &ActiveEventLoop) -> Result<()> {
+        let shader_watcher = self.opts.shader_dir.as_deref().map(ShaderWatcher::new).transpose()?;
         let attrs = Window::default_attributes()
             .with_title(format!("Whiteout — {}", self.opts.scene.name))
             .with_inner_size(winit::dpi::PhysicalSize::new(self.opts.width, self.opts.height));
@@ -191,7 +207,8 @@ impl App {
             }
         }
         self.report.device = ctx.device_name.clone();
-        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, timed: Vec::new(), minimized_wakeup: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), stale: true, window });
+        let stdin_closed = self.opts.quit_on_stdin_close.then(watch_stdin);
+        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, timed: Vec::new(), minimized_wakeup: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), shader_watcher, stdin_closed, stale: true, window });
         Ok(())
     }
 
@@ -238,14 +255,8 @@ impl App {
             }
             Some(Reload::Changed(mut scene)) => match apply_wrinkle_path(&mut scene, self.opts.wrinkle_path).and_then(|_| SceneObjects::new(&live.ctx, &scene)) {
                 Ok(objects) => {
-                    live.ctx.wait_idle()?;
-                    live.renderers.drain(..).for_each(|r| r.destroy(&live.ctx));
-                    live.last_slot = None;
-                    if let Some(old) = live.objects.replace(objects) {
-                        old.destroy(&live.ctx);
-                    }
+                    swap_objects(live, objects)?;
                     self.opts.scene = *scene;
-                    live.stale = true;
                     self.report.scene_reloads += 1;
                 }
                 Err(e) => {
@@ -257,9 +268,44 @@ impl App {
         Ok(())
     }
 
+    /// Every few frames: recompiles the shaders an edit under the watched GLSL tree touches;
+    /// swaps in the pipelines rebuilt from a good edit, reports each error line of a bad one
+    /// and keeps the last good pipelines.
+    fn shader_reload(&mut self) -> Result<()> {
+        let Some(live) = self.live.as_mut() else { return Ok(()) };
+        let Some(watcher) = live.shader_watcher.as_mut() else { return Ok(()) };
+        // Offset from the scene's poll, so the two never land on one frame.
+        if (self.report.frames + RELOAD_POLL_FRAMES / 2) % RELOAD_POLL_FRAMES != 0 {
+            return Ok(());
+        }
+        let Some(change) = watcher.poll() else { return Ok(()) };
+        let frame = self.report.frames;
+        match watcher.apply(change, &live.ctx, &self.opts.scene) {
+            ShaderReload::Rebuilt { objects, shaders } => {
+                swap_objects(live, objects)?;
+                eprintln!("shader reload at frame {frame}: {} recompiled, the scene's GPU objects rebuilt", shaders.join(", "));
+                self.report.shader_reloads += 1;
+                self.report.shader_error = None;
+            }
+            ShaderReload::Unused { shaders } => {
+                eprintln!("shader reload at frame {frame}: {} compiled; no pipeline of this run uses them", shaders.join(", "));
+                self.report.shader_error = None;
+            }
+            ShaderReload::Rejected { errors } => {
+                for e in &errors {
+                    eprintln!("shader reload failed at frame {frame}, keeping the last good pipelines: {e}");
+                }
+                self.report.shader_reload_errors += 1;
+                self.report.shader_error = errors.into_iter().next();
+            }
+        }
+        Ok(())
+    }
+
     /// Draws one frame; returns whether one was presented.
     fn draw(&mut self) -> Result<bool> {
         self.hot_reload()?;
+        self.shader_reload()?;
         let Some(live) = self.live.as_mut() else { return Ok(false) };
         if minimized(&live.window) {
             return Ok(false);
@@ -316,6 +362,9 @@ impl App {
         self.report.clock.tick(std::time::Instant::now());
         if self.report.frames.is_multiple_of(30) {
             self.report.title = self.report.clock.title(&self.opts.scene.name);
+            if let Some(e) = &self.report.shader_error {
+                self.report.title = format!("{} — shader error: {e}", self.report.title);
+            }
             live.window.set_title(&self.report.title);
         }
         if self.report.frames == 1 {
@@ -332,8 +381,8 @@ impl App {
     }
 
     fn finish_if_done(&mut self, el: &ActiveEventLoop) -> Result<()> {
-        let Some(n) = self.opts.frames else { return Ok(()) };
-        if self.report.frames < n {
+        let closed = self.live.as_ref().and_then(|l| l.stdin_closed.as_ref()).is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed));
+        if !closed && self.opts.frames.is_none_or(|n| self.report.frames < n) {
             return Ok(());
         }
         if let (Some(path), Some(live)) = (self.opts.screenshot.clone(), self.live.as_ref()) {
@@ -410,6 +459,30 @@ impl ApplicationHandler for App {
         el.set_control_flow(ControlFlow::Poll);
         l.window.request_redraw();
     }
+}
+
+/// Replaces the scene's GPU objects (a scene or shader reload) once the GPU is done with the
+/// old ones; the frame graph is rebuilt on the next frame.
+fn swap_objects(live: &mut Live, objects: SceneObjects) -> Result<()> {
+    live.ctx.wait_idle()?;
+    live.renderers.drain(..).for_each(|r| r.destroy(&live.ctx));
+    live.last_slot = None;
+    if let Some(old) = live.objects.replace(objects) {
+        old.destroy(&live.ctx);
+    }
+    live.stale = true;
+    Ok(())
+}
+
+/// A thread that drains stdin and raises the flag when it ends.
+fn watch_stdin() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let raised = flag.clone();
+    std::thread::spawn(move || {
+        let _ = std::io::copy(&mut std::io::stdin().lock(), &mut std::io::sink());
+        raised.store(true, std::sync::atomic::Ordering::Relaxed);
+    });
+    flag
 }
 
 /// Whether `window` shows nothing: zero-sized, or minimized where the platform says so.

@@ -84,14 +84,30 @@ impl SourceTree {
         self.files.iter().map(|(k, v)| (k.as_str(), v.as_str()))
     }
 
+    /// The text of one file, by its path relative to the root.
+    pub fn text(&self, rel: &str) -> Option<&str> {
+        self.files.get(rel).map(String::as_str)
+    }
+
+    /// How file names start in this tree's diagnostics (`glsl`, or a watched directory).
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
     fn display(&self, rel: &str) -> String {
         format!("{}/{}", self.prefix, rel)
     }
 
     fn resolve_include(&self, requested: &str, kind: shaderc::IncludeType, includer: &str) -> Option<String> {
         let includer_rel = includer.strip_prefix(&format!("{}/", self.prefix)).unwrap_or(includer);
+        self.resolve(requested, kind == shaderc::IncludeType::Relative, includer_rel)
+    }
+
+    /// The file an `#include` names: next to `includer_rel` first when `relative` (`"x"`), then
+    /// under `include/`.
+    pub(crate) fn resolve(&self, requested: &str, relative: bool, includer_rel: &str) -> Option<String> {
         let mut candidates = Vec::new();
-        if kind == shaderc::IncludeType::Relative {
+        if relative {
             if let Some((dir, _)) = includer_rel.rsplit_once('/') {
                 candidates.push(normalize(&format!("{dir}/{requested}")));
             } else {

@@ -12,7 +12,7 @@
 //! would get.
 use super::debug::ValidationCounters;
 use super::device::Context;
-use super::executables::PipelineReport;
+use super::executables::{Compiler, PipelineReport};
 use super::{instance, select};
 use crate::error::{vk_err, EngineError, Result};
 use ash::vk;
@@ -22,6 +22,12 @@ use std::sync::{Arc, Mutex};
 
 /// Where Debian's `mesa-vulkan-drivers` installs RADV's ICD manifest.
 pub const RADV_ICD: &str = "/usr/share/vulkan/icd.d/radeon_icd.x86_64.json";
+
+/// The RADV manifest to use: `WHITEOUT_RADV_ICD` when set (tests point it at a missing file),
+/// else [`RADV_ICD`].
+pub fn radv_icd() -> std::path::PathBuf {
+    std::env::var_os("WHITEOUT_RADV_ICD").map_or_else(|| RADV_ICD.into(), Into::into)
+}
 
 /// The families this Mesa (22.3) accepts in `RADV_FORCE_FAMILY`, by generation, lowercase
 /// (Mesa's `ac_get_family_name`, as `radv: Unknown family` checks them). `navi31` is not one
@@ -38,20 +44,6 @@ pub const KNOWN_FAMILIES: &[&str] = &[
     "gfx1101", "gfx1102", "gfx1103_r1", "gfx1103_r2",
 ];
 
-/// What a compile-only context collects: one report per pipeline it created.
-#[derive(Default)]
-pub(crate) struct Compiler {
-    pub family: String,
-    pub executables: Option<ash::khr::pipeline_executable_properties::Device>,
-    pub reports: Mutex<Vec<PipelineReport>>,
-    /// The defines of each run-time compile, by its words (`executables::words_key`).
-    pub permutations: Mutex<std::collections::HashMap<u64, Vec<String>>>,
-}
-
-/// Serialises changes to the Vulkan loader's environment: a compile-only context points the
-/// loader at RADV alone for the time it takes to create its instance and device, and another
-/// context created meanwhile (on another thread) would see that.
-pub(crate) static LOADER_ENV: Mutex<()> = Mutex::new(());
 
 /// The environment a compile-only instance is created under; restored when dropped.
 struct ForcedEnv {
@@ -59,11 +51,11 @@ struct ForcedEnv {
 }
 
 impl ForcedEnv {
-    fn set(family: &str) -> Self {
+    fn set(family: &str, icd: &std::path::Path) -> Self {
         let runtime = std::env::var_os("XDG_RUNTIME_DIR").unwrap_or_else(|| std::env::temp_dir().into_os_string());
         let vars: [(&'static str, std::ffi::OsString); 4] = [
-            ("VK_ICD_FILENAMES", RADV_ICD.into()),
-            ("VK_DRIVER_FILES", RADV_ICD.into()),
+            ("VK_ICD_FILENAMES", icd.into()),
+            ("VK_DRIVER_FILES", icd.into()),
             ("RADV_FORCE_FAMILY", family.into()),
             // RADV prints errors without one (radeon.md).
             ("XDG_RUNTIME_DIR", runtime),
@@ -96,29 +88,24 @@ pub fn check_family(family: &str) -> Result<String> {
     Err(EngineError::CompileOnly(format!("unknown AMD GPU family {family:?}; known families (Mesa 22.3's RADV): {}", KNOWN_FAMILIES.join(", "))))
 }
 
-/// Whether a physical device is RADV's compile-only one: no memory types (it cannot allocate)
-/// or Mesa's null-winsys name. `select::pick` never picks it for rendering.
-pub(crate) fn is_compile_only(instance: &ash::Instance, pd: vk::PhysicalDevice, name: &str) -> bool {
-    // SAFETY: `pd` came from this instance; a plain query.
-    let memory = unsafe { instance.get_physical_device_memory_properties(pd) };
-    memory.memory_type_count == 0 || name.starts_with("Null hardware")
-}
 
 impl Context {
     /// A context on RADV's compile-only device for `family` (one of [`KNOWN_FAMILIES`]).
     /// Errors: an unknown family, no RADV ICD, or a RADV that creates no device for it.
     pub fn compile_only(family: &str, validation: bool) -> Result<Self> {
         let family = check_family(family)?;
-        if !std::path::Path::new(RADV_ICD).is_file() {
+        let icd = radv_icd();
+        if !icd.is_file() {
             return Err(EngineError::CompileOnly(format!(
-                "no RADV Vulkan driver: {RADV_ICD} is missing (Mesa's Radeon driver compiles the shaders; install it: apt-get install mesa-vulkan-drivers)"
+                "no RADV Vulkan driver: {} is missing (Mesa's Radeon driver compiles the shaders; install it: apt-get install mesa-vulkan-drivers)",
+                icd.display()
             )));
         }
         let counters = Box::<ValidationCounters>::default();
-        let _lock = LOADER_ENV.lock().unwrap_or_else(|p| p.into_inner());
-        let env = ForcedEnv::set(&family);
+        let _lock = instance::LOADER_ENV.lock().unwrap_or_else(|p| p.into_inner());
+        let env = ForcedEnv::set(&family, &icd);
         let parts = instance::create(validation, &[], &counters)?;
-        let made = pick_null_radv(&parts.instance, &family).and_then(|sel| Ok((create_device(&parts.instance, &sel)?, sel)));
+        let made = pick_null_radv(&parts.instance, &family, &icd).and_then(|sel| Ok((create_device(&parts.instance, &sel)?, sel)));
         drop(env);
         let (device, sel) = match made {
             Ok(m) => m,
@@ -187,14 +174,14 @@ impl Context {
 
 /// RADV's null device for `family` among the instance's devices (it is the only RADV one when
 /// the loader sees RADV alone).
-fn pick_null_radv(instance: &ash::Instance, family: &str) -> Result<select::Selected> {
+fn pick_null_radv(instance: &ash::Instance, family: &str, icd: &std::path::Path) -> Result<select::Selected> {
     // SAFETY: plain enumeration on a live instance.
     let devices = unsafe { instance.enumerate_physical_devices() }.map_err(vk_err("vkEnumeratePhysicalDevices"))?;
     for pd in devices {
         // SAFETY: `pd` came from this instance.
         let props = unsafe { instance.get_physical_device_properties(pd) };
         let name = props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
-        if !name.contains("RADV") || !is_compile_only(instance, pd, &name) {
+        if !name.contains("RADV") || !select::is_compile_only(instance, pd, &name) {
             continue;
         }
         // SAFETY: as above.
@@ -205,7 +192,8 @@ fn pick_null_radv(instance: &ash::Instance, family: &str) -> Result<select::Sele
         return Ok(select::Selected { physical: pd, api, queue_family: queue_family as u32, name, properties: props });
     }
     Err(EngineError::CompileOnly(format!(
-        "RADV created no compile-only device for {family:?} (RADV_FORCE_FAMILY={family}, driver {RADV_ICD}): this Mesa may not know the family"
+        "RADV created no compile-only device for {family:?} (RADV_FORCE_FAMILY={family}, driver {}): this Mesa may not know the family",
+        icd.display()
     )))
 }
 

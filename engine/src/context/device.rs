@@ -1,7 +1,7 @@
 //! The device: instance, physical device, queue, allocator, command pool and validation
 //! counters, brought up and torn down in order.
 use super::debug::{ValidationCounters, ValidationCounts};
-use super::{instance, pipeline, select};
+use super::{instance, select};
 use crate::error::{vk_err, EngineError, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
@@ -49,10 +49,10 @@ pub struct Context {
     /// The null device's model (`None`: a real device, or RADV's compile-only one).
     pub(super) model: Option<super::null::DeviceModel>,
     /// RADV's compile-only device (`context::compile_only`): pipelines and their reports.
-    pub(super) compiler: Option<Box<super::compile_only::Compiler>>,
+    pub(super) compiler: Option<Box<super::executables::Compiler>>,
     pub(super) counters: Box<ValidationCounters>,
     pub(super) pool: vk::CommandPool,
-    pub(super) owned: Mutex<pipeline::Owned>,
+    pub(super) owned: Mutex<super::owned::Owned>,
     /// Shader sources that replace the embedded ones for run-time permutations (hot reload,
     /// tests of a broken tree); `None`: the sources embedded at build time.
     pub(super) shaders: Mutex<Option<whiteout_spirv::SourceTree>>,
@@ -97,7 +97,7 @@ impl Context {
     pub(crate) fn new_with_instance_extensions(desc: &ContextDesc, exts: &[*const c_char]) -> Result<Self> {
         let counters = Box::<ValidationCounters>::default();
         // Not while a compile-only context has the loader pointed at RADV alone.
-        let env = super::compile_only::LOADER_ENV.lock().unwrap_or_else(|p| p.into_inner());
+        let env = instance::LOADER_ENV.lock().unwrap_or_else(|p| p.into_inner());
         let parts = instance::create(desc.validation, exts, &counters)?;
         let sel = select::pick(&parts.instance, desc.device.as_deref())?;
         drop(env);

@@ -2,11 +2,11 @@
 //! per executable (one per stage, or merged stages), its statistics and its ISA. Only RADV's
 //! compile-only context asks (`compile_only`); every other context creates pipelines without
 //! the capture flags.
-use super::compile_only::Compiler;
 use super::device::Context;
 use crate::error::{vk_err, Result};
 use ash::vk;
 use std::collections::BTreeMap;
+use std::sync::Mutex;
 
 /// One pipeline as the compiler built it.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -94,6 +94,16 @@ pub fn spirv_source_file(words: &[u32]) -> Option<String> {
 /// A cheap fingerprint of SPIR-V words (FNV-1a), to find a run-time permutation's defines.
 pub(crate) fn words_key(words: &[u32]) -> u64 {
     words.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, w| (h ^ u64::from(*w)).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// What a compile-only context collects: one report per pipeline it created.
+#[derive(Default)]
+pub(crate) struct Compiler {
+    pub family: String,
+    pub executables: Option<ash::khr::pipeline_executable_properties::Device>,
+    pub reports: Mutex<Vec<PipelineReport>>,
+    /// The defines of each run-time compile, by its words (`executables::words_key`).
+    pub permutations: Mutex<std::collections::HashMap<u64, Vec<String>>>,
 }
 
 impl Compiler {

@@ -3,6 +3,12 @@ use super::debug::{messenger_info, ValidationCounters};
 use crate::error::{vk_err, EngineError, Result};
 use ash::vk;
 use std::ffi::{c_char, CStr};
+use std::sync::Mutex;
+
+/// Serialises changes to the Vulkan loader's environment: a compile-only context points the
+/// loader at RADV alone for the time it takes to create its instance and device, and another
+/// context created meanwhile (on another thread) would see that.
+pub(crate) static LOADER_ENV: Mutex<()> = Mutex::new(());
 
 pub(crate) const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 

@@ -2,6 +2,7 @@
 //! dynamic viewport/scissor, so passes need no descriptor pools. The context owns what it
 //! creates and destroys it when it is dropped.
 use super::device::Context;
+use super::owned::Owned;
 use crate::error::{vk_err, Result};
 use ash::vk;
 pub use rendergraph::executor::Pipeline;
@@ -38,6 +39,21 @@ pub struct GraphicsDesc<'a> {
     /// Depth bias: (constant factor, slope factor), for shadow maps.
     pub depth_bias: Option<(f32, f32)>,
     pub topology: vk::PrimitiveTopology,
+}
+
+/// src + dst·`dst_colour` on colour, the target's alpha kept: premultiplied "over"
+/// (`ONE_MINUS_SRC_ALPHA`, the particles) or a transmittance in the source's alpha
+/// (`SRC_ALPHA`, the height fog's dst·T + L).
+pub fn onto_blend(dst_colour: vk::BlendFactor) -> vk::PipelineColorBlendAttachmentState {
+    vk::PipelineColorBlendAttachmentState::default()
+        .blend_enable(true)
+        .src_color_blend_factor(vk::BlendFactor::ONE)
+        .dst_color_blend_factor(dst_colour)
+        .color_blend_op(vk::BlendOp::ADD)
+        .src_alpha_blend_factor(vk::BlendFactor::ZERO)
+        .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+        .alpha_blend_op(vk::BlendOp::ADD)
+        .color_write_mask(vk::ColorComponentFlags::RGBA)
 }
 
 /// Additive blending (ONE + ONE on colour and alpha) writing the channels in `mask`: the
@@ -77,38 +93,6 @@ impl<'a> GraphicsDesc<'a> {
             depth_bias: None,
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
         }
-    }
-}
-
-/// What the context created for techniques: destroyed with the context, or earlier through
-/// `release_pipeline` / `release_sampler` (a scene swapped out by hot reload).
-#[derive(Default)]
-pub(crate) struct Owned {
-    pub pipelines: Vec<vk::Pipeline>,
-    /// Each pipeline layout with the push-descriptor set layout made for it.
-    pub layouts: Vec<(vk::PipelineLayout, vk::DescriptorSetLayout)>,
-    pub samplers: Vec<vk::Sampler>,
-    /// The name of every pipeline asked for, in order, released or not (null device included).
-    pub created: Vec<String>,
-}
-
-impl Owned {
-    pub(crate) unsafe fn destroy(&mut self, device: &ash::Device) {
-        for p in self.pipelines.drain(..) {
-            device.destroy_pipeline(p, None);
-        }
-        for (l, set) in self.layouts.drain(..) {
-            device.destroy_pipeline_layout(l, None);
-            device.destroy_descriptor_set_layout(set, None);
-        }
-        for s in self.samplers.drain(..) {
-            device.destroy_sampler(s, None);
-        }
-    }
-
-    /// How many objects are held (for tests that check nothing accumulates).
-    pub(crate) fn len(&self) -> usize {
-        self.pipelines.len() + self.layouts.len() + self.samplers.len()
     }
 }
 
@@ -204,6 +188,8 @@ impl Context {
         if !self.makes_pipelines() {
             return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::COMPUTE });
         }
+        let reloaded = self.shader_words(words)?;
+        let words = &*reloaded;
         let layout = self.layout(name, slots, push_bytes, vk::ShaderStageFlags::COMPUTE)?;
         let module = self.module(words)?;
         let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(module).name(c"main");
@@ -224,6 +210,9 @@ impl Context {
         if !self.makes_pipelines() {
             return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::GRAPHICS });
         }
+        // Every stage's words first (hot reload may compile them), so a failure leaks no module.
+        let (vw, fw, gw) = (self.shader_words(d.vert)?, self.shader_words(d.frag)?, self.shader_words(d.geom)?);
+        let d = &GraphicsDesc { vert: &vw, frag: &fw, geom: &gw, ..d.clone() };
         let mut stages_all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         if !d.geom.is_empty() {
             stages_all |= vk::ShaderStageFlags::GEOMETRY;

@@ -52,7 +52,7 @@ pub(crate) fn pick(instance: &ash::Instance, wanted: Option<&str>) -> Result<Sel
         let props = unsafe { instance.get_physical_device_properties(pd) };
         let name = props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
         // RADV's compile-only device (RADV_FORCE_FAMILY) has no memory: never a renderer.
-        if super::compile_only::is_compile_only(instance, pd, &name) {
+        if is_compile_only(instance, pd, &name) {
             compile_only.push((index, name));
             continue;
         }
@@ -93,4 +93,12 @@ fn refuse_compile_only(wanted: &str, compile_only: &[(usize, String)]) -> Result
         ))),
         None => Ok(()),
     }
+}
+
+/// Whether a physical device is RADV's compile-only one: no memory types (it cannot allocate)
+/// or Mesa's null-winsys name. `pick` never picks it for rendering.
+pub(crate) fn is_compile_only(instance: &ash::Instance, pd: vk::PhysicalDevice, name: &str) -> bool {
+    // SAFETY: `pd` came from this instance; a plain query.
+    let memory = unsafe { instance.get_physical_device_memory_properties(pd) };
+    memory.memory_type_count == 0 || name.starts_with("Null hardware")
 }

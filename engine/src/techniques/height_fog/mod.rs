@@ -91,15 +91,7 @@ impl HeightFogPass {
             SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
         ];
         // dst·T + L_in: the shader's colour is L_in and its alpha T; the target's alpha stays.
-        let blend = vk::PipelineColorBlendAttachmentState::default()
-            .blend_enable(true)
-            .src_color_blend_factor(vk::BlendFactor::ONE)
-            .dst_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
-            .color_blend_op(vk::BlendOp::ADD)
-            .src_alpha_blend_factor(vk::BlendFactor::ZERO)
-            .dst_alpha_blend_factor(vk::BlendFactor::ONE)
-            .alpha_blend_op(vk::BlendOp::ADD)
-            .color_write_mask(vk::ColorComponentFlags::RGBA);
+        let blend = crate::context::onto_blend(vk::BlendFactor::SRC_ALPHA);
         let desc = GraphicsDesc {
             color_formats: &[hdr_format],
             slots: &slots,
