@@ -83,9 +83,7 @@ fn capture_cmd(a: CaptureArgs) -> Result<()> {
     let (name, mut scene) = load_scene(&a.common)?;
     whiteout_engine::window::apply_wrinkle_path(&mut scene, a.wrinkle_path.map(WrinklePathArg::engine))?;
     let views = parse_views(&a.views, a.overlay)?;
-    if a.out.exists() && !a.out.is_dir() {
-        bail!("{}: --out must be a directory", a.out.display());
-    }
+    out_dir_flag(&a.out, "--out")?;
     let ctx = context(&a.common)?;
     crate::test_hooks::leak_a_buffer_if_asked(&ctx)?;
     let req = CaptureRequest { name: name.clone(), scene, out_dir: a.out.clone(), frames: a.frames, width: a.width, height: a.height, fps: a.common.fps, time: a.time, shot: a.common.shot, renderdoc: a.renderdoc, views };
@@ -198,6 +196,16 @@ fn graph_cmd(a: GraphArgs) -> Result<()> {
         Some(path) => std::fs::write(&path, dot).with_context(|| format!("{}: cannot write DOT", path.display()))?,
         None if a.timeline.is_some() => {}
         None => print!("{dot}"),
+    }
+    Ok(())
+}
+
+/// Every output-directory flag behaves alike (`capture --out`, `tonemap --out-dir`, `bench
+/// --out`, `shaders --out`): a missing directory is created when the command writes, and a path
+/// that exists but is not a directory is refused before any work starts.
+pub fn out_dir_flag(dir: &Path, flag: &str) -> anyhow::Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        bail!("{}: {flag} must be a directory (it exists and is not one)", dir.display());
     }
     Ok(())
 }

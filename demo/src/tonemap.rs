@@ -48,9 +48,7 @@ fn jobs(a: &TonemapArgs) -> Result<Vec<(PathBuf, PathBuf)>> {
             vec![(a.input[0].clone(), out.clone())]
         }
         (None, Some(dir)) => {
-            if !dir.is_dir() {
-                bail!("{}: --out-dir must be an existing directory", dir.display());
-            }
+            crate::commands::out_dir_flag(dir, "--out-dir")?;
             let mut v: Vec<(PathBuf, PathBuf)> = Vec::new();
             for i in &a.input {
                 let stem = i.file_stem().ok_or_else(|| anyhow::anyhow!("{}: an input needs a file name", i.display()))?;
@@ -118,6 +116,8 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     let tone = Tonemap::with_layout(&ctx, layout, path, vec![s])?;
     let bar = crate::progress::bar(jobs.len(), "images");
     let mut written: Vec<(PathBuf, &Path, Option<String>)> = Vec::new();
+    // The --out-dir this run created, removed again (when empty) if the run fails.
+    let mut made_dir: Option<&Path> = None;
     let mut done = Ok(());
     for (input, output) in &jobs {
         let step = first.take().map_or_else(|| load(input), Ok).and_then(|img| {
@@ -130,6 +130,10 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
             // The JSON line does not read the pixels; it is printed once the PNG is in place.
             let line = a.json.then(|| json(&a, &layout, &s, &run, img.nonfinite, a.out_dir.is_some().then_some(input.as_path())));
             let partial = partial_name(output);
+            if let Some(dir) = a.out_dir.as_deref().filter(|d| !d.exists()) {
+                std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+                made_dir = Some(dir);
+            }
             written.push((partial.clone(), output.as_path(), line));
             write_png(&partial, &CapturedFrame { width: img.width, height: img.height, ldr: std::mem::take(&mut run.ldr), hdr: Vec::new() })?;
             bar.suspend(|| eprintln!("tone-mapped {} ({}x{}, {}) on {}", input.display(), img.width, img.height, a.operator, ctx.device_name));
@@ -153,6 +157,9 @@ pub fn tonemap_cmd(a: TonemapArgs) -> Result<()> {
     if all.is_err() {
         for (partial, _, _) in &written {
             let _ = std::fs::remove_file(partial);
+        }
+        if let Some(dir) = made_dir {
+            let _ = std::fs::remove_dir(dir);
         }
         return all;
     }

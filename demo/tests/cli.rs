@@ -680,6 +680,8 @@ fn tonemap_command_rejects_bad_input_with_one_line_and_writes_nothing() {
     std::fs::write(&not_exr, b"this is not an EXR").unwrap();
     let out = png.to_str().unwrap();
     let jpg = dir.join("out.jpg");
+    // A missing --out-dir is created only when a PNG is written (a failed run leaves none).
+    let fresh = dir.join("fresh");
     let cases: &[(&[&str], &str)] = &[
         (&["tonemap", "--input", "/nonexistent.exr", "--output", out], "nonexistent.exr"),
         (&["tonemap", "--input", not_exr.to_str().unwrap(), "--output", out], "not.exr"),
@@ -690,14 +692,15 @@ fn tonemap_command_rejects_bad_input_with_one_line_and_writes_nothing() {
         (&["tonemap", "--input", SUNRISE, SUNRISE, "--output", out], "--out-dir"),
         (&["tonemap", "--input", SUNRISE, "--output", out, "--out-dir", dir.to_str().unwrap()], "--out-dir"),
         (&["tonemap", "--input", SUNRISE, "/elsewhere/sunrise.exr", "--out-dir", dir.to_str().unwrap()], "would both be written"),
-        (&["tonemap", "--input", SUNRISE, "--out-dir", "/nonexistent-dir"], "nonexistent-dir"),
+        (&["tonemap", "--input", SUNRISE, "--out-dir", not_exr.to_str().unwrap()], "--out-dir must be a directory"),
+        (&["tonemap", "--input", "/nonexistent.exr", "--out-dir", fresh.to_str().unwrap()], "nonexistent.exr"),
         (&["tonemap", "--input", SUNRISE], "--output"),
     ];
     for (args, needle) in cases {
         let o = run(args);
         assert_clean_failure(&o, needle);
         assert_eq!(stderr(&o).trim().lines().count(), 1, "one line: {}", stderr(&o));
-        assert!(!png.exists() && !dir.join("out.png.partial").exists(), "{args:?} wrote output");
+        assert!(!png.exists() && !dir.join("out.png.partial").exists() && !fresh.exists(), "{args:?} wrote output");
     }
 }
 

@@ -117,6 +117,7 @@ fn selected(filter: Option<&str>) -> Result<Vec<Entry>> {
 
 pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     let groups = selected(a.filter.as_deref())?;
+    crate::commands::out_dir_flag(&a.out, "--out")?;
     let ctx = Context::new(&ContextDesc::from_env(a.device.clone()))?;
     if a.frame {
         let result = frame::frame_cmd(&ctx, &a.out, (a.width, a.height), a.runs);
