@@ -6,7 +6,7 @@
 mod isa;
 mod report;
 
-use anyhow::{bail, Context as _, Result};
+use anyhow::{Context as _, Result};
 use std::path::PathBuf;
 use whiteout_engine::context::{Context, PipelineReport};
 use whiteout_engine::renderer::SceneObjects;
@@ -64,9 +64,18 @@ pub struct Compiled {
 pub struct FamilyRun {
     pub family: String,
     pub device: String,
-    /// Per scene, in the order asked: the pipelines (ids) its set-up created, in order.
-    pub scenes: Vec<(String, Vec<String>)>,
+    /// Per scene, in the order asked: the pipelines its set-up created, in order.
+    pub scenes: Vec<SceneRun>,
     pub pipelines: Vec<Compiled>,
+}
+
+/// What one scene's set-up created: pipeline ids (unique in the family) and debug names,
+/// both in creation order.
+#[derive(Clone, Debug)]
+pub struct SceneRun {
+    pub scene: String,
+    pub ids: Vec<String>,
+    pub names: Vec<String>,
 }
 
 /// Whether a family is RDNA (GFX10 and later), where RADV counts occupancy in wave32 slots.
@@ -92,9 +101,7 @@ pub fn shaders_cmd(a: ShadersArgs) -> Result<()> {
     let names = if a.all { crate::commands::built_in() } else { a.scene.clone() };
     let scenes = names.iter().map(|n| crate::commands::scene_by_name(n)).collect::<Result<Vec<_>>>()?;
     if let Some(out) = &a.out {
-        if out.exists() && !out.is_dir() {
-            bail!("{}: --out must be a directory", out.display());
-        }
+        crate::commands::out_dir_flag(out, "--out")?;
     }
     let validation = std::env::var("WHITEOUT_VALIDATION").is_ok_and(|v| v == "1");
     let mut runs = Vec::new();
@@ -129,7 +136,11 @@ fn compile_family(family: &str, scenes: &[(String, whiteout_engine::scene::Scene
         raw.extend(reports.into_iter().map(|r| (name.clone(), r)));
     }
     let per_scene = dedupe(&family, raw, &mut run.pipelines);
-    run.scenes = scenes.iter().map(|(n, _)| (n.clone(), per_scene.iter().filter(|(s, _)| s == n).map(|(_, id)| id.clone()).collect())).collect();
+    for (n, _) in scenes {
+        let made: Vec<&(String, String, String)> = per_scene.iter().filter(|(s, _, _)| s == n).collect();
+        let (ids, names) = (made.iter().map(|m| m.1.clone()).collect(), made.iter().map(|m| m.2.clone()).collect());
+        run.scenes.push(SceneRun { scene: n.clone(), ids, names });
+    }
     crate::commands::finish_validated(ctx).with_context(|| format!("{family}: the compile-only device"))?;
     Ok(run)
 }
@@ -141,8 +152,9 @@ fn same(a: &PipelineReport, b: &PipelineReport) -> bool {
     a.name == b.name && shaders(a) == shaders(b) && isa(a) == isa(b)
 }
 
-/// Folds the scenes' reports into distinct pipelines; returns (scene, id) in creation order.
-fn dedupe(family: &str, raw: Vec<(String, PipelineReport)>, out: &mut Vec<Compiled>) -> Vec<(String, String)> {
+/// Folds the scenes' reports into distinct pipelines; returns (scene, id, name) in creation
+/// order.
+fn dedupe(family: &str, raw: Vec<(String, PipelineReport)>, out: &mut Vec<Compiled>) -> Vec<(String, String, String)> {
     let mut order = Vec::new();
     for (scene, r) in raw {
         let k = match out.iter().position(|c| same(&c.report, &r)) {
@@ -158,7 +170,7 @@ fn dedupe(family: &str, raw: Vec<(String, PipelineReport)>, out: &mut Vec<Compil
         order.push((scene, k));
     }
     assign_ids(out);
-    order.into_iter().map(|(s, k)| (s, out[k].id.clone())).collect()
+    order.into_iter().map(|(s, k)| (s, out[k].id.clone(), out[k].report.name.clone())).collect()
 }
 
 /// The debug name when it is compiled one way; with the defines (`forward.lit+SHADOW=1`), and

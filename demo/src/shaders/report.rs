@@ -150,8 +150,8 @@ pub fn markdown(runs: &[FamilyRun]) -> String {
         let _ = writeln!(md, "## {} ({})\n", run.family, run.device);
         pipeline_rows(run, &mut md);
         let _ = writeln!(md, "\nPipelines per scene:\n");
-        for (scene, ids) in &run.scenes {
-            let _ = writeln!(md, "- {scene} ({}): {}", ids.len(), ids.join(", "));
+        for s in &run.scenes {
+            let _ = writeln!(md, "- {} ({}): {}", s.scene, s.ids.len(), s.ids.join(", "));
         }
         let _ = writeln!(md);
     }
@@ -204,7 +204,7 @@ pub fn json(runs: &[FamilyRun]) -> Value {
                 "family": r.family,
                 "device": r.device,
                 "summary": summary_json(&summary(r)),
-                "scenes": r.scenes.iter().map(|(s, ids)| json!({"scene": s, "pipelines": ids})).collect::<Vec<_>>(),
+                "scenes": r.scenes.iter().map(|s| json!({"scene": s.scene, "pipelines": s.ids, "pipeline_names": s.names})).collect::<Vec<_>>(),
                 "pipelines": r.pipelines.iter().map(|c| pipeline_json(r, c)).collect::<Vec<_>>(),
             })
         })
