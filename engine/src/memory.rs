@@ -349,3 +349,33 @@ impl Ring {
         self.buffers.into_iter().for_each(|b| b.destroy(ctx));
     }
 }
+
+/// glibc's `struct mallinfo2` (glibc 2.33 and later), field for field.
+#[repr(C)]
+struct MallInfo2 {
+    arena: usize,
+    ordblks: usize,
+    smblks: usize,
+    hblks: usize,
+    hblkhd: usize,
+    usmblks: usize,
+    fsmblks: usize,
+    uordblks: usize,
+    fordblks: usize,
+    keepcost: usize,
+}
+
+extern "C" {
+    fn mallinfo2() -> MallInfo2;
+}
+
+/// Bytes the process's C heap has handed out and not taken back (`mallinfo2`: in-use heap
+/// blocks of every arena plus mmapped blocks). The driver's allocations (lavapipe's device
+/// memory among them), the layers' and Rust's all come from it; unlike the resident size it
+/// does not move when the allocator trims or keeps freed memory. The soak bounds its slope.
+pub fn host_heap_in_use_bytes() -> u64 {
+    // SAFETY: mallinfo2 takes no arguments and only reads the allocator's counters (under its
+    // own locks); the struct is returned by value in the layout declared above.
+    let info = unsafe { mallinfo2() };
+    (info.uordblks + info.hblkhd) as u64
+}

@@ -189,18 +189,19 @@ impl Pair {
 /// Runs the check (`runs` frames a work level; their medians are read).
 pub fn check(ctx: &Context, runs: u32) -> Result<TimestampCheck> {
     let probe = Probe::new(ctx)?;
-    let result = grow(ctx, &probe, Pair::Draw, runs).and_then(|d| Ok((d, grow(ctx, &probe, Pair::Dispatch, runs)?)));
+    let read = |pair: Pair| grow(pair.range(), &mut |work| probe.run(ctx, pair, work, runs));
+    let result = read(Pair::Draw).and_then(|d| Ok((d, read(Pair::Dispatch)?)));
     probe.destroy(ctx);
     let (draw, dispatch) = result?;
     Ok(TimestampCheck { device: ctx.device_name.clone(), draw, dispatch })
 }
 
-/// Grows `pair`'s work ×4 until its single pass reads [`MIN_MS`], a run's wall time reaches
-/// [`WALL_CAP_MS`] or the work its largest; the reading at that work.
-fn grow(ctx: &Context, probe: &Probe, pair: Pair, runs: u32) -> Result<PairReading> {
-    let (mut work, max) = pair.range();
+/// Grows the work ×4 from `range`'s first until its single pass reads [`MIN_MS`], a run's wall
+/// time reaches [`WALL_CAP_MS`] or the work its largest; the reading at that work. `read(work)`
+/// gives the two passes' median ms and the median wall ms.
+fn grow((mut work, max): (u64, u64), read: &mut dyn FnMut(u64) -> Result<([f64; 2], f64)>) -> Result<PairReading> {
     loop {
-        let ([once, twice], wall) = probe.run(ctx, pair, work, runs)?;
+        let ([once, twice], wall) = read(work)?;
         if once >= MIN_MS || wall >= WALL_CAP_MS || work >= max {
             return Ok(PairReading::new(work, once, twice));
         }
@@ -210,7 +211,44 @@ fn grow(ctx: &Context, probe: &Probe, pair: Pair, runs: u32) -> Result<PairReadi
 
 #[cfg(test)]
 mod tests {
-    use super::{PairReading, MIN_MS};
+    use super::{grow, PairReading, MIN_MS, WALL_CAP_MS};
+
+    /// Made-up devices, as `read(work)` sees them: the two passes' ms and the run's wall ms.
+    /// Where timestamps hold, each pass reads its work (`ms` a unit) plus a fixed cost.
+    fn honest(ms: f64, fixed: f64) -> impl FnMut(u64) -> crate::error::Result<([f64; 2], f64)> {
+        move |w| {
+            let (once, twice) = (fixed + ms * w as f64, fixed + 2.0 * ms * w as f64);
+            Ok(([once, twice], once + twice + 0.2))
+        }
+    }
+
+    #[test]
+    fn timestamps_that_measure_the_work_are_trusted() {
+        for (ms, fixed) in [(1e-3, 0.0), (0.02, 0.05), (2.0, 0.0)] {
+            let r = grow((16, 1 << 24), &mut honest(ms, fixed)).unwrap();
+            assert!(r.trusted && r.once_ms >= MIN_MS, "{ms} ms a unit: {r:?}");
+            // The first work (16 · 4^i) whose single pass reads MIN_MS.
+            assert!(r.work == 16 || fixed + ms * ((r.work / 4) as f64) < MIN_MS, "{r:?}");
+        }
+    }
+
+    #[test]
+    fn timestamps_that_do_not_measure_the_work_are_not_trusted() {
+        // llvmpipe's dispatches: ~0.05 ms whatever the work, while the wall grows with it.
+        let r = grow((16, 1 << 24), &mut |w| Ok(([0.05, 0.05], 1e-3 * w as f64))).unwrap();
+        assert!(!r.trusted && r.once_ms < MIN_MS, "{r:?}");
+        assert!(1e-3 * r.work as f64 >= WALL_CAP_MS && 1e-3 * ((r.work / 4) as f64) < WALL_CAP_MS, "stops at the wall cap: {r:?}");
+        // llvmpipe's draws: rasterized after the closing timestamp, so the double pass reads
+        // less than the single one (8.0 and 2.1 ms measured).
+        let r = grow((1, 1 << 20), &mut |w| Ok(([8.0, 2.1], 10.0 + w as f64))).unwrap();
+        assert!(!r.trusted && r.work == 1, "{r:?}");
+        // Reading a fixed cost only: twice ≈ once.
+        let r = grow((16, 1 << 24), &mut honest(0.0, 3.0)).unwrap();
+        assert!(!r.trusted, "{r:?}");
+        // A device with nothing to read at the largest work.
+        let r = grow((16, 256), &mut |_| Ok(([0.0, 0.0], 1.0))).unwrap();
+        assert!(!r.trusted && r.work == 256 && r.ratio == 0.0, "{r:?}");
+    }
 
     #[test]
     fn a_pair_is_trusted_only_when_the_single_pass_reads_enough_and_the_double_about_twice() {

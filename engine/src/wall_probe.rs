@@ -25,6 +25,21 @@ pub const WALL_CAP_MS: f64 = 2000.0;
 /// The most instances of the k graph.
 pub const MAX_INSTANCES: u32 = 1024;
 
+/// One graph's wall times (submit → fence) over its runs.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct Walls {
+    pub median_ms: f64,
+    /// The runs' range, max − min: how far one median could sit from another run's.
+    pub spread_ms: f64,
+}
+
+impl Walls {
+    pub fn of(samples: &[f64]) -> Self {
+        let (lo, hi) = samples.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        Walls { median_ms: median(samples), spread_ms: if samples.is_empty() { 0.0 } else { hi - lo } }
+    }
+}
+
 /// One family's reading.
 #[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
 pub struct InstanceWall {
@@ -35,14 +50,25 @@ pub struct InstanceWall {
     pub wall_2k_ms: f64,
     /// `(wall_2k − wall_k) / k`; 0 where the difference was not positive.
     pub per_instance_ms: f64,
+    /// The probe's stated scatter of `per_instance_ms`: the two graphs' run ranges added, over
+    /// k (each median lies within its runs' range, so their difference moves by at most that).
+    pub scatter_ms: f64,
     /// The difference reached [`MIN_DIFFERENCE_MS`].
     pub measured: bool,
 }
 
 impl InstanceWall {
-    fn new(instances: u32, wall_k_ms: f64, wall_2k_ms: f64) -> Self {
-        let diff = wall_2k_ms - wall_k_ms;
-        InstanceWall { instances, wall_k_ms, wall_2k_ms, per_instance_ms: (diff / instances as f64).max(0.0), measured: diff >= MIN_DIFFERENCE_MS }
+    pub fn new(instances: u32, k: Walls, two_k: Walls) -> Self {
+        let diff = two_k.median_ms - k.median_ms;
+        let n = instances as f64;
+        InstanceWall {
+            instances,
+            wall_k_ms: k.median_ms,
+            wall_2k_ms: two_k.median_ms,
+            per_instance_ms: (diff / n).max(0.0),
+            scatter_ms: (k.spread_ms + two_k.spread_ms) / n,
+            measured: diff >= MIN_DIFFERENCE_MS,
+        }
     }
 }
 
@@ -50,13 +76,26 @@ impl InstanceWall {
 /// imports.
 pub type Build<'a> = dyn Fn(u32) -> Result<(FrameGraph, Vec<(ResourceId, Bound)>)> + 'a;
 
+/// The walls of the graph with `n` instances, `runs` runs.
+fn walls(ctx: &Context, state: FrameState, runs: u32, build: &Build, n: u32) -> Result<Walls> {
+    let (g, binds) = build(n)?;
+    let r = crate::graph_run::run_graph(ctx, g, &binds, runs, &mut |_| Ok(state))?;
+    Ok(Walls::of(&r.execute_ms))
+}
+
 /// One instance's wall time (`runs` runs of each graph; their medians are read).
 pub fn per_instance(ctx: &Context, state: FrameState, runs: u32, build: &Build) -> Result<InstanceWall> {
-    let wall = |n: u32| -> Result<f64> {
-        let (g, binds) = build(n)?;
-        let r = crate::graph_run::run_graph(ctx, g, &binds, runs, &mut |_| Ok(state))?;
-        Ok(median(&r.execute_ms))
-    };
+    grow(&mut |n| walls(ctx, state, runs, build, n))
+}
+
+/// The reading at exactly k instances (the k and 2k graphs), whatever its difference.
+pub fn at(ctx: &Context, state: FrameState, runs: u32, build: &Build, k: u32) -> Result<InstanceWall> {
+    Ok(InstanceWall::new(k, walls(ctx, state, runs, build, k)?, walls(ctx, state, runs, build, 2 * k)?))
+}
+
+/// Doubles k from 1 until the difference is measured, the 2k graph's wall reaches
+/// [`WALL_CAP_MS`] or k reaches [`MAX_INSTANCES`]; `wall(n)` runs the graph of n instances.
+pub fn grow(wall: &mut dyn FnMut(u32) -> Result<Walls>) -> Result<InstanceWall> {
     let mut k = 1;
     loop {
         let reading = InstanceWall::new(k, wall(k)?, wall(2 * k)?);
@@ -107,15 +146,56 @@ pub fn copies(src: &Image, held: Access, dst: &Image, n: u32) -> (FrameGraph, Ve
 
 #[cfg(test)]
 mod tests {
-    use super::{InstanceWall, MIN_DIFFERENCE_MS};
+    use super::{grow, InstanceWall, Walls, MAX_INSTANCES, MIN_DIFFERENCE_MS, WALL_CAP_MS};
+
+    /// A made-up device: `fixed` ms a run plus `per` ms an instance, each run off by up to
+    /// ±`jitter` ms in a fixed pattern of four (so the medians of three runs differ from graph
+    /// to graph); three runs a graph.
+    fn device(fixed: f64, per: f64, jitter: f64) -> impl FnMut(u32) -> crate::error::Result<Walls> {
+        let mut run = 0u32;
+        move |n| {
+            let runs: Vec<f64> = (0..3)
+                .map(|_| {
+                    run += 1;
+                    fixed + per * n as f64 + jitter * [-1.0, 0.3, 1.0, -0.6][run as usize % 4]
+                })
+                .collect();
+            Ok(Walls::of(&runs))
+        }
+    }
 
     #[test]
-    fn an_instance_is_the_difference_over_k_and_is_measured_only_above_the_floor() {
-        let r = InstanceWall::new(4, 10.0, 10.0 + 2.0 * MIN_DIFFERENCE_MS);
-        assert!(r.measured && (r.per_instance_ms - MIN_DIFFERENCE_MS / 2.0).abs() < 1e-12, "{r:?}");
-        let small = InstanceWall::new(4, 10.0, 10.0 + 0.5 * MIN_DIFFERENCE_MS);
-        assert!(!small.measured, "{small:?}");
-        let negative = InstanceWall::new(2, 30.0, 25.0);
-        assert!(!negative.measured && negative.per_instance_ms == 0.0, "{negative:?}");
+    fn the_probe_finds_a_known_per_instance_time_within_its_stated_scatter() {
+        let mut off = 0.0f64;
+        for (fixed, per, jitter) in [(5.0, 0.3, 0.5), (40.0, 7.0, 2.0), (1.0, 0.1, 0.2)] {
+            let r = grow(&mut device(fixed, per, jitter)).unwrap();
+            assert!(r.measured, "{r:?}");
+            assert!((r.per_instance_ms - per).abs() <= r.scatter_ms, "per-instance {per} ms, read {r:?}");
+            off = off.max((r.per_instance_ms - per).abs());
+            assert!(r.scatter_ms <= 4.0 * jitter / r.instances as f64 + 1e-12, "{r:?}");
+            // The first k whose difference reaches the floor: k·per ≥ 50 ms, k/2·per below.
+            assert!(r.instances as f64 * per + 2.0 * jitter >= MIN_DIFFERENCE_MS && (r.instances as f64 / 2.0) * per - 2.0 * jitter < MIN_DIFFERENCE_MS, "{r:?}");
+        }
+        assert!(off > 0.0, "the jitter moved no reading: the scatter went untested");
+    }
+
+    #[test]
+    fn a_family_that_costs_nothing_is_never_measured() {
+        let r = grow(&mut device(5.0, 0.0, 0.5)).unwrap();
+        assert!(!r.measured && r.instances == MAX_INSTANCES && r.per_instance_ms <= r.scatter_ms, "{r:?}");
+        // A slow device stops at the wall cap, not at MAX_INSTANCES.
+        let slow = grow(&mut device(WALL_CAP_MS, 0.0001, 0.0)).unwrap();
+        assert!(!slow.measured && slow.wall_2k_ms >= WALL_CAP_MS && slow.instances == 1, "{slow:?}");
+    }
+
+    #[test]
+    fn a_negative_difference_reads_zero_and_unmeasured() {
+        let r = InstanceWall::new(2, Walls { median_ms: 30.0, spread_ms: 1.0 }, Walls { median_ms: 25.0, spread_ms: 1.0 });
+        assert!(!r.measured && r.per_instance_ms == 0.0 && r.scatter_ms == 1.0, "{r:?}");
+    }
+
+    #[test]
+    fn walls_are_the_median_and_the_range_of_the_runs() {
+        assert_eq!(Walls::of(&[3.0, 1.0, 2.5]), Walls { median_ms: 2.5, spread_ms: 2.0 });
     }
 }

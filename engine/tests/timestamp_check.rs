@@ -3,21 +3,24 @@
 //! validation.
 mod support;
 use whiteout_engine::context::{Context, ContextDesc};
-use whiteout_engine::timestamp_check::{check, MIN_MS, TRUSTED};
+use whiteout_engine::timestamp_check::check;
 
+/// On llvmpipe both pairs are known to fail, for reasons found outside this check (draws are
+/// binned and rasterized after their closing timestamp; dispatches read ~0.05 ms however long
+/// they run: `timestamp_check`'s notes): the check must say so. Its verdict on readings is
+/// tested on made-up devices both ways in `timestamp_check`'s unit tests.
 #[test]
-fn a_pass_doing_twice_the_work_reads_about_twice_where_timestamps_hold() {
+fn llvmpipe_timestamps_are_not_trusted_for_draws_or_dispatches() {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let c = check(&ctx, 3).unwrap();
     eprintln!("{c:?}");
     for (what, p) in [("draw", c.draw), ("dispatch", c.dispatch)] {
         assert!(p.once_ms.is_finite() && p.once_ms >= 0.0 && p.twice_ms.is_finite() && p.twice_ms >= 0.0, "{what}: {p:?}");
         assert!(p.work >= 1, "{what}: {p:?}");
-        assert_eq!(p.trusted, p.once_ms >= MIN_MS && TRUSTED.contains(&p.ratio), "{what}: the verdict must follow the readings: {p:?}");
     }
     if ctx.device_name.contains("llvmpipe") {
-        // llvmpipe rasterizes draws after their timestamps: the check must say so.
         assert!(!c.draw.trusted, "llvmpipe's draw timestamps do not measure draws, yet the check trusted them: {:?}", c.draw);
+        assert!(!c.dispatch.trusted, "llvmpipe's dispatch timestamps read ~0 however long the dispatch, yet the check trusted them: {:?}", c.dispatch);
     }
     support::finish_clean(ctx);
 }

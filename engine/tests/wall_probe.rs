@@ -1,6 +1,6 @@
 //! The wall probe (`wall_probe`): a pass's time from the wall clock, as the difference of a
 //! graph of k instances and one of 2k, over k. Under validation with synchronization
-//! validation.
+//! validation. No assertion here reads a time against a fixed figure.
 mod support;
 use ash::vk;
 use rendergraph::{Access, Stage};
@@ -10,7 +10,7 @@ use whiteout_engine::memory::{Buffer, Image};
 use whiteout_engine::techniques::prt::run::{stored_atlas, upload_atlas};
 use whiteout_engine::techniques::prt::sh_project::ShProject;
 use whiteout_engine::techniques::tonemap::run::upload_rgba;
-use whiteout_engine::wall_probe::{copies, import_input, keep, per_instance, MAX_INSTANCES, MIN_DIFFERENCE_MS};
+use whiteout_engine::wall_probe::{at, copies, import_input, keep, per_instance, MAX_INSTANCES};
 
 const HELD: Access = Access::SampledRead(Stage::Fragment);
 
@@ -21,20 +21,23 @@ fn image(ctx: &Context, w: u32, h: u32) -> (Image, Image) {
     (src, dst)
 }
 
-/// A family of copies is measured: its k and 2k graphs differ by at least the floor, and one
-/// instance is that difference over k. Speed itself is the bench's (`whiteout bench` notes the
-/// ratios); here the check is that the probe reads what the device spends per instance and
-/// not ~0, as llvmpipe's timestamps around transfers and dispatches do.
+/// A family of copies is read the same at k and at 2k instances: the two per-instance figures
+/// agree within the scatter the probe states for each (its runs' ranges), and a 16 MB copy
+/// costs something. What the probe itself decides from readings (the floor, the caps) is
+/// tested on made-up devices in `wall_probe`'s unit tests; speed is the bench's.
 #[test]
-fn a_copy_family_is_measured_from_the_difference_of_k_and_2k_instances() {
+fn a_copy_reads_the_same_per_instance_at_k_and_2k_within_the_stated_scatter() {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let state = FrameParams::default().into();
     let (src, dst) = image(&ctx, 1024, 1024);
-    let r = per_instance(&ctx, state, 3, &|n| Ok(copies(&src, HELD, &dst, n))).unwrap();
-    eprintln!("16 MB copies: {r:?}");
-    assert!(r.measured && r.wall_2k_ms - r.wall_k_ms >= MIN_DIFFERENCE_MS, "a 16 MB copy must be measurable within {MAX_INSTANCES} instances: {r:?}");
+    let build = |n| Ok(copies(&src, HELD, &dst, n));
+    let r = per_instance(&ctx, state, 3, &build).unwrap();
+    let twice = at(&ctx, state, 3, &build, 2 * r.instances).unwrap();
+    eprintln!("16 MB copies: {r:?}\n at 2k: {twice:?}");
     assert!(r.instances.is_power_of_two() && r.instances <= MAX_INSTANCES, "{r:?}");
-    assert!(r.per_instance_ms > 0.0 && (r.per_instance_ms * r.instances as f64 - (r.wall_2k_ms - r.wall_k_ms)).abs() < 1e-9, "{r:?}");
+    assert!(r.per_instance_ms > 0.0 && twice.per_instance_ms > 0.0, "a 16 MB copy read as free: {r:?} {twice:?}");
+    let apart = (r.per_instance_ms - twice.per_instance_ms).abs();
+    assert!(apart <= r.scatter_ms + twice.scatter_ms, "k and 2k read {apart:.4} ms apart a copy, beyond the stated scatter: {r:?} {twice:?}");
     src.destroy(&ctx);
     dst.destroy(&ctx);
     support::finish_clean(ctx);
