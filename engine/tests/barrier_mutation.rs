@@ -4,15 +4,32 @@
 //! the next). A barrier is caught only by a synchronization message (SYNC-HAZARD-*) that names
 //! the deleted barrier's resource by its debug name, or by a layout message that names the
 //! resource or one of the barrier's image layouts; any other message does not count. A barrier
-//! no message catches must be one the specification requires but validation does not track;
-//! those are kept with the reason, counted, and listed. Reports go to stderr and to
-//! target/barrier-mutation/<scene>.txt.
+//! no message catches must be one the specification requires but validation does not track,
+//! by one of the rules of `untracked_reason`; those are kept with the reason and counted.
+//!
+//! The rules are not trusted alone: each case's exempt barriers, as `pass | resource | reason`
+//! lines, must be exactly (as a multiset) those of its committed list,
+//! `engine/tests/data/barrier-exemptions/<case>.txt`, so a new barrier a rule happens to fit
+//! fails until it is listed, and a listed one no longer planned (or now caught) fails as
+//! stale. Only `ci/update-goldens.sh SCENE` (`WHITEOUT_UPDATE_GOLDENS=1`) writes the lists
+//! (`support/expected_list.rs`). Reports go to stderr and to
+//! `target/barrier-mutation/<case>.txt`.
+//!
+//! The cases: every built-in scene on the capture target without debug views (what CI
+//! captures), and a representative few of the other frames, each costing as much again as its
+//! scene: the window target for `smoke` and `whiteout` (see `cases!`), with a stand-in image as
+//! the swapchain image (`TargetObjects`); every debug view at once for `hair` and `particles`.
 mod support;
+#[path = "support/expected_list.rs"]
+mod expected_list;
+use rendergraph::executor::Executor;
 use rendergraph::{Access, Plan};
 use whiteout_engine::context::{Context, ContextDesc};
-use whiteout_engine::frame::{FrameParams, Target, LDR_BYTES};
-use whiteout_engine::memory::Buffer;
+use whiteout_engine::frame::{FrameParams, Outputs, Target, Views, LDR_BYTES};
+use whiteout_engine::frame_state::FrameState;
+use whiteout_engine::memory::{Buffer, Image};
 use whiteout_engine::renderer::{compile, SceneObjects};
+use whiteout_engine::scene::Scene;
 
 const W: u32 = 96;
 const H: u32 = 64;
@@ -37,6 +54,34 @@ fn batch_mut(plan: &mut Plan, at: Where) -> &mut rendergraph::BarrierBatch {
     }
 }
 
+fn batch(plan: &Plan, at: Where) -> &rendergraph::BarrierBatch {
+    match at {
+        Where::Pass(i) => &plan.passes[i].barriers,
+        Where::Final => &plan.final_barriers,
+    }
+}
+
+/// The pass a barrier is recorded before, as the exemption lists name it: `final` for the
+/// end-of-frame batch.
+fn pass_name(plan: &Plan, at: Where) -> &str {
+    match at {
+        Where::Pass(i) => &plan.passes[i].name,
+        Where::Final => "final",
+    }
+}
+
+/// The debug name of the resource a barrier is for (an aliasing memory barrier: the resource
+/// taking the memory over).
+fn resource_name(plan: &Plan, at: Where, kind: Kind) -> &str {
+    let b = batch(plan, at);
+    let id = match kind {
+        Kind::Image(k) => b.images[k].image,
+        Kind::Buffer(k) => b.buffers[k].buffer,
+        Kind::Memory(k) => b.memory[k].resource,
+    };
+    &plan.resources[id.0 as usize].name
+}
+
 fn all_barriers(plan: &Plan) -> Vec<(Where, Kind)> {
     let mut out = Vec::new();
     let batches = plan.passes.iter().enumerate().map(|(i, p)| (Where::Pass(i), &p.barriers)).chain([(Where::Final, &plan.final_barriers)]);
@@ -53,54 +98,64 @@ fn describe(plan: &Plan, at: Where, kind: Kind) -> String {
         Where::Pass(i) => format!("before {}", plan.passes[i].name),
         Where::Final => "end of frame".to_string(),
     };
-    let mut p = plan.clone();
-    let b = batch_mut(&mut p, at);
+    let b = batch(plan, at);
+    let name = resource_name(plan, at, kind);
     let what = match kind {
         Kind::Image(k) => {
             let x = &b.images[k];
-            format!("image {} {:?}->{:?} {:?}/{:?} -> {:?}/{:?}", plan.resources[x.image.0 as usize].name, x.old_layout, x.new_layout, x.src_stage, x.src_access, x.dst_stage, x.dst_access)
+            format!("image {name} {:?}->{:?} {:?}/{:?} -> {:?}/{:?}", x.old_layout, x.new_layout, x.src_stage, x.src_access, x.dst_stage, x.dst_access)
         }
         Kind::Buffer(k) => {
             let x = &b.buffers[k];
-            format!("buffer {} {:?}/{:?} -> {:?}/{:?}", plan.resources[x.buffer.0 as usize].name, x.src_stage, x.src_access, x.dst_stage, x.dst_access)
+            format!("buffer {name} {:?}/{:?} -> {:?}/{:?}", x.src_stage, x.src_access, x.dst_stage, x.dst_access)
         }
         Kind::Memory(k) => {
             let x = &b.memory[k];
-            format!("memory barrier (aliasing) for {} {:?}/{:?} -> {:?}/{:?}", plan.resources[x.resource.0 as usize].name, x.src_stage, x.src_access, x.dst_stage, x.dst_access)
+            format!("memory barrier (aliasing) for {name} {:?}/{:?} -> {:?}/{:?}", x.src_stage, x.src_access, x.dst_stage, x.dst_access)
         }
     };
     format!("{place}: {what}")
 }
 
+/// Why a deleted barrier the specification requires goes uncaught: a short label (the report's
+/// counts and the exemption lists use it) and the reason whole.
+#[derive(Debug, PartialEq)]
+struct Reason {
+    label: &'static str,
+    why: &'static str,
+}
+
 /// Why validation 1.3.239 cannot catch a deleted barrier that the specification requires.
-const HOST_READBACK: &str = "host visibility of a readback (HOST/HOST_READ): the spec requires it before the host reads, but sync validation does not track host accesses";
-const CROSS_FRAME: &str = "orders a persistent import (state a previous or next frame also reads or writes) against that other frame's use, another queue submission: sync validation 1.3.239 finds hazards within a submission only";
-const DYNAMIC_RENDERING: &str = "orders an access as a dynamic-rendering attachment (vkCmdBeginRendering's load, the draws' attachment writes, its store) with no layout change to check: synchronization validation 1.3.239 does not track dynamic-rendering attachments (Vulkan-ValidationLayers added that in PR #6860, late 2023), and core validation does not check an attachment's current layout against VkRenderingAttachmentInfo::imageLayout";
-const COVERED: &str = "a global memory barrier in the same batch (another buffer's first use in aliased memory) orders the same stages and makes the same writes available, but makes them visible only to its own destination accesses, not to this read: the spec still requires this barrier, and sync validation 1.3.239 accepts a read ordered that way";
-const SORT: &str = "orders particle_keys' writes of particle_order before the bitonic sort's dispatches: validation 1.3.239 reports no hazard on the sort shaders' storage-buffer accesses (deleting the sort's own barriers between its dispatches is not reported either; `particles::sort` checks those on the command list)";
+const HOST_READBACK: Reason = Reason { label: "host readback", why: "host visibility of a readback (HOST/HOST_READ): the spec requires it before the host reads, but sync validation does not track host accesses" };
+const CROSS_FRAME: Reason = Reason { label: "across frames", why: "orders a persistent import (state a previous or next frame also reads or writes) against that other frame's use, another queue submission: sync validation 1.3.239 finds hazards within a submission only" };
+const DYNAMIC_RENDERING: Reason = Reason { label: "dynamic-rendering attachment", why: "orders an access as a dynamic-rendering attachment (vkCmdBeginRendering's load, the draws' attachment writes, its store) with no layout change to check: synchronization validation 1.3.239 does not track dynamic-rendering attachments (Vulkan-ValidationLayers added that in PR #6860, late 2023), and core validation does not check an attachment's current layout against VkRenderingAttachmentInfo::imageLayout" };
+const COVERED: Reason = Reason { label: "covered by an aliasing barrier", why: "a global memory barrier in the same batch (another buffer's first use in aliased memory) orders the same stages and makes the same writes available, but makes them visible only to its own destination accesses, not to this read: the spec still requires this barrier, and sync validation 1.3.239 accepts a read ordered that way" };
+const SORT: Reason = Reason { label: "bitonic sort", why: "orders particle_keys' writes of particle_order before the bitonic sort's dispatches: validation 1.3.239 reports no hazard on the sort shaders' storage-buffer accesses (deleting the sort's own barriers between its dispatches is not reported either; `particles::sort` checks those on the command list)" };
+const OVERLAY: Reason = Reason { label: "overlay read-write", why: "orders tonemap's compute writes of display before the overlay's dispatch, which reads and writes it (imageLoad, then imageStore): validation 1.3.239 reports nothing when it is deleted, as with the bitonic sort, the other pass that reads and writes a storage resource after a compute pass wrote it (a transfer write before one, morph's cleared morph_visits, is caught); why the layer misses this class is not established" };
+const REASONS: [&Reason; 6] = [&HOST_READBACK, &CROSS_FRAME, &DYNAMIC_RENDERING, &COVERED, &SORT, &OVERLAY];
 
 /// Why a barrier that no message catches is still required, or None if it must be caught.
-fn untracked_reason(plan: &Plan, at: Where, kind: Kind) -> Option<&'static str> {
-    let b = match at {
-        Where::Pass(i) => &plan.passes[i].barriers,
-        Where::Final => &plan.final_barriers,
-    };
+/// Each rule is as narrow as what it names; the exemption lists (`exemption_list_path`) hold
+/// what the rules exempt, so a new barrier a rule fits fails until it is listed.
+fn untracked_reason(plan: &Plan, at: Where, kind: Kind) -> Option<&'static Reason> {
+    let b = batch(plan, at);
     let attachment = ash::vk::AccessFlags2::COLOR_ATTACHMENT_READ
         | ash::vk::AccessFlags2::COLOR_ATTACHMENT_WRITE
         | ash::vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
         | ash::vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE;
     match kind {
-        Kind::Buffer(k) if b.buffers[k].dst_access.contains(Access::HostRead.info().access) => Some(HOST_READBACK),
-        Kind::Buffer(k) if crosses_frames(plan, at, b.buffers[k].buffer) => Some(CROSS_FRAME),
-        Kind::Buffer(_) if matches!(at, Where::Pass(i) if plan.passes[i].name == "particles_sort") => Some(SORT),
-        Kind::Buffer(k) if covered_by_memory_barrier(b, &b.buffers[k]) => Some(COVERED),
+        Kind::Buffer(k) if b.buffers[k].dst_access.contains(Access::HostRead.info().access) => Some(&HOST_READBACK),
+        Kind::Buffer(k) if crosses_frames(plan, at, b.buffers[k].buffer) => Some(&CROSS_FRAME),
+        Kind::Buffer(_) if pass_name(plan, at) == "particles_sort" && resource_name(plan, at, kind) == "particle_order" => Some(&SORT),
+        Kind::Buffer(k) if covered_by_memory_barrier(b, &b.buffers[k]) => Some(&COVERED),
+        Kind::Image(_) if pass_name(plan, at) == "overlay" && resource_name(plan, at, kind) == "display" => Some(&OVERLAY),
         Kind::Image(k) => {
             let x = &b.images[k];
             let same_layout = x.old_layout == x.new_layout;
             let touches_attachment = (x.src_access | x.dst_access).intersects(attachment);
             let from_undefined_into_attachment = x.old_layout == ash::vk::ImageLayout::UNDEFINED && attachment_of(plan, at, x.image);
             let extends_an_attachment_write = same_layout && x.src_access.is_empty() && last_writer_drew_it(plan, at, x.image);
-            ((same_layout && touches_attachment) || from_undefined_into_attachment || extends_an_attachment_write).then_some(DYNAMIC_RENDERING)
+            ((same_layout && touches_attachment) || from_undefined_into_attachment || extends_an_attachment_write).then_some(&DYNAMIC_RENDERING)
         }
         _ => None,
     }
@@ -146,27 +201,128 @@ fn last_writer_drew_it(plan: &Plan, at: Where, image: rendergraph::ResourceId) -
     writer.is_some_and(|j| attachment_of(plan, Where::Pass(j), image))
 }
 
-/// Runs two frames of `scene` with `mutate` applied to the compiled plan, on a fresh context;
-/// returns the unmutated plan and every validation message, teardown's included.
-fn run(scene: &whiteout_engine::scene::Scene, mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
+/// Which frame of a scene is mutated: its target and its debug views.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Variant {
+    /// `Target::Capture`, no debug view (what `whiteout capture` renders by default).
+    Capture,
+    /// `Target::Window` without a screenshot, a stand-in image bound as the swapchain image.
+    Window,
+    /// `Target::Capture` with every debug view the scene's techniques offer on at once.
+    EveryView,
+}
+
+/// The format a window's swapchain most often has (`context::swapchain` prefers it).
+const SWAPCHAIN_FORMAT: ash::vk::Format = ash::vk::Format::B8G8R8A8_UNORM;
+
+impl Variant {
+    /// What its file names add to the scene's: `smoke`, `smoke.window`, `hair.views`.
+    fn suffix(self) -> &'static str {
+        match self {
+            Variant::Capture => "",
+            Variant::Window => ".window",
+            Variant::EveryView => ".views",
+        }
+    }
+
+    /// `smoke frame {describe}`.
+    fn describe(self) -> &'static str {
+        match self {
+            Variant::Capture => "on the capture target, no debug view",
+            Variant::Window => "on the window target (a stand-in swapchain image), no debug view",
+            Variant::EveryView => "on the capture target, every debug view the scene offers on",
+        }
+    }
+
+    fn target(self) -> Target {
+        match self {
+            Variant::Window => Target::Window { format: SWAPCHAIN_FORMAT, screenshot: false },
+            Variant::Capture | Variant::EveryView => Target::Capture,
+        }
+    }
+
+    fn views(self, objects: &SceneObjects) -> Views {
+        let mut views = Views::default();
+        if self == Variant::EveryView {
+            objects.views().iter().for_each(|v| views.set(v.name, true));
+        }
+        views
+    }
+}
+
+/// The host objects the target's imports are bound to: the capture's readbacks, or the
+/// window's swapchain image. That stand-in is an image of the swapchain's format and usage,
+/// named `swapchain` as the graph names it (so a message about it names it too), bound with
+/// no view as `window.rs` binds a swapchain image; it is never presented (see `present`).
+struct TargetObjects {
+    readbacks: Vec<Buffer>,
+    swapchain: Option<Image>,
+}
+
+impl TargetObjects {
+    fn bind(ctx: &Context, exec: &mut Executor<FrameState>, outputs: &Outputs, scene: &Scene) -> TargetObjects {
+        let (usage, loc) = (ash::vk::BufferUsageFlags::TRANSFER_DST, gpu_allocator::MemoryLocation::GpuToCpu);
+        let pixels = u64::from(W * H);
+        let hdr_bytes = pixels * whiteout_engine::color::bytes(scene.scene_colour);
+        let sh = outputs.sh_readback.map(|(id, size)| (id, "sh_readback", size));
+        let wanted = [outputs.ldr_readback.map(|id| (id, "ldr_readback", pixels * LDR_BYTES)), outputs.hdr_readback.map(|id| (id, "hdr_readback", hdr_bytes)), sh];
+        let mut readbacks = Vec::new();
+        for (id, name, size) in wanted.into_iter().flatten() {
+            let b = Buffer::new(ctx, name, size, usage, loc).unwrap();
+            exec.bind_buffer(id, b.buffer);
+            readbacks.push(b);
+        }
+        let swapchain = outputs.swapchain.map(|id| {
+            let usage = ash::vk::ImageUsageFlags::TRANSFER_DST | ash::vk::ImageUsageFlags::COLOR_ATTACHMENT;
+            let image = Image::new(ctx, "swapchain", &rendergraph::ImageDesc::new_2d(SWAPCHAIN_FORMAT, W, H), usage).unwrap();
+            exec.bind_image(id, image.image, ash::vk::ImageView::null());
+            image
+        });
+        TargetObjects { readbacks, swapchain }
+    }
+
+    /// Stands in for vkQueuePresentKHR's check that the swapchain image is in
+    /// PRESENT_SRC_KHR (VUID-VkPresentInfoKHR-pImageIndices-01430), which a stand-in never
+    /// presented does not get: after the frame, a barrier on it from PRESENT_SRC_KHR to
+    /// PRESENT_SRC_KHR (no layout change, no stage, no access: it orders nothing), whose
+    /// `oldLayout` validation checks against the layout the frame left it in
+    /// (VUID-VkImageMemoryBarrier2-oldLayout-01197).
+    fn present(&self, ctx: &Context, cmd: ash::vk::CommandBuffer) {
+        let Some(image) = &self.swapchain else { return };
+        let range = ash::vk::ImageSubresourceRange { aspect_mask: ash::vk::ImageAspectFlags::COLOR, base_mip_level: 0, level_count: 1, base_array_layer: 0, layer_count: 1 };
+        let barrier = [ash::vk::ImageMemoryBarrier2::default()
+            .old_layout(ash::vk::ImageLayout::PRESENT_SRC_KHR)
+            .new_layout(ash::vk::ImageLayout::PRESENT_SRC_KHR)
+            .src_queue_family_index(ash::vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(ash::vk::QUEUE_FAMILY_IGNORED)
+            .image(image.image)
+            .subresource_range(range)];
+        // SAFETY: `cmd` is recording (between begin_frame and submit_frame) and the image lives
+        // until `destroy`, after the frame's fence.
+        unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &ash::vk::DependencyInfo::default().image_memory_barriers(&barrier)) };
+    }
+
+    fn destroy(self, ctx: &Context) {
+        self.readbacks.into_iter().for_each(|b| b.destroy(ctx));
+        if let Some(i) = self.swapchain {
+            i.destroy(ctx);
+        }
+    }
+}
+
+/// Runs two frames of `scene`'s `variant` with `mutate` applied to the compiled plan, on a
+/// fresh context; returns the unmutated plan and every validation message, teardown's included.
+fn run(scene: &Scene, variant: Variant, mutate: impl FnOnce(&mut Plan)) -> (Plan, Vec<String>) {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let mut objects = SceneObjects::new(&ctx, scene).unwrap();
-    let (mut graph, outputs) = objects.build(Target::Capture, Default::default(), W, H);
+    let (mut graph, outputs) = objects.build(variant.target(), variant.views(&objects), W, H);
     let mut plan = compile(&ctx, &graph).unwrap();
     let original = plan.clone();
     mutate(&mut plan);
     let gpu = ctx.gpu();
-    let mut exec = rendergraph::executor::Executor::new(&gpu, &mut ctx.allocator(), &mut graph, plan).unwrap();
-    let (usage, loc) = (ash::vk::BufferUsageFlags::TRANSFER_DST, gpu_allocator::MemoryLocation::GpuToCpu);
-    let ldr = Buffer::new(&ctx, "ldr_readback", (W * H) as u64 * LDR_BYTES, usage, loc).unwrap();
-    let hdr = Buffer::new(&ctx, "hdr_readback", (W * H) as u64 * whiteout_engine::color::bytes(scene.scene_colour), usage, loc).unwrap();
-    let sh = outputs.sh_readback.map(|(_, size)| Buffer::new(&ctx, "sh_readback", size, usage, loc).unwrap());
+    let mut exec = Executor::new(&gpu, &mut ctx.allocator(), &mut graph, plan).unwrap();
     objects.bind_static(&mut exec, &outputs);
-    exec.bind_buffer(outputs.ldr_readback.unwrap(), ldr.buffer);
-    exec.bind_buffer(outputs.hdr_readback.unwrap(), hdr.buffer);
-    if let (Some((id, _)), Some(b)) = (outputs.sh_readback, &sh) {
-        exec.bind_buffer(id, b.buffer);
-    }
+    let targets = TargetObjects::bind(&ctx, &mut exec, &outputs, scene);
     let slot = ctx.frame_slot("mutation").unwrap();
     let mut prev: Option<FrameParams> = None;
     for k in 0..2 {
@@ -175,16 +331,13 @@ fn run(scene: &whiteout_engine::scene::Scene, mutate: impl FnOnce(&mut Plan)) ->
         prev = Some(params);
         let state = objects.prepare_frame(&params).unwrap();
         exec.record(&gpu, slot.cmd, &state).unwrap();
+        targets.present(&ctx, slot.cmd);
         ctx.submit_frame(&slot, None, None).unwrap();
         ctx.wait_frame(&slot).unwrap();
     }
     ctx.destroy_frame_slot(slot);
     exec.destroy(&gpu, &mut ctx.allocator());
-    ldr.destroy(&ctx);
-    hdr.destroy(&ctx);
-    if let Some(b) = sh {
-        b.destroy(&ctx);
-    }
+    targets.destroy(&ctx);
     objects.destroy(&ctx);
     (original, ctx.finish().messages)
 }
@@ -201,19 +354,14 @@ struct Named<'a> {
 }
 
 fn named<'a>(plan: &'a Plan, at: Where, kind: Kind) -> Named<'a> {
-    let b = match at {
-        Where::Pass(i) => &plan.passes[i].barriers,
-        Where::Final => &plan.final_barriers,
-    };
-    match kind {
+    let layouts = match kind {
         Kind::Image(k) => {
-            let x = &b.images[k];
-            let layouts = [x.old_layout, x.new_layout].iter().map(|l| layout_name(*l)).collect();
-            Named { resource: &plan.resources[x.image.0 as usize].name, layouts }
+            let x = &batch(plan, at).images[k];
+            [x.old_layout, x.new_layout].iter().map(|l| layout_name(*l)).collect()
         }
-        Kind::Buffer(k) => Named { resource: &plan.resources[b.buffers[k].buffer.0 as usize].name, layouts: Vec::new() },
-        Kind::Memory(k) => Named { resource: &plan.resources[b.memory[k].resource.0 as usize].name, layouts: Vec::new() },
-    }
+        Kind::Buffer(_) | Kind::Memory(_) => Vec::new(),
+    };
+    Named { resource: resource_name(plan, at, kind), layouts }
 }
 
 /// `VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL` for COLOR_ATTACHMENT_OPTIMAL, as the layer
@@ -232,26 +380,83 @@ fn catches(m: &str, t: &Named) -> bool {
     (sync && names_resource) || (layout && (names_resource || t.layouts.iter().any(|l| m.contains(l.as_str()))))
 }
 
-/// The mutation report of one scene.
+/// One mutated frame: a built-in scene and its variant.
+#[derive(Clone, Copy, Debug)]
+struct Case {
+    scene: &'static str,
+    variant: Variant,
+}
+
+impl Case {
+    /// `smoke`, `smoke.window`: its report's and its exemption list's file name, less `.txt`.
+    fn name(self) -> String {
+        format!("{}{}", self.scene, self.variant.suffix())
+    }
+
+    /// Its committed exemption list.
+    fn exemption_list_path(self) -> std::path::PathBuf {
+        exemption_dir().join(format!("{}.txt", self.name()))
+    }
+}
+
+fn exemption_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/barrier-exemptions")
+}
+
+/// The mutation report of one case.
 #[derive(Default)]
 struct Report {
     text: String,
     barriers: usize,
     caught: usize,
-    exempt: Vec<&'static str>,
+    /// Each exempt barrier as its exemption list lists it: `pass | resource | reason`.
+    exempt: Vec<String>,
+    reasons: Vec<&'static Reason>,
     missed: Vec<String>,
 }
 
-fn mutate_every_barrier(name: &str) -> Report {
+impl Report {
+    /// Files one deletion's outcome: caught by `m`, kept with `why`, or missed.
+    fn add(&mut self, plan: &Plan, (at, kind): (Where, Kind), messages: &[String]) {
+        let what = describe(plan, at, kind);
+        let t = named(plan, at, kind);
+        match (messages.iter().find(|m| catches(m, &t)), untracked_reason(plan, at, kind)) {
+            (Some(m), _) => {
+                self.caught += 1;
+                self.text += &format!("caught  {what}\n        by {}\n", message_id(m));
+            }
+            (None, Some(why)) => {
+                self.text += &format!("kept    {what}\n        uncaught ({}): {}\n", why.label, why.why);
+                self.exempt.push(format!("{} | {} | {}", pass_name(plan, at), resource_name(plan, at, kind), why.label));
+                self.reasons.push(why);
+            }
+            (None, None) => {
+                // MUTATION_VERBOSE=1 writes the messages whole.
+                let others: Vec<String> = messages.iter().map(|m| if std::env::var_os("MUTATION_VERBOSE").is_some() { m.clone() } else { message_id(m) }).collect();
+                self.text += &format!("MISSED  {what}\n        messages that do not name it: {others:?}\n");
+                self.missed.push(what);
+            }
+        }
+    }
+
+    fn totals(&mut self) {
+        self.text += &format!("{} barriers: {} caught, {} exempt, {} missed\n", self.barriers, self.caught, self.exempt.len(), self.missed.len());
+        for why in REASONS {
+            self.text += &format!("  exempt, {}: {}\n", why.label, self.reasons.iter().filter(|r| **r == why).count());
+        }
+    }
+}
+
+fn mutate_every_barrier(case: Case) -> Report {
     let (dir, _) = support::built_in_scenes();
-    let scene = whiteout_engine::scene::Scene::load(&dir.join(format!("{name}.toml"))).unwrap();
-    let (plan, clean) = run(&scene, |_| {});
-    assert!(clean.is_empty(), "{name}: the unmutated frame must be clean: {clean:#?}");
+    let scene = Scene::load(&dir.join(format!("{}.toml", case.scene))).unwrap();
+    let (plan, clean) = run(&scene, case.variant, |_| {});
+    assert!(clean.is_empty(), "{}: the unmutated frame must be clean: {clean:#?}", case.name());
     let barriers = all_barriers(&plan);
     let mut r = Report { barriers: barriers.len(), ..Default::default() };
-    r.text = format!("barrier mutation report ({name} frame, {W}x{H}, 2 frames per mutation)\n");
+    r.text = format!("barrier mutation report ({} frame {}, {W}x{H}, 2 frames per mutation)\n", case.scene, case.variant.describe());
     for &(at, kind) in &barriers {
-        let (_, messages) = run(&scene, |p| {
+        let (_, messages) = run(&scene, case.variant, |p| {
             let b = batch_mut(p, at);
             match kind {
                 Kind::Image(k) => drop(b.images.remove(k)),
@@ -259,48 +464,47 @@ fn mutate_every_barrier(name: &str) -> Report {
                 Kind::Memory(k) => drop(b.memory.remove(k)),
             }
         });
-        let what = describe(&plan, at, kind);
-        let t = named(&plan, at, kind);
-        match (messages.iter().find(|m| catches(m, &t)), untracked_reason(&plan, at, kind)) {
-            (Some(m), _) => {
-                r.caught += 1;
-                r.text += &format!("caught  {what}\n        by {}\n", message_id(m));
-            }
-            (None, Some(why)) => {
-                r.text += &format!("kept    {what}\n        uncaught: {why}\n");
-                r.exempt.push(why);
-            }
-            (None, None) => {
-                // MUTATION_VERBOSE=1 writes the messages whole.
-                let others: Vec<String> = messages.iter().map(|m| if std::env::var_os("MUTATION_VERBOSE").is_some() { m.clone() } else { message_id(m) }).collect();
-                r.text += &format!("MISSED  {what}\n        messages that do not name it: {others:?}\n");
-                r.missed.push(what);
-            }
-        }
+        r.add(&plan, (at, kind), &messages);
     }
-    r.text += &format!("{} barriers: {} caught, {} exempt, {} missed\n", r.barriers, r.caught, r.exempt.len(), r.missed.len());
-    for (why, label) in [(HOST_READBACK, "host readback"), (CROSS_FRAME, "across frames"), (DYNAMIC_RENDERING, "dynamic-rendering attachment"), (COVERED, "covered by an aliasing barrier"), (SORT, "bitonic sort")] {
-        r.text += &format!("  exempt, {label}: {}\n", r.exempt.iter().filter(|w| **w == why).count());
-    }
+    r.totals();
     r
 }
 
-fn check_scene(name: &str) {
-    let r = mutate_every_barrier(name);
-    eprintln!("{}", r.text);
-    let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../target/barrier-mutation/{name}.txt"));
-    let _ = std::fs::create_dir_all(out.parent().unwrap());
-    let _ = std::fs::write(&out, &r.text);
-    assert!(r.barriers >= 5, "{name}: the frame plans only {} barriers", r.barriers);
-    assert!(r.missed.is_empty(), "{name}: barriers nobody catches (redundant, or a missing reason): {:#?}\n{}", r.missed, r.text);
+/// The header of a case's exemption list.
+fn exemption_header(case: Case) -> String {
+    format!(
+        "{} frame {}:\n\
+         the barriers no validation message catches when deleted, each kept for a reason\n\
+         (engine/tests/barrier_mutation.rs gives each reason whole). One per line, sorted:\n\
+         pass | resource | reason (pass `final`: the end-of-frame batch). The test fails on an\n\
+         exempt barrier this list lacks and on a line it does not produce.\n\
+         Written only by ci/update-goldens.sh {} (WHITEOUT_UPDATE_GOLDENS=1); say why in the commit.",
+        case.scene,
+        case.variant.describe(),
+        case.scene
+    )
 }
 
-macro_rules! scene_tests {
-    ($($test:ident => $scene:literal),* $(,)?) => {
+fn check_case(case: Case) {
+    let r = mutate_every_barrier(case);
+    eprintln!("{}", r.text);
+    let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../target/barrier-mutation/{}.txt", case.name()));
+    let _ = std::fs::create_dir_all(out.parent().unwrap());
+    let _ = std::fs::write(&out, &r.text);
+    let name = case.name();
+    assert!(r.barriers >= 5, "{name}: the frame plans only {} barriers", r.barriers);
+    assert!(r.missed.is_empty(), "{name}: barriers nobody catches (redundant, or a missing reason): {:#?}\n{}", r.missed, r.text);
+    if let Err(e) = expected_list::check(&case.exemption_list_path(), case.scene, &exemption_header(case), &r.exempt) {
+        panic!("{name}: the exempt barriers are not the listed ones: {e}");
+    }
+}
+
+macro_rules! cases {
+    ($($test:ident => $scene:literal $variant:ident),* $(,)?) => {
         $(
             #[test]
             fn $test() {
-                check_scene($scene);
+                check_case(Case { scene: $scene, variant: Variant::$variant });
             }
         )*
 
@@ -308,27 +512,48 @@ macro_rules! scene_tests {
         #[test]
         fn every_built_in_scene_is_mutated() {
             let (_, names) = support::built_in_scenes();
-            let tested = [$($scene),*];
+            let tested = [$(($scene, Variant::$variant)),*];
             for n in &names {
-                assert!(tested.contains(&n.as_str()), "no barrier mutation test for scene {n}");
+                assert!(tested.contains(&(n.as_str(), Variant::Capture)), "no barrier mutation test for scene {n}");
+            }
+        }
+
+        /// Every exemption list belongs to a case above (a case's list that is gone fails
+        /// its case).
+        #[test]
+        fn every_exemption_list_is_a_case() {
+            let cases: Vec<String> = [$(Case { scene: $scene, variant: Variant::$variant }),*].iter().map(|c| format!("{}.txt", c.name())).collect();
+            for e in std::fs::read_dir(exemption_dir()).unwrap() {
+                let file = e.unwrap().file_name().to_string_lossy().into_owned();
+                assert!(cases.contains(&file), "{} is no case's exemption list", exemption_dir().join(file).display());
             }
         }
     };
 }
 
-scene_tests! {
-    smoke_barriers_are_each_caught_when_deleted => "smoke",
-    face_barriers_are_each_caught_when_deleted => "face",
-    cloth_barriers_are_each_caught_when_deleted => "cloth",
-    materials_barriers_are_each_caught_when_deleted => "materials",
-    ice_barriers_are_each_caught_when_deleted => "ice",
-    lighting_barriers_are_each_caught_when_deleted => "lighting",
-    lightmap_barriers_are_each_caught_when_deleted => "lightmap",
-    tonemap_barriers_are_each_caught_when_deleted => "tonemap",
-    terrain_barriers_are_each_caught_when_deleted => "terrain",
-    height_fog_barriers_are_each_caught_when_deleted => "height_fog",
-    prt_barriers_are_each_caught_when_deleted => "prt",
-    particles_barriers_are_each_caught_when_deleted => "particles",
-    hair_barriers_are_each_caught_when_deleted => "hair",
-    whiteout_barriers_are_each_caught_when_deleted => "whiteout",
+// The window target for `smoke` (its graph without readbacks: the present blit and the
+// swapchain's final transition) and `whiteout` (the most passes, where a different end of
+// frame moves the most lifetimes and aliasing); every debug view for `hair` and `particles`,
+// the two scenes that offer all three (overlay, shadow_frustum, hair-shadow) and each a
+// different user of hair-shadow. `whiteout` offers all three too but is the slowest scene
+// to mutate, and its window case already doubles it.
+cases! {
+    smoke_barriers_are_each_caught_when_deleted => "smoke" Capture,
+    face_barriers_are_each_caught_when_deleted => "face" Capture,
+    cloth_barriers_are_each_caught_when_deleted => "cloth" Capture,
+    materials_barriers_are_each_caught_when_deleted => "materials" Capture,
+    ice_barriers_are_each_caught_when_deleted => "ice" Capture,
+    lighting_barriers_are_each_caught_when_deleted => "lighting" Capture,
+    lightmap_barriers_are_each_caught_when_deleted => "lightmap" Capture,
+    tonemap_barriers_are_each_caught_when_deleted => "tonemap" Capture,
+    terrain_barriers_are_each_caught_when_deleted => "terrain" Capture,
+    height_fog_barriers_are_each_caught_when_deleted => "height_fog" Capture,
+    prt_barriers_are_each_caught_when_deleted => "prt" Capture,
+    particles_barriers_are_each_caught_when_deleted => "particles" Capture,
+    hair_barriers_are_each_caught_when_deleted => "hair" Capture,
+    whiteout_barriers_are_each_caught_when_deleted => "whiteout" Capture,
+    smoke_barriers_are_each_caught_when_deleted_on_the_window_target => "smoke" Window,
+    whiteout_barriers_are_each_caught_when_deleted_on_the_window_target => "whiteout" Window,
+    hair_barriers_are_each_caught_when_deleted_with_every_view => "hair" EveryView,
+    particles_barriers_are_each_caught_when_deleted_with_every_view => "particles" EveryView,
 }
