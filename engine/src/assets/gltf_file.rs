@@ -229,32 +229,50 @@ fn parse_json(path: &Path, json: &[u8], is_glb: bool) -> Result<gltf::Document, 
 /// Checks that `gltf`'s own validation and accessors assume rather than check: its POSITION
 /// hook indexes `accessors` directly, animation channels' targets are not validated at all, and
 /// an image's `bufferView` without `mimeType` is unwrapped. Each would panic on a broken file.
+/// Also refuses points and lines primitives here, so that a scene's pre-check reports them.
 /// Also drops attributes with application-specific names (`_FOO`), which the spec allows but
 /// the crate (without its `extras` feature) reports as invalid.
 fn precheck(path: &Path, root: &mut gltf::json::Root) -> Result<(), AssetError> {
+    precheck_meshes(path, root)?;
+    precheck_animations(path, root)?;
+    precheck_images(path, root)
+}
+
+/// `what` refers to `kind` `i`: an error unless the file has more than `i` of them.
+fn in_range(path: &Path, what: String, i: usize, n: usize, kind: &str) -> Result<(), AssetError> {
+    if i >= n {
+        return Err(AssetError::new(
+            path,
+            ErrorKind::Invalid,
+            format!("{what} refers to {kind} {i}, but the file has {n} (index out of range)"),
+        ));
+    }
+    Ok(())
+}
+
+fn precheck_meshes(path: &Path, root: &mut gltf::json::Root) -> Result<(), AssetError> {
     use gltf::json::validation::Checked;
-    let invalid = |m: String| AssetError::new(path, ErrorKind::Invalid, m);
     let accessors = root.accessors.len();
     let materials = root.materials.len();
-    let check = |what: String, i: usize, n: usize, kind: &str| -> Result<(), AssetError> {
-        if i >= n {
-            return Err(invalid(format!(
-                "{what} refers to {kind} {i}, but the file has {n} (index out of range)"
-            )));
-        }
-        Ok(())
-    };
+    let check = |what: String, i: usize, n: usize, kind: &str| in_range(path, what, i, n, kind);
     for (m, mesh) in root.meshes.iter_mut().enumerate() {
         for (p, prim) in mesh.primitives.iter_mut().enumerate() {
             let at = format!("mesh {m} primitive {p}");
+            if let Checked::Valid(mode) = prim.mode {
+                if let Some(msg) = super::gltf_mesh::unsupported_mode(m, mesh.name.as_deref(), p, mode) {
+                    return Err(AssetError::new(path, ErrorKind::Unsupported, msg));
+                }
+            }
             prim.attributes.remove(&Checked::Invalid);
             if !prim
                 .attributes
                 .contains_key(&Checked::Valid(gltf::json::mesh::Semantic::Positions))
             {
-                return Err(invalid(format!(
-                    "{at}: POSITION attribute missing (every primitive needs one)"
-                )));
+                return Err(AssetError::new(
+                    path,
+                    ErrorKind::Invalid,
+                    format!("{at}: POSITION attribute missing (every primitive needs one)"),
+                ));
             }
             for (sem, acc) in &prim.attributes {
                 let name = match sem {
@@ -276,40 +294,36 @@ fn precheck(path: &Path, root: &mut gltf::json::Root) -> Result<(), AssetError> 
                     ("TANGENT", &target.tangents),
                 ] {
                     if let Some(acc) = acc {
-                        check(
-                            format!("{at}: morph target {t} {name}"),
-                            acc.value(),
-                            accessors,
-                            "accessor",
-                        )?;
+                        check(format!("{at}: morph target {t} {name}"), acc.value(), accessors, "accessor")?;
                     }
                 }
             }
         }
     }
+    Ok(())
+}
+
+fn precheck_animations(path: &Path, root: &gltf::json::Root) -> Result<(), AssetError> {
     let nodes = root.nodes.len();
     for (a, anim) in root.animations.iter().enumerate() {
         for (c, ch) in anim.channels.iter().enumerate() {
             let at = format!("animation {a} channel {c}");
-            check(
-                format!("{at}: target"),
-                ch.target.node.value(),
-                nodes,
-                "node",
-            )?;
-            check(
-                format!("{at}: sampler"),
-                ch.sampler.value(),
-                anim.samplers.len(),
-                "sampler",
-            )?;
-            if ch.target.path == Checked::Invalid {
-                return Err(invalid(format!(
-                    "{at}: unknown target path (expected translation, rotation, scale or weights)"
-                )));
+            in_range(path, format!("{at}: target"), ch.target.node.value(), nodes, "node")?;
+            in_range(path, format!("{at}: sampler"), ch.sampler.value(), anim.samplers.len(), "sampler")?;
+            if ch.target.path == gltf::json::validation::Checked::Invalid {
+                return Err(AssetError::new(
+                    path,
+                    ErrorKind::Invalid,
+                    format!("{at}: unknown target path (expected translation, rotation, scale or weights)"),
+                ));
             }
         }
     }
+    Ok(())
+}
+
+fn precheck_images(path: &Path, root: &gltf::json::Root) -> Result<(), AssetError> {
+    let invalid = |m: String| AssetError::new(path, ErrorKind::Invalid, m);
     for (i, img) in root.images.iter().enumerate() {
         match (&img.uri, &img.buffer_view, &img.mime_type) {
             (Some(_), None, _) | (None, Some(_), Some(_)) => {}

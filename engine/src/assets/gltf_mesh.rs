@@ -78,8 +78,31 @@ pub struct Mesh {
     pub primitives: Vec<Primitive>,
     /// `mesh.weights`, or zeros (one per morph target) when absent.
     pub weights: Vec<f32>,
-    /// Primitives that were not loaded, with why (points and lines are not triangles).
-    pub skipped: Vec<String>,
+}
+
+/// The error for a primitive whose mode is points or lines, or `None` for the three triangle
+/// modes (strips and fans become lists in [`triangle_list`]). Nothing draws points or lines,
+/// so such a primitive is refused rather than dropped: a file that loads but draws nothing
+/// is harder to diagnose than one that says why it did not load. The pre-check
+/// (`gltf_file::precheck`) calls this, so both `check_gltf` and every load refuse the file.
+pub(crate) fn unsupported_mode(
+    mesh: usize,
+    name: Option<&str>,
+    prim: usize,
+    mode: Mode,
+) -> Option<String> {
+    let what = match mode {
+        Mode::Points => "POINTS",
+        Mode::Lines => "LINES",
+        Mode::LineLoop => "LINE_LOOP",
+        Mode::LineStrip => "LINE_STRIP",
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => return None,
+    };
+    let name = name.map(|n| format!(" ({n:?})")).unwrap_or_default();
+    Some(format!(
+        "mesh {mesh}{name} primitive {prim}: mode {what} ({}) is not supported: points and lines are not drawn (expected TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN)",
+        mode.as_gl_enum()
+    ))
 }
 
 pub(crate) fn load_mesh(
@@ -88,17 +111,12 @@ pub(crate) fn load_mesh(
     normals: MissingNormals,
 ) -> Result<Mesh, AssetError> {
     let mut primitives = Vec::new();
-    let mut skipped = Vec::new();
     let mut targets = 0;
     for prim in mesh.primitives() {
         let at = format!("mesh {} primitive {}", mesh.index(), prim.index());
-        match load_primitive(file, &prim, normals).map_err(|e| e.within(&at))? {
-            Some(p) => {
-                targets = targets.max(p.morph_targets.len());
-                primitives.push(p)
-            }
-            None => skipped.push(format!("{at}: mode {:?} is not triangles", prim.mode())),
-        }
+        let p = load_primitive(file, &prim, normals).map_err(|e| e.within(&at))?;
+        targets = targets.max(p.morph_targets.len());
+        primitives.push(p);
     }
     let weights = match mesh.weights() {
         Some(w) => w.to_vec(),
@@ -108,7 +126,6 @@ pub(crate) fn load_mesh(
         name: mesh.name().map(str::to_string),
         primitives,
         weights,
-        skipped,
     })
 }
 
@@ -140,14 +157,7 @@ fn load_primitive(
     file: &GltfFile,
     prim: &gltf::Primitive,
     missing: MissingNormals,
-) -> Result<Option<Primitive>, AssetError> {
-    let mode = prim.mode();
-    if !matches!(
-        mode,
-        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-    ) {
-        return Ok(None);
-    }
+) -> Result<Primitive, AssetError> {
     let pos_acc = prim.get(&Semantic::Positions).ok_or_else(|| {
         file.err(
             ErrorKind::Invalid,
@@ -156,54 +166,44 @@ fn load_primitive(
     })?;
     let positions = accessor::read_vec::<3>(file, &pos_acc).map_err(|e| e.within("POSITION"))?;
     let n = positions.len();
-    let normals = attribute(
-        file,
-        prim,
-        Semantic::Normals,
-        "NORMAL",
-        n,
-        accessor::read_vec::<3>,
-    )?;
-    let tangents = attribute(
-        file,
-        prim,
-        Semantic::Tangents,
-        "TANGENT",
-        n,
-        accessor::read_vec::<4>,
-    )?;
-    let uv0 = attribute(
-        file,
-        prim,
-        Semantic::TexCoords(0),
-        "TEXCOORD_0",
-        n,
-        accessor::read_vec::<2>,
-    )?;
-    let uv1 = attribute(
-        file,
-        prim,
-        Semantic::TexCoords(1),
-        "TEXCOORD_1",
-        n,
-        accessor::read_vec::<2>,
-    )?;
-    let joints = attribute(
-        file,
-        prim,
-        Semantic::Joints(0),
-        "JOINTS_0",
-        n,
-        accessor::read_joints,
-    )?;
-    let weights = attribute(
-        file,
-        prim,
-        Semantic::Weights(0),
-        "WEIGHTS_0",
-        n,
-        accessor::read_weights,
-    )?;
+    let read3 = accessor::read_vec::<3>;
+    let read2 = accessor::read_vec::<2>;
+    let normals = attribute(file, prim, Semantic::Normals, "NORMAL", n, read3)?;
+    let tangents = attribute(file, prim, Semantic::Tangents, "TANGENT", n, accessor::read_vec::<4>)?;
+    let uv0 = attribute(file, prim, Semantic::TexCoords(0), "TEXCOORD_0", n, read2)?;
+    let uv1 = attribute(file, prim, Semantic::TexCoords(1), "TEXCOORD_1", n, read2)?;
+    let (joints, weights) = read_skin(file, prim, n)?;
+    let (indices, indices_generated) = read_triangles(file, prim, n)?;
+    let mut p = Primitive {
+        bounds: bounds(&positions),
+        positions,
+        normals: Vec::new(),
+        normal_source: NormalSource::File,
+        tangents,
+        uv0,
+        uv1,
+        joints,
+        weights,
+        indices,
+        indices_generated,
+        material: prim.material().index(),
+        morph_targets: read_morph_targets(file, prim, n)?,
+    };
+    match (normals, missing) {
+        (Some(nrm), _) => p.normals = nrm,
+        (None, MissingNormals::Flat) => flat_normals(&mut p),
+        (None, MissingNormals::Smooth) => smooth_normals(&mut p),
+    }
+    Ok(p)
+}
+
+/// JOINTS_0 and WEIGHTS_0 of a primitive.
+type SkinAttributes = (Option<Vec<[u16; 4]>>, Option<Vec<[f32; 4]>>);
+
+/// JOINTS_0 and WEIGHTS_0, both or neither.
+fn read_skin(file: &GltfFile, prim: &gltf::Primitive, n: usize) -> Result<SkinAttributes, AssetError> {
+    let joints = attribute(file, prim, Semantic::Joints(0), "JOINTS_0", n, accessor::read_joints)?;
+    let weights = attribute(file, prim, Semantic::Weights(0), "WEIGHTS_0", n, accessor::read_weights)?;
     if prim.get(&Semantic::Joints(1)).is_some() || prim.get(&Semantic::Weights(1)).is_some() {
         // Dropping the second set would silently skin wrongly, so refuse instead.
         return Err(file.err(
@@ -217,8 +217,17 @@ fn load_primitive(
             "JOINTS_0 and WEIGHTS_0 must come together (found only one)",
         ));
     }
+    Ok((joints, weights))
+}
 
-    let (raw, indices_generated) = match prim.indices() {
+/// The primitive's triangle list over `n` vertices (`0..n` when it has no indices, flagged by
+/// the `bool`), every index checked against `n`.
+fn read_triangles(
+    file: &GltfFile,
+    prim: &gltf::Primitive,
+    n: usize,
+) -> Result<(Vec<u32>, bool), AssetError> {
+    let (raw, generated) = match prim.indices() {
         Some(acc) => (
             accessor::read_indices(file, &acc).map_err(|e| e.within("indices"))?,
             false,
@@ -231,8 +240,15 @@ fn load_primitive(
             format!("index {i} at position {at} is out of range (the primitive has {n} vertices)"),
         ));
     }
-    let indices = triangle_list(&raw, mode).map_err(|m| file.err(ErrorKind::Invalid, m))?;
+    let indices = triangle_list(&raw, prim.mode()).map_err(|m| file.err(ErrorKind::Invalid, m))?;
+    Ok((indices, generated))
+}
 
+fn read_morph_targets(
+    file: &GltfFile,
+    prim: &gltf::Primitive,
+    n: usize,
+) -> Result<Vec<MorphTarget>, AssetError> {
     let mut morph_targets = Vec::new();
     for (t, target) in prim.morph_targets().enumerate() {
         let name = |s: &str| format!("morph target {t} {s}");
@@ -257,28 +273,7 @@ fn load_primitive(
         let tangents = read3(target.tangents(), "TANGENT")?;
         morph_targets.push(MorphTarget { positions, normals, tangents });
     }
-
-    let mut p = Primitive {
-        bounds: bounds(&positions),
-        positions,
-        normals: Vec::new(),
-        normal_source: NormalSource::File,
-        tangents,
-        uv0,
-        uv1,
-        joints,
-        weights,
-        indices,
-        indices_generated,
-        material: prim.material().index(),
-        morph_targets,
-    };
-    match (normals, missing) {
-        (Some(nrm), _) => p.normals = nrm,
-        (None, MissingNormals::Flat) => flat_normals(&mut p),
-        (None, MissingNormals::Smooth) => smooth_normals(&mut p),
-    }
-    Ok(Some(p))
+    Ok(morph_targets)
 }
 
 /// Triangle lists from the three triangle modes, with the spec's winding for strips and fans.

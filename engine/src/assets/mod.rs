@@ -8,10 +8,11 @@
 //!   `engine/tests/support/gltf_tree.rs`, which shares no joint-matrix code with the pass).
 //! * [`load_exr_rgb`] reads the first RGB(A) layer of an EXR (skies, light maps, height maps).
 //!
-//! Not read (yet): COLOR_n, TEXCOORD_2 and up, cameras and lights; points and lines primitives are skipped and
-//! listed in [`Mesh::skipped`]. Refused with an `Unsupported` error rather than loaded wrongly:
-//! required extensions other than KHR_mesh_quantization (Draco, meshopt …), more than four joint
-//! influences per vertex (JOINTS_1), and image formats other than PNG and JPEG.
+//! Not read (yet): COLOR_n, TEXCOORD_2 and up, cameras and lights. Triangle strips and fans
+//! become triangle lists. Refused with an `Unsupported` error rather than loaded wrongly or
+//! dropped: points and lines primitives (modes 0–3: nothing draws them), required extensions
+//! other than KHR_mesh_quantization (Draco, meshopt …), more than four joint influences per
+//! vertex (JOINTS_1), and image formats other than PNG and JPEG.
 //!
 //! Nothing here touches a device. Every failure is an [`AssetError`] whose message is one line
 //! that starts with the file's path and says what is wrong; no input, however broken, panics
