@@ -12,6 +12,8 @@ fn corpus() -> PathBuf {
 
 const SKY: &str = "/usr/share/blender/datafiles/studiolights/world/sunrise.exr";
 const GLB: &str = "/usr/share/assimp/models/glTF2/BoxTextured-glTF-Binary/BoxTextured.glb";
+/// The glTF-Asset-Generator's primitive-mode set (assimp-testmodels, as `GLB` above).
+const MODES: &str = "/usr/share/assimp/models/glTF2/glTF-Asset-Generator/Mesh_PrimitiveMode";
 
 /// One case: the arguments (`{in}`: the corpus file, `{out}`: an output path under a fresh
 /// scratch directory) and what stderr's one line must hold besides the file's name.
@@ -49,6 +51,8 @@ const CASES: &[Case] = &[
     Case { file: "scene/missing-gltf.toml", args: CAPTURE, needle: "missing-gltf.toml:5:8: glTF file" },
     Case { file: "scene/broken-gltf.toml", args: CAPTURE, needle: "broken-gltf.toml:5:8: mesh \"m\": " },
     Case { file: "scene/broken-sky.toml", args: CAPTURE, needle: "broken-sky.toml:4:7: sky: " },
+    // A glTF that parses but holds only lines: refused, where it once captured nothing, exit 0.
+    Case { file: "scene/lines-gltf.toml", args: CAPTURE, needle: "lines-gltf.toml:5:8: mesh \"m\": " },
 ];
 
 fn run(args: &[String]) -> std::process::Output {
@@ -109,4 +113,25 @@ fn unwritable_outputs_and_unknown_flags_are_one_clear_line() {
     check("bake-out", &["bake-prt", "--mesh", GLB, "--order", "2", "--samples", "4", "--quiet", "--out", "/proc/whiteout-cannot-write.prt"], "", "/proc/whiteout-cannot-write.prt", "cannot write");
     check("flag", &["capture", "--frobnicate"], "", "--frobnicate", "unexpected argument");
     check("tonemap-flag", &["tonemap", "--input", SKY, "--bogus"], "", "--bogus", "unexpected argument");
+}
+
+/// Each points or lines model of the Mesh_PrimitiveMode set, named by a scene: `capture`
+/// refuses it at the scene's `gltf` line, naming the model, the mesh and the mode, and
+/// `bake-prt` refuses it as a mesh.
+#[test]
+fn points_and_lines_gltf_models_fail_capture_and_bake_naming_the_mode() {
+    let dir = std::env::temp_dir().join(format!("whiteout-bad-modes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let models = [(0, "POINTS (0)"), (1, "LINES (1)"), (2, "LINE_LOOP (2)"), (3, "LINE_STRIP (3)"), (7, "POINTS (0)"), (8, "LINES (1)"), (9, "LINE_LOOP (2)"), (10, "LINE_STRIP (3)")];
+    for (n, mode) in models {
+        let gltf = format!("{MODES}/Mesh_PrimitiveMode_{n:02}.gltf");
+        let scene = dir.join(format!("mode-{n:02}.toml"));
+        let text = format!("[scene]\nname = \"x\"\n[[mesh]]\nname = \"m\"\ngltf = {gltf:?}\n[[instance]]\nmesh = \"m\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n");
+        std::fs::write(&scene, text).unwrap();
+        let needle = format!("mode-{n:02}.toml:5:8: mesh \"m\": {gltf}: mesh 0 primitive 0: mode {mode} is not supported");
+        check(&format!("capture-mode-{n:02}"), CAPTURE, scene.to_str().unwrap(), &gltf, &needle);
+        let needle = format!("{gltf}: mesh 0 primitive 0: mode {mode} is not supported");
+        check(&format!("bake-mode-{n:02}"), BAKE, &gltf, &gltf, &needle);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
