@@ -435,6 +435,7 @@ fn all_blender_skies_extract_with_finite_outputs_and_conserved_energy() {
         "irradiance E (rgb)",
         "energy err"
     );
+    let mut with_sun = Vec::new();
     for name in SKIES {
         let sky = load_sky(name);
         let peak = max_luminance(&sky);
@@ -442,6 +443,7 @@ fn all_blender_skies_extract_with_finite_outputs_and_conserved_energy() {
             println!("{name:<10} {peak:>9.2}  no sun above threshold");
             continue;
         };
+        with_sun.push(name);
         let d = sun.direction;
         let elev = deg(d[1].clamp(-1.0, 1.0).asin());
         let azim = deg(d[0].atan2(-d[2]));
@@ -473,4 +475,9 @@ fn all_blender_skies_extract_with_finite_outputs_and_conserved_energy() {
         assert!(sun.irradiance.iter().all(|&e| e >= 0.0), "{name}: {sun:?}");
         assert!(err < 0.01, "{name}: energy rel err {err:e}");
     }
+    // Every sky yields a sun with the default settings (measured 2026-12-22: the table above;
+    // the faintest, studio, at a threshold of 0.21). The loop's checks must not pass by
+    // skipping skies the extraction stopped finding a sun in. (Seen failing with an empty
+    // expected list: all eight were found.)
+    assert_eq!(with_sun, SKIES, "the skies the default settings extract a sun from");
 }
