@@ -288,7 +288,7 @@ fn tonemap_capture_matches_golden() {
 
 #[test]
 fn every_built_in_scene_has_a_golden_capture_test() {
-    let tested = ["cloth", "face", "hair", "ice", "lighting", "lightmap", "materials", "particles", "prt", "smoke", "terrain", "tonemap", "whiteout"];
+    let tested = ["cloth", "face", "hair", "height_fog", "ice", "lighting", "lightmap", "materials", "particles", "prt", "smoke", "terrain", "tonemap", "whiteout"];
     assert_eq!(built_in_scenes(), tested, "add a *_capture_matches_golden test for each new scene");
 }
 
@@ -560,15 +560,19 @@ fn run_hot_reloads_the_scene_and_survives_a_bad_edit() {
     touch_with_age(&scene, &good, 0);
     let stats = dir.join("run.json");
     let mut child = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 800x600x24", env!("CARGO_BIN_EXE_whiteout"), "run", "--frames", "600", "--width", "160", "--height", "100"])
+        // --frames is only a backstop against a hang: the run ends when the test closes stdin.
+        .args(["-a", "-s", "-screen 0 800x600x24", env!("CARGO_BIN_EXE_whiteout"), "run", "--frames", "100000", "--width", "160", "--height", "100"])
+        .args(["--quit-on-stdin-close", "--no-shader-watch"])
         .arg("--scene")
         .arg(&scene)
         .arg("--stats")
         .arg(&stats)
         .env("WHITEOUT_VALIDATION", "1")
+        .stdin(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
+    let stdin = child.stdin.take();
     let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
     // Edit only once the window is presenting, so the edit cannot race the first load.
     let started = lines.by_ref().map_while(Result::ok).find(|l| l.contains("Esc or closing the window quits"));
@@ -578,11 +582,15 @@ fn run_hot_reloads_the_scene_and_survives_a_bad_edit() {
     let reported = reported.expect("the bad edit was not reported");
     assert!(reported.contains("live.toml:") && reported.contains("unknown field `zoom`"), "{reported}");
     touch_with_age(&scene, &good.replace("[0.02, 0.025, 0.035]", "[0.2, 0.1, 0.05]"), 2);
+    // Waits for the run's own report of the swap, not for a frame count.
+    let swapped = lines.by_ref().map_while(Result::ok).find(|l| l.starts_with("scene reload at frame"));
+    assert!(swapped.is_some(), "the run ended before reporting the good edit");
+    drop(stdin);
     let rest: Vec<String> = lines.map_while(Result::ok).collect();
     assert!(child.wait().unwrap().success(), "{rest:?}");
     let s = read_json(&stats);
     assert_eq!(s["scene_reload_errors"], 1, "{s}");
-    assert_eq!(s["scene_reloads"], 1, "the good edit was not swapped in before the run ended: {s}");
+    assert_eq!(s["scene_reloads"], 1, "{s}");
     assert_eq!((s["validation_errors"].as_u64(), s["validation_warnings"].as_u64()), (Some(0), Some(0)), "{s}");
 }
 
@@ -933,10 +941,14 @@ fn best_practices_and_amd_warnings_are_only_the_documented_ones() {
             .output()
             .unwrap();
         let err = stderr(&o);
-        let stats = read_json(&dir.join("stats.json"));
-        assert_eq!(stats["validation_errors"], 0, "{scene}: {err}");
-        // The debug messenger logs each message as "… context::debug] <message id>: …".
-        for id in err.lines().filter_map(|l| l.split("context::debug] ").nth(1)).filter_map(|t| t.split(':').next()) {
+        // The debug messenger logs each message as "[… LEVEL …context::debug] <message id>: …".
+        let logged: Vec<(&str, &str)> = err.lines().filter_map(|l| l.split_once("context::debug] ")).collect();
+        assert!(logged.iter().all(|(head, _)| !head.contains("ERROR")), "{scene}: a validation error: {err}");
+        // Best-practices messages are warnings, and a capture that raised one writes nothing
+        // (docs/checks.md): it fails naming 0 errors, or succeeds when the scene raised none.
+        assert!(o.status.success() == logged.is_empty(), "{scene}: exit {:?} with {} messages: {err}", o.status, logged.len());
+        assert!(o.status.success() || err.contains("validation reported 0 errors"), "{scene}: {err}");
+        for id in logged.iter().filter_map(|(_, t)| t.split(':').next()) {
             assert!(explained.iter().any(|e| e == id), "{scene}: {id} is not explained in docs/checks.md: {err}");
             seen.insert(id.to_string());
         }

@@ -258,6 +258,7 @@ impl App {
                     swap_objects(live, objects)?;
                     self.opts.scene = *scene;
                     self.report.scene_reloads += 1;
+                    eprintln!("scene reload at frame {}: the edited scene swapped in", self.report.frames);
                 }
                 Err(e) => {
                     eprintln!("scene reload failed, keeping the last good scene: {e}");
