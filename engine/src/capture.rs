@@ -9,6 +9,7 @@ use crate::error::{EngineError, Result};
 use crate::frame::{FrameParams, Outputs, Target, LDR_BYTES};
 use crate::memory::Buffer;
 use crate::renderer::{Renderer, SceneObjects};
+use rendergraph::PlanSummary;
 use crate::stats::{median, Stats, TransientBytesJson};
 use gpu_allocator::MemoryLocation;
 use half::f16;
@@ -77,79 +78,102 @@ fn io_err(path: &Path) -> impl Fn(String) -> EngineError + '_ {
 /// Renders and reads back; writes nothing to disk.
 pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFrame, Stats)> {
     let mut objects = SceneObjects::new(ctx, &req.scene)?;
-    if let Err(e) = objects.check_views(&req.views) {
-        objects.destroy(ctx);
-        return Err(e);
-    }
-    let mut r = match Renderer::new(ctx, &objects, Target::Capture, req.views, (req.width, req.height), &mut rendergraph::PlanCache::new()) {
-        Ok(r) => r,
-        Err(e) => {
-            objects.destroy(ctx);
-            return Err(e);
-        }
-    };
-    let pixels = req.width as u64 * req.height as u64;
-    let hdr_bytes = crate::color::bytes(req.scene.scene_colour);
-    let usage = ash::vk::BufferUsageFlags::TRANSFER_DST;
-    let buffers = Buffer::new(ctx, "ldr_readback", pixels * LDR_BYTES, usage, MemoryLocation::GpuToCpu)
-        .and_then(|l| match Buffer::new(ctx, "hdr_readback", pixels * hdr_bytes, usage, MemoryLocation::GpuToCpu) {
-            Ok(h) => Ok((l, h)),
-            Err(e) => {
-                l.destroy(ctx);
-                Err(e)
-            }
-        });
-    let (ldr_buf, hdr_buf) = match buffers {
-        Ok(b) => b,
-        Err(e) => {
-            r.destroy(ctx);
-            objects.destroy(ctx);
-            return Err(e);
-        }
-    };
-    let sh_buf = match r.outputs.sh_readback {
-        Some((_, size)) => match Buffer::new(ctx, "sh_readback", size, usage, MemoryLocation::GpuToCpu) {
-            Ok(b) => Some(b),
-            Err(e) => {
-                ldr_buf.destroy(ctx);
-                hdr_buf.destroy(ctx);
-                r.destroy(ctx);
-                objects.destroy(ctx);
-                return Err(e);
-            }
-        },
-        None => None,
-    };
-    if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &sh_buf) {
+    let taken = objects.check_views(&req.views).and_then(|_| with_renderer(ctx, req, &mut objects));
+    objects.destroy(ctx);
+    // Counted once every object is gone: teardown's messages are the capture's too.
+    let (frame, taken) = taken?;
+    let stats = stats(ctx, req, &frame, taken);
+    Ok((frame, stats))
+}
+
+/// What a capture measured, kept until the objects are destroyed and the counts are final.
+struct Taken {
+    times: Vec<Vec<f64>>,
+    walls: Vec<f64>,
+    names: Vec<String>,
+    summary: PlanSummary,
+    sh_coefficients: Option<Vec<[f32; 3]>>,
+    techniques: std::collections::BTreeMap<String, serde_json::Value>,
+}
+
+/// Builds the renderer, captures, and destroys it whatever happened.
+fn with_renderer(ctx: &Context, req: &CaptureRequest, objects: &mut SceneObjects) -> Result<(CapturedFrame, Taken)> {
+    let mut r = Renderer::new(ctx, objects, Target::Capture, req.views, (req.width, req.height), &mut rendergraph::PlanCache::new())?;
+    let taken = Readbacks::new(ctx, req, &r).and_then(|bufs| {
+        let taken = capture_into(ctx, req, &mut r, objects, &bufs);
+        bufs.destroy(ctx);
+        taken
+    });
+    r.destroy(ctx);
+    taken
+}
+
+/// The frames, read back.
+fn capture_into(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &mut SceneObjects, bufs: &Readbacks) -> Result<(CapturedFrame, Taken)> {
+    if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &bufs.sh) {
         r.executor.bind_buffer(id, b.buffer);
     }
-    let result = run_frames(ctx, req, &mut r, &mut objects, &ldr_buf, &hdr_buf);
-    let sh_coefficients = sh_buf.as_ref().map(|b| b.read_bytes().map(|bytes| {
-        let f = |c: &[u8]| f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
-        bytes.chunks_exact(16).map(|c| [f(&c[0..4]), f(&c[4..8]), f(&c[8..12])]).collect::<Vec<_>>()
-    }));
-    if let Some(b) = sh_buf {
-        b.destroy(ctx);
-    }
-    let sh_coefficients = sh_coefficients.transpose()?;
-    let frame = result.and_then(|(times, walls)| {
-        let ldr = ldr_buf.read_bytes()?;
-        let raw = hdr_buf.read_bytes()?;
-        let hdr = decode_hdr(&raw, req.scene.scene_colour);
-        Ok((CapturedFrame { width: req.width, height: req.height, ldr, hdr }, times, walls))
-    });
+    let (times, walls) = run_frames(ctx, req, r, objects, &bufs.ldr, &bufs.hdr)?;
+    let sh_coefficients = bufs.sh_coefficients()?;
+    let frame = CapturedFrame { width: req.width, height: req.height, ldr: bufs.ldr.read_bytes()?, hdr: decode_hdr(&bufs.hdr.read_bytes()?, req.scene.scene_colour) };
     // What the techniques measured in the last frame (capture renders in slot 0).
-    let technique_stats = objects.technique_stats(0);
-    let summary = r.summary.clone();
+    let techniques = objects.technique_stats(0)?;
     let names = r.executor.pass_names().to_vec();
-    ldr_buf.destroy(ctx);
-    hdr_buf.destroy(ctx);
-    r.destroy(ctx);
-    objects.destroy(ctx);
-    let (frame, times, walls) = frame?;
-    let techniques = technique_stats?;
+    Ok((frame, Taken { times, walls, names, summary: r.summary.clone(), sh_coefficients, techniques }))
+}
+
+/// The capture's host-visible readbacks: the LDR and HDR frames, and the SH coefficients when
+/// the frame exports them.
+struct Readbacks {
+    ldr: Buffer,
+    hdr: Buffer,
+    sh: Option<Buffer>,
+}
+
+impl Readbacks {
+    fn new(ctx: &Context, req: &CaptureRequest, r: &Renderer) -> Result<Self> {
+        let pixels = req.width as u64 * req.height as u64;
+        let hdr_bytes = crate::color::bytes(req.scene.scene_colour);
+        let sizes = [("ldr_readback", Some(pixels * LDR_BYTES)), ("hdr_readback", Some(pixels * hdr_bytes)), ("sh_readback", r.outputs.sh_readback.map(|(_, size)| size))];
+        let mut made: Vec<Option<Buffer>> = Vec::with_capacity(sizes.len());
+        for (name, size) in sizes {
+            let Some(size) = size else {
+                made.push(None);
+                continue;
+            };
+            match Buffer::new(ctx, name, size, ash::vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu) {
+                Ok(b) => made.push(Some(b)),
+                Err(e) => {
+                    made.into_iter().flatten().for_each(|b| b.destroy(ctx));
+                    return Err(e);
+                }
+            }
+        }
+        let mut it = made.into_iter();
+        let (ldr, hdr, sh) = (it.next().flatten(), it.next().flatten(), it.next().flatten());
+        Ok(Readbacks { ldr: ldr.expect("always made"), hdr: hdr.expect("always made"), sh })
+    }
+
+    /// The SH coefficients as RGB triples (each a vec4 in the buffer).
+    fn sh_coefficients(&self) -> Result<Option<Vec<[f32; 3]>>> {
+        let f = |c: &[u8]| f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+        self.sh.as_ref().map(|b| b.read_bytes().map(|bytes| bytes.chunks_exact(16).map(|c| [f(&c[0..4]), f(&c[4..8]), f(&c[8..12])]).collect())).transpose()
+    }
+
+    fn destroy(self, ctx: &Context) {
+        self.ldr.destroy(ctx);
+        self.hdr.destroy(ctx);
+        if let Some(b) = self.sh {
+            b.destroy(ctx);
+        }
+    }
+}
+
+/// The capture's `stats.json`, with the validation counts as they stand now.
+fn stats(ctx: &Context, req: &CaptureRequest, frame: &CapturedFrame, t: Taken) -> Stats {
     let counts = ctx.validation_counts();
-    let stats = Stats {
+    let summary = t.summary;
+    Stats {
         scene: req.name.clone(),
         validation_errors: counts.errors,
         validation_warnings: counts.warnings,
@@ -157,25 +181,20 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
         passes: summary.passes.clone(),
         culled_passes: summary.culled_passes.clone(),
         barriers: summary.barriers,
-        pass_gpu_ms: names.iter().cloned().zip(times.iter().map(|t| median(t))).collect(),
-        frame_wall_ms: crate::stats::FrameMs::of(&walls),
-        pass_gpu_samples: names.iter().cloned().zip(times.iter().cloned()).collect(),
-        frame_wall_samples: walls,
-        transient_bytes: TransientBytesJson {
-            unaliased: summary.transient_bytes.unaliased,
-            aliased: summary.transient_bytes.aliased,
-            peak_live: summary.transient_bytes.peak_live,
-        },
+        pass_gpu_ms: t.names.iter().cloned().zip(t.times.iter().map(|x| median(x))).collect(),
+        frame_wall_ms: crate::stats::FrameMs::of(&t.walls),
+        pass_gpu_samples: t.names.into_iter().zip(t.times).collect(),
+        frame_wall_samples: t.walls,
+        transient_bytes: TransientBytesJson { unaliased: summary.transient_bytes.unaliased, aliased: summary.transient_bytes.aliased, peak_live: summary.transient_bytes.peak_live },
         frames: req.frames,
         width: req.width,
         height: req.height,
         device: ctx.device_name.clone(),
         driver: ctx.driver_info(),
         validation: ctx.validation,
-        sh_coefficients,
-        techniques,
-    };
-    Ok((frame, stats))
+        sh_coefficients: t.sh_coefficients,
+        techniques: t.techniques,
+    }
 }
 
 /// Runs every frame; returns the per-pass GPU times (ms), one vector per live pass, and each

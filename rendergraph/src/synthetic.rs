@@ -4,7 +4,7 @@
 
 use crate::access::{Access, Stage};
 use crate::graph::{Graph, LoadOp, PassKind};
-use crate::resource::{BufferDesc, ImageDesc, ImageHandle, ImageImport};
+use crate::resource::{BufferDesc, BufferHandle, ImageDesc, ImageHandle, ImageImport};
 use ash::vk;
 
 const HDR: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -34,18 +34,8 @@ fn forward_msaa(g: &mut Graph, name: &str, width: u32, height: u32, depth: &Imag
     resolved
 }
 
-/// A deferred-style frame at `width`×`height` with float16 4× MSAA targets:
-/// shadow (2048² D32) → gbuffer (4× RGBA16F MSAA + MSAA D32, resolved) → ssao → lighting →
-/// three forward MSAA passes (ice, particles, cloth) that depth-test against the gbuffer
-/// depth → composite → bloom → histogram (cleared, then accumulated into a buffer) → tonemap into the swapchain, plus a debug
-/// view that nothing reads (culled).
-pub fn deferred_frame(width: u32, height: u32) -> Graph {
-    let mut g = Graph::new();
-    let mut out = swapchain(&mut g, width, height);
-
-    let mut shadow = g.create_image("shadow_map", ImageDesc::new_2d(DEPTH, 2048, 2048));
-    g.add_pass("shadow", PassKind::Raster).depth_attachment(&mut shadow, LoadOp::ClearDepth(1.0));
-
+/// The gbuffer pass: four float16 4× MSAA targets resolved, and an MSAA depth.
+fn gbuffer(g: &mut Graph, width: u32, height: u32) -> (Vec<ImageHandle>, ImageHandle) {
     let names = ["albedo", "normal", "material", "emissive"];
     let mut msaa: Vec<ImageHandle> = names
         .iter()
@@ -62,6 +52,49 @@ pub fn deferred_frame(width: u32, height: u32) -> Graph {
         }
         p.depth_attachment(&mut depth, LoadOp::ClearDepth(0.0));
     }
+    (resolved, depth)
+}
+
+/// Bloom (down, up) from the composite, and the histogram (cleared, then accumulated).
+fn bloom_and_histogram(g: &mut Graph, composite: &ImageHandle, width: u32, height: u32) -> (ImageHandle, BufferHandle) {
+    let (hw, hh) = ((width / 2).max(1), (height / 2).max(1));
+    let mut bloom_down = g.create_image("bloom_down", ImageDesc::new_2d(HDR, hw, hh));
+    let mut bloom_up = g.create_image("bloom_up", ImageDesc::new_2d(HDR, hw, hh));
+    {
+        let mut p = g.add_pass("bloom_down", PassKind::Compute);
+        p.read_image(composite, Access::SampledRead(Stage::Compute));
+        p.write_image(&mut bloom_down, Access::StorageWrite(Stage::Compute));
+    }
+    {
+        let mut p = g.add_pass("bloom_up", PassKind::Compute);
+        p.read_image(&bloom_down, Access::SampledRead(Stage::Compute));
+        p.write_image(&mut bloom_up, Access::StorageWrite(Stage::Compute));
+    }
+
+    let mut histogram = g.create_buffer("histogram", BufferDesc::new(4 * 257));
+    g.add_pass("histogram_clear", PassKind::Compute)
+        .write_buffer(&mut histogram, Access::StorageWrite(Stage::Compute));
+    {
+        let mut p = g.add_pass("histogram", PassKind::Compute);
+        p.read_image(composite, Access::SampledRead(Stage::Compute));
+        p.write_buffer(&mut histogram, Access::StorageReadWrite(Stage::Compute));
+    }
+    (bloom_up, histogram)
+}
+
+/// A deferred-style frame at `width`×`height` with float16 4× MSAA targets:
+/// shadow (2048² D32) → gbuffer (4× RGBA16F MSAA + MSAA D32, resolved) → ssao → lighting →
+/// three forward MSAA passes (ice, particles, cloth) that depth-test against the gbuffer
+/// depth → composite → bloom → histogram (cleared, then accumulated into a buffer) → tonemap into the swapchain, plus a debug
+/// view that nothing reads (culled).
+pub fn deferred_frame(width: u32, height: u32) -> Graph {
+    let mut g = Graph::new();
+    let mut out = swapchain(&mut g, width, height);
+
+    let mut shadow = g.create_image("shadow_map", ImageDesc::new_2d(DEPTH, 2048, 2048));
+    g.add_pass("shadow", PassKind::Raster).depth_attachment(&mut shadow, LoadOp::ClearDepth(1.0));
+
+    let (resolved, depth) = gbuffer(&mut g, width, height);
 
     let mut ao = g.create_image("ao", ImageDesc::new_2d(vk::Format::R16_SFLOAT, width, height));
     {
@@ -96,28 +129,7 @@ pub fn deferred_frame(width: u32, height: u32) -> Graph {
         p.write_image(&mut composite, Access::StorageWrite(Stage::Compute));
     }
 
-    let (hw, hh) = ((width / 2).max(1), (height / 2).max(1));
-    let mut bloom_down = g.create_image("bloom_down", ImageDesc::new_2d(HDR, hw, hh));
-    let mut bloom_up = g.create_image("bloom_up", ImageDesc::new_2d(HDR, hw, hh));
-    {
-        let mut p = g.add_pass("bloom_down", PassKind::Compute);
-        p.read_image(&composite, Access::SampledRead(Stage::Compute));
-        p.write_image(&mut bloom_down, Access::StorageWrite(Stage::Compute));
-    }
-    {
-        let mut p = g.add_pass("bloom_up", PassKind::Compute);
-        p.read_image(&bloom_down, Access::SampledRead(Stage::Compute));
-        p.write_image(&mut bloom_up, Access::StorageWrite(Stage::Compute));
-    }
-
-    let mut histogram = g.create_buffer("histogram", BufferDesc::new(4 * 257));
-    g.add_pass("histogram_clear", PassKind::Compute)
-        .write_buffer(&mut histogram, Access::StorageWrite(Stage::Compute));
-    {
-        let mut p = g.add_pass("histogram", PassKind::Compute);
-        p.read_image(&composite, Access::SampledRead(Stage::Compute));
-        p.write_buffer(&mut histogram, Access::StorageReadWrite(Stage::Compute));
-    }
+    let (bloom_up, histogram) = bloom_and_histogram(&mut g, &composite, width, height);
     {
         let mut p = g.add_pass("tonemap", PassKind::Raster);
         p.read_image(&composite, Access::SampledRead(Stage::Fragment));

@@ -245,19 +245,7 @@ fn load_channel(
         gltf::animation::Interpolation::Step => Interpolation::Step,
         gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
     };
-    let times = accessor::read_scalars(file, &sampler.input()).map_err(|e| e.within("input"))?;
-    if times.is_empty() {
-        return Err(invalid("no keyframes (expected at least one)".into()));
-    }
-    if let Some(k) =
-        (0..times.len()).find(|&k| !times[k].is_finite() || (k > 0 && times[k] <= times[k - 1]))
-    {
-        return Err(invalid(format!(
-            "key time {k} is {} after {} (expected finite, strictly increasing times)",
-            times[k],
-            if k > 0 { times[k - 1] } else { f32::NAN }
-        )));
-    }
+    let times = key_times(file, &sampler)?;
     let out_acc = sampler.output();
     let values = accessor::read_flat(file, &out_acc).map_err(|e| e.within("output"))?;
     let per_key = if interpolation == Interpolation::CubicSpline {
@@ -306,6 +294,23 @@ fn load_channel(
         values,
         width,
     })
+}
+
+/// A sampler's key times: at least one, finite and strictly increasing.
+fn key_times(file: &GltfFile, sampler: &gltf::animation::Sampler) -> Result<Vec<f32>, AssetError> {
+    let invalid = |m: String| file.err(ErrorKind::Invalid, m);
+    let times = accessor::read_scalars(file, &sampler.input()).map_err(|e| e.within("input"))?;
+    if times.is_empty() {
+        return Err(invalid("no keyframes (expected at least one)".into()));
+    }
+    if let Some(k) = (0..times.len()).find(|&k| !times[k].is_finite() || (k > 0 && times[k] <= times[k - 1])) {
+        return Err(invalid(format!(
+            "key time {k} is {} after {} (expected finite, strictly increasing times)",
+            times[k],
+            if k > 0 { times[k - 1] } else { f32::NAN }
+        )));
+    }
+    Ok(times)
 }
 
 #[cfg(test)]

@@ -245,32 +245,7 @@ fn load_nodes(file: &GltfFile) -> Result<(Vec<Node>, Vec<usize>), AssetError> {
     let mut nodes = Vec::with_capacity(count);
     let mut parent: Vec<Option<usize>> = vec![None; count];
     for n in file.doc.nodes() {
-        let (matrix, local) = match n.transform() {
-            gltf::scene::Transform::Matrix { matrix } => {
-                let m = Mat4::from_cols_array_2d(&matrix);
-                let (t, r, s) = n.transform().decomposed();
-                (
-                    Some(m),
-                    Trs {
-                        translation: Vec3::from(t),
-                        rotation: Quat::from_array(r),
-                        scale: Vec3::from(s),
-                    },
-                )
-            }
-            gltf::scene::Transform::Decomposed {
-                translation,
-                rotation,
-                scale,
-            } => (
-                None,
-                Trs {
-                    translation: Vec3::from(translation),
-                    rotation: Quat::from_array(rotation),
-                    scale: Vec3::from(scale),
-                },
-            ),
-        };
+        let (matrix, local) = node_transform(&n);
         let children: Vec<usize> = n.children().map(|c| c.index()).collect();
         for &c in &children {
             if c == n.index() {
@@ -328,6 +303,37 @@ fn load_nodes(file: &GltfFile) -> Result<(Vec<Node>, Vec<usize>), AssetError> {
         };
     }
     Ok((nodes, order))
+}
+
+/// A node's transform: its matrix when it gives one (with the TRS it decomposes into), else
+/// its TRS.
+fn node_transform(n: &gltf::Node) -> (Option<Mat4>, Trs) {
+    match n.transform() {
+        gltf::scene::Transform::Matrix { matrix } => {
+            let m = Mat4::from_cols_array_2d(&matrix);
+            let (t, r, s) = n.transform().decomposed();
+            (
+                Some(m),
+                Trs {
+                    translation: Vec3::from(t),
+                    rotation: Quat::from_array(r),
+                    scale: Vec3::from(s),
+                },
+            )
+        }
+        gltf::scene::Transform::Decomposed {
+            translation,
+            rotation,
+            scale,
+        } => (
+            None,
+            Trs {
+                translation: Vec3::from(translation),
+                rotation: Quat::from_array(rotation),
+                scale: Vec3::from(scale),
+            },
+        ),
+    }
 }
 
 fn load_skins(file: &GltfFile) -> Result<Vec<Skin>, AssetError> {

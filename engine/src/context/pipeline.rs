@@ -240,23 +240,7 @@ impl Context {
         }
         let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(d.topology);
         let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
-        let (bias_constant, bias_slope) = d.depth_bias.unwrap_or((0.0, 0.0));
-        let raster = vk::PipelineRasterizationStateCreateInfo::default()
-            .depth_bias_enable(d.depth_bias.is_some())
-            .depth_bias_constant_factor(bias_constant)
-            .depth_bias_slope_factor(bias_slope)
-            .polygon_mode(vk::PolygonMode::FILL)
-            .cull_mode(d.cull)
-            // Meshes wind counter-clockwise seen from outside (glTF). camera::perspective_vk
-            // flips y into Vulkan's y-down clip space, and Vulkan's facing test is written for
-            // y-down framebuffer coordinates, so the glTF winding stays counter-clockwise.
-            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
-            .line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(d.samples);
-        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-            .depth_test_enable(d.depth_test)
-            .depth_write_enable(d.depth_write)
-            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        let (raster, multisample, depth) = fixed_state(d);
         let opaque = vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
         let blends: Vec<_> = d.color_formats.iter().map(|_| d.blend.unwrap_or(opaque)).collect();
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
@@ -359,4 +343,27 @@ impl Context {
         self.owned().samplers.push(s);
         Ok(s)
     }
+}
+
+/// The rasterization, multisample and depth states a description asks for (they hold no
+/// pointers).
+fn fixed_state(d: &GraphicsDesc) -> (vk::PipelineRasterizationStateCreateInfo<'static>, vk::PipelineMultisampleStateCreateInfo<'static>, vk::PipelineDepthStencilStateCreateInfo<'static>) {
+    let (bias_constant, bias_slope) = d.depth_bias.unwrap_or((0.0, 0.0));
+    let raster = vk::PipelineRasterizationStateCreateInfo::default()
+        .depth_bias_enable(d.depth_bias.is_some())
+        .depth_bias_constant_factor(bias_constant)
+        .depth_bias_slope_factor(bias_slope)
+        .polygon_mode(vk::PolygonMode::FILL)
+        .cull_mode(d.cull)
+        // Meshes wind counter-clockwise seen from outside (glTF). camera::perspective_vk
+        // flips y into Vulkan's y-down clip space, and Vulkan's facing test is written for
+        // y-down framebuffer coordinates, so the glTF winding stays counter-clockwise.
+        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .line_width(1.0);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(d.samples);
+    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(d.depth_test)
+        .depth_write_enable(d.depth_write)
+        .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+    (raster, multisample, depth)
 }

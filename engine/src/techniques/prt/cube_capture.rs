@@ -263,15 +263,7 @@ impl CubeCapture {
                         d.record_textured(ctx, t, &deformed);
                     }
                 }
-                if !cards.is_empty() {
-                    ctx.bind_pipeline(&card_p);
-                    ctx.push_bindings(&card_p, &[Binding::UniformBuffer { binding: 3, buffer: capture }]);
-                    for c in &cards {
-                        let centre = Vec3::from(c.centre(f.time)).extend(0.5 * c.size);
-                        ctx.push_constants(&card_p, stages, &CardPush { centre, radiance: Vec3::from(c.radiance).extend(0.0), face });
-                        ctx.draw(6, 1);
-                    }
-                }
+                record_cards(ctx, &card_p, capture, &cards, f.time, face);
             }
         });
         atlas
@@ -340,5 +332,20 @@ mod tests {
                 assert!(c.w > 0.0 && (0.0..=1.0).contains(&z), "depth {z}");
             }
         }
+    }
+}
+
+/// The light cards into one face of the capture (nothing when there are none).
+fn record_cards(ctx: &mut rendergraph::executor::PassContext<'_, crate::frame_state::FrameState>, card_p: &Pipeline, capture: ResourceId, cards: &[LightCard], time: f64, face: u32) {
+    if cards.is_empty() {
+        return;
+    }
+    let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+    ctx.bind_pipeline(card_p);
+    ctx.push_bindings(card_p, &[Binding::UniformBuffer { binding: 3, buffer: capture }]);
+    for c in cards {
+        let centre = Vec3::from(c.centre(time)).extend(0.5 * c.size);
+        ctx.push_constants(card_p, stages, &CardPush { centre, radiance: Vec3::from(c.radiance).extend(0.0), face });
+        ctx.draw(6, 1);
     }
 }
