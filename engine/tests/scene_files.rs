@@ -79,6 +79,22 @@ fn syntax_error_is_placed() {
     assert_error(&broken("duration = 2.0", "duration = = 2.0"), "duration = = 2.0", "invalid string; expected");
 }
 
+/// A file that is not UTF-8 is one error at its first bad byte, from the file as `load` reads
+/// it (it used to be the reader's "stream did not contain valid UTF-8", with no position).
+#[test]
+fn bytes_that_are_not_utf8_are_placed() {
+    let mut bytes = b"name = \"x\"\n# caf".to_vec();
+    bytes.extend([0xe9, b'\n']);
+    let e = Scene::parse_bytes("test.toml", &bytes, Path::new(".")).unwrap_err().to_string();
+    assert!(e.starts_with("test.toml:2:6: byte 0xe9 is not UTF-8 text"), "{e}");
+    let dir = std::env::temp_dir().join(format!("whiteout-scene-latin1-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("latin1.toml"), &bytes).unwrap();
+    let e = Scene::load(&dir.join("latin1.toml")).unwrap_err().to_string();
+    assert!(e.contains("latin1.toml:2:6: byte 0xe9 is not UTF-8 text"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn unknown_table_is_an_error() {
     let text = GOOD.to_string() + "\n[[fireflies]]\ncount = 3\n";

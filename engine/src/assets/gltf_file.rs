@@ -46,8 +46,13 @@ pub fn check_bytes(path: &Path, bytes: &[u8]) -> Result<(), AssetError> {
 /// Reads `path` and resolves its buffers.
 pub(crate) fn read(path: &Path) -> Result<GltfFile, AssetError> {
     let bytes = std::fs::read(path).map_err(|e| AssetError::open(path, &e))?;
-    // (`check_bytes` is this without keeping the document.)
-    let (json, bin) = split_container(path, &bytes)?;
+    from_bytes(path, &bytes)
+}
+
+/// A file's bytes as read from `path` (which names it in errors and resolves its relative
+/// buffer and image URIs). (`check_bytes` is this without keeping the document.)
+pub(crate) fn from_bytes(path: &Path, bytes: &[u8]) -> Result<GltfFile, AssetError> {
+    let (json, bin) = split_container(path, bytes)?;
     let is_glb = bin.is_some() || bytes.starts_with(GLB_MAGIC);
     let doc = parse_json(path, json, is_glb)?;
     let buffers = load_buffers(path, &doc, bin)?;

@@ -186,8 +186,17 @@ pub fn load_gltf_with(path: &Path, opts: &LoadOptions) -> Result<GltfScene, Asse
     guard(path, "glTF loader", || load(path, opts))
 }
 
+/// Loads a glTF file from its bytes with default options, as [`load_gltf`] loads it from
+/// disk; `path` names it in errors and resolves its relative URIs (fuzzing feeds it mutations).
+pub fn load_gltf_bytes(path: &Path, bytes: &[u8]) -> Result<GltfScene, AssetError> {
+    guard(path, "glTF loader", || load_file(gltf_file::from_bytes(path, bytes)?, path, &LoadOptions::default()))
+}
+
 fn load(path: &Path, opts: &LoadOptions) -> Result<GltfScene, AssetError> {
-    let file = gltf_file::read(path)?;
+    load_file(gltf_file::read(path)?, path, opts)
+}
+
+fn load_file(file: gltf_file::GltfFile, path: &Path, opts: &LoadOptions) -> Result<GltfScene, AssetError> {
     let meshes = file
         .doc
         .meshes()

@@ -37,5 +37,5 @@ pub use gltf_file::{check as check_gltf, check_bytes as check_gltf_bytes};
 pub use gltf_anim::{sample, Animation, Channel, Interpolation, Pose, Property};
 pub use gltf_material::{Filter, Image, Material, SamplerDesc, TexTransform, TextureRef, Wrap};
 pub use gltf_mesh::{Mesh, MissingNormals, MorphTarget, NormalSource, Primitive};
-pub use gltf_scene::{load_gltf, load_gltf_with, GltfScene, LoadOptions, Node, Skin, Trs};
+pub use gltf_scene::{load_gltf, load_gltf_bytes, load_gltf_with, GltfScene, LoadOptions, Node, Skin, Trs};
 pub use skinning::{joint_matrices_f64, skin_positions_f64};

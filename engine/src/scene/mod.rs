@@ -186,9 +186,20 @@ impl Scene {
     /// ones: `Scene::load` in `techniques`).
     pub fn load_with(path: &Path, blocks: &[&blocks::BlockDecl]) -> Result<Scene, SceneError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::file(&shown, format!("cannot read scene file: {e}")))?;
+        let bytes = std::fs::read(path).map_err(|e| SceneError::file(&shown, format!("cannot read scene file: {e}")))?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        Scene::parse_with(&shown, &text, dir, blocks)
+        Scene::parse_with(&shown, Scene::text_of(&shown, &bytes)?, dir, blocks)
+    }
+
+    /// A scene file's bytes as text, or an error at the first byte that is not UTF-8.
+    pub fn text_of<'b>(path: &str, bytes: &'b [u8]) -> Result<&'b str, SceneError> {
+        std::str::from_utf8(bytes).map_err(|e| {
+            let good = &bytes[..e.valid_up_to()];
+            let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+            let col = good.len() - good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1) + 1;
+            let bad = bytes[e.valid_up_to()];
+            SceneError { path: path.to_string(), line, col, message: format!("byte 0x{bad:02x} is not UTF-8 text (expected a UTF-8 TOML file)") }
+        })
     }
 
     /// Parses scene text; `dir` resolves relative asset paths. The core is read and checked

@@ -76,4 +76,10 @@ impl Scene {
     pub fn parse(path: &str, text: &str, dir: &Path) -> Result<Scene, SceneError> {
         Scene::parse_with(path, text, dir, &blocks())
     }
+
+    /// Parses a scene file's bytes, as `load` reads them (bytes that are not UTF-8 are an error
+    /// at their line and column).
+    pub fn parse_bytes(path: &str, bytes: &[u8], dir: &Path) -> Result<Scene, SceneError> {
+        Scene::parse_with(path, Scene::text_of(path, bytes)?, dir, &blocks())
+    }
 }
