@@ -146,6 +146,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             "pass_gpu_ms_note": whiteout_engine::stats::pass_time_note(&report.device),
             "minimized_wakeups": report.minimized_wakeups,
             "minimized_s": report.minimized_s,
+            "minimized": { "timeouts": report.minimized_timeouts, "events": report.minimized_events, "spins": report.minimized_spins, "redraws": report.minimized_redraws },
             "title": report.title,
         });
         // What the scene's techniques measured (`seam::Technique::stats`), beside the rest.

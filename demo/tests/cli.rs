@@ -918,9 +918,13 @@ fn a_window_session_with_resizes_and_minimize_stays_clean_and_idle_when_minimize
     let made = s["swapchain_recreations"].as_u64().unwrap();
     // The first swapchain, one per size change, and at most two for minimize and restore.
     assert!(made >= 2 && made <= 1 + changes + 2, "{made} swapchains for {changes} size changes: {s}");
-    let (wakeups, minimized) = (s["minimized_wakeups"].as_f64().unwrap(), s["minimized_s"].as_f64().unwrap());
-    assert!(minimized > 1.5, "the window was never seen minimized for long: {s}");
-    assert!(wakeups / minimized <= 15.0, "minimized, the loop woke {wakeups} times in {minimized:.1} s: {s}");
+    // Minimized, the loop waits: every wake-up is a wait that ran out or an event, none is a
+    // poll that went round without waiting, and no frame is drawn. Counted by what woke the
+    // loop, not by time, so a loaded machine neither fails nor passes it.
+    let m = &s["minimized"];
+    let count = |k: &str| m[k].as_u64().unwrap_or_else(|| panic!("no minimized.{k}: {s}"));
+    assert!(count("timeouts") + count("events") >= 2, "the window was never seen minimized and waiting: {s}");
+    assert_eq!((count("spins"), count("redraws")), (0, 0), "minimized, the loop spun or drew: {s}");
 }
 
 /// Every built-in scene under the best-practices and AMD checks raises only the messages

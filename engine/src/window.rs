@@ -17,7 +17,7 @@ use crate::shader_watch::{ShaderReload, ShaderWatcher};
 use rendergraph::PlanCache;
 use std::path::PathBuf;
 use winit::application::ApplicationHandler;
-use winit::event::{ElementState, KeyEvent, WindowEvent};
+use winit::event::{ElementState, KeyEvent, StartCause, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
@@ -85,6 +85,14 @@ pub struct RunReport {
     /// Event-loop wake-ups while the window was minimized, and the time between them (s).
     pub minimized_wakeups: u32,
     pub minimized_s: f64,
+    /// Of those, by what woke the loop (winit's `StartCause`), counted in `new_events` whatever
+    /// control flow was asked for: a wait that ran out, an event, or a poll — the loop going
+    /// round without waiting, after a wake-up that was already minimized (a spin).
+    pub minimized_timeouts: u32,
+    pub minimized_events: u32,
+    pub minimized_spins: u32,
+    /// Redraws delivered while minimized (each would be a frame drawn for nobody).
+    pub minimized_redraws: u32,
     /// The window title last shown (with the frame time).
     pub title: String,
 }
@@ -105,6 +113,8 @@ struct Live {
     timed: Vec<bool>,
     /// The last wake-up while minimized (to measure how long it was).
     minimized_wakeup: Option<std::time::Instant>,
+    /// Whether the previous wake-up found the window minimized.
+    was_minimized: bool,
     plans: PlanCache,
     watcher: Option<SceneWatcher>,
     shader_watcher: Option<ShaderWatcher>,
@@ -208,7 +218,7 @@ impl App {
         }
         self.report.device = ctx.device_name.clone();
         let stdin_closed = self.opts.quit_on_stdin_close.then(watch_stdin);
-        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, timed: Vec::new(), minimized_wakeup: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), shader_watcher, stdin_closed, stale: true, window });
+        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, timed: Vec::new(), minimized_wakeup: None, was_minimized: false, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), shader_watcher, stdin_closed, stale: true, window });
         Ok(())
     }
 
@@ -434,6 +444,9 @@ impl ApplicationHandler for App {
                 }
             }
             WindowEvent::RedrawRequested => {
+                if self.live.as_ref().is_some_and(|l| minimized(&l.window)) {
+                    self.report.minimized_redraws += 1;
+                }
                 let step = self.draw().and_then(|_| self.finish_if_done(el));
                 if let Err(e) = step {
                     self.fail(el, e);
@@ -441,6 +454,22 @@ impl ApplicationHandler for App {
             }
             _ => {}
         }
+    }
+
+    fn new_events(&mut self, _el: &ActiveEventLoop, cause: StartCause) {
+        let Some(l) = self.live.as_mut() else { return };
+        let now = minimized(&l.window);
+        if now {
+            let r = &mut self.report;
+            match cause {
+                StartCause::ResumeTimeReached { .. } => r.minimized_timeouts += 1,
+                StartCause::WaitCancelled { .. } => r.minimized_events += 1,
+                // The first wake-up that finds the window minimized was asked for before it was.
+                StartCause::Poll if l.was_minimized => r.minimized_spins += 1,
+                _ => {}
+            }
+        }
+        l.was_minimized = now;
     }
 
     fn about_to_wait(&mut self, el: &ActiveEventLoop) {
