@@ -15,6 +15,8 @@ use glam::Vec4;
 use rendergraph::executor::Binding;
 use rendergraph::{Access, BufferHandle, ImageDesc, ImageHandle, ImageImport, LoadOp, PassKind, ResourceId, Stage};
 
+pub mod twin;
+
 /// Float16: linear filtering of it is required of every device (R32G32B32A32 filtering is
 /// optional), and the sky fits once its sun is painted out; larger values are clamped.
 pub const SKY_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -32,10 +34,6 @@ pub struct SkyPass {
     pub texture: Image,
     pub sun: Option<SunExtraction>,
     intensity: f32,
-    /// The uploaded texels (float16 RGBA, top row first), for the CPU twin.
-    texels: Vec<[half::f16; 4]>,
-    width: usize,
-    height: usize,
 }
 
 impl SkyPass {
@@ -48,7 +46,6 @@ impl SkyPass {
         let desc = ImageDesc::new_2d(SKY_FORMAT, img.width as u32, img.height as u32);
         // Named as the graph imports it, so captures show one name.
         let texture = Image::upload(ctx, "sky_texture", &desc, &texels)?;
-        let (width, height) = (img.width, img.height);
         let slots = [
             SlotDesc { binding: 0, ty: vk::DescriptorType::UNIFORM_BUFFER, stages: vk::ShaderStageFlags::VERTEX },
             SlotDesc { binding: 1, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: vk::ShaderStageFlags::FRAGMENT },
@@ -61,48 +58,7 @@ impl SkyPass {
             ..GraphicsDesc::new(whiteout_spirv::get("sky/sky.vert")?, whiteout_spirv::get("sky/sky.frag")?)
         };
         let pipeline = ctx.graphics_pipeline("sky", &gd)?;
-        Ok(SkyPass { pipeline, sampler: ctx.equirect_sampler()?, texture, sun, intensity: light.intensity, texels, width, height })
-    }
-
-    /// The sky texture's size in texels.
-    pub fn width(&self) -> usize {
-        self.width
-    }
-
-    pub fn height(&self) -> usize {
-        self.height
-    }
-
-    /// The f64 CPU twin of `sky/sky.frag`: the radiance seen along `dir`, by the conventions.md
-    /// direction → (u, v) mapping and bilinear filtering with u wrapping and v clamped, as the
-    /// equirect sampler does. Also returns the largest difference between the four texels used
-    /// (tests bound the filtering error by it).
-    pub fn radiance_f64(&self, dir: glam::DVec3) -> ([f64; 3], f64) {
-        let d = dir.normalize();
-        let u = 0.5 + d.x.atan2(-d.z) / std::f64::consts::TAU;
-        let v = d.y.clamp(-1.0, 1.0).acos() / std::f64::consts::PI;
-        let (x, y) = (u * self.width as f64 - 0.5, v * self.height as f64 - 0.5);
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let texel = |i: f64, j: f64| {
-            let i = (i as i64).rem_euclid(self.width as i64) as usize;
-            let j = (j as i64).clamp(0, self.height as i64 - 1) as usize;
-            let t = self.texels[j * self.width + i];
-            [t[0].to_f64(), t[1].to_f64(), t[2].to_f64()]
-        };
-        let (a, b, c, e) = (texel(x0, y0), texel(x0 + 1.0, y0), texel(x0, y0 + 1.0), texel(x0 + 1.0, y0 + 1.0));
-        let mut out = [0.0; 3];
-        let mut spread = 0.0f64;
-        for k in 0..3 {
-            let top = a[k] + (b[k] - a[k]) * fx;
-            let bottom = c[k] + (e[k] - c[k]) * fx;
-            // The pass stores through hdr_store (color.glsl).
-            out[k] = crate::color::hdr_store_f64((top + (bottom - top) * fy) * self.intensity as f64);
-            let vals = [a[k], b[k], c[k], e[k]];
-            let (lo, hi) = vals.iter().fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
-            spread = spread.max((hi - lo) * self.intensity as f64);
-        }
-        (out, spread)
+        Ok(SkyPass { pipeline, sampler: ctx.equirect_sampler()?, texture, sun, intensity: light.intensity })
     }
 
     /// Imports the sky texture and adds the `sky` pass over it into `msaa`, cleared first (the
