@@ -89,6 +89,8 @@ pub fn render_frames(ctx: &Context, req: &CaptureRequest) -> Result<(CapturedFra
 /// What a capture measured, kept until the objects are destroyed and the counts are final.
 struct Taken {
     times: Vec<Vec<f64>>,
+    /// Each frame's pass statistics (empty where the device does not count).
+    work: Vec<Vec<rendergraph::executor::PassStatistics>>,
     walls: Vec<f64>,
     names: Vec<String>,
     summary: PlanSummary,
@@ -113,13 +115,13 @@ fn capture_into(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: 
     if let (Some((id, _)), Some(b)) = (r.outputs.sh_readback, &bufs.sh) {
         r.executor.bind_buffer(id, b.buffer);
     }
-    let (times, walls) = run_frames(ctx, req, r, objects, &bufs.ldr, &bufs.hdr)?;
+    let Ran { times, walls, work } = run_frames(ctx, req, r, objects, &bufs.ldr, &bufs.hdr)?;
     let sh_coefficients = bufs.sh_coefficients()?;
     let frame = CapturedFrame { width: req.width, height: req.height, ldr: bufs.ldr.read_bytes()?, hdr: decode_hdr(&bufs.hdr.read_bytes()?, req.scene.scene_colour) };
     // What the techniques measured in the last frame (capture renders in slot 0).
     let techniques = objects.technique_stats(0)?;
     let names = r.executor.pass_names().to_vec();
-    Ok((frame, Taken { times, walls, names, summary: r.summary.clone(), sh_coefficients, techniques }))
+    Ok((frame, Taken { times, work, walls, names, summary: r.summary.clone(), sh_coefficients, techniques }))
 }
 
 /// The capture's host-visible readbacks: the LDR and HDR frames, and the SH coefficients when
@@ -173,7 +175,13 @@ impl Readbacks {
 fn stats(ctx: &Context, req: &CaptureRequest, frame: &CapturedFrame, t: Taken) -> Stats {
     let counts = ctx.validation_counts();
     let summary = t.summary;
+    let (triangles, invocations) = if t.work.is_empty() { (None, None) } else {
+        let (tri, inv) = crate::stats::work(&t.names, &t.work);
+        (Some(tri), Some(inv))
+    };
     Stats {
+        triangles,
+        invocations,
         scene: req.name.clone(),
         validation_errors: counts.errors,
         validation_warnings: counts.warnings,
@@ -197,14 +205,22 @@ fn stats(ctx: &Context, req: &CaptureRequest, frame: &CapturedFrame, t: Taken) -
     }
 }
 
-/// Runs every frame; returns the per-pass GPU times (ms), one vector per live pass, and each
-/// frame's wall time (ms).
-fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &mut SceneObjects, ldr: &Buffer, hdr: &Buffer) -> Result<(Vec<Vec<f64>>, Vec<f64>)> {
+/// What the frames measured: the per-pass GPU times (ms), one vector per live pass; each
+/// frame's wall time (ms); each frame's pass statistics (none where the device does not count).
+struct Ran {
+    times: Vec<Vec<f64>>,
+    walls: Vec<f64>,
+    work: Vec<Vec<rendergraph::executor::PassStatistics>>,
+}
+
+/// Runs every frame.
+fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &mut SceneObjects, ldr: &Buffer, hdr: &Buffer) -> Result<Ran> {
     bind_readbacks(r, &r.outputs.clone(), ldr, hdr);
     let mut rdoc = if req.renderdoc { Some(crate::renderdoc::FrameCapture::connect()?) } else { None };
     let mut times = vec![Vec::with_capacity(req.frames as usize); r.executor.pass_names().len()];
     let mut prev: Option<FrameParams> = None;
     let mut walls = Vec::with_capacity(req.frames as usize);
+    let mut work = Vec::new();
     for k in 0..req.frames {
         let last = k + 1 == req.frames;
         let local = match (last, req.time) {
@@ -233,8 +249,11 @@ fn run_frames(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: &m
         for (t, m) in times.iter_mut().zip(ms) {
             t.push(*m);
         }
+        if let Some(s) = r.executor.read_pass_statistics(&ctx.gpu()).map_err(crate::error::exec_err)? {
+            work.push(s.to_vec());
+        }
     }
-    Ok((times, walls))
+    Ok(Ran { times, walls, work })
 }
 
 /// The scene colour's readback as half floats (a float32 scene colour is rounded: captures

@@ -71,11 +71,87 @@ pub struct Stats {
     /// basis), when the scene has a `[prt]` hero.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sh_coefficients: Option<Vec<[f32; 3]>>,
+    /// Triangles a frame, from the passes' pipeline-statistics queries (absent where the device
+    /// does not count): see [`Triangles`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub triangles: Option<Triangles>,
+    /// Per live pass, what it made the device do a frame (means over the captured frames).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub invocations: Option<BTreeMap<String, Invocations>>,
     /// What the scene's techniques measured (`seam::Technique::stats`), at the top level of
     /// stats.json: `morph_targets_active`, `morph_chunks_visited` (morph), `wrinkle_path`
     /// (cloth), …
     #[serde(flatten)]
     pub techniques: BTreeMap<String, serde_json::Value>,
+}
+
+/// A count's mean and peak over the captured frames.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct AveragePeak {
+    pub average: f64,
+    pub peak: u64,
+}
+
+impl AveragePeak {
+    pub fn of(per_frame: impl IntoIterator<Item = u64>) -> Self {
+        let (mut sum, mut n, mut peak) = (0.0, 0usize, 0u64);
+        for x in per_frame {
+            sum += x as f64;
+            n += 1;
+            peak = peak.max(x);
+        }
+        AveragePeak { average: if n == 0 { 0.0 } else { sum / n as f64 }, peak }
+    }
+}
+
+/// Triangles a frame: the primitives that reached the clipper (`CLIPPING_INVOCATIONS`: after
+/// any geometry shader, before clipping and culling) in the passes whose pipelines all hand it
+/// triangles, summed, as the seed counts "triangles a frame" (its 1,069,503 average, 2,150,521
+/// peak). The points and lines (the histogram's one point a pixel, debug views' lines, the
+/// wrinkle geometry shader's points), and every primitive of a pass that draws both kinds,
+/// are `points_and_lines`.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct Triangles {
+    pub average: f64,
+    pub peak: u64,
+    pub per_pass: BTreeMap<String, AveragePeak>,
+    pub points_and_lines: AveragePeak,
+}
+
+/// One pass's work a frame, mean over the captured frames: primitives assembled and clipped,
+/// and shader invocations by stage.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct Invocations {
+    pub input_primitives: f64,
+    pub clipping_primitives: f64,
+    pub vertex: f64,
+    pub fragment: f64,
+    pub compute: f64,
+}
+
+/// `triangles` and `invocations` from each frame's pass statistics (`names[i]` is pass `i`).
+pub fn work(names: &[String], frames: &[Vec<rendergraph::executor::PassStatistics>]) -> (Triangles, BTreeMap<String, Invocations>) {
+    let mean = |f: &dyn Fn(&rendergraph::executor::PassStatistics) -> u64, i: usize| AveragePeak::of(frames.iter().map(|s| f(&s[i]))).average;
+    let only_triangles = |s: &rendergraph::executor::PassStatistics| s.drew.triangles && !s.drew.points_or_lines;
+    let mut per_pass = BTreeMap::new();
+    let mut invocations = BTreeMap::new();
+    for (i, name) in names.iter().enumerate() {
+        if frames.first().is_some_and(|f| only_triangles(&f[i])) {
+            per_pass.insert(name.clone(), AveragePeak::of(frames.iter().map(|s| s[i].clipping_invocations)));
+        }
+        let inv = Invocations {
+            input_primitives: mean(&|s| s.input_primitives, i),
+            clipping_primitives: mean(&|s| s.clipping_primitives, i),
+            vertex: mean(&|s| s.vertex_invocations, i),
+            fragment: mean(&|s| s.fragment_invocations, i),
+            compute: mean(&|s| s.compute_invocations, i),
+        };
+        invocations.insert(name.clone(), inv);
+    }
+    let sum = |f: &[rendergraph::executor::PassStatistics], triangles: bool| f.iter().filter(|p| only_triangles(p) == triangles).map(|p| p.clipping_invocations).sum::<u64>();
+    let total = AveragePeak::of(frames.iter().map(|f| sum(f, true)));
+    let points_and_lines = AveragePeak::of(frames.iter().map(|f| sum(f, false)));
+    (Triangles { average: total.average, peak: total.peak, per_pass, points_and_lines }, invocations)
 }
 
 /// The `q`-quantile (0 ≤ q ≤ 1) of the finite samples, nearest rank; 0 for none.

@@ -84,6 +84,7 @@ pub(super) fn optional_features(have: &vk::PhysicalDeviceFeatures) -> vk::Physic
         .sample_rate_shading(have.sample_rate_shading == vk::TRUE)
         .shader_storage_image_multisample(have.shader_storage_image_multisample == vk::TRUE)
         .fill_mode_non_solid(have.fill_mode_non_solid == vk::TRUE)
+        .pipeline_statistics_query(have.pipeline_statistics_query == vk::TRUE)
 }
 
 impl Context {
@@ -300,6 +301,18 @@ impl Context {
         // SAFETY: plain query on this instance's physical device.
         let have = unsafe { self.instance.get_physical_device_features(self.physical) };
         have.geometry_shader == vk::TRUE
+    }
+
+    /// Whether the graph's passes count their primitives and invocations (pipeline-statistics
+    /// queries: `optional_features` turns the feature on where the device has it). Not on the
+    /// null device or a compile-only one, which record nothing.
+    pub fn has_pipeline_statistics(&self) -> bool {
+        if self.model.is_some() || self.is_compile_only() {
+            return false;
+        }
+        // SAFETY: plain query on this instance's physical device.
+        let have = unsafe { self.instance.get_physical_device_features(self.physical) };
+        have.pipeline_statistics_query == vk::TRUE
     }
 
     /// The driver's `driverInfo` (Vulkan 1.2's `VkPhysicalDeviceDriverProperties`), e.g.

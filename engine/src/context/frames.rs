@@ -18,6 +18,7 @@ impl Context {
             push_descriptor: &self.push_descriptor,
             debug_utils: self.debug_utils(),
             timestamp_period_ns: self.timestamp_period_ns(),
+            pipeline_statistics: self.has_pipeline_statistics(),
         }
     }
 

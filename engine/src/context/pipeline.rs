@@ -5,6 +5,7 @@ use super::device::Context;
 use super::owned::Owned;
 use crate::error::{vk_err, Result};
 use ash::vk;
+use rendergraph::executor::Clipped;
 pub use rendergraph::executor::Pipeline;
 
 /// One descriptor of set 0.
@@ -186,7 +187,7 @@ impl Context {
     pub fn compute_pipeline(&self, name: &str, words: &[u32], slots: &[SlotDesc], push_bytes: u32) -> Result<Pipeline> {
         self.owned().created.push(name.to_string());
         if !self.makes_pipelines() {
-            return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::COMPUTE });
+            return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::COMPUTE, clipped: Clipped::Nothing });
         }
         let reloaded = self.shader_words(words)?;
         let words = &*reloaded;
@@ -201,14 +202,14 @@ impl Context {
         self.owned().pipelines.push(pipeline);
         self.set_name(pipeline, name);
         super::executables::record(self, name, pipeline, vk::PipelineBindPoint::COMPUTE, &[(vk::ShaderStageFlags::COMPUTE, words)])?;
-        Ok(Pipeline { pipeline, layout, bind_point: vk::PipelineBindPoint::COMPUTE })
+        Ok(Pipeline { pipeline, layout, bind_point: vk::PipelineBindPoint::COMPUTE, clipped: Clipped::Nothing })
     }
 
     /// A graphics pipeline for dynamic rendering.
     pub fn graphics_pipeline(&self, name: &str, d: &GraphicsDesc) -> Result<Pipeline> {
         self.owned().created.push(name.to_string());
         if !self.makes_pipelines() {
-            return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::GRAPHICS });
+            return Ok(Pipeline { pipeline: vk::Pipeline::null(), layout: vk::PipelineLayout::null(), bind_point: vk::PipelineBindPoint::GRAPHICS, clipped: clipped(d) });
         }
         // Every stage's words first (hot reload may compile them), so a failure leaks no module.
         let (vw, fw, gw) = (self.shader_words(d.vert)?, self.shader_words(d.frag)?, self.shader_words(d.geom)?);
@@ -278,7 +279,7 @@ impl Context {
         let words = [(vk::ShaderStageFlags::VERTEX, d.vert), (vk::ShaderStageFlags::GEOMETRY, d.geom), (vk::ShaderStageFlags::FRAGMENT, d.frag)];
         let present: Vec<_> = words.into_iter().filter(|(_, w)| !w.is_empty()).collect();
         super::executables::record(self, name, pipeline, vk::PipelineBindPoint::GRAPHICS, &present)?;
-        Ok(Pipeline { pipeline, layout, bind_point: vk::PipelineBindPoint::GRAPHICS })
+        Ok(Pipeline { pipeline, layout, bind_point: vk::PipelineBindPoint::GRAPHICS, clipped: clipped(d) })
     }
 
     /// A clamp-to-edge sampler (`linear` filtering or nearest).
@@ -366,4 +367,48 @@ fn fixed_state(d: &GraphicsDesc) -> (vk::PipelineRasterizationStateCreateInfo<'s
         .depth_write_enable(d.depth_write)
         .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
     (raster, multisample, depth)
+}
+
+/// What a graphics pipeline hands the clipper: a geometry shader's declared output primitive
+/// (its SPIR-V `OutputPoints` / `OutputLineStrip` / `OutputTriangleStrip` execution mode)
+/// where it has one, else the input topology's.
+fn clipped(d: &GraphicsDesc) -> Clipped {
+    const OP_EXECUTION_MODE: u32 = 16;
+    const OUTPUT_POINTS: u32 = 27;
+    const OUTPUT_LINE_STRIP: u32 = 28;
+    if !d.geom.is_empty() {
+        // Instructions after the 5-word header: word count in the high half, opcode in the low.
+        let mut at = 5;
+        while let Some(&w) = d.geom.get(at) {
+            let (count, op) = ((w >> 16) as usize, w & 0xffff);
+            if op == OP_EXECUTION_MODE && matches!(d.geom.get(at + 2), Some(&OUTPUT_POINTS | &OUTPUT_LINE_STRIP)) {
+                return Clipped::PointsOrLines;
+            }
+            at += count.max(1);
+        }
+        return Clipped::Triangles;
+    }
+    use vk::PrimitiveTopology as T;
+    match d.topology {
+        T::TRIANGLE_LIST | T::TRIANGLE_STRIP | T::TRIANGLE_FAN | T::TRIANGLE_LIST_WITH_ADJACENCY | T::TRIANGLE_STRIP_WITH_ADJACENCY | T::PATCH_LIST => Clipped::Triangles,
+        _ => Clipped::PointsOrLines,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn what_reaches_the_clipper_follows_the_topology_or_the_geometry_shaders_output() {
+        let (vert, frag) = (whiteout_spirv::get("sky/sky.vert").unwrap(), whiteout_spirv::get("sky/sky.frag").unwrap());
+        let d = GraphicsDesc::new(vert, frag);
+        assert_eq!(clipped(&d), Clipped::Triangles);
+        for t in [vk::PrimitiveTopology::POINT_LIST, vk::PrimitiveTopology::LINE_LIST, vk::PrimitiveTopology::LINE_STRIP] {
+            assert_eq!(clipped(&GraphicsDesc { topology: t, ..d.clone() }), Clipped::PointsOrLines, "{t:?}");
+        }
+        // The wrinkle geometry shader takes triangles and emits points (`layout(points) out`).
+        let geom = whiteout_spirv::get("cloth/wrinkle.geom").unwrap();
+        assert_eq!(clipped(&GraphicsDesc { geom, ..d.clone() }), Clipped::PointsOrLines);
+    }
 }

@@ -10,6 +10,19 @@ pub struct Pipeline {
     pub pipeline: vk::Pipeline,
     pub layout: vk::PipelineLayout,
     pub bind_point: vk::PipelineBindPoint,
+    /// What reaches its clipper (a geometry shader's output where it has one).
+    pub clipped: Clipped,
+}
+
+/// The primitives a pipeline hands the clipper, so the passes' pipeline statistics can tell
+/// triangles from points and lines.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Clipped {
+    /// A compute pipeline.
+    #[default]
+    Nothing,
+    Triangles,
+    PointsOrLines,
 }
 
 /// One push-descriptor binding. Graph resources are named by id; the layout follows the access
@@ -41,6 +54,8 @@ pub struct PassContext<'a, F = ()> {
     pub(crate) uses: &'a [ResourceUse],
     /// The first binding that does not match a declaration (debug builds).
     pub(crate) violation: Option<Violation>,
+    /// What the graphics pipelines the pass bound hand the clipper.
+    pub(crate) drew: super::statistics::Drew,
 }
 
 /// A binding that its pass did not declare, or declared with another access.
@@ -120,6 +135,7 @@ impl<'a, F> PassContext<'a, F> {
         if self.stopped() {
             return;
         }
+        self.drew.add(p.clipped);
         // SAFETY: the engine created `p` on this device; `cmd` is recording.
         unsafe { self.device.cmd_bind_pipeline(self.cmd, p.bind_point, p.pipeline) };
     }

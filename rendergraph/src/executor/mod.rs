@@ -2,16 +2,18 @@
 //!
 //! It creates the plan's transient resources at their alias offsets, then records each frame:
 //! one barrier batch per pass boundary, dynamic rendering from the declared attachments, the
-//! pass's closure, a timestamp pair and a debug label per pass. After construction, recording a
-//! frame does not allocate.
+//! pass's closure, a timestamp pair, a pipeline-statistics query (where the device counts) and
+//! a debug label per pass. After construction, recording a frame does not allocate.
 mod barriers;
 mod context;
 mod requirements;
 mod resources;
+mod statistics;
 
-pub use context::{Binding, PassContext, Pipeline, MAX_BINDINGS};
+pub use context::{Binding, Clipped, PassContext, Pipeline, MAX_BINDINGS};
 pub use requirements::{image_info, DeviceRequirements};
 pub use resources::create_view;
+pub use statistics::{Drew, PassStatistics};
 
 use crate::{Access, Graph, ImageDesc, LoadOp, Plan, RecordFn, ResourceId};
 use ash::vk;
@@ -48,6 +50,9 @@ pub struct Gpu<'a> {
     pub push_descriptor: &'a ash::khr::push_descriptor::Device,
     pub debug_utils: Option<&'a ash::ext::debug_utils::Device>,
     pub timestamp_period_ns: f64,
+    /// Whether the device has `pipelineStatisticsQuery` turned on: each pass then counts its
+    /// primitives and invocations ([`Executor::read_pass_statistics`]).
+    pub pipeline_statistics: bool,
 }
 
 const MAX_COLOR: usize = 8;
@@ -68,6 +73,7 @@ pub struct Executor<F = ()> {
     ticks: Vec<u64>,
     pass_ms: Vec<f64>,
     period_ns: f64,
+    statistics: statistics::Statistics,
 }
 
 impl<F> Executor<F> {
@@ -105,7 +111,17 @@ impl<F> Executor<F> {
                 return Err(ExecError::vk("vkCreateQueryPool")(e));
             }
         };
+        let statistics = match statistics::Statistics::new(gpu, plan.passes.len()) {
+            Ok(s) => s,
+            Err(e) => {
+                // SAFETY: nothing has used the timestamp pool yet.
+                unsafe { gpu.device.destroy_query_pool(query_pool, None) };
+                phys.destroy(gpu.device, allocator);
+                return Err(e);
+            }
+        };
         Ok(Executor {
+            statistics,
             ticks: vec![0; queries as usize],
             pass_ms: vec![0.0; plan.passes.len()],
             plan,
@@ -166,6 +182,7 @@ impl<F> Executor<F> {
         let device = gpu.device;
         // SAFETY: `cmd` is recording; the query pool is ours and sized for two queries per pass.
         unsafe { device.cmd_reset_query_pool(cmd, self.query_pool, 0, self.ticks.len() as u32) };
+        self.statistics.reset(device, cmd);
         let mut first_violation = None;
         for i in 0..self.plan.passes.len() {
             if let Some(v) = self.record_pass(gpu, cmd, i, frame) {
@@ -196,6 +213,7 @@ impl<F> Executor<F> {
         self.scratch.record(device, cmd, &pass.barriers, &self.phys);
         // SAFETY: queries 2i and 2i+1 were reset at the start of this frame.
         unsafe { device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, self.query_pool, 2 * i as u32) };
+        self.statistics.begin(device, cmd, i);
         let extent = pass.rendering.as_ref().map(|r| r.extent);
         if let Some(r) = &pass.rendering {
             begin_rendering(device, cmd, r, &self.phys, &self.descs);
@@ -213,9 +231,12 @@ impl<F> Executor<F> {
                 extent,
                 uses: &pass.uses,
                 violation: None,
+                drew: Drew::default(),
             };
             f(&mut ctx);
             violation = ctx.violation;
+            let drew = ctx.drew;
+            self.statistics.drew(i, drew);
         }
         // SAFETY: matching end for the rendering begun above; timestamp as for the first one.
         unsafe {
@@ -224,6 +245,7 @@ impl<F> Executor<F> {
             }
             device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, self.query_pool, 2 * i as u32 + 1);
         }
+        self.statistics.end(device, cmd, i);
         if let Some(du) = gpu.debug_utils {
             // SAFETY: closes the label opened above.
             unsafe { du.cmd_end_debug_utils_label(cmd) };
@@ -243,6 +265,12 @@ impl<F> Executor<F> {
             *ms = dt as f64 * self.period_ns * 1e-6;
         }
         Ok(&self.pass_ms)
+    }
+
+    /// After the frame's submission has completed: what each live pass made the device do, in
+    /// execution order ([`Self::pass_names`]); `None` where the device does not count.
+    pub fn read_pass_statistics(&mut self, gpu: &Gpu) -> Result<Option<&[PassStatistics]>, ExecError> {
+        self.statistics.read(gpu)
     }
 
     /// The passes' times as [`Self::read_pass_ms`] last read them (zeros before), in
@@ -265,6 +293,7 @@ impl<F> Executor<F> {
     /// a second call frees nothing. The GPU must be done with the executor's frames.
     pub fn release(&mut self, device: &ash::Device, allocator: &mut Allocator) {
         self.phys.destroy(device, allocator);
+        self.statistics.release(device);
         if self.query_pool != vk::QueryPool::null() {
             // SAFETY: the caller waited for the GPU; the pool is forgotten here.
             unsafe { device.destroy_query_pool(self.query_pool, None) };
