@@ -37,6 +37,7 @@ fn hair_cards_match_their_f64_twin() {
     let size = roots.len() as u64 * 6 * VERTEX_BYTES;
     let f = support::floats(&support::run_compute(&ctx, pipeline, &[(0, vb.buffer), (1, rb.buffer)], 2, size, push, [1, 1, 1]));
     let rows64 = rows.map(|r| r.map(|x| x as f64));
+    let mut worst = 0.0f64;
     for (c, root) in roots.iter().enumerate() {
         let s = verts[root.vertex as usize].map(|x| x as f64);
         let want = card_vertices_f64(root, [s[0], s[1], s[2]], [s[3], s[4], s[5]], rows64, 0.03, 0.6);
@@ -44,11 +45,13 @@ fn hair_cards_match_their_f64_twin() {
             let o = (6 * c + k) * 8;
             for a in 0..3 {
                 // fp32 transforms and normalisations of unit-scale values: a few ulps of ~2 m.
+                worst = worst.max((f[o + a] as f64 - p[a]).abs());
                 assert!((f[o + a] as f64 - p[a]).abs() < 2e-6, "card {c} vertex {k}: {:?} vs {p:?}", &f[o..o + 3]);
             }
             assert_eq!(f[o + 3] as f64, *t);
         }
     }
+    eprintln!("worst position error {worst:.2e} (tolerance 2e-6)");
     for b in [vb, rb] {
         b.destroy(&ctx);
     }

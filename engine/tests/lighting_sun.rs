@@ -51,22 +51,36 @@ fn sky_with_disc(
     sun: [f64; 3],
     radius_deg: f64,
     sun_radiance: [f32; 3],
-) -> (EquirectImage, [f64; 3]) {
+) -> (EquirectImage, Disc) {
     let mut img = EquirectImage::filled(w, h, sky);
     let omegas = row_solid_angles(w, h);
-    let mut added = [0.0f64; 3];
+    let mut disc = Disc::default();
     for (j, &omega) in omegas.iter().enumerate() {
         for i in 0..w {
-            if deg(angle_between(img.texel_direction(i, j), sun)) <= radius_deg {
+            let d = img.texel_direction(i, j);
+            if deg(angle_between(d, sun)) <= radius_deg {
                 let px = &mut img.data[j * w + i];
                 for c in 0..3 {
                     px[c] += sun_radiance[c];
-                    added[c] += sun_radiance[c] as f64 * omega;
+                    disc.added[c] += sun_radiance[c] as f64 * omega;
+                    disc.centroid[c] += omega * d[c];
                 }
+                disc.omega += omega;
+                disc.texels += 1;
             }
         }
     }
-    (img, added)
+    (img, disc)
+}
+
+/// The texels a disc was added to: the radiance added times their solid angles (per channel),
+/// their solid angle, their Ω-weighted direction sum and their count.
+#[derive(Default)]
+struct Disc {
+    added: [f64; 3],
+    omega: f64,
+    centroid: [f64; 3],
+    texels: usize,
 }
 
 fn disc_solid_angle(radius_deg: f64) -> f64 {
@@ -204,7 +218,7 @@ fn synthetic_disc_sun_is_recovered() {
     let l_sun = [20_000.0f32, 18_000.0, 15_000.0];
     let r = 2.5;
     let truth = dir_from(35.0, -60.0);
-    let (img, added) = sky_with_disc(w, h, bg, truth, r, l_sun);
+    let (img, disc) = sky_with_disc(w, h, bg, truth, r, l_sun);
     let (painted, sun) = extract_sun(&img, &SunSettings::default()).unwrap();
 
     let dir_err = deg(angle_between(sun.direction, truth));
@@ -220,9 +234,21 @@ fn synthetic_disc_sun_is_recovered() {
         sun.radiance,
         sun.texels
     );
-    assert!(dir_err < 0.1);
-    assert!(omega_err < 0.03);
-    assert!(e_err < 0.01);
+    // The continuous disc's figures above are printed, not asserted: the texels whose centres
+    // fall inside it differ from it by up to the rim's band of half a texel diagonal δ, an
+    // annulus of 4π·sin r·sin δ — 20 % of the disc here (δ = 0.124°), far above what
+    // cancellation leaves (2e-4). The extraction is held to the texels the disc was added to:
+    // exactly those texels, their solid angle, and their Ω-weighted mean direction (every one
+    // holds the same float, so the extraction's ΔL·ΔΩ weights are ΔΩ times one constant). Each
+    // is a sum of n positive f64 terms in another order than here (≤ n·ε relative), the
+    // direction two of them per axis and a normalisation (≤ 4·n·ε rad).
+    assert_eq!(sun.texels, disc.texels, "the region is the disc's texels");
+    let n_eps = disc.texels as f64 * f64::EPSILON;
+    let omega_err = rel(sun.solid_angle, disc.omega);
+    let dir_err = angle_between(sun.direction, disc.centroid);
+    println!("against the disc's texels: Ω rel err {omega_err:.2e} (bound {n_eps:.2e}), direction {dir_err:.2e} rad (bound {:.2e})", 4.0 * n_eps);
+    assert!(omega_err <= n_eps, "Ω {} vs the texels' {}", sun.solid_angle, disc.omega);
+    assert!(dir_err <= 4.0 * n_eps, "direction {:?} is {dir_err:e} rad from the texels' centroid", sun.direction);
     for c in 0..3 {
         assert!(
             rel(sun.background[c], bg[c] as f64) < 1e-6,
@@ -235,7 +261,7 @@ fn synthetic_disc_sun_is_recovered() {
             sun.radiance
         );
         // The region is exactly the disc, so E is exactly what was added.
-        assert!(rel(sun.irradiance[c], added[c]) < 1e-6);
+        assert!(rel(sun.irradiance[c], disc.added[c]) < 1e-6);
     }
     assert!(max_luminance(&painted) <= luminance(bg) * 1.000_001);
 }
@@ -245,7 +271,7 @@ fn sun_straddling_the_seam_is_one_region() {
     let (w, h) = (1024, 512);
     let truth = dir_from(10.0, 180.0); // u = 0/1
     let r = 2.0;
-    let (img, _) = sky_with_disc(w, h, [1.0; 3], truth, r, [5_000.0; 3]);
+    let (img, _disc) = sky_with_disc(w, h, [1.0; 3], truth, r, [5_000.0; 3]);
     let (painted, sun) = extract_sun(&img, &SunSettings::default()).unwrap();
     let dir_err = deg(angle_between(sun.direction, truth));
     let omega_err = rel(sun.solid_angle, disc_solid_angle(r));
@@ -270,7 +296,7 @@ fn sun_near_the_zenith_is_one_region_across_the_pole() {
     let (w, h) = (1024, 512);
     for &(elev, r) in &[(88.5, 3.0), (89.0, 1.5)] {
         let truth = dir_from(elev, 40.0);
-        let (img, _) = sky_with_disc(w, h, [1.0; 3], truth, r, [5_000.0; 3]);
+        let (img, _disc) = sky_with_disc(w, h, [1.0; 3], truth, r, [5_000.0; 3]);
         let (painted, sun) = extract_sun(&img, &SunSettings::default()).unwrap();
         let dir_err = deg(angle_between(sun.direction, truth));
         let omega_err = rel(sun.solid_angle, disc_solid_angle(r));
@@ -360,7 +386,7 @@ fn overcast_sky_has_no_sun() {
 fn nonfinite_texels_are_never_the_sun_and_never_reach_the_outputs() {
     let (w, h) = (1024, 512);
     let truth = dir_from(20.0, 30.0);
-    let (mut img, _) = sky_with_disc(w, h, [1.0; 3], truth, 1.0, [10_000.0; 3]);
+    let (mut img, _disc) = sky_with_disc(w, h, [1.0; 3], truth, 1.0, [10_000.0; 3]);
     // +Inf far from the sun would be the brightest texel if read as a value;
     // NaN and −Inf inside and right next to the disc must not spoil the sums.
     let far = img.direction_to_texel(dir_from(-30.0, -120.0));

@@ -106,6 +106,12 @@ fn particle_simulation_matches_its_f64_twin() {
     let stepped = run(&ctx, &s, &frames(2, 0.05)).state;
     let mut i = 0usize;
     let mut checked = 0;
+    // The largest error / tolerance of each check, printed: docs/checks.md's margins.
+    let mut worst = [0.0f64; 5];
+    let mut check = |which: usize, err: f64, tol: f64| {
+        worst[which] = worst[which].max(err / tol);
+        err < tol
+    };
     for (k, e) in p.emitters.iter().enumerate() {
         for j in 0..e.count {
             let (pos, vel, age, _) = step_f64(&Particle::default(), e, p, k as u32, j, 0.0, true);
@@ -113,24 +119,25 @@ fn particle_simulation_matches_its_f64_twin() {
             for c in 0..3 {
                 // pos = spawn + v·age in fp32: a few ulps of the magnitudes involved.
                 let scale = 1.0 + vel[c].abs() * e.lifetime as f64;
-                assert!((g.pos_age[c] as f64 - pos[c]).abs() < 1e-5 * scale, "spawn {i}: {:?} vs {pos:?}", g.pos_age);
-                assert!((g.vel_gen[c] as f64 - vel[c]).abs() < 1e-6 * (1.0 + vel[c].abs()));
+                assert!(check(0, (g.pos_age[c] as f64 - pos[c]).abs(), 1e-5 * scale), "spawn {i}: {:?} vs {pos:?}", g.pos_age);
+                assert!(check(1, (g.vel_gen[c] as f64 - vel[c]).abs(), 1e-6 * (1.0 + vel[c].abs())));
             }
-            assert!((g.pos_age[3] as f64 - age).abs() < 1e-6 * e.lifetime as f64);
+            assert!(check(2, (g.pos_age[3] as f64 - age).abs(), 1e-6 * e.lifetime as f64));
             // One step from the GPU's own spawned state; respawn decisions within an ulp of the
             // lifetime could go either way, so those particles are skipped.
             if (g.pos_age[3] as f64 + 0.05 - e.lifetime as f64).abs() > 1e-4 {
                 let (pos, _, age, generation) = step_f64(g, e, p, k as u32, j, 0.05f32 as f64, false);
                 let h = &stepped[i];
                 for c in 0..3 {
-                    assert!((h.pos_age[c] as f64 - pos[c]).abs() < 1e-5 * (1.0 + pos[c].abs()), "step {i}: {:?} vs {pos:?}", h.pos_age);
+                    assert!(check(3, (h.pos_age[c] as f64 - pos[c]).abs(), 1e-5 * (1.0 + pos[c].abs())), "step {i}: {:?} vs {pos:?}", h.pos_age);
                 }
-                assert!((h.pos_age[3] as f64 - age).abs() < 1e-5 && h.vel_gen[3] as f64 == generation);
+                assert!(check(4, (h.pos_age[3] as f64 - age).abs(), 1e-5) && h.vel_gen[3] as f64 == generation);
                 checked += 1;
             }
             i += 1;
         }
     }
+    eprintln!("worst error / tolerance: spawn position {:.2e}, velocity {:.2e}, age {:.2e}; step position {:.2e}, age {:.2e}", worst[0], worst[1], worst[2], worst[3], worst[4]);
     assert!(checked > 400, "only {checked} particles were compared");
     // Some snow has settled on the ground and no particle is below it.
     assert!(stepped.iter().all(|q| q.pos_age[1] >= p.ground));
@@ -219,8 +226,7 @@ fn ambiguous(sprites: &[Sprite], centre_err: &[f64]) -> Vec<bool> {
     let n = SIZE as usize;
     let mut out = vec![false; n * n];
     for (s, e) in sprites.iter().zip(centre_err) {
-        let moved = e / s.radius_px;
-        let delta = 4.0 / (256.0 * s.radius_px) + 1e-4 + 2.0 * moved + moved * moved;
+        let delta = ambiguity(s, *e);
         for (k, flag) in out.iter_mut().enumerate() {
             let (u, v) = (((k % n) as f64 + 0.5 - s.centre_px[0]) / s.radius_px, ((k / n) as f64 + 0.5 - s.centre_px[1]) / s.radius_px);
             if ((u * u + v * v) - 1.0).abs() < delta {
@@ -229,6 +235,13 @@ fn ambiguous(sprites: &[Sprite], centre_err: &[f64]) -> Vec<bool> {
         }
     }
     out
+}
+
+/// How far from 1 a texel's ρ² = |texel − centre|²/r² may be for its coverage by sprite `s`
+/// (centre within `e` texels of the twin's) to go either way.
+fn ambiguity(s: &Sprite, e: f64) -> f64 {
+    let moved = e / s.radius_px;
+    4.0 / (256.0 * s.radius_px) + 1e-4 + 2.0 * moved + moved * moved
 }
 
 /// Per texel, how much the GPU's placement of the sprite centres (each within `centre_err`
@@ -334,6 +347,8 @@ fn compare(gpu: &[[f64; 4]], cpu: &[[f64; 4]], skip: &[bool], tol: &[[f64; 3]], 
         let t = tol[k][2] + 1e-6;
         assert!((g[3] - c[3]).abs() <= t, "blur {blur} texel {k} A: gpu {} cpu {} (tol {t})", g[3], c[3]);
     }
+    let (skipped, twin_covered) = (skip.iter().filter(|&&s| s).count(), cpu.iter().filter(|c| c[0] < 1.0).count());
+    eprintln!("blur {blur}: compared {compared} of {} texels, {covered} of them covered; skipped {skipped}; the twin covers {twin_covered}", gpu.len());
     assert!(compared > (SIZE * SIZE / 2) as usize && covered > 50, "compared {compared}, covered {covered}");
 }
 

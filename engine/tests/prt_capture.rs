@@ -135,6 +135,7 @@ fn sh_lighting_follows_an_orbiting_light_card() {
     assert!(db[2] > 0.0 && db[2] > db[0].abs() * 5.0, "t = π/2: band 1 should point to +z: {db:?}");
     // The same card at the same distance: c0 is unchanged to within the capture's texel
     // coverage (a few per cent at 32²).
+    eprintln!("c0 at t = 0 and π/2: {} and {} (relative difference {:.2e}, tolerance 0.1)", a[0][0], b[0][0], ((a[0][0] - b[0][0]) / a[0][0]).abs());
     assert!((a[0][0] - b[0][0]).abs() < 0.1 * a[0][0], "c0 {} vs {}", a[0][0], b[0][0]);
     support::finish_clean(ctx);
 }

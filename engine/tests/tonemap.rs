@@ -171,12 +171,17 @@ fn check_ward_against_twin(run: &ToneRun, layout: &BinLayout, s: &ShotTone, labe
     let fallback = if cpu.fallback == Fallback::Linear { 1 } else { 0 };
     assert_eq!(run.state.fallback, fallback, "{label}: fallback");
     let tol = ward_tolerance(layout.bins, cpu.iterations);
+    // The derived tolerance alone (an extra 1e-6/c floor it once had was never needed: every
+    // bin of every case here passed without it). Printed: the worst error / tolerance.
+    let mut worst = 0.0f64;
     for (k, (&g, &c)) in run.state.frame_lut.iter().zip(&cpu.lut).enumerate() {
         let err = (g as f64 - c).abs() / c.max(1e-6);
-        assert!(err <= tol + 1e-6 / c.max(1e-6), "{label}: bin {}: GPU {g} vs CPU {c} (relative {err:.2e} > {tol:.2e})", k + 1);
+        worst = worst.max(err / tol);
+        assert!(err <= tol, "{label}: bin {}: GPU {g} vs CPU {c} (relative {err:.2e} > {tol:.2e})", k + 1);
     }
     let e = (run.state.frame_exposure as f64 - cpu.exposure).abs() / cpu.exposure;
-    assert!(e <= tol + 1e-6, "{label}: exposure GPU {} vs CPU {} ({e:.2e})", run.state.frame_exposure, cpu.exposure);
+    eprintln!("{label}: worst relative error / tolerance {worst:.3} (map), {:.3} (exposure)", e / tol);
+    assert!(e <= tol, "{label}: exposure GPU {} vs CPU {} ({e:.2e})", run.state.frame_exposure, cpu.exposure);
 }
 
 #[test]
