@@ -113,8 +113,6 @@ struct Live {
     timed: Vec<bool>,
     /// The last wake-up while minimized (to measure how long it was).
     minimized_wakeup: Option<std::time::Instant>,
-    /// Whether the previous wake-up found the window minimized.
-    was_minimized: bool,
     plans: PlanCache,
     watcher: Option<SceneWatcher>,
     shader_watcher: Option<ShaderWatcher>,
@@ -218,7 +216,7 @@ impl App {
         }
         self.report.device = ctx.device_name.clone();
         let stdin_closed = self.opts.quit_on_stdin_close.then(watch_stdin);
-        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, timed: Vec::new(), minimized_wakeup: None, was_minimized: false, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), shader_watcher, stdin_closed, stale: true, window });
+        self.live = Some(Live { ctx, surface: Some(surface), swapchain: None, objects: Some(objects), renderers: Vec::new(), acquire, readback: Vec::new(), last_slot: None, timed: Vec::new(), minimized_wakeup: None, plans: PlanCache::new(), watcher: self.opts.scene_path.as_deref().map(SceneWatcher::new), shader_watcher, stdin_closed, stale: true, window });
         Ok(())
     }
 
@@ -457,19 +455,18 @@ impl ApplicationHandler for App {
     }
 
     fn new_events(&mut self, _el: &ActiveEventLoop, cause: StartCause) {
-        let Some(l) = self.live.as_mut() else { return };
-        let now = minimized(&l.window);
-        if now {
+        let Some(l) = self.live.as_ref() else { return };
+        if minimized(&l.window) {
             let r = &mut self.report;
             match cause {
                 StartCause::ResumeTimeReached { .. } => r.minimized_timeouts += 1,
                 StartCause::WaitCancelled { .. } => r.minimized_events += 1,
-                // The first wake-up that finds the window minimized was asked for before it was.
-                StartCause::Poll if l.was_minimized => r.minimized_spins += 1,
+                // A poll after a wake-up that was already minimized (`about_to_wait` keeps its
+                // time); the first one was asked for before the window was minimized.
+                StartCause::Poll if l.minimized_wakeup.is_some() => r.minimized_spins += 1,
                 _ => {}
             }
         }
-        l.was_minimized = now;
     }
 
     fn about_to_wait(&mut self, el: &ActiveEventLoop) {

@@ -149,6 +149,7 @@ impl Context {
             owned: Mutex::new(Default::default()),
             shaders: Mutex::new(None),
             torn_down: false,
+            pipeline_statistics: false,
         })
     }
 

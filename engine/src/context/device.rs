@@ -58,6 +58,9 @@ pub struct Context {
     pub(super) shaders: Mutex<Option<whiteout_spirv::SourceTree>>,
     /// Set once the device and instance are destroyed (`finish` or drop).
     pub(super) torn_down: bool,
+    /// Whether `pipelineStatisticsQuery` was turned on at device creation (never on the null
+    /// or a compile-only device, which record nothing).
+    pub(super) pipeline_statistics: bool,
 }
 
 /// The validation layer's final word on a context: every message counted up to and including
@@ -103,7 +106,7 @@ impl Context {
         let sel = select::pick(&parts.instance, desc.device.as_deref())?;
         drop(env);
         let windowed = !exts.is_empty();
-        let device = create_device(&parts.instance, &sel, windowed)?;
+        let (device, enabled) = create_device(&parts.instance, &sel, windowed)?;
         // SAFETY: family index was validated during selection; queue 0 exists.
         let queue = unsafe { device.get_device_queue(sel.queue_family, 0) };
         let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -146,6 +149,7 @@ impl Context {
             owned: Mutex::new(Default::default()),
             shaders: Mutex::new(None),
             torn_down: false,
+            pipeline_statistics: enabled.pipeline_statistics_query == vk::TRUE,
         })
     }
 
@@ -178,6 +182,7 @@ impl Context {
             owned: Mutex::new(Default::default()),
             shaders: Mutex::new(None),
             torn_down: false,
+            pipeline_statistics: false,
         }
     }
 
@@ -307,12 +312,7 @@ impl Context {
     /// queries: `optional_features` turns the feature on where the device has it). Not on the
     /// null device or a compile-only one, which record nothing.
     pub fn has_pipeline_statistics(&self) -> bool {
-        if self.model.is_some() || self.is_compile_only() {
-            return false;
-        }
-        // SAFETY: plain query on this instance's physical device.
-        let have = unsafe { self.instance.get_physical_device_features(self.physical) };
-        have.pipeline_statistics_query == vk::TRUE
+        self.pipeline_statistics
     }
 
     /// The driver's `driverInfo` (Vulkan 1.2's `VkPhysicalDeviceDriverProperties`), e.g.
@@ -389,7 +389,8 @@ impl Context {
     }
 }
 
-fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: bool) -> Result<ash::Device> {
+/// The device, and the core features it was created with.
+fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: bool) -> Result<(ash::Device, vk::PhysicalDeviceFeatures)> {
     // SAFETY: `sel.physical` came from this instance.
     let have = unsafe { instance.get_physical_device_features(sel.physical) };
     let features = optional_features(&have);
@@ -425,13 +426,13 @@ fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: boo
         e => vk_err("vkCreateDevice")(e),
     })?;
     if core13 {
-        return Ok(device);
+        return Ok((device, features));
     }
     // On a 1.2 device the 1.3 entry points exist only under their KHR names; load those into
     // the 1.3 slots so the rest of the engine calls one API.
     let raw = device.handle();
     // SAFETY: the names are valid C strings; each KHR function has the core signature.
-    Ok(unsafe {
+    let device = unsafe {
         ash::Device::load_with(
             |name| {
                 let f = instance.get_device_proc_addr(raw, name.as_ptr());
@@ -443,7 +444,8 @@ fn create_device(instance: &ash::Instance, sel: &select::Selected, windowed: boo
             },
             raw,
         )
-    })
+    };
+    Ok((device, features))
 }
 
 /// How GPU objects free themselves on `Drop`: the device's functions, the allocator, and
