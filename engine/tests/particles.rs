@@ -53,7 +53,7 @@ fn run(ctx: &Context, s: &Scene, frames: &[FrameParams]) -> Run {
     let state = sim.add_pass(&mut g);
     let target = mm.add_passes(&mut g, &state, sim.count, buffers.frame.buffer(0), buffers.emitters.buffer);
     let state_bytes = sim.count as u64 * 32;
-    let image_bytes = (SIZE * SIZE) as u64 * 8;
+    let image_bytes = u64::from(p.min_max_size).pow(2) * 8;
     let mut state_rb = g.import_buffer("state_rb", BufferDesc::new(state_bytes), readback_import());
     add_buffer_readback(&mut g, "readback_state", &state, &mut state_rb);
     g.export_buffer(&state_rb);
@@ -176,7 +176,7 @@ fn sprites(s: &Scene, state: &[Particle]) -> (Vec<Sprite>, Vec<f64>) {
     assert!(shadow.kind == whiteout_engine::scene::ShadowKind::Directional && shadow.keys.is_empty(), "a still directional light");
     let support::LookAt { eye, right: side, up, forward: fwd } = support::look_at(shadow.position, shadow.target);
     let (near, range, extent) = (f64::from(shadow.near), f64::from(shadow.far) - f64::from(shadow.near), f64::from(shadow.extent));
-    let half = SIZE as f64 / 2.0;
+    let half = f64::from(p.min_max_size) / 2.0;
     let gamma4 = 4.0 * U32 / (1.0 - 4.0 * U32);
     let eye1 = eye.x.abs() + eye.y.abs() + eye.z.abs();
     let (mut out, mut err) = (Vec::new(), Vec::new());
@@ -205,8 +205,7 @@ fn sprites(s: &Scene, state: &[Particle]) -> (Vec<Sprite>, Vec<f64>) {
 }
 
 /// How many sprites cover each texel centre: the number of blended ADDs its A went through.
-fn adds(sprites: &[Sprite]) -> Vec<f64> {
-    let n = SIZE as usize;
+fn adds(sprites: &[Sprite], n: usize) -> Vec<f64> {
     let mut out = vec![0.0; n * n];
     for s in sprites {
         for (k, a) in out.iter_mut().enumerate() {
@@ -222,8 +221,7 @@ fn adds(sprites: &[Sprite]) -> Vec<f64> {
 /// Texels whose coverage the rasterizer's sub-pixel snapping, or the GPU's f32 placement of
 /// the centre (`centre_err`, texels), could flip for some sprite: a centre moved by e changes
 /// (u² + v²) near the rim by at most 2e/r + (e/r)².
-fn ambiguous(sprites: &[Sprite], centre_err: &[f64]) -> Vec<bool> {
-    let n = SIZE as usize;
+fn ambiguous(sprites: &[Sprite], centre_err: &[f64], n: usize) -> Vec<bool> {
     let mut out = vec![false; n * n];
     for (s, e) in sprites.iter().zip(centre_err) {
         let delta = ambiguity(s, *e);
@@ -251,8 +249,7 @@ fn ambiguity(s: &Sprite, e: f64) -> f64 {
 /// such terms (a minimum moves by at most the largest term's move), the optical depth A is their
 /// sum times 2·density. Returns [for the depths, for A]. Texels whose coverage may change are
 /// the ambiguous ones, skipped anyway.
-fn placement_tol(sprites: &[Sprite], centre_err: &[f64]) -> Vec<[f64; 2]> {
-    let n = SIZE as usize;
+fn placement_tol(sprites: &[Sprite], centre_err: &[f64], n: usize) -> Vec<[f64; 2]> {
     let mut out = vec![[0.0f64; 2]; n * n];
     for (s, e) in sprites.iter().zip(centre_err) {
         let moved = e / s.radius_px;
@@ -277,62 +274,160 @@ fn fp16_step(v: f64) -> f64 {
     2f64.powf(e - 10.0)
 }
 
+/// The sparse scene's map: its sprites 19 texels across, so that their discs (area ∝ r²)
+/// outweigh the rims the comparison skips (∝ r times the blur's reach).
+const SPARSE: u32 = 256;
+
+/// Eight large snow sprites in a finer map, far fewer than `scene`'s 500: sparse enough that
+/// the bounds on the comparison's skipped and covered texels (`rim_bound`, `union_floor`) say
+/// something.
+fn sparse_scene(blur: u32) -> Scene {
+    let text = format!(
+        "[scene]\nname = \"sparse\"\n[[camera]]\nname = \"c\"\nposition = [0.0, 1.0, 4.0]\ntarget = [0.0, 0.5, 0.0]\n\
+         [shadow]\nkind = \"directional\"\nposition = [0.5, 6.0, 1.0]\ntarget = [0.0, 0.0, 0.0]\ncolor = [1.0, 1.0, 1.0]\nextent = 2.0\nnear = 0.5\nfar = 12.0\n\
+         [particles]\nseed = 5\nground = -5.0\nmin_max_size = {SPARSE}\nblur_radius = {blur}\n\
+         [[emitter]]\nname = \"flakes\"\nkind = \"snow\"\ncount = 8\nposition = [0.0, 0.5, 0.0]\nextent = [1.0, 0.2, 1.0]\nvelocity = [0.0, 0.0, 0.0]\nlifetime = 100.0\nsize = 0.3\ndensity = 2.0\nopacity = 0.9\n"
+    );
+    Scene::parse("sparse.toml", &text, std::path::Path::new(".")).unwrap()
+}
+
 #[test]
 fn min_max_blend_state_reproduces_the_cpu_reference() {
     let ctx = ctx();
     for blur in [0u32, 2] {
-        let s = scene(blur);
-        let r = run(&ctx, &s, &frames(1, 0.05));
-        let (sp, centre_err) = sprites(&s, &r.state);
-        let mut cpu = min_max_f64(&sp, SIZE as usize);
-        let skip = ambiguous(&sp, &centre_err);
-        let count = adds(&sp);
-        let placed = placement_tol(&sp, &centre_err);
-        if blur > 0 {
-            // A texel of the blurred image depends on the raw texels in its (2r+1)² window.
-            let n = SIZE as usize;
-            let rr = blur as i64;
-            let raw_skip = skip.clone();
-            let mut grown = vec![false; n * n];
-            for (k, g) in grown.iter_mut().enumerate() {
-                let (x, y) = ((k % n) as i64, (k / n) as i64);
-                *g = (-rr..=rr).any(|dy| (-rr..=rr).any(|dx| raw_skip[((y + dy).clamp(0, n as i64 - 1) as usize) * n + (x + dx).clamp(0, n as i64 - 1) as usize]));
-            }
-            // Three float16 conversions reach a blurred texel: the raw texels it averages, the
-            // horizontal pass's output and its own. Vulkan lets a conversion to float16 round
-            // to nearest or toward zero (spec, "Floating-Point Conversions"; llvmpipe's storage
-            // writes truncate), so each costs up to one step of the largest value in the window.
-            let window_max: Vec<[f64; 6]> = (0..n * n)
-                .map(|k| {
-                    let (x, y) = ((k % n) as i64, (k / n) as i64);
-                    let mut m = [0f64; 6];
-                    for dy in -rr..=rr {
-                        for dx in -rr..=rr {
-                            let q = ((y + dy).clamp(0, n as i64 - 1) as usize) * n + (x + dx).clamp(0, n as i64 - 1) as usize;
-                            let t = cpu[q];
-                            m = [m[0].max(t[0]), m[1].max(t[1]), m[2].max(count[q]), m[3].max(t[3]), m[4].max(placed[q][0]), m[5].max(placed[q][1])];
-                        }
-                    }
-                    m
-                })
-                .collect();
-            cpu = blur_f64(&blur_f64(&cpu, n, blur as usize, true), n, blur as usize, false);
-            // A: each raw texel's ADDs (≤ one step each of its sum), then the two passes'
-            // conversions. An average moves by at most its inputs' largest move: the window's
-            // largest placement term.
-            let tol: Vec<[f64; 3]> = window_max.iter().map(|m| [3.0 * fp16_step(m[0]) + m[4], 3.0 * fp16_step(m[1]) + m[4], (m[2] + 2.0) * fp16_step(m[3]) + m[5]]).collect();
-            compare(&r.min_max, &cpu, &grown, &tol, blur);
-        } else {
-            // One conversion of the stored value: up to a step (rounding or truncation).
-            // A: one conversion per blended ADD, each ≤ a step of the running sum.
-            let tol: Vec<[f64; 3]> = cpu.iter().zip(&count).zip(&placed).map(|((c, a), p)| [fp16_step(c[0]) + p[0], fp16_step(c[1]) + p[0], a.max(1.0) * fp16_step(c[3]) + p[1]]).collect();
-            compare(&r.min_max, &cpu, &skip, &tol, blur);
-        }
+        // The dense scene: 500 overlapping sprites, where the ADDs and MINs pile up.
+        min_max_check(&ctx, &scene(blur), blur);
+        // The sparse one, where the skipped and covered texels are bounded from the sprites
+        // alone, so the comparison cannot thin out unseen (a mask that grows past the rims, or
+        // sprites that leave the map or stop covering, fail here).
+        let (sp, centre_err, compared, covered) = min_max_check(&ctx, &sparse_scene(blur), blur);
+        let n = (SPARSE * SPARSE) as usize;
+        let (skip_bound, floor) = (rim_bound(&sp, &centre_err, blur), union_floor(&sp, SPARSE as usize, blur));
+        eprintln!("sparse, blur {blur}: skipped {} (bound {skip_bound:.0}); covered and compared {covered} (floor {:.0})", n - compared, floor - skip_bound);
+        assert!(((n - compared) as f64) <= skip_bound, "blur {blur}: {} texels skipped, more than the rims hold ({skip_bound:.1})", n - compared);
+        assert!(floor - skip_bound > 0.0, "the sparse scene's sprites should cover more than its rims skip");
+        assert!(covered as f64 >= floor - skip_bound, "blur {blur}: {covered} covered texels compared, fewer than {:.1}", floor - skip_bound);
     }
     support::finish_clean(ctx);
 }
 
-fn compare(gpu: &[[f64; 4]], cpu: &[[f64; 4]], skip: &[bool], tol: &[[f64; 3]], blur: u32) {
+/// Runs one frame of `s` and compares its min/max map with the twin, outside the texels whose
+/// coverage may flip; returns the sprites, their centres' error bounds, the texels compared
+/// and how many of those the twin covers.
+fn min_max_check(ctx: &Context, s: &Scene, blur: u32) -> (Vec<Sprite>, Vec<f64>, usize, usize) {
+    let r = run(ctx, s, &frames(1, 0.05));
+    let (sp, centre_err) = sprites(s, &r.state);
+    let (sp_ref, centre_err_ref) = (&sp[..], &centre_err[..]);
+    let (compared, covered) = min_max_compare(&r, sp_ref, centre_err_ref, blur);
+    (sp, centre_err, compared, covered)
+}
+
+fn min_max_compare(r: &Run, sp: &[Sprite], centre_err: &[f64], blur: u32) -> (usize, usize) {
+    let n = (r.min_max.len() as f64).sqrt() as usize;
+    let mut cpu = min_max_f64(sp, n);
+    let skip = ambiguous(sp, centre_err, n);
+    let count = adds(sp, n);
+    let placed = placement_tol(sp, centre_err, n);
+    if blur == 0 {
+        // One conversion of the stored value: up to a step (rounding or truncation).
+        // A: one conversion per blended ADD, each ≤ a step of the running sum.
+        let tol: Vec<[f64; 3]> = cpu.iter().zip(&count).zip(&placed).map(|((c, a), p)| [fp16_step(c[0]) + p[0], fp16_step(c[1]) + p[0], a.max(1.0) * fp16_step(c[3]) + p[1]]).collect();
+        return compare(&r.min_max, &cpu, &skip, &tol, blur);
+    }
+    // A texel of the blurred image depends on the raw texels in its (2r+1)² window.
+    let rr = blur as i64;
+    let at = |x: i64, y: i64| ((y.clamp(0, n as i64 - 1)) as usize) * n + x.clamp(0, n as i64 - 1) as usize;
+    let grown: Vec<bool> = (0..n * n).map(|k| {
+        let (x, y) = ((k % n) as i64, (k / n) as i64);
+        (-rr..=rr).any(|dy| (-rr..=rr).any(|dx| skip[at(x + dx, y + dy)]))
+    }).collect();
+    // Three float16 conversions reach a blurred texel: the raw texels it averages, the
+    // horizontal pass's output and its own. Vulkan lets a conversion to float16 round
+    // to nearest or toward zero (spec, "Floating-Point Conversions"; llvmpipe's storage
+    // writes truncate), so each costs up to one step of the largest value in the window.
+    let window_max: Vec<[f64; 6]> = (0..n * n)
+        .map(|k| {
+            let (x, y) = ((k % n) as i64, (k / n) as i64);
+            let mut m = [0f64; 6];
+            for dy in -rr..=rr {
+                for dx in -rr..=rr {
+                    let q = at(x + dx, y + dy);
+                    let t = cpu[q];
+                    m = [m[0].max(t[0]), m[1].max(t[1]), m[2].max(count[q]), m[3].max(t[3]), m[4].max(placed[q][0]), m[5].max(placed[q][1])];
+                }
+            }
+            m
+        })
+        .collect();
+    cpu = blur_f64(&blur_f64(&cpu, n, blur as usize, true), n, blur as usize, false);
+    // A: each raw texel's ADDs (≤ one step each of its sum), then the two passes'
+    // conversions. An average moves by at most its inputs' largest move: the window's
+    // largest placement term.
+    let tol: Vec<[f64; 3]> = window_max.iter().map(|m| [3.0 * fp16_step(m[0]) + m[4], 3.0 * fp16_step(m[1]) + m[4], (m[2] + 2.0) * fp16_step(m[3]) + m[5]]).collect();
+    compare(&r.min_max, &cpu, &grown, &tol, blur)
+}
+
+/// Half a texel's diagonal: a unit cell lies within this of its centre.
+const HALF_DIAGONAL: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+/// An upper bound on the texels `ambiguous` (grown by the blur's reach) can skip. A sprite
+/// skips texel centres at ρ² within δ of 1, so at distances in [r√(1−δ), r√(1+δ)] from its
+/// centre; a texel grown from one lies within blur·√2 more. Those centres' unit cells are
+/// disjoint and lie in the annulus widened by half a diagonal each side, so they number at most
+/// its area.
+fn rim_bound(sprites: &[Sprite], centre_err: &[f64], blur: u32) -> f64 {
+    let reach = blur as f64 * std::f64::consts::SQRT_2 + HALF_DIAGONAL;
+    sprites.iter().zip(centre_err).map(|(s, e)| {
+        let delta = ambiguity(s, *e);
+        let outer = s.radius_px * (1.0 + delta).sqrt() + reach;
+        let inner = (s.radius_px * (1.0 - delta).max(0.0).sqrt() - reach).max(0.0);
+        std::f64::consts::PI * (outer * outer - inner * inner)
+    }).sum()
+}
+
+/// A lower bound on the texel centres the twin's sprites cover, from their discs alone. A
+/// disc of radius r holds at least π(r − √2/2)² centres (the cells of the centres inside it
+/// cover the smaller disc); the blur spreads cover to every texel within `blur` texels
+/// (Chebyshev, so at least the Euclidean disc grown by `blur`); two discs share at most the lens
+/// of their discs widened by √2/2. Over a greedily chosen subset (each sprite kept if it adds
+/// more than it shares with those kept), Bonferroni's sum less the pairs' shares bounds the
+/// union. Every sprite must lie in the map for this to hold, and is asserted to.
+fn union_floor(sprites: &[Sprite], n: usize, blur: u32) -> f64 {
+    let size = n as f64;
+    let grown = |s: &Sprite| s.radius_px + blur as f64;
+    let mut kept: Vec<&Sprite> = Vec::new();
+    let mut floor = 0.0;
+    for (i, a) in sprites.iter().enumerate() {
+        let [x, y] = a.centre_px;
+        assert!(x - a.radius_px >= 0.0 && y - a.radius_px >= 0.0 && x + a.radius_px <= size && y + a.radius_px <= size, "sprite {i} leaves the map: {:?}", a.centre_px);
+        let own = std::f64::consts::PI * (grown(a) - HALF_DIAGONAL).max(0.0).powi(2);
+        let shared: f64 = kept.iter().map(|b| {
+            let d = (a.centre_px[0] - b.centre_px[0]).hypot(a.centre_px[1] - b.centre_px[1]);
+            lens_area(grown(a) + HALF_DIAGONAL, grown(b) + HALF_DIAGONAL, d)
+        }).sum();
+        if own > shared {
+            floor += own - shared;
+            kept.push(a);
+        }
+    }
+    floor
+}
+
+/// The area two discs of radii `r1`, `r2` with centres `d` apart share.
+fn lens_area(r1: f64, r2: f64, d: f64) -> f64 {
+    use std::f64::consts::PI;
+    if d >= r1 + r2 {
+        return 0.0;
+    }
+    if d <= (r1 - r2).abs() {
+        return PI * r1.min(r2).powi(2);
+    }
+    let a1 = ((d * d + r1 * r1 - r2 * r2) / (2.0 * d * r1)).clamp(-1.0, 1.0).acos();
+    let a2 = ((d * d + r2 * r2 - r1 * r1) / (2.0 * d * r2)).clamp(-1.0, 1.0).acos();
+    r1 * r1 * (a1 - a1.sin() * a1.cos()) + r2 * r2 * (a2 - a2.sin() * a2.cos())
+}
+
+fn compare(gpu: &[[f64; 4]], cpu: &[[f64; 4]], skip: &[bool], tol: &[[f64; 3]], blur: u32) -> (usize, usize) {
     let (mut compared, mut covered) = (0, 0);
     for (k, (g, c)) in gpu.iter().zip(cpu).enumerate() {
         if skip[k] {
@@ -349,7 +444,7 @@ fn compare(gpu: &[[f64; 4]], cpu: &[[f64; 4]], skip: &[bool], tol: &[[f64; 3]], 
     }
     let (skipped, twin_covered) = (skip.iter().filter(|&&s| s).count(), cpu.iter().filter(|c| c[0] < 1.0).count());
     eprintln!("blur {blur}: compared {compared} of {} texels, {covered} of them covered; skipped {skipped}; the twin covers {twin_covered}", gpu.len());
-    assert!(compared > (SIZE * SIZE / 2) as usize && covered > 50, "compared {compared}, covered {covered}");
+    (compared, covered)
 }
 
 
