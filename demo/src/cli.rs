@@ -28,6 +28,9 @@ pub enum Command {
     /// Compile every pipeline of the scenes with AMD's compiler (RADV's compile-only device, no
     /// GPU needed): registers, occupancy, spills, instructions and ISA per stage.
     Shaders(crate::shaders::ShadersArgs),
+    /// A lower bound on a Radeon's frame time, from a model (not a measurement): per pass,
+    /// the invocations a capture counts, ACO's inverse throughput and the declared bytes.
+    GpuModel(crate::gpu_model::GpuModelArgs),
 }
 
 #[derive(Args, Debug)]

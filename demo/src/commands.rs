@@ -20,6 +20,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Sh(a) => crate::sh::sh_cmd(a),
         Command::BakePrt(a) => crate::bake_prt::bake_prt_cmd(a),
         Command::Shaders(a) => crate::shaders::shaders_cmd(a),
+        Command::GpuModel(a) => crate::gpu_model::gpu_model_cmd(a),
     }
 }
 

@@ -4,6 +4,7 @@ mod cli;
 mod bake_prt;
 mod bench;
 mod commands;
+mod gpu_model;
 mod progress;
 mod sh;
 mod shaders;

@@ -241,3 +241,50 @@ fn capture_never_picks_the_compile_only_device() {
     assert!(stderr(&o).contains("on llvmpipe"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `whiteout gpu-model --scene S --gpu G --width W --height H --json`.
+fn gpu_model(scene: &str, gpu: &str, w: u32, h: u32) -> Value {
+    let o = whiteout().args(["gpu-model", "--scene", scene, "--gpu", gpu, "--width", &w.to_string(), "--height", &h.to_string(), "--json"]).output().unwrap();
+    assert!(o.status.success(), "gpu-model failed: {}", stderr(&o));
+    serde_json::from_slice(&o.stdout).expect("gpu-model --json is JSON")
+}
+
+fn model_pass<'a>(m: &'a Value, name: &str) -> &'a Value {
+    m["passes"].as_array().unwrap().iter().find(|p| p["pass"] == name).unwrap_or_else(|| panic!("no pass {name} in {m}"))
+}
+
+#[test]
+fn gpu_model_counts_full_screen_work_exactly_and_scales_with_the_pixels() {
+    if !radv_present() {
+        return;
+    }
+    let (small, large) = (gpu_model("smoke", "rx6800xt", 64, 32), gpu_model("smoke", "rx6800xt", 128, 64));
+    for (m, pixels) in [(&small, 64.0 * 32.0), (&large, 128.0 * 64.0)] {
+        assert!(m["kind"].as_str().unwrap().contains("lower bound from a model, not a measurement"));
+        // The point-scatter histogram draws one point a pixel; sRGB encoding runs at least one
+        // invocation a pixel (whole workgroups).
+        assert_eq!(model_pass(m, "histogram_scatter")["invocations"]["vertex"].as_f64().unwrap(), pixels);
+        assert!(model_pass(m, "encode_srgb")["invocations"]["compute"].as_f64().unwrap() >= pixels);
+        // No pass's work is dropped: one with invocations has an ALU time, and the capture's
+        // host readbacks are not part of the frame.
+        for p in m["passes"].as_array().unwrap() {
+            let i = &p["invocations"];
+            let work = ["vertex", "fragment", "compute"].iter().map(|k| i[*k].as_f64().unwrap()).sum::<f64>();
+            assert!(work == 0.0 || p["alu_us"].as_f64().unwrap() > 0.0, "{p}");
+            assert!(!p["pass"].as_str().unwrap().starts_with("readback_"), "{p}");
+        }
+    }
+    // encode_srgb reads and writes whole-frame images only: its declared bytes scale with the
+    // pixels exactly.
+    let bytes = |m: &Value| {
+        let b = &model_pass(m, "encode_srgb")["bytes"];
+        b["read"].as_u64().unwrap() + b["written"].as_u64().unwrap()
+    };
+    assert!(bytes(&small) > 0 && bytes(&large) == 4 * bytes(&small), "{} vs {}", bytes(&small), bytes(&large));
+}
+
+#[test]
+fn gpu_model_refuses_an_unknown_gpu_listing_the_known_ones() {
+    let o = whiteout().args(["gpu-model", "--scene", "smoke", "--gpu", "rx9999"]).output().unwrap();
+    assert_one_line_failure(&o, &["rx9999", "rx6800xt", "rx7900xtx", "rx580"]);
+}

@@ -93,6 +93,9 @@ struct Taken {
     work: Vec<Vec<rendergraph::executor::PassStatistics>>,
     walls: Vec<f64>,
     names: Vec<String>,
+    /// Per live pass: the pipelines it bound, by debug name, and its declared traffic.
+    pipelines: Vec<Vec<String>>,
+    traffic: Vec<rendergraph::executor::PassTraffic>,
     summary: PlanSummary,
     sh_coefficients: Option<Vec<[f32; 3]>>,
     techniques: std::collections::BTreeMap<String, serde_json::Value>,
@@ -121,7 +124,9 @@ fn capture_into(ctx: &Context, req: &CaptureRequest, r: &mut Renderer, objects: 
     // What the techniques measured in the last frame (capture renders in slot 0).
     let techniques = objects.technique_stats(0)?;
     let names = r.executor.pass_names().to_vec();
-    Ok((frame, Taken { times, work, walls, names, summary: r.summary.clone(), sh_coefficients, techniques }))
+    let pipelines = r.executor.pass_pipelines().iter().map(|ps| ps.iter().map(|p| ctx.pipeline_name(*p).unwrap_or_else(|| "(unnamed)".into())).collect()).collect();
+    let traffic = r.executor.pass_traffic();
+    Ok((frame, Taken { times, work, walls, names, pipelines, traffic, summary: r.summary.clone(), sh_coefficients, techniques }))
 }
 
 /// The capture's host-visible readbacks: the LDR and HDR frames, and the SH coefficients when
@@ -190,6 +195,8 @@ fn stats(ctx: &Context, req: &CaptureRequest, frame: &CapturedFrame, t: Taken) -
         culled_passes: summary.culled_passes.clone(),
         barriers: summary.barriers,
         pass_gpu_ms: t.names.iter().cloned().zip(t.times.iter().map(|x| median(x))).collect(),
+        pass_pipelines: t.names.iter().cloned().zip(t.pipelines).collect(),
+        pass_bytes: t.names.iter().cloned().zip(t.traffic.iter().map(|x| crate::stats::PassBytes { read: x.read_bytes, written: x.written_bytes, colour_attachments: x.colour_attachments })).collect(),
         frame_wall_ms: crate::stats::FrameMs::of(&t.walls),
         pass_gpu_samples: t.names.into_iter().zip(t.times).collect(),
         frame_wall_samples: t.walls,

@@ -100,13 +100,13 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
                 BufferDesc { size: pixels * crate::color::bytes(scene.scene_colour), usage: vk::BufferUsageFlags::TRANSFER_DST },
                 readback_import(),
             );
-            add_readback(&mut g, "readback_hdr", &hdr, &mut hdr_buf);
+            add_readback(&mut g, CAPTURE_READBACKS[0], &hdr, &mut hdr_buf);
             g.export_buffer(&hdr_buf);
             out.hdr_readback = Some(hdr_buf.id());
             if let Some(sh) = &bb.sh {
                 let size = g.buffer_desc(sh.buffer.id()).map_or(0, |d| d.size);
                 let mut rb = g.import_buffer("sh_readback", BufferDesc { size, usage: vk::BufferUsageFlags::TRANSFER_DST }, readback_import());
-                crate::display::add_buffer_readback(&mut g, "readback_sh", &sh.buffer, &mut rb);
+                crate::display::add_buffer_readback(&mut g, CAPTURE_READBACKS[1], &sh.buffer, &mut rb);
                 g.export_buffer(&rb);
                 out.sh_readback = Some((rb.id(), size));
             }
@@ -126,10 +126,14 @@ pub fn build(objects: &SceneObjects, target: Target, views: Views, width: u32, h
     (g, out)
 }
 
+/// The passes a capture adds to copy its results to the host (HDR, SH, LDR): a displayed
+/// frame has none of them (`gpu-model` leaves them out).
+pub const CAPTURE_READBACKS: [&str; 3] = ["readback_hdr", "readback_sh", "readback_ldr"];
+
 fn add_ldr_readback(g: &mut FrameGraph, ldr: &rendergraph::ImageHandle, pixels: u64) -> ResourceId {
     let desc = BufferDesc { size: pixels * LDR_BYTES, usage: vk::BufferUsageFlags::TRANSFER_DST };
     let mut buf = g.import_buffer("ldr_readback", desc, readback_import());
-    add_readback(g, "readback_ldr", ldr, &mut buf);
+    add_readback(g, CAPTURE_READBACKS[2], ldr, &mut buf);
     g.export_buffer(&buf);
     buf.id()
 }

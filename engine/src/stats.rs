@@ -50,6 +50,10 @@ pub struct Stats {
     #[serde(skip)]
     pub pass_gpu_samples: BTreeMap<String, Vec<f64>>,
     pub transient_bytes: TransientBytesJson,
+    /// Per live pass, the debug names of the pipelines it bound in the last frame.
+    pub pass_pipelines: BTreeMap<String, Vec<String>>,
+    /// Per live pass, the bytes it declares it reads and writes ([`PassBytes`]).
+    pub pass_bytes: BTreeMap<String, PassBytes>,
     /// Wall time per frame (host: begin → GPU done) over the captured frames. On llvmpipe the
     /// figure that holds for a whole frame (its draw timestamps do not measure the draws).
     pub frame_wall_ms: FrameMs,
@@ -83,6 +87,16 @@ pub struct Stats {
     /// (cloth), …
     #[serde(flatten)]
     pub techniques: BTreeMap<String, serde_json::Value>,
+}
+
+/// What a pass declares it touches: each resource it reads, and each it writes, whole (all
+/// mips, layers and MSAA samples), once per direction; and its colour attachments. A model's
+/// input (`whiteout gpu-model`), not a measurement of memory traffic.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct PassBytes {
+    pub read: u64,
+    pub written: u64,
+    pub colour_attachments: u32,
 }
 
 /// A count's mean and peak over the captured frames.

@@ -123,7 +123,7 @@ pub fn shaders_cmd(a: ShadersArgs) -> Result<()> {
 }
 
 /// Compiles every scene's pipelines for `family` on one compile-only context.
-fn compile_family(family: &str, scenes: &[(String, whiteout_engine::scene::Scene)], validation: bool) -> Result<FamilyRun> {
+pub(crate) fn compile_family(family: &str, scenes: &[(String, whiteout_engine::scene::Scene)], validation: bool) -> Result<FamilyRun> {
     let ctx = Context::compile_only(family, validation)?;
     let family = ctx.compile_family().unwrap_or(family).to_string();
     let mut run = FamilyRun { family: family.clone(), device: ctx.device_name.clone(), scenes: Vec::new(), pipelines: Vec::new() };

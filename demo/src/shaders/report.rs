@@ -11,7 +11,7 @@ const SEED_MEAN_INSTRUCTIONS: u32 = 142;
 const SEED_ALU_TEX: f64 = 13.0;
 
 /// How the ALU:Tex ratio is weighted, said wherever it is shown.
-const WEIGHTING: &str = "unweighted: every fragment permutation counts once (per-pass fragment invocation counts are not measured yet)";
+const WEIGHTING: &str = "unweighted: every fragment permutation counts once (`whiteout gpu-model` weights it by a scene's fragment invocations: docs/gpu-model.md)";
 
 /// One family's headline figures.
 pub struct Summary {

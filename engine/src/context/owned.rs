@@ -7,6 +7,8 @@ use ash::vk;
 #[derive(Default)]
 pub(crate) struct Owned {
     pub pipelines: Vec<vk::Pipeline>,
+    /// The debug name of each pipeline in `pipelines`.
+    pub names: std::collections::HashMap<vk::Pipeline, String>,
     /// Each pipeline layout with the push-descriptor set layout made for it.
     pub layouts: Vec<(vk::PipelineLayout, vk::DescriptorSetLayout)>,
     pub samplers: Vec<vk::Sampler>,
@@ -17,7 +19,13 @@ pub(crate) struct Owned {
 }
 
 impl Owned {
+    pub(crate) fn hold_pipeline(&mut self, p: vk::Pipeline, name: &str) {
+        self.pipelines.push(p);
+        self.names.insert(p, name.to_string());
+    }
+
     pub(crate) unsafe fn destroy(&mut self, device: &ash::Device) {
+        self.names.clear();
         for p in self.pipelines.drain(..) {
             device.destroy_pipeline(p, None);
         }

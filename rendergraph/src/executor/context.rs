@@ -56,6 +56,8 @@ pub struct PassContext<'a, F = ()> {
     pub(crate) violation: Option<Violation>,
     /// What the graphics pipelines the pass bound hand the clipper.
     pub(crate) drew: super::statistics::Drew,
+    /// The pipelines bound so far, each once ([`super::Executor::pass_pipelines`]).
+    pub(crate) bound: Vec<vk::Pipeline>,
 }
 
 /// A binding that its pass did not declare, or declared with another access.
@@ -136,6 +138,9 @@ impl<'a, F> PassContext<'a, F> {
             return;
         }
         self.drew.add(p.clipped);
+        if !self.bound.contains(&p.pipeline) {
+            self.bound.push(p.pipeline);
+        }
         // SAFETY: the engine created `p` on this device; `cmd` is recording.
         unsafe { self.device.cmd_bind_pipeline(self.cmd, p.bind_point, p.pipeline) };
     }

@@ -9,11 +9,13 @@ mod context;
 mod requirements;
 mod resources;
 mod statistics;
+mod traffic;
 
 pub use context::{Binding, Clipped, PassContext, Pipeline, MAX_BINDINGS};
 pub use requirements::{image_info, DeviceRequirements};
 pub use resources::create_view;
 pub use statistics::{Drew, PassStatistics};
+pub use traffic::PassTraffic;
 
 use crate::{Access, Graph, ImageDesc, LoadOp, Plan, RecordFn, ResourceId};
 use ash::vk;
@@ -74,6 +76,8 @@ pub struct Executor<F = ()> {
     pass_ms: Vec<f64>,
     period_ns: f64,
     statistics: statistics::Statistics,
+    /// The pipelines each live pass bound in the last recorded frame, first bind first.
+    bound: Vec<Vec<vk::Pipeline>>,
 }
 
 impl<F> Executor<F> {
@@ -121,6 +125,7 @@ impl<F> Executor<F> {
             }
         };
         Ok(Executor {
+            bound: vec![Vec::new(); plan.passes.len()],
             statistics,
             ticks: vec![0; queries as usize],
             pass_ms: vec![0.0; plan.passes.len()],
@@ -232,9 +237,11 @@ impl<F> Executor<F> {
                 uses: &pass.uses,
                 violation: None,
                 drew: Drew::default(),
+                bound: Vec::new(),
             };
             f(&mut ctx);
             violation = ctx.violation;
+            self.bound[i] = std::mem::take(&mut ctx.bound);
             let drew = ctx.drew;
             self.statistics.drew(i, drew);
         }
@@ -277,6 +284,18 @@ impl<F> Executor<F> {
     /// [`Self::pass_names`] order.
     pub fn pass_ms(&self) -> &[f64] {
         &self.pass_ms
+    }
+
+    /// The pipelines each live pass bound in the last recorded frame (first bind first, each
+    /// once), in [`Self::pass_names`] order.
+    pub fn pass_pipelines(&self) -> &[Vec<vk::Pipeline>] {
+        &self.bound
+    }
+
+    /// What each live pass declares it reads and writes, in bytes ([`PassTraffic`]), in
+    /// [`Self::pass_names`] order.
+    pub fn pass_traffic(&self) -> Vec<PassTraffic> {
+        traffic::traffic(&self.plan, &self.descs, &self.buffer_sizes)
     }
 
     /// Names of the live passes, in execution order (matches [`Self::read_pass_ms`]).
