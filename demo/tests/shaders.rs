@@ -20,8 +20,9 @@ const OCCUPANCY_FLOOR: f64 = 8.0;
 const SERIAL: [&str; 1] = ["tonemap.ward_adjust"];
 
 /// Below the floor and not yet fixed (docs/radeon.md, "Not yet met"). Each must still miss it,
-/// so that a fixed shader leaves this list.
-const NOT_YET_MET: [&str; 1] = ["prt.prt_transfer"];
+/// so that a fixed shader leaves this list. Empty since `prt.prt_transfer` was streamed (120 →
+/// 56 VGPRs on navi21).
+const NOT_YET_MET: [&str; 0] = [];
 
 fn whiteout() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_whiteout"));

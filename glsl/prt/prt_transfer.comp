@@ -33,6 +33,73 @@ layout(push_constant) uniform Push {
     uint skinned;          // 1: blend the vertex's bones; 0: the bake's frame is the object's
 } pc;
 
+// Band 1's block of the rotation r, as sh_rotation builds it.
+void band1(mat3 r, out float b1[9]) {
+    const int axis[3] = int[3](1, 2, 0);
+    const float sgn[3] = float[3](-1.0, 1.0, -1.0);
+    for (int k = 0; k < 9; ++k) {
+        b1[k] = sgn[k / 3] * sgn[k % 3] * r[axis[k % 3]][axis[k / 3]];
+    }
+}
+
+// Writes vertex i's 20 world floats: sh_rotate(r, order, t) windowed, and sh_rotate(r, 2, v).
+// The same entries and the same sums, term for term, as sh_rotate.glsl's build-then-apply (so
+// the same floats), but streamed so that few values are live at once (docs/radeon.md,
+// "Occupancy floor": 120 VGPRs before): each band's block is built from the band below and
+// applied at once, band 3 a row at a time without storing its 49 entries, and every
+// coefficient is written as soon as it is final.
+void rotate_and_write(mat3 r, uint base, uint k, uint o) {
+    int order = int(pc.order);
+    float b1[9];
+    band1(r, b1);
+    world.f[o] = baked.f[base] * pc.window[0];
+    world.f[o + 16u] = baked.f[base + k];
+    for (int m = 0; m < 3; ++m) {
+        float s = 0.0;
+        float sv = 0.0;
+        for (int n = 0; n < 3; ++n) {
+            s = s + b1[m * 3 + n] * (1u + uint(n) < k ? baked.f[base + 1u + uint(n)] : 0.0);
+            sv = sv + b1[m * 3 + n] * baked.f[base + k + 1u + uint(n)];
+        }
+        world.f[o + 1u + uint(m)] = 1u + uint(m) < k ? (order > 1 ? s : baked.f[base + 1u + uint(m)]) * pc.window[1] : 0.0;
+        world.f[o + 17u + uint(m)] = sv;
+    }
+    if (order <= 2) {
+        for (uint c = 4u; c < 16u; ++c) {
+            world.f[o + c] = 0.0;
+        }
+        return;
+    }
+    float prev[25];
+    for (int q = 0; q < 25; ++q) {
+        prev[q] = q < 9 ? b1[q] : 0.0;
+    }
+    float b2[25];
+    for (int q = 0; q < 25; ++q) {
+        b2[q] = sh_rot_element(2, q / 5 - 2, q % 5 - 2, b1, prev);
+    }
+    for (int m = 0; m < 5; ++m) {
+        float s = 0.0;
+        for (int n = 0; n < 5; ++n) {
+            s = s + b2[m * 5 + n] * baked.f[base + 4u + uint(n)];
+        }
+        world.f[o + 4u + uint(m)] = s * pc.window[2];
+    }
+    if (order <= 3) {
+        for (uint c = 9u; c < 16u; ++c) {
+            world.f[o + c] = 0.0;
+        }
+        return;
+    }
+    for (int m = 0; m < 7; ++m) {
+        float s = 0.0;
+        for (int n = 0; n < 7; ++n) {
+            s = s + sh_rot_element(3, m - 3, n - 3, b1, b2) * baked.f[base + 9u + uint(n)];
+        }
+        world.f[o + 9u + uint(m)] = s * pc.window[3];
+    }
+}
+
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= pc.count) {
@@ -46,25 +113,6 @@ void main() {
         skin = orthonormalize_blend(mat3(m));
     }
     mat3 inst = transpose(mat3(pc.instance_rows[0].xyz, pc.instance_rows[1].xyz, pc.instance_rows[2].xyz));
-    mat3 r = inst * skin;
-    int order = int(pc.order);
     uint k = pc.order * pc.order;
-    uint base = i * (k + 4u);
-    float t[16];
-    for (uint c = 0u; c < 16u; ++c) {
-        t[c] = c < k ? baked.f[base + c] : 0.0;
-    }
-    sh_rotate(r, order, t);
-    float v[16];
-    for (uint c = 0u; c < 16u; ++c) {
-        v[c] = c < 4u ? baked.f[base + k + c] : 0.0;
-    }
-    sh_rotate(r, 2, v);
-    uint o = 20u * i;
-    for (uint c = 0u; c < 16u; ++c) {
-        world.f[o + c] = c < k ? t[c] * pc.window[sh_band(c)] : 0.0;
-    }
-    for (uint c = 0u; c < 4u; ++c) {
-        world.f[o + 16u + c] = v[c];
-    }
+    rotate_and_write(inst * skin, i * (k + 4u), k, 20u * i);
 }
