@@ -289,3 +289,18 @@ fn gpu_model_refuses_an_unknown_gpu_listing_the_known_ones() {
     let o = whiteout().args(["gpu-model", "--scene", "smoke", "--gpu", "rx9999"]).output().unwrap();
     assert_one_line_failure(&o, &["rx9999", "rx6800xt", "rx7900xtx", "rx580"]);
 }
+
+/// The summary's ALU:Tex weighted by the passes' fragment invocations is there for each
+/// family, and is not the unweighted figure relabelled.
+#[test]
+fn the_summary_weights_alu_tex_by_fragment_invocations() {
+    if !radv_present() {
+        return;
+    }
+    for f in families() {
+        let s = &f["summary"];
+        let (weighted, plain) = (s["alu_tex_weighted"].as_f64(), s["alu_tex"].as_f64().unwrap());
+        let w = weighted.unwrap_or_else(|| panic!("{}: no weighted ALU:Tex: {s}", f["family"]));
+        assert!(w.is_finite() && w > 0.0 && w != plain, "{}: weighted {w}, unweighted {plain}", f["family"]);
+    }
+}

@@ -75,7 +75,7 @@ pub fn gpu_model_cmd(a: GpuModelArgs) -> Result<()> {
 }
 
 /// One frame of the scene at `width`×`height`, with its passes' statistics; nothing written.
-fn measure(scene: &whiteout_engine::scene::Scene, width: u32, height: u32, device: Option<String>) -> Result<Stats> {
+pub(crate) fn measure(scene: &whiteout_engine::scene::Scene, width: u32, height: u32, device: Option<String>) -> Result<Stats> {
     let ctx = Context::new(&ContextDesc::from_env(device))?;
     if !ctx.has_pipeline_statistics() {
         bail!("{} does not count pipeline statistics (pipelineStatisticsQuery): the model needs its invocation counts", ctx.device_name);
@@ -124,6 +124,13 @@ pub fn costs(run: &crate::shaders::FamilyRun) -> Costs {
 /// The fragment stages' VALU ÷ texture instructions, each pass's fragment pipelines weighted by
 /// its fragment invocations (shared equally among them, every permutation of a name averaged).
 pub fn weighted_alu_tex(run: &crate::shaders::FamilyRun, passes: &[PassInput]) -> Option<f64> {
+    let (alu, tex) = fragment_alu_tex(run, passes);
+    (tex > 0.0).then(|| alu / tex)
+}
+
+/// The sums behind [`weighted_alu_tex`]: fragment invocations × VALU and × texture
+/// instructions (scenes add them up before dividing).
+pub fn fragment_alu_tex(run: &crate::shaders::FamilyRun, passes: &[PassInput]) -> (f64, f64) {
     let frag = |name: &str| -> Option<(f64, f64)> {
         let found: Vec<&crate::shaders::IsaCounts> = run.pipelines.iter().filter(|c| c.report.name == name).flat_map(|c| c.stages.iter().filter(|s| s.stage == "frag").map(|s| &s.counts)).collect();
         let n = found.len() as f64;
@@ -138,7 +145,7 @@ pub fn weighted_alu_tex(run: &crate::shaders::FamilyRun, passes: &[PassInput]) -
             tex += share * t;
         }
     }
-    (tex > 0.0).then(|| alu / tex)
+    (alu, tex)
 }
 
 fn us(s: f64) -> String {
@@ -187,4 +194,28 @@ fn to_json(gpu: &gpus::Gpu, scene: &str, stats: &Stats, b: &FrameBound) -> serde
         "passes": b.passes.iter().map(|p| json!({ "pass": p.pass, "alu_us": p.alu_s * 1e6, "memory_us": p.memory_s * 1e6, "rop_us": p.rop_s * 1e6, "bound_us": p.bound_s * 1e6, "limit": p.limit, "pipelines": stats.pass_pipelines.get(&p.pass), "invocations": stats.invocations.as_ref().and_then(|m| m.get(&p.pass)), "bytes": stats.pass_bytes.get(&p.pass) })).collect::<Vec<_>>(),
         "assumptions": ASSUMPTIONS,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shaders::{Compiled, FamilyRun, IsaCounts, StageFigures};
+    use whiteout_engine::context::PipelineReport;
+
+    fn pipeline(name: &str, valu: u32, texture: u32) -> Compiled {
+        let report = PipelineReport { name: name.into(), bind_point: "graphics", shaders: vec![], executables: vec![] };
+        let stages = vec![StageFigures { stage: "frag".into(), counts: IsaCounts { valu, texture, ..Default::default() }, waves: 16.0 }];
+        Compiled { id: name.into(), report, scenes: vec![], stages }
+    }
+
+    #[test]
+    fn alu_tex_is_weighted_by_each_pass_fragment_invocations() {
+        let run = FamilyRun { family: "navi21".into(), device: String::new(), scenes: vec![], pipelines: vec![pipeline("p1", 10, 1), pipeline("p2", 30, 0), pipeline("p3", 10, 2)], weighted_alu_tex: None };
+        let pass = |frag: f64, pipelines: &[&str]| PassInput { invocations: [0.0, frag, 0.0], pipelines: pipelines.iter().map(|s| s.to_string()).collect(), ..Default::default() };
+        // 1,000 fragments of p1; 3,000 shared by p2 and p3: ALU 1000·10 + 1500·30 + 1500·10 =
+        // 70,000 over texture 1000·1 + 1500·2 = 4,000 (each permutation once would be 50 ÷ 3).
+        let r = weighted_alu_tex(&run, &[pass(1000.0, &["p1"]), pass(3000.0, &["p2", "p3"])]).unwrap();
+        assert_eq!(r, 17.5);
+        assert_eq!(weighted_alu_tex(&run, &[pass(1000.0, &["p2"])]), None, "no texture instruction, no ratio");
+    }
 }

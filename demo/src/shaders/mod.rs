@@ -67,6 +67,9 @@ pub struct FamilyRun {
     /// Per scene, in the order asked: the pipelines its set-up created, in order.
     pub scenes: Vec<SceneRun>,
     pub pipelines: Vec<Compiled>,
+    /// ALU:Tex of the fragment stages weighted by each pass's fragment invocations, over the
+    /// scenes (`gpu_model::fragment_alu_tex`, one frame each at [`WEIGHTING_SIZE`]).
+    pub weighted_alu_tex: Option<f64>,
 }
 
 /// What one scene's set-up created: pipeline ids (unique in the family) and debug names,
@@ -108,6 +111,7 @@ pub fn shaders_cmd(a: ShadersArgs) -> Result<()> {
     for family in &a.family {
         runs.push(compile_family(family, &scenes, validation)?);
     }
+    weigh(&mut runs, &scenes)?;
     let json = report::json(&runs);
     let markdown = report::markdown(&runs);
     if let Some(out) = &a.out {
@@ -122,11 +126,29 @@ pub fn shaders_cmd(a: ShadersArgs) -> Result<()> {
     Ok(())
 }
 
+/// The frame size whose fragment invocations weight the ALU:Tex ratio (the capture default).
+pub const WEIGHTING_SIZE: (u32, u32) = (640, 360);
+
+/// Counts every scene's passes' work once on the default device and weights each family's
+/// fragment ALU:Tex by it.
+fn weigh(runs: &mut [FamilyRun], scenes: &[(String, whiteout_engine::scene::Scene)]) -> Result<()> {
+    let mut passes = Vec::new();
+    for (name, scene) in scenes {
+        let stats = crate::gpu_model::measure(scene, WEIGHTING_SIZE.0, WEIGHTING_SIZE.1, None).with_context(|| format!("{name}: counting fragment invocations to weight ALU:Tex"))?;
+        passes.push(crate::gpu_model::inputs(&stats)?);
+    }
+    for run in runs.iter_mut() {
+        let (alu, tex) = passes.iter().map(|p| crate::gpu_model::fragment_alu_tex(run, p)).fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        run.weighted_alu_tex = (tex > 0.0).then(|| alu / tex);
+    }
+    Ok(())
+}
+
 /// Compiles every scene's pipelines for `family` on one compile-only context.
 pub(crate) fn compile_family(family: &str, scenes: &[(String, whiteout_engine::scene::Scene)], validation: bool) -> Result<FamilyRun> {
     let ctx = Context::compile_only(family, validation)?;
     let family = ctx.compile_family().unwrap_or(family).to_string();
-    let mut run = FamilyRun { family: family.clone(), device: ctx.device_name.clone(), scenes: Vec::new(), pipelines: Vec::new() };
+    let mut run = FamilyRun { family: family.clone(), device: ctx.device_name.clone(), scenes: Vec::new(), pipelines: Vec::new(), weighted_alu_tex: None };
     let mut raw: Vec<(String, PipelineReport)> = Vec::new();
     for (name, scene) in scenes {
         let made = SceneObjects::new(&ctx, scene).with_context(|| format!("{family}: scene {name}"));

@@ -11,7 +11,7 @@ const SEED_MEAN_INSTRUCTIONS: u32 = 142;
 const SEED_ALU_TEX: f64 = 13.0;
 
 /// How the ALU:Tex ratio is weighted, said wherever it is shown.
-const WEIGHTING: &str = "unweighted: every fragment permutation counts once (`whiteout gpu-model` weights it by a scene's fragment invocations: docs/gpu-model.md)";
+const WEIGHTING: &str = "given two ways: unweighted (every fragment permutation counts once), and weighted by each pass's fragment invocations in one 640×360 frame of each scene on the counting device (lavapipe in CI), a pass's fragment pipelines sharing its invocations equally and every permutation of a name averaged; both count static instructions (a loop once)";
 
 /// One family's headline figures.
 pub struct Summary {
@@ -20,6 +20,7 @@ pub struct Summary {
     pub mean_fragment_instructions: f64,
     pub max_fragment_instructions: Option<(f64, String)>,
     pub alu_tex: Option<f64>,
+    pub weighted_alu_tex: Option<f64>,
     pub spilled_registers: f64,
     pub spilling: Vec<String>,
     pub scratch: Vec<String>,
@@ -51,6 +52,7 @@ pub fn summary(run: &FamilyRun) -> Summary {
         mean_fragment_instructions: mean,
         max_fragment_instructions: max,
         alu_tex: counts.alu_tex(),
+        weighted_alu_tex: run.weighted_alu_tex,
         spilled_registers: executables(run).map(|(_, e, _)| spilled(e)).sum(),
         spilling: executables(run).filter(|(_, e, _)| spilled(e) > 0.0).map(|(c, _, s)| label(c, s)).collect(),
         scratch: executables(run).filter(|(_, e, _)| e.stat("Scratch size") > 0.0).map(|(c, _, s)| label(c, s)).collect(),
@@ -84,6 +86,7 @@ fn summary_table(runs: &[FamilyRun], md: &mut String) {
     row("mean instructions per fragment shader", &SEED_MEAN_INSTRUCTIONS.to_string(), &|s| format!("{:.0}", s.mean_fragment_instructions));
     row("most instructions (fragment)", "–", &|s| s.max_fragment_instructions.as_ref().map_or("–".into(), |(n, w)| format!("{n:.0}: {w}")));
     row("ALU:Tex, fragment (VALU ÷ texture, unweighted)", &ratio(Some(SEED_ALU_TEX)), &|s| ratio(s.alu_tex));
+    row("ALU:Tex, fragment, weighted by each pass's fragment invocations", "–", &|s| ratio(s.weighted_alu_tex));
     row("spilled registers", "–", &|s| format!("{:.0} ({})", s.spilled_registers, or_none(&s.spilling)));
     row("scratch memory", "–", &|s| or_none(&s.scratch));
     row("lowest occupancy (fragment, compute)", "–", &|s| s.lowest_occupancy.as_ref().map_or("–".into(), |(w, n)| format!("{w} waves/SIMD: {n}")));
@@ -165,6 +168,7 @@ fn summary_json(s: &Summary) -> Value {
         "mean_fragment_instructions": s.mean_fragment_instructions,
         "max_fragment_instructions": s.max_fragment_instructions.as_ref().map(|(n, w)| json!({"instructions": n, "shader": w})),
         "alu_tex": s.alu_tex,
+        "alu_tex_weighted": s.weighted_alu_tex,
         "alu_tex_weighting": WEIGHTING,
         "spilled_registers": s.spilled_registers,
         "spilling": s.spilling,
