@@ -1,5 +1,5 @@
 // SH rotation of bands 1–3 (Ivanic–Ruedenberg recursion) and the orthonormalisation of a
-// linear-blend-skinning matrix, in fp32: the twin of engine/src/sh/rotate.rs, step for step
+// linear-blend-skinning matrix, in fp32: the twin of engine/src/sh/rotate/mod.rs, step for step
 // (same algorithms, same constants, same term order), checked by engine/tests/sh_rotate.rs.
 //
 // Conventions (shared/conventions.md): real SH with the Condon–Shortley phase as DirectXSH,
