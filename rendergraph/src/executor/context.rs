@@ -56,8 +56,9 @@ pub struct PassContext<'a, F = ()> {
     pub(crate) violation: Option<Violation>,
     /// What the graphics pipelines the pass bound hand the clipper.
     pub(crate) drew: super::statistics::Drew,
-    /// The pipelines bound so far, each once ([`super::Executor::pass_pipelines`]).
-    pub(crate) bound: Vec<vk::Pipeline>,
+    /// The pipelines bound so far, each once ([`super::Executor::pass_pipelines`]): the
+    /// executor's own list for the pass, cleared before it records (no allocation per frame).
+    pub(crate) bound: &'a mut Vec<vk::Pipeline>,
 }
 
 /// A binding that its pass did not declare, or declared with another access.

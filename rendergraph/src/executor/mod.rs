@@ -225,6 +225,8 @@ impl<F> Executor<F> {
         }
         let mut violation = None;
         if let Some(f) = self.records[i].as_mut() {
+            let bound = &mut self.bound[i];
+            bound.clear();
             let mut ctx = PassContext {
                 device,
                 push: gpu.push_descriptor,
@@ -237,11 +239,10 @@ impl<F> Executor<F> {
                 uses: &pass.uses,
                 violation: None,
                 drew: Drew::default(),
-                bound: Vec::new(),
+                bound,
             };
             f(&mut ctx);
             violation = ctx.violation;
-            self.bound[i] = std::mem::take(&mut ctx.bound);
             let drew = ctx.drew;
             self.statistics.drew(i, drew);
         }
