@@ -133,9 +133,11 @@ impl SceneObjects {
         self.order[k].iter().map(|&i| self.techniques[i].as_ref())
     }
 
-    /// The technique of type `T`, when the scene has it (tests and tools that inspect one).
-    pub fn technique<T: Technique>(&self) -> Option<&T> {
-        self.techniques.iter().find_map(|t| (t.as_ref() as &dyn std::any::Any).downcast_ref::<T>())
+    /// What techniques are made from, without the sky (for tests and tools that make one
+    /// technique by its `build` and drive its passes alone; the sky's light is read only while
+    /// the scene's own techniques are made).
+    pub fn shared_without_sky(&self) -> Shared<'_> {
+        Shared { scene: &self.scene, geometry: &self.geometry, sky: None, hdr_format: crate::color::format(self.scene.scene_colour), sun_light: None }
     }
 
     /// Computes this frame's state (script, camera, lights, uniforms) once, and has every

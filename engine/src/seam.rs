@@ -280,7 +280,7 @@ pub struct Shared<'a> {
 }
 
 /// One technique of the frame: its passes per stage, its per-frame data, its GPU objects.
-pub trait Technique: std::any::Any {
+pub trait Technique {
     /// The seed's name for it.
     fn name(&self) -> &'static str;
 

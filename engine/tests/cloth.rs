@@ -17,8 +17,7 @@ use whiteout_engine::mesh::Vertex;
 use whiteout_engine::renderer::{compile, SceneObjects};
 use whiteout_engine::scene::{Scene, WrinklePath};
 use whiteout_engine::techniques::cloth::wrinkle::{self, accumulate_f64};
-use whiteout_engine::techniques::cloth::{ClothPass, WrinklePass};
-use whiteout_engine::techniques::skinning::Skinning;
+use whiteout_engine::techniques::cloth::WrinklePass;
 
 use support::{gamma, U};
 
@@ -206,14 +205,15 @@ fn garment_frame(ctx: &Context, path: WrinklePath, t: f64) -> (Vec<(f32, f32)>, 
     let mut scene = Scene::load(&dir.join("cloth.toml")).unwrap();
     scene.cloth.as_mut().unwrap().path = path;
     let mut objects = SceneObjects::new(ctx, &scene).unwrap();
-    let cloth = objects.technique::<ClothPass>().unwrap();
+    let cloth = whiteout_engine::techniques::cloth::build(ctx, &objects.shared_without_sky()).unwrap().expect("the scene has [cloth]");
     assert_eq!(cloth.path(), path);
     let k = cloth.garment();
     let garment = &objects.geometry.skinned[k];
     let bind: Vec<[f32; 3]> = garment.vertices.iter().map(|v| [v.position[0], v.position[1], v.position[2]]).collect();
     let indices = garment.indices.clone();
     let mut g = FrameGraph::typed();
-    let skinned = objects.technique::<Skinning>().unwrap().add_pass(&mut g, &objects.geometry.skinned, 0);
+    let skinning = whiteout_engine::techniques::skinning::build(ctx, &objects.shared_without_sky()).unwrap().expect("the garment is skinned");
+    let skinned = skinning.add_pass(&mut g, &objects.geometry.skinned, 0);
     let accum = cloth.wrinkle_pass().add_pass(&mut g, &skinned[k]);
     let size = bind.len() as u64 * 32;
     let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
@@ -228,6 +228,8 @@ fn garment_frame(ctx: &Context, path: WrinklePath, t: f64) -> (Vec<(f32, f32)>, 
     });
     let deformed = support::floats(&rb.read_bytes().unwrap()).chunks_exact(8).map(|v| [v[0], v[1], v[2]]).collect();
     rb.destroy(ctx);
+    cloth.destroy(ctx);
+    skinning.destroy(ctx);
     objects.destroy(ctx);
     (acc, bind, deformed, indices)
 }

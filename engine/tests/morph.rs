@@ -19,7 +19,7 @@ use whiteout_engine::memory::Buffer;
 use whiteout_engine::renderer::{compile, SceneObjects};
 use whiteout_engine::rng::XorShift64;
 use whiteout_engine::scene::Scene;
-use whiteout_engine::seam::Bound;
+use whiteout_engine::seam::{Bound, Technique};
 use whiteout_engine::techniques::morph::face::face_rig;
 use whiteout_engine::techniques::morph::twin::{blend_f64, Blended};
 use whiteout_engine::techniques::morph::{Morph, Storage, BLOCK};
@@ -268,6 +268,18 @@ fn nan_and_infinite_weights_are_skipped_not_blended() {
     support::finish_clean(ctx);
 }
 
+/// The scene's morph technique, made on its own (the test drives its pass and reads its counts).
+fn build_morph(ctx: &Context, objects: &SceneObjects) -> Morph {
+    whiteout_engine::techniques::morph::build(ctx, &objects.shared_without_sky()).unwrap().expect("the scene has morph targets")
+}
+
+/// The frame's state, and `morph`'s weights for it (what `SceneObjects::prepare_frame` does for
+/// the scene's own morph technique).
+fn prepare(objects: &mut SceneObjects, morph: &mut Morph, params: &FrameParams) {
+    let state = objects.prepare_frame(params).unwrap();
+    morph.prepare_frame(&objects.scene, &state).unwrap();
+}
+
 /// The face scene's frame blends more than 128 targets at once, and the GPU visits exactly the
 /// chunks the host listed for them.
 #[test]
@@ -278,12 +290,10 @@ fn the_face_scene_blends_more_than_128_targets_at_once() {
     let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
     let params = FrameParams { time: 1.3, width: 16, height: 16, ..Default::default() };
     let (mut g, mut binds) = (FrameGraph::typed(), Vec::new());
-    let outs = objects.technique::<Morph>().expect("the face scene has morph targets").add_pass(&mut g, &mut binds, 0);
+    let mut morph = build_morph(&ctx, &objects);
+    let outs = morph.add_pass(&mut g, &mut binds, 0);
     assert_eq!(outs.len(), 2, "the face rig and the cube");
-    let out = run(&ctx, g, binds, outs, || {
-        objects.prepare_frame(&params).unwrap();
-    });
-    let morph = objects.technique::<Morph>().unwrap();
+    let out = run(&ctx, g, binds, outs, || prepare(&mut objects, &mut morph, &params));
     let face = &objects.geometry.morphs[0];
     let skip_below = scene.block::<whiteout_engine::techniques::morph::MorphBlock>().expect("the [morph] block has defaults").skip_below;
     let above = morph.weights(0).iter().filter(|w| w.abs() > skip_below).count();
@@ -292,6 +302,7 @@ fn the_face_scene_blends_more_than_128_targets_at_once() {
     let on: Vec<usize> = (0..face.targets.len()).filter(|&t| morph.weights(0)[t].abs() > skip_below).collect();
     assert_eq!(morph.visited(0).unwrap()[0], blocks_touched(face, &on), "the GPU visited the active targets' blocks");
     assert!(out[0].vertices.iter().flatten().all(|x| x.is_finite()));
+    morph.destroy(&ctx);
     objects.destroy(&ctx);
     support::finish_clean(ctx);
 }
@@ -355,10 +366,9 @@ fn animated_morph_cube_follows_its_gltf_animation_at_three_times() {
         let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
         let params = FrameParams { time: t, width: 16, height: 16, ..Default::default() };
         let (mut g, mut binds) = (FrameGraph::typed(), Vec::new());
-        let outs = objects.technique::<Morph>().unwrap().add_pass(&mut g, &mut binds, 0);
-        let out = run(&ctx, g, binds, outs, || {
-            objects.prepare_frame(&params).unwrap();
-        });
+        let mut morph = build_morph(&ctx, &objects);
+        let outs = morph.add_pass(&mut g, &mut binds, 0);
+        let out = run(&ctx, g, binds, outs, || prepare(&mut objects, &mut morph, &params));
         let w = raw.weights(t);
         assert!(w.iter().any(|&x| x > 0.05), "t = {t}: the animation is at rest ({w:?})");
         let out = &out[0];
@@ -379,6 +389,7 @@ fn animated_morph_cube_follows_its_gltf_animation_at_three_times() {
                 assert!(err <= bound, "t = {t}, vertex {v}[{c}]: GPU {} vs glTF {}: error {err:e} over {bound:e}", out.vertices[v][c], want[c]);
             }
         }
+        morph.destroy(&ctx);
         objects.destroy(&ctx);
     }
     assert!(moved > 0.1, "the animation moved the cube's vertices by only {moved}");
@@ -436,12 +447,12 @@ fn skinned_morph_targets_are_blended_before_skinning() {
         assert_eq!(objects.geometry.morphs.len(), 1);
         let k = objects.geometry.morphs[0].skinned.expect("the morph mesh is the skinned mesh's");
         let (mut g, mut binds) = (FrameGraph::typed(), Vec::new());
-        let morph_out = objects.technique::<Morph>().unwrap().add_pass(&mut g, &mut binds, 0).remove(0);
-        let mut skinned = objects.technique::<whiteout_engine::techniques::skinning::Skinning>().unwrap().add_pass_morphed(&mut g, &objects.geometry.skinned, 0, &[(k, morph_out)]);
+        let mut morph = build_morph(&ctx, &objects);
+        let skinning = whiteout_engine::techniques::skinning::build(&ctx, &objects.shared_without_sky()).unwrap().expect("the scene has a skinned mesh");
+        let morph_out = morph.add_pass(&mut g, &mut binds, 0).remove(0);
+        let mut skinned = skinning.add_pass_morphed(&mut g, &objects.geometry.skinned, 0, &[(k, morph_out)]);
         let params = FrameParams { time: t, width: 16, height: 16, ..Default::default() };
-        let out = run(&ctx, g, binds, vec![skinned.remove(k)], || {
-            objects.prepare_frame(&params).unwrap();
-        });
+        let out = run(&ctx, g, binds, vec![skinned.remove(k)], || prepare(&mut objects, &mut morph, &params));
         // A skinned buffer holds 8 floats per vertex (no tangents after them).
         let gpu: Vec<&[f32]> = out[0].raw.chunks_exact(8).collect();
         assert_eq!(gpu.len(), node.vertices.len());
@@ -465,6 +476,8 @@ fn skinned_morph_targets_are_blended_before_skinning() {
             }
         }
         assert!(moved > 0.05, "the target moved the skinned vertices by only {moved}");
+        morph.destroy(&ctx);
+        skinning.destroy(&ctx);
         objects.destroy(&ctx);
     }
     support::finish_clean(ctx);

@@ -189,13 +189,15 @@ fn a_corrupt_prt_cache_is_reported_and_rebaked() {
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
     std::fs::write(&path, b"WPRT but not really a PRT file").unwrap();
     let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &s).unwrap();
-    let why = objects.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.baked_because.clone();
+    let bake = objects.technique_stats(0).unwrap()["prt_bake"].clone();
     objects.destroy(&ctx);
-    let why = why.expect("a corrupt cache must be re-baked, not used");
+    assert_eq!(bake["cached"], false, "a corrupt cache must be re-baked, not used: {bake}");
+    let why = bake["baked_because"].as_str().expect("the reason is given").to_string();
     assert!(why.contains(&path.display().to_string()), "the reason names the file: {why}");
     // The re-bake replaced it with a good file, which the next load uses as it is.
     let again = whiteout_engine::renderer::SceneObjects::new(&ctx, &s).unwrap();
-    assert_eq!(again.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.baked_because, None);
+    let bake = again.technique_stats(0).unwrap()["prt_bake"].clone();
+    assert_eq!((bake["cached"].clone(), bake["baked_because"].clone()), (serde_json::Value::Bool(true), serde_json::Value::Null), "{bake}");
     again.destroy(&ctx);
     support::finish_clean(ctx);
 }
@@ -357,8 +359,8 @@ fn a_skinned_hero_s_normal_texture_rotates_band_one_per_pixel() {
     let flat = skinned_hero_with_normal_map("flat", 0.0, 1.0);
     let rippled = skinned_hero_with_normal_map("rippled", 0.8, 1.0);
     let objects = whiteout_engine::renderer::SceneObjects::new(&ctx, &skinned_hero_scene("prt_nm_flat", &flat, "")).unwrap();
-    let material = objects.technique::<whiteout_engine::techniques::prt::PrtPasses>().unwrap().hero.material;
-    assert!(material.is_some_and(|m| m.normal_map && !m.file_material), "the hero's normal texture is loaded (its scene gives the rest of the material): {material:?}");
+    let material = objects.technique_stats(0).unwrap()["prt_hero_material"].clone();
+    assert!(material["normal_map"] == true && material["file_material"] == false, "the hero's normal texture is loaded (its scene gives the rest of the material): {material}");
     objects.destroy(&ctx);
     let vertex = frame(&ctx, skinned_hero_scene("prt_nm_flat", &flat, "l1_per_pixel = false"));
     let flat_pixel = frame(&ctx, skinned_hero_scene("prt_nm_flat", &flat, "l1_per_pixel = true"));

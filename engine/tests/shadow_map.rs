@@ -238,7 +238,7 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     let ctx = Context::new(&ContextDesc { validation: true, device: None }).unwrap();
     let mut objects = SceneObjects::new(&ctx, &scene).unwrap();
     let mut g = FrameGraph::typed();
-    let shadow = objects.technique::<whiteout_engine::techniques::shadow::ShadowPass>().unwrap();
+    let shadow = whiteout_engine::techniques::shadow::build(&ctx, &objects.shared_without_sky()).unwrap().expect("the scene has [shadow]");
     let mut binds = Vec::new();
     let frame_size = std::mem::size_of::<whiteout_engine::view::FrameUniforms>() as u64;
     let frame = whiteout_engine::seam::import_uniforms(&mut g, &mut binds, "frame_constants", objects.constants.buffer(0), frame_size);
@@ -299,6 +299,7 @@ fn shadow_depth_matches_a_cpu_ray_cast_through_texel_centres() {
     readback.destroy(&ctx);
     ctx.destroy_frame_slot(slot);
     exec.destroy(&gpu, &mut ctx.allocator());
+    shadow.destroy(&ctx);
     objects.destroy(&ctx);
     support::finish_clean(ctx);
 }

@@ -23,7 +23,7 @@ use whiteout_engine::frame_state::FrameGraph;
 use whiteout_engine::memory::Buffer;
 use whiteout_engine::renderer::{compile, SceneObjects};
 use whiteout_engine::scene::Scene;
-use whiteout_engine::techniques::skinning::{Skinning, SKINNED_STRIDE};
+use whiteout_engine::techniques::skinning::SKINNED_STRIDE;
 
 const SIMPLE_SKIN: &str = "/usr/share/assimp/models/glTF2/simple_skin/simple_skin.gltf";
 /// Made by ci/setup.sh (`assimp export` of assimp-testmodels' BCN_Epileptic.X).
@@ -44,7 +44,8 @@ fn gpu_positions(ctx: &Context, path: &str, t: f64) -> Vec<Vec<[f32; 3]>> {
     let mut objects = SceneObjects::new(ctx, &scene(path)).unwrap();
     let sizes: Vec<u64> = objects.geometry.skinned.iter().map(|m| m.vertices.len() as u64 * SKINNED_STRIDE).collect();
     let mut g = FrameGraph::typed();
-    let outs = objects.technique::<Skinning>().unwrap().add_pass(&mut g, &objects.geometry.skinned, 0);
+    let skinning = whiteout_engine::techniques::skinning::build(ctx, &objects.shared_without_sky()).unwrap().expect("the scene has skinned meshes");
+    let outs = skinning.add_pass(&mut g, &objects.geometry.skinned, 0);
     let mut hosts = Vec::new();
     for (k, (out, &size)) in outs.iter().zip(&sizes).enumerate() {
         let import = BufferImport { initial: None, final_access: Access::HostRead, read_only: false };
@@ -74,6 +75,7 @@ fn gpu_positions(ctx: &Context, path: &str, t: f64) -> Vec<Vec<[f32; 3]>> {
     ctx.destroy_frame_slot(slot);
     exec.destroy(&gpu, &mut ctx.allocator());
     readbacks.into_iter().for_each(|rb| rb.destroy(ctx));
+    skinning.destroy(ctx);
     objects.destroy(ctx);
     out
 }

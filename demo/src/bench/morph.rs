@@ -20,9 +20,8 @@ use whiteout_engine::memory::Buffer;
 use whiteout_engine::renderer::SceneObjects;
 use whiteout_engine::scene::{Scene, WrinklePath};
 use whiteout_engine::seam::Bound;
-use whiteout_engine::techniques::cloth::{resolve_path, wrinkle, ClothPass};
+use whiteout_engine::techniques::cloth::{resolve_path, wrinkle};
 use whiteout_engine::techniques::morph::{face::face_rig, twin::blend_f64, Morph, Storage};
-use whiteout_engine::techniques::skinning::Skinning;
 
 pub(super) const MORPH: Group = Group {
     name: "morph",
@@ -115,13 +114,22 @@ fn cloth_rows(setup: &Setup) -> Result<Output> {
         scene.cloth.as_mut().expect("the cloth scene has [cloth]").path = p;
         let mut objects = SceneObjects::new(ctx, &scene)?;
         let measured = (|| -> Result<(Timing, f64)> {
-            let cloth = objects.technique::<ClothPass>().expect("cloth");
+            let shared = objects.shared_without_sky();
+            let cloth = whiteout_engine::techniques::cloth::build(ctx, &shared)?.expect("the cloth scene has [cloth]");
+            let skinning = match whiteout_engine::techniques::skinning::build(ctx, &shared) {
+                Ok(s) => s.expect("the garment is skinned"),
+                Err(e) => {
+                    cloth.destroy(ctx);
+                    return Err(e.into());
+                }
+            };
+            let row = (|| -> Result<(Timing, f64)> {
             let k = cloth.garment();
             let garment = &objects.geometry.skinned[k];
             let bind: Vec<[f32; 3]> = garment.vertices.iter().map(|v| [v.position[0], v.position[1], v.position[2]]).collect();
             let indices = garment.indices.clone();
             let mut g = FrameGraph::typed();
-            let skinned = objects.technique::<Skinning>().expect("skinning").add_pass(&mut g, &objects.geometry.skinned, 0);
+            let skinned = skinning.add_pass(&mut g, &objects.geometry.skinned, 0);
             let accum = cloth.wrinkle_pass().add_pass(&mut g, &skinned[k]);
             let (w, h) = wrinkle::extent(bind.len());
             let mut accum_buffer = g.create_buffer("accum_copy", BufferDesc { size: w as u64 * h as u64 * 16, usage: vk::BufferUsageFlags::empty() });
@@ -134,6 +142,10 @@ fn cloth_rows(setup: &Setup) -> Result<Output> {
             let twin = wrinkle::accumulate_f64(&bind, &deformed, &indices);
             let err = twin.iter().enumerate().filter(|(_, t)| t.1 > 0).map(|(v, t)| (acc[4 * v] as f64 / acc[4 * v + 1] as f64 - t.0 / t.1 as f64).abs()).fold(0.0, f64::max);
             Ok((ms, err))
+            })();
+            cloth.destroy(ctx);
+            skinning.destroy(ctx);
+            row
         })();
         objects.destroy(ctx);
         let (ms, err) = measured?;

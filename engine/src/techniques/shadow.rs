@@ -129,6 +129,11 @@ impl Technique for ShadowPass {
 
 /// Registered in `techniques::REGISTRY`: when the scene has a `[shadow]` light.
 pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    Ok(build(ctx, s)?.map(|t| Box::new(t) as Box<dyn Technique>))
+}
+
+/// [`make`]'s technique as itself (tests and tools that drive its passes alone).
+pub fn build(ctx: &Context, s: &Shared<'_>) -> Result<Option<ShadowPass>> {
     let Some(shadow) = &s.scene.shadow else { return Ok(None) };
-    Ok(Some(Box::new(ShadowPass::new(ctx, shadow)?)))
+    Ok(Some(ShadowPass::new(ctx, shadow)?))
 }

@@ -129,9 +129,14 @@ impl Technique for Skinning {
 
 /// Registered in `techniques::REGISTRY`: when the scene has skinned meshes.
 pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    Ok(build(ctx, s)?.map(|t| Box::new(t) as Box<dyn Technique>))
+}
+
+/// [`make`]'s technique as itself (tests and tools that drive its passes alone).
+pub fn build(ctx: &Context, s: &Shared<'_>) -> Result<Option<Skinning>> {
     if s.geometry.skinned.is_empty() {
         return Ok(None);
     }
     let morphed = s.geometry.morphs.iter().any(|m| m.skinned.is_some());
-    Ok(Some(Box::new(Skinning::new(ctx, morphed)?)))
+    Ok(Some(Skinning::new(ctx, morphed)?))
 }

@@ -226,6 +226,11 @@ impl Technique for ClothPass {
 
 /// Registered in `techniques::REGISTRY`: when the scene has a `[cloth]`.
 pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    Ok(build(ctx, s)?.map(|t| Box::new(t) as Box<dyn Technique>))
+}
+
+/// [`make`]'s technique as itself (tests and tools that drive its passes alone).
+pub fn build(ctx: &Context, s: &Shared<'_>) -> Result<Option<ClothPass>> {
     let Some(c) = &s.scene.cloth else { return Ok(None) };
-    Ok(Some(Box::new(ClothPass::new(ctx, s, c)?)))
+    Ok(Some(ClothPass::new(ctx, s, c)?))
 }

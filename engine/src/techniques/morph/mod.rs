@@ -293,9 +293,14 @@ pub fn storage(kind: StorageKind) -> Storage {
 
 /// Registered in `techniques::REGISTRY`: when the scene has meshes with morph targets.
 pub fn make(ctx: &Context, s: &Shared<'_>) -> Result<Option<Box<dyn Technique>>> {
+    Ok(build(ctx, s)?.map(|t| Box::new(t) as Box<dyn Technique>))
+}
+
+/// [`make`]'s technique as itself (tests and tools that drive its passes alone).
+pub fn build(ctx: &Context, s: &Shared<'_>) -> Result<Option<Morph>> {
     if s.geometry.morphs.is_empty() {
         return Ok(None);
     }
     let block = s.scene.block::<MorphBlock>().copied().unwrap_or_default();
-    Ok(Some(Box::new(Morph::new(ctx, &s.geometry.morphs, block.skip_below, storage(block.storage))?)))
+    Ok(Some(Morph::new(ctx, &s.geometry.morphs, block.skip_below, storage(block.storage))?))
 }

@@ -115,6 +115,14 @@ impl Technique for PrtPasses {
         bb.hero = Some(self.hero.hero_draw(out.world, out.atlas));
     }
 
+    /// Whether the hero's transfer came from its cache (and why it was baked when not), and the
+    /// hero's own glTF material: `prt_bake` and `prt_hero_material` in `stats.json`.
+    fn stats(&self, _slot: usize) -> Result<Vec<(&'static str, serde_json::Value)>> {
+        let bake = serde_json::json!({ "cached": self.hero.baked_because.is_none(), "baked_because": self.hero.baked_because });
+        let material = self.hero.material.map(|m| serde_json::json!({ "normal_map": m.normal_map, "file_material": m.file_material }));
+        Ok(vec![("prt_bake", bake), ("prt_hero_material", material.into())])
+    }
+
     fn prepare_frame(&mut self, scene: &Scene, state: &FrameState) -> Result<()> {
         self.capture.prepare_frame(scene, &state.params, state.slot)
     }
