@@ -227,6 +227,18 @@ pub fn update_requested(scene: &str) -> bool {
     std::env::var("WHITEOUT_UPDATE_GOLDENS").as_deref() == Ok("1") && (scenes.trim().is_empty() || scenes.split_whitespace().any(|s| s == scene))
 }
 
+/// Whether RADV's ICD (`icd`: the engine's `context::compile_only::RADV_ICD`) is installed, for
+/// the tests that need it: under `CI=1` a missing one fails the test (nothing skips silently
+/// there); elsewhere the test says it skipped and passes.
+pub fn radv_present(icd: &str) -> bool {
+    if Path::new(icd).is_file() {
+        return true;
+    }
+    assert!(std::env::var_os("CI").is_none(), "CI=1 but RADV's ICD {icd} is missing (ci/setup.sh installs mesa-vulkan-drivers)");
+    eprintln!("skipped: no RADV driver ({icd})");
+    false
+}
+
 /// Where failing and missing goldens are written for review: `golden-report/` in the cargo
 /// target directory (`CARGO_TARGET_DIR`, else the parent of a test's `CARGO_TARGET_TMPDIR`).
 pub fn report_dir(target_tmpdir: &Path) -> PathBuf {

@@ -8,7 +8,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-const RADV_ICD: &str = "/usr/share/vulkan/icd.d/radeon_icd.x86_64.json";
 const FAMILIES: [&str; 2] = ["navi21", "gfx1100"];
 
 /// Fragment and compute shaders keep at least this many waves of their own size on a SIMD
@@ -31,12 +30,7 @@ fn whiteout() -> Command {
 }
 
 fn radv_present() -> bool {
-    if Path::new(RADV_ICD).is_file() {
-        return true;
-    }
-    assert!(std::env::var_os("CI").is_none(), "CI=1 but RADV's ICD {RADV_ICD} is missing (ci/setup.sh installs mesa-vulkan-drivers)");
-    eprintln!("skipped: no RADV driver ({RADV_ICD})");
-    false
+    whiteout_ci::radv_present(whiteout_engine::context::compile_only::RADV_ICD)
 }
 
 fn out_dir() -> PathBuf {

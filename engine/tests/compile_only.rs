@@ -6,12 +6,7 @@ use whiteout_engine::context::compile_only::RADV_ICD;
 use whiteout_engine::context::{Context, PipelineReport, SlotDesc};
 
 fn radv_present() -> bool {
-    if Path::new(RADV_ICD).is_file() {
-        return true;
-    }
-    assert!(std::env::var_os("CI").is_none(), "CI=1 but RADV's ICD {RADV_ICD} is missing (ci/setup.sh installs mesa-vulkan-drivers)");
-    eprintln!("skipped: no RADV driver ({RADV_ICD})");
-    false
+    whiteout_ci::radv_present(RADV_ICD)
 }
 
 fn test_shader(name: &str, defines: &[(&str, &str)]) -> Vec<u32> {

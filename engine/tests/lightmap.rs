@@ -355,22 +355,15 @@ fn built_in_room_light_map_is_its_f64_bake() {
         return;
     }
     let baked = bake_point_light_f64(4.0, DVec3::from(LIGHT), INTENSITY, w, h);
-    if update_requested("lightmap") {
+    if whiteout_ci::update_requested("lightmap") {
         write_exr(&path, &baked, w, h).unwrap();
         eprintln!("WHITEOUT_UPDATE_GOLDENS=1: wrote {}", path.display());
         return;
     }
-    let target = std::env::var_os("CARGO_TARGET_DIR").map(std::path::PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_TARGET_TMPDIR")).join(".."));
-    let report = target.join("golden-report");
+    let report = whiteout_ci::report_dir(Path::new(env!("CARGO_TARGET_TMPDIR")));
     std::fs::create_dir_all(&report).unwrap();
     write_exr(&report.join("lightmap_room.exr"), &baked, w, h).unwrap();
     let what = if file.is_some() { "differs from the room's light map:" } else { "is missing:" };
     panic!("{} {what} the engine's bake is in {} (ci/update-goldens.sh lightmap accepts it)", path.display(), report.display());
 }
 
-/// `WHITEOUT_UPDATE_GOLDENS=1` and `scene` among `WHITEOUT_GOLDEN_SCENES` (unset: all), as
-/// `whiteout_ci::update_requested` reads them.
-fn update_requested(scene: &str) -> bool {
-    let scenes = std::env::var("WHITEOUT_GOLDEN_SCENES").unwrap_or_default();
-    std::env::var("WHITEOUT_UPDATE_GOLDENS").as_deref() == Ok("1") && (scenes.trim().is_empty() || scenes.split_whitespace().any(|s| s == scene))
-}
