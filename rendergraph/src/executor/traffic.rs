@@ -36,3 +36,30 @@ pub(super) fn traffic(plan: &Plan, descs: &[Option<ImageDesc>], buffer_sizes: &[
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Access, BufferDesc, BufferImport, Graph, LoadOp, NullDevice, PassKind, ResourceId, Stage};
+    use ash::vk;
+
+    #[test]
+    fn a_pass_is_charged_each_resource_whole_once_per_direction() {
+        let mut g: Graph = Graph::default();
+        // 16 × 8 texels of 8 bytes (RGBA16F) at 4 samples: 4,096 bytes; the buffer 256.
+        let mut msaa = g.create_image("msaa", ImageDesc::new_2d(vk::Format::R16G16B16A16_SFLOAT, 16, 8).samples(vk::SampleCountFlags::TYPE_4));
+        let mut sums = g.import_buffer("sums", BufferDesc::new(256), BufferImport { initial: None, final_access: Access::HostRead, read_only: false });
+        let mut draw = g.add_pass("draw", PassKind::Raster);
+        draw.color_attachment(&mut msaa, LoadOp::Clear([0.0; 4]));
+        let mut sum = g.add_pass("sum", PassKind::Compute);
+        sum.read_image(&msaa, Access::SampledRead(Stage::Compute));
+        sum.write_buffer(&mut sums, Access::StorageWrite(Stage::Compute));
+        g.export_buffer(&sums);
+        let plan = g.compile(&NullDevice).unwrap();
+        let n = plan.resources.len() as u32;
+        let descs: Vec<Option<ImageDesc>> = (0..n).map(|i| g.image_desc(ResourceId(i)).cloned()).collect();
+        let sizes: Vec<u64> = (0..n).map(|i| g.buffer_desc(ResourceId(i)).map_or(0, |d| d.size)).collect();
+        let t = traffic(&plan, &descs, &sizes);
+        assert_eq!(t, vec![PassTraffic { read_bytes: 0, written_bytes: 4096, colour_attachments: 1 }, PassTraffic { read_bytes: 4096, written_bytes: 256, colour_attachments: 0 }]);
+    }
+}
