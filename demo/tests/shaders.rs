@@ -18,7 +18,7 @@ const OCCUPANCY_FLOOR: f64 = 8.0;
 /// waves per SIMD say nothing about how well it fills the GPU; docs/radeon.md says why.
 const SERIAL: [&str; 1] = ["tonemap.ward_adjust"];
 
-/// Below the floor and not yet fixed (docs/radeon.md, "Not yet met"). Each must still miss it,
+/// Below the floor and not yet fixed (docs/radeon.md, "Occupancy floor"). Each must still miss it,
 /// so that a fixed shader leaves this list. Empty since `prt.prt_transfer` was streamed (120 →
 /// 56 VGPRs on navi21).
 const NOT_YET_MET: [&str; 0] = [];
