@@ -43,8 +43,9 @@ void band1(mat3 r, out float b1[9]) {
 }
 
 // Writes vertex i's 20 world floats: sh_rotate(r, order, t) windowed, and sh_rotate(r, 2, v).
-// The same entries and the same sums, term for term, as sh_rotate.glsl's build-then-apply (so
-// the same floats), but streamed so that few values are live at once (docs/radeon.md,
+// The same entries and the same sums, term for term, as sh_rotate.glsl's build-then-apply
+// (on llvmpipe the floats agree bit for bit in some cases, not all: docs/radeon.md), but
+// streamed so that few values are live at once (docs/radeon.md,
 // "Occupancy floor": 120 VGPRs before): each band's block is built from the band below and
 // applied at once, band 3 a row at a time without storing its 49 entries, and every
 // coefficient is written as soon as it is final.
