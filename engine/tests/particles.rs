@@ -317,8 +317,7 @@ fn min_max_blend_state_reproduces_the_cpu_reference() {
 fn min_max_check(ctx: &Context, s: &Scene, blur: u32) -> (Vec<Sprite>, Vec<f64>, usize, usize) {
     let r = run(ctx, s, &frames(1, 0.05));
     let (sp, centre_err) = sprites(s, &r.state);
-    let (sp_ref, centre_err_ref) = (&sp[..], &centre_err[..]);
-    let (compared, covered) = min_max_compare(&r, sp_ref, centre_err_ref, blur);
+    let (compared, covered) = min_max_compare(&r, &sp, &centre_err, blur);
     (sp, centre_err, compared, covered)
 }
 

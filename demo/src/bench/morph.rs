@@ -20,8 +20,9 @@ use whiteout_engine::memory::Buffer;
 use whiteout_engine::renderer::SceneObjects;
 use whiteout_engine::scene::{Scene, WrinklePath};
 use whiteout_engine::seam::Bound;
-use whiteout_engine::techniques::cloth::{resolve_path, wrinkle};
+use whiteout_engine::techniques::cloth::{resolve_path, wrinkle, ClothPass};
 use whiteout_engine::techniques::morph::{face::face_rig, twin::blend_f64, Morph, Storage};
+use whiteout_engine::techniques::skinning::Skinning;
 
 pub(super) const MORPH: Group = Group {
     name: "morph",
@@ -102,6 +103,29 @@ fn morph_rows(setup: &Setup) -> Result<Output> {
     Ok(out)
 }
 
+/// One wrinkle path's time and its error against the f64 twin: the garment skinned by
+/// `skinning`, then `cloth`'s wrinkle pass, both made for `objects`' scene.
+fn wrinkle_row(ctx: &Context, objects: &mut SceneObjects, cloth: &ClothPass, skinning: &Skinning, runs: u32, params: &FrameParams) -> Result<(Timing, f64)> {
+    let k = cloth.garment();
+    let garment = &objects.geometry.skinned[k];
+    let bind: Vec<[f32; 3]> = garment.vertices.iter().map(|v| [v.position[0], v.position[1], v.position[2]]).collect();
+    let indices = garment.indices.clone();
+    let mut g = FrameGraph::typed();
+    let skinned = skinning.add_pass(&mut g, &objects.geometry.skinned, 0);
+    let accum = cloth.wrinkle_pass().add_pass(&mut g, &skinned[k]);
+    let (w, h) = wrinkle::extent(bind.len());
+    let mut accum_buffer = g.create_buffer("accum_copy", BufferDesc { size: w as u64 * h as u64 * 16, usage: vk::BufferUsageFlags::empty() });
+    whiteout_engine::display::add_readback(&mut g, "copy_accum", &accum, &mut accum_buffer);
+    let (ms, bytes) = run_graph(ctx, g, Vec::new(), &[("accum", &accum_buffer), ("garment", &skinned[k])], runs, "wrinkle_weight", &mut || {
+        let _ = objects.prepare_frame(params);
+    })?;
+    let (acc, skin) = (floats(&bytes[0]), floats(&bytes[1]));
+    let deformed: Vec<[f32; 3]> = skin.chunks_exact(8).map(|v| [v[0], v[1], v[2]]).collect();
+    let twin = wrinkle::accumulate_f64(&bind, &deformed, &indices);
+    let err = twin.iter().enumerate().filter(|(_, t)| t.1 > 0).map(|(v, t)| (acc[4 * v] as f64 / acc[4 * v + 1] as f64 - t.0 / t.1 as f64).abs()).fold(0.0, f64::max);
+    Ok((ms, err))
+}
+
 fn cloth_rows(setup: &Setup) -> Result<Output> {
     let (ctx, runs, mut out) = (setup.ctx, setup.runs, Output::default());
     let path = scene_path("cloth.toml");
@@ -123,26 +147,7 @@ fn cloth_rows(setup: &Setup) -> Result<Output> {
                     return Err(e.into());
                 }
             };
-            let row = (|| -> Result<(Timing, f64)> {
-            let k = cloth.garment();
-            let garment = &objects.geometry.skinned[k];
-            let bind: Vec<[f32; 3]> = garment.vertices.iter().map(|v| [v.position[0], v.position[1], v.position[2]]).collect();
-            let indices = garment.indices.clone();
-            let mut g = FrameGraph::typed();
-            let skinned = skinning.add_pass(&mut g, &objects.geometry.skinned, 0);
-            let accum = cloth.wrinkle_pass().add_pass(&mut g, &skinned[k]);
-            let (w, h) = wrinkle::extent(bind.len());
-            let mut accum_buffer = g.create_buffer("accum_copy", BufferDesc { size: w as u64 * h as u64 * 16, usage: vk::BufferUsageFlags::empty() });
-            whiteout_engine::display::add_readback(&mut g, "copy_accum", &accum, &mut accum_buffer);
-            let (ms, bytes) = run_graph(ctx, g, Vec::new(), &[("accum", &accum_buffer), ("garment", &skinned[k])], runs, "wrinkle_weight", &mut || {
-                let _ = objects.prepare_frame(&params);
-            })?;
-            let (acc, skin) = (floats(&bytes[0]), floats(&bytes[1]));
-            let deformed: Vec<[f32; 3]> = skin.chunks_exact(8).map(|v| [v[0], v[1], v[2]]).collect();
-            let twin = wrinkle::accumulate_f64(&bind, &deformed, &indices);
-            let err = twin.iter().enumerate().filter(|(_, t)| t.1 > 0).map(|(v, t)| (acc[4 * v] as f64 / acc[4 * v + 1] as f64 - t.0 / t.1 as f64).abs()).fold(0.0, f64::max);
-            Ok((ms, err))
-            })();
+            let row = wrinkle_row(ctx, &mut objects, &cloth, &skinning, runs, &params);
             cloth.destroy(ctx);
             skinning.destroy(ctx);
             row

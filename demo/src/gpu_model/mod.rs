@@ -124,13 +124,6 @@ pub fn costs(run: &crate::shaders::FamilyRun) -> Costs {
 /// The fragment stages' VALU ÷ texture instructions, each pass's fragment pipelines weighted by
 /// its fragment invocations (shared equally among them, every permutation of a name averaged).
 pub fn weighted_alu_tex(run: &crate::shaders::FamilyRun, passes: &[PassInput]) -> Option<f64> {
-    let (alu, tex) = fragment_alu_tex(run, passes);
-    (tex > 0.0).then(|| alu / tex)
-}
-
-/// The sums behind [`weighted_alu_tex`]: fragment invocations × VALU and × texture
-/// instructions (scenes add them up before dividing).
-pub fn fragment_alu_tex(run: &crate::shaders::FamilyRun, passes: &[PassInput]) -> (f64, f64) {
     let frag = |name: &str| -> Option<(f64, f64)> {
         let found: Vec<&crate::shaders::IsaCounts> = run.pipelines.iter().filter(|c| c.report.name == name).flat_map(|c| c.stages.iter().filter(|s| s.stage == "frag").map(|s| &s.counts)).collect();
         let n = found.len() as f64;
@@ -145,7 +138,7 @@ pub fn fragment_alu_tex(run: &crate::shaders::FamilyRun, passes: &[PassInput]) -
             tex += share * t;
         }
     }
-    (alu, tex)
+    (tex > 0.0).then(|| alu / tex)
 }
 
 fn us(s: f64) -> String {

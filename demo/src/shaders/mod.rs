@@ -68,7 +68,8 @@ pub struct FamilyRun {
     pub scenes: Vec<SceneRun>,
     pub pipelines: Vec<Compiled>,
     /// ALU:Tex of the fragment stages weighted by each pass's fragment invocations, over the
-    /// scenes (`gpu_model::fragment_alu_tex`, one frame each at [`WEIGHTING_SIZE`]).
+    /// scenes' passes together (`gpu_model::weighted_alu_tex`, one frame each at
+    /// [`WEIGHTING_SIZE`]).
     pub weighted_alu_tex: Option<f64>,
 }
 
@@ -135,11 +136,10 @@ fn weigh(runs: &mut [FamilyRun], scenes: &[(String, whiteout_engine::scene::Scen
     let mut passes = Vec::new();
     for (name, scene) in scenes {
         let stats = crate::gpu_model::measure(scene, WEIGHTING_SIZE.0, WEIGHTING_SIZE.1, None).with_context(|| format!("{name}: counting fragment invocations to weight ALU:Tex"))?;
-        passes.push(crate::gpu_model::inputs(&stats)?);
+        passes.extend(crate::gpu_model::inputs(&stats)?);
     }
     for run in runs.iter_mut() {
-        let (alu, tex) = passes.iter().map(|p| crate::gpu_model::fragment_alu_tex(run, p)).fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-        run.weighted_alu_tex = (tex > 0.0).then(|| alu / tex);
+        run.weighted_alu_tex = crate::gpu_model::weighted_alu_tex(run, &passes);
     }
     Ok(())
 }

@@ -6,9 +6,8 @@ use ash::vk;
 /// `release_pipeline` / `release_sampler` (a scene swapped out by hot reload).
 #[derive(Default)]
 pub(crate) struct Owned {
-    pub pipelines: Vec<vk::Pipeline>,
-    /// The debug name of each pipeline in `pipelines`.
-    pub names: std::collections::HashMap<vk::Pipeline, String>,
+    /// Each pipeline held, with its debug name (what `Context::pipeline_name` answers).
+    pub pipelines: std::collections::HashMap<vk::Pipeline, String>,
     /// Each pipeline layout with the push-descriptor set layout made for it.
     pub layouts: Vec<(vk::PipelineLayout, vk::DescriptorSetLayout)>,
     pub samplers: Vec<vk::Sampler>,
@@ -19,14 +18,8 @@ pub(crate) struct Owned {
 }
 
 impl Owned {
-    pub(crate) fn hold_pipeline(&mut self, p: vk::Pipeline, name: &str) {
-        self.pipelines.push(p);
-        self.names.insert(p, name.to_string());
-    }
-
     pub(crate) unsafe fn destroy(&mut self, device: &ash::Device) {
-        self.names.clear();
-        for p in self.pipelines.drain(..) {
+        for (p, _) in self.pipelines.drain() {
             device.destroy_pipeline(p, None);
         }
         for (l, set) in self.layouts.drain(..) {

@@ -147,7 +147,7 @@ impl Context {
     /// The debug name of a pipeline this context made and still holds (what a pass bound:
     /// `Executor::pass_pipelines`).
     pub fn pipeline_name(&self, p: vk::Pipeline) -> Option<String> {
-        self.owned().names.get(&p).cloned()
+        self.owned().pipelines.get(&p).cloned()
     }
 
     /// Destroys a pipeline made by this context, with its layouts. The GPU must be done with it.
@@ -156,9 +156,7 @@ impl Context {
             return;
         }
         let mut owned = self.owned();
-        if let Some(i) = owned.pipelines.iter().position(|x| *x == p.pipeline) {
-            owned.pipelines.swap_remove(i);
-            owned.names.remove(&p.pipeline);
+        if owned.pipelines.remove(&p.pipeline).is_some() {
             // SAFETY: the caller guarantees the GPU no longer uses it; it is forgotten here.
             unsafe { self.device.destroy_pipeline(p.pipeline, None) };
         }
@@ -206,7 +204,7 @@ impl Context {
         let result = unsafe { self.device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
         unsafe { self.device.destroy_shader_module(module, None) };
         let pipeline = result.map_err(|(_, e)| vk_err("vkCreateComputePipelines")(e))?[0];
-        self.owned().hold_pipeline(pipeline, name);
+        self.owned().pipelines.insert(pipeline, name.to_string());
         self.set_name(pipeline, name);
         super::executables::record(self, name, pipeline, vk::PipelineBindPoint::COMPUTE, &[(vk::ShaderStageFlags::COMPUTE, words)])?;
         Ok(Pipeline { pipeline, layout, bind_point: vk::PipelineBindPoint::COMPUTE, clipped: Clipped::Nothing })
@@ -281,7 +279,7 @@ impl Context {
             }
         }
         let pipeline = result.map_err(|(_, e)| vk_err("vkCreateGraphicsPipelines")(e))?[0];
-        self.owned().hold_pipeline(pipeline, name);
+        self.owned().pipelines.insert(pipeline, name.to_string());
         self.set_name(pipeline, name);
         let words = [(vk::ShaderStageFlags::VERTEX, d.vert), (vk::ShaderStageFlags::GEOMETRY, d.geom), (vk::ShaderStageFlags::FRAGMENT, d.frag)];
         let present: Vec<_> = words.into_iter().filter(|(_, w)| !w.is_empty()).collect();
